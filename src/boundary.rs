@@ -1,0 +1,302 @@
+//! Domain and boundary conditions (spec `methods.md` §3): periodic axes (minimum image) and planar
+//! walls on the sides of the box, modelled by mirrored ghost particles.
+//!
+//! A ghost carries two velocities (spec §3.2): the free-slip mirror, used in the continuity
+//! equation and the pressure term, and the viscous-term velocity, which is the antisymmetric
+//! value -u for a no-slip wall (u_g = 2 u_wall - u_i with u_wall = 0) and the mirror for a
+//! free-slip wall. Ghost pressures get the hydrostatic correction p_g = p_i + ρ0 g·(r_g - r_i).
+
+use serde::{Deserialize, Serialize};
+
+/// Spatial dimension of the solver.
+pub const DIM: usize = 2;
+
+/// A 2D vector (x, z).
+pub type Vec2 = [f64; DIM];
+
+/// What bounds the domain on one side of one axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Side {
+    /// Periodic axis (both sides of the axis must say so).
+    Periodic,
+    /// No boundary (free surface or open space).
+    Open,
+    /// Fixed no-slip wall (u = 0).
+    NoSlip,
+    /// Fixed free-slip wall (u·n = 0, no shear).
+    FreeSlip,
+}
+
+impl Side {
+    /// Whether the side is a wall that generates ghosts.
+    pub fn is_wall(self) -> bool {
+        matches!(self, Side::NoSlip | Side::FreeSlip)
+    }
+}
+
+/// One planar wall: `axis` = 0 (x) or 1 (z), at coordinate `position`, fluid on the side of
+/// `inward` (+1 for a wall at the minimum, -1 for a wall at the maximum).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wall {
+    pub axis: usize,
+    pub position: f64,
+    pub inward: f64,
+    pub no_slip: bool,
+}
+
+/// The rectangular box [lo, hi] and what bounds each of its sides.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Domain {
+    pub lo: Vec2,
+    pub hi: Vec2,
+    /// `sides[axis][0]` at `lo[axis]`, `sides[axis][1]` at `hi[axis]`.
+    pub sides: [[Side; 2]; DIM],
+}
+
+impl Domain {
+    /// Whether `axis` is periodic.
+    #[inline]
+    pub fn periodic(&self, axis: usize) -> bool {
+        self.sides[axis][0] == Side::Periodic
+    }
+
+    /// Length of the box along `axis`.
+    #[inline]
+    pub fn length(&self, axis: usize) -> f64 {
+        self.hi[axis] - self.lo[axis]
+    }
+
+    /// Minimum-image form of a separation vector (spec §3.1).
+    #[inline]
+    pub fn min_image(&self, mut d: Vec2) -> Vec2 {
+        for (a, da) in d.iter_mut().enumerate() {
+            if self.periodic(a) {
+                let l = self.length(a);
+                *da -= l * (*da / l).round();
+            }
+        }
+        d
+    }
+
+    /// A position wrapped into [lo, hi) along the periodic axes.
+    #[inline]
+    pub fn wrap(&self, mut p: Vec2) -> Vec2 {
+        for (a, pa) in p.iter_mut().enumerate() {
+            if self.periodic(a) {
+                let l = self.length(a);
+                *pa -= l * ((*pa - self.lo[a]) / l).floor();
+                if *pa >= self.hi[a] {
+                    *pa = self.lo[a];
+                }
+            }
+        }
+        p
+    }
+
+    /// The walls of the box.
+    pub fn walls(&self) -> Vec<Wall> {
+        let mut w = Vec::new();
+        for axis in 0..DIM {
+            for (s, side) in self.sides[axis].iter().enumerate() {
+                if side.is_wall() {
+                    w.push(Wall {
+                        axis,
+                        position: if s == 0 { self.lo[axis] } else { self.hi[axis] },
+                        inward: if s == 0 { 1.0 } else { -1.0 },
+                        no_slip: *side == Side::NoSlip,
+                    });
+                }
+            }
+        }
+        w
+    }
+}
+
+/// Ghost particles of one right-hand-side evaluation (structure of arrays).
+#[derive(Debug, Default, Clone)]
+pub struct Ghosts {
+    pub pos: Vec<Vec2>,
+    /// Free-slip mirror velocity (continuity and pressure terms).
+    pub vel_mirror: Vec<Vec2>,
+    /// Velocity seen by the viscous term (no-slip: -u; free-slip: mirror).
+    pub vel_viscous: Vec<Vec2>,
+    pub rho: Vec<f64>,
+    pub p: Vec<f64>,
+    pub mass: Vec<f64>,
+    /// Index of the fluid particle each ghost mirrors.
+    pub parent: Vec<usize>,
+}
+
+impl Ghosts {
+    pub fn clear(&mut self) {
+        self.pos.clear();
+        self.vel_mirror.clear();
+        self.vel_viscous.clear();
+        self.rho.clear();
+        self.p.clear();
+        self.mass.clear();
+        self.parent.clear();
+    }
+
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+}
+
+/// Inputs of the ghost construction that do not change during a run.
+#[derive(Debug, Clone, Copy)]
+pub struct GhostParams {
+    pub support: f64,
+    pub rho0: f64,
+    pub c0: f64,
+    pub gravity: Vec2,
+}
+
+/// Mirror every fluid particle closer than the kernel support to a wall (spec §3.2), including the
+/// doubly-mirrored corner ghosts where two walls of different axes are both within reach.
+///
+/// `p` holds the fluid pressures. Ghosts are rebuilt at every right-hand-side evaluation.
+pub fn build_ghosts(
+    walls: &[Wall],
+    params: &GhostParams,
+    pos: &[Vec2],
+    vel: &[Vec2],
+    p: &[f64],
+    mass: &[f64],
+    out: &mut Ghosts,
+) {
+    out.clear();
+    if walls.is_empty() {
+        return;
+    }
+    let mut near: Vec<usize> = Vec::with_capacity(walls.len());
+    for i in 0..pos.len() {
+        near.clear();
+        for (w, wall) in walls.iter().enumerate() {
+            let d = (pos[i][wall.axis] - wall.position) * wall.inward;
+            if d < params.support {
+                near.push(w);
+            }
+        }
+        // Single mirrors.
+        for &w in &near {
+            push_ghost(&[walls[w]], params, i, pos, vel, p, mass, out);
+        }
+        // Corner mirrors (two walls on different axes).
+        for a in 0..near.len() {
+            for b in a + 1..near.len() {
+                let (wa, wb) = (walls[near[a]], walls[near[b]]);
+                if wa.axis != wb.axis {
+                    push_ghost(&[wa, wb], params, i, pos, vel, p, mass, out);
+                }
+            }
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn push_ghost(
+    mirrors: &[Wall],
+    params: &GhostParams,
+    i: usize,
+    pos: &[Vec2],
+    vel: &[Vec2],
+    p: &[f64],
+    mass: &[f64],
+    out: &mut Ghosts,
+) {
+    let mut rg = pos[i];
+    let mut um = vel[i];
+    let mut uv = vel[i];
+    for wall in mirrors {
+        let a = wall.axis;
+        rg[a] = 2.0 * wall.position - rg[a];
+        // free-slip mirror: normal component reversed (spec §3.2)
+        um[a] = -um[a];
+        if wall.no_slip {
+            // antisymmetric no-slip value u_g = 2 u_wall - u = -u (spec §3.2)
+            uv = [-uv[0], -uv[1]];
+        } else {
+            uv[a] = -uv[a];
+        }
+    }
+    // Hydrostatic correction p_g = p_i + ρ0 g·(r_g - r_i)  (spec §3.2)
+    let g = params.gravity;
+    let pg = p[i] + params.rho0 * (g[0] * (rg[0] - pos[i][0]) + g[1] * (rg[1] - pos[i][1]));
+    out.pos.push(rg);
+    out.vel_mirror.push(um);
+    out.vel_viscous.push(uv);
+    out.p.push(pg);
+    // linear state equation ρ = ρ0 + p/c0²  (paper II.2)
+    out.rho.push(params.rho0 + pg / (params.c0 * params.c0));
+    out.mass.push(mass[i]);
+    out.parent.push(i);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tank() -> Domain {
+        Domain {
+            lo: [0.0, -1.0],
+            hi: [2.0, 0.0],
+            sides: [[Side::NoSlip, Side::FreeSlip], [Side::NoSlip, Side::Open]],
+        }
+    }
+
+    #[test]
+    fn min_image_and_wrap() {
+        let d = Domain {
+            lo: [0.0, -1.0],
+            hi: [1.0, 0.0],
+            sides: [[Side::Periodic; 2], [Side::NoSlip, Side::Open]],
+        };
+        let m = d.min_image([0.9, 0.3]);
+        assert!((m[0] + 0.1).abs() < 1e-15 && m[1] == 0.3);
+        let w = d.wrap([-0.25, -0.5]);
+        assert!((w[0] - 0.75).abs() < 1e-15);
+        let w = d.wrap([2.25, -0.5]);
+        assert!((w[0] - 0.25).abs() < 1e-15);
+    }
+
+    #[test]
+    fn ghosts_mirror_velocities_and_pressure() {
+        let d = tank();
+        let walls = d.walls();
+        assert_eq!(walls.len(), 3);
+        let params = GhostParams {
+            support: 0.2,
+            rho0: 1.0,
+            c0: 10.0,
+            gravity: [0.0, -1.0],
+        };
+        // near the bottom-left corner: two single mirrors and one corner mirror
+        let pos = vec![[0.05, -0.95], [1.0, -0.5]];
+        let vel = vec![[0.3, 0.4], [1.0, 1.0]];
+        let p = vec![0.95, 0.5];
+        let mass = vec![0.01, 0.01];
+        let mut g = Ghosts::default();
+        build_ghosts(&walls, &params, &pos, &vel, &p, &mass, &mut g);
+        assert_eq!(g.len(), 3);
+        // left wall x = 0 (no-slip)
+        assert_eq!(g.pos[0], [-0.05, -0.95]);
+        assert_eq!(g.vel_mirror[0], [-0.3, 0.4]);
+        assert_eq!(g.vel_viscous[0], [-0.3, -0.4]);
+        assert!((g.p[0] - 0.95).abs() < 1e-15); // no hydrostatic change sideways
+        // bottom z = -1 (no-slip): z_g = -1.05, p_g = p + ρ0 g (z_i - z_g) = 0.95 + 0.1
+        assert!((g.pos[1][1] + 1.05).abs() < 1e-15);
+        assert!((g.p[1] - 1.05).abs() < 1e-14);
+        assert!((g.rho[1] - (1.0 + 1.05 / 100.0)).abs() < 1e-15);
+        assert_eq!(g.vel_mirror[1], [0.3, -0.4]);
+        // corner: point reflection
+        assert!((g.pos[2][0] + 0.05).abs() < 1e-15 && (g.pos[2][1] + 1.05).abs() < 1e-15);
+        assert_eq!(g.vel_mirror[2], [-0.3, -0.4]);
+        assert!(g.parent.iter().all(|&k| k == 0));
+    }
+}

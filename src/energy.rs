@@ -1,0 +1,118 @@
+//! Energy bookkeeping (paper eq. IV.26–IV.34; spec `methods.md` §5). All energies are accumulated
+//! as differences from t = 0 in f64.
+
+use crate::boundary::Vec2;
+use crate::integrator::State;
+use crate::scheme::Physics;
+
+/// What is fixed at t = 0.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnergyOrigin {
+    /// Initial positions (unwrapped), for ΔE_P.
+    pub pos0: Vec<Vec2>,
+    /// E_C(0) (eq. IV.30), for ΔE_C.
+    pub e_c0: f64,
+    /// E_M0 = E_K0, with E_P(0) := 0 (paper §V).
+    pub e_m0: f64,
+    /// Energy used to normalise the residuals: E_M0 if positive, else E_C(0), else 1.
+    pub scale: f64,
+}
+
+/// The energy terms at one instant.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Energies {
+    pub t: f64,
+    /// E_K = Σ ½ m |u|².
+    pub e_k: f64,
+    /// ΔE_P = -Σ m g·(r - r0)   (= Σ m g (z - z0) for g = -g ẑ).
+    pub e_p: f64,
+    /// ΔE_C = E_C(t) - E_C(0)   (eq. IV.30).
+    pub e_c: f64,
+    /// E_I = Σ m e.
+    pub e_i: f64,
+    /// ΔE_{D+B} = ∫P_{D+B} dt ≤ 0 (eq. IV.34; spec §0.2).
+    pub de_db: f64,
+    /// ∫P_visc,wall dt ≤ 0 (part of de_db).
+    pub de_visc_wall: f64,
+    /// ∫P_wall,p dt.
+    pub de_wall: f64,
+    /// ∫P_C dt.
+    pub de_c_int: f64,
+    /// (E_K + ΔE_P + ΔE_C - ΔE_{D+B} - ΔE_wall)/E_M0 - 1   (eq. IV.33).
+    pub residual: f64,
+    /// (E_K + ΔE_P + E_I - ΔE_wall)/E_M0 - 1   (eq. IV.32).
+    pub residual_internal: f64,
+}
+
+/// E_C = c0² Σ m [ln(ρ/ρ0) + ρ0/ρ - 1]   (eq. IV.30), written with ln_1p for accuracy near ρ0.
+pub fn compressible_energy(ph: &Physics, rho: &[f64], mass: &[f64]) -> f64 {
+    let c2 = ph.c0 * ph.c0;
+    rho.iter()
+        .zip(mass)
+        .map(|(&r, &m)| {
+            let x = (r - ph.rho0) / ph.rho0;
+            // ln(1+x) + 1/(1+x) - 1 = ln_1p(x) - x/(1+x)
+            m * (x.ln_1p() - x / (1.0 + x))
+        })
+        .sum::<f64>()
+        * c2
+}
+
+/// E_K = Σ ½ m |u|²   (eq. IV.26).
+pub fn kinetic_energy(vel: &[Vec2], mass: &[f64]) -> f64 {
+    vel.iter()
+        .zip(mass)
+        .map(|(u, &m)| 0.5 * m * (u[0] * u[0] + u[1] * u[1]))
+        .sum()
+}
+
+impl EnergyOrigin {
+    pub fn new(state: &State, ph: &Physics) -> Self {
+        let e_m0 = kinetic_energy(&state.vel, &state.mass);
+        let e_c0 = compressible_energy(ph, &state.rho, &state.mass);
+        let scale = if e_m0 > 0.0 {
+            e_m0
+        } else if e_c0 > 0.0 {
+            e_c0
+        } else {
+            1.0
+        };
+        Self {
+            pos0: state.pos.clone(),
+            e_c0,
+            e_m0,
+            scale,
+        }
+    }
+
+    /// All energy terms of `state`.
+    pub fn energies(&self, state: &State, ph: &Physics) -> Energies {
+        let g = ph.gravity;
+        let e_k = kinetic_energy(&state.vel, &state.mass);
+        let e_p = -state
+            .pos
+            .iter()
+            .zip(&self.pos0)
+            .zip(&state.mass)
+            .map(|((r, r0), &m)| m * (g[0] * (r[0] - r0[0]) + g[1] * (r[1] - r0[1])))
+            .sum::<f64>();
+        let e_c = compressible_energy(ph, &state.rho, &state.mass) - self.e_c0;
+        let e_i = state.e.iter().zip(&state.mass).map(|(e, m)| e * m).sum();
+        let a = state.acc;
+        let residual = (e_k + e_p + e_c - a.de_db - a.de_wall - self.e_m0) / self.scale;
+        let residual_internal = (e_k + e_p + e_i - a.de_wall - self.e_m0) / self.scale;
+        Energies {
+            t: state.t,
+            e_k,
+            e_p,
+            e_c,
+            e_i,
+            de_db: a.de_db,
+            de_visc_wall: a.de_visc_wall,
+            de_wall: a.de_wall,
+            de_c_int: a.de_c,
+            residual,
+            residual_internal,
+        }
+    }
+}

@@ -1,0 +1,207 @@
+//! Classical fourth-order Runge–Kutta on (r, u, ρ, e) and on the power accumulators (spec
+//! `methods.md` §4.2), with the time-step rule of spec §4.3.
+
+use crate::boundary::Vec2;
+use crate::neighbours::NeighbourError;
+use crate::scheme::{Powers, Scheme, Workspace};
+
+/// Time integrals of the powers, ΔE_X = ∫ P_X dt (paper eq. IV.34), advanced inside the RK4 stages
+/// with weights (1, 2, 2, 1)/6 (spec §5.1).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Accumulators {
+    /// ΔE_{D+B} = ∫ P_{D+B} dt (≤ 0), wall viscous part included.
+    pub de_db: f64,
+    /// ∫ P_visc,wall dt (≤ 0), the wall part of `de_db`.
+    pub de_visc_wall: f64,
+    /// ∫ P_wall,p dt: ghost pressure work (spec §3.2).
+    pub de_wall: f64,
+    /// ∫ P_C dt: compressible power integrated in time (compare with the state function ΔE_C).
+    pub de_c: f64,
+}
+
+impl Accumulators {
+    fn axpy(&mut self, w: f64, p: &Powers) {
+        self.de_db += w * p.p_db;
+        self.de_visc_wall += w * p.p_visc_wall;
+        self.de_wall += w * p.p_wall;
+        self.de_c += w * p.p_c;
+    }
+}
+
+/// The particle state advanced in time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    /// Positions, not wrapped along periodic axes (so that displacements stay continuous).
+    pub pos: Vec<Vec2>,
+    pub vel: Vec<Vec2>,
+    pub rho: Vec<f64>,
+    /// Specific internal energy, e(0) = 0.
+    pub e: Vec<f64>,
+    pub mass: Vec<f64>,
+    /// Particle ids (lattice order at t = 0).
+    pub id: Vec<u64>,
+    pub t: f64,
+    pub acc: Accumulators,
+}
+
+impl State {
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+}
+
+/// Courant numbers of the time-step rule (spec §4.3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimeStepControl {
+    /// C_a in Δt ≤ C_a h/(c0 + max|u|); default 1.5.
+    pub courant_acoustic: f64,
+    /// C_ν in Δt ≤ C_ν h²/ν; default 0.125.
+    pub courant_viscous: f64,
+    /// C_f in Δt ≤ C_f √(h/max|a|); default 0.25.
+    pub courant_force: f64,
+}
+
+impl Default for TimeStepControl {
+    fn default() -> Self {
+        Self {
+            courant_acoustic: 1.5,
+            courant_viscous: 0.125,
+            courant_force: 0.25,
+        }
+    }
+}
+
+impl TimeStepControl {
+    /// Δt = min(C_a h/(c0 + max|u|), C_ν h²/ν, C_f √(h/max|a|))   (spec §4.3).
+    pub fn dt(&self, h: f64, c0: f64, nu: f64, max_speed: f64, max_acc: f64) -> f64 {
+        let mut dt = self.courant_acoustic * h / (c0 + max_speed);
+        if nu > 0.0 {
+            dt = dt.min(self.courant_viscous * h * h / nu);
+        }
+        if max_acc > 0.0 {
+            dt = dt.min(self.courant_force * (h / max_acc).sqrt());
+        }
+        dt
+    }
+}
+
+/// What one step did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepInfo {
+    pub dt: f64,
+    /// Powers at the start of the step (first stage).
+    pub powers: Powers,
+    /// Ordered fluid-neighbour pairs summed over the four stages.
+    pub pairs: u64,
+}
+
+/// RK4 stepper with its stage buffers (reused; no allocation in the step once warmed up).
+#[derive(Debug, Default)]
+pub struct Rk4 {
+    stage_pos: Vec<Vec2>,
+    stage_vel: Vec<Vec2>,
+    stage_rho: Vec<f64>,
+    sum_pos: Vec<Vec2>,
+    sum_vel: Vec<Vec2>,
+    sum_rho: Vec<f64>,
+    sum_e: Vec<f64>,
+}
+
+impl Rk4 {
+    /// Advance `state` by one step of at most `dt_max` (used to land on output times).
+    pub fn step(
+        &mut self,
+        scheme: &Scheme,
+        ws: &mut Workspace,
+        state: &mut State,
+        ctl: &TimeStepControl,
+        dt_max: f64,
+    ) -> Result<StepInfo, NeighbourError> {
+        let n = state.len();
+        let nu = scheme.physics.mu / scheme.physics.rho0;
+        // Stage 1 at t_n.
+        let p1 = scheme.rhs(ws, &state.pos, &state.vel, &state.rho, &state.mass)?;
+        let dt = ctl
+            .dt(scheme.kernel.h, scheme.physics.c0, nu, p1.max_speed, p1.max_acc)
+            .min(dt_max);
+        self.sum_pos.clear();
+        self.sum_pos.extend_from_slice(&state.vel);
+        self.sum_vel.clear();
+        self.sum_vel.extend(ws.rates.iter().map(|r| r.acc));
+        self.sum_rho.clear();
+        self.sum_rho.extend(ws.rates.iter().map(|r| r.drho));
+        self.sum_e.clear();
+        self.sum_e.extend(ws.rates.iter().map(|r| r.de));
+        let mut acc_sum = Accumulators::default();
+        acc_sum.axpy(1.0, &p1);
+        let mut pairs = p1.pairs;
+
+        // Stages 2-4: y_s = y_n + c_s dt k_{s-1}, with weights 2, 2, 1 (classical RK4).
+        self.stage_vel.clear();
+        self.stage_vel.extend_from_slice(&state.vel);
+        self.stage_pos.resize(n, [0.0; 2]);
+        self.stage_rho.resize(n, 0.0);
+        for (c, w) in [(0.5, 2.0), (0.5, 2.0), (1.0, 1.0)] {
+            let cdt = c * dt;
+            for i in 0..n {
+                let r = &ws.rates[i];
+                let v_prev = self.stage_vel[i];
+                self.stage_pos[i] = [
+                    state.pos[i][0] + cdt * v_prev[0],
+                    state.pos[i][1] + cdt * v_prev[1],
+                ];
+                self.stage_vel[i] = [
+                    state.vel[i][0] + cdt * r.acc[0],
+                    state.vel[i][1] + cdt * r.acc[1],
+                ];
+                self.stage_rho[i] = state.rho[i] + cdt * r.drho;
+            }
+            let ps = scheme.rhs(
+                ws,
+                &self.stage_pos,
+                &self.stage_vel,
+                &self.stage_rho,
+                &state.mass,
+            )?;
+            for i in 0..n {
+                let r = &ws.rates[i];
+                let v = self.stage_vel[i];
+                self.sum_pos[i][0] += w * v[0];
+                self.sum_pos[i][1] += w * v[1];
+                self.sum_vel[i][0] += w * r.acc[0];
+                self.sum_vel[i][1] += w * r.acc[1];
+                self.sum_rho[i] += w * r.drho;
+                self.sum_e[i] += w * r.de;
+            }
+            acc_sum.axpy(w, &ps);
+            pairs += ps.pairs;
+        }
+        // y_{n+1} = y_n + dt/6 (k1 + 2 k2 + 2 k3 + k4)
+        let h6 = dt / 6.0;
+        for i in 0..n {
+            state.pos[i][0] += h6 * self.sum_pos[i][0];
+            state.pos[i][1] += h6 * self.sum_pos[i][1];
+            state.vel[i][0] += h6 * self.sum_vel[i][0];
+            state.vel[i][1] += h6 * self.sum_vel[i][1];
+            state.rho[i] += h6 * self.sum_rho[i];
+            state.e[i] += h6 * self.sum_e[i];
+        }
+        state.acc.axpy(h6, &Powers {
+            p_c: acc_sum.de_c,
+            p_db: acc_sum.de_db,
+            p_visc_wall: acc_sum.de_visc_wall,
+            p_wall: acc_sum.de_wall,
+            ..Powers::default()
+        });
+        state.t += dt;
+        Ok(StepInfo {
+            dt,
+            powers: p1,
+            pairs,
+        })
+    }
+}

@@ -1,0 +1,17 @@
+//! sph-energy: weakly-compressible SPH (paper eq. IV.24) for viscous free-surface flows with a
+//! verified energy decomposition.
+//!
+//! Data flow: case file ([`cases`]) → initial particles → time integrator ([`integrator`], calling
+//! [`scheme`] over [`neighbours`] and [`boundary`]) → diagnostics ([`energy`]) → writers
+//! ([`output`]). [`run`] drives the loop.
+
+pub mod analytic;
+pub mod boundary;
+pub mod cases;
+pub mod energy;
+pub mod integrator;
+pub mod kernel;
+pub mod neighbours;
+pub mod output;
+pub mod run;
+pub mod scheme;

@@ -1,0 +1,244 @@
+//! `sph-energy` command-line interface: a thin layer over the library.
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use sph_energy::cases::{Case, InitKind, StandingWave};
+use sph_energy::integrator::TimeStepControl;
+use sph_energy::run::{Observer, Progress, RunConfig, Summary, run};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(
+    name = "sph-energy",
+    version,
+    about = "WCSPH for viscous free-surface flows with a verified energy decomposition"
+)]
+struct Cli {
+    /// Worker threads for every command (default: all cores).
+    #[arg(long, global = true)]
+    threads: Option<usize>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a case file (TOML).
+    Run {
+        /// The case file.
+        case: PathBuf,
+        #[command(flatten)]
+        out: OutArgs,
+    },
+    /// The paper's viscous standing wave (§V): build, optionally write as TOML, and run.
+    StandingWave(StandingWaveArgs),
+}
+
+#[derive(Args)]
+struct OutArgs {
+    /// Output directory (default: runs/<case-name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Do not write VTU snapshots.
+    #[arg(long)]
+    no_snapshots: bool,
+}
+
+#[derive(Args)]
+struct StandingWaveArgs {
+    /// Reynolds number Re = H√(gH)/ν.
+    #[arg(long)]
+    re: f64,
+    /// Amplitude ε = 2A/L.
+    #[arg(long)]
+    eps: f64,
+    /// Resolution H/Δx.
+    #[arg(long)]
+    resolution: usize,
+    /// End time in T_lin (default: the paper's t_f for that Re).
+    #[arg(long = "t-end")]
+    t_end: Option<f64>,
+    /// Initial fields: the damped normal mode (IC-N) or the irrotational start (IC-I).
+    #[arg(long, value_enum, default_value = "normal-mode")]
+    init: InitKind,
+    /// Speed of sound in √(gH).
+    #[arg(long, default_value_t = 10.0)]
+    c0: f64,
+    /// h/Δx.
+    #[arg(long, default_value_t = 2.8)]
+    h_over_dx: f64,
+    /// Acoustic Courant number C_a (spec §4.3).
+    #[arg(long, default_value_t = TimeStepControl::default().courant_acoustic)]
+    courant_acoustic: f64,
+    /// Viscous Courant number C_ν.
+    #[arg(long, default_value_t = TimeStepControl::default().courant_viscous)]
+    courant_viscous: f64,
+    /// Force Courant number C_f.
+    #[arg(long, default_value_t = TimeStepControl::default().courant_force)]
+    courant_force: f64,
+    /// Energy rows per T_lin.
+    #[arg(long, default_value_t = 100.0)]
+    energy_per_period: f64,
+    /// Snapshot interval in T_lin (0: first and last only).
+    #[arg(long, default_value_t = 0.25)]
+    snapshot_every: f64,
+    /// Write the case as TOML to this file (and do not run unless --run is given too).
+    #[arg(long)]
+    write_case: Option<PathBuf>,
+    /// With --write-case: also run it.
+    #[arg(long)]
+    run: bool,
+    #[command(flatten)]
+    out: OutArgs,
+}
+
+/// Progress as a bar on a terminal, as plain log lines otherwise.
+struct CliProgress {
+    bar: Option<ProgressBar>,
+    last_log: Instant,
+    next_fraction: f64,
+}
+
+impl CliProgress {
+    fn new(t_end: f64) -> Self {
+        let bar = if std::io::stderr().is_terminal() {
+            let b = ProgressBar::new(1000);
+            b.set_style(
+                ProgressStyle::with_template(
+                    "{elapsed_precise} [{bar:40}] {percent:>3}% ETA {eta} {msg}",
+                )
+                .expect("valid template")
+                .progress_chars("=> "),
+            );
+            let _ = t_end;
+            Some(b)
+        } else {
+            None
+        };
+        Self {
+            bar,
+            last_log: Instant::now(),
+            next_fraction: 0.1,
+        }
+    }
+}
+
+impl Observer for CliProgress {
+    fn progress(&mut self, p: &Progress) {
+        let frac = (p.t / p.t_end).clamp(0.0, 1.0);
+        let rate = p.step as f64 / p.wall_seconds.max(1e-9);
+        if let Some(b) = &self.bar {
+            b.set_position((frac * 1000.0) as u64);
+            b.set_message(format!(
+                "t = {:.4}/{:.4}, step {}, {:.1} steps/s, residual {:.2e}",
+                p.t, p.t_end, p.step, rate, p.residual
+            ));
+        } else if frac >= self.next_fraction || self.last_log.elapsed().as_secs() >= 30 {
+            let eta = if frac > 0.0 {
+                p.wall_seconds * (1.0 - frac) / frac
+            } else {
+                0.0
+            };
+            eprintln!(
+                "[sph-energy] t = {:.4}/{:.4} ({:.0} %), step {}, dt = {:.3e}, {:.1} steps/s, residual {:.2e}, ETA {:.0} s",
+                p.t,
+                p.t_end,
+                100.0 * frac,
+                p.step,
+                p.dt,
+                rate,
+                p.residual,
+                eta
+            );
+            self.last_log = Instant::now();
+            while self.next_fraction <= frac {
+                self.next_fraction += 0.1;
+            }
+        }
+    }
+}
+
+fn execute(case: &Case, out: &OutArgs) -> Result<Summary> {
+    let dir = out
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs").join(&case.name));
+    eprintln!(
+        "[sph-energy] case {} → {} ({} threads)",
+        case.name,
+        dir.display(),
+        rayon::current_num_threads()
+    );
+    let mut obs = CliProgress::new(case.time.t_end);
+    let cfg = RunConfig {
+        out_dir: dir.clone(),
+        snapshots: !out.no_snapshots,
+    };
+    let summary = run(case, &cfg, &mut obs).with_context(|| format!("run {}", case.name))?;
+    if let Some(b) = &obs.bar {
+        b.finish_and_clear();
+    }
+    eprintln!(
+        "[sph-energy] done: {} particles, {} steps in {:.1} s ({:.3e} particle-steps/s, {:.3e} pairs/s, {:.1} neighbours); max |residual| = {:.3e} (IV.33), {:.3e} (IV.32); E_M0 = {:.6e}",
+        summary.particles,
+        summary.steps,
+        summary.wall_seconds,
+        summary.particle_steps_per_second,
+        summary.pair_interactions_per_second,
+        summary.mean_neighbours,
+        summary.max_abs_residual,
+        summary.max_abs_residual_internal,
+        summary.e_m0
+    );
+    println!("{}", dir.join("summary.json").display());
+    Ok(summary)
+}
+
+fn main() -> Result<()> {
+    let cli = Cli::parse();
+    if let Some(n) = cli.threads {
+        if n == 0 {
+            bail!("--threads must be at least 1");
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .context("setting up the thread pool")?;
+    }
+    match cli.command {
+        Command::Run { case, out } => {
+            let c = Case::from_file(&case)?;
+            c.build()?; // validate before creating any output
+            execute(&c, &out)?;
+        }
+        Command::StandingWave(a) => {
+            let mut sw = StandingWave::new(a.re, a.eps, a.resolution);
+            sw.init = a.init;
+            sw.t_end_over_t_lin = a.t_end;
+            sw.c0 = a.c0;
+            sw.h_over_dx = a.h_over_dx;
+            sw.energy_per_t_lin = a.energy_per_period;
+            sw.snapshot_every_t_lin = a.snapshot_every;
+            sw.control = TimeStepControl {
+                courant_acoustic: a.courant_acoustic,
+                courant_viscous: a.courant_viscous,
+                courant_force: a.courant_force,
+            };
+            let case = sw.case()?;
+            case.build()?;
+            if let Some(path) = &a.write_case {
+                sph_energy::output::atomic_write(path, case.to_toml().as_bytes())
+                    .with_context(|| format!("writing {}", path.display()))?;
+                eprintln!("[sph-energy] wrote {}", path.display());
+                if !a.run {
+                    return Ok(());
+                }
+            }
+            execute(&case, &a.out)?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,334 @@
+//! Cell-linked list for fixed-radius neighbour search (cell size ≥ kernel support), with periodic
+//! minimum image along periodic axes.
+//!
+//! Points are bucketed by a stable counting sort, so the order in which neighbours are visited is a
+//! function of the input order alone: sums over neighbours are bitwise reproducible for any thread
+//! count.
+
+use crate::boundary::{DIM, Domain, Vec2};
+use thiserror::Error;
+
+/// Why a neighbour structure could not be built.
+#[derive(Debug, Error, PartialEq)]
+pub enum NeighbourError {
+    #[error("point {index} has a non-finite position ({x}, {z})")]
+    NonFinite { index: usize, x: f64, z: f64 },
+    #[error(
+        "periodic axis {axis} of length {length} holds fewer than 3 cells of the kernel support \
+         {support}: make the box at least 3 supports long"
+    )]
+    PeriodTooShort {
+        axis: usize,
+        length: f64,
+        support: f64,
+    },
+    #[error(
+        "the particles span {span} along axis {axis}, {cells} cells of the kernel support: \
+         particles have escaped the domain"
+    )]
+    TooManyCells { axis: usize, span: f64, cells: usize },
+}
+
+/// A cell-linked list over a set of points.
+#[derive(Debug, Default, Clone)]
+pub struct CellList {
+    support2: f64,
+    origin: Vec2,
+    cell_size: Vec2,
+    ncell: [usize; DIM],
+    periodic: [bool; DIM],
+    period: Vec2,
+    /// Start of each cell in `order`; length ncell_x * ncell_z + 1.
+    cell_start: Vec<usize>,
+    /// Point indices sorted by cell (stable).
+    order: Vec<usize>,
+    /// Positions in cell order, minimum-image ready (wrapped along periodic axes).
+    sorted_pos: Vec<Vec2>,
+    cell_of: Vec<usize>,
+}
+
+const MAX_CELLS_PER_AXIS: usize = 1 << 20;
+
+impl CellList {
+    /// Build (or rebuild, reusing storage) the list for `pos` with search radius `support`.
+    pub fn build(
+        &mut self,
+        pos: &[Vec2],
+        domain: &Domain,
+        support: f64,
+    ) -> Result<(), NeighbourError> {
+        self.support2 = support * support;
+        let mut lo = [f64::INFINITY; DIM];
+        let mut hi = [f64::NEG_INFINITY; DIM];
+        for (i, p) in pos.iter().enumerate() {
+            if !(p[0].is_finite() && p[1].is_finite()) {
+                return Err(NeighbourError::NonFinite {
+                    index: i,
+                    x: p[0],
+                    z: p[1],
+                });
+            }
+            for a in 0..DIM {
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+        }
+        for a in 0..DIM {
+            self.periodic[a] = domain.periodic(a);
+            if self.periodic[a] {
+                let l = domain.length(a);
+                let n = (l / support).floor() as usize;
+                if n < 3 {
+                    return Err(NeighbourError::PeriodTooShort {
+                        axis: a,
+                        length: l,
+                        support,
+                    });
+                }
+                self.origin[a] = domain.lo[a];
+                self.period[a] = l;
+                self.ncell[a] = n;
+                self.cell_size[a] = l / n as f64;
+            } else {
+                let span = if pos.is_empty() { 0.0 } else { hi[a] - lo[a] };
+                let n = (span / support).floor() as usize + 1;
+                if n > MAX_CELLS_PER_AXIS {
+                    return Err(NeighbourError::TooManyCells {
+                        axis: a,
+                        span,
+                        cells: n,
+                    });
+                }
+                self.origin[a] = if pos.is_empty() { 0.0 } else { lo[a] };
+                self.period[a] = 0.0;
+                self.ncell[a] = n;
+                self.cell_size[a] = support;
+            }
+        }
+        let ncells = self.ncell[0] * self.ncell[1];
+        self.cell_start.clear();
+        self.cell_start.resize(ncells + 1, 0);
+        self.cell_of.clear();
+        self.sorted_pos.clear();
+        self.sorted_pos.resize(pos.len(), [0.0; DIM]);
+        for p in pos {
+            let w = domain.wrap(*p);
+            let c = self.cell_index(self.cell_coords(w));
+            self.cell_of.push(c);
+            self.cell_start[c + 1] += 1;
+        }
+        for c in 0..ncells {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.order.clear();
+        self.order.resize(pos.len(), 0);
+        let mut fill = self.cell_start[..ncells].to_vec();
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            let k = fill[c];
+            self.order[k] = i;
+            self.sorted_pos[k] = domain.wrap(pos[i]);
+            fill[c] += 1;
+        }
+        Ok(())
+    }
+
+    #[inline]
+    fn cell_coords(&self, p: Vec2) -> [usize; DIM] {
+        let mut c = [0usize; DIM];
+        for a in 0..DIM {
+            let f = ((p[a] - self.origin[a]) / self.cell_size[a]).floor();
+            c[a] = if f <= 0.0 {
+                0
+            } else {
+                (f as usize).min(self.ncell[a] - 1)
+            };
+        }
+        c
+    }
+
+    #[inline]
+    fn cell_index(&self, c: [usize; DIM]) -> usize {
+        c[1] * self.ncell[0] + c[0]
+    }
+
+    /// Number of points in the structure.
+    pub fn len(&self) -> usize {
+        self.order.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.order.is_empty()
+    }
+
+    /// Call `f(j, r_pj, r²)` for every point j with |r_p - r_j|² < support² (minimum image), where
+    /// r_pj = r_p - r_j. The point itself is included (r² = 0) if `p` is one of the points.
+    #[inline]
+    pub fn for_each_neighbour(&self, p: Vec2, mut f: impl FnMut(usize, Vec2, f64)) {
+        let mut pw = p;
+        for a in 0..DIM {
+            if self.periodic[a] {
+                let l = self.period[a];
+                pw[a] -= l * ((pw[a] - self.origin[a]) / l).floor();
+            }
+        }
+        let c = self.cell_coords(pw);
+        let mut range = [[0isize; 3]; DIM];
+        let mut nrange = [0usize; DIM];
+        for a in 0..DIM {
+            let n = self.ncell[a] as isize;
+            for d in -1isize..=1 {
+                let mut k = c[a] as isize + d;
+                if self.periodic[a] {
+                    k = k.rem_euclid(n);
+                } else if k < 0 || k >= n {
+                    continue;
+                }
+                range[a][nrange[a]] = k;
+                nrange[a] += 1;
+            }
+        }
+        for &cz in &range[1][..nrange[1]] {
+            for &cx in &range[0][..nrange[0]] {
+                let cell = cz as usize * self.ncell[0] + cx as usize;
+                for k in self.cell_start[cell]..self.cell_start[cell + 1] {
+                    let q = self.sorted_pos[k];
+                    let mut d = [pw[0] - q[0], pw[1] - q[1]];
+                    for a in 0..DIM {
+                        if self.periodic[a] {
+                            let l = self.period[a];
+                            d[a] -= l * (d[a] / l).round();
+                        }
+                    }
+                    let r2 = d[0] * d[0] + d[1] * d[1];
+                    if r2 < self.support2 {
+                        f(self.order[k], d, r2);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Brute-force reference: every j with |r_p - r_j|² < support² (minimum image).
+pub fn brute_force_neighbours(
+    domain: &Domain,
+    pos: &[Vec2],
+    p: Vec2,
+    support: f64,
+) -> Vec<(usize, f64)> {
+    let mut out = Vec::new();
+    for (j, q) in pos.iter().enumerate() {
+        let d = domain.min_image([p[0] - q[0], p[1] - q[1]]);
+        let r2 = d[0] * d[0] + d[1] * d[1];
+        if r2 < support * support {
+            out.push((j, r2));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::boundary::Side;
+
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (*seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn check(domain: &Domain, pos: &[Vec2], support: f64) {
+        let mut cl = CellList::default();
+        cl.build(pos, domain, support).unwrap();
+        for (i, &p) in pos.iter().enumerate() {
+            let mut got = Vec::new();
+            cl.for_each_neighbour(p, |j, d, r2| {
+                assert!((d[0] * d[0] + d[1] * d[1] - r2).abs() <= 1e-15 * r2.max(1e-300));
+                got.push(j)
+            });
+            got.sort_unstable();
+            let mut want: Vec<usize> = brute_force_neighbours(domain, pos, p, support)
+                .into_iter()
+                .map(|(j, _)| j)
+                .collect();
+            want.sort_unstable();
+            assert_eq!(got, want, "particle {i} at {p:?}");
+        }
+    }
+
+    #[test]
+    fn random_points_periodic_and_walls_match_brute_force() {
+        let mut s = 7u64;
+        let domain = Domain {
+            lo: [0.0, -1.0],
+            hi: [1.0, 0.0],
+            sides: [[Side::Periodic; 2], [Side::NoSlip, Side::Open]],
+        };
+        // include points outside [lo, hi] in z (ghosts, splashes) and unwrapped in x
+        let pos: Vec<Vec2> = (0..1500)
+            .map(|_| [3.0 * lcg(&mut s) - 1.0, 1.4 * lcg(&mut s) - 1.2])
+            .collect();
+        check(&domain, &pos, 0.13);
+        let doubly = Domain {
+            lo: [0.0, 0.0],
+            hi: [1.0, 0.7],
+            sides: [[Side::Periodic; 2], [Side::Periodic; 2]],
+        };
+        check(&doubly, &pos, 0.2);
+    }
+
+    /// Pairs at 0.9999, 1.0 and 1.0001 × the support, in the bulk and across the periodic seam.
+    #[test]
+    fn pairs_at_the_support_edge_and_across_the_seam() {
+        let domain = Domain {
+            lo: [0.0, 0.0],
+            hi: [4.0, 4.0],
+            sides: [[Side::Periodic; 2], [Side::Open; 2]],
+        };
+        let support = 0.5; // exactly representable, so 1.0 × support is exactly on the edge
+        for (factor, inside) in [(0.9999, true), (1.0, false), (1.0001, false)] {
+            let d = factor * support;
+            // bulk pair along x, bulk pair along z, seam pair (x = 0.1 and x = 4 - (d - 0.1))
+            let pos = vec![
+                [1.0, 1.0],
+                [1.0 + d, 1.0],
+                [2.0, 2.0],
+                [2.0, 2.0 + d],
+                [0.125, 3.0],
+                [4.0 - (d - 0.125), 3.0],
+            ];
+            let mut cl = CellList::default();
+            cl.build(&pos, &domain, support).unwrap();
+            for (a, b) in [(0usize, 1usize), (2, 3), (4, 5)] {
+                let mut found = false;
+                cl.for_each_neighbour(pos[a], |j, _, _| found |= j == b);
+                assert_eq!(found, inside, "factor {factor}, pair ({a},{b})");
+                let bf = brute_force_neighbours(&domain, &pos, pos[a], support)
+                    .iter()
+                    .any(|&(j, _)| j == b);
+                assert_eq!(bf, inside, "brute force, factor {factor}, pair ({a},{b})");
+            }
+            check(&domain, &pos, support);
+        }
+    }
+
+    #[test]
+    fn errors_are_reported() {
+        let domain = Domain {
+            lo: [0.0, 0.0],
+            hi: [1.0, 1.0],
+            sides: [[Side::Periodic; 2], [Side::Open; 2]],
+        };
+        let mut cl = CellList::default();
+        assert!(matches!(
+            cl.build(&[[0.5, f64::NAN]], &domain, 0.1),
+            Err(NeighbourError::NonFinite { index: 0, .. })
+        ));
+        assert!(matches!(
+            cl.build(&[[0.5, 0.5]], &domain, 0.4),
+            Err(NeighbourError::PeriodTooShort { axis: 0, .. })
+        ));
+    }
+}

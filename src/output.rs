@@ -1,0 +1,216 @@
+//! Writers: atomic file replacement, the energy CSV, VTU snapshots with a ParaView `.pvd`
+//! collection, and JSON summaries. Nothing here changes the simulated state.
+
+use base64::Engine;
+use std::fmt::Write as _;
+use std::fs::{self, File};
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// Write `bytes` to `path` atomically: a temporary file in the same directory, flushed and synced,
+/// then renamed over the target. A failed write leaves the previous file intact.
+pub fn atomic_write(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    let dir = path.parent().unwrap_or_else(|| Path::new("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "path has no file name"))?;
+    let tmp = dir.join(format!(".{}.tmp", name.to_string_lossy()));
+    let result = (|| {
+        let mut f = File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// A CSV time series with one header row; every row is flushed as it is written.
+pub struct CsvSeries {
+    out: BufWriter<File>,
+    columns: usize,
+}
+
+impl CsvSeries {
+    /// Create (truncate) `path` and write the header.
+    pub fn create(path: &Path, header: &[&str]) -> io::Result<Self> {
+        let mut out = BufWriter::new(File::create(path)?);
+        writeln!(out, "{}", header.join(","))?;
+        out.flush()?;
+        Ok(Self {
+            out,
+            columns: header.len(),
+        })
+    }
+
+    /// Append one row (full round-trip precision) and flush it.
+    pub fn row(&mut self, values: &[f64]) -> io::Result<()> {
+        debug_assert_eq!(values.len(), self.columns);
+        let mut line = String::with_capacity(24 * values.len());
+        for (k, v) in values.iter().enumerate() {
+            if k > 0 {
+                line.push(',');
+            }
+            write!(line, "{v:e}").expect("writing to a String");
+        }
+        line.push('\n');
+        self.out.write_all(line.as_bytes())?;
+        self.out.flush()
+    }
+}
+
+/// Read a CSV written by [`CsvSeries`]: (header, rows).
+pub fn read_csv(path: &Path) -> io::Result<(Vec<String>, Vec<Vec<f64>>)> {
+    let text = fs::read_to_string(path)?;
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap_or("")
+        .split(',')
+        .map(|s| s.trim().to_string())
+        .collect();
+    let mut rows = Vec::new();
+    for (k, line) in lines.enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let row: Result<Vec<f64>, _> = line.split(',').map(|s| s.trim().parse::<f64>()).collect();
+        rows.push(row.map_err(|e| {
+            io::Error::new(
+                io::ErrorKind::InvalidData,
+                format!("{}: line {}: {e}", path.display(), k + 2),
+            )
+        })?);
+    }
+    Ok((header, rows))
+}
+
+/// One point-data array of a VTU file.
+pub enum PointField<'a> {
+    Scalar(&'a str, &'a [f64]),
+    /// 2D vector (x, z) written as a 3-component vector (x, z, 0).
+    Vector(&'a str, &'a [[f64; 2]]),
+    Id(&'a str, &'a [u64]),
+}
+
+fn b64_block(bytes: &[u8]) -> String {
+    // VTK "binary" inline format: base64 of (UInt64 byte count ++ data).
+    let mut buf = Vec::with_capacity(bytes.len() + 8);
+    buf.extend_from_slice(&(bytes.len() as u64).to_le_bytes());
+    buf.extend_from_slice(bytes);
+    base64::engine::general_purpose::STANDARD.encode(&buf)
+}
+
+fn f64_bytes(v: impl Iterator<Item = f64>) -> Vec<u8> {
+    v.flat_map(|x| x.to_le_bytes()).collect()
+}
+
+/// VTK XML UnstructuredGrid (.vtu) of particles as vertex cells, little-endian, base64 binary.
+/// Points are written as (x, z, 0) so that ParaView shows the x–z plane in its default 2D view.
+pub fn vtu_string(pos: &[[f64; 2]], fields: &[PointField]) -> String {
+    let n = pos.len();
+    let mut s = String::new();
+    s.push_str("<?xml version=\"1.0\"?>\n");
+    s.push_str("<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n");
+    s.push_str("<UnstructuredGrid>\n");
+    let _ = writeln!(s, "<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">");
+    s.push_str("<PointData>\n");
+    for f in fields {
+        match f {
+            PointField::Scalar(name, v) => {
+                assert_eq!(v.len(), n);
+                let _ = writeln!(
+                    s,
+                    "<DataArray type=\"Float64\" Name=\"{name}\" format=\"binary\">\n{}\n</DataArray>",
+                    b64_block(&f64_bytes(v.iter().copied()))
+                );
+            }
+            PointField::Vector(name, v) => {
+                assert_eq!(v.len(), n);
+                let _ = writeln!(
+                    s,
+                    "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"3\" format=\"binary\">\n{}\n</DataArray>",
+                    b64_block(&f64_bytes(v.iter().flat_map(|a| [a[0], a[1], 0.0])))
+                );
+            }
+            PointField::Id(name, v) => {
+                assert_eq!(v.len(), n);
+                let bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
+                let _ = writeln!(
+                    s,
+                    "<DataArray type=\"UInt64\" Name=\"{name}\" format=\"binary\">\n{}\n</DataArray>",
+                    b64_block(&bytes)
+                );
+            }
+        }
+    }
+    s.push_str("</PointData>\n<Points>\n");
+    let _ = writeln!(
+        s,
+        "<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"binary\">\n{}\n</DataArray>",
+        b64_block(&f64_bytes(pos.iter().flat_map(|p| [p[0], p[1], 0.0])))
+    );
+    s.push_str("</Points>\n<Cells>\n");
+    let conn: Vec<u8> = (0..n as u64).flat_map(|i| i.to_le_bytes()).collect();
+    let offs: Vec<u8> = (1..=n as u64).flat_map(|i| i.to_le_bytes()).collect();
+    let types: Vec<u8> = vec![1u8; n]; // VTK_VERTEX
+    let _ = writeln!(
+        s,
+        "<DataArray type=\"Int64\" Name=\"connectivity\" format=\"binary\">\n{}\n</DataArray>",
+        b64_block(&conn)
+    );
+    let _ = writeln!(
+        s,
+        "<DataArray type=\"Int64\" Name=\"offsets\" format=\"binary\">\n{}\n</DataArray>",
+        b64_block(&offs)
+    );
+    let _ = writeln!(
+        s,
+        "<DataArray type=\"UInt8\" Name=\"types\" format=\"binary\">\n{}\n</DataArray>",
+        b64_block(&types)
+    );
+    s.push_str("</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
+    s
+}
+
+/// A ParaView collection (.pvd) of time-stamped snapshots, rewritten atomically after each one.
+#[derive(Debug, Default, Clone)]
+pub struct Collection {
+    entries: Vec<(f64, String)>,
+}
+
+impl Collection {
+    pub fn push(&mut self, t: f64, file: String) {
+        self.entries.push((t, file));
+    }
+
+    pub fn entries(&self) -> &[(f64, String)] {
+        &self.entries
+    }
+
+    pub fn to_xml(&self) -> String {
+        let mut s = String::from(
+            "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n<Collection>\n",
+        );
+        for (t, f) in &self.entries {
+            let _ = writeln!(
+                s,
+                "<DataSet timestep=\"{t:e}\" group=\"\" part=\"0\" file=\"{f}\"/>"
+            );
+        }
+        s.push_str("</Collection>\n</VTKFile>\n");
+        s
+    }
+
+    pub fn write(&self, path: &Path) -> io::Result<()> {
+        atomic_write(path, self.to_xml().as_bytes())
+    }
+}
+
+/// `dir/name`, creating `dir` if needed.
+pub fn ensure_dir(dir: &Path) -> io::Result<PathBuf> {
+    fs::create_dir_all(dir)?;
+    Ok(dir.to_path_buf())
+}

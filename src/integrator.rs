@@ -112,7 +112,8 @@ pub struct Rk4 {
 }
 
 impl Rk4 {
-    /// Advance `state` by one step of at most `dt_max` (used to land on output times).
+    /// Advance `state` by one step. `dt_max` is the time left to the next output time: the step
+    /// is the rule's Δt shortened so that equal steps land exactly on it.
     pub fn step(
         &mut self,
         scheme: &Scheme,
@@ -125,9 +126,13 @@ impl Rk4 {
         let nu = scheme.physics.mu / scheme.physics.rho0;
         // Stage 1 at t_n.
         let p1 = scheme.rhs(ws, &state.pos, &state.vel, &state.rho, &state.mass)?;
-        let dt = ctl
-            .dt(scheme.kernel.h, scheme.physics.c0, nu, p1.max_speed, p1.max_acc)
-            .min(dt_max);
+        let dt_rule = ctl.dt(scheme.kernel.h, scheme.physics.c0, nu, p1.max_speed, p1.max_acc);
+        // Land on t_n + dt_max in equal steps no longer than the rule allows.
+        let dt = if dt_rule >= dt_max {
+            dt_max
+        } else {
+            dt_max / (dt_max / dt_rule).ceil()
+        };
         self.sum_pos.clear();
         self.sum_pos.extend_from_slice(&state.vel);
         self.sum_vel.clear();

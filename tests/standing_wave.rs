@@ -1,0 +1,97 @@
+//! The paper's standing wave (§V): initial energy against linear theory and the convergence of the
+//! energy residual with the time step (spec `methods.md` §5.3–5.4).
+
+use sph_energy::cases::{Case, InitKind, StandingWave};
+use sph_energy::energy::EnergyOrigin;
+use sph_energy::run::{Quiet, RunConfig, run};
+use std::path::PathBuf;
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sph-energy-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn e_m0(sw: &StandingWave) -> f64 {
+    let s = sw.case().unwrap().build().unwrap();
+    EnergyOrigin::new(&s.state, &s.scheme.physics).e_m0
+}
+
+/// E_M0 = ρ0 g A² L/4 (spec §5.3) for the irrotational start; the normal-mode start carries the
+/// factor of spec linear-reference.md §3 (0.923769 at Re = 125, 0.969702 at Re = 250).
+#[test]
+fn initial_energy_matches_linear_theory_at_h_over_dx_40() {
+    let eps = 0.1;
+    let a = eps / 2.0;
+    let theory = a * a / 4.0; // ρ0 = g = L = 1
+    let mut sw = StandingWave::new(250.0, eps, 40);
+    sw.init = InitKind::Irrotational;
+    let e = e_m0(&sw);
+    assert!((e / theory - 1.0).abs() < 5e-3, "IC-I: {e} vs {theory}");
+    // spec §5.3 measured the lattice sum 6.229e-4 at H/Δx = 40
+    assert!((e - 6.229e-4).abs() < 1e-7, "{e}");
+    for (re, factor) in [(125.0, 0.923769), (250.0, 0.969702)] {
+        let e = e_m0(&StandingWave::new(re, eps, 40));
+        assert!(
+            (e / (factor * theory) - 1.0).abs() < 5e-3,
+            "IC-N Re {re}: {e} vs {}",
+            factor * theory
+        );
+    }
+}
+
+/// r(T/4) of eq. (IV.32) at Re = 250, ε = 0.1, H/Δx = 40 falls as the Courant number falls
+/// (spec §5.4 measured -4.6e-4, -5.3e-5, -1.6e-6 at C_a = 1.5, 0.75, 0.375): RK4 is fourth
+/// order, so each halving must gain close to 16×; at least 6× is required. The second balance
+/// (IV.33) must converge alike.
+#[test]
+fn energy_residual_falls_with_the_courant_number() {
+    let mut last: Option<(f64, f64)> = None;
+    for (ca, bound) in [(1.5, 1e-3), (0.75, 1.2e-4), (0.375, 5e-6)] {
+        let mut sw = StandingWave::new(250.0, 0.1, 40);
+        sw.init = InitKind::Irrotational;
+        sw.t_end_over_t_lin = Some(0.25);
+        sw.control.courant_acoustic = ca;
+        let case = sw.case().unwrap();
+        let dir = tmp(&format!("courant-{ca}"));
+        let s = run(
+            &case,
+            &RunConfig {
+                out_dir: dir.clone(),
+                snapshots: false,
+            },
+            &mut Quiet,
+        )
+        .unwrap();
+        let r32 = s.final_energies.residual_internal.abs();
+        let r33 = s.final_energies.residual.abs();
+        assert!(r32 < bound, "C_a = {ca}: |r| = {r32:e} ≥ {bound:e}");
+        if let Some((p32, p33)) = last {
+            assert!(p32 / r32 > 6.0, "C_a = {ca}: {p32:e} → {r32:e}");
+            assert!(p33 / r33 > 6.0, "C_a = {ca}: IV.33 {p33:e} → {r33:e}");
+        }
+        last = Some((r32, r33));
+        // the ghost pressure work is part of the budget: spec §3.2 measured -2.6e-3 E_M0 here
+        let wall = s.final_energies.de_wall / s.e_m0;
+        assert!((-4e-3..-1.5e-3).contains(&wall), "dE_wall/E_M0 = {wall}");
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
+
+/// `--write-case` → `run FILE` reproduces the same case and bitwise the same particles.
+#[test]
+fn standing_wave_case_round_trips_through_toml() {
+    for init in [InitKind::NormalMode, InitKind::Irrotational] {
+        let mut sw = StandingWave::new(125.0, 0.4, 30);
+        sw.init = init;
+        let case = sw.case().unwrap();
+        let text = case.to_toml();
+        let back = Case::from_toml(&text).unwrap();
+        assert_eq!(back, case);
+        let (a, b) = (case.build().unwrap(), back.build().unwrap());
+        assert_eq!(a.state, b.state);
+        // the initial surface velocity is the linear solution's: w(0, 0⁻) ≈ A ω_d
+        let top = a.state.vel[0];
+        assert!(top[1] > 0.0);
+    }
+}

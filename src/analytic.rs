@@ -92,8 +92,16 @@ mod tests {
         ];
         for (re, gamma, wd, mr, mi) in table {
             let m = deep_water_mode(1.0 / re, 1.0, 2.0 * PI).unwrap();
-            assert!((m.gamma - gamma).abs() < 1e-9 * gamma, "Re {re}: γ {}", m.gamma);
-            assert!((m.omega_d - wd).abs() < 1e-9 * wd, "Re {re}: ω_d {}", m.omega_d);
+            assert!(
+                (m.gamma - gamma).abs() < 1e-9 * gamma,
+                "Re {re}: γ {}",
+                m.gamma
+            );
+            assert!(
+                (m.omega_d - wd).abs() < 1e-9 * wd,
+                "Re {re}: ω_d {}",
+                m.omega_d
+            );
             assert!((m.m_r - mr).abs() < 2e-6 * mr, "Re {re}: m_r {}", m.m_r);
             assert!((m.m_i - mi).abs() < 2e-6 * mi, "Re {re}: m_i {}", m.m_i);
         }

@@ -422,7 +422,9 @@ impl Case {
                     return Err(invalid(
                         bfield,
                         format!("{block:?}"),
-                        format!("along the periodic axis {name} the block must fill domain.{name} = {range:?}"),
+                        format!(
+                            "along the periodic axis {name} the block must fill domain.{name} = {range:?}"
+                        ),
                     ));
                 }
                 if range[1] - range[0] < 3.0 * 2.0 * self.h() {
@@ -635,8 +637,8 @@ impl StandingWave {
         let nu = depth * (g * depth).sqrt() / self.re; // Re = H√(gH)/ν   (paper §V)
         let amp = self.eps * 1.0 / 2.0; // ε = 2A/L
         let t_lin = analytic::t_lin(g, k, depth);
-        let mode: DampedMode =
-            analytic::deep_water_mode(nu, g, k).map_err(|e| invalid("--re", self.re, e.to_string()))?;
+        let mode: DampedMode = analytic::deep_water_mode(nu, g, k)
+            .map_err(|e| invalid("--re", self.re, e.to_string()))?;
         let t_end_over = match self.t_end_over_t_lin {
             Some(t) => t,
             None => analytic::paper_t_final_over_t_lin(self.re).unwrap_or_else(|| {
@@ -670,7 +672,9 @@ impl StandingWave {
                 (
                     "-A*omega0*cosh(k*(z + H))/sinh(k*H)*sin(k*x)".to_string(),
                     "A*omega0*sinh(k*(z + H))/sinh(k*H)*cos(k*x)".to_string(),
-                    format!("{hydro} + 2*mu*A*omega0*k*cosh(k*(z + H))/(cosh(k*H)*tanh(k*H))*cos(k*x)"),
+                    format!(
+                        "{hydro} + 2*mu*A*omega0*k*cosh(k*(z + H))/(cosh(k*H)*tanh(k*H))*cos(k*x)"
+                    ),
                 )
             }
         };

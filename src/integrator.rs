@@ -126,7 +126,13 @@ impl Rk4 {
         let nu = scheme.physics.mu / scheme.physics.rho0;
         // Stage 1 at t_n.
         let p1 = scheme.rhs(ws, &state.pos, &state.vel, &state.rho, &state.mass)?;
-        let dt_rule = ctl.dt(scheme.kernel.h, scheme.physics.c0, nu, p1.max_speed, p1.max_acc);
+        let dt_rule = ctl.dt(
+            scheme.kernel.h,
+            scheme.physics.c0,
+            nu,
+            p1.max_speed,
+            p1.max_acc,
+        );
         // Land on t_n + dt_max in equal steps no longer than the rule allows.
         let dt = if dt_rule >= dt_max {
             dt_max
@@ -195,13 +201,16 @@ impl Rk4 {
             state.rho[i] += h6 * self.sum_rho[i];
             state.e[i] += h6 * self.sum_e[i];
         }
-        state.acc.axpy(h6, &Powers {
-            p_c: acc_sum.de_c,
-            p_db: acc_sum.de_db,
-            p_visc_wall: acc_sum.de_visc_wall,
-            p_wall: acc_sum.de_wall,
-            ..Powers::default()
-        });
+        state.acc.axpy(
+            h6,
+            &Powers {
+                p_c: acc_sum.de_c,
+                p_db: acc_sum.de_db,
+                p_visc_wall: acc_sum.de_visc_wall,
+                p_wall: acc_sum.de_wall,
+                ..Powers::default()
+            },
+        );
         state.t += dt;
         Ok(StepInfo {
             dt,

@@ -24,7 +24,10 @@ impl WendlandC2 {
     /// # Panics
     /// If `dim` is not 2 or 3 or `h` is not positive and finite (callers validate inputs first).
     pub fn new(h: f64, dim: usize) -> Self {
-        assert!(h.is_finite() && h > 0.0, "smoothing length must be positive");
+        assert!(
+            h.is_finite() && h > 0.0,
+            "smoothing length must be positive"
+        );
         // α_2D = 7/(4π h²), α_3D = 21/(16π h³)   (spec §1)
         let alpha = match dim {
             2 => 7.0 / (4.0 * PI * h * h),

@@ -197,8 +197,18 @@ fn execute(case: &Case, out: &OutArgs) -> Result<Summary> {
     Ok(summary)
 }
 
-fn main() -> Result<()> {
+fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
+    match real_main(cli) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn real_main(cli: Cli) -> Result<()> {
     if let Some(n) = cli.threads {
         if n == 0 {
             bail!("--threads must be at least 1");

@@ -26,7 +26,11 @@ pub enum NeighbourError {
         "the particles span {span} along axis {axis}, {cells} cells of the kernel support: \
          particles have escaped the domain"
     )]
-    TooManyCells { axis: usize, span: f64, cells: usize },
+    TooManyCells {
+        axis: usize,
+        span: f64,
+        cells: usize,
+    },
 }
 
 /// A cell-linked list over a set of points.
@@ -165,40 +169,46 @@ impl CellList {
     #[inline]
     pub fn for_each_neighbour(&self, p: Vec2, mut f: impl FnMut(usize, Vec2, f64)) {
         let mut pw = p;
-        for a in 0..DIM {
+        for (a, x) in pw.iter_mut().enumerate() {
             if self.periodic[a] {
                 let l = self.period[a];
-                pw[a] -= l * ((pw[a] - self.origin[a]) / l).floor();
+                *x -= l * ((*x - self.origin[a]) / l).floor();
             }
         }
         let c = self.cell_coords(pw);
-        let mut range = [[0isize; 3]; DIM];
+        // Neighbour cells along each axis with the periodic shift of their points: positions are
+        // stored wrapped into the box and a period holds at least 3 cells, so the minimum image of
+        // a point in a wrapped cell is the point shifted by one period.
+        let mut range = [[(0usize, 0.0f64); 3]; DIM];
         let mut nrange = [0usize; DIM];
         for a in 0..DIM {
             let n = self.ncell[a] as isize;
             for d in -1isize..=1 {
-                let mut k = c[a] as isize + d;
-                if self.periodic[a] {
-                    k = k.rem_euclid(n);
+                let k = c[a] as isize + d;
+                let entry = if self.periodic[a] {
+                    if k < 0 {
+                        ((k + n) as usize, -self.period[a])
+                    } else if k >= n {
+                        ((k - n) as usize, self.period[a])
+                    } else {
+                        (k as usize, 0.0)
+                    }
                 } else if k < 0 || k >= n {
                     continue;
-                }
-                range[a][nrange[a]] = k;
+                } else {
+                    (k as usize, 0.0)
+                };
+                range[a][nrange[a]] = entry;
                 nrange[a] += 1;
             }
         }
-        for &cz in &range[1][..nrange[1]] {
-            for &cx in &range[0][..nrange[0]] {
-                let cell = cz as usize * self.ncell[0] + cx as usize;
+        for &(cz, sz) in &range[1][..nrange[1]] {
+            for &(cx, sx) in &range[0][..nrange[0]] {
+                let cell = cz * self.ncell[0] + cx;
+                let (px, pz) = (pw[0] - sx, pw[1] - sz);
                 for k in self.cell_start[cell]..self.cell_start[cell + 1] {
                     let q = self.sorted_pos[k];
-                    let mut d = [pw[0] - q[0], pw[1] - q[1]];
-                    for a in 0..DIM {
-                        if self.periodic[a] {
-                            let l = self.period[a];
-                            d[a] -= l * (d[a] / l).round();
-                        }
-                    }
+                    let d = [px - q[0], pz - q[1]];
                     let r2 = d[0] * d[0] + d[1] * d[1];
                     if r2 < self.support2 {
                         f(self.order[k], d, r2);

@@ -287,7 +287,13 @@ pub fn run(case: &Case, cfg: &RunConfig, obs: &mut dyn Observer) -> Result<Summa
     } else {
         1
     };
-    let energy_time = |k: u64| if k >= n_energy { t_end } else { k as f64 * e_int };
+    let energy_time = |k: u64| {
+        if k >= n_energy {
+            t_end
+        } else {
+            k as f64 * e_int
+        }
+    };
     let snap_time = |k: u64| {
         if k >= n_snap || s_int == 0.0 {
             t_end

@@ -157,7 +157,8 @@ impl Scheme {
         ws.mass.clear();
         ws.mass.extend_from_slice(mass);
         ws.mass.extend_from_slice(&g.mass);
-        ws.cells.build(&ws.pos, &self.domain, self.kernel.support())?;
+        ws.cells
+            .build(&ws.pos, &self.domain, self.kernel.support())?;
 
         let all = PointData {
             pos: &ws.pos,

@@ -9,7 +9,12 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 fn load(name: &str) -> Case {
-    Case::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("cases").join(name)).unwrap()
+    Case::from_file(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("cases")
+            .join(name),
+    )
+    .unwrap()
 }
 
 fn advance(case: &Case, t_end: f64) -> (State, sph_energy::cases::Setup) {
@@ -58,7 +63,10 @@ fn still_tank_stays_still() {
             }
         }
         assert!(umax < 1e-4, "Δx = {dx}: max|u| = {umax:e}");
-        assert!(layer < 0.5 * h, "Δx = {dx}: surface-layer pressure error {layer:e}");
+        assert!(
+            layer < 0.5 * h,
+            "Δx = {dx}: surface-layer pressure error {layer:e}"
+        );
         bulk_errors.push(bulk);
     }
     assert!(bulk_errors[0] < 1e-2, "{bulk_errors:?}");
@@ -95,7 +103,10 @@ fn poiseuille_start_up_matches_the_series_solution() {
             / n)
             .sqrt();
         let wmax = state.vel.iter().map(|u| u[1].abs()).fold(0.0, f64::max);
-        assert!(wmax < 2e-3, "the flow must stay parallel: max|w| = {wmax:e}");
+        assert!(
+            wmax < 2e-3,
+            "the flow must stay parallel: max|w| = {wmax:e}"
+        );
         errors.push(rms);
     }
     assert!(errors[0] < 1.5e-2, "{errors:?}");

@@ -80,7 +80,7 @@ fn check_energy_identity(s: &Scheme, c: &Cloud) {
     for r in &ws.rates {
         assert!(r.p_db_fluid <= 0.0);
     }
-    assert!(ws.ghosts.len() > 0 || s.domain.walls().is_empty());
+    assert!(!ws.ghosts.is_empty() || s.domain.walls().is_empty());
 }
 
 #[test]

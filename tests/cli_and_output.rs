@@ -1,0 +1,253 @@
+//! End-to-end through the binary: `standing-wave --write-case` then `run FILE` gives bitwise the
+//! same results; the output files open with a real XML parser and carry the documented columns;
+//! bad case files give messages that name the field.
+
+use base64::Engine;
+use quick_xml::Reader;
+use quick_xml::events::Event;
+use sph_energy::cases::Case;
+use sph_energy::output::read_csv;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sph-energy"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sph-energy-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// (name, values) of every DataArray of a VTU file, decoded from base64 with its UInt64 header.
+fn read_vtu(path: &Path) -> Vec<(String, String, Vec<u8>)> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut reader = Reader::from_str(&text);
+    let mut out = Vec::new();
+    let mut current: Option<(String, String)> = None;
+    loop {
+        match reader.read_event().unwrap() {
+            Event::Start(e) if e.name().as_ref() == "DataArray" => {
+                let mut name = String::from("Points");
+                let mut ty = String::new();
+                for a in e.attributes() {
+                    let a = a.unwrap();
+                    let v = a.value.to_string();
+                    match a.key.as_ref() {
+                        "Name" => name = v,
+                        "type" => ty = v,
+                        _ => {}
+                    }
+                }
+                current = Some((name, ty));
+            }
+            Event::Text(t) => {
+                if let Some((name, ty)) = current.take() {
+                    let raw = base64::engine::general_purpose::STANDARD
+                        .decode(AsRef::<str>::as_ref(&t).trim())
+                        .unwrap();
+                    let len = u64::from_le_bytes(raw[..8].try_into().unwrap()) as usize;
+                    assert_eq!(len, raw.len() - 8, "header of {name}");
+                    out.push((name, ty, raw[8..].to_vec()));
+                }
+            }
+            Event::Eof => break,
+            _ => {}
+        }
+    }
+    out
+}
+
+fn f64s(b: &[u8]) -> Vec<f64> {
+    b.chunks(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+        .collect()
+}
+
+#[test]
+fn write_case_then_run_reproduces_the_standing_wave_bitwise() {
+    let dir = tmp("roundtrip");
+    let case_file = dir.join("sw.toml");
+    let args = [
+        "standing-wave",
+        "--re",
+        "125",
+        "--eps",
+        "0.1",
+        "--resolution",
+        "20",
+        "--t-end",
+        "0.04",
+        "--snapshot-every",
+        "0.02",
+    ];
+    let a = bin()
+        .args(args)
+        .arg("--out")
+        .arg(dir.join("a"))
+        .output()
+        .unwrap();
+    assert!(a.status.success(), "{}", String::from_utf8_lossy(&a.stderr));
+    let w = bin()
+        .args(args)
+        .arg("--write-case")
+        .arg(&case_file)
+        .output()
+        .unwrap();
+    assert!(w.status.success());
+    assert!(!dir.join("b").exists());
+    let b = bin()
+        .arg("--threads")
+        .arg("1")
+        .arg("run")
+        .arg(&case_file)
+        .arg("--out")
+        .arg(dir.join("b"))
+        .output()
+        .unwrap();
+    assert!(b.status.success(), "{}", String::from_utf8_lossy(&b.stderr));
+    let ea = std::fs::read_to_string(dir.join("a/energy.csv")).unwrap();
+    let eb = std::fs::read_to_string(dir.join("b/energy.csv")).unwrap();
+    assert_eq!(
+        ea, eb,
+        "energy.csv differs between the two routes (and thread counts)"
+    );
+
+    // energy.csv: the required columns, one row per interval, residual consistent with its parts
+    let (header, rows) = read_csv(&dir.join("a/energy.csv")).unwrap();
+    for c in [
+        "t", "E_K", "E_P", "E_C", "E_I", "dE_DB", "dE_wall", "residual",
+    ] {
+        assert!(header.iter().any(|h| h == c), "missing column {c}");
+    }
+    let col = |n: &str| header.iter().position(|h| h == n).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("a/summary.json")).unwrap())
+            .unwrap();
+    for k in [
+        "E_M0",
+        "particles",
+        "steps",
+        "wall_seconds",
+        "max_abs_residual",
+    ] {
+        assert!(summary.get(k).is_some(), "summary lacks {k}");
+    }
+    let e_m0 = summary["E_M0"].as_f64().unwrap();
+    assert_eq!(summary["particles"].as_u64(), Some(400));
+    let t_lin = sph_energy::analytic::t_lin(1.0, 2.0 * std::f64::consts::PI, 1.0);
+    assert_eq!(rows.len(), 5); // 0.04 T_lin at 100 rows per T_lin: t = 0, 0.01, ..., 0.04
+    assert!((rows[4][col("t")] - 0.04 * t_lin).abs() < 1e-12);
+    for r in &rows {
+        let res =
+            (r[col("E_K")] + r[col("E_P")] + r[col("E_C")] - r[col("dE_DB")] - r[col("dE_wall")])
+                / e_m0
+                - 1.0;
+        assert!((res - r[col("residual")]).abs() < 1e-12);
+        assert!(r[col("dE_DB")] <= 0.0);
+    }
+    assert_eq!(rows[0][col("E_K")], e_m0);
+
+    // snapshots: the .pvd lists them; the first one holds the initial lattice and fields
+    let pvd = std::fs::read_to_string(dir.join("a/snapshots.pvd")).unwrap();
+    assert_eq!(pvd.matches("<DataSet").count(), 3);
+    let arrays = read_vtu(&dir.join("a/snapshots/snap_000000.vtu"));
+    let names: Vec<&str> = arrays.iter().map(|(n, _, _)| n.as_str()).collect();
+    for n in [
+        "velocity",
+        "pressure",
+        "density",
+        "internal_energy",
+        "id",
+        "Points",
+        "connectivity",
+        "offsets",
+        "types",
+    ] {
+        assert!(names.contains(&n), "VTU lacks {n}: {names:?}");
+    }
+    let case = Case::from_file(&case_file).unwrap();
+    let setup = case.build().unwrap();
+    let pts = f64s(&arrays.iter().find(|a| a.0 == "Points").unwrap().2);
+    let vel = f64s(&arrays.iter().find(|a| a.0 == "velocity").unwrap().2);
+    assert_eq!(pts.len(), 3 * 400);
+    for i in 0..400 {
+        assert_eq!(pts[3 * i], setup.state.pos[i][0]);
+        assert_eq!(pts[3 * i + 1], setup.state.pos[i][1]);
+        assert_eq!(vel[3 * i + 1], setup.state.vel[i][1]);
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Each broken case gives an error that names the field; nothing is written.
+#[test]
+fn bad_case_files_are_refused_with_the_field_named() {
+    let good = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/still_tank.toml"),
+    )
+    .unwrap();
+    assert!(Case::from_toml(&good).unwrap().build().is_ok());
+    let cases: [(&str, &str, &str); 9] = [
+        ("dx = 0.025", "dx = -0.025", "particles.dx"),
+        ("dx = 0.025", "dx = 0.03", "whole number"),
+        ("c0 = 10.0", "c0 = 0.0", "fluid.c0"),
+        ("h_over_dx = 2.8", "h_over_dx = 9.0", "particles.h_over_dx"),
+        (
+            "x_max = \"no-slip\"",
+            "x_max = \"periodic\"",
+            "periodic on both sides",
+        ),
+        (
+            "block_z = [-1.0, 0.0]",
+            "block_z = [-1.5, 0.0]",
+            "crosses the wall",
+        ),
+        ("p = \"rho0", "p = \"rho0*q + rho0", "unknown name `q`"),
+        ("p = \"rho0", "p = \"(rho0", "initial.p"),
+        (
+            "nu = 0.01",
+            "nu = 0.01\nviscosity = 3",
+            "unknown field `viscosity`",
+        ),
+    ];
+    for (from, to, fragment) in cases {
+        assert!(good.contains(from), "{from}");
+        let text = good.replacen(from, to, 1);
+        let err = Case::from_toml(&text).and_then(|c| c.build().map(|_| c));
+        let msg = match err {
+            Ok(_) => panic!("accepted a broken case ({to})"),
+            Err(e) => e.to_string(),
+        };
+        assert!(
+            msg.contains(fragment),
+            "{to}: message «{msg}» lacks «{fragment}»"
+        );
+    }
+    // a formula that evaluates to NaN names the formula and the point
+    let text = good.replacen("u = \"0\"", "u = \"sqrt(z)\"", 1);
+    let msg = Case::from_toml(&text)
+        .unwrap()
+        .build()
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(msg.contains("initial.u") && msg.contains("sqrt(z)") && msg.contains("(x, z)"));
+
+    // through the binary: non-zero exit, message on stderr, no output directory created
+    let dir = tmp("bad");
+    let f = dir.join("bad.toml");
+    std::fs::write(&f, good.replacen("c0 = 10.0", "c0 = -1.0", 1)).unwrap();
+    let o = bin()
+        .arg("run")
+        .arg(&f)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("fluid.c0"));
+    assert!(!dir.join("out").exists());
+    let _ = std::fs::remove_dir_all(dir);
+}

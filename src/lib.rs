@@ -8,9 +8,12 @@
 pub mod analytic;
 pub mod boundary;
 pub mod cases;
+pub mod dissipation;
 pub mod energy;
+pub mod free_surface;
 pub mod integrator;
 pub mod kernel;
+pub mod mls;
 pub mod neighbours;
 pub mod output;
 pub mod run;

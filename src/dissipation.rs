@@ -112,7 +112,12 @@ impl Diagnostics {
         let per: Vec<(Gradient, SurfaceInfo)> = (0..n)
             .into_par_iter()
             .with_min_len(64)
-            .map(|i| (gradient_at(i, &cloud, &kernel), detect_at(i, &cloud, &kernel)))
+            .map(|i| {
+                (
+                    gradient_at(i, &cloud, &kernel),
+                    detect_at(i, &cloud, &kernel),
+                )
+            })
             .collect();
         let mu = ph.mu;
         let mut out = DissipationPowers::default();

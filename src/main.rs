@@ -45,6 +45,10 @@ struct OutArgs {
     /// Do not write VTU snapshots.
     #[arg(long)]
     no_snapshots: bool,
+    /// Do not evaluate the dissipation decomposition (MLS gradients, free surface) at the energy
+    /// rows; the simulated particles are bitwise the same either way.
+    #[arg(long)]
+    no_decomposition: bool,
 }
 
 #[derive(Args)]
@@ -176,6 +180,7 @@ fn execute(case: &Case, out: &OutArgs) -> Result<Summary> {
     let cfg = RunConfig {
         out_dir: dir.clone(),
         snapshots: !out.no_snapshots,
+        decomposition: !out.no_decomposition,
     };
     let summary = run(case, &cfg, &mut obs).with_context(|| format!("run {}", case.name))?;
     if let Some(b) = &obs.bar {

@@ -93,6 +93,8 @@ pub enum PointField<'a> {
     /// 2D vector (x, z) written as a 3-component vector (x, z, 0).
     Vector(&'a str, &'a [[f64; 2]]),
     Id(&'a str, &'a [u64]),
+    /// 0/1 flags (UInt8).
+    Flag(&'a str, &'a [u8]),
 }
 
 fn b64_block(bytes: &[u8]) -> String {
@@ -142,6 +144,14 @@ pub fn vtu_string(pos: &[[f64; 2]], fields: &[PointField]) -> String {
                     s,
                     "<DataArray type=\"UInt64\" Name=\"{name}\" format=\"binary\">\n{}\n</DataArray>",
                     b64_block(&bytes)
+                );
+            }
+            PointField::Flag(name, v) => {
+                assert_eq!(v.len(), n);
+                let _ = writeln!(
+                    s,
+                    "<DataArray type=\"UInt8\" Name=\"{name}\" format=\"binary\">\n{}\n</DataArray>",
+                    b64_block(v)
                 );
             }
         }

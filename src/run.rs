@@ -6,6 +6,7 @@
 
 use crate::boundary::Vec2;
 use crate::cases::{Case, CaseError, Setup};
+use crate::dissipation::{Convention, Diagnostics, DissipationPowers, Trapezoid};
 use crate::energy::{Energies, EnergyOrigin};
 use crate::integrator::{Rk4, State};
 use crate::neighbours::NeighbourError;
@@ -73,6 +74,21 @@ pub const ENERGY_COLUMNS: [&str; 17] = [
     "max_density_deviation",
 ];
 
+/// Columns added by the dissipation decomposition (spec §7): dE_X = ∫P_X dt with the sign of
+/// dE_DB; P_omega and P_FS_mls are integrated by the trapezoid rule on the energy rows;
+/// dE_FS_sub = dE_DB - dE_omega (eq. IV.37 integrated).
+pub const DECOMPOSITION_COLUMNS: [&str; 9] = [
+    "P_omega",
+    "P_FS_mls",
+    "P_FS_sub",
+    "dE_omega",
+    "dE_FS_mls",
+    "dE_FS_sub",
+    "P_B_mls",
+    "n_surface",
+    "n_mls_flagged",
+];
+
 /// Summary of a finished run (summary.json).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Summary {
@@ -100,6 +116,24 @@ pub struct Summary {
     pub max_dt: f64,
     /// The last energy row.
     pub final_energies: EnergyRow,
+    /// The dissipation decomposition at the end (absent when it was switched off).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub decomposition: Option<DecompositionSummary>,
+}
+
+/// Final values of the decomposition.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Default)]
+pub struct DecompositionSummary {
+    #[serde(rename = "dE_omega")]
+    pub de_omega: f64,
+    #[serde(rename = "dE_FS_mls")]
+    pub de_fs_mls: f64,
+    #[serde(rename = "dE_FS_sub")]
+    pub de_fs_sub: f64,
+    /// dE_omega / dE_DB.
+    pub enstrophy_share: f64,
+    /// |dE_FS_mls - dE_FS_sub| / |dE_FS_sub|.
+    pub fs_mismatch: f64,
 }
 
 /// One row of the energy series, normalised by nothing (raw energies).
@@ -164,6 +198,8 @@ pub struct RunConfig {
     pub out_dir: PathBuf,
     /// Write VTU snapshots (at time.snapshot_interval, plus first and last).
     pub snapshots: bool,
+    /// Evaluate the dissipation decomposition (MLS, free surface) at every energy row.
+    pub decomposition: bool,
 }
 
 struct Monitors {
@@ -213,27 +249,58 @@ fn check_finite(state: &State, step: u64) -> Result<(), RunError> {
     Ok(())
 }
 
-/// Write one VTU snapshot of `state` (positions wrapped into the periodic box).
-pub fn write_snapshot(path: &Path, setup: &Setup, state: &State) -> std::io::Result<()> {
+/// Write one VTU snapshot of `state` (positions wrapped into the periodic box), with the
+/// decomposition's per-particle fields when `diag` holds them for this state.
+pub fn write_snapshot(
+    path: &Path,
+    setup: &Setup,
+    state: &State,
+    diag: Option<&Diagnostics>,
+) -> std::io::Result<()> {
     let dom = &setup.scheme.domain;
     let ph = &setup.scheme.physics;
     let pos: Vec<Vec2> = state.pos.iter().map(|&p| dom.wrap(p)).collect();
     let p: Vec<f64> = state.rho.iter().map(|&r| ph.pressure(r)).collect();
-    let xml = vtu_string(
-        &pos,
-        &[
-            PointField::Vector("velocity", &state.vel),
-            PointField::Scalar("pressure", &p),
-            PointField::Scalar("density", &state.rho),
-            PointField::Scalar("internal_energy", &state.e),
-            PointField::Id("id", &state.id),
-        ],
-    );
+    let mut fields = vec![
+        PointField::Vector("velocity", &state.vel),
+        PointField::Scalar("pressure", &p),
+        PointField::Scalar("density", &state.rho),
+        PointField::Scalar("internal_energy", &state.e),
+        PointField::Scalar("mass", &state.mass),
+        PointField::Id("id", &state.id),
+    ];
+    let (vort, div, lambda, flag, normal): (Vec<f64>, Vec<f64>, Vec<f64>, Vec<u8>, Vec<Vec2>);
+    if let Some(d) = diag {
+        let f = &d.fields;
+        vort = f.gradient.iter().map(|g| g.vorticity).collect();
+        div = f.gradient.iter().map(|g| g.div).collect();
+        lambda = f.surface.iter().map(|s| s.lambda).collect();
+        flag = f.surface.iter().map(|s| s.is_surface() as u8).collect();
+        normal = f.surface.iter().map(|s| s.normal).collect();
+        fields.push(PointField::Scalar("vorticity", &vort));
+        fields.push(PointField::Scalar("div_u", &div));
+        fields.push(PointField::Scalar("lambda", &lambda));
+        fields.push(PointField::Flag("free_surface", &flag));
+        fields.push(PointField::Vector("normal", &normal));
+    }
+    let xml = vtu_string(&pos, &fields);
     atomic_write(path, xml.as_bytes())
 }
 
-fn energy_values(e: &Energies, p: &Powers, mon: &Monitors) -> [f64; 17] {
-    [
+/// Running integrals of the decomposition.
+#[derive(Debug, Default, Clone, Copy)]
+struct DecompositionIntegrals {
+    omega: Trapezoid,
+    fs_mls: Trapezoid,
+}
+
+fn energy_values(
+    e: &Energies,
+    p: &Powers,
+    mon: &Monitors,
+    dec: Option<&(DissipationPowers, f64, f64)>,
+) -> Vec<f64> {
+    let mut v = vec![
         e.t,
         e.e_k,
         e.e_p,
@@ -251,7 +318,21 @@ fn energy_values(e: &Energies, p: &Powers, mon: &Monitors) -> [f64; 17] {
         p.p_wall,
         mon.max_mach,
         mon.max_rho_dev,
-    ]
+    ];
+    if let Some((d, de_omega, de_fs_mls)) = dec {
+        v.extend_from_slice(&[
+            d.p_omega,
+            d.p_fs_mls,
+            p.p_db - d.p_omega, // eq. (IV.37)
+            *de_omega,
+            *de_fs_mls,
+            e.de_db - de_omega,
+            d.p_bulk,
+            d.n_surface as f64,
+            d.n_mls_flagged as f64,
+        ]);
+    }
+    v
 }
 
 /// Run `case` to its end time, writing into `cfg.out_dir`.
@@ -268,7 +349,11 @@ pub fn run(case: &Case, cfg: &RunConfig, obs: &mut dyn Observer) -> Result<Summa
     }
     let pvd_path = dir.join("snapshots.pvd");
     let csv_path = dir.join("energy.csv");
-    let mut csv = CsvSeries::create(&csv_path, &ENERGY_COLUMNS).map_err(io_err(&csv_path))?;
+    let mut header: Vec<&str> = ENERGY_COLUMNS.to_vec();
+    if cfg.decomposition {
+        header.extend_from_slice(&DECOMPOSITION_COLUMNS);
+    }
+    let mut csv = CsvSeries::create(&csv_path, &header).map_err(io_err(&csv_path))?;
 
     let scheme = &setup.scheme;
     let ph = scheme.physics;
@@ -302,15 +387,41 @@ pub fn run(case: &Case, cfg: &RunConfig, obs: &mut dyn Observer) -> Result<Summa
         }
     };
 
-    let snapshot = |k: u64, state: &State, pvd: &mut Collection| -> Result<(), RunError> {
+    let snapshot = |k: u64,
+                    state: &State,
+                    diag: Option<&Diagnostics>,
+                    pvd: &mut Collection|
+     -> Result<(), RunError> {
         if !cfg.snapshots {
             return Ok(());
         }
         let name = format!("snap_{k:06}.vtu");
         let path = snap_dir.join(&name);
-        write_snapshot(&path, &setup, state).map_err(io_err(&path))?;
+        write_snapshot(&path, &setup, state, diag).map_err(io_err(&path))?;
         pvd.push(state.t, format!("snapshots/{name}"));
         pvd.write(&pvd_path).map_err(io_err(&pvd_path))
+    };
+    let neighbour_err = |step: u64, t: f64| move |source| RunError::Neighbours { step, t, source };
+
+    let mut diag = Diagnostics::default();
+    let mut diag_t = f64::NAN; // time of the state the diagnostics hold
+    let mut integrals = DecompositionIntegrals::default();
+    // decomposition sample at an energy row: powers, then their trapezoid integrals
+    let mut sample = |state: &State,
+                      diag: &mut Diagnostics,
+                      diag_t: &mut f64,
+                      steps: u64|
+     -> Result<Option<(DissipationPowers, f64, f64)>, RunError> {
+        if !cfg.decomposition {
+            return Ok(None);
+        }
+        let d = diag
+            .evaluate(scheme, state, Convention::Standard)
+            .map_err(neighbour_err(steps, state.t))?;
+        *diag_t = state.t;
+        let de_omega = integrals.omega.push(state.t, d.p_omega);
+        let de_fs = integrals.fs_mls.push(state.t, d.p_fs_mls);
+        Ok(Some((d, de_omega, de_fs)))
     };
 
     let mut steps = 0u64;
@@ -323,29 +434,28 @@ pub fn run(case: &Case, cfg: &RunConfig, obs: &mut dyn Observer) -> Result<Summa
     let (mut min_dt, mut max_dt) = (f64::INFINITY, 0.0f64);
     let mut k_e = 1u64;
     let mut k_s = 1u64;
-    let mut pending: Option<(Energies, Monitors)> =
-        Some((origin.energies(&state, &ph), monitors(&state, &ph)));
+    type Pending = (Energies, Monitors, Option<(DissipationPowers, f64, f64)>);
+    let dec0 = sample(&state, &mut diag, &mut diag_t, 0)?;
+    let mut last_dec = dec0;
+    let mut pending: Option<Pending> =
+        Some((origin.energies(&state, &ph), monitors(&state, &ph), dec0));
     let mut last = origin.energies(&state, &ph);
-    snapshot(0, &state, &mut pvd)?;
+    snapshot(0, &state, cfg.decomposition.then_some(&diag), &mut pvd)?;
 
     while state.t < t_end - eps_t {
         let target = energy_time(k_e).min(snap_time(k_s)).min(t_end);
         let dt_max = target - state.t;
         let info = rk
             .step(scheme, &mut ws, &mut state, &setup.control, dt_max)
-            .map_err(|source| RunError::Neighbours {
-                step: steps,
-                t: state.t,
-                source,
-            })?;
+            .map_err(neighbour_err(steps, state.t))?;
         steps += 1;
         rhs_evals += 4;
         pairs += info.pairs;
         min_dt = min_dt.min(info.dt);
         max_dt = max_dt.max(info.dt);
-        if let Some((e, m)) = pending.take() {
+        if let Some((e, m, d)) = pending.take() {
             // the first stage of this step evaluated the powers at the row's time
-            csv.row(&energy_values(&e, &info.powers, &m))
+            csv.row(&energy_values(&e, &info.powers, &m, d.as_ref()))
                 .map_err(io_err(&csv_path))?;
         }
         check_finite(&state, steps)?;
@@ -360,11 +470,18 @@ pub fn run(case: &Case, cfg: &RunConfig, obs: &mut dyn Observer) -> Result<Summa
             max_res = max_res.max(e.residual.abs());
             max_res_i = max_res_i.max(e.residual_internal.abs());
             last = e;
-            pending = Some((e, mon));
+            let d = sample(&state, &mut diag, &mut diag_t, steps)?;
+            last_dec = d;
+            pending = Some((e, mon, d));
             k_e += 1;
         }
         if state.t >= snap_time(k_s) - eps_t {
-            snapshot(k_s, &state, &mut pvd)?;
+            if cfg.decomposition && diag_t != state.t {
+                diag.evaluate(scheme, &state, Convention::Standard)
+                    .map_err(neighbour_err(steps, state.t))?;
+                diag_t = state.t;
+            }
+            snapshot(k_s, &state, cfg.decomposition.then_some(&diag), &mut pvd)?;
             k_s += 1;
         }
         obs.progress(&Progress {
@@ -376,18 +493,24 @@ pub fn run(case: &Case, cfg: &RunConfig, obs: &mut dyn Observer) -> Result<Summa
             residual: last.residual,
         });
     }
-    if let Some((e, m)) = pending.take() {
+    if let Some((e, m, d)) = pending.take() {
         // powers at the final time: one diagnostic evaluation (the state is not changed)
         let p = scheme
             .rhs(&mut ws, &state.pos, &state.vel, &state.rho, &state.mass)
-            .map_err(|source| RunError::Neighbours {
-                step: steps,
-                t: state.t,
-                source,
-            })?;
-        csv.row(&energy_values(&e, &p, &m))
+            .map_err(neighbour_err(steps, state.t))?;
+        csv.row(&energy_values(&e, &p, &m, d.as_ref()))
             .map_err(io_err(&csv_path))?;
     }
+    let decomposition = last_dec.map(|(_, de_omega, de_fs_mls)| {
+        let de_fs_sub = last.de_db - de_omega;
+        DecompositionSummary {
+            de_omega,
+            de_fs_mls,
+            de_fs_sub,
+            enstrophy_share: de_omega / last.de_db,
+            fs_mismatch: (de_fs_mls - de_fs_sub).abs() / de_fs_sub.abs(),
+        }
+    });
     let wall = start.elapsed().as_secs_f64();
     let n = state.len();
     let summary = Summary {
@@ -416,6 +539,7 @@ pub fn run(case: &Case, cfg: &RunConfig, obs: &mut dyn Observer) -> Result<Summa
         min_dt,
         max_dt,
         final_energies: EnergyRow::from(&last),
+        decomposition,
     };
     let sum_path = dir.join("summary.json");
     atomic_write(

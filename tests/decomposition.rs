@@ -3,9 +3,12 @@
 
 use sph_energy::boundary::{Domain, Side, Vec2};
 use sph_energy::cases::StandingWave;
+use sph_energy::dissipation::Trapezoid;
 use sph_energy::dissipation::{Convention, Diagnostics};
-use sph_energy::integrator::{Accumulators, State};
+use sph_energy::integrator::{Accumulators, Rk4, State};
 use sph_energy::kernel::WendlandC2;
+use sph_energy::output::read_csv;
+use sph_energy::run::{Quiet, RunConfig, run};
 use sph_energy::scheme::{Physics, Scheme, Workspace};
 use std::f64::consts::PI;
 
@@ -71,7 +74,11 @@ fn flat_surface_lattice_lambda_rows_and_flags() {
     for (row, &lam) in expect.iter().enumerate() {
         for i in 0..n {
             let s = d.fields.surface[row * n + i];
-            assert!((s.lambda - lam).abs() < 1e-3, "row {row}, column {i}: λ = {}", s.lambda);
+            assert!(
+                (s.lambda - lam).abs() < 1e-3,
+                "row {row}, column {i}: λ = {}",
+                s.lambda
+            );
             if row < 2 {
                 assert!(
                     (s.normal[0]).abs() < 1e-12 && (s.normal[1] - 1.0).abs() < 1e-12,
@@ -87,7 +94,11 @@ fn flat_surface_lattice_lambda_rows_and_flags() {
     for row in n - 5..n {
         for i in 0..n {
             let s = d.fields.surface[row * n + i];
-            assert!(s.lambda > 0.95 && !s.is_surface(), "row {row}: λ {}", s.lambda);
+            assert!(
+                s.lambda > 0.95 && !s.is_surface(),
+                "row {row}: λ {}",
+                s.lambda
+            );
         }
     }
 }
@@ -117,27 +128,47 @@ fn disc_and_filament_boundaries_are_flagged() {
         sides: [[Side::Open; 2]; 2],
     };
     let n = pos.len();
-    let scheme = Scheme::new(WendlandC2::new(2.8 * dx, 2), physics(0.0, [0.0; 2]), open.clone());
+    let scheme = Scheme::new(
+        WendlandC2::new(2.8 * dx, 2),
+        physics(0.0, [0.0; 2]),
+        open.clone(),
+    );
     let mut d = Diagnostics::default();
-    d.evaluate(&scheme, &state(pos.clone(), vec![[0.0; 2]; n], dx), Convention::Standard)
-        .unwrap();
+    d.evaluate(
+        &scheme,
+        &state(pos.clone(), vec![[0.0; 2]; n], dx),
+        Convention::Standard,
+    )
+    .unwrap();
     for i in 0..n {
         let s = d.fields.surface[i];
         if ring_of[i] == rings {
-            assert!(s.is_surface(), "outer ring particle {i} not flagged (λ {})", s.lambda);
+            assert!(
+                s.is_surface(),
+                "outer ring particle {i} not flagged (λ {})",
+                s.lambda
+            );
             let r = (pos[i][0].powi(2) + pos[i][1].powi(2)).sqrt();
             let radial = (s.normal[0] * pos[i][0] + s.normal[1] * pos[i][1]) / r;
             assert!(radial > 0.99, "normal not outward: {radial}");
         } else if ring_of[i] <= rings - 2 {
-            assert!(!s.is_surface(), "interior particle {i} (ring {}) flagged", ring_of[i]);
+            assert!(
+                !s.is_surface(),
+                "interior particle {i} (ring {}) flagged",
+                ring_of[i]
+            );
         }
     }
     // filament: 3 rows of 200 particles; all flagged
     let fil: Vec<Vec2> = (0..600)
         .map(|k| [(k % 200) as f64 * dx, (k / 200) as f64 * dx])
         .collect();
-    d.evaluate(&scheme, &state(fil, vec![[0.0; 2]; 600], dx), Convention::Standard)
-        .unwrap();
+    d.evaluate(
+        &scheme,
+        &state(fil, vec![[0.0; 2]; 600], dx),
+        Convention::Standard,
+    )
+    .unwrap();
     assert!(d.fields.surface.iter().all(|s| s.is_surface()));
 }
 
@@ -173,7 +204,10 @@ fn mls_is_first_order_at_the_free_surface() {
             let p = pos[i];
             let e = (k * p[1]).exp();
             let (s, c) = ((k * p[0]).sin(), (k * p[0]).cos());
-            let exact = [[-k * k * e * c, -k * k * e * s], [-k * k * e * s, k * k * e * c]];
+            let exact = [
+                [-k * k * e * c, -k * k * e * s],
+                [-k * k * e * s, k * k * e * c],
+            ];
             let g = d.fields.gradient[i].g;
             let num: f64 = (0..2)
                 .flat_map(|a| (0..2).map(move |b| (a, b)))
@@ -231,11 +265,102 @@ fn rotating_disc_free_surface_power() {
         assert!(pw.p_db.abs() < 1e-12 * scale, "P_DB = {:e}", pw.p_db);
         let mut d = Diagnostics::default();
         let p = d.evaluate(&scheme, &st, Convention::Standard).unwrap();
-        assert!((p.p_omega + scale).abs() < 1e-9 * scale, "P_ω = {:e}", p.p_omega);
+        assert!(
+            (p.p_omega + scale).abs() < 1e-9 * scale,
+            "P_ω = {:e}",
+            p.p_omega
+        );
         let err = (p.p_fs_mls - scale).abs() / scale;
         errors.push(err);
     }
     eprintln!("rotating disc: relative P_FS^MLS errors {errors:?}");
     assert!(errors[2] < 0.05, "{errors:?}");
     assert!(errors[1] < errors[0] && errors[2] < errors[1], "{errors:?}");
+}
+
+/// Small-amplitude standing wave (Re = 125, ε = 0.1, IC-N, H/Δx = 40) over its first half period:
+/// ΔE_FS^MLS (direct surface sum, eq. IV.36) and ΔE_FS^sub = ΔE_{D+B} - ΔE_ω (eq. IV.37) agree
+/// within 10 %. Their difference is the difference of two discretisation errors (spec §8.2 measured
+/// several per cent at H/Δx = 40–50 for this case), not a tolerance of the budget, which is exact.
+/// The transposed velocity-gradient convention, which an irrotational field cannot detect, gives
+/// a mismatch of tens of per cent with the IC-N surface vorticity layer and must fail.
+#[test]
+fn standing_wave_free_surface_term_two_ways() {
+    let mut sw = StandingWave::new(125.0, 0.1, 40);
+    sw.t_end_over_t_lin = Some(0.5);
+    let case = sw.case().unwrap();
+    let setup = case.build().unwrap();
+    let mut st = setup.state.clone();
+    let (mut ws, mut rk) = (Workspace::default(), Rk4::default());
+    let mut d = Diagnostics::default();
+    let (mut om, mut fs, mut fs_t) = (
+        Trapezoid::default(),
+        Trapezoid::default(),
+        Trapezoid::default(),
+    );
+    let dt_out = case.time.energy_interval;
+    let mut sample = |st: &State, d: &mut Diagnostics| {
+        let a = d.evaluate(&setup.scheme, st, Convention::Standard).unwrap();
+        let b = d
+            .evaluate(&setup.scheme, st, Convention::Transposed)
+            .unwrap();
+        assert_eq!(a.n_surface, 40, "one particle per column at t = {}", st.t);
+        om.push(st.t, a.p_omega);
+        fs.push(st.t, a.p_fs_mls);
+        fs_t.push(st.t, b.p_fs_mls);
+    };
+    sample(&st, &mut d);
+    while st.t < case.time.t_end - 1e-12 {
+        let left = (dt_out * ((st.t / dt_out + 1e-9).floor() + 1.0)).min(case.time.t_end) - st.t;
+        rk.step(&setup.scheme, &mut ws, &mut st, &setup.control, left)
+            .unwrap();
+        let k = (st.t / dt_out).round();
+        if (st.t - k * dt_out).abs() < 1e-9 || st.t >= case.time.t_end - 1e-12 {
+            sample(&st, &mut d);
+        }
+    }
+    let sub = st.acc.de_db - om.integral;
+    let mismatch = (fs.integral - sub).abs() / sub.abs();
+    let transposed = (fs_t.integral - sub).abs() / sub.abs();
+    eprintln!(
+        "ΔE_DB = {:e}, ΔE_ω = {:e}, ΔE_FS^MLS = {:e}, ΔE_FS^sub = {sub:e}: mismatch {mismatch:.4}, transposed {transposed:.4}",
+        st.acc.de_db, om.integral, fs.integral
+    );
+    assert!(mismatch < 0.10, "mismatch {mismatch}");
+    assert!(
+        transposed > 0.3,
+        "the transposed convention passed: {transposed}"
+    );
+    // the enstrophy share is physical: between the boundary-layer estimate at coarse resolution
+    // and the paper's 40 %
+    let share = om.integral / st.acc.de_db;
+    assert!(share > 0.15 && share < 0.45, "share {share}");
+}
+
+/// The diagnostics never change the simulated state: with the decomposition on or off the energy
+/// columns are bitwise the same.
+#[test]
+fn decomposition_on_or_off_gives_bitwise_the_same_run() {
+    let mut sw = StandingWave::new(250.0, 0.3, 24);
+    sw.t_end_over_t_lin = Some(0.1);
+    let case = sw.case().unwrap();
+    let mut cols = Vec::new();
+    for on in [true, false] {
+        let dir = std::env::temp_dir().join(format!("sph-energy-dec-{}-{on}", std::process::id()));
+        run(
+            &case,
+            &RunConfig {
+                out_dir: dir.clone(),
+                snapshots: false,
+                decomposition: on,
+            },
+            &mut Quiet,
+        )
+        .unwrap();
+        let (header, rows) = read_csv(&dir.join("energy.csv")).unwrap();
+        assert_eq!(header.iter().any(|h| h == "dE_FS_sub"), on);
+        cols.push(rows.iter().map(|r| r[..17].to_vec()).collect::<Vec<_>>());
+        let _ = std::fs::remove_dir_all(dir);
+    }
+    assert_eq!(cols[0], cols[1]);
 }

@@ -59,6 +59,7 @@ fn energy_residual_falls_with_the_courant_number() {
             &RunConfig {
                 out_dir: dir.clone(),
                 snapshots: false,
+                decomposition: false,
             },
             &mut Quiet,
         )

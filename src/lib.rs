@@ -5,6 +5,7 @@
 //! [`scheme`] over [`neighbours`] and [`boundary`]) → diagnostics ([`energy`]) → writers
 //! ([`output`]). [`run`] drives the loop.
 
+pub mod analyse;
 pub mod analytic;
 pub mod boundary;
 pub mod cases;

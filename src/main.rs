@@ -35,6 +35,12 @@ enum Command {
     },
     /// The paper's viscous standing wave (§V): build, optionally write as TOML, and run.
     StandingWave(StandingWaveArgs),
+    /// Recompute the dissipation decomposition from the VTU snapshots of a finished run
+    /// (writes DIR/decomposition.csv).
+    Analyse {
+        /// The run directory (with case.toml, snapshots.pvd and snapshots/).
+        dir: PathBuf,
+    },
 }
 
 #[derive(Args)]
@@ -228,6 +234,21 @@ fn real_main(cli: Cli) -> Result<()> {
             let c = Case::from_file(&case)?;
             c.build()?; // validate before creating any output
             execute(&c, &out)?;
+        }
+        Command::Analyse { dir } => {
+            let rows = sph_energy::analyse::analyse(&dir)
+                .with_context(|| format!("analyse {}", dir.display()))?;
+            eprintln!(
+                "[sph-energy] {} snapshots analysed → {}",
+                rows.len(),
+                dir.join("decomposition.csv").display()
+            );
+            if let Some(r) = rows.last() {
+                eprintln!(
+                    "[sph-energy] t = {:.4}: dE_omega = {:.4e}, dE_FS_mls = {:.4e}, dE_FS_sub = {:.4e}, dE_DB = {:.4e}",
+                    r[0], r[5], r[6], r[7], r[8]
+                );
+            }
         }
         Command::StandingWave(a) => {
             let mut sw = StandingWave::new(a.re, a.eps, a.resolution);

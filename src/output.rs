@@ -224,3 +224,137 @@ pub fn ensure_dir(dir: &Path) -> io::Result<PathBuf> {
     fs::create_dir_all(dir)?;
     Ok(dir.to_path_buf())
 }
+
+/// The arrays of a VTU file written by [`vtu_string`] (or any VTK XML UnstructuredGrid with
+/// base64 "binary" arrays and a UInt64 header), converted to f64.
+#[derive(Debug, Default, Clone)]
+pub struct VtuData {
+    /// (name, components, values); the point coordinates are named "Points".
+    pub arrays: Vec<(String, usize, Vec<f64>)>,
+}
+
+impl VtuData {
+    pub fn get(&self, name: &str) -> Option<(usize, &[f64])> {
+        self.arrays
+            .iter()
+            .find(|(n, _, _)| n == name)
+            .map(|(_, c, v)| (*c, v.as_slice()))
+    }
+}
+
+fn bad(path: &Path, what: impl std::fmt::Display) -> io::Error {
+    io::Error::new(
+        io::ErrorKind::InvalidData,
+        format!("{}: {what}", path.display()),
+    )
+}
+
+/// Read a VTU snapshot (see [`VtuData`]).
+pub fn read_vtu(path: &Path) -> io::Result<VtuData> {
+    use quick_xml::Reader;
+    use quick_xml::events::Event;
+    let text = fs::read_to_string(path)?;
+    let mut reader = Reader::from_str(&text);
+    let mut out = VtuData::default();
+    let mut current: Option<(String, String, usize)> = None;
+    loop {
+        match reader.read_event().map_err(|e| bad(path, e))? {
+            Event::Start(e) if AsRef::<str>::as_ref(&e.name()) == "DataArray" => {
+                let (mut name, mut ty, mut comps) = ("Points".to_string(), String::new(), 1usize);
+                for a in e.attributes() {
+                    let a = a.map_err(|e| bad(path, e))?;
+                    let v = a.value.to_string();
+                    match AsRef::<str>::as_ref(&a.key) {
+                        "Name" => name = v,
+                        "type" => ty = v,
+                        "NumberOfComponents" => {
+                            comps = v.parse().map_err(|e| bad(path, e))?;
+                        }
+                        "format" if v != "binary" => {
+                            return Err(bad(path, format!("array format {v} is not supported")));
+                        }
+                        _ => {}
+                    }
+                }
+                current = Some((name, ty, comps));
+            }
+            Event::Text(t) => {
+                if let Some((name, ty, comps)) = current.take() {
+                    let raw = base64::engine::general_purpose::STANDARD
+                        .decode(AsRef::<str>::as_ref(&t).trim())
+                        .map_err(|e| bad(path, format!("array {name}: {e}")))?;
+                    if raw.len() < 8 {
+                        return Err(bad(path, format!("array {name} is truncated")));
+                    }
+                    let len = u64::from_le_bytes(raw[..8].try_into().expect("8 bytes")) as usize;
+                    let data = &raw[8..];
+                    if len != data.len() {
+                        return Err(bad(
+                            path,
+                            format!(
+                                "array {name}: header says {len} bytes, found {}",
+                                data.len()
+                            ),
+                        ));
+                    }
+                    let values: Vec<f64> = match ty.as_str() {
+                        "Float64" => data
+                            .chunks_exact(8)
+                            .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+                            .collect(),
+                        "UInt64" => data
+                            .chunks_exact(8)
+                            .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")) as f64)
+                            .collect(),
+                        "Int64" => data
+                            .chunks_exact(8)
+                            .map(|c| i64::from_le_bytes(c.try_into().expect("8 bytes")) as f64)
+                            .collect(),
+                        "UInt8" => data.iter().map(|&b| b as f64).collect(),
+                        other => {
+                            return Err(bad(
+                                path,
+                                format!("array {name}: type {other} is not supported"),
+                            ));
+                        }
+                    };
+                    out.arrays.push((name, comps, values));
+                }
+            }
+            Event::Eof => break,
+            _ => {}
+        }
+    }
+    Ok(out)
+}
+
+/// The (time, file) entries of a `.pvd` collection, files relative to the collection's folder.
+pub fn read_pvd(path: &Path) -> io::Result<Vec<(f64, String)>> {
+    use quick_xml::Reader;
+    use quick_xml::events::Event;
+    let text = fs::read_to_string(path)?;
+    let mut reader = Reader::from_str(&text);
+    let mut out = Vec::new();
+    loop {
+        match reader.read_event().map_err(|e| bad(path, e))? {
+            Event::Empty(e) | Event::Start(e) if AsRef::<str>::as_ref(&e.name()) == "DataSet" => {
+                let (mut t, mut f) = (None, None);
+                for a in e.attributes() {
+                    let a = a.map_err(|e| bad(path, e))?;
+                    match AsRef::<str>::as_ref(&a.key) {
+                        "timestep" => t = Some(a.value.parse::<f64>().map_err(|e| bad(path, e))?),
+                        "file" => f = Some(a.value.to_string()),
+                        _ => {}
+                    }
+                }
+                match (t, f) {
+                    (Some(t), Some(f)) => out.push((t, f)),
+                    _ => return Err(bad(path, "a DataSet lacks timestep or file")),
+                }
+            }
+            Event::Eof => break,
+            _ => {}
+        }
+    }
+    Ok(out)
+}

@@ -364,3 +364,39 @@ fn decomposition_on_or_off_gives_bitwise_the_same_run() {
     }
     assert_eq!(cols[0], cols[1]);
 }
+
+/// `analyse DIR` recomputes, from the VTU snapshots alone, the same powers as the run computed.
+#[test]
+fn analyse_recomputes_the_decomposition_from_snapshots() {
+    let mut sw = StandingWave::new(125.0, 0.2, 24);
+    sw.t_end_over_t_lin = Some(0.05);
+    sw.snapshot_every_t_lin = 0.01; // a snapshot at every energy row
+    let case = sw.case().unwrap();
+    let dir = std::env::temp_dir().join(format!("sph-energy-analyse-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    run(
+        &case,
+        &RunConfig {
+            out_dir: dir.clone(),
+            snapshots: true,
+            decomposition: true,
+        },
+        &mut Quiet,
+    )
+    .unwrap();
+    let rows = sph_energy::analyse::analyse(&dir).unwrap();
+    let (h, energy) = read_csv(&dir.join("energy.csv")).unwrap();
+    assert_eq!(rows.len(), energy.len());
+    let c = |n: &str| h.iter().position(|x| x == n).unwrap();
+    for (a, e) in rows.iter().zip(&energy) {
+        assert_eq!(a[0], e[c("t")]);
+        assert_eq!(a[1], e[c("P_DB")]);
+        assert_eq!(a[2], e[c("P_omega")]);
+        assert_eq!(a[3], e[c("P_FS_mls")]);
+        assert_eq!(a[5], e[c("dE_omega")]);
+        assert_eq!(a[7], e[c("dE_FS_sub")]);
+    }
+    let (h2, _) = read_csv(&dir.join("decomposition.csv")).unwrap();
+    assert_eq!(h2, sph_energy::analyse::COLUMNS);
+    let _ = std::fs::remove_dir_all(dir);
+}

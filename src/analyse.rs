@@ -1,0 +1,141 @@
+//! Post-processing: recompute the dissipation decomposition from the VTU snapshots of a finished
+//! run (`sph-energy analyse DIR`), without re-running it.
+//!
+//! For every snapshot of `DIR/snapshots.pvd` the state (positions, velocities, densities, masses)
+//! is read back, P_{D+B}^SPH is evaluated with the scheme of `DIR/case.toml`, and P_ω^MLS and
+//! P_FS^MLS with the diagnostics. Powers are integrated over the snapshot times by the trapezoid
+//! rule. dE_DB is the run's own RK4 integral from `energy.csv` when it has a row at the snapshot
+//! time, else the trapezoid of the snapshot P_DB; dE_FS_sub = dE_DB - dE_omega (eq. IV.37).
+
+use crate::cases::Case;
+use crate::dissipation::{Convention, Diagnostics, Trapezoid};
+use crate::integrator::{Accumulators, State};
+use crate::output::{atomic_write, read_csv, read_pvd, read_vtu};
+use crate::run::RunError;
+use crate::scheme::Workspace;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Columns of decomposition.csv.
+pub const COLUMNS: [&str; 12] = [
+    "t",
+    "P_DB",
+    "P_omega",
+    "P_FS_mls",
+    "P_FS_sub",
+    "dE_omega",
+    "dE_FS_mls",
+    "dE_FS_sub",
+    "dE_DB",
+    "P_B_mls",
+    "n_surface",
+    "n_mls_flagged",
+];
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
+    move |source| RunError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+fn field<'a>(
+    data: &'a crate::output::VtuData,
+    name: &str,
+    comps: usize,
+    path: &Path,
+) -> Result<&'a [f64], RunError> {
+    match data.get(name) {
+        Some((c, v)) if c == comps || (comps == 2 && c == 3) => Ok(v),
+        _ => Err(RunError::Io {
+            path: path.display().to_string(),
+            source: std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("snapshot lacks the point array `{name}`"),
+            ),
+        }),
+    }
+}
+
+/// Recompute the decomposition of the run in `dir`; writes `dir/decomposition.csv` and returns its
+/// rows.
+pub fn analyse(dir: &Path) -> Result<Vec<[f64; 12]>, RunError> {
+    let case = Case::from_file(&dir.join("case.toml"))?;
+    let setup = case.build()?;
+    let scheme = &setup.scheme;
+    let pvd_path = dir.join("snapshots.pvd");
+    let entries = read_pvd(&pvd_path).map_err(io(&pvd_path))?;
+    // the run's own ΔE_DB at its energy rows, if present
+    let energy = read_csv(&dir.join("energy.csv")).ok();
+    let run_de_db = |t: f64| -> Option<f64> {
+        let (h, rows) = energy.as_ref()?;
+        let (ct, cd) = (
+            h.iter().position(|c| c == "t")?,
+            h.iter().position(|c| c == "dE_DB")?,
+        );
+        rows.iter()
+            .find(|r| (r[ct] - t).abs() <= 1e-9 * t.abs().max(1.0))
+            .map(|r| r[cd])
+    };
+    let mut ws = Workspace::default();
+    let mut diag = Diagnostics::default();
+    let (mut om, mut fs, mut db) = (
+        Trapezoid::default(),
+        Trapezoid::default(),
+        Trapezoid::default(),
+    );
+    let mut rows = Vec::new();
+    for (t, file) in entries {
+        let path = dir.join(&file);
+        let data = read_vtu(&path).map_err(io(&path))?;
+        let pts = field(&data, "Points", 3, &path)?;
+        let vel = field(&data, "velocity", 2, &path)?;
+        let rho = field(&data, "density", 1, &path)?.to_vec();
+        let mass = field(&data, "mass", 1, &path)?.to_vec();
+        let n = rho.len();
+        let state = State {
+            pos: (0..n).map(|i| [pts[3 * i], pts[3 * i + 1]]).collect(),
+            vel: (0..n).map(|i| [vel[3 * i], vel[3 * i + 1]]).collect(),
+            rho,
+            e: vec![0.0; n],
+            mass,
+            id: (0..n as u64).collect(),
+            t,
+            acc: Accumulators::default(),
+        };
+        let err = |source| RunError::Neighbours { step: 0, t, source };
+        let p = scheme
+            .rhs(&mut ws, &state.pos, &state.vel, &state.rho, &state.mass)
+            .map_err(err)?;
+        let d = diag
+            .evaluate(scheme, &state, Convention::Standard)
+            .map_err(err)?;
+        let de_omega = om.push(t, d.p_omega);
+        let de_fs = fs.push(t, d.p_fs_mls);
+        let de_db_trap = db.push(t, p.p_db);
+        let de_db = run_de_db(t).unwrap_or(de_db_trap);
+        rows.push([
+            t,
+            p.p_db,
+            d.p_omega,
+            d.p_fs_mls,
+            p.p_db - d.p_omega,
+            de_omega,
+            de_fs,
+            de_db - de_omega,
+            de_db,
+            d.p_bulk,
+            d.n_surface as f64,
+            d.n_mls_flagged as f64,
+        ]);
+    }
+    let mut text = COLUMNS.join(",");
+    text.push('\n');
+    for r in &rows {
+        let line: Vec<String> = r.iter().map(|v| format!("{v:e}")).collect();
+        let _ = writeln!(text, "{}", line.join(","));
+    }
+    let out = dir.join("decomposition.csv");
+    atomic_write(&out, text.as_bytes()).map_err(io(&out))?;
+    Ok(rows)
+}

@@ -5,6 +5,9 @@
 //! [`scheme`] over [`neighbours`] and [`boundary`]) → diagnostics ([`energy`]) → writers
 //! ([`output`]). [`run`] drives the loop.
 
+// Index loops over the components of small tensors read like the formulas they implement.
+#![allow(clippy::needless_range_loop)]
+
 pub mod analyse;
 pub mod analytic;
 pub mod boundary;

@@ -269,7 +269,8 @@ pub fn write_snapshot(
         PointField::Scalar("mass", &state.mass),
         PointField::Id("id", &state.id),
     ];
-    let (vort, div, lambda, flag, normal): (Vec<f64>, Vec<f64>, Vec<f64>, Vec<u8>, Vec<Vec2>);
+    let (vort, div, lambda): (Vec<f64>, Vec<f64>, Vec<f64>);
+    let (flag, normal): (Vec<u8>, Vec<Vec2>);
     if let Some(d) = diag {
         let f = &d.fields;
         vort = f.gradient.iter().map(|g| g.vorticity).collect();

@@ -2,6 +2,8 @@
 //! same results; the output files open with a real XML parser and carry the documented columns;
 //! bad case files give messages that name the field.
 
+#![allow(clippy::needless_range_loop)]
+
 use base64::Engine;
 use quick_xml::Reader;
 use quick_xml::events::Event;

@@ -1,6 +1,8 @@
 //! Free-surface detection (Marrone et al. 2010), MLS gradients and the dissipation decomposition
 //! (spec `methods.md` §6–§8.2) against independent values.
 
+#![allow(clippy::needless_range_loop)]
+
 use sph_energy::boundary::{Domain, Side, Vec2};
 use sph_energy::cases::StandingWave;
 use sph_energy::dissipation::Trapezoid;

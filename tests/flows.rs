@@ -2,6 +2,8 @@
 //! a still tank against the compressible hydrostatic state, Poiseuille start-up against the exact
 //! series solution (no-slip ghosts), and momentum conservation in a periodic vortex flow.
 
+#![allow(clippy::needless_range_loop)]
+
 use sph_energy::cases::Case;
 use sph_energy::integrator::{Rk4, State};
 use sph_energy::scheme::Workspace;

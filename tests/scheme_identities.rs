@@ -1,6 +1,8 @@
 //! Exact semi-discrete identities of the scheme (spec `methods.md` §5.2) on random particles,
 //! with walls and periodicity: they hold to round-off at every right-hand-side evaluation.
 
+#![allow(clippy::needless_range_loop)]
+
 use sph_energy::boundary::{Domain, Side, Vec2};
 use sph_energy::kernel::WendlandC2;
 use sph_energy::scheme::{Physics, Scheme, Workspace};

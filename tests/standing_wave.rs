@@ -1,6 +1,8 @@
 //! The paper's standing wave (§V): initial energy against linear theory and the convergence of the
 //! energy residual with the time step (spec `methods.md` §5.3–5.4).
 
+#![allow(clippy::needless_range_loop)]
+
 use sph_energy::cases::{Case, InitKind, StandingWave};
 use sph_energy::energy::EnergyOrigin;
 use sph_energy::run::{Quiet, RunConfig, run};

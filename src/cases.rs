@@ -158,15 +158,7 @@ pub struct TimeSpec {
     pub courant_force: f64,
 }
 
-/// How the standing wave is started (spec `linear-reference.md` §3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum InitKind {
-    /// IC-N: the damped normal mode, with its surface vorticity layer at t = 0 (default).
-    NormalMode,
-    /// IC-I: the irrotational start.
-    Irrotational,
-}
+pub use crate::analytic::InitKind;
 
 /// `[standing_wave]`: the paper's parameters of a standing-wave case (metadata for the reference
 /// solution and the reports; the physics is fully given by the other tables).

@@ -98,3 +98,24 @@ fn standing_wave_case_round_trips_through_toml() {
         assert!(top[1] > 0.0);
     }
 }
+
+/// The standing-wave case's IC-N formulas (evaluated by the expression engine from the TOML)
+/// are the normal-mode fields of the analytic module, which satisfy the surface conditions.
+#[test]
+fn case_formulas_are_the_analytic_normal_mode() {
+    use sph_energy::analytic::{deep_water_mode, ic_normal_mode};
+    let sw = StandingWave::new(500.0, 0.2, 30);
+    let setup = sw.case().unwrap().build().unwrap();
+    let k = 2.0 * std::f64::consts::PI;
+    let nu = 1.0 / 500.0;
+    let mode = deep_water_mode(nu, 1.0, k).unwrap();
+    for (i, r) in setup.state.pos.iter().enumerate().step_by(37) {
+        let f = ic_normal_mode(&mode, nu, k, 0.1, r[0], r[1]);
+        let u = setup.state.vel[i];
+        assert!((u[0] - f[0]).abs() < 1e-14 && (u[1] - f[1]).abs() < 1e-14);
+        // ρ = ρ0 + p/c0² with the compressible hydrostatic part (spec §8.1)
+        let c2 = 100.0;
+        let p = c2 * ((-r[1] / c2).exp() - 1.0) + f[2];
+        assert!((setup.state.rho[i] - (1.0 + p / c2)).abs() < 1e-15);
+    }
+}

@@ -632,11 +632,10 @@ impl StandingWave {
         let mode: DampedMode = analytic::deep_water_mode(nu, g, k)
             .map_err(|e| invalid("--re", self.re, e.to_string()))?;
         let t_end_over = match self.t_end_over_t_lin {
-            Some(t) => t,
-            None => analytic::paper_t_final_over_t_lin(self.re).unwrap_or_else(|| {
-                // outside the paper's table: the time at which the linear E_M falls to 1 %
-                (100f64).ln() / (2.0 * mode.gamma) / t_lin
-            }),
+            Some(t) if t.is_finite() && t > 0.0 => t,
+            Some(t) => return Err(invalid("--t-end", t, "must be a positive number of T_lin")),
+            None => analytic::default_t_final_over_t_lin(self.re, k)
+                .map_err(|e| invalid("--re", self.re, e.to_string()))?,
         };
         let dx = depth / self.resolution as f64;
         let mut constants = BTreeMap::new();

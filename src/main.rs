@@ -3,6 +3,7 @@
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use sph_energy::analytic::Method;
 use sph_energy::cases::{Case, InitKind, StandingWave};
 use sph_energy::integrator::TimeStepControl;
 use sph_energy::run::{Observer, Progress, RunConfig, Summary, run};
@@ -35,6 +36,9 @@ enum Command {
     },
     /// The paper's viscous standing wave (§V): build, optionally write as TOML, and run.
     StandingWave(StandingWaveArgs),
+    /// The linear viscous reference solution (E_K, E_P, E_M, ΔE_ω, ΔE_FS divided by E_M0; t in
+    /// √(H/g)), by either of two independent methods.
+    Analytic(AnalyticArgs),
     /// Recompute the dissipation decomposition from the VTU snapshots of a finished run
     /// (writes DIR/decomposition.csv).
     Analyse {
@@ -55,6 +59,31 @@ struct OutArgs {
     /// rows; the simulated particles are bitwise the same either way.
     #[arg(long)]
     no_decomposition: bool,
+}
+
+#[derive(Args)]
+struct AnalyticArgs {
+    /// Reynolds number Re = H√(gH)/ν.
+    #[arg(long)]
+    re: f64,
+    /// kH (the paper: 2π, L = H).
+    #[arg(long, default_value_t = 2.0 * std::f64::consts::PI)]
+    kh: f64,
+    /// Initial fields.
+    #[arg(long, value_enum, default_value = "normal-mode")]
+    init: InitKind,
+    /// End time in T_lin (default: the paper's t_f for that Re).
+    #[arg(long = "t-end")]
+    t_end: Option<f64>,
+    /// Output samples per T_lin.
+    #[arg(long, default_value_t = 200.0)]
+    samples_per_period: f64,
+    /// Method: Laplace transform exact in y, or Chebyshev collocation.
+    #[arg(long, value_enum, default_value = "laplace")]
+    method: Method,
+    /// Output CSV file.
+    #[arg(long)]
+    out: PathBuf,
 }
 
 #[derive(Args)]
@@ -234,6 +263,48 @@ fn real_main(cli: Cli) -> Result<()> {
             let c = Case::from_file(&case)?;
             c.build()?; // validate before creating any output
             execute(&c, &out)?;
+        }
+        Command::Analytic(a) => {
+            if !(a.re.is_finite() && a.re > 0.0) {
+                bail!("--re = {}: must be a positive number", a.re);
+            }
+            if !(a.kh.is_finite() && a.kh > 0.0) {
+                bail!("--kh = {}: must be a positive number", a.kh);
+            }
+            if !(a.samples_per_period.is_finite() && a.samples_per_period >= 1.0) {
+                bail!(
+                    "--samples-per-period = {}: must be at least 1",
+                    a.samples_per_period
+                );
+            }
+            let tl = sph_energy::analytic::t_lin(1.0, a.kh, 1.0);
+            let tf = match a.t_end {
+                Some(t) if t.is_finite() && t > 0.0 => t,
+                Some(t) => bail!("--t-end = {t}: must be a positive number of T_lin"),
+                None => sph_energy::analytic::default_t_final_over_t_lin(a.re, a.kh)?,
+            };
+            let steps = (tf * a.samples_per_period).round().max(1.0) as usize;
+            let dt = tf * tl / steps as f64;
+            let start = Instant::now();
+            let series = sph_energy::analytic::reference(a.re, a.kh, a.init, a.method, dt, steps)?;
+            series
+                .write_csv(&a.out)
+                .with_context(|| format!("writing {}", a.out.display()))?;
+            let n = series.len() - 1;
+            eprintln!(
+                "[sph-energy] {:?} {:?} Re = {}: {} samples to t = {:.4} ({} T_lin) in {:.2} s; E_M(t_f) = {:.6e}, dE_omega(t_f) = {:.6e}, dE_FS(t_f) = {:.6e} → {}",
+                a.method,
+                a.init,
+                a.re,
+                n + 1,
+                series.t[n],
+                tf,
+                start.elapsed().as_secs_f64(),
+                series.e_m[n],
+                series.de_omega[n],
+                series.de_fs[n],
+                a.out.display()
+            );
         }
         Command::Analyse { dir } => {
             let rows = sph_energy::analyse::analyse(&dir)

@@ -39,6 +39,8 @@ pub enum RunError {
         field: &'static str,
         value: f64,
     },
+    #[error("linear reference: {0}")]
+    Reference(#[from] crate::analytic::RootError),
     #[error("writing {path}: {source}")]
     Io {
         path: String,
@@ -336,6 +338,26 @@ fn energy_values(
     v
 }
 
+/// The linear viscous reference of a standing-wave case on the energy rows' time grid
+/// (`reference.csv`: t, E_K, E_P, E_M, dE_omega, dE_FS, energies divided by E_M0): the exact mode
+/// evolution (method 1) for IC-N, the Chebyshev solution (method 2) for IC-I.
+pub fn write_reference(
+    case: &Case,
+    meta: &crate::cases::StandingWaveMeta,
+    path: &Path,
+) -> Result<(), RunError> {
+    use crate::analytic::{InitKind, Method, reference};
+    let dt = case.time.energy_interval;
+    let steps = (case.time.t_end / dt + 1e-9).floor() as usize;
+    let method = match meta.init {
+        InitKind::NormalMode => Method::Laplace,
+        InitKind::Irrotational => Method::Chebyshev,
+    };
+    let kh = 2.0 * std::f64::consts::PI;
+    let series = reference(meta.re, kh, meta.init, method, dt, steps)?;
+    series.write_csv(path).map_err(io_err(path))
+}
+
 /// Run `case` to its end time, writing into `cfg.out_dir`.
 pub fn run(case: &Case, cfg: &RunConfig, obs: &mut dyn Observer) -> Result<Summary, RunError> {
     let setup = case.build()?;
@@ -344,6 +366,9 @@ pub fn run(case: &Case, cfg: &RunConfig, obs: &mut dyn Observer) -> Result<Summa
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
     let case_path = dir.join("case.toml");
     atomic_write(&case_path, case.to_toml().as_bytes()).map_err(io_err(&case_path))?;
+    if let Some(meta) = &case.standing_wave {
+        write_reference(case, meta, &dir.join("reference.csv"))?;
+    }
     let snap_dir = dir.join("snapshots");
     if cfg.snapshots {
         std::fs::create_dir_all(&snap_dir).map_err(io_err(&snap_dir))?;

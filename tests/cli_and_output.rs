@@ -253,3 +253,82 @@ fn bad_case_files_are_refused_with_the_field_named() {
     assert!(!dir.join("out").exists());
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// `sph-energy analytic` writes the documented columns; the two methods agree through the CLI;
+/// a standing-wave run writes `reference.csv` on its energy grid.
+#[test]
+fn analytic_cli_and_reference_csv() {
+    let dir = tmp("analytic");
+    let mut out = Vec::new();
+    for method in ["laplace", "chebyshev"] {
+        let f = dir.join(format!("{method}.csv"));
+        let o = bin()
+            .args([
+                "analytic",
+                "--re",
+                "250",
+                "--init",
+                "irrotational",
+                "--t-end",
+                "0.5",
+            ])
+            .args(["--samples-per-period", "20", "--method", method, "--out"])
+            .arg(&f)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let (h, rows) = read_csv(&f).unwrap();
+        assert_eq!(h, ["t", "E_K", "E_P", "E_M", "dE_omega", "dE_FS"]);
+        assert_eq!(rows.len(), 11);
+        for r in &rows {
+            assert!(
+                (r[3] - 1.0 - r[4] - r[5]).abs() < 1e-6,
+                "E_M = 1 + dE_omega + dE_FS"
+            );
+        }
+        out.push(rows);
+    }
+    for (a, b) in out[0].iter().zip(&out[1]) {
+        for c in 0..6 {
+            assert!(
+                (a[c] - b[c]).abs() < 1e-6,
+                "column {c}: {} vs {}",
+                a[c],
+                b[c]
+            );
+        }
+    }
+    let bad = bin()
+        .args(["analytic", "--re", "-3", "--out"])
+        .arg(dir.join("x.csv"))
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--re"));
+
+    let run_dir = dir.join("run");
+    let o = bin()
+        .args([
+            "standing-wave",
+            "--re",
+            "250",
+            "--eps",
+            "0.1",
+            "--resolution",
+            "20",
+        ])
+        .args(["--t-end", "0.05", "--no-snapshots", "--out"])
+        .arg(&run_dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let (_, energy) = read_csv(&run_dir.join("energy.csv")).unwrap();
+    let (h, reference) = read_csv(&run_dir.join("reference.csv")).unwrap();
+    assert_eq!(h[0], "t");
+    assert_eq!(energy.len(), reference.len());
+    for (e, r) in energy.iter().zip(&reference) {
+        assert!((e[0] - r[0]).abs() < 1e-12);
+    }
+    assert_eq!(reference[0][1], 1.0);
+    let _ = std::fs::remove_dir_all(dir);
+}

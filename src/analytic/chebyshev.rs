@@ -8,7 +8,8 @@
 //! Ω_t = ν(Ω″ - k²Ω) at nodes 1..N-2 (the node next to the bottom is released), the normal-stress
 //! equation V′_t(H) = νV‴(H) - 3νk²V′(H) - gk²a, and a_t = V(H). The algebraic rows are removed
 //! by expressing the state through the dynamic quantities q, giving q′ = G q, advanced exactly with
-//! e^{GΔt}. The dissipation over a step is exact too: ∫₀^Δt e^{Gᵀs} Q e^{Gs} ds = W solves the
+//! e^{GΔt}. P_ω = -(μL/2)∫Ω² dy (Clenshaw–Curtis) and P_FS = -2μL V(H)V′(H). The dissipation over
+//! a step is exact too: ∫₀^Δt e^{Gᵀs} Q e^{Gs} ds = W solves the
 //! Sylvester equation Gᵀ W + W G = e^{GᵀΔt} Q e^{GΔt} - Q (solved through the complex Schur form).
 
 use super::mode::Layer;
@@ -28,7 +29,6 @@ pub struct Collocation {
     z: DMatrix<f64>,
     y: Vec<f64>,
     d1: DMatrix<f64>,
-    d2: DMatrix<f64>,
     w: Vec<f64>,
 }
 
@@ -102,12 +102,11 @@ impl Collocation {
             z,
             y,
             d1,
-            d2,
             w,
         }
     }
 
-    /// Quadratic forms (on the full state X) of E_K, E_P, P_ω and P_D, mapped to q.
+    /// Quadratic forms (on the full state X) of E_K, E_P, P_ω and P_FS, mapped to q.
     fn forms(&self) -> [DMatrix<f64>; 4] {
         let n = self.n;
         let (k, nu, g) = (self.layer.k, self.layer.nu, self.layer.g);
@@ -117,19 +116,22 @@ impl Collocation {
         let mut qk = DMatrix::<f64>::zeros(size, size);
         let mut qp = DMatrix::<f64>::zeros(size, size);
         let mut qo = DMatrix::<f64>::zeros(size, size);
-        let mut qd = DMatrix::<f64>::zeros(size, size);
+        let mut qfs = DMatrix::<f64>::zeros(size, size);
         let vk = (self.d1.transpose() * &wd * &self.d1) / (k * k) + &wd;
-        let sh = &self.d2 / k + DMatrix::<f64>::identity(n + 1, n + 1) * k;
-        let vd = (self.d1.transpose() * &wd * &self.d1) * 4.0 + sh.transpose() * &wd * &sh;
         qk.view_mut((0, 0), (n + 1, n + 1))
             .copy_from(&(vk * (0.25 * l)));
-        qd.view_mut((0, 0), (n + 1, n + 1))
-            .copy_from(&(vd * (-0.5 * nu * l)));
         qo.view_mut((n + 1, n + 1), (n + 1, n + 1))
             .copy_from(&(wd * (-0.5 * nu * l)));
         qp[(2 * n + 2, 2 * n + 2)] = 0.25 * l * g;
+        // P_FS = -2μL V(H) V′(H) (symmetrised form; the surface is node 0). The volume form of
+        // P_D is not used: with the surface vorticity layer it converges more slowly than the
+        // boundary form, and P_D = P_ω + P_FS holds for the continuous problem.
+        for c in 0..=n {
+            qfs[(0, c)] -= nu * l * self.d1[(0, c)];
+            qfs[(c, 0)] -= nu * l * self.d1[(0, c)];
+        }
         let map = |q: DMatrix<f64>| self.z.transpose() * q * &self.z;
-        [map(qk), map(qp), map(qo), map(qd)]
+        [map(qk), map(qp), map(qo), map(qfs)]
     }
 
     /// Initial dynamic quantities: Ω at nodes 1..N-2, V′(H), a.
@@ -166,27 +168,27 @@ impl Collocation {
     /// The series on t_n = n dt, n = 0..=steps, normalised by the initial E_K of the discrete
     /// state.
     pub fn series(&self, start: Start, dt: f64, steps: usize) -> Result<Series, super::RootError> {
-        let [qk, qp, qo, qd] = self.forms();
+        let [qk, qp, qo, qfs] = self.forms();
         let gdt = &self.g * dt;
         let phi = gdt.exp();
         let w_o = sylvester(&self.g, &(phi.transpose() * &qo * &phi - &qo));
-        let w_d = sylvester(&self.g, &(phi.transpose() * &qd * &phi - &qd));
+        let w_fs = sylvester(&self.g, &(phi.transpose() * &qfs * &phi - &qfs));
         let mut q = self.initial(start)?;
         let quad = |m: &DMatrix<f64>, q: &DVector<f64>| (q.transpose() * m * q)[0];
         let e0 = quad(&qk, &q) + quad(&qp, &q);
         let mut s = Series::default();
-        let (mut dom, mut dd) = (0.0, 0.0);
+        let (mut dom, mut dfs) = (0.0, 0.0);
         s.push(0.0, quad(&qk, &q) / e0, quad(&qp, &q) / e0, 0.0, 0.0);
         for n in 1..=steps {
             dom += quad(&w_o, &q);
-            dd += quad(&w_d, &q);
+            dfs += quad(&w_fs, &q);
             q = &phi * &q;
             s.push(
                 n as f64 * dt,
                 quad(&qk, &q) / e0,
                 quad(&qp, &q) / e0,
                 dom / e0,
-                (dd - dom) / e0,
+                dfs / e0,
             );
         }
         Ok(s)

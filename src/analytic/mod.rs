@@ -127,6 +127,16 @@ pub fn paper_t_final_over_t_lin(re: f64) -> Option<f64> {
         .map(|&(_, t)| t)
 }
 
+/// Default end time in T_lin: the paper's t_f for its five Reynolds numbers, elsewhere the time
+/// at which the linear E_M has fallen to 1 % of E_M0 (envelope e^{-2γt}, deep-water root).
+pub fn default_t_final_over_t_lin(re: f64, kh: f64) -> Result<f64, RootError> {
+    if let Some(t) = paper_t_final_over_t_lin(re) {
+        return Ok(t);
+    }
+    let mode = deep_water_mode(1.0 / re, 1.0, kh)?;
+    Ok((100f64).ln() / (2.0 * mode.gamma) / t_lin(1.0, kh, 1.0))
+}
+
 /// Damped standing-wave mode s1 = -γ + iω_d and the boundary-layer wavenumber m1 = m_r + i m_i.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DampedMode {

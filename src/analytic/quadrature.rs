@@ -71,7 +71,7 @@ pub fn chebyshev(n: usize) -> (Vec<f64>, DMatrix<f64>) {
     let x: Vec<f64> = (0..=n).map(|j| (PI * j as f64 / n as f64).cos()).collect();
     let c = |j: usize| {
         let cj = if j == 0 || j == n { 2.0 } else { 1.0 };
-        if j % 2 == 0 { cj } else { -cj }
+        if j.is_multiple_of(2) { cj } else { -cj }
     };
     let mut d = DMatrix::zeros(n + 1, n + 1);
     for i in 0..=n {
@@ -93,7 +93,7 @@ pub fn clenshaw_curtis(n: usize) -> Vec<f64> {
     let theta: Vec<f64> = (0..=n).map(|j| PI * j as f64 / n as f64).collect();
     let mut w = vec![0.0; n + 1];
     let mut v = vec![1.0; n - 1];
-    if n % 2 == 0 {
+    if n.is_multiple_of(2) {
         w[0] = 1.0 / ((n * n - 1) as f64);
         w[n] = w[0];
         for k in 1..n / 2 {

@@ -20,5 +20,8 @@ pub mod kernel;
 pub mod mls;
 pub mod neighbours;
 pub mod output;
+pub mod plots;
+pub mod report;
 pub mod run;
 pub mod scheme;
+pub mod sweep;

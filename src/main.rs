@@ -39,6 +39,19 @@ enum Command {
     /// The linear viscous reference solution (E_K, E_P, E_M, ΔE_ω, ΔE_FS divided by E_M0; t in
     /// √(H/g)), by either of two independent methods.
     Analytic(AnalyticArgs),
+    /// The paper's matrix Re × ε (or a subset, or a matrix file) at one resolution, each run in its
+    /// own directory; completed runs of the same case are skipped (resume).
+    Sweep(SweepArgs),
+    /// Table I, the figures and report.md/report.html of a sweep directory (into DIR/report/).
+    Report {
+        /// The sweep directory.
+        dir: PathBuf,
+    },
+    /// Plots of one run (into RUN_DIR/plots/).
+    Plot {
+        /// The run directory.
+        dir: PathBuf,
+    },
     /// Recompute the dissipation decomposition from the VTU snapshots of a finished run
     /// (writes DIR/decomposition.csv).
     Analyse {
@@ -59,6 +72,41 @@ struct OutArgs {
     /// rows; the simulated particles are bitwise the same either way.
     #[arg(long)]
     no_decomposition: bool,
+}
+
+#[derive(Args)]
+struct SweepArgs {
+    /// Matrix file (TOML: re = [...], eps = [...], resolution, init, t_end, snapshot_every);
+    /// overrides the other matrix options.
+    #[arg(long)]
+    matrix: Option<PathBuf>,
+    /// Resolution H/Δx.
+    #[arg(long, default_value_t = 50)]
+    resolution: usize,
+    /// Reynolds numbers (comma separated; default the paper's five).
+    #[arg(long, value_delimiter = ',')]
+    re: Option<Vec<f64>>,
+    /// Amplitudes ε (comma separated; default the paper's four).
+    #[arg(long, value_delimiter = ',')]
+    eps: Option<Vec<f64>>,
+    /// Initial fields.
+    #[arg(long, value_enum, default_value = "normal-mode")]
+    init: InitKind,
+    /// End time of every run in T_lin (default: the paper's t_f of each Re).
+    #[arg(long = "t-end")]
+    t_end: Option<f64>,
+    /// Snapshot interval in T_lin.
+    #[arg(long, default_value_t = 0.25)]
+    snapshot_every: f64,
+    /// Output directory (default runs/sweep-N<resolution>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// List the runs (index, parameters, state) and exit.
+    #[arg(long)]
+    list: bool,
+    /// Run only the run with this index (for job arrays: SLURM --array, GNU parallel).
+    #[arg(long)]
+    only: Option<usize>,
 }
 
 #[derive(Args)]
@@ -264,6 +312,24 @@ fn real_main(cli: Cli) -> Result<()> {
             c.build()?; // validate before creating any output
             execute(&c, &out)?;
         }
+        Command::Sweep(a) => sweep(a)?,
+        Command::Report { dir } => {
+            let files = sph_energy::report::report(&dir)
+                .with_context(|| format!("report {}", dir.display()))?;
+            eprintln!(
+                "[sph-energy] report: {} files in {}",
+                files.len(),
+                dir.join("report").display()
+            );
+            println!("{}", dir.join("report/report.md").display());
+        }
+        Command::Plot { dir } => {
+            let files = sph_energy::report::plot_run(&dir)
+                .with_context(|| format!("plot {}", dir.display()))?;
+            for f in files {
+                println!("{}", f.display());
+            }
+        }
         Command::Analytic(a) => {
             if !(a.re.is_finite() && a.re > 0.0) {
                 bail!("--re = {}: must be a positive number", a.re);
@@ -347,5 +413,112 @@ fn real_main(cli: Cli) -> Result<()> {
             execute(&case, &a.out)?;
         }
     }
+    Ok(())
+}
+
+fn sweep(a: SweepArgs) -> Result<()> {
+    use sph_energy::sweep::{Matrix, RunState, execute, runs, state, write_matrix};
+    let matrix = match &a.matrix {
+        Some(f) => {
+            let text = std::fs::read_to_string(f)
+                .with_context(|| format!("reading matrix file {}", f.display()))?;
+            toml::from_str::<Matrix>(&text)
+                .with_context(|| format!("matrix file {}", f.display()))?
+        }
+        None => {
+            let mut m = Matrix::paper(a.resolution);
+            if let Some(re) = a.re {
+                m.re = re;
+            }
+            if let Some(eps) = a.eps {
+                m.eps = eps;
+            }
+            m.init = a.init;
+            m.t_end = a.t_end;
+            m.snapshot_every = a.snapshot_every;
+            m
+        }
+    };
+    let root = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("runs/sweep-N{}", matrix.resolution)));
+    let specs = runs(&matrix, &root)?;
+    if a.list {
+        println!("index\tRe\teps\tresolution\tt_end\tstate\tdir");
+        for s in &specs {
+            println!(
+                "{}\t{}\t{}\t{}\t{:.4}\t{:?}\t{}",
+                s.index,
+                s.re,
+                s.eps,
+                matrix.resolution,
+                s.case.time.t_end,
+                state(s),
+                s.dir.display()
+            );
+        }
+        return Ok(());
+    }
+    let selected: Vec<_> = match a.only {
+        Some(i) => {
+            let Some(s) = specs.get(i) else {
+                bail!(
+                    "--only {i}: the matrix has {} runs (0 to {})",
+                    specs.len(),
+                    specs.len() - 1
+                );
+            };
+            vec![s.clone()]
+        }
+        None => specs.clone(),
+    };
+    write_matrix(&matrix, &root).with_context(|| format!("writing {}", root.display()))?;
+    // cost model for the ETA: simulated time (the time step is the same rule for every run)
+    let total: f64 = selected
+        .iter()
+        .filter(|s| state(s) != RunState::Completed)
+        .map(|s| s.case.time.t_end)
+        .sum();
+    let start = Instant::now();
+    let mut done = 0.0;
+    for (k, s) in selected.iter().enumerate() {
+        let tag = format!(
+            "[{}/{}] Re = {}, ε = {}",
+            k + 1,
+            selected.len(),
+            s.re,
+            s.eps
+        );
+        if state(s) == RunState::Completed {
+            eprintln!("[sph-energy] {tag}: completed, skipped");
+            continue;
+        }
+        eprintln!("[sph-energy] {tag}: running → {}", s.dir.display());
+        let mut obs = CliProgress::new(s.case.time.t_end);
+        let summary =
+            execute(s, true, &mut obs).with_context(|| format!("run {}", s.dir.display()))?;
+        if let Some(b) = &obs.bar {
+            b.finish_and_clear();
+        }
+        done += s.case.time.t_end;
+        let elapsed = start.elapsed().as_secs_f64();
+        let eta = if done > 0.0 {
+            elapsed * (total - done) / done
+        } else {
+            0.0
+        };
+        if let Some(sm) = summary {
+            eprintln!(
+                "[sph-energy] {tag}: done in {:.1} s, max |residual| {:.2e}; sweep {:.0} % of the work, elapsed {:.0} s, ETA {:.0} s",
+                sm.wall_seconds,
+                sm.max_abs_residual,
+                100.0 * done / total.max(1e-300),
+                elapsed,
+                eta
+            );
+        }
+    }
+    println!("{}", root.display());
     Ok(())
 }

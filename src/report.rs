@@ -1,0 +1,674 @@
+//! Reports: the paper's Table I and figures (§V) from a sweep's directory, and the plots of one
+//! run. Reads only what runs wrote (`case.toml`, `summary.json`, `energy.csv`, `reference.csv`,
+//! snapshots); never re-runs anything.
+
+use crate::cases::{Case, StandingWaveMeta};
+use crate::output::{atomic_write, read_csv, read_pvd, read_vtu};
+use crate::plots::{Line, LinePlot, ScatterPlot, line_plot, scatter_plot, with_suffix};
+use crate::run::Summary;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+#[derive(Debug, Error)]
+pub enum ReportError {
+    #[error("{path}: {message}")]
+    Input { path: String, message: String },
+    #[error("plot {path}: {message}")]
+    Plot { path: String, message: String },
+    #[error("writing {path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+}
+
+fn input(path: &Path, message: impl std::fmt::Display) -> ReportError {
+    ReportError::Input {
+        path: path.display().to_string(),
+        message: message.to_string(),
+    }
+}
+
+/// A CSV table with named columns.
+pub struct Table {
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl Table {
+    pub fn read(path: &Path) -> Result<Self, ReportError> {
+        let (header, rows) = read_csv(path).map_err(|e| input(path, e))?;
+        Ok(Self { header, rows })
+    }
+
+    pub fn col(&self, name: &str) -> Option<Vec<f64>> {
+        let c = self.header.iter().position(|h| h == name)?;
+        Some(self.rows.iter().map(|r| r[c]).collect())
+    }
+}
+
+/// Everything a finished standing-wave run left behind.
+pub struct RunData {
+    pub dir: PathBuf,
+    pub case: Case,
+    pub meta: StandingWaveMeta,
+    pub summary: Summary,
+    pub energy: Table,
+    pub reference: Option<Table>,
+}
+
+impl RunData {
+    pub fn load(dir: &Path) -> Result<Self, ReportError> {
+        let case = Case::from_file(&dir.join("case.toml")).map_err(|e| input(dir, e))?;
+        let meta = case.standing_wave.clone().ok_or_else(|| {
+            input(
+                dir,
+                "not a standing-wave run (case.toml has no [standing_wave])",
+            )
+        })?;
+        let sp = dir.join("summary.json");
+        let text = std::fs::read_to_string(&sp).map_err(|e| input(&sp, e))?;
+        let summary: Summary = serde_json::from_str(&text).map_err(|e| input(&sp, e))?;
+        let energy = Table::read(&dir.join("energy.csv"))?;
+        let reference = Table::read(&dir.join("reference.csv")).ok();
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            case,
+            meta,
+            summary,
+            energy,
+            reference,
+        })
+    }
+
+    fn series(&self, name: &str) -> Vec<f64> {
+        self.energy.col(name).unwrap_or_default()
+    }
+
+    /// (t/T_lin, column/E_M0).
+    fn normalised(&self, name: &str) -> Vec<(f64, f64)> {
+        let t = self.series("t");
+        let e0 = self.summary.e_m0;
+        t.iter()
+            .zip(self.series(name))
+            .map(|(t, v)| (t / self.meta.t_lin, v / e0))
+            .collect()
+    }
+
+    fn reference_series(&self, name: &str) -> Vec<(f64, f64)> {
+        match &self.reference {
+            Some(r) => {
+                let t = r.col("t").unwrap_or_default();
+                t.iter()
+                    .zip(r.col(name).unwrap_or_default())
+                    .map(|(t, v)| (t / self.meta.t_lin, v))
+                    .collect()
+            }
+            None => Vec::new(),
+        }
+    }
+
+    fn last(&self, name: &str) -> f64 {
+        self.series(name).last().copied().unwrap_or(f64::NAN)
+    }
+
+    /// One row of Table I and its parts (all divided by E_M0).
+    pub fn table_row(&self) -> TableRow {
+        let e0 = self.summary.e_m0;
+        let de_db = self.last("dE_DB") / e0;
+        let de_omega = self.last("dE_omega") / e0;
+        let de_fs_mls = self.last("dE_FS_mls") / e0;
+        let de_fs_sub = self.last("dE_FS_sub") / e0;
+        let ref_omega = self
+            .reference
+            .as_ref()
+            .and_then(|r| r.col("dE_omega"))
+            .and_then(|c| c.last().copied())
+            .unwrap_or(f64::NAN);
+        let ref_em = self
+            .reference
+            .as_ref()
+            .and_then(|r| r.col("E_M"))
+            .and_then(|c| c.last().copied())
+            .unwrap_or(f64::NAN);
+        TableRow {
+            re: self.meta.re,
+            eps: self.meta.eps,
+            resolution: self.meta.resolution,
+            t_f: self.summary.t_end / self.meta.t_lin,
+            q: 1.0 + de_db,
+            e_m: self.last("E_M") / e0,
+            e_c: self.last("E_C") / e0,
+            residual: self.last("residual"),
+            de_omega,
+            share: de_omega / de_db,
+            fs_mismatch: (de_fs_mls - de_fs_sub).abs() / de_fs_sub.abs(),
+            ref_de_omega: ref_omega,
+            ref_share: ref_omega / (ref_em - 1.0),
+            wall_seconds: self.summary.wall_seconds,
+        }
+    }
+}
+
+/// Table I quantities of one run.
+#[derive(Debug, Clone, Copy)]
+pub struct TableRow {
+    pub re: f64,
+    pub eps: f64,
+    pub resolution: usize,
+    pub t_f: f64,
+    /// [E_M0 - |ΔE_{D+B}(t_f)|]/E_M0 (the paper's Table I quantity, spec §5.5).
+    pub q: f64,
+    pub e_m: f64,
+    pub e_c: f64,
+    pub residual: f64,
+    pub de_omega: f64,
+    pub share: f64,
+    pub fs_mismatch: f64,
+    pub ref_de_omega: f64,
+    pub ref_share: f64,
+    pub wall_seconds: f64,
+}
+
+/// The paper's Table I (rows Re = 125 … 2000, columns ε = 0.1 … 0.4).
+pub fn paper_table1(re: f64, eps: f64) -> Option<f64> {
+    const RE: [f64; 5] = [125.0, 250.0, 500.0, 1000.0, 2000.0];
+    const EPS: [f64; 4] = [0.1, 0.2, 0.3, 0.4];
+    const T: [[f64; 4]; 5] = [
+        [1e-4, 1.2e-3, 3.2e-3, 6.4e-3],
+        [1.9e-3, 3.0e-3, 5.2e-3, 8.1e-3],
+        [7.2e-3, 7.8e-3, 1.1e-2, 1.7e-2],
+        [5.6e-3, 6.3e-3, 7.6e-3, 1.1e-2],
+        [6.4e-3, 1.1e-2, 1.1e-2, 7.1e-3],
+    ];
+    let i = RE.iter().position(|&r| (r - re).abs() < 1e-9)?;
+    let j = EPS.iter().position(|&e| (e - eps).abs() < 1e-9)?;
+    Some(T[i][j])
+}
+
+fn plot(stem: &Path, p: &LinePlot) -> Result<PathBuf, ReportError> {
+    line_plot(stem, p).map_err(|message| ReportError::Plot {
+        path: stem.display().to_string(),
+        message,
+    })?;
+    Ok(with_suffix(stem, "png"))
+}
+
+fn line(label: impl Into<String>, points: Vec<(f64, f64)>, color: usize, dashed: bool) -> Line {
+    Line {
+        label: label.into(),
+        points,
+        color,
+        dashed,
+        markers: false,
+    }
+}
+
+/// Vorticity snapshots of a run (t = 0, T_lin/4 and the last one), as scatter plots.
+fn vorticity_plots(run: &RunData, out: &Path, prefix: &str) -> Result<Vec<PathBuf>, ReportError> {
+    let pvd = run.dir.join("snapshots.pvd");
+    let Ok(entries) = read_pvd(&pvd) else {
+        return Ok(Vec::new());
+    };
+    let mut pick: Vec<usize> = vec![0];
+    if let Some(i) = entries
+        .iter()
+        .position(|(t, _)| (t / run.meta.t_lin - 0.25).abs() < 1e-6)
+    {
+        pick.push(i);
+    }
+    if entries.len() > 1 {
+        pick.push(entries.len() - 1);
+    }
+    pick.dedup();
+    let mut files = Vec::new();
+    for i in pick {
+        let (t, file) = &entries[i];
+        let path = run.dir.join(file);
+        let data = read_vtu(&path).map_err(|e| input(&path, e))?;
+        let (Some((_, pts)), Some((_, w))) = (data.get("Points"), data.get("vorticity")) else {
+            continue;
+        };
+        let points: Vec<(f64, f64, f64)> = (0..w.len())
+            .map(|k| (pts[3 * k], pts[3 * k + 1], w[k]))
+            .collect();
+        let mut mags: Vec<f64> = w.iter().map(|v| v.abs()).collect();
+        mags.sort_by(f64::total_cmp);
+        let vmax = mags[(0.99 * (mags.len() - 1) as f64) as usize].max(1e-12);
+        let zmax = points.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+        let stem = out.join(format!("{prefix}vorticity_{i:03}"));
+        scatter_plot(
+            &stem,
+            &ScatterPlot {
+                title: format!(
+                    "Vorticity, Re = {}, ε = {}, t = {:.3} T_lin",
+                    run.meta.re,
+                    run.meta.eps,
+                    t / run.meta.t_lin
+                ),
+                points,
+                vmax,
+                x_range: (0.0, 1.0),
+                y_range: (-1.0, zmax + 0.05),
+            },
+        )
+        .map_err(|message| ReportError::Plot {
+            path: stem.display().to_string(),
+            message,
+        })?;
+        files.push(with_suffix(&stem, "png"));
+    }
+    Ok(files)
+}
+
+/// Plots of one run into `RUN_DIR/plots/`: energies against the reference, the decomposition with
+/// the free-surface term both ways, the residual, vorticity snapshots.
+pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
+    let run = RunData::load(dir)?;
+    let out = dir.join("plots");
+    std::fs::create_dir_all(&out).map_err(|source| ReportError::Io {
+        path: out.display().to_string(),
+        source,
+    })?;
+    let title = format!(
+        "Re = {}, ε = {}, H/Δx = {}",
+        run.meta.re, run.meta.eps, run.meta.resolution
+    );
+    let em_ec: Vec<(f64, f64)> = run
+        .normalised("E_M")
+        .iter()
+        .zip(run.normalised("E_C"))
+        .map(|(a, b)| (a.0, a.1 + b.1))
+        .collect();
+    let mut files = vec![plot(
+        &out.join("energy"),
+        &LinePlot {
+            title: format!("Energies, {title}"),
+            x_label: "t / T_lin".into(),
+            y_label: "E / E_M0".into(),
+            lines: vec![
+                line("E_K (SPH)", run.normalised("E_K"), 0, false),
+                line("E_M + ΔE_C (SPH)", em_ec, 1, false),
+                line("E_K (linear)", run.reference_series("E_K"), 0, true),
+                line("E_M (linear)", run.reference_series("E_M"), 1, true),
+            ],
+            log10_x: false,
+        },
+    )?];
+    files.push(plot(
+        &out.join("decomposition"),
+        &LinePlot {
+            title: format!("Dissipation, {title}"),
+            x_label: "t / T_lin".into(),
+            y_label: "ΔE / E_M0".into(),
+            lines: vec![
+                line("ΔE_D+B (SPH)", run.normalised("dE_DB"), 0, false),
+                line("ΔE_ω (MLS)", run.normalised("dE_omega"), 1, false),
+                line("ΔE_FS (MLS, IV.36)", run.normalised("dE_FS_mls"), 2, false),
+                line(
+                    "ΔE_FS (subtraction, IV.37)",
+                    run.normalised("dE_FS_sub"),
+                    3,
+                    true,
+                ),
+                line("ΔE_ω (linear)", run.reference_series("dE_omega"), 1, true),
+            ],
+            log10_x: false,
+        },
+    )?);
+    let t = run.series("t");
+    files.push(plot(
+        &out.join("residual"),
+        &LinePlot {
+            title: format!("Energy residual (IV.33), {title}"),
+            x_label: "t / T_lin".into(),
+            y_label: "residual".into(),
+            lines: vec![
+                line(
+                    "(E_K + E_P + ΔE_C - ΔE_D+B - ΔE_wall)/E_M0 - 1",
+                    t.iter()
+                        .zip(run.series("residual"))
+                        .map(|(t, r)| (t / run.meta.t_lin, r))
+                        .collect(),
+                    0,
+                    false,
+                ),
+                line(
+                    "(E_K + E_P + E_I - ΔE_wall)/E_M0 - 1 (IV.32)",
+                    t.iter()
+                        .zip(run.series("residual_internal"))
+                        .map(|(t, r)| (t / run.meta.t_lin, r))
+                        .collect(),
+                    1,
+                    false,
+                ),
+            ],
+            log10_x: false,
+        },
+    )?);
+    files.extend(vorticity_plots(&run, &out, "")?);
+    Ok(files)
+}
+
+fn fmt(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.3e}")
+    } else {
+        "–".into()
+    }
+}
+
+/// The report of a sweep directory (every subdirectory holding a completed standing-wave run),
+/// written into `DIR/report/`. Returns the files written.
+pub fn report(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
+    let mut runs = Vec::new();
+    let entries = std::fs::read_dir(dir).map_err(|e| input(dir, e))?;
+    let mut subdirs: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join("summary.json").is_file())
+        .collect();
+    subdirs.sort();
+    for d in subdirs {
+        let r = RunData::load(&d)?;
+        if r.summary.status == "completed" {
+            runs.push(r);
+        }
+    }
+    if runs.is_empty() {
+        return Err(input(
+            dir,
+            "no completed standing-wave run in this directory",
+        ));
+    }
+    runs.sort_by(|a, b| {
+        (a.meta.re, a.meta.eps)
+            .partial_cmp(&(b.meta.re, b.meta.eps))
+            .expect("finite parameters")
+    });
+    let out = dir.join("report");
+    std::fs::create_dir_all(&out).map_err(|source| ReportError::Io {
+        path: out.display().to_string(),
+        source,
+    })?;
+    let io = |p: &Path| {
+        let path = p.display().to_string();
+        move |source| ReportError::Io { path, source }
+    };
+    let rows: Vec<TableRow> = runs.iter().map(|r| r.table_row()).collect();
+    let mut res: Vec<f64> = rows.iter().map(|r| r.re).collect();
+    res.dedup();
+    let mut epss: Vec<f64> = rows.iter().map(|r| r.eps).collect();
+    epss.sort_by(f64::total_cmp);
+    epss.dedup();
+
+    // table1.csv
+    let mut csv = String::from(
+        "Re,eps,resolution,t_f_over_T_lin,Q,paper_Q,E_M_over_E_M0,dE_C_over_E_M0,residual,dE_omega_over_E_M0,enstrophy_share,reference_enstrophy_share,fs_mismatch,wall_seconds\n",
+    );
+    for r in &rows {
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{:e},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:.1}",
+            r.re,
+            r.eps,
+            r.resolution,
+            r.t_f,
+            r.q,
+            paper_table1(r.re, r.eps)
+                .map(|v| format!("{v:e}"))
+                .unwrap_or_default(),
+            r.e_m,
+            r.e_c,
+            r.residual,
+            r.de_omega,
+            r.share,
+            r.ref_share,
+            r.fs_mismatch,
+            r.wall_seconds
+        );
+    }
+    let p = out.join("table1.csv");
+    atomic_write(&p, csv.as_bytes()).map_err(io(&p))?;
+
+    // table1.md
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "Table I: [E_M0 − |ΔE_D+B(t_f)|]/E_M0 at H/Δx = {} (paper's value in parentheses)\n",
+        rows[0].resolution
+    );
+    let _ = write!(md, "| Re | t_f/T_lin |");
+    for e in &epss {
+        let _ = write!(md, " ε = {e} |");
+    }
+    let _ = write!(md, "\n|---|---|");
+    for _ in &epss {
+        md.push_str("---|");
+    }
+    md.push('\n');
+    for re in &res {
+        let tf = rows
+            .iter()
+            .find(|r| r.re == *re)
+            .map(|r| r.t_f)
+            .unwrap_or(f64::NAN);
+        let _ = write!(md, "| {re} | {tf} |");
+        for e in &epss {
+            match rows.iter().find(|r| r.re == *re && r.eps == *e) {
+                Some(r) => {
+                    let paper = paper_table1(*re, *e)
+                        .map(|v| format!(" ({v:.1e})"))
+                        .unwrap_or_default();
+                    let _ = write!(md, " {:.2e}{paper} |", r.q);
+                }
+                None => md.push_str(" – |"),
+            }
+        }
+        md.push('\n');
+    }
+    let _ = writeln!(
+        md,
+        "\nParts (spec §5.5: Q = E_M/E_M0 + ΔE_C/E_M0 + residual), the enstrophy share and the free-surface check:\n\n| Re | ε | Q | E_M(t_f)/E_M0 | ΔE_C(t_f)/E_M0 | residual | ΔE_ω/E_M0 | ΔE_ω/ΔE_D+B | linear ΔE_ω/ΔE_D | \\|ΔE_FS^MLS − ΔE_FS^sub\\|/\\|ΔE_FS^sub\\| | wall s |\n|---|---|---|---|---|---|---|---|---|---|---|"
+    );
+    for r in &rows {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.0} |",
+            r.re,
+            r.eps,
+            fmt(r.q),
+            fmt(r.e_m),
+            fmt(r.e_c),
+            fmt(r.residual),
+            fmt(r.de_omega),
+            r.share,
+            r.ref_share,
+            r.fs_mismatch,
+            r.wall_seconds
+        );
+    }
+    let p = out.join("table1.md");
+    atomic_write(&p, md.as_bytes()).map_err(io(&p))?;
+
+    // figures
+    let mut figures: Vec<(String, PathBuf)> = Vec::new();
+    for re in &res {
+        let group: Vec<&RunData> = runs.iter().filter(|r| r.meta.re == *re).collect();
+        let mut ek = Vec::new();
+        let mut om = Vec::new();
+        for (c, r) in group.iter().enumerate() {
+            ek.push(line(
+                format!("SPH ε = {}", r.meta.eps),
+                r.normalised("E_K"),
+                c,
+                false,
+            ));
+            om.push(line(
+                format!("SPH ε = {}", r.meta.eps),
+                r.normalised("dE_omega"),
+                c,
+                false,
+            ));
+        }
+        if let Some(r) = group.first() {
+            ek.push(line("linear theory", r.reference_series("E_K"), 5, true));
+            om.push(line(
+                "linear theory",
+                r.reference_series("dE_omega"),
+                5,
+                true,
+            ));
+        }
+        let f = plot(
+            &out.join(format!("kinetic_energy_Re{re}")),
+            &LinePlot {
+                title: format!("Kinetic energy, Re = {re} (paper Figs 3, 5, 7, 9)"),
+                x_label: "t / T_lin".into(),
+                y_label: "E_K / E_M0".into(),
+                lines: ek,
+                log10_x: false,
+            },
+        )?;
+        figures.push((format!("E_K(t), Re = {re}"), f));
+        let f = plot(
+            &out.join(format!("enstrophy_Re{re}")),
+            &LinePlot {
+                title: format!("Enstrophy dissipation, Re = {re} (paper Figs 3, 5, 7, 9)"),
+                x_label: "t / T_lin".into(),
+                y_label: "ΔE_ω / E_M0".into(),
+                lines: om,
+                log10_x: false,
+            },
+        )?;
+        figures.push((format!("ΔE_ω(t), Re = {re}"), f));
+        for r in &group {
+            let f = plot(
+                &out.join(format!("free_surface_Re{re}_eps{}", r.meta.eps)),
+                &LinePlot {
+                    title: format!(
+                        "Free-surface dissipation, Re = {re}, ε = {} (paper Figs 6, 10)",
+                        r.meta.eps
+                    ),
+                    x_label: "t / T_lin".into(),
+                    y_label: "ΔE_FS / E_M0".into(),
+                    lines: vec![
+                        line("direct, MLS (IV.36)", r.normalised("dE_FS_mls"), 0, false),
+                        line("subtraction (IV.37)", r.normalised("dE_FS_sub"), 1, true),
+                    ],
+                    log10_x: false,
+                },
+            )?;
+            figures.push((format!("ΔE_FS both ways, Re = {re}, ε = {}", r.meta.eps), f));
+        }
+    }
+    // Fig. 11: final ΔE_ω over Re for each ε, linear theory dashed
+    let mut lines = Vec::new();
+    for (c, e) in epss.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| r.eps == *e)
+            .map(|r| (r.re.log10(), r.de_omega))
+            .collect();
+        lines.push(Line {
+            label: format!("SPH ε = {e}"),
+            points: pts,
+            color: c,
+            dashed: false,
+            markers: true,
+        });
+    }
+    let mut reference: Vec<(f64, f64)> = Vec::new();
+    for re in &res {
+        if let Some(r) = rows.iter().find(|r| r.re == *re) {
+            reference.push((re.log10(), r.ref_de_omega));
+        }
+    }
+    lines.push(Line {
+        label: "linear theory".into(),
+        points: reference,
+        color: 5,
+        dashed: true,
+        markers: true,
+    });
+    let f = plot(
+        &out.join("fig11_final_enstrophy"),
+        &LinePlot {
+            title: "ΔE_ω(t_f) over Re and ε (paper Fig. 11)".into(),
+            x_label: "Re".into(),
+            y_label: "ΔE_ω(t_f) / E_M0".into(),
+            lines,
+            log10_x: true,
+        },
+    )?;
+    figures.push(("ΔE_ω(t_f) over Re and ε (Fig. 11)".into(), f));
+    for r in &runs {
+        let prefix = format!("Re{}_eps{}_", r.meta.re, r.meta.eps);
+        for f in vorticity_plots(r, &out, &prefix)? {
+            figures.push((
+                format!("vorticity, Re = {}, ε = {}", r.meta.re, r.meta.eps),
+                f,
+            ));
+        }
+    }
+
+    // report.md and report.html
+    let c = &runs[0].case;
+    let params = format!(
+        "H/Δx = {}, h/Δx = {}, c0 = {} √(gH), C_a = {}, C_ν = {}, start {:?}, {} runs, total wall time {:.0} s",
+        rows[0].resolution,
+        c.particles.h_over_dx,
+        c.fluid.c0,
+        c.time.courant_acoustic,
+        c.time.courant_viscous,
+        runs[0].meta.init,
+        runs.len(),
+        rows.iter().map(|r| r.wall_seconds).sum::<f64>()
+    );
+    let mut rmd = format!(
+        "# Energy decomposition of the viscous standing wave\n\nReproduction of Colagrossi, Bouscasse & Souto-Iglesias §V with sph-energy.\n\n{params}.\n\n{md}\n## Figures\n\n"
+    );
+    let mut html = format!(
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>sph-energy report</title><style>body{{font-family:sans-serif;max-width:1000px;margin:auto}} table{{border-collapse:collapse}} td,th{{border:1px solid #999;padding:3px 6px;text-align:right}} img{{max-width:100%}}</style></head><body>\n<h1>Energy decomposition of the viscous standing wave</h1>\n<p>Reproduction of Colagrossi, Bouscasse &amp; Souto-Iglesias §V with sph-energy.</p>\n<p>{params}.</p>\n<table><tr><th>Re</th><th>ε</th><th>t_f/T_lin</th><th>Q</th><th>paper Q</th><th>E_M/E_M0</th><th>ΔE_C/E_M0</th><th>residual</th><th>ΔE_ω/E_M0</th><th>ΔE_ω/ΔE_D+B</th><th>linear share</th><th>FS mismatch</th></tr>\n"
+    );
+    for r in &rows {
+        let _ = writeln!(
+            html,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td></tr>",
+            r.re,
+            r.eps,
+            r.t_f,
+            fmt(r.q),
+            paper_table1(r.re, r.eps).map(fmt).unwrap_or_default(),
+            fmt(r.e_m),
+            fmt(r.e_c),
+            fmt(r.residual),
+            fmt(r.de_omega),
+            r.share,
+            r.ref_share,
+            r.fs_mismatch
+        );
+    }
+    html.push_str("</table>\n");
+    for (caption, f) in &figures {
+        let name = f.file_name().expect("file").to_string_lossy();
+        let _ = writeln!(rmd, "### {caption}\n\n![{caption}]({name})\n");
+        let _ = writeln!(
+            html,
+            "<h3>{caption}</h3>\n<img src=\"{name}\" alt=\"{caption}\">"
+        );
+    }
+    html.push_str("</body></html>\n");
+    let p = out.join("report.md");
+    atomic_write(&p, rmd.as_bytes()).map_err(io(&p))?;
+    let p = out.join("report.html");
+    atomic_write(&p, html.as_bytes()).map_err(io(&p))?;
+    let mut files: Vec<PathBuf> = vec![
+        out.join("table1.csv"),
+        out.join("table1.md"),
+        out.join("report.md"),
+        out.join("report.html"),
+    ];
+    files.extend(figures.into_iter().map(|(_, f)| f));
+    Ok(files)
+}

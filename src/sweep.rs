@@ -1,0 +1,166 @@
+//! The paper's matrix of standing-wave runs (Re × ε at one resolution), each in its own directory,
+//! with resume: a run whose directory holds a completed result for the same resolved case is
+//! skipped; an interrupted or changed one is run again from the start.
+
+use crate::analytic::InitKind;
+use crate::cases::{Case, CaseError, StandingWave};
+use crate::run::{Observer, RunConfig, RunError, Summary, run};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+fn default_re() -> Vec<f64> {
+    vec![125.0, 250.0, 500.0, 1000.0, 2000.0]
+}
+fn default_eps() -> Vec<f64> {
+    vec![0.1, 0.2, 0.3, 0.4]
+}
+fn default_init() -> InitKind {
+    InitKind::NormalMode
+}
+fn default_snapshot_every() -> f64 {
+    0.25
+}
+
+/// A matrix of standing-wave runs (`sweep.toml`; also the format of `--matrix FILE`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Matrix {
+    #[serde(default = "default_re")]
+    pub re: Vec<f64>,
+    #[serde(default = "default_eps")]
+    pub eps: Vec<f64>,
+    /// H/Δx.
+    pub resolution: usize,
+    #[serde(default = "default_init")]
+    pub init: InitKind,
+    /// End time in T_lin for every run (default: the paper's t_f of each Re).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub t_end: Option<f64>,
+    /// Snapshot interval in T_lin.
+    #[serde(default = "default_snapshot_every")]
+    pub snapshot_every: f64,
+}
+
+impl Matrix {
+    pub fn paper(resolution: usize) -> Self {
+        Self {
+            re: default_re(),
+            eps: default_eps(),
+            resolution,
+            init: default_init(),
+            t_end: None,
+            snapshot_every: default_snapshot_every(),
+        }
+    }
+}
+
+/// One run of the matrix.
+#[derive(Debug, Clone)]
+pub struct RunSpec {
+    pub index: usize,
+    pub re: f64,
+    pub eps: f64,
+    pub dir: PathBuf,
+    pub case: Case,
+}
+
+/// What a run's directory holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunState {
+    /// A completed result for the same resolved case: skipped.
+    Completed,
+    /// A completed result of a different case: run again.
+    Changed,
+    /// Started but not completed (interrupted): run again.
+    Incomplete,
+    /// Not started.
+    Missing,
+}
+
+/// Directory name of a run.
+pub fn run_name(re: f64, eps: f64) -> String {
+    format!("Re{re}-eps{eps}")
+}
+
+/// The runs of `m` under `root`, in order Re-major (index = position in this list).
+pub fn runs(m: &Matrix, root: &Path) -> Result<Vec<RunSpec>, CaseError> {
+    if m.re.is_empty() || m.eps.is_empty() {
+        return Err(CaseError::Invalid {
+            field: "re/eps".into(),
+            value: format!("{:?} × {:?}", m.re, m.eps),
+            why: "the matrix is empty".into(),
+        });
+    }
+    let mut out = Vec::new();
+    for &re in &m.re {
+        for &eps in &m.eps {
+            let mut sw = StandingWave::new(re, eps, m.resolution);
+            sw.init = m.init;
+            sw.t_end_over_t_lin = m.t_end;
+            sw.snapshot_every_t_lin = m.snapshot_every;
+            let case = sw.case()?;
+            out.push(RunSpec {
+                index: out.len(),
+                re,
+                eps,
+                dir: root.join(run_name(re, eps)),
+                case,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// State of a run's directory.
+pub fn state(spec: &RunSpec) -> RunState {
+    let summary = std::fs::read_to_string(spec.dir.join("summary.json"))
+        .ok()
+        .and_then(|s| serde_json::from_str::<Summary>(&s).ok());
+    let case = Case::from_file(&spec.dir.join("case.toml")).ok();
+    match (summary, case) {
+        (Some(s), Some(c)) if s.status == "completed" => {
+            if c == spec.case {
+                RunState::Completed
+            } else {
+                RunState::Changed
+            }
+        }
+        (None, None) if !spec.dir.exists() => RunState::Missing,
+        _ => RunState::Incomplete,
+    }
+}
+
+/// Run `spec` unless it is completed; returns None when skipped.
+pub fn execute(
+    spec: &RunSpec,
+    snapshots: bool,
+    obs: &mut dyn Observer,
+) -> Result<Option<Summary>, RunError> {
+    match state(spec) {
+        RunState::Completed => return Ok(None),
+        RunState::Missing => {}
+        RunState::Changed | RunState::Incomplete => {
+            // restart from scratch: stale outputs must not mix with the new run's
+            let _ = std::fs::remove_dir_all(&spec.dir);
+        }
+    }
+    run(
+        &spec.case,
+        &RunConfig {
+            out_dir: spec.dir.clone(),
+            snapshots,
+            decomposition: true,
+        },
+        obs,
+    )
+    .map(Some)
+}
+
+/// Write the matrix as `root/sweep.toml`.
+pub fn write_matrix(m: &Matrix, root: &Path) -> std::io::Result<()> {
+    std::fs::create_dir_all(root)?;
+    crate::output::atomic_write(
+        &root.join("sweep.toml"),
+        toml::to_string(m).expect("matrix serialises").as_bytes(),
+    )
+}

@@ -1,0 +1,109 @@
+//! Sweep resume logic and the report of a tiny matrix.
+
+use sph_energy::run::Quiet;
+use sph_energy::sweep::{Matrix, RunState, execute, runs, state};
+use std::path::PathBuf;
+
+fn tiny(root: &str) -> (Matrix, PathBuf) {
+    let dir = std::env::temp_dir().join(format!("sph-energy-{root}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let m = Matrix {
+        re: vec![125.0],
+        eps: vec![0.1, 0.4],
+        resolution: 20,
+        init: sph_energy::analytic::InitKind::NormalMode,
+        t_end: Some(0.3),
+        snapshot_every: 0.25,
+    };
+    (m, dir)
+}
+
+#[test]
+fn completed_runs_are_skipped_and_changed_ones_rerun() {
+    let (mut m, dir) = tiny("resume");
+    let specs = runs(&m, &dir).unwrap();
+    assert_eq!(specs.len(), 2);
+    assert!(specs.iter().all(|s| state(s) == RunState::Missing));
+    for s in &specs {
+        assert!(execute(s, false, &mut Quiet).unwrap().is_some());
+        assert_eq!(state(s), RunState::Completed);
+    }
+    let stamp = |s: &sph_energy::sweep::RunSpec| {
+        std::fs::metadata(s.dir.join("summary.json"))
+            .unwrap()
+            .modified()
+            .unwrap()
+    };
+    let before: Vec<_> = specs.iter().map(stamp).collect();
+    for s in &specs {
+        assert!(
+            execute(s, false, &mut Quiet).unwrap().is_none(),
+            "re-ran a completed run"
+        );
+    }
+    assert_eq!(before, specs.iter().map(stamp).collect::<Vec<_>>());
+    // an interrupted run (no summary) is run again
+    std::fs::remove_file(specs[0].dir.join("summary.json")).unwrap();
+    assert_eq!(state(&specs[0]), RunState::Incomplete);
+    assert!(execute(&specs[0], false, &mut Quiet).unwrap().is_some());
+    // a changed case is run again
+    m.t_end = Some(0.2);
+    let changed = runs(&m, &dir).unwrap();
+    assert_eq!(state(&changed[1]), RunState::Changed);
+    let s = execute(&changed[1], false, &mut Quiet).unwrap().unwrap();
+    assert!((s.t_end - changed[1].case.time.t_end).abs() < 1e-12);
+    assert_eq!(state(&changed[1]), RunState::Completed);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn report_of_a_tiny_matrix_writes_every_file() {
+    let (m, dir) = tiny("report");
+    for s in runs(&m, &dir).unwrap() {
+        execute(&s, true, &mut Quiet).unwrap();
+    }
+    let files = sph_energy::report::report(&dir).unwrap();
+    let out = dir.join("report");
+    for f in [
+        "table1.csv",
+        "table1.md",
+        "report.md",
+        "report.html",
+        "kinetic_energy_Re125.png",
+        "kinetic_energy_Re125.svg",
+        "enstrophy_Re125.png",
+        "free_surface_Re125_eps0.1.png",
+        "free_surface_Re125_eps0.4.svg",
+        "fig11_final_enstrophy.png",
+        "fig11_final_enstrophy.svg",
+        "Re125_eps0.4_vorticity_000.png",
+        "Re125_eps0.4_vorticity_001.png",
+    ] {
+        assert!(out.join(f).is_file(), "missing {f}");
+    }
+    let mut pngs = 0;
+    for f in &files {
+        if f.extension().is_some_and(|e| e == "png") {
+            let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(f).unwrap()));
+            let reader = dec.read_info().unwrap();
+            let info = reader.info();
+            assert_eq!(
+                (info.width, info.height),
+                sph_energy::plots::SIZE,
+                "{}",
+                f.display()
+            );
+            pngs += 1;
+        }
+    }
+    assert!(pngs >= 8, "{pngs}");
+    let table = std::fs::read_to_string(out.join("table1.csv")).unwrap();
+    assert_eq!(table.lines().count(), 3);
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("Table I") && md.contains("fig11_final_enstrophy.png"));
+    // a single run's plots
+    let run_plots = sph_energy::report::plot_run(&dir.join("Re125-eps0.1")).unwrap();
+    assert!(run_plots.len() >= 4);
+    assert!(run_plots.iter().all(|p| p.is_file()));
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -86,14 +86,18 @@ impl RunData {
         self.energy.col(name).unwrap_or_default()
     }
 
-    /// (t/T_lin, column/E_M0).
-    fn normalised(&self, name: &str) -> Vec<(f64, f64)> {
+    /// (t/T_lin, column × scale).
+    fn scaled(&self, name: &str, scale: f64) -> Vec<(f64, f64)> {
         let t = self.series("t");
-        let e0 = self.summary.e_m0;
         t.iter()
             .zip(self.series(name))
-            .map(|(t, v)| (t / self.meta.t_lin, v / e0))
+            .map(|(t, v)| (t / self.meta.t_lin, v * scale))
             .collect()
+    }
+
+    /// (t/T_lin, column/E_M0).
+    fn normalised(&self, name: &str) -> Vec<(f64, f64)> {
+        self.scaled(name, 1.0 / self.summary.e_m0)
     }
 
     fn reference_series(&self, name: &str) -> Vec<(f64, f64)> {
@@ -317,7 +321,6 @@ pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
             log10_x: false,
         },
     )?);
-    let t = run.series("t");
     files.push(plot(
         &out.join("residual"),
         &LinePlot {
@@ -327,19 +330,13 @@ pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
             lines: vec![
                 line(
                     "(E_K + E_P + ΔE_C - ΔE_D+B - ΔE_wall)/E_M0 - 1",
-                    t.iter()
-                        .zip(run.series("residual"))
-                        .map(|(t, r)| (t / run.meta.t_lin, r))
-                        .collect(),
+                    run.scaled("residual", 1.0),
                     0,
                     false,
                 ),
                 line(
                     "(E_K + E_P + E_I - ΔE_wall)/E_M0 - 1 (IV.32)",
-                    t.iter()
-                        .zip(run.series("residual_internal"))
-                        .map(|(t, r)| (t / run.meta.t_lin, r))
-                        .collect(),
+                    run.scaled("residual_internal", 1.0),
                     1,
                     false,
                 ),

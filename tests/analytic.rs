@@ -29,9 +29,14 @@ fn finite_depth_roots_match_the_spec_table() {
     ];
     for (re, gamma, wd) in table {
         let s = layer(re).root().unwrap();
-        eprintln!("Re {re}: s1 = {s}");
+        let m = sph_energy::analytic::finite_depth_mode(1.0 / re, 1.0, 2.0 * PI, 1.0).unwrap();
+        assert_eq!((m.gamma, m.omega_d), (-s.re, s.im));
+        // T_d/T_lin of the spec table: 1.062645 at Re = 125 … 1.000989 at Re = 2000
+        let td = m.period() / t_lin(1.0, 2.0 * PI, 1.0);
+        eprintln!("Re {re}: s1 = {s}, T_d/T_lin = {td:.6}");
         assert!((-s.re / gamma - 1.0).abs() < 1e-6, "Re {re}: γ = {}", -s.re);
         assert!((s.im / wd - 1.0).abs() < 1e-6, "Re {re}: ω_d = {}", s.im);
+        assert!((td - 2.0 * PI / wd / t_lin(1.0, 2.0 * PI, 1.0)).abs() < 1e-6);
     }
 }
 

@@ -81,6 +81,24 @@ fn energy_residual_falls_with_the_courant_number() {
     }
 }
 
+/// The irrotational start of the case is the analytic IC-I.
+#[test]
+fn case_formulas_are_the_analytic_irrotational_start() {
+    use sph_energy::analytic::ic_irrotational;
+    let mut sw = StandingWave::new(250.0, 0.3, 30);
+    sw.init = InitKind::Irrotational;
+    let setup = sw.case().unwrap().build().unwrap();
+    let k = 2.0 * std::f64::consts::PI;
+    for (i, r) in setup.state.pos.iter().enumerate().step_by(29) {
+        let f = ic_irrotational(1.0 / 250.0, 1.0, k, 1.0, 0.15, r[0], r[1]);
+        let u = setup.state.vel[i];
+        assert!((u[0] - f[0]).abs() < 1e-14 && (u[1] - f[1]).abs() < 1e-14);
+        let c2 = 100.0;
+        let p = c2 * ((-r[1] / c2).exp() - 1.0) + f[2];
+        assert!((setup.state.rho[i] - (1.0 + p / c2)).abs() < 1e-15);
+    }
+}
+
 /// `--write-case` → `run FILE` reproduces the same case and bitwise the same particles.
 #[test]
 fn standing_wave_case_round_trips_through_toml() {

@@ -150,6 +150,52 @@ pub struct DampedMode {
     pub m_i: f64,
 }
 
+impl DampedMode {
+    /// Damped period T_d = 2π/ω_d.
+    pub fn period(&self) -> f64 {
+        2.0 * PI / self.omega_d
+    }
+}
+
+/// The exact finite-depth damped mode with a no-slip bottom (spec `linear-reference.md` §4):
+/// root of det M(s) = 0 of [`mode::Layer`], with m1 = √(k² + s1/ν).
+pub fn finite_depth_mode(nu: f64, g: f64, k: f64, depth: f64) -> Result<DampedMode, RootError> {
+    if !(depth > 0.0 && depth.is_finite()) {
+        return Err(RootError::BadInput { nu, g, k });
+    }
+    let layer = mode::Layer { nu, g, k, depth };
+    let s = layer.root()?;
+    let m = layer.m(s);
+    Ok(DampedMode {
+        gamma: -s.re,
+        omega_d: s.im,
+        m_r: m.re,
+        m_i: m.im,
+    })
+}
+
+/// The irrotational start IC-I of spec `linear-reference.md` §3 at (x, ζ = z - surface) in a
+/// layer of depth H: (u, w, p_dyn), with ω0 = √(gk tanh kH).
+pub fn ic_irrotational(
+    nu: f64,
+    g: f64,
+    k: f64,
+    depth: f64,
+    amp: f64,
+    x: f64,
+    zeta: f64,
+) -> [f64; 3] {
+    let omega0 = (g * k * (k * depth).tanh()).sqrt();
+    let y = zeta + depth;
+    let sh = (k * depth).sinh();
+    [
+        -amp * omega0 * (k * y).cosh() / sh * (k * x).sin(),
+        amp * omega0 * (k * y).sinh() / sh * (k * x).cos(),
+        2.0 * nu * amp * omega0 * k / (k * depth).tanh() * (k * y).cosh() / (k * depth).cosh()
+            * (k * x).cos(),
+    ]
+}
+
 /// Why a dispersion root was not found.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RootError {

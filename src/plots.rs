@@ -54,6 +54,17 @@ pub struct LinePlot {
     pub lines: Vec<Line>,
     /// Label x ticks as 10^x (x holds log10 of the quantity).
     pub log10_x: bool,
+    /// Where the legend goes.
+    pub legend: Legend,
+}
+
+/// Legend corner.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Legend {
+    #[default]
+    UpperRight,
+    LowerRight,
+    LowerLeft,
 }
 
 /// Particles coloured by a scalar (e.g. vorticity), symmetric colour scale ±`vmax`.
@@ -168,7 +179,11 @@ fn draw_lines<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, p: &LinePlot) ->
         .label_font(("sans-serif", 18))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
+        .position(match p.legend {
+            Legend::UpperRight => SeriesLabelPosition::UpperRight,
+            Legend::LowerRight => SeriesLabelPosition::LowerRight,
+            Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
+        })
         .draw()
         .map_err(err)?;
     root.present().map_err(err)
@@ -220,7 +235,8 @@ fn draw_scatter<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, p: &ScatterPlo
         .plotting_area()
         .fill(&RGBColor(200, 200, 200))
         .map_err(err)?;
-    let radius = ((300.0 / (p.points.len().max(1) as f64).sqrt()).round() as i32).clamp(1, 6);
+    // about 0.4 of the particle spacing on screen (unit-area fluid, ~400 px per H)
+    let radius = ((150.0 / (p.points.len().max(1) as f64).sqrt()).round() as i32).clamp(1, 6);
     chart
         .draw_series(
             p.points

@@ -4,7 +4,7 @@
 
 use crate::cases::{Case, StandingWaveMeta};
 use crate::output::{atomic_write, read_csv, read_pvd, read_vtu};
-use crate::plots::{Line, LinePlot, ScatterPlot, line_plot, scatter_plot, with_suffix};
+use crate::plots::{Legend, Line, LinePlot, ScatterPlot, line_plot, scatter_plot, with_suffix};
 use crate::run::Summary;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -298,6 +298,7 @@ pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
                 line("E_M (linear)", run.reference_series("E_M"), 1, true),
             ],
             log10_x: false,
+            legend: Legend::default(),
         },
     )?];
     files.push(plot(
@@ -319,6 +320,7 @@ pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
                 line("ΔE_ω (linear)", run.reference_series("dE_omega"), 1, true),
             ],
             log10_x: false,
+            legend: Legend::default(),
         },
     )?);
     files.push(plot(
@@ -342,6 +344,7 @@ pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
                 ),
             ],
             log10_x: false,
+            legend: Legend::default(),
         },
     )?);
     files.extend(vorticity_plots(&run, &out, "")?);
@@ -406,7 +409,7 @@ pub fn report(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
     for r in &rows {
         let _ = writeln!(
             csv,
-            "{},{},{},{},{:e},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:.1}",
+            "{},{},{},{:.4},{:e},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:.1}",
             r.re,
             r.eps,
             r.resolution,
@@ -450,7 +453,7 @@ pub fn report(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
             .find(|r| r.re == *re)
             .map(|r| r.t_f)
             .unwrap_or(f64::NAN);
-        let _ = write!(md, "| {re} | {tf} |");
+        let _ = write!(md, "| {re} | {tf:.1} |");
         for e in &epss {
             match rows.iter().find(|r| r.re == *re && r.eps == *e) {
                 Some(r) => {
@@ -525,6 +528,7 @@ pub fn report(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
                 y_label: "E_K / E_M0".into(),
                 lines: ek,
                 log10_x: false,
+                legend: Legend::default(),
             },
         )?;
         figures.push((format!("E_K(t), Re = {re}"), f));
@@ -536,6 +540,7 @@ pub fn report(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
                 y_label: "ΔE_ω / E_M0".into(),
                 lines: om,
                 log10_x: false,
+                legend: Legend::LowerLeft,
             },
         )?;
         figures.push((format!("ΔE_ω(t), Re = {re}"), f));
@@ -554,6 +559,7 @@ pub fn report(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
                         line("subtraction (IV.37)", r.normalised("dE_FS_sub"), 1, true),
                     ],
                     log10_x: false,
+                    legend: Legend::LowerLeft,
                 },
             )?;
             figures.push((format!("ΔE_FS both ways, Re = {re}, ε = {}", r.meta.eps), f));
@@ -596,6 +602,7 @@ pub fn report(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
             y_label: "ΔE_ω(t_f) / E_M0".into(),
             lines,
             log10_x: true,
+            legend: Legend::LowerRight,
         },
     )?;
     figures.push(("ΔE_ω(t_f) over Re and ε (Fig. 11)".into(), f));
@@ -631,7 +638,7 @@ pub fn report(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
     for r in &rows {
         let _ = writeln!(
             html,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td>{:.1}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td></tr>",
             r.re,
             r.eps,
             r.t_f,

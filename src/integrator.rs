@@ -134,7 +134,9 @@ impl Rk4 {
             p1.max_acc,
         );
         // Land on t_n + dt_max in equal steps no longer than the rule allows.
-        let dt = if dt_rule >= dt_max {
+        let dt = if !dt_max.is_finite() {
+            dt_rule
+        } else if dt_rule >= dt_max {
             dt_max
         } else {
             dt_max / (dt_max / dt_rule).ceil()

@@ -47,6 +47,8 @@ enum Command {
         /// The sweep directory.
         dir: PathBuf,
     },
+    /// Measure the solver's throughput on the standing wave (pair interactions per second).
+    Bench(BenchArgs),
     /// Plots of one run (into RUN_DIR/plots/).
     Plot {
         /// The run directory.
@@ -72,6 +74,19 @@ struct OutArgs {
     /// rows; the simulated particles are bitwise the same either way.
     #[arg(long)]
     no_decomposition: bool,
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    /// Resolution H/Δx of the standing wave (Re = 125, ε = 0.1).
+    #[arg(long, default_value_t = 100)]
+    resolution: usize,
+    /// RK4 steps to time (after 2 warm-up steps).
+    #[arg(long, default_value_t = 40)]
+    steps: usize,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args)]
@@ -313,6 +328,7 @@ fn real_main(cli: Cli) -> Result<()> {
             execute(&c, &out)?;
         }
         Command::Sweep(a) => sweep(a)?,
+        Command::Bench(a) => bench(a)?,
         Command::Report { dir } => {
             let files = sph_energy::report::report(&dir)
                 .with_context(|| format!("report {}", dir.display()))?;
@@ -520,5 +536,71 @@ fn sweep(a: SweepArgs) -> Result<()> {
         }
     }
     println!("{}", root.display());
+    Ok(())
+}
+
+fn bench(a: BenchArgs) -> Result<()> {
+    use sph_energy::integrator::Rk4;
+    use sph_energy::scheme::Workspace;
+    if a.steps == 0 {
+        bail!("--steps must be at least 1");
+    }
+    let case = StandingWave::new(125.0, 0.1, a.resolution).case()?;
+    let setup = case.build()?;
+    let mut state = setup.state.clone();
+    let mut ws = Workspace::default();
+    let mut rk = Rk4::default();
+    for _ in 0..2 {
+        rk.step(
+            &setup.scheme,
+            &mut ws,
+            &mut state,
+            &setup.control,
+            f64::INFINITY,
+        )?;
+    }
+    let start = Instant::now();
+    let mut pairs = 0u64;
+    for _ in 0..a.steps {
+        pairs += rk
+            .step(
+                &setup.scheme,
+                &mut ws,
+                &mut state,
+                &setup.control,
+                f64::INFINITY,
+            )?
+            .pairs;
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let n = state.len();
+    let rhs = 4 * a.steps;
+    let out = serde_json::json!({
+        "case": case.name,
+        "particles": n,
+        "ghosts": ws.ghosts.len(),
+        "mean_neighbours": pairs as f64 / (rhs as f64 * n as f64),
+        "rhs_evaluations": rhs,
+        "steps": a.steps,
+        "wall_seconds": wall,
+        "pair_interactions_per_second": pairs as f64 / wall,
+        "particle_steps_per_second": (n * a.steps) as f64 / wall,
+        "threads": rayon::current_num_threads(),
+        "profile": if cfg!(debug_assertions) { "debug" } else { "release" },
+    });
+    if a.json {
+        println!("{out}");
+    } else {
+        println!(
+            "particles {n} (+{} ghosts), mean neighbours {:.1}, RHS evaluations {rhs}, wall {:.3} s, {:.3e} pair interactions/s, {:.3e} particle-steps/s, {} threads, {} build",
+            ws.ghosts.len(),
+            out["mean_neighbours"].as_f64().unwrap_or(0.0),
+            wall,
+            pairs as f64 / wall,
+            (n * a.steps) as f64 / wall,
+            rayon::current_num_threads(),
+            out["profile"].as_str().unwrap_or("")
+        );
+    }
     Ok(())
 }

@@ -1,0 +1,165 @@
+//! The optimised right-hand side against a plain O(N²) implementation of spec `methods.md` §2
+//! and §3.2 written here from the formulas (minimum image by rounding, ghosts from the same
+//! mirror rules), to round-off.
+
+#![allow(clippy::needless_range_loop)]
+
+use sph_energy::boundary::{Domain, GhostParams, Ghosts, Side, Vec2, build_ghosts};
+use sph_energy::kernel::WendlandC2;
+use sph_energy::scheme::{Physics, Scheme, Workspace};
+
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// (Dρ/Dt, Du/Dt, De/Dt) of every fluid particle by the plain double loop.
+fn plain(
+    dom: &Domain,
+    k: &WendlandC2,
+    ph: &Physics,
+    pos: &[Vec2],
+    vel: &[Vec2],
+    rho: &[f64],
+    mass: &[f64],
+) -> Vec<(f64, Vec2, f64)> {
+    let p: Vec<f64> = rho.iter().map(|r| ph.c0 * ph.c0 * (r - ph.rho0)).collect();
+    let mut g = Ghosts::default();
+    build_ghosts(
+        &dom.walls(),
+        &GhostParams {
+            support: k.support(),
+            rho0: ph.rho0,
+            c0: ph.c0,
+            gravity: ph.gravity,
+        },
+        pos,
+        vel,
+        &p,
+        mass,
+        &mut g,
+    );
+    let n = pos.len();
+    let kv = 8.0; // K = 2(n+2), n = 2
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        let (mut drho, mut a, mut de_visc) = (0.0, [0.0; 2], 0.0);
+        let mut a_visc_ghost = [0.0; 2];
+        let total = n + g.len();
+        for j in 0..total {
+            if j == i {
+                continue;
+            }
+            let (rj, um, uv, rhoj, pj, mj, ghost) = if j < n {
+                (pos[j], vel[j], vel[j], rho[j], p[j], mass[j], false)
+            } else {
+                let q = j - n;
+                (
+                    g.pos[q],
+                    g.vel_mirror[q],
+                    g.vel_viscous[q],
+                    g.rho[q],
+                    g.p[q],
+                    g.mass[q],
+                    true,
+                )
+            };
+            let mut d = [pos[i][0] - rj[0], pos[i][1] - rj[1]];
+            for ax in 0..2 {
+                if dom.periodic(ax) {
+                    let l = dom.length(ax);
+                    d[ax] -= l * (d[ax] / l).round();
+                }
+            }
+            let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
+            if r >= k.support() || r == 0.0 {
+                continue;
+            }
+            let grad = [k.dw_dr(r) * d[0] / r, k.dw_dr(r) * d[1] / r]; // ∇_iW_ij
+            let uji = [um[0] - vel[i][0], um[1] - vel[i][1]];
+            drho -= rho[i] * mj / rhoj * (uji[0] * grad[0] + uji[1] * grad[1]);
+            let c = mj / (rho[i] * rhoj);
+            let uvji = [uv[0] - vel[i][0], uv[1] - vel[i][1]];
+            let rji = [-d[0], -d[1]];
+            let pi = kv * (uvji[0] * rji[0] + uvji[1] * rji[1]) / (r * r);
+            for ax in 0..2 {
+                a[ax] += -c * (p[i] + pj) * grad[ax] + ph.mu * c * pi * grad[ax];
+            }
+            if ghost {
+                for ax in 0..2 {
+                    a_visc_ghost[ax] += ph.mu * c * pi * grad[ax];
+                }
+            } else {
+                de_visc += 0.5 * ph.mu * c * pi * (uvji[0] * grad[0] + uvji[1] * grad[1]);
+            }
+        }
+        a[0] += ph.gravity[0];
+        a[1] += ph.gravity[1];
+        let de = p[i] / (rho[i] * rho[i]) * drho + de_visc
+            - (vel[i][0] * a_visc_ghost[0] + vel[i][1] * a_visc_ghost[1]);
+        out.push((drho, a, de));
+    }
+    out
+}
+
+#[test]
+fn optimised_rhs_equals_the_plain_double_loop() {
+    let mut rng = Lcg(99);
+    let dom = Domain {
+        lo: [0.0, -1.0],
+        hi: [1.0, 0.2],
+        sides: [[Side::Periodic; 2], [Side::NoSlip, Side::Open]],
+    };
+    let dx = 1.0 / 30.0;
+    let (mut pos, mut vel, mut rho, mut mass) = (vec![], vec![], vec![], vec![]);
+    for j in 0..30 {
+        for i in 0..30 {
+            pos.push([
+                (i as f64 + 0.2 + 0.6 * rng.next()) * dx,
+                -1.0 + (j as f64 + 0.2 + 0.6 * rng.next()) * dx,
+            ]);
+            vel.push([rng.next() - 0.5, rng.next() - 0.5]);
+            let r = 1.0 + 0.02 * (rng.next() - 0.5);
+            rho.push(r);
+            mass.push(r * dx * dx);
+        }
+    }
+    let k = WendlandC2::new(2.8 * dx, 2);
+    let ph = Physics {
+        rho0: 1.0,
+        c0: 10.0,
+        mu: 0.02,
+        gravity: [0.0, -1.0],
+    };
+    let scheme = Scheme::new(k, ph, dom.clone());
+    let mut ws = Workspace::default();
+    scheme.rhs(&mut ws, &pos, &vel, &rho, &mass).unwrap();
+    let reference = plain(&dom, &k, &ph, &pos, &vel, &rho, &mass);
+    let (mut sd, mut sa, mut se) = (0.0f64, 0.0f64, 0.0f64);
+    for r in &reference {
+        sd = sd.max(r.0.abs());
+        sa = sa.max(r.1[0].abs().max(r.1[1].abs()));
+        se = se.max(r.2.abs());
+    }
+    for (i, (got, want)) in ws.rates.iter().zip(&reference).enumerate() {
+        assert!(
+            (got.drho - want.0).abs() < 1e-12 * sd,
+            "particle {i}: Dρ/Dt"
+        );
+        assert!(
+            (got.acc[0] - want.1[0]).abs() < 1e-12 * sa,
+            "particle {i}: a_x"
+        );
+        assert!(
+            (got.acc[1] - want.1[1]).abs() < 1e-12 * sa,
+            "particle {i}: a_z"
+        );
+        assert!((got.de - want.2).abs() < 1e-12 * se, "particle {i}: De/Dt");
+    }
+}

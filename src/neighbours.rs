@@ -164,21 +164,29 @@ impl CellList {
         self.order.is_empty()
     }
 
-    /// Call `f(j, r_pj, r²)` for every point j with |r_p - r_j|² < support² (minimum image), where
-    /// r_pj = r_p - r_j. The point itself is included (r² = 0) if `p` is one of the points.
+    /// Point indices in cell order (stable counting sort of the input order).
+    pub fn order(&self) -> &[usize] {
+        &self.order
+    }
+
+    /// Positions in cell order, wrapped into the box along periodic axes.
+    pub fn sorted_positions(&self) -> &[Vec2] {
+        &self.sorted_pos
+    }
+
+    /// Squared search radius.
+    pub fn support2(&self) -> f64 {
+        self.support2
+    }
+
+    /// Call `f(range, shift)` for each of the (up to 3×3) cells around `p`: `range` indexes the
+    /// cell-ordered arrays, and `shift` is the periodic image offset to subtract from `p` (wrapped)
+    /// so that `p - shift - q` is the minimum-image separation from any point q of the cell.
+    /// Returns the wrapped `p`.
     #[inline]
-    pub fn for_each_neighbour(&self, p: Vec2, mut f: impl FnMut(usize, Vec2, f64)) {
-        let mut pw = p;
-        for (a, x) in pw.iter_mut().enumerate() {
-            if self.periodic[a] {
-                let l = self.period[a];
-                *x -= l * ((*x - self.origin[a]) / l).floor();
-            }
-        }
+    pub fn for_each_cell(&self, p: Vec2, mut f: impl FnMut(std::ops::Range<usize>, Vec2)) -> Vec2 {
+        let pw = self.wrapped(p);
         let c = self.cell_coords(pw);
-        // Neighbour cells along each axis with the periodic shift of their points: positions are
-        // stored wrapped into the box and a period holds at least 3 cells, so the minimum image of
-        // a point in a wrapped cell is the point shifted by one period.
         let mut range = [[(0usize, 0.0f64); 3]; DIM];
         let mut nrange = [0usize; DIM];
         for a in 0..DIM {
@@ -205,17 +213,41 @@ impl CellList {
         for &(cz, sz) in &range[1][..nrange[1]] {
             for &(cx, sx) in &range[0][..nrange[0]] {
                 let cell = cz * self.ncell[0] + cx;
-                let (px, pz) = (pw[0] - sx, pw[1] - sz);
-                for k in self.cell_start[cell]..self.cell_start[cell + 1] {
-                    let q = self.sorted_pos[k];
-                    let d = [px - q[0], pz - q[1]];
-                    let r2 = d[0] * d[0] + d[1] * d[1];
-                    if r2 < self.support2 {
-                        f(self.order[k], d, r2);
-                    }
-                }
+                f(self.cell_start[cell]..self.cell_start[cell + 1], [sx, sz]);
             }
         }
+        pw
+    }
+
+    /// Call `f(j, r_pj, r²)` for every point j with |r_p - r_j|² < support² (minimum image), where
+    /// r_pj = r_p - r_j. The point itself is included (r² = 0) if `p` is one of the points.
+    #[inline]
+    pub fn for_each_neighbour(&self, p: Vec2, mut f: impl FnMut(usize, Vec2, f64)) {
+        let pw = self.wrapped(p);
+        self.for_each_cell(p, |range, shift| {
+            let (px, pz) = (pw[0] - shift[0], pw[1] - shift[1]);
+            for k in range {
+                let q = self.sorted_pos[k];
+                let d = [px - q[0], pz - q[1]];
+                let r2 = d[0] * d[0] + d[1] * d[1];
+                if r2 < self.support2 {
+                    f(self.order[k], d, r2);
+                }
+            }
+        });
+    }
+
+    /// `p` wrapped into the box along the periodic axes.
+    #[inline]
+    pub fn wrapped(&self, p: Vec2) -> Vec2 {
+        let mut pw = p;
+        for (a, x) in pw.iter_mut().enumerate() {
+            if self.periodic[a] {
+                let l = self.period[a];
+                *x -= l * ((*x - self.origin[a]) / l).floor();
+            }
+        }
+        pw
     }
 }
 

@@ -89,6 +89,27 @@ pub struct Workspace {
     /// Rates of the last evaluation, per fluid particle.
     pub rates: Vec<ParticleRates>,
     pair_counts: Vec<u32>,
+    /// Point data in cell order (structure of arrays) for the pair loop.
+    sorted: Sorted,
+    /// Cell-ordered indices of the fluid points, and their rates in that order.
+    targets: Vec<usize>,
+    target_rates: Vec<(ParticleRates, u32)>,
+}
+
+/// Point data in cell order.
+#[derive(Debug, Default)]
+struct Sorted {
+    x: Vec<f64>,
+    z: Vec<f64>,
+    umx: Vec<f64>,
+    umz: Vec<f64>,
+    uvx: Vec<f64>,
+    uvz: Vec<f64>,
+    rho: Vec<f64>,
+    p: Vec<f64>,
+    vol: Vec<f64>,
+    mass: Vec<f64>,
+    ghost: Vec<bool>,
 }
 
 /// The scheme: kernel, physics and boundaries.
@@ -160,30 +181,61 @@ impl Scheme {
         ws.cells
             .build(&ws.pos, &self.domain, self.kernel.support())?;
 
-        let all = PointData {
-            pos: &ws.pos,
-            vel_mirror: &ws.vel_mirror,
-            vel_viscous: &ws.vel_viscous,
-            rho: &ws.rho,
-            p: &ws.p,
-            mass: &ws.mass,
-        };
+        // Gather the point data in cell order so that the pair loop reads contiguous memory.
+        let order = ws.cells.order();
+        let spos = ws.cells.sorted_positions();
+        let ntot = order.len();
+        let so = &mut ws.sorted;
+        for v in [
+            &mut so.x,
+            &mut so.z,
+            &mut so.umx,
+            &mut so.umz,
+            &mut so.uvx,
+            &mut so.uvz,
+            &mut so.rho,
+            &mut so.p,
+            &mut so.vol,
+            &mut so.mass,
+        ] {
+            v.clear();
+        }
+        so.ghost.clear();
+        ws.targets.clear();
+        for (k, &j) in order.iter().enumerate() {
+            so.x.push(spos[k][0]);
+            so.z.push(spos[k][1]);
+            so.umx.push(ws.vel_mirror[j][0]);
+            so.umz.push(ws.vel_mirror[j][1]);
+            so.uvx.push(ws.vel_viscous[j][0]);
+            so.uvz.push(ws.vel_viscous[j][1]);
+            so.rho.push(ws.rho[j]);
+            so.p.push(ws.p[j]);
+            so.vol.push(ws.mass[j] / ws.rho[j]);
+            so.mass.push(ws.mass[j]);
+            so.ghost.push(j >= n);
+            if j < n {
+                ws.targets.push(k);
+            }
+        }
+        debug_assert_eq!(ntot, ws.pos.len());
         let cells = &ws.cells;
         let kernel = &self.kernel;
+        let so = &ws.sorted;
+        ws.targets
+            .par_iter()
+            .with_min_len(64)
+            .map(|&k| particle_rates(k, so, cells, kernel, &ph))
+            .collect_into_vec(&mut ws.target_rates);
         let mut rates = std::mem::take(&mut ws.rates);
         let mut counts = std::mem::take(&mut ws.pair_counts);
         rates.resize(n, ParticleRates::default());
         counts.resize(n, 0);
-        rates
-            .par_iter_mut()
-            .zip(counts.par_iter_mut())
-            .enumerate()
-            .with_min_len(64)
-            .for_each(|(i, (r, c))| {
-                let (pr, pairs) = particle_rates(i, n, &all, cells, kernel, &ph);
-                *r = pr;
-                *c = pairs;
-            });
+        for (t, &k) in ws.targets.iter().enumerate() {
+            let i = order[k];
+            rates[i] = ws.target_rates[t].0;
+            counts[i] = ws.target_rates[t].1;
+        }
         // Deterministic serial reduction in particle order.
         let mut pw = Powers::default();
         for i in 0..n {
@@ -208,30 +260,22 @@ impl Scheme {
     }
 }
 
-struct PointData<'a> {
-    pos: &'a [Vec2],
-    vel_mirror: &'a [Vec2],
-    vel_viscous: &'a [Vec2],
-    rho: &'a [f64],
-    p: &'a [f64],
-    mass: &'a [f64],
-}
-
-/// Pair sums of spec §2 for fluid particle `i`; points `j >= n_fluid` are ghosts.
+/// Pair sums of spec §2 for the fluid point `k` (cell order); ghost points are flagged.
 #[inline]
 fn particle_rates(
-    i: usize,
-    n_fluid: usize,
-    all: &PointData,
+    k: usize,
+    so: &Sorted,
     cells: &CellList,
     kernel: &WendlandC2,
     ph: &Physics,
 ) -> (ParticleRates, u32) {
-    let ui = all.vel_mirror[i];
-    let rho_i = all.rho[i];
-    let p_i = all.p[i];
-    let m_i = all.mass[i];
+    let ui = [so.umx[k], so.umz[k]];
+    let rho_i = so.rho[k];
+    let inv_rho_i = 1.0 / rho_i;
+    let p_i = so.p[k];
+    let m_i = so.mass[k];
     let mu = ph.mu;
+    let support2 = cells.support2();
     let mut drho_f = 0.0;
     let mut drho_g = 0.0;
     let mut a_f = [0.0; DIM];
@@ -239,42 +283,43 @@ fn particle_rates(
     let mut a_vg = [0.0; DIM];
     let mut heat_f = 0.0;
     let mut pairs = 0u32;
-    cells.for_each_neighbour(all.pos[i], |j, rij, r2| {
-        if j == i || r2 == 0.0 {
-            return;
-        }
-        pairs += 1;
-        // ∇_iW_ij = F(r) r_ij   (spec §1)
-        let f = kernel.grad_factor(r2.sqrt());
-        let rho_j = all.rho[j];
-        let m_j = all.mass[j];
-        let v_j = m_j / rho_j;
-        let coef = m_j / (rho_i * rho_j);
-        // continuity: -ρ_i V_j u_ji·∇_iW_ij   (spec §2)
-        let um = all.vel_mirror[j];
-        let uji_r = (um[0] - ui[0]) * rij[0] + (um[1] - ui[1]) * rij[1];
-        let drho = -rho_i * v_j * f * uji_r;
-        // pressure: -m_j/(ρ_iρ_j) (p_i + p_j) ∇_iW_ij   (spec §2)
-        let cp = -coef * (p_i + all.p[j]) * f;
-        // viscous: π_ij = K u_ji·r_ji/|r_ji|² = -K u_ji·r_ij/r²   (eq. IV.25)
-        let uv = all.vel_viscous[j];
-        let uvji_r = (uv[0] - ui[0]) * rij[0] + (uv[1] - ui[1]) * rij[1];
-        let pi_ij = -K_VISC * uvji_r / r2;
-        // μ m_j/(ρ_iρ_j) π_ij ∇_iW_ij   (spec §2)
-        let cv = mu * coef * pi_ij * f;
-        if j < n_fluid {
-            drho_f += drho;
-            a_f[0] += (cp + cv) * rij[0];
-            a_f[1] += (cp + cv) * rij[1];
-            // viscous heating (μ/2) m_j/(ρ_iρ_j) π_ij u_ji·∇_iW_ij ≥ 0   (spec §0.2), evaluated as
-            // -K F (u_ji·r_ij)²/r² times (μ/2) m_j/(ρ_iρ_j)
-            heat_f += 0.5 * mu * coef * (-K_VISC * f) * uvji_r * uvji_r / r2;
-        } else {
-            drho_g += drho;
-            a_pg[0] += cp * rij[0];
-            a_pg[1] += cp * rij[1];
-            a_vg[0] += cv * rij[0];
-            a_vg[1] += cv * rij[1];
+    cells.for_each_cell([so.x[k], so.z[k]], |range, shift| {
+        let (px, pz) = (so.x[k] - shift[0], so.z[k] - shift[1]);
+        for j in range {
+            let rij = [px - so.x[j], pz - so.z[j]];
+            let r2 = rij[0] * rij[0] + rij[1] * rij[1];
+            if r2 >= support2 || j == k || r2 == 0.0 {
+                continue;
+            }
+            pairs += 1;
+            // ∇_iW_ij = F(r) r_ij   (spec §1)
+            let f = kernel.grad_factor(r2.sqrt());
+            let v_j = so.vol[j];
+            // m_j/(ρ_iρ_j) = V_j/ρ_i
+            let coef = v_j * inv_rho_i;
+            // continuity: -ρ_i V_j u_ji·∇_iW_ij   (spec §2)
+            let uji_r = (so.umx[j] - ui[0]) * rij[0] + (so.umz[j] - ui[1]) * rij[1];
+            let drho = -rho_i * v_j * f * uji_r;
+            // pressure: -m_j/(ρ_iρ_j) (p_i + p_j) ∇_iW_ij   (spec §2)
+            let cp = -coef * (p_i + so.p[j]) * f;
+            // viscous: π_ij = K u_ji·r_ji/|r_ji|² = -K u_ji·r_ij/r²   (eq. IV.25)
+            let uvji_r = (so.uvx[j] - ui[0]) * rij[0] + (so.uvz[j] - ui[1]) * rij[1];
+            let pi_ij = -K_VISC * uvji_r / r2;
+            // μ m_j/(ρ_iρ_j) π_ij ∇_iW_ij   (spec §2)
+            let cv = mu * coef * pi_ij * f;
+            if !so.ghost[j] {
+                drho_f += drho;
+                a_f[0] += (cp + cv) * rij[0];
+                a_f[1] += (cp + cv) * rij[1];
+                // viscous heating (μ/2) m_j/(ρ_iρ_j) π_ij u_ji·∇_iW_ij ≥ 0   (spec §0.2)
+                heat_f += 0.5 * cv * uvji_r;
+            } else {
+                drho_g += drho;
+                a_pg[0] += cp * rij[0];
+                a_pg[1] += cp * rij[1];
+                a_vg[0] += cv * rij[0];
+                a_vg[1] += cv * rij[1];
+            }
         }
     });
     let drho = drho_f + drho_g;
@@ -282,7 +327,7 @@ fn particle_rates(
         a_f[0] + a_pg[0] + a_vg[0] + ph.gravity[0],
         a_f[1] + a_pg[1] + a_vg[1] + ph.gravity[1],
     ];
-    let p_rho2 = p_i / (rho_i * rho_i);
+    let p_rho2 = p_i * inv_rho_i * inv_rho_i;
     // wall viscous work goes into heat: ė_i += -u_i·a_i^{visc,ghost}   (spec §3.2)
     let u_avg = ui[0] * a_vg[0] + ui[1] * a_vg[1];
     // De/Dt = (p_i/ρ_i²) Dρ_i/Dt + viscous heating   (spec §0.1, §2)

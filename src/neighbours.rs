@@ -49,6 +49,8 @@ pub struct CellList {
     /// Positions in cell order, minimum-image ready (wrapped along periodic axes).
     sorted_pos: Vec<Vec2>,
     cell_of: Vec<usize>,
+    /// Fill pointers of the counting sort (kept to avoid an allocation per build).
+    fill: Vec<usize>,
 }
 
 const MAX_CELLS_PER_AXIS: usize = 1 << 20;
@@ -126,12 +128,13 @@ impl CellList {
         }
         self.order.clear();
         self.order.resize(pos.len(), 0);
-        let mut fill = self.cell_start[..ncells].to_vec();
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.cell_start[..ncells]);
         for (i, &c) in self.cell_of.iter().enumerate() {
-            let k = fill[c];
+            let k = self.fill[c];
             self.order[k] = i;
             self.sorted_pos[k] = domain.wrap(pos[i]);
-            fill[c] += 1;
+            self.fill[c] += 1;
         }
         Ok(())
     }

@@ -293,38 +293,28 @@ fn write_png(path: &Path, buf: &[u8]) -> Result<(), String> {
     crate::output::atomic_write(path, &out).map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// Write `stem.png` and `stem.svg` of a line plot.
-pub fn line_plot(stem: &Path, p: &LinePlot) -> Result<(), String> {
+/// Draw the same picture into a PNG (through an RGB buffer and the png encoder) and an SVG.
+fn render(
+    stem: &Path,
+    png_draw: impl FnOnce(DrawingArea<BitMapBackend, Shift>) -> PlotResult,
+    svg_draw: impl FnOnce(DrawingArea<SVGBackend, Shift>) -> PlotResult,
+) -> Result<(), String> {
     init_font();
     let mut buf = vec![255u8; (SIZE.0 * SIZE.1 * 3) as usize];
-    draw_lines(
-        BitMapBackend::with_buffer(&mut buf, SIZE).into_drawing_area(),
-        p,
-    )?;
+    png_draw(BitMapBackend::with_buffer(&mut buf, SIZE).into_drawing_area())?;
     write_png(&with_suffix(stem, "png"), &buf)?;
     let mut svg = String::new();
-    draw_lines(
-        SVGBackend::with_string(&mut svg, SIZE).into_drawing_area(),
-        p,
-    )?;
+    svg_draw(SVGBackend::with_string(&mut svg, SIZE).into_drawing_area())?;
     crate::output::atomic_write(&with_suffix(stem, "svg"), svg.as_bytes())
         .map_err(|e| e.to_string())
 }
 
+/// Write `stem.png` and `stem.svg` of a line plot.
+pub fn line_plot(stem: &Path, p: &LinePlot) -> Result<(), String> {
+    render(stem, |a| draw_lines(a, p), |a| draw_lines(a, p))
+}
+
 /// Write `stem.png` and `stem.svg` of a particle scatter plot.
 pub fn scatter_plot(stem: &Path, p: &ScatterPlot) -> Result<(), String> {
-    init_font();
-    let mut buf = vec![255u8; (SIZE.0 * SIZE.1 * 3) as usize];
-    draw_scatter(
-        BitMapBackend::with_buffer(&mut buf, SIZE).into_drawing_area(),
-        p,
-    )?;
-    write_png(&with_suffix(stem, "png"), &buf)?;
-    let mut svg = String::new();
-    draw_scatter(
-        SVGBackend::with_string(&mut svg, SIZE).into_drawing_area(),
-        p,
-    )?;
-    crate::output::atomic_write(&with_suffix(stem, "svg"), svg.as_bytes())
-        .map_err(|e| e.to_string())
+    render(stem, |a| draw_scatter(a, p), |a| draw_scatter(a, p))
 }

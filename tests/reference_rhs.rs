@@ -8,16 +8,8 @@ use sph_energy::boundary::{Domain, GhostParams, Ghosts, Side, Vec2, build_ghosts
 use sph_energy::kernel::WendlandC2;
 use sph_energy::scheme::{Physics, Scheme, Workspace};
 
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+mod common;
+use common::Lcg;
 
 /// (Dρ/Dt, Du/Dt, De/Dt) of every fluid particle by the plain double loop.
 fn plain(

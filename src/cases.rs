@@ -24,8 +24,21 @@ pub enum CaseError {
         path: String,
         source: std::io::Error,
     },
-    #[error("case file {path}: {message}")]
-    Parse { path: String, message: String },
+    #[error("{path}:{line}:{column}: {message}")]
+    Parse {
+        path: String,
+        line: usize,
+        column: usize,
+        message: String,
+    },
+    /// An error of a field, located in the case file it came from.
+    #[error("{path}:{line}:{column}: {error}")]
+    At {
+        path: String,
+        line: usize,
+        column: usize,
+        error: Box<CaseError>,
+    },
     #[error("`{field}` = {value}: {why}")]
     Invalid {
         field: String,
@@ -160,6 +173,70 @@ pub struct TimeSpec {
 
 pub use crate::analytic::InitKind;
 
+/// What a run does when a health limit is crossed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Action {
+    /// Carry on without a message.
+    Ignore,
+    /// Print a warning (once per kind of violation) and record it in summary.json.
+    Warn,
+    /// Stop: write the last good snapshot and a checkpoint, exit non-zero.
+    Stop,
+}
+
+fn d_max_mach() -> f64 {
+    0.1
+}
+fn d_max_rho_dev() -> f64 {
+    0.05
+}
+fn d_warn() -> Action {
+    Action::Warn
+}
+fn d_stop() -> Action {
+    Action::Stop
+}
+fn d_true() -> bool {
+    true
+}
+
+/// `[health]`: limits checked after every step (non-finite values always stop the run).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HealthSpec {
+    /// Mach limit max|u|/c0 (spec §4.1: raise c0 above 0.1).
+    #[serde(default = "d_max_mach")]
+    pub max_mach: f64,
+    /// Limit of max|ρ - ρ0|/ρ0 (the paper designs for 1 %; default 5 %).
+    #[serde(default = "d_max_rho_dev")]
+    pub max_density_deviation: f64,
+    #[serde(default = "d_warn")]
+    pub on_mach: Action,
+    #[serde(default = "d_warn")]
+    pub on_density: Action,
+    /// A particle outside the box along an axis that is not periodic (through a wall, or out of
+    /// an open side).
+    #[serde(default = "d_stop")]
+    pub on_escape: Action,
+    /// Check c0 against the 1 % density rule before running.
+    #[serde(default = "d_true")]
+    pub check_sound_speed: bool,
+}
+
+impl Default for HealthSpec {
+    fn default() -> Self {
+        Self {
+            max_mach: d_max_mach(),
+            max_density_deviation: d_max_rho_dev(),
+            on_mach: Action::Warn,
+            on_density: Action::Warn,
+            on_escape: Action::Stop,
+            check_sound_speed: true,
+        }
+    }
+}
+
 /// `[standing_wave]`: the paper's parameters of a standing-wave case (metadata for the reference
 /// solution and the reports; the physics is fully given by the other tables).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -186,6 +263,8 @@ pub struct Case {
     pub particles: ParticleSpec,
     pub initial: InitialSpec,
     pub time: TimeSpec,
+    #[serde(default)]
+    pub health: HealthSpec,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub standing_wave: Option<StandingWaveMeta>,
 }
@@ -196,6 +275,13 @@ pub struct Setup {
     pub state: State,
     pub control: TimeStepControl,
 }
+
+/// Largest particle count a case may ask for.
+pub const MAX_PARTICLES: usize = 50_000_000;
+/// Largest number of time steps (the time-step floor is t_end / MAX_STEPS).
+pub const MAX_STEPS: f64 = 1e9;
+const MAX_ROWS: f64 = 1e7;
+const MAX_SNAPSHOTS: f64 = 1e5;
 
 const BUILTINS: [&str; 7] = ["rho0", "c0", "nu", "mu", "g", "dx", "h"];
 
@@ -221,10 +307,23 @@ impl<'a> Formula<'a> {
         text: &'a str,
         names: &BTreeMap<String, f64>,
     ) -> Result<Self, CaseError> {
-        let expr = exmex::parse::<f64>(text).map_err(|e| CaseError::FormulaParse {
-            field: field.to_string(),
-            formula: text.to_string(),
-            message: e.to_string(),
+        let expr = exmex::parse::<f64>(text).map_err(|e| {
+            let sci = text.as_bytes().windows(3).any(|w| {
+                w[0].is_ascii_digit()
+                    && (w[1] == b'e' || w[1] == b'E')
+                    && (w[2].is_ascii_digit() || w[2] == b'-' || w[2] == b'+')
+            });
+            let hint = if sci {
+                " (numbers in scientific notation are not understood inside formulas: \
+                 name the value in [initial.constants])"
+            } else {
+                ""
+            };
+            CaseError::FormulaParse {
+                field: field.to_string(),
+                formula: text.to_string(),
+                message: format!("{e}{hint}"),
+            }
         })?;
         let mut slots = Vec::new();
         for name in expr.var_names() {
@@ -296,27 +395,46 @@ fn lattice_count(field: &str, range: [f64; 2], dx: f64) -> Result<usize, CaseErr
 }
 
 impl Case {
-    /// Read and parse a case file (unknown keys are rejected).
+    /// Read, parse and check a case file: unknown keys are rejected with the closest valid key
+    /// suggested; every error carries the file position of the offending key (or of its table
+    /// when the key was left at its default); the initial-field formulas are evaluated at every
+    /// particle so that a bad formula is reported before anything runs.
     pub fn from_file(path: &Path) -> Result<Self, CaseError> {
         let text = std::fs::read_to_string(path).map_err(|source| CaseError::Io {
             path: path.display().to_string(),
             source,
         })?;
-        Self::from_toml(&text).map_err(|e| match e {
-            CaseError::Parse { message, .. } => CaseError::Parse {
-                path: path.display().to_string(),
-                message,
-            },
-            other => other,
-        })
+        Self::from_toml_named(&text, &path.display().to_string())
     }
 
-    /// Parse a case from TOML text.
+    /// Parse and check a case from TOML text (`<text>` in positions).
     pub fn from_toml(text: &str) -> Result<Self, CaseError> {
-        toml::from_str(text).map_err(|e| CaseError::Parse {
-            path: "<text>".to_string(),
-            message: e.to_string(),
-        })
+        Self::from_toml_named(text, "<text>")
+    }
+
+    fn from_toml_named(text: &str, path: &str) -> Result<Self, CaseError> {
+        let case: Case = toml::from_str(text).map_err(|e| {
+            let (line, column) = e
+                .span()
+                .map(|s| line_column(text, s.start))
+                .unwrap_or((1, 1));
+            CaseError::Parse {
+                path: path.to_string(),
+                line,
+                column,
+                message: with_suggestion(e.message().trim_end()),
+            }
+        })?;
+        case.check().map_err(|e| locate_error(e, text, path))?;
+        Ok(case)
+    }
+
+    /// [`Case::validate`] plus the initial-field formulas compiled and evaluated at every particle
+    /// (and the 1 % density rule of the sound speed, which needs the initial velocities).
+    pub fn check(&self) -> Result<(), CaseError> {
+        self.validate()?;
+        self.particle_fields(|_, _, _, _, _| {})?;
+        Ok(())
     }
 
     /// The case as TOML.
@@ -468,6 +586,70 @@ impl Case {
                 ));
             }
         }
+        let n = self.particle_count();
+        if n > MAX_PARTICLES {
+            return Err(invalid(
+                "particles.dx",
+                p.dx,
+                format!(
+                    "gives {n} particles, above the limit of {MAX_PARTICLES} (about 1 KB each)"
+                ),
+            ));
+        }
+        // time-step floor: the rule of spec §4.3 without the velocity and force limits is an
+        // upper bound of Δt; refuse cases that would need more than MAX_STEPS steps.
+        let h = self.h();
+        let mut dt_bound = t.courant_acoustic * h / f.c0;
+        let mut limit = "acoustic limit C_a h/c0";
+        if f.nu > 0.0 && t.courant_viscous * h * h / f.nu < dt_bound {
+            dt_bound = t.courant_viscous * h * h / f.nu;
+            limit = "viscous limit C_ν h²/ν";
+        }
+        if t.t_end / dt_bound > MAX_STEPS {
+            return Err(invalid(
+                "time.t_end",
+                t.t_end,
+                format!(
+                    "needs more than {MAX_STEPS:e} steps: the time step is at most {dt_bound:e} \
+                     ({limit}), below the floor t_end/{MAX_STEPS:e}"
+                ),
+            ));
+        }
+        if t.t_end / t.energy_interval > MAX_ROWS {
+            return Err(invalid(
+                "time.energy_interval",
+                t.energy_interval,
+                format!(
+                    "gives more than {MAX_ROWS:e} energy rows to t_end = {}",
+                    t.t_end
+                ),
+            ));
+        }
+        if t.snapshot_interval > 0.0 && t.t_end / t.snapshot_interval > MAX_SNAPSHOTS {
+            return Err(invalid(
+                "time.snapshot_interval",
+                t.snapshot_interval,
+                format!(
+                    "gives more than {MAX_SNAPSHOTS:e} snapshots to t_end = {}",
+                    t.t_end
+                ),
+            ));
+        }
+        let hl = &self.health;
+        if !(hl.max_mach.is_finite() && hl.max_mach > 0.0) {
+            return Err(invalid(
+                "health.max_mach",
+                hl.max_mach,
+                "must be a positive number",
+            ));
+        }
+        if !(hl.max_density_deviation.is_finite() && hl.max_density_deviation > 0.0) {
+            return Err(invalid(
+                "health.max_density_deviation",
+                hl.max_density_deviation,
+                "must be a positive number",
+            ));
+        }
         for name in self.initial.constants.keys() {
             if name == "x" || name == "z" || BUILTINS.contains(&name.as_str()) {
                 return Err(invalid(
@@ -499,10 +681,11 @@ impl Case {
         m
     }
 
-    /// Validate and build the scheme and the initial particles.
-    pub fn build(&self) -> Result<Setup, CaseError> {
-        self.validate()?;
-        let f = &self.fluid;
+    /// Compile the initial-field formulas and call `f(x, z, u, w, p)` at every lattice point (rows
+    /// from the top down, so that ids run along the surface first); then check the sound speed
+    /// against the paper's 1 % density rule with the initial velocities.
+    fn particle_fields(&self, mut f: impl FnMut(f64, f64, f64, f64, f64)) -> Result<(), CaseError> {
+        let fl = &self.fluid;
         let p = &self.particles;
         let names = self.formula_names();
         let fu = Formula::compile("initial.u", &self.initial.u, &names)?;
@@ -510,14 +693,8 @@ impl Case {
         let fp = Formula::compile("initial.p", &self.initial.p, &names)?;
         let nx = lattice_count("particles.block_x", p.block_x, p.dx)?;
         let nz = lattice_count("particles.block_z", p.block_z, p.dx)?;
-        let n = nx * nz;
-        let mut pos: Vec<Vec2> = Vec::with_capacity(n);
-        let mut vel: Vec<Vec2> = Vec::with_capacity(n);
-        let mut rho = Vec::with_capacity(n);
-        let mut mass = Vec::with_capacity(n);
         let mut vars = Vec::new();
-        let vol = p.dx * p.dx;
-        // rows from the top down so that ids run along the surface first
+        let mut u_max = 0.0f64;
         for j in 0..nz {
             let z = p.block_z[1] - (j as f64 + 0.5) * p.dx;
             for i in 0..nx {
@@ -525,8 +702,8 @@ impl Case {
                 let u = fu.eval(x, z, &mut vars)?;
                 let w = fw.eval(x, z, &mut vars)?;
                 let pr = fp.eval(x, z, &mut vars)?;
-                // ρ = ρ0 + p/c0²   (paper II.2); m = ρ Δx²   (spec §8)
-                let r = f.rho0 + pr / (f.c0 * f.c0);
+                // ρ = ρ0 + p/c0²   (paper II.2)
+                let r = fl.rho0 + pr / (fl.c0 * fl.c0);
                 if r <= 0.0 {
                     return Err(CaseError::FormulaValue {
                         field: "initial.p".into(),
@@ -536,12 +713,64 @@ impl Case {
                         value: format!("p = {pr}, a non-positive density {r}"),
                     });
                 }
-                pos.push([x, z]);
-                vel.push([u, w]);
-                rho.push(r);
-                mass.push(r * vol);
+                u_max = u_max.max((u * u + w * w).sqrt());
+                f(x, z, u, w, pr);
             }
         }
+        if self.health.check_sound_speed {
+            // c0 ≥ 10 max(U_max, √(Δp_max/ρ0))   (spec §4.1: density variation below 1 % of ρ0,
+            // paper §IV), Δp_max = ρ0 |g_a| × the fluid height along each non-periodic axis a.
+            let d = &self.domain;
+            let height = [
+                if d.x_min == Side::Periodic {
+                    0.0
+                } else {
+                    p.block_x[1] - p.block_x[0]
+                },
+                if d.z_min == Side::Periodic {
+                    0.0
+                } else {
+                    p.block_z[1] - p.block_z[0]
+                },
+            ];
+            let dp = fl.rho0 * (fl.gravity[0].abs() * height[0] + fl.gravity[1].abs() * height[1]);
+            let u_static = (dp / fl.rho0).sqrt();
+            let c_min = 10.0 * u_max.max(u_static);
+            if fl.c0 < c_min * (1.0 - 1e-9) {
+                return Err(invalid(
+                    "fluid.c0",
+                    fl.c0,
+                    format!(
+                        "too small for the 1 % density rule (spec §4.1): c0 must be at least \
+                         10 max(U_max, √(Δp_max/ρ0)) = {c_min:.6} (U_max = {u_max:.6} from the \
+                         initial velocity, √(Δp_max/ρ0) = {u_static:.6} from gravity over the fluid \
+                         height); set `health.check_sound_speed = false` to run anyway"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Validate and build the scheme and the initial particles.
+    pub fn build(&self) -> Result<Setup, CaseError> {
+        self.validate()?;
+        let f = &self.fluid;
+        let p = &self.particles;
+        let n = self.particle_count();
+        let mut pos: Vec<Vec2> = Vec::with_capacity(n);
+        let mut vel: Vec<Vec2> = Vec::with_capacity(n);
+        let mut rho = Vec::with_capacity(n);
+        let mut mass = Vec::with_capacity(n);
+        let vol = p.dx * p.dx;
+        self.particle_fields(|x, z, u, w, pr| {
+            // ρ = ρ0 + p/c0² (paper II.2); m = ρ Δx² (spec §8)
+            let r = f.rho0 + pr / (f.c0 * f.c0);
+            pos.push([x, z]);
+            vel.push([u, w]);
+            rho.push(r);
+            mass.push(r * vol);
+        })?;
         let state = State {
             id: (0..n as u64).collect(),
             e: vec![0.0; n],
@@ -569,6 +798,18 @@ impl Case {
                 courant_force: t.courant_force,
             },
         })
+    }
+
+    /// Number of fluid particles of the lattice (0 if the block is malformed).
+    pub fn particle_count(&self) -> usize {
+        let p = &self.particles;
+        match (
+            lattice_count("particles.block_x", p.block_x, p.dx),
+            lattice_count("particles.block_z", p.block_z, p.dx),
+        ) {
+            (Ok(nx), Ok(nz)) => nx.saturating_mul(nz),
+            _ => 0,
+        }
     }
 }
 
@@ -711,6 +952,7 @@ impl StandingWave {
                 courant_viscous: self.control.courant_viscous,
                 courant_force: self.control.courant_force,
             },
+            health: HealthSpec::default(),
             standing_wave: Some(StandingWaveMeta {
                 re: self.re,
                 eps: self.eps,
@@ -721,5 +963,95 @@ impl StandingWave {
         };
         case.validate()?;
         Ok(case)
+    }
+}
+
+/// (line, column), both from 1, of byte `offset` of `text`.
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, column)
+}
+
+/// Append "did you mean `k`?" to serde's "unknown field/variant `x`, expected one of …".
+fn with_suggestion(message: &str) -> String {
+    let Some(rest) = message
+        .find("unknown field `")
+        .map(|i| &message[i + 15..])
+        .or_else(|| {
+            message
+                .find("unknown variant `")
+                .map(|i| &message[i + 17..])
+        })
+    else {
+        return message.to_string();
+    };
+    let Some(end) = rest.find('`') else {
+        return message.to_string();
+    };
+    let given = &rest[..end];
+    let Some(exp) = rest.find("expected") else {
+        return message.to_string();
+    };
+    let candidates: Vec<&str> = rest[exp..].split('`').skip(1).step_by(2).collect();
+    match closest(given, &candidates) {
+        Some(best) => format!("{message}; did you mean `{best}`?"),
+        None => message.to_string(),
+    }
+}
+
+/// The candidate closest to `given` (Damerau–Levenshtein, case-insensitive), if close enough to
+/// be a plausible typo.
+pub fn closest<'a>(given: &str, candidates: &[&'a str]) -> Option<&'a str> {
+    let g = given.to_lowercase();
+    candidates
+        .iter()
+        .map(|c| (strsim::damerau_levenshtein(&g, &c.to_lowercase()), *c))
+        .filter(|(d, c)| *d <= (c.len().max(given.len()) / 2).max(1))
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, c)| c)
+}
+
+/// The field named by an error (`particles.dx`, `initial.u`, ...), if it is a case-file key.
+fn error_field(e: &CaseError) -> Option<&str> {
+    match e {
+        CaseError::Invalid { field, .. }
+        | CaseError::FormulaParse { field, .. }
+        | CaseError::FormulaUnknown { field, .. }
+        | CaseError::FormulaValue { field, .. } => Some(field),
+        _ => None,
+    }
+}
+
+/// Attach the file position of the field an error names: the key if the file has it, else the
+/// nearest enclosing table that it has.
+fn locate_error(e: CaseError, text: &str, path: &str) -> CaseError {
+    let Some(field) = error_field(&e) else {
+        return e;
+    };
+    let Ok(doc) = toml::de::DeTable::parse(text) else {
+        return e;
+    };
+    // "domain.x_min/x_max" → "domain.x_min"
+    let key = field.split('/').next().unwrap_or(field);
+    let mut table = doc.get_ref();
+    let mut span = None;
+    for part in key.split('.') {
+        let Some((k, v)) = table.iter().find(|(k, _)| k.get_ref().as_ref() == part) else {
+            break;
+        };
+        span = Some(k.span());
+        match v.get_ref() {
+            toml::de::DeValue::Table(t) => table = t,
+            _ => break,
+        }
+    }
+    let (line, column) = span.map_or((1, 1), |s| line_column(text, s.start));
+    CaseError::At {
+        path: path.to_string(),
+        line,
+        column,
+        error: Box::new(e),
     }
 }

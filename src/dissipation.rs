@@ -162,7 +162,7 @@ impl Diagnostics {
 /// Trapezoid-rule time integral of sampled powers (the stated rule for the MLS terms).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Trapezoid {
-    last: Option<(f64, f64)>,
+    pub last: Option<(f64, f64)>,
     pub integral: f64,
 }
 

@@ -12,6 +12,7 @@ pub mod analyse;
 pub mod analytic;
 pub mod boundary;
 pub mod cases;
+pub mod checkpoint;
 pub mod dissipation;
 pub mod energy;
 pub mod free_surface;

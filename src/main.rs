@@ -6,9 +6,13 @@ use indicatif::{ProgressBar, ProgressStyle};
 use sph_energy::analytic::Method;
 use sph_energy::cases::{Case, InitKind, StandingWave};
 use sph_energy::integrator::TimeStepControl;
-use sph_energy::run::{Observer, Progress, RunConfig, Summary, run};
+use sph_energy::run::{
+    CheckpointEvery, Observer, Progress, RunConfig, RunError, Summary, resume, run,
+};
 use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 #[derive(Parser)]
@@ -54,6 +58,14 @@ enum Command {
         /// The run directory.
         dir: PathBuf,
     },
+    /// Continue an interrupted or stopped run from RUN_DIR/checkpoint.bin to its end time; the
+    /// result is bitwise that of an uninterrupted run.
+    Resume {
+        /// The run directory (with case.toml, energy.csv and checkpoint.bin).
+        dir: PathBuf,
+        #[command(flatten)]
+        ckpt: CheckpointArgs,
+    },
     /// Recompute the dissipation decomposition from the VTU snapshots of a finished run
     /// (writes DIR/decomposition.csv).
     Analyse {
@@ -74,6 +86,17 @@ struct OutArgs {
     /// rows; the simulated particles are bitwise the same either way.
     #[arg(long)]
     no_decomposition: bool,
+    #[command(flatten)]
+    ckpt: CheckpointArgs,
+}
+
+#[derive(Args, Clone)]
+struct CheckpointArgs {
+    /// Write RUN_DIR/checkpoint.bin every INTERVAL: a simulated time (`0.5`) or a wall-clock
+    /// time (`90s`, `10m`, `2h`). A checkpoint is also written on SIGINT/SIGTERM and when a
+    /// health check stops the run.
+    #[arg(long, value_name = "INTERVAL")]
+    checkpoint_every: Option<CheckpointEvery>,
 }
 
 #[derive(Args)]
@@ -122,6 +145,8 @@ struct SweepArgs {
     /// Run only the run with this index (for job arrays: SLURM --array, GNU parallel).
     #[arg(long)]
     only: Option<usize>,
+    #[command(flatten)]
+    ckpt: CheckpointArgs,
 }
 
 #[derive(Args)]
@@ -229,6 +254,14 @@ impl CliProgress {
 }
 
 impl Observer for CliProgress {
+    fn warn(&mut self, message: &str) {
+        let line = format!("[sph-energy] warning: {message}");
+        match &self.bar {
+            Some(b) => b.println(line),
+            None => eprintln!("{line}"),
+        }
+    }
+
     fn progress(&mut self, p: &Progress) {
         let frac = (p.t / p.t_end).clamp(0.0, 1.0);
         let rate = p.step as f64 / p.wall_seconds.max(1e-9);
@@ -263,6 +296,35 @@ impl Observer for CliProgress {
     }
 }
 
+/// A flag raised by SIGINT or SIGTERM: the run stops at the end of the step with a checkpoint.
+fn interrupt_flag() -> Result<Arc<AtomicBool>> {
+    let flag = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&flag))
+            .context("installing the SIGINT/SIGTERM handler")?;
+    }
+    Ok(flag)
+}
+
+fn report_done(dir: &std::path::Path, summary: &Summary) {
+    eprintln!(
+        "[sph-energy] done: {} particles, {} steps in {:.1} s ({:.3e} particle-steps/s, {:.3e} pairs/s, {:.1} neighbours); max |residual| = {:.3e} (IV.33), {:.3e} (IV.32); E_M0 = {:.6e}",
+        summary.particles,
+        summary.steps,
+        summary.wall_seconds,
+        summary.particle_steps_per_second,
+        summary.pair_interactions_per_second,
+        summary.mean_neighbours,
+        summary.max_abs_residual,
+        summary.max_abs_residual_internal,
+        summary.e_m0
+    );
+    for w in &summary.warnings {
+        eprintln!("[sph-energy] health warning: {w}");
+    }
+    println!("{}", dir.join("summary.json").display());
+}
+
 fn execute(case: &Case, out: &OutArgs) -> Result<Summary> {
     let dir = out
         .out
@@ -279,24 +341,43 @@ fn execute(case: &Case, out: &OutArgs) -> Result<Summary> {
         out_dir: dir.clone(),
         snapshots: !out.no_snapshots,
         decomposition: !out.no_decomposition,
+        checkpoint_every: out.ckpt.checkpoint_every,
+        interrupt: Some(interrupt_flag()?),
     };
-    let summary = run(case, &cfg, &mut obs).with_context(|| format!("run {}", case.name))?;
+    let result = run(case, &cfg, &mut obs);
     if let Some(b) = &obs.bar {
         b.finish_and_clear();
     }
+    let summary = result.with_context(|| format!("run {}", case.name))?;
+    report_done(&dir, &summary);
+    Ok(summary)
+}
+
+fn resume_run(dir: &std::path::Path, ckpt: &CheckpointArgs) -> Result<Summary> {
+    let (t, step, snapshots, decomposition) = sph_energy::run::checkpoint_options(dir)
+        .with_context(|| format!("resume {}", dir.display()))?;
+    let case = Case::from_file(&dir.join("case.toml"))
+        .with_context(|| format!("resume {}", dir.display()))?;
     eprintln!(
-        "[sph-energy] done: {} particles, {} steps in {:.1} s ({:.3e} particle-steps/s, {:.3e} pairs/s, {:.1} neighbours); max |residual| = {:.3e} (IV.33), {:.3e} (IV.32); E_M0 = {:.6e}",
-        summary.particles,
-        summary.steps,
-        summary.wall_seconds,
-        summary.particle_steps_per_second,
-        summary.pair_interactions_per_second,
-        summary.mean_neighbours,
-        summary.max_abs_residual,
-        summary.max_abs_residual_internal,
-        summary.e_m0
+        "[sph-energy] resuming {} from step {step}, t = {t} (of {}) ({} threads)",
+        dir.display(),
+        case.time.t_end,
+        rayon::current_num_threads()
     );
-    println!("{}", dir.join("summary.json").display());
+    let cfg = RunConfig {
+        out_dir: dir.to_path_buf(),
+        snapshots,
+        decomposition,
+        checkpoint_every: ckpt.checkpoint_every,
+        interrupt: Some(interrupt_flag()?),
+    };
+    let mut obs = CliProgress::new(case.time.t_end);
+    let result = resume(dir, &cfg, &mut obs);
+    if let Some(b) = &obs.bar {
+        b.finish_and_clear();
+    }
+    let summary = result.with_context(|| format!("resume {}", dir.display()))?;
+    report_done(dir, &summary);
     Ok(summary)
 }
 
@@ -306,7 +387,8 @@ fn main() -> std::process::ExitCode {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            std::process::ExitCode::FAILURE
+            let code = e.downcast_ref::<RunError>().map_or(1, RunError::exit_code);
+            std::process::ExitCode::from(code)
         }
     }
 }
@@ -387,6 +469,9 @@ fn real_main(cli: Cli) -> Result<()> {
                 series.de_fs[n],
                 a.out.display()
             );
+        }
+        Command::Resume { dir, ckpt } => {
+            resume_run(&dir, &ckpt)?;
         }
         Command::Analyse { dir } => {
             let rows = sph_energy::analyse::analyse(&dir)
@@ -496,6 +581,11 @@ fn sweep(a: SweepArgs) -> Result<()> {
         .filter(|s| state(s) != RunState::Completed)
         .map(|s| s.case.time.t_end)
         .sum();
+    let template = RunConfig {
+        checkpoint_every: a.ckpt.checkpoint_every,
+        interrupt: Some(interrupt_flag()?),
+        ..RunConfig::new(&root)
+    };
     let start = Instant::now();
     let mut done = 0.0;
     for (k, s) in selected.iter().enumerate() {
@@ -513,7 +603,7 @@ fn sweep(a: SweepArgs) -> Result<()> {
         eprintln!("[sph-energy] {tag}: running → {}", s.dir.display());
         let mut obs = CliProgress::new(s.case.time.t_end);
         let summary =
-            execute(s, true, &mut obs).with_context(|| format!("run {}", s.dir.display()))?;
+            execute(s, &template, &mut obs).with_context(|| format!("run {}", s.dir.display()))?;
         if let Some(b) = &obs.bar {
             b.finish_and_clear();
         }

@@ -31,18 +31,53 @@ pub fn atomic_write(path: &Path, bytes: &[u8]) -> io::Result<()> {
 pub struct CsvSeries {
     out: BufWriter<File>,
     columns: usize,
+    bytes: u64,
 }
 
 impl CsvSeries {
     /// Create (truncate) `path` and write the header.
     pub fn create(path: &Path, header: &[&str]) -> io::Result<Self> {
         let mut out = BufWriter::new(File::create(path)?);
-        writeln!(out, "{}", header.join(","))?;
+        let line = format!("{}\n", header.join(","));
+        out.write_all(line.as_bytes())?;
         out.flush()?;
         Ok(Self {
             out,
             columns: header.len(),
+            bytes: line.len() as u64,
         })
+    }
+
+    /// Reopen a series for appending after its first `bytes` bytes (the length recorded in a
+    /// checkpoint): rows written after that point are dropped, so none is duplicated. The file must
+    /// start with `header` and be at least `bytes` long.
+    pub fn resume(path: &Path, header: &[&str], bytes: u64) -> io::Result<Self> {
+        let bad = |why: String| io::Error::new(io::ErrorKind::InvalidData, why);
+        let mut f = fs::OpenOptions::new().read(true).write(true).open(path)?;
+        let len = f.metadata()?.len();
+        if len < bytes {
+            return Err(bad(format!(
+                "{len} bytes, fewer than the {bytes} recorded in the checkpoint"
+            )));
+        }
+        let want = format!("{}\n", header.join(","));
+        let mut head = vec![0u8; want.len()];
+        io::Read::read_exact(&mut f, &mut head)?;
+        if head != want.as_bytes() {
+            return Err(bad("its header differs from this run's columns".into()));
+        }
+        f.set_len(bytes)?;
+        io::Seek::seek(&mut f, io::SeekFrom::End(0))?;
+        Ok(Self {
+            out: BufWriter::new(f),
+            columns: header.len(),
+            bytes,
+        })
+    }
+
+    /// Bytes in the file so far (all flushed).
+    pub fn bytes(&self) -> u64 {
+        self.bytes
     }
 
     /// Append one row (full round-trip precision) and flush it.
@@ -57,7 +92,9 @@ impl CsvSeries {
         }
         line.push('\n');
         self.out.write_all(line.as_bytes())?;
-        self.out.flush()
+        self.out.flush()?;
+        self.bytes += line.len() as u64;
+        Ok(())
     }
 }
 
@@ -192,6 +229,10 @@ pub struct Collection {
 }
 
 impl Collection {
+    pub fn from_entries(entries: Vec<(f64, String)>) -> Self {
+        Self { entries }
+    }
+
     pub fn push(&mut self, t: f64, file: String) {
         self.entries.push((t, file));
     }

@@ -131,29 +131,40 @@ pub fn state(spec: &RunSpec) -> RunState {
 }
 
 /// Run `spec` unless it is completed; returns None when skipped.
+///
+/// An incomplete run of the same case with a usable checkpoint (same case, same options) is
+/// resumed from it; any other incomplete or changed run is restarted from scratch. `template`
+/// gives the snapshot, checkpoint and interruption settings (its `out_dir` is ignored).
 pub fn execute(
     spec: &RunSpec,
-    snapshots: bool,
+    template: &RunConfig,
     obs: &mut dyn Observer,
 ) -> Result<Option<Summary>, RunError> {
+    let cfg = RunConfig {
+        out_dir: spec.dir.clone(),
+        decomposition: true,
+        ..template.clone()
+    };
     match state(spec) {
         RunState::Completed => return Ok(None),
         RunState::Missing => {}
+        RunState::Incomplete if resumable(spec, &cfg) => {
+            return crate::run::resume(&spec.dir, &cfg, obs).map(Some);
+        }
         RunState::Changed | RunState::Incomplete => {
             // restart from scratch: stale outputs must not mix with the new run's
             let _ = std::fs::remove_dir_all(&spec.dir);
         }
     }
-    run(
-        &spec.case,
-        &RunConfig {
-            out_dir: spec.dir.clone(),
-            snapshots,
-            decomposition: true,
-        },
-        obs,
-    )
-    .map(Some)
+    run(&spec.case, &cfg, obs).map(Some)
+}
+
+/// Whether the run directory of `spec` holds a checkpoint of this very case and options.
+fn resumable(spec: &RunSpec, cfg: &RunConfig) -> bool {
+    let same_case = Case::from_file(&spec.dir.join("case.toml")).is_ok_and(|c| c == spec.case);
+    same_case
+        && crate::run::checkpoint_options(&spec.dir)
+            .is_ok_and(|(_, _, s, d)| s == cfg.snapshots && d == cfg.decomposition)
 }
 
 /// Write the matrix as `root/sweep.toml`.

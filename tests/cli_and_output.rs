@@ -1,6 +1,6 @@
 //! End-to-end through the binary: `standing-wave --write-case` then `run FILE` gives bitwise the
 //! same results; the output files open with a real XML parser and carry the documented columns;
-//! bad case files give messages that name the field.
+//! (bad case files: tests/robustness.rs).
 
 #![allow(clippy::needless_range_loop)]
 
@@ -180,77 +180,6 @@ fn write_case_then_run_reproduces_the_standing_wave_bitwise() {
         assert_eq!(pts[3 * i + 1], setup.state.pos[i][1]);
         assert_eq!(vel[3 * i + 1], setup.state.vel[i][1]);
     }
-    let _ = std::fs::remove_dir_all(dir);
-}
-
-/// Each broken case gives an error that names the field; nothing is written.
-#[test]
-fn bad_case_files_are_refused_with_the_field_named() {
-    let good = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/still_tank.toml"),
-    )
-    .unwrap();
-    assert!(Case::from_toml(&good).unwrap().build().is_ok());
-    let cases: [(&str, &str, &str); 9] = [
-        ("dx = 0.025", "dx = -0.025", "particles.dx"),
-        ("dx = 0.025", "dx = 0.03", "whole number"),
-        ("c0 = 10.0", "c0 = 0.0", "fluid.c0"),
-        ("h_over_dx = 2.8", "h_over_dx = 9.0", "particles.h_over_dx"),
-        (
-            "x_max = \"no-slip\"",
-            "x_max = \"periodic\"",
-            "periodic on both sides",
-        ),
-        (
-            "block_z = [-1.0, 0.0]",
-            "block_z = [-1.5, 0.0]",
-            "crosses the wall",
-        ),
-        ("p = \"rho0", "p = \"rho0*q + rho0", "unknown name `q`"),
-        ("p = \"rho0", "p = \"(rho0", "initial.p"),
-        (
-            "nu = 0.01",
-            "nu = 0.01\nviscosity = 3",
-            "unknown field `viscosity`",
-        ),
-    ];
-    for (from, to, fragment) in cases {
-        assert!(good.contains(from), "{from}");
-        let text = good.replacen(from, to, 1);
-        let err = Case::from_toml(&text).and_then(|c| c.build().map(|_| c));
-        let msg = match err {
-            Ok(_) => panic!("accepted a broken case ({to})"),
-            Err(e) => e.to_string(),
-        };
-        assert!(
-            msg.contains(fragment),
-            "{to}: message «{msg}» lacks «{fragment}»"
-        );
-    }
-    // a formula that evaluates to NaN names the formula and the point
-    let text = good.replacen("u = \"0\"", "u = \"sqrt(z)\"", 1);
-    let msg = Case::from_toml(&text)
-        .unwrap()
-        .build()
-        .err()
-        .unwrap()
-        .to_string();
-    assert!(msg.contains("initial.u") && msg.contains("sqrt(z)") && msg.contains("(x, z)"));
-
-    // through the binary: non-zero exit, message on stderr, no output directory created
-    let dir = tmp("bad");
-    let f = dir.join("bad.toml");
-    std::fs::write(&f, good.replacen("c0 = 10.0", "c0 = -1.0", 1)).unwrap();
-    let o = bin()
-        .arg("run")
-        .arg(&f)
-        .arg("--out")
-        .arg(dir.join("out"))
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("fluid.c0"));
-    assert!(!dir.join("out").exists());
     let _ = std::fs::remove_dir_all(dir);
 }
 

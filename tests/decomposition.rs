@@ -355,6 +355,7 @@ fn decomposition_on_or_off_gives_bitwise_the_same_run() {
                 out_dir: dir.clone(),
                 snapshots: false,
                 decomposition: on,
+                ..RunConfig::new(&dir)
             },
             &mut Quiet,
         )
@@ -382,6 +383,7 @@ fn analyse_recomputes_the_decomposition_from_snapshots() {
             out_dir: dir.clone(),
             snapshots: true,
             decomposition: true,
+            ..RunConfig::new(&dir)
         },
         &mut Quiet,
     )

@@ -122,6 +122,7 @@ fn momentum_is_conserved_in_a_doubly_periodic_box() {
     let mut case = load("taylor_green.toml");
     case.particles.dx = 0.05;
     case.initial.u = format!("{} + 0.3", case.initial.u);
+    case.fluid.c0 = 13.0; // the drift raises U_max to 1.28: c0 ≥ 10 U_max (1 % density rule)
     let setup = case.build().unwrap();
     let p0: [f64; 2] = momentum(&setup.state);
     let (state, _) = advance(&case, 0.3);

@@ -1,8 +1,15 @@
 //! Sweep resume logic and the report of a tiny matrix.
 
-use sph_energy::run::Quiet;
+use sph_energy::run::{Quiet, RunConfig};
 use sph_energy::sweep::{Matrix, RunState, execute, runs, state};
 use std::path::PathBuf;
+
+fn no_snapshots() -> RunConfig {
+    RunConfig {
+        snapshots: false,
+        ..RunConfig::new("")
+    }
+}
 
 fn tiny(root: &str) -> (Matrix, PathBuf) {
     let dir = std::env::temp_dir().join(format!("sph-energy-{root}-{}", std::process::id()));
@@ -25,7 +32,7 @@ fn completed_runs_are_skipped_and_changed_ones_rerun() {
     assert_eq!(specs.len(), 2);
     assert!(specs.iter().all(|s| state(s) == RunState::Missing));
     for s in &specs {
-        assert!(execute(s, false, &mut Quiet).unwrap().is_some());
+        assert!(execute(s, &no_snapshots(), &mut Quiet).unwrap().is_some());
         assert_eq!(state(s), RunState::Completed);
     }
     let stamp = |s: &sph_energy::sweep::RunSpec| {
@@ -37,7 +44,7 @@ fn completed_runs_are_skipped_and_changed_ones_rerun() {
     let before: Vec<_> = specs.iter().map(stamp).collect();
     for s in &specs {
         assert!(
-            execute(s, false, &mut Quiet).unwrap().is_none(),
+            execute(s, &no_snapshots(), &mut Quiet).unwrap().is_none(),
             "re-ran a completed run"
         );
     }
@@ -45,12 +52,18 @@ fn completed_runs_are_skipped_and_changed_ones_rerun() {
     // an interrupted run (no summary) is run again
     std::fs::remove_file(specs[0].dir.join("summary.json")).unwrap();
     assert_eq!(state(&specs[0]), RunState::Incomplete);
-    assert!(execute(&specs[0], false, &mut Quiet).unwrap().is_some());
+    assert!(
+        execute(&specs[0], &no_snapshots(), &mut Quiet)
+            .unwrap()
+            .is_some()
+    );
     // a changed case is run again
     m.t_end = Some(0.2);
     let changed = runs(&m, &dir).unwrap();
     assert_eq!(state(&changed[1]), RunState::Changed);
-    let s = execute(&changed[1], false, &mut Quiet).unwrap().unwrap();
+    let s = execute(&changed[1], &no_snapshots(), &mut Quiet)
+        .unwrap()
+        .unwrap();
     assert!((s.t_end - changed[1].case.time.t_end).abs() < 1e-12);
     assert_eq!(state(&changed[1]), RunState::Completed);
     let _ = std::fs::remove_dir_all(dir);
@@ -60,7 +73,7 @@ fn completed_runs_are_skipped_and_changed_ones_rerun() {
 fn report_of_a_tiny_matrix_writes_every_file() {
     let (m, dir) = tiny("report");
     for s in runs(&m, &dir).unwrap() {
-        execute(&s, true, &mut Quiet).unwrap();
+        execute(&s, &RunConfig::new(""), &mut Quiet).unwrap();
     }
     let files = sph_energy::report::report(&dir).unwrap();
     let out = dir.join("report");

@@ -62,6 +62,7 @@ fn energy_residual_falls_with_the_courant_number() {
                 out_dir: dir.clone(),
                 snapshots: false,
                 decomposition: false,
+                ..RunConfig::new(&dir)
             },
             &mut Quiet,
         )

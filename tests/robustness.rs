@@ -1,0 +1,742 @@
+//! Runs that survive faults and bad input (issue 7): the table of bad case files and their
+//! messages (with file positions and key suggestions), property tests that mutated case files
+//! never panic, checkpoint/restart bitwise equal to an uninterrupted run, corrupted checkpoints
+//! refused, a blown-up run stopped with its last good state kept, write errors reported with
+//! the previous files intact, SIGINT through the binary.
+
+use proptest::prelude::*;
+use sph_energy::cases::{Case, StandingWave};
+use sph_energy::checkpoint;
+use sph_energy::output::read_csv;
+use sph_energy::run::{
+    CHECKPOINT, CheckpointEvery, LAST_GOOD, Observer, Progress, Quiet, RunConfig, RunError,
+    Summary, resume, run,
+};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sph-energy-rob-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sph-energy"))
+}
+
+fn still_tank() -> String {
+    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/still_tank.toml"))
+        .unwrap()
+}
+
+/// Line (from 1) of the first line of `text` that contains `needle`.
+fn line_of(text: &str, needle: &str) -> usize {
+    text.lines()
+        .position(|l| l.contains(needle))
+        .map(|i| i + 1)
+        .unwrap_or_else(|| panic!("{needle} not in the case"))
+}
+
+/// Every error path of the case checks, each with the message fragments a user needs: the
+/// field, the value or allowed range, and the file position of the offending key.
+#[test]
+fn bad_case_files_give_messages_with_field_range_and_position() {
+    let good = still_tank();
+    assert!(Case::from_toml(&good).unwrap().build().is_ok());
+    // (replace this, by this, fragments the message must hold, key whose line is reported)
+    let table: &[(&str, &str, &[&str], &str)] = &[
+        (
+            "dx = 0.025",
+            "dx = -0.025",
+            &["particles.dx", "-0.025", "positive"],
+            "dx = -0.025",
+        ),
+        (
+            "dx = 0.025",
+            "dx = 0.03",
+            &["particles.block_x", "whole number", "0.03"],
+            "block_x",
+        ),
+        (
+            "dx = 0.025",
+            "dx = 0.00001",
+            &["particles.dx", "20000000", "limit"],
+            "dx =",
+        ),
+        ("c0 = 10.0", "c0 = 0.0", &["fluid.c0", "positive"], "c0 ="),
+        ("c0 = 10.0", "c0 = nan", &["fluid.c0", "NaN"], "c0 ="),
+        (
+            "c0 = 10.0",
+            "c0 = 5.0",
+            &[
+                "fluid.c0",
+                "1 % density rule",
+                "at least 10",
+                "check_sound_speed",
+            ],
+            "c0 =",
+        ),
+        ("nu = 0.01", "nu = -1.0", &["fluid.nu", "≥ 0"], "nu ="),
+        (
+            "h_over_dx = 2.8",
+            "h_over_dx = 9.0",
+            &["particles.h_over_dx", "9", "[1, 5]"],
+            "h_over_dx",
+        ),
+        (
+            "x_max = \"no-slip\"",
+            "x_max = \"periodic\"",
+            &["domain.x_min/x_max", "periodic on both sides"],
+            "x_min",
+        ),
+        (
+            "block_z = [-1.0, 0.0]",
+            "block_z = [-1.5, 0.0]",
+            &["particles.block_z", "crosses the wall at z = -1"],
+            "block_z",
+        ),
+        (
+            "block_z = [-1.0, 0.0]",
+            "block_z = [0.0, -1.0]",
+            &["particles.block_z", "min < max"],
+            "block_z",
+        ),
+        (
+            "t_end = 5.0",
+            "t_end = 1e9",
+            &["time.t_end", "steps", "floor"],
+            "t_end",
+        ),
+        (
+            "energy_interval = 0.05",
+            "energy_interval = 1e-9",
+            &["time.energy_interval", "energy rows"],
+            "energy_interval",
+        ),
+        (
+            "snapshot_interval = 1.0",
+            "snapshot_interval = -1.0",
+            &["time.snapshot_interval", "≥ 0"],
+            "snapshot_interval",
+        ),
+        (
+            "snapshot_interval = 1.0",
+            "snapshot_interval = 1.0\ncourant_acoustic = 3.0",
+            &["time.courant_acoustic", "(0, 2.4]", "RK4"],
+            "courant_acoustic",
+        ),
+        (
+            "p = \"rho0",
+            "p = \"rho0*q + rho0",
+            &["initial.p", "unknown name `q`", "[initial.constants]"],
+            "p = ",
+        ),
+        (
+            "p = \"rho0",
+            "p = \"(rho0",
+            &["initial.p", "cannot parse formula"],
+            "p = ",
+        ),
+        (
+            "u = \"0\"",
+            "u = \"1e-3*x\"",
+            &["initial.u", "scientific notation"],
+            "u = \"1e-3",
+        ),
+        (
+            "u = \"0\"",
+            "u = \"sqrt(z)\"",
+            &["initial.u", "sqrt(z)", "(x, z) = ("],
+            "u = \"sqrt",
+        ),
+        (
+            "p = \"rho0",
+            "p = \"-2*rho0*c0^2 + 0*rho0",
+            &["initial.p", "non-positive density"],
+            "p = ",
+        ),
+        (
+            "nu = 0.01",
+            "nu = 0.01\nrho = 3",
+            &["unknown field `rho`", "did you mean `rho0`?"],
+            "rho = 3",
+        ),
+        (
+            "z_min = \"no-slip\"",
+            "z_min = \"no_slip\"",
+            &["unknown variant `no_slip`", "did you mean `no-slip`?"],
+            "z_min",
+        ),
+        (
+            "snapshot_interval = 1.0",
+            "snapshot_interval = 1.0\n\n[health]\nmax_mac = 0.2",
+            &["unknown field `max_mac`", "did you mean `max_mach`?"],
+            "max_mac",
+        ),
+        (
+            "snapshot_interval = 1.0",
+            "snapshot_interval = 1.0\n\n[health]\nmax_mach = -0.1",
+            &["health.max_mach", "positive"],
+            "max_mach",
+        ),
+        (
+            "[fluid]",
+            "[fluid]\nrho0 = 1.0",
+            &["duplicate key"],
+            "rho0 = 1.0\nrho0",
+        ),
+        (
+            "dx = 0.025",
+            "dx = \"0.025\"",
+            &["invalid type", "expected f64"],
+            "dx =",
+        ),
+        (
+            "name = \"still-tank\"",
+            "name = \"a/b\"",
+            &["name", "path separators"],
+            "name =",
+        ),
+        (
+            "nu = 0.01",
+            "nu = 0.01 extra",
+            &["string values must be quoted"],
+            "nu = 0.01 extra",
+        ),
+    ];
+    for &(from, to, fragments, key) in table {
+        assert!(good.contains(from), "{from}");
+        let text = good.replacen(from, to, 1);
+        let msg = match Case::from_toml(&text) {
+            Ok(c) => match c.build() {
+                Ok(_) => panic!("accepted a broken case ({to})"),
+                Err(e) => panic!("{to}: found only by build(), not when read: {e}"),
+            },
+            Err(e) => e.to_string(),
+        };
+        for f in fragments {
+            assert!(msg.contains(f), "{to}: message «{msg}» lacks «{f}»");
+        }
+        let line = if key.contains('\n') {
+            // the duplicate key: the second occurrence
+            line_of(&text, "[fluid]") + 2
+        } else {
+            line_of(&text, key)
+        };
+        let at = format!("<text>:{line}:");
+        assert!(
+            msg.starts_with(&at),
+            "{to}: message «{msg}» lacks the position {at}"
+        );
+    }
+}
+
+/// Through the binary: a bad case exits non-zero with the file position on stderr and creates
+/// no output; a bad CLI value names the option.
+#[test]
+fn the_binary_refuses_bad_input_before_writing_anything() {
+    let dir = tmp("bad");
+    let f = dir.join("bad.toml");
+    std::fs::write(&f, still_tank().replacen("c0 = 10.0", "c0 = -1.0", 1)).unwrap();
+    let o = bin()
+        .arg("run")
+        .arg(&f)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    let line = line_of(&still_tank(), "c0 =");
+    assert!(
+        err.contains(&format!("bad.toml:{line}:1: `fluid.c0` = -1")),
+        "{err}"
+    );
+    assert!(!dir.join("out").exists());
+    for (args, fragment) in [
+        (
+            vec!["--re", "-5", "--eps", "0.1", "--resolution", "20"],
+            "--re",
+        ),
+        (
+            vec!["--re", "125", "--eps", "3", "--resolution", "20"],
+            "--eps",
+        ),
+        (
+            vec!["--re", "125", "--eps", "0.1", "--resolution", "5"],
+            "--resolution",
+        ),
+        (
+            vec![
+                "--re",
+                "125",
+                "--eps",
+                "0.1",
+                "--resolution",
+                "20",
+                "--c0",
+                "2",
+            ],
+            "1 % density rule",
+        ),
+        (
+            vec![
+                "--re",
+                "125",
+                "--eps",
+                "0.1",
+                "--resolution",
+                "20",
+                "--checkpoint-every",
+                "5 weeks",
+            ],
+            "--checkpoint-every",
+        ),
+    ] {
+        let o = bin()
+            .arg("standing-wave")
+            .args(&args)
+            .arg("--out")
+            .arg(dir.join("sw"))
+            .output()
+            .unwrap();
+        assert!(!o.status.success(), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains(fragment),
+            "{args:?}: «{err}» lacks «{fragment}»"
+        );
+        assert!(!dir.join("sw").exists());
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Numbers that break things when they replace a number of the case file.
+fn nasty_number() -> impl Strategy<Value = String> {
+    prop_oneof![
+        Just("nan".to_string()),
+        Just("inf".to_string()),
+        Just("-inf".to_string()),
+        Just("0".to_string()),
+        Just("-0.0".to_string()),
+        Just("1e308".to_string()),
+        Just("1e-308".to_string()),
+        Just("18446744073709551616".to_string()),
+        Just("\"text\"".to_string()),
+        Just("[]".to_string()),
+        Just("true".to_string()),
+        (-1e3f64..1e3).prop_map(|v| format!("{v:?}")),
+        (-30i32..30).prop_map(|e| format!("1e{e}")),
+    ]
+}
+
+/// Keys of the still-tank case that a mutation may drop or rename.
+fn any_line() -> impl Strategy<Value = usize> {
+    0usize..40
+}
+
+fn check_never_panics(text: &str) {
+    // reading checks everything; build only small lattices (the test must stay fast)
+    if let Ok(c) = Case::from_toml(text)
+        && c.particle_count() <= 20_000
+    {
+        let _ = c.build();
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 192, ..ProptestConfig::default() })]
+
+    /// Any number of the case replaced by a nasty value: an error or a case, never a panic.
+    #[test]
+    fn a_case_with_a_nasty_number_never_panics(which in 0usize..24, value in nasty_number()) {
+        let good = still_tank();
+        let mut count = 0;
+        let mut out = String::new();
+        for line in good.lines() {
+            let mut l = line.to_string();
+            if let Some(eq) = line.find(" = ") {
+                let v = &line[eq + 3..];
+                if v.starts_with(|c: char| c.is_ascii_digit() || c == '-' || c == '[') {
+                    if count == which {
+                        l = format!("{}{}", &line[..eq + 3], value);
+                    }
+                    count += 1;
+                }
+            }
+            out.push_str(&l);
+            out.push('\n');
+        }
+        check_never_panics(&out);
+    }
+
+    /// Random formulas in the initial fields: never a panic.
+    #[test]
+    fn random_formulas_never_panic(f in "[-+*/^()xz0-9.a-z ]{0,24}", field in 0usize..3) {
+        let key = ["u = \"0\"", "w = \"0\"", "p = \"rho0"][field];
+        let text = still_tank().replacen(key, &format!("{} = \"{f}\" #\"", &key[..1]), 1);
+        check_never_panics(&text);
+    }
+
+    /// A line deleted, duplicated or cut at random: never a panic.
+    #[test]
+    fn a_mangled_case_never_panics(line in any_line(), cut in 0usize..40, mode in 0usize..3) {
+        let good = still_tank();
+        let lines: Vec<&str> = good.lines().collect();
+        let k = line % lines.len();
+        let mut out: Vec<String> = lines.iter().map(|s| s.to_string()).collect();
+        match mode {
+            0 => { out.remove(k); }
+            1 => { let l = out[k].clone(); out.insert(k, l); }
+            _ => { let l = &lines[k]; let c = cut.min(l.len()); out[k] = l[..l.floor_char_boundary(c)].to_string(); }
+        }
+        check_never_panics(&out.join("\n"));
+    }
+
+    /// Arbitrary bytes as a case file: never a panic.
+    #[test]
+    fn garbage_never_panics(s in "\\PC{0,200}") {
+        check_never_panics(&s);
+    }
+}
+
+/// Interrupts a run (through the same flag as SIGINT/SIGTERM) once `at_step` steps are done.
+struct InterruptAt {
+    at_step: u64,
+    flag: Arc<AtomicBool>,
+}
+
+impl Observer for InterruptAt {
+    fn progress(&mut self, p: &Progress) {
+        if p.step >= self.at_step {
+            self.flag.store(true, Ordering::SeqCst);
+        }
+    }
+}
+
+/// Summary fields that are wall-clock measurements (they differ between any two runs).
+fn without_timings(mut s: Summary) -> Summary {
+    s.wall_seconds = 0.0;
+    s.particle_steps_per_second = 0.0;
+    s.pair_interactions_per_second = 0.0;
+    s
+}
+
+fn files_under(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out = Vec::new();
+    for sub in ["energy.csv", "snapshots.pvd"] {
+        out.push((sub.to_string(), std::fs::read(dir.join(sub)).unwrap()));
+    }
+    let mut snaps: Vec<_> = std::fs::read_dir(dir.join("snapshots"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    snaps.sort();
+    for p in snaps {
+        let name = p.file_name().unwrap().to_string_lossy().to_string();
+        out.push((name, std::fs::read(&p).unwrap()));
+    }
+    out
+}
+
+/// Run N steps vs N/2 steps, interrupt (checkpoint), resume: the particles, every energy.csv row,
+/// every snapshot and the summary (but for its wall-clock figures) are bitwise the same; a
+/// periodic checkpoint does not change the run either.
+#[test]
+fn a_resumed_run_is_bitwise_the_uninterrupted_run() {
+    let mut sw = StandingWave::new(250.0, 0.3, 24);
+    sw.t_end_over_t_lin = Some(0.3);
+    sw.snapshot_every_t_lin = 0.1;
+    let case = sw.case().unwrap();
+    let a = tmp("restart-a");
+    let full = run(&case, &RunConfig::new(&a), &mut Quiet).unwrap();
+    assert!(full.steps > 10);
+
+    let b = tmp("restart-b");
+    let flag = Arc::new(AtomicBool::new(false));
+    let cfg = RunConfig {
+        checkpoint_every: Some(CheckpointEvery::Simulated(0.05)),
+        interrupt: Some(flag.clone()),
+        ..RunConfig::new(&b)
+    };
+    let half = full.steps / 2;
+    let err = run(
+        &case,
+        &cfg,
+        &mut InterruptAt {
+            at_step: half,
+            flag: flag.clone(),
+        },
+    )
+    .unwrap_err();
+    assert!(matches!(err, RunError::Interrupted { step, .. } if step == half));
+    assert_eq!(err.exit_code(), 130);
+    assert!(err.to_string().contains("sph-energy resume"));
+    assert!(!b.join("summary.json").exists());
+    // rows after the checkpoint may be on disk (a crash after a checkpoint); resume drops them
+    let mut csv = std::fs::OpenOptions::new()
+        .append(true)
+        .open(b.join("energy.csv"))
+        .unwrap();
+    std::io::Write::write_all(&mut csv, b"9.9e9,partial row of a crash").unwrap();
+    drop(csv);
+    flag.store(false, Ordering::SeqCst);
+    let resumed = resume(&b, &cfg, &mut Quiet).unwrap();
+
+    assert_eq!(
+        without_timings(resumed.clone()),
+        without_timings(full.clone())
+    );
+    let (fa, fb) = (files_under(&a), files_under(&b));
+    assert_eq!(fa.len(), fb.len());
+    for ((na, ba), (nb, bb)) in fa.iter().zip(&fb) {
+        assert_eq!(na, nb);
+        assert!(ba == bb, "{na} differs after resume");
+    }
+    let (_, rows) = read_csv(&b.join("energy.csv")).unwrap();
+    let n_rows = (case.time.t_end / case.time.energy_interval - 1e-9).ceil() as usize + 1;
+    assert_eq!(rows.len(), n_rows);
+    let _ = std::fs::remove_dir_all(a);
+    let _ = std::fs::remove_dir_all(b);
+}
+
+/// A corrupted, truncated, foreign or future-version checkpoint is refused with a clear
+/// message, and the run directory is left as it was; so is a checkpoint of another case.
+#[test]
+fn a_damaged_checkpoint_is_refused() {
+    let mut sw = StandingWave::new(250.0, 0.1, 20);
+    sw.t_end_over_t_lin = Some(0.1);
+    let case = sw.case().unwrap();
+    let dir = tmp("damaged");
+    let flag = Arc::new(AtomicBool::new(false));
+    let cfg = RunConfig {
+        snapshots: false,
+        interrupt: Some(flag.clone()),
+        ..RunConfig::new(&dir)
+    };
+    let mut obs = InterruptAt {
+        at_step: 3,
+        flag: flag.clone(),
+    };
+    assert!(matches!(
+        run(&case, &cfg, &mut obs),
+        Err(RunError::Interrupted { .. })
+    ));
+    flag.store(false, Ordering::SeqCst);
+    let path = dir.join(CHECKPOINT);
+    let good = std::fs::read(&path).unwrap();
+    let csv_before = std::fs::read(dir.join("energy.csv")).unwrap();
+    let mut flipped = good.clone();
+    let k = good.len() / 2;
+    flipped[k] ^= 0x10;
+    let mut future = good.clone();
+    future[8] = 99;
+    let mut foreign = good.clone();
+    foreign[0] = b'X';
+    let damaged: [(&str, Vec<u8>, &[&str]); 5] = [
+        ("a flipped bit", flipped, &["corrupted", "CRC-32"]),
+        (
+            "truncated",
+            good[..good.len() - 100].to_vec(),
+            &["truncated", "payload bytes announced"],
+        ),
+        ("header only", good[..10].to_vec(), &["truncated"]),
+        (
+            "future version",
+            future,
+            &["format version 99", "version 1"],
+        ),
+        ("foreign", foreign, &["not a sph-energy checkpoint"]),
+    ];
+    for (what, bytes, fragments) in damaged {
+        std::fs::write(&path, &bytes).unwrap();
+        let msg = resume(&dir, &cfg, &mut Quiet).unwrap_err().to_string();
+        for f in fragments {
+            assert!(msg.contains(f), "{what}: «{msg}» lacks «{f}»");
+        }
+        assert!(msg.contains("checkpoint.bin"), "{what}: {msg}");
+        assert_eq!(std::fs::read(dir.join("energy.csv")).unwrap(), csv_before);
+    }
+    // a valid container whose payload is not a run's state
+    checkpoint::write(&path, b"short").unwrap();
+    let msg = resume(&dir, &cfg, &mut Quiet).unwrap_err().to_string();
+    assert!(msg.contains("malformed payload"), "{msg}");
+    // the right checkpoint but a changed case.toml
+    std::fs::write(&path, &good).unwrap();
+    let case_toml = std::fs::read_to_string(dir.join("case.toml")).unwrap();
+    let other = case_toml.replacen("courant_acoustic = 1.5", "courant_acoustic = 1.0", 1);
+    assert_ne!(other, case_toml);
+    std::fs::write(dir.join("case.toml"), other).unwrap();
+    let msg = resume(&dir, &cfg, &mut Quiet).unwrap_err().to_string();
+    assert!(msg.contains("differs from the case"), "{msg}");
+    // with the options it was written with, it resumes
+    std::fs::write(dir.join("case.toml"), case_toml).unwrap();
+    let wrong = RunConfig {
+        decomposition: false,
+        ..cfg.clone()
+    };
+    let msg = resume(&dir, &wrong, &mut Quiet).unwrap_err().to_string();
+    assert!(msg.contains("same options"), "{msg}");
+    assert!(resume(&dir, &cfg, &mut Quiet).is_ok());
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// A case that blows up (velocities of 1e200 with the sound-speed check switched off): the run
+/// stops at the first step with the documented message and exit code 3, keeps the last good
+/// state as a snapshot and a checkpoint, and writes no summary; every energy row is finite.
+#[test]
+fn a_blown_up_run_stops_and_keeps_the_last_good_state() {
+    let text = still_tank()
+        .replacen("dx = 0.025", "dx = 0.05", 1)
+        .replacen("u = \"0\"", "u = \"big*sin(3*x)\"", 1)
+        .replacen("[time]", "[initial.constants]\nbig = 1e200\n\n[time]", 1)
+        + "\n[health]\ncheck_sound_speed = false\non_mach = \"ignore\"\non_density = \"ignore\"\non_escape = \"ignore\"\n";
+    let case = Case::from_toml(&text).unwrap();
+    let dir = tmp("nan");
+    let err = run(&case, &RunConfig::new(&dir), &mut Quiet).unwrap_err();
+    assert_eq!(err.exit_code(), 3);
+    let msg = err.to_string();
+    for f in [
+        "step 1",
+        "particle id",
+        "non-finite",
+        "blown up",
+        "last good state (step 0, t = 0)",
+        LAST_GOOD,
+        CHECKPOINT,
+    ] {
+        assert!(msg.contains(f), "«{msg}» lacks «{f}»");
+    }
+    assert!(!dir.join("summary.json").exists());
+    assert!(dir.join("snapshots").join(LAST_GOOD).exists());
+    assert!(checkpoint::read(&dir.join(CHECKPOINT)).is_ok());
+    let (_, rows) = read_csv(&dir.join("energy.csv")).unwrap();
+    assert!(rows.iter().flatten().all(|v| v.is_finite()));
+
+    // through the binary: exit status 3 and the message on stderr
+    let f = dir.join("nan.toml");
+    std::fs::write(&f, &text).unwrap();
+    let o = bin()
+        .args(["run", "--no-snapshots", "--out"])
+        .arg(dir.join("cli"))
+        .arg(&f)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("blown up"));
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// A particle thrown out of the open top: with `on_escape = "stop"` (the default) the run stops
+/// naming the particle; with "warn" it carries on and the summary records the warning.
+#[test]
+fn escaping_particles_stop_or_warn_as_configured() {
+    let base = still_tank()
+        .replacen("dx = 0.025", "dx = 0.05", 1)
+        .replacen("z = [-1.0, 0.5]", "z = [-1.0, 0.05]", 1)
+        .replacen("w = \"0\"", "w = \"4*exp(-40*((x-1)^2))*(z+1)\"", 1)
+        .replacen("t_end = 5.0", "t_end = 0.3", 1)
+        .replacen("c0 = 10.0", "c0 = 40.0", 1);
+    let dir = tmp("escape");
+    let case = Case::from_toml(&base).unwrap();
+    let err = run(&case, &RunConfig::new(dir.join("stop")), &mut Quiet).unwrap_err();
+    let msg = err.to_string();
+    assert_eq!(err.exit_code(), 3, "{msg}");
+    assert!(
+        msg.contains("position outside the box") && msg.contains("health.on_escape"),
+        "{msg}"
+    );
+    let warn = Case::from_toml(&(base + "\n[health]\non_escape = \"warn\"\n")).unwrap();
+    let s = run(&warn, &RunConfig::new(dir.join("warn")), &mut Quiet).unwrap();
+    assert_eq!(s.warnings.len(), 1, "{:?}", s.warnings);
+    assert!(s.warnings[0].contains("outside the box"));
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// A write error (a full disk: energy.csv on /dev/full) stops the run naming the file; a failed
+/// atomic replacement leaves the previous file intact.
+#[test]
+fn write_errors_stop_the_run_and_keep_previous_files() {
+    let dir = tmp("full");
+    let mut sw = StandingWave::new(250.0, 0.1, 20);
+    sw.t_end_over_t_lin = Some(0.05);
+    let case = sw.case().unwrap();
+    if Path::new("/dev/full").exists() {
+        std::os::unix::fs::symlink("/dev/full", dir.join("energy.csv")).unwrap();
+        let msg = run(&case, &RunConfig::new(&dir), &mut Quiet)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.contains("energy.csv") && msg.contains("No space left"),
+            "{msg}"
+        );
+    }
+    let target = dir.join("summary.json");
+    std::fs::write(&target, "previous").unwrap();
+    // the temporary name is taken by a directory: the write fails before the rename
+    std::fs::create_dir_all(dir.join(".summary.json.tmp")).unwrap();
+    assert!(sph_energy::output::atomic_write(&target, b"new").is_err());
+    assert_eq!(std::fs::read_to_string(&target).unwrap(), "previous");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// SIGINT through the binary: exit status 130 with a checkpoint; `sph-energy resume` finishes
+/// the run, and its energy.csv is byte for byte that of an uninterrupted run.
+#[test]
+fn sigint_checkpoints_and_resume_finishes_the_run() {
+    let dir = tmp("sigint");
+    let args = [
+        "standing-wave",
+        "--re",
+        "250",
+        "--eps",
+        "0.1",
+        "--resolution",
+        "30",
+        "--t-end",
+        "3",
+        "--no-snapshots",
+    ];
+    let o = bin()
+        .args(args)
+        .arg("--out")
+        .arg(dir.join("full"))
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let child = bin()
+        .args(args)
+        .arg("--out")
+        .arg(dir.join("cut"))
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let csv = dir.join("cut/energy.csv");
+    let start = std::time::Instant::now();
+    while std::fs::read_to_string(&csv).map_or(0, |s| s.lines().count()) < 30 {
+        assert!(start.elapsed().as_secs() < 60, "the run did not start");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let kill = Command::new("kill")
+        .arg("-INT")
+        .arg(child.id().to_string())
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted after step"), "{err}");
+    assert!(dir.join("cut").join(CHECKPOINT).exists());
+    let o = bin().arg("resume").arg(dir.join("cut")).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read(dir.join("full/energy.csv")).unwrap(),
+        std::fs::read(&csv).unwrap()
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -418,11 +418,19 @@ impl Case {
                 .span()
                 .map(|s| line_column(text, s.start))
                 .unwrap_or((1, 1));
+            let message = with_suggestion(e.message().trim_end());
+            let message = match e.span().and_then(|s| key_at(text, s.start)) {
+                // a value of the wrong type: name its key
+                Some(key) if !message.starts_with("unknown field") => {
+                    format!("`{key}`: {message}")
+                }
+                _ => message,
+            };
             CaseError::Parse {
                 path: path.to_string(),
                 line,
                 column,
-                message: with_suggestion(e.message().trim_end()),
+                message,
             }
         })?;
         case.check().map_err(|e| locate_error(e, text, path))?;
@@ -610,7 +618,7 @@ impl Case {
                 "time.t_end",
                 t.t_end,
                 format!(
-                    "needs more than {MAX_STEPS:e} steps: the time step is at most {dt_bound:e} \
+                    "needs more than {MAX_STEPS:e} steps: the time step is at most {dt_bound:.3e} \
                      ({limit}), below the floor t_end/{MAX_STEPS:e}"
                 ),
             ));
@@ -1011,6 +1019,35 @@ pub fn closest<'a>(given: &str, candidates: &[&'a str]) -> Option<&'a str> {
         .filter(|(d, c)| *d <= (c.len().max(given.len()) / 2).max(1))
         .min_by_key(|(d, _)| *d)
         .map(|(_, c)| c)
+}
+
+/// The dotted key (`particles.dx`) whose value holds byte `offset`, if the text parses as TOML.
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    fn walk(table: &toml::de::DeTable, offset: usize, path: &mut Vec<String>) -> bool {
+        for (k, v) in table.iter() {
+            let (ks, vs) = (k.span(), v.span());
+            if (ks.start..vs.end.max(ks.end)).contains(&offset) || vs.contains(&offset) {
+                path.push(k.get_ref().to_string());
+                if let toml::de::DeValue::Table(t) = v.get_ref() {
+                    walk(t, offset, path);
+                }
+                return true;
+            }
+        }
+        for (k, v) in table.iter() {
+            if let toml::de::DeValue::Table(t) = v.get_ref() {
+                path.push(k.get_ref().to_string());
+                if walk(t, offset, path) {
+                    return true;
+                }
+                path.pop();
+            }
+        }
+        false
+    }
+    let doc = toml::de::DeTable::parse(text).ok()?;
+    let mut path = Vec::new();
+    walk(doc.get_ref(), offset, &mut path).then(|| path.join("."))
 }
 
 /// The field named by an error (`particles.dx`, `initial.u`, ...), if it is a case-file key.

@@ -110,6 +110,10 @@ struct BenchArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
+    /// Also time the same steps with an unordered (parallel tree) reduction of the powers, which
+    /// is not bitwise reproducible across thread counts, and report the cost of determinism.
+    #[arg(long)]
+    determinism: bool,
 }
 
 #[derive(Args)]
@@ -630,13 +634,13 @@ fn sweep(a: SweepArgs) -> Result<()> {
 }
 
 fn bench(a: BenchArgs) -> Result<()> {
-    use sph_energy::integrator::Rk4;
-    use sph_energy::scheme::Workspace;
+    use sph_energy::integrator::{Rk4, State};
+    use sph_energy::scheme::{Reduction, Workspace};
     if a.steps == 0 {
         bail!("--steps must be at least 1");
     }
     let case = StandingWave::new(125.0, 0.1, a.resolution).case()?;
-    let setup = case.build()?;
+    let mut setup = case.build()?;
     let mut state = setup.state.clone();
     let mut ws = Workspace::default();
     let mut rk = Rk4::default();
@@ -649,20 +653,43 @@ fn bench(a: BenchArgs) -> Result<()> {
             f64::INFINITY,
         )?;
     }
-    let start = Instant::now();
-    let mut pairs = 0u64;
-    for _ in 0..a.steps {
-        pairs += rk
-            .step(
-                &setup.scheme,
-                &mut ws,
-                &mut state,
-                &setup.control,
-                f64::INFINITY,
-            )?
-            .pairs;
+    // the same steps from the same state, timed with either reduction
+    let start_state = state.clone();
+    let mut measure = |scheme: &sph_energy::scheme::Scheme| -> Result<(f64, u64, State)> {
+        let mut s = start_state.clone();
+        let start = Instant::now();
+        let mut pairs = 0u64;
+        for _ in 0..a.steps {
+            pairs += rk
+                .step(scheme, &mut ws, &mut s, &setup.control, f64::INFINITY)?
+                .pairs;
+        }
+        Ok((start.elapsed().as_secs_f64(), pairs, s))
+    };
+    let (wall, pairs, state) = measure(&setup.scheme)?;
+    let mut determinism = serde_json::Value::Null;
+    if a.determinism {
+        // alternate the two, best of two rounds each, to keep the machine's noise out
+        let mut ordered = wall;
+        let mut unordered = f64::INFINITY;
+        let mut identical = true;
+        for round in 0..2 {
+            setup.scheme.reduction = Reduction::Unordered;
+            let (w, _, s) = measure(&setup.scheme)?;
+            unordered = unordered.min(w);
+            identical &= s == state;
+            setup.scheme.reduction = Reduction::Ordered;
+            if round == 0 {
+                ordered = ordered.min(measure(&setup.scheme)?.0);
+            }
+        }
+        determinism = serde_json::json!({
+            "ordered_wall_seconds": ordered,
+            "unordered_wall_seconds": unordered,
+            "throughput_ratio_ordered_over_unordered": unordered / ordered,
+            "unordered_result_bitwise_equal": identical,
+        });
     }
-    let wall = start.elapsed().as_secs_f64();
     let n = state.len();
     let rhs = 4 * a.steps;
     let out = serde_json::json!({
@@ -677,6 +704,7 @@ fn bench(a: BenchArgs) -> Result<()> {
         "particle_steps_per_second": (n * a.steps) as f64 / wall,
         "threads": rayon::current_num_threads(),
         "profile": if cfg!(debug_assertions) { "debug" } else { "release" },
+        "determinism": determinism,
     });
     if a.json {
         println!("{out}");
@@ -691,6 +719,17 @@ fn bench(a: BenchArgs) -> Result<()> {
             rayon::current_num_threads(),
             out["profile"].as_str().unwrap_or("")
         );
+        if let Some(d) = out["determinism"].as_object() {
+            println!(
+                "determinism: ordered reduction {:.3} s, unordered {:.3} s for the same steps: throughput ratio ordered/unordered = {:.4}; unordered result bitwise equal: {}",
+                d["ordered_wall_seconds"].as_f64().unwrap_or(0.0),
+                d["unordered_wall_seconds"].as_f64().unwrap_or(0.0),
+                d["throughput_ratio_ordered_over_unordered"]
+                    .as_f64()
+                    .unwrap_or(0.0),
+                d["unordered_result_bitwise_equal"]
+            );
+        }
     }
     Ok(())
 }

@@ -73,6 +73,23 @@ pub struct Powers {
     pub pairs: u64,
 }
 
+impl Powers {
+    /// Sums of the powers and counts, maxima of the speeds.
+    fn add(mut self, o: &Powers) -> Powers {
+        self.p_c += o.p_c;
+        self.p_db += o.p_db;
+        self.p_visc_wall += o.p_visc_wall;
+        self.p_wall += o.p_wall;
+        self.p_gravity += o.p_gravity;
+        self.dek_dt += o.dek_dt;
+        self.dei_dt += o.dei_dt;
+        self.max_speed = self.max_speed.max(o.max_speed);
+        self.max_acc = self.max_acc.max(o.max_acc);
+        self.pairs += o.pairs;
+        self
+    }
+}
+
 /// Reusable storage for right-hand-side evaluations (no allocation once warmed up).
 #[derive(Debug, Default)]
 pub struct Workspace {
@@ -112,12 +129,25 @@ struct Sorted {
     ghost: Vec<bool>,
 }
 
+/// How the per-particle powers are summed into the totals of [`Powers`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Reduction {
+    /// Serially in particle order: bitwise the same for any thread count (the default).
+    #[default]
+    Ordered,
+    /// A parallel tree reduction (rayon fold/reduce): the grouping of the sums depends on the
+    /// thread count and on work stealing, so totals may differ in the last bits between runs.
+    /// Kept to measure what determinism costs (`sph-energy bench --determinism`).
+    Unordered,
+}
+
 /// The scheme: kernel, physics and boundaries.
 #[derive(Debug, Clone)]
 pub struct Scheme {
     pub kernel: WendlandC2,
     pub physics: Physics,
     pub domain: Domain,
+    pub reduction: Reduction,
     walls: Vec<Wall>,
 }
 
@@ -128,6 +158,7 @@ impl Scheme {
             kernel,
             physics,
             domain,
+            reduction: Reduction::Ordered,
             walls,
         }
     }
@@ -236,24 +267,31 @@ impl Scheme {
             rates[i] = ws.target_rates[t].0;
             counts[i] = ws.target_rates[t].1;
         }
-        // Deterministic serial reduction in particle order.
-        let mut pw = Powers::default();
-        for i in 0..n {
+        let g = ph.gravity;
+        let term = |i: usize| {
             let r = &rates[i];
             let u = vel[i];
-            pw.p_c += r.p_c;
-            pw.p_db += r.p_db_fluid + r.p_visc_wall;
-            pw.p_visc_wall += r.p_visc_wall;
-            pw.p_wall += r.p_wall_p;
-            pw.p_gravity += mass[i] * (ph.gravity[0] * u[0] + ph.gravity[1] * u[1]);
-            pw.dek_dt += mass[i] * (u[0] * r.acc[0] + u[1] * r.acc[1]);
-            pw.dei_dt += mass[i] * r.de;
-            pw.max_speed = pw.max_speed.max((u[0] * u[0] + u[1] * u[1]).sqrt());
-            pw.max_acc = pw
-                .max_acc
-                .max((r.acc[0] * r.acc[0] + r.acc[1] * r.acc[1]).sqrt());
-            pw.pairs += counts[i] as u64;
-        }
+            Powers {
+                p_c: r.p_c,
+                p_db: r.p_db_fluid + r.p_visc_wall,
+                p_visc_wall: r.p_visc_wall,
+                p_wall: r.p_wall_p,
+                p_gravity: mass[i] * (g[0] * u[0] + g[1] * u[1]),
+                dek_dt: mass[i] * (u[0] * r.acc[0] + u[1] * r.acc[1]),
+                dei_dt: mass[i] * r.de,
+                max_speed: (u[0] * u[0] + u[1] * u[1]).sqrt(),
+                max_acc: (r.acc[0] * r.acc[0] + r.acc[1] * r.acc[1]).sqrt(),
+                pairs: counts[i] as u64,
+            }
+        };
+        let pw = match self.reduction {
+            // Deterministic serial reduction in particle order.
+            Reduction::Ordered => (0..n).fold(Powers::default(), |a, i| a.add(&term(i))),
+            Reduction::Unordered => (0..n)
+                .into_par_iter()
+                .fold(Powers::default, |a, i| a.add(&term(i)))
+                .reduce(Powers::default, |a, b| a.add(&b)),
+        };
         ws.rates = rates;
         ws.pair_counts = counts;
         Ok(pw)

@@ -684,8 +684,9 @@ fn write_errors_stop_the_run_and_keep_previous_files() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
-/// SIGINT through the binary: exit status 130 with a checkpoint; `sph-energy resume` finishes
-/// the run, and its energy.csv is byte for byte that of an uninterrupted run.
+/// SIGINT through the binary: exit status 130 with a checkpoint; `sph-energy resume` (on one
+/// thread, where the run started on all cores) finishes the run, and its energy.csv is byte for
+/// byte that of an uninterrupted run.
 #[test]
 fn sigint_checkpoints_and_resume_finishes_the_run() {
     let dir = tmp("sigint");
@@ -732,7 +733,11 @@ fn sigint_checkpoints_and_resume_finishes_the_run() {
     assert_eq!(out.status.code(), Some(130), "{err}");
     assert!(err.contains("interrupted after step"), "{err}");
     assert!(dir.join("cut").join(CHECKPOINT).exists());
-    let o = bin().arg("resume").arg(dir.join("cut")).output().unwrap();
+    let o = bin()
+        .args(["--threads", "1", "resume"])
+        .arg(dir.join("cut"))
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(
         std::fs::read(dir.join("full/energy.csv")).unwrap(),

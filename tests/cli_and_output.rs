@@ -86,6 +86,7 @@ fn write_case_then_run_reproduces_the_standing_wave_bitwise() {
         "0.02",
     ];
     let a = bin()
+        .args(["--threads", "2"])
         .args(args)
         .arg("--out")
         .arg(dir.join("a"))

@@ -1,5 +1,7 @@
-//! Cell-linked list for fixed-radius neighbour search (cell size ≥ kernel support), with periodic
-//! minimum image along periodic axes.
+//! Cell-linked list for fixed-radius neighbour search, with periodic minimum image along periodic
+//! axes. Cells are 1/[`CELLS_PER_SUPPORT`] of the kernel support, so that the scanned stencil
+//! ((2k+1)² cells of size 2h/k) holds fewer candidates than 3 × 3 cells of size 2h; the cells of a
+//! stencil row are contiguous in cell order and are scanned as one range.
 //!
 //! Points are bucketed by a stable counting sort, so the order in which neighbours are visited is a
 //! function of the input order alone: sums over neighbours are bitwise reproducible for any thread
@@ -55,6 +57,11 @@ pub struct CellList {
 
 const MAX_CELLS_PER_AXIS: usize = 1 << 20;
 
+/// Cells per kernel support along each axis (k): the stencil is (2k+1)² cells. Measured on the
+/// standing wave at H/Δx = 100, one thread (docs/performance.md): k = 1, 2, 3, 4 gave 4.7e7,
+/// 5.15e7, 5.5e7, 5.4e7 pairs/s (the stencil covers 9, 6.25, 5.4, 5.1 (2h)²).
+pub const CELLS_PER_SUPPORT: usize = 3;
+
 impl CellList {
     /// Build (or rebuild, reusing storage) the list for `pos` with search radius `support`.
     pub fn build(
@@ -83,8 +90,8 @@ impl CellList {
             self.periodic[a] = domain.periodic(a);
             if self.periodic[a] {
                 let l = domain.length(a);
-                let n = (l / support).floor() as usize;
-                if n < 3 {
+                let n = (CELLS_PER_SUPPORT as f64 * l / support).floor() as usize;
+                if l < 3.0 * support {
                     return Err(NeighbourError::PeriodTooShort {
                         axis: a,
                         length: l,
@@ -97,7 +104,8 @@ impl CellList {
                 self.cell_size[a] = l / n as f64;
             } else {
                 let span = if pos.is_empty() { 0.0 } else { hi[a] - lo[a] };
-                let n = (span / support).floor() as usize + 1;
+                let cell = support / CELLS_PER_SUPPORT as f64;
+                let n = (span / cell).floor() as usize + 1;
                 if n > MAX_CELLS_PER_AXIS {
                     return Err(NeighbourError::TooManyCells {
                         axis: a,
@@ -108,10 +116,18 @@ impl CellList {
                 self.origin[a] = if pos.is_empty() { 0.0 } else { lo[a] };
                 self.period[a] = 0.0;
                 self.ncell[a] = n;
-                self.cell_size[a] = support;
+                self.cell_size[a] = cell;
             }
         }
         let ncells = self.ncell[0] * self.ncell[1];
+        if ncells > 64 * pos.len() + 4096 {
+            let a = if self.ncell[0] > self.ncell[1] { 0 } else { 1 };
+            return Err(NeighbourError::TooManyCells {
+                axis: a,
+                span: hi[a] - lo[a],
+                cells: self.ncell[a],
+            });
+        }
         self.cell_start.clear();
         self.cell_start.resize(ncells + 1, 0);
         self.cell_of.clear();
@@ -182,41 +198,75 @@ impl CellList {
         self.support2
     }
 
-    /// Call `f(range, shift)` for each of the (up to 3×3) cells around `p`: `range` indexes the
-    /// cell-ordered arrays, and `shift` is the periodic image offset to subtract from `p` (wrapped)
-    /// so that `p - shift - q` is the minimum-image separation from any point q of the cell.
+    /// Call `f(range, shift)` for each contiguous run of cells of the stencil around `p` (one per
+    /// stencil row, split where a periodic axis wraps): `range` indexes the cell-ordered arrays,
+    /// and `shift` is the periodic image offset to subtract from `p` (wrapped) so that
+    /// `p - shift - q` is the minimum-image separation from any point q of the run.
     /// Returns the wrapped `p`.
     #[inline]
     pub fn for_each_cell(&self, p: Vec2, mut f: impl FnMut(std::ops::Range<usize>, Vec2)) -> Vec2 {
+        const K: isize = CELLS_PER_SUPPORT as isize;
         let pw = self.wrapped(p);
-        let c = self.cell_coords(pw);
-        let mut range = [[(0usize, 0.0f64); 3]; DIM];
-        let mut nrange = [0usize; DIM];
+        // the stencil's centre, unclamped along open axes (a point beyond the grid sees only the
+        // cells within reach, or none)
+        let mut c = [0isize; DIM];
         for a in 0..DIM {
+            let f = ((pw[a] - self.origin[a]) / self.cell_size[a]).floor();
             let n = self.ncell[a] as isize;
-            for d in -1isize..=1 {
-                let k = c[a] as isize + d;
-                let entry = if self.periodic[a] {
-                    if k < 0 {
-                        ((k + n) as usize, -self.period[a])
-                    } else if k >= n {
-                        ((k - n) as usize, self.period[a])
-                    } else {
-                        (k as usize, 0.0)
-                    }
-                } else if k < 0 || k >= n {
-                    continue;
+            c[a] = if self.periodic[a] {
+                (f.max(0.0) as isize).min(n - 1)
+            } else if f < -(K as f64) - 1.0 || f > (n + K) as f64 {
+                return pw;
+            } else {
+                f as isize
+            };
+        }
+        // x: up to three runs [lo, hi] with their shifts
+        let nx = self.ncell[0] as isize;
+        let (x0, x1) = (c[0] - K, c[0] + K);
+        let mut runs = [(0usize, 0usize, 0.0f64); 3];
+        let mut nruns = 0;
+        if self.periodic[0] {
+            let l = self.period[0];
+            if x0 < 0 {
+                runs[nruns] = ((x0 + nx) as usize, (nx - 1) as usize, -l);
+                nruns += 1;
+            }
+            runs[nruns] = (x0.max(0) as usize, x1.min(nx - 1) as usize, 0.0);
+            nruns += 1;
+            if x1 >= nx {
+                runs[nruns] = (0, (x1 - nx) as usize, l);
+                nruns += 1;
+            }
+        } else {
+            if x1 < 0 || x0 > nx - 1 {
+                return pw;
+            }
+            runs[0] = (x0.max(0) as usize, x1.min(nx - 1) as usize, 0.0);
+            nruns = 1;
+        }
+        let nz = self.ncell[1] as isize;
+        for dz in -K..=K {
+            let k = c[1] + dz;
+            let (cz, sz) = if self.periodic[1] {
+                if k < 0 {
+                    ((k + nz) as usize, -self.period[1])
+                } else if k >= nz {
+                    ((k - nz) as usize, self.period[1])
                 } else {
                     (k as usize, 0.0)
-                };
-                range[a][nrange[a]] = entry;
-                nrange[a] += 1;
-            }
-        }
-        for &(cz, sz) in &range[1][..nrange[1]] {
-            for &(cx, sx) in &range[0][..nrange[0]] {
-                let cell = cz * self.ncell[0] + cx;
-                f(self.cell_start[cell]..self.cell_start[cell + 1], [sx, sz]);
+                }
+            } else if k < 0 || k >= nz {
+                continue;
+            } else {
+                (k as usize, 0.0)
+            };
+            let row = cz * self.ncell[0];
+            for &(lo, hi, sx) in &runs[..nruns] {
+                f(
+                    self.cell_start[row + lo]..self.cell_start[row + hi + 1],
+                    [sx, sz],
+                );
             }
         }
         pw
@@ -322,6 +372,41 @@ mod tests {
             sides: [[Side::Periodic; 2], [Side::Periodic; 2]],
         };
         check(&doubly, &pos, 0.2);
+    }
+
+    /// Query points that are not in the list (as fluid particles querying the ghost list), inside
+    /// and far outside its grid: the same neighbours as brute force.
+    #[test]
+    fn query_points_off_the_grid_match_brute_force() {
+        let mut s = 11u64;
+        for sides in [
+            [[Side::Periodic; 2], [Side::NoSlip, Side::Open]],
+            [[Side::NoSlip, Side::NoSlip], [Side::NoSlip, Side::Open]],
+        ] {
+            let domain = Domain {
+                lo: [0.0, -1.0],
+                hi: [1.0, 0.5],
+                sides,
+            };
+            // a thin layer of points below z = -1 (ghost-like)
+            let pts: Vec<Vec2> = (0..400)
+                .map(|_| [1.2 * lcg(&mut s) - 0.1, -1.0 - 0.15 * lcg(&mut s)])
+                .collect();
+            let mut cl = CellList::default();
+            cl.build(&pts, &domain, 0.13).unwrap();
+            for _ in 0..2000 {
+                let q = [1.6 * lcg(&mut s) - 0.3, 2.0 * lcg(&mut s) - 1.5];
+                let mut got = Vec::new();
+                cl.for_each_neighbour(q, |j, _, _| got.push(j));
+                got.sort_unstable();
+                let mut want: Vec<usize> = brute_force_neighbours(&domain, &pts, q, 0.13)
+                    .into_iter()
+                    .map(|(j, _)| j)
+                    .collect();
+                want.sort_unstable();
+                assert_eq!(got, want, "query {q:?}");
+            }
+        }
     }
 
     /// Pairs at 0.9999, 1.0 and 1.0001 × the support, in the bulk and across the periodic seam.

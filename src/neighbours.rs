@@ -221,30 +221,9 @@ impl CellList {
                 f as isize
             };
         }
-        // x: up to three runs [lo, hi] with their shifts
-        let nx = self.ncell[0] as isize;
-        let (x0, x1) = (c[0] - K, c[0] + K);
-        let mut runs = [(0usize, 0usize, 0.0f64); 3];
-        let mut nruns = 0;
-        if self.periodic[0] {
-            let l = self.period[0];
-            if x0 < 0 {
-                runs[nruns] = ((x0 + nx) as usize, (nx - 1) as usize, -l);
-                nruns += 1;
-            }
-            runs[nruns] = (x0.max(0) as usize, x1.min(nx - 1) as usize, 0.0);
-            nruns += 1;
-            if x1 >= nx {
-                runs[nruns] = (0, (x1 - nx) as usize, l);
-                nruns += 1;
-            }
-        } else {
-            if x1 < 0 || x0 > nx - 1 {
-                return pw;
-            }
-            runs[0] = (x0.max(0) as usize, x1.min(nx - 1) as usize, 0.0);
-            nruns = 1;
-        }
+        let Some((runs, nruns)) = self.x_runs(c[0]) else {
+            return pw;
+        };
         let nz = self.ncell[1] as isize;
         for dz in -K..=K {
             let k = c[1] + dz;
@@ -262,7 +241,7 @@ impl CellList {
                 (k as usize, 0.0)
             };
             let row = cz * self.ncell[0];
-            for &(lo, hi, sx) in &runs[..nruns] {
+            for &(lo, hi, sx, _) in &runs[..nruns] {
                 f(
                     self.cell_start[row + lo]..self.cell_start[row + hi + 1],
                     [sx, sz],
@@ -270,6 +249,94 @@ impl CellList {
             }
         }
         pw
+    }
+
+    /// The runs of cells [lo, hi] along x of a stencil centred on column `cx`, with their periodic
+    /// shifts and a tag (-1: wrapped from the left, 0: no wrap, 1: wrapped from the right).
+    #[inline]
+    #[allow(clippy::type_complexity)]
+    fn x_runs(&self, cx: isize) -> Option<([(usize, usize, f64, i8); 3], usize)> {
+        const K: isize = CELLS_PER_SUPPORT as isize;
+        let nx = self.ncell[0] as isize;
+        let (x0, x1) = (cx - K, cx + K);
+        let mut runs = [(0usize, 0usize, 0.0f64, 0i8); 3];
+        let mut nruns = 0;
+        if self.periodic[0] {
+            let l = self.period[0];
+            if x0 < 0 {
+                runs[nruns] = ((x0 + nx) as usize, (nx - 1) as usize, -l, -1);
+                nruns += 1;
+            }
+            runs[nruns] = (x0.max(0) as usize, x1.min(nx - 1) as usize, 0.0, 0);
+            nruns += 1;
+            if x1 >= nx {
+                runs[nruns] = (0, (x1 - nx) as usize, l, 1);
+                nruns += 1;
+            }
+        } else {
+            if x1 < 0 || x0 > nx - 1 {
+                return None;
+            }
+            runs[0] = (x0.max(0) as usize, x1.min(nx - 1) as usize, 0.0, 0);
+            nruns = 1;
+        }
+        Some((runs, nruns))
+    }
+
+    /// Number of cell rows (along z).
+    pub fn rows(&self) -> usize {
+        self.ncell[1]
+    }
+
+    /// Cell-ordered index at which row `r` starts (`r = rows()` gives the length).
+    pub fn row_start(&self, r: usize) -> usize {
+        self.cell_start[r * self.ncell[0]]
+    }
+
+    /// Whether the rows wrap (z periodic).
+    pub fn periodic_rows(&self) -> bool {
+        self.periodic[1]
+    }
+
+    /// The half stencil of the listed point `k` (cell order), for pair sums that update both
+    /// sides: the rest of its own row after `k` (its own cell after `k` and the cells to its
+    /// right) and the full rows above it, up to [`CELLS_PER_SUPPORT`] rows. Over all points every
+    /// unordered pair of listed points closer than the support is visited exactly once (tested).
+    /// Calls `f(range, shift)` like [`CellList::for_each_cell`].
+    #[inline]
+    pub fn for_each_upper_run(&self, k: usize, mut f: impl FnMut(std::ops::Range<usize>, Vec2)) {
+        const K: isize = CELLS_PER_SUPPORT as isize;
+        let c = self.cell_coords(self.sorted_pos[k]);
+        let Some((runs, nruns)) = self.x_runs(c[0] as isize) else {
+            return;
+        };
+        let nz = self.ncell[1] as isize;
+        for dz in 0..=K {
+            let r = c[1] as isize + dz;
+            let (cz, sz) = if r < nz {
+                (r as usize, 0.0)
+            } else if self.periodic[1] {
+                ((r - nz) as usize, self.period[1])
+            } else {
+                break;
+            };
+            let row = cz * self.ncell[0];
+            for &(lo, hi, sx, tag) in &runs[..nruns] {
+                let end = self.cell_start[row + hi + 1];
+                let start = if dz > 0 {
+                    self.cell_start[row + lo]
+                } else {
+                    match tag {
+                        -1 => continue,
+                        0 => k + 1,
+                        _ => self.cell_start[row + lo],
+                    }
+                };
+                if start < end {
+                    f(start..end, [sx, sz]);
+                }
+            }
+        }
     }
 
     /// Call `f(j, r_pj, r²)` for every point j with |r_p - r_j|² < support² (minimum image), where
@@ -372,6 +439,59 @@ mod tests {
             sides: [[Side::Periodic; 2], [Side::Periodic; 2]],
         };
         check(&doubly, &pos, 0.2);
+    }
+
+    /// The half stencil visits every unordered pair within the support exactly once, with the
+    /// minimum-image separation, for periodic, walled and doubly periodic boxes.
+    #[test]
+    fn upper_runs_visit_each_pair_once() {
+        let mut s = 5u64;
+        let pos: Vec<Vec2> = (0..1200)
+            .map(|_| [lcg(&mut s), 0.7 * lcg(&mut s)])
+            .collect();
+        for sides in [
+            [[Side::Periodic; 2], [Side::NoSlip, Side::Open]],
+            [[Side::Periodic; 2], [Side::Periodic; 2]],
+            [[Side::NoSlip, Side::NoSlip], [Side::NoSlip, Side::Open]],
+        ] {
+            let domain = Domain {
+                lo: [0.0, 0.0],
+                hi: [1.0, 0.7],
+                sides,
+            };
+            let support = 0.11;
+            let mut cl = CellList::default();
+            cl.build(&pos, &domain, support).unwrap();
+            let mut seen = std::collections::BTreeMap::new();
+            for k in 0..pos.len() {
+                let p = cl.sorted_positions()[k];
+                cl.for_each_upper_run(k, |range, shift| {
+                    for j in range {
+                        let q = cl.sorted_positions()[j];
+                        let d = [p[0] - shift[0] - q[0], p[1] - shift[1] - q[1]];
+                        let r2 = d[0] * d[0] + d[1] * d[1];
+                        if r2 < support * support {
+                            let (a, b) = (cl.order()[k], cl.order()[j]);
+                            let key = (a.min(b), a.max(b));
+                            *seen.entry(key).or_insert(0) += 1;
+                            let m =
+                                domain.min_image([pos[a][0] - pos[b][0], pos[a][1] - pos[b][1]]);
+                            assert!((m[0] * m[0] + m[1] * m[1] - r2).abs() < 1e-14);
+                        }
+                    }
+                });
+            }
+            let mut want = 0;
+            for a in 0..pos.len() {
+                for (b, _) in brute_force_neighbours(&domain, &pos, pos[a], support) {
+                    if b > a {
+                        want += 1;
+                        assert_eq!(seen.get(&(a, b)), Some(&1), "pair ({a}, {b}) in {sides:?}");
+                    }
+                }
+            }
+            assert_eq!(seen.len(), want);
+        }
     }
 
     /// Query points that are not in the list (as fluid particles querying the ghost list), inside

@@ -5,7 +5,7 @@
 
 use crate::boundary::{DIM, Domain, GhostParams, Ghosts, Vec2, Wall, build_ghosts};
 use crate::kernel::WendlandC2;
-use crate::neighbours::{CellList, NeighbourError};
+use crate::neighbours::{CELLS_PER_SUPPORT, CellList, NeighbourError};
 use rayon::prelude::*;
 
 /// Physical constants of the scheme.
@@ -94,39 +94,57 @@ impl Powers {
 #[derive(Debug, Default)]
 pub struct Workspace {
     pub ghosts: Ghosts,
-    pub cells: CellList,
-    /// All points: fluid first, then ghosts.
-    pos: Vec<Vec2>,
-    vel_mirror: Vec<Vec2>,
-    vel_viscous: Vec<Vec2>,
-    rho: Vec<f64>,
-    p: Vec<f64>,
-    mass: Vec<f64>,
+    /// Cell list of the fluid particles, and one of the ghosts.
+    fluid_cells: CellList,
+    ghost_cells: CellList,
     fluid_p: Vec<f64>,
     /// Rates of the last evaluation, per fluid particle.
     pub rates: Vec<ParticleRates>,
     pair_counts: Vec<u32>,
-    /// Point data in cell order (structure of arrays) for the pair loop.
-    sorted: Sorted,
-    /// Cell-ordered indices of the fluid points, and their rates in that order.
-    targets: Vec<usize>,
-    target_rates: Vec<(ParticleRates, u32)>,
+    /// Fluid and ghost point data in cell order (structure of arrays) for the pair loops.
+    fluid: FluidSorted,
+    ghost: GhostSorted,
+    /// Fluid-fluid sums of the symmetric pass, in cell order.
+    acc: Vec<PairSums>,
+    /// Rates in cell order.
+    sorted_rates: Vec<(ParticleRates, u32)>,
 }
 
-/// Point data in cell order.
+/// Fluid point data in cell order.
 #[derive(Debug, Default)]
-struct Sorted {
+struct FluidSorted {
+    x: Vec<f64>,
+    z: Vec<f64>,
+    ux: Vec<f64>,
+    uz: Vec<f64>,
+    rho: Vec<f64>,
+    inv_rho: Vec<f64>,
+    p: Vec<f64>,
+    vol: Vec<f64>,
+    mass: Vec<f64>,
+}
+
+/// Ghost point data in cell order: the mirrored velocity (continuity) and the viscous-term
+/// velocity (spec §3.1).
+#[derive(Debug, Default)]
+struct GhostSorted {
     x: Vec<f64>,
     z: Vec<f64>,
     umx: Vec<f64>,
     umz: Vec<f64>,
     uvx: Vec<f64>,
     uvz: Vec<f64>,
-    rho: Vec<f64>,
     p: Vec<f64>,
     vol: Vec<f64>,
-    mass: Vec<f64>,
-    ghost: Vec<bool>,
+}
+
+/// Fluid-fluid pair sums of one particle.
+#[derive(Debug, Clone, Copy, Default)]
+struct PairSums {
+    drho: f64,
+    a: Vec2,
+    heat: f64,
+    pairs: u32,
 }
 
 /// How the per-particle powers are summed into the totals of [`Powers`].
@@ -190,82 +208,114 @@ impl Scheme {
             mass,
             &mut ws.ghosts,
         );
-        let g = &ws.ghosts;
-        ws.pos.clear();
-        ws.pos.extend_from_slice(pos);
-        ws.pos.extend_from_slice(&g.pos);
-        ws.vel_mirror.clear();
-        ws.vel_mirror.extend_from_slice(vel);
-        ws.vel_mirror.extend_from_slice(&g.vel_mirror);
-        ws.vel_viscous.clear();
-        ws.vel_viscous.extend_from_slice(vel);
-        ws.vel_viscous.extend_from_slice(&g.vel_viscous);
-        ws.rho.clear();
-        ws.rho.extend_from_slice(rho);
-        ws.rho.extend_from_slice(&g.rho);
-        ws.p.clear();
-        ws.p.extend_from_slice(&ws.fluid_p);
-        ws.p.extend_from_slice(&g.p);
-        ws.mass.clear();
-        ws.mass.extend_from_slice(mass);
-        ws.mass.extend_from_slice(&g.mass);
-        ws.cells
-            .build(&ws.pos, &self.domain, self.kernel.support())?;
+        let support = self.kernel.support();
+        ws.fluid_cells.build(pos, &self.domain, support)?;
+        ws.ghost_cells
+            .build(&ws.ghosts.pos, &self.domain, support)?;
 
-        // Gather the point data in cell order so that the pair loop reads contiguous memory.
-        let order = ws.cells.order();
-        let spos = ws.cells.sorted_positions();
-        let ntot = order.len();
-        let so = &mut ws.sorted;
+        // Gather the point data in cell order so that the pair loops read contiguous memory.
+        let fc = &ws.fluid_cells;
+        let fs = &mut ws.fluid;
         for v in [
-            &mut so.x,
-            &mut so.z,
-            &mut so.umx,
-            &mut so.umz,
-            &mut so.uvx,
-            &mut so.uvz,
-            &mut so.rho,
-            &mut so.p,
-            &mut so.vol,
-            &mut so.mass,
+            &mut fs.x,
+            &mut fs.z,
+            &mut fs.ux,
+            &mut fs.uz,
+            &mut fs.rho,
+            &mut fs.inv_rho,
+            &mut fs.p,
+            &mut fs.vol,
+            &mut fs.mass,
         ] {
             v.clear();
         }
-        so.ghost.clear();
-        ws.targets.clear();
-        for (k, &j) in order.iter().enumerate() {
-            so.x.push(spos[k][0]);
-            so.z.push(spos[k][1]);
-            so.umx.push(ws.vel_mirror[j][0]);
-            so.umz.push(ws.vel_mirror[j][1]);
-            so.uvx.push(ws.vel_viscous[j][0]);
-            so.uvz.push(ws.vel_viscous[j][1]);
-            so.rho.push(ws.rho[j]);
-            so.p.push(ws.p[j]);
-            so.vol.push(ws.mass[j] / ws.rho[j]);
-            so.mass.push(ws.mass[j]);
-            so.ghost.push(j >= n);
-            if j < n {
-                ws.targets.push(k);
-            }
+        for (k, &i) in fc.order().iter().enumerate() {
+            let q = fc.sorted_positions()[k];
+            fs.x.push(q[0]);
+            fs.z.push(q[1]);
+            fs.ux.push(vel[i][0]);
+            fs.uz.push(vel[i][1]);
+            fs.rho.push(rho[i]);
+            fs.inv_rho.push(1.0 / rho[i]);
+            fs.p.push(ws.fluid_p[i]);
+            fs.vol.push(mass[i] / rho[i]);
+            fs.mass.push(mass[i]);
         }
-        debug_assert_eq!(ntot, ws.pos.len());
-        let cells = &ws.cells;
-        let kernel = &self.kernel;
-        let so = &ws.sorted;
-        ws.targets
-            .par_iter()
-            .with_min_len(64)
-            .map(|&k| particle_rates(k, so, cells, kernel, &ph))
-            .collect_into_vec(&mut ws.target_rates);
+        let (g, gc, gs) = (&ws.ghosts, &ws.ghost_cells, &mut ws.ghost);
+        for v in [
+            &mut gs.x,
+            &mut gs.z,
+            &mut gs.umx,
+            &mut gs.umz,
+            &mut gs.uvx,
+            &mut gs.uvz,
+            &mut gs.p,
+            &mut gs.vol,
+        ] {
+            v.clear();
+        }
+        for (k, &j) in gc.order().iter().enumerate() {
+            let q = gc.sorted_positions()[k];
+            gs.x.push(q[0]);
+            gs.z.push(q[1]);
+            gs.umx.push(g.vel_mirror[j][0]);
+            gs.umz.push(g.vel_mirror[j][1]);
+            gs.uvx.push(g.vel_viscous[j][0]);
+            gs.uvz.push(g.vel_viscous[j][1]);
+            gs.p.push(g.p[j]);
+            gs.vol.push(g.mass[j] / g.rho[j]);
+        }
+
+        // Fluid-fluid pairs, each evaluated once with both sides updated, over blocks of cell
+        // rows: a block writes only to itself and the next block, so even blocks run in
+        // parallel, then odd blocks; blocks whose reach wraps a periodic z axis run last, in
+        // order. The blocks do not depend on the thread count: every sum is bitwise the same
+        // for any number of threads.
+        ws.acc.clear();
+        ws.acc.resize(n, PairSums::default());
+        let rows = fc.rows();
+        let per = ROWS_PER_BLOCK.max(CELLS_PER_SUPPORT);
+        let nblocks = rows.div_ceil(per);
+        let row_at = |r: usize| fc.row_start(r.min(rows));
+        let wraps = |b: usize| fc.periodic_rows() && (b + 1) * per - 1 + CELLS_PER_SUPPORT >= rows;
+        let (fs, kernel, mu) = (&ws.fluid, &self.kernel, ph.mu);
+        for parity in 0..2 {
+            let mut blocks: Vec<(usize, usize, &mut [PairSums])> = Vec::new();
+            let mut rest: &mut [PairSums] = &mut ws.acc;
+            let mut offset = 0;
+            for b in (parity..nblocks).step_by(2).filter(|&b| !wraps(b)) {
+                let (lo, hi) = (row_at(b * per), row_at((b + 2) * per));
+                let (_, tail) = std::mem::take(&mut rest).split_at_mut(lo - offset);
+                let (mine, tail) = tail.split_at_mut(hi - lo);
+                blocks.push((b, lo, mine));
+                rest = tail;
+                offset = hi;
+            }
+            blocks.into_par_iter().for_each(|(b, base, acc)| {
+                let targets = row_at(b * per)..row_at((b + 1) * per);
+                fluid_pairs(targets, base, acc, fs, fc, kernel, mu);
+            });
+        }
+        for b in (0..nblocks).filter(|&b| wraps(b)) {
+            let targets = row_at(b * per)..row_at((b + 1) * per);
+            fluid_pairs(targets, 0, &mut ws.acc, fs, fc, kernel, mu);
+        }
+
+        // Ghost pairs (gathered) and the rates of every fluid particle, in cell order.
+        let (acc, gs, gc) = (&ws.acc, &ws.ghost, &ws.ghost_cells);
+        let with_ghosts = !gs.x.is_empty();
+        (0..n)
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|k| finish_rates(k, &acc[k], fs, gs, gc, with_ghosts, kernel, &ph))
+            .collect_into_vec(&mut ws.sorted_rates);
         let mut rates = std::mem::take(&mut ws.rates);
         let mut counts = std::mem::take(&mut ws.pair_counts);
         rates.resize(n, ParticleRates::default());
         counts.resize(n, 0);
-        for (t, &k) in ws.targets.iter().enumerate() {
-            let i = order[k];
-            rates[i] = ws.target_rates[t].0;
-            counts[i] = ws.target_rates[t].1;
+        for (k, &i) in ws.fluid_cells.order().iter().enumerate() {
+            rates[i] = ws.sorted_rates[k].0;
+            counts[i] = ws.sorted_rates[k].1;
         }
         let g = ph.gravity;
         let term = |i: usize| {
@@ -298,78 +348,136 @@ impl Scheme {
     }
 }
 
-/// Pair sums of spec §2 for the fluid point `k` (cell order); ghost points are flagged.
-#[inline]
-fn particle_rates(
-    k: usize,
-    so: &Sorted,
+/// Cell rows per block of the symmetric pass (at least [`CELLS_PER_SUPPORT`], the reach of the
+/// half stencil).
+const ROWS_PER_BLOCK: usize = CELLS_PER_SUPPORT;
+
+/// Fluid-fluid pair sums of spec §2 for the targets `targets` (cell order), each pair once with
+/// both sides updated: `acc[j - base]` receives the sums of point j. With r_ij, u_ji = u_j - u_i,
+/// V = m/ρ and F = F(|r_ij|) (∇_iW_ij = F r_ij, ∇_jW_ji = -F r_ij):
+///   Dρ_i/Dt += -ρ_i V_j F u_ji·r_ij,   Dρ_j/Dt += -ρ_j V_i F u_ji·r_ij          (continuity)
+///   Du_i/Dt += (V_j/ρ_i) B r_ij,        Du_j/Dt -= (V_i/ρ_j) B r_ij,
+///   B = [μ π_ij - (p_i + p_j)] F,  π_ij = -K u_ji·r_ij/r²                       (eq. IV.25)
+///   heat_i += ½ μ (V_j/ρ_i) π_ij F u_ji·r_ij, heat_j likewise with V_i/ρ_j      (spec §0.2)
+#[allow(clippy::too_many_arguments)]
+fn fluid_pairs(
+    targets: std::ops::Range<usize>,
+    base: usize,
+    acc: &mut [PairSums],
+    fs: &FluidSorted,
     cells: &CellList,
+    kernel: &WendlandC2,
+    mu: f64,
+) {
+    let support2 = cells.support2();
+    for k in targets {
+        let (xk, zk) = (fs.x[k], fs.z[k]);
+        let (uxk, uzk) = (fs.ux[k], fs.uz[k]);
+        let (rho_k, inv_rho_k, p_k, vol_k) = (fs.rho[k], fs.inv_rho[k], fs.p[k], fs.vol[k]);
+        let mut s = PairSums::default();
+        cells.for_each_upper_run(k, |range, shift| {
+            let (px, pz) = (xk - shift[0], zk - shift[1]);
+            for j in range {
+                let rij = [px - fs.x[j], pz - fs.z[j]];
+                let r2 = rij[0] * rij[0] + rij[1] * rij[1];
+                if r2 >= support2 || r2 == 0.0 {
+                    continue;
+                }
+                // ∇_iW_ij = F(r) r_ij   (spec §1)
+                let f = kernel.grad_factor(r2.sqrt());
+                let uji_r = (fs.ux[j] - uxk) * rij[0] + (fs.uz[j] - uzk) * rij[1];
+                let fu = f * uji_r;
+                let vol_j = fs.vol[j];
+                // π_ij = K u_ji·r_ji/|r_ji|² = -K u_ji·r_ij/r²   (eq. IV.25)
+                let pi_ij = -K_VISC * uji_r / r2;
+                let b = (mu * pi_ij - (p_k + fs.p[j])) * f;
+                let ck = vol_j * inv_rho_k;
+                let cj = vol_k * fs.inv_rho[j];
+                let hv = 0.5 * mu * pi_ij * fu;
+                s.drho -= rho_k * vol_j * fu;
+                s.a[0] += ck * b * rij[0];
+                s.a[1] += ck * b * rij[1];
+                s.heat += ck * hv;
+                s.pairs += 1;
+                let o = &mut acc[j - base];
+                o.drho -= fs.rho[j] * vol_k * fu;
+                o.a[0] -= cj * b * rij[0];
+                o.a[1] -= cj * b * rij[1];
+                o.heat += cj * hv;
+                o.pairs += 1;
+            }
+        });
+        let o = &mut acc[k - base];
+        o.drho += s.drho;
+        o.a[0] += s.a[0];
+        o.a[1] += s.a[1];
+        o.heat += s.heat;
+        o.pairs += s.pairs;
+    }
+}
+
+/// The ghost-pair sums of spec §2/§3.2 for the fluid point `k` (cell order), gathered, and its
+/// rates from those and the fluid-fluid sums `fl`.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn finish_rates(
+    k: usize,
+    fl: &PairSums,
+    fs: &FluidSorted,
+    gs: &GhostSorted,
+    gc: &CellList,
+    with_ghosts: bool,
     kernel: &WendlandC2,
     ph: &Physics,
 ) -> (ParticleRates, u32) {
-    let ui = [so.umx[k], so.umz[k]];
-    let rho_i = so.rho[k];
-    let inv_rho_i = 1.0 / rho_i;
-    let p_i = so.p[k];
-    let m_i = so.mass[k];
+    let ui = [fs.ux[k], fs.uz[k]];
+    let (rho_i, inv_rho_i, p_i, m_i) = (fs.rho[k], fs.inv_rho[k], fs.p[k], fs.mass[k]);
     let mu = ph.mu;
-    let support2 = cells.support2();
-    let mut drho_f = 0.0;
+    let support2 = gc.support2();
     let mut drho_g = 0.0;
-    let mut a_f = [0.0; DIM];
     let mut a_pg = [0.0; DIM];
     let mut a_vg = [0.0; DIM];
-    let mut heat_f = 0.0;
-    let mut pairs = 0u32;
-    cells.for_each_cell([so.x[k], so.z[k]], |range, shift| {
-        let (px, pz) = (so.x[k] - shift[0], so.z[k] - shift[1]);
-        for j in range {
-            let rij = [px - so.x[j], pz - so.z[j]];
-            let r2 = rij[0] * rij[0] + rij[1] * rij[1];
-            if r2 >= support2 || j == k || r2 == 0.0 {
-                continue;
-            }
-            pairs += 1;
-            // ∇_iW_ij = F(r) r_ij   (spec §1)
-            let f = kernel.grad_factor(r2.sqrt());
-            let v_j = so.vol[j];
-            // m_j/(ρ_iρ_j) = V_j/ρ_i
-            let coef = v_j * inv_rho_i;
-            // continuity: -ρ_i V_j u_ji·∇_iW_ij   (spec §2)
-            let uji_r = (so.umx[j] - ui[0]) * rij[0] + (so.umz[j] - ui[1]) * rij[1];
-            let drho = -rho_i * v_j * f * uji_r;
-            // pressure: -m_j/(ρ_iρ_j) (p_i + p_j) ∇_iW_ij   (spec §2)
-            let cp = -coef * (p_i + so.p[j]) * f;
-            // viscous: π_ij = K u_ji·r_ji/|r_ji|² = -K u_ji·r_ij/r²   (eq. IV.25)
-            let uvji_r = (so.uvx[j] - ui[0]) * rij[0] + (so.uvz[j] - ui[1]) * rij[1];
-            let pi_ij = -K_VISC * uvji_r / r2;
-            // μ m_j/(ρ_iρ_j) π_ij ∇_iW_ij   (spec §2)
-            let cv = mu * coef * pi_ij * f;
-            if !so.ghost[j] {
-                drho_f += drho;
-                a_f[0] += (cp + cv) * rij[0];
-                a_f[1] += (cp + cv) * rij[1];
-                // viscous heating (μ/2) m_j/(ρ_iρ_j) π_ij u_ji·∇_iW_ij ≥ 0   (spec §0.2)
-                heat_f += 0.5 * cv * uvji_r;
-            } else {
-                drho_g += drho;
+    let mut pairs = fl.pairs;
+    if with_ghosts {
+        gc.for_each_cell([fs.x[k], fs.z[k]], |range, shift| {
+            let (px, pz) = (fs.x[k] - shift[0], fs.z[k] - shift[1]);
+            for j in range {
+                let rij = [px - gs.x[j], pz - gs.z[j]];
+                let r2 = rij[0] * rij[0] + rij[1] * rij[1];
+                if r2 >= support2 || r2 == 0.0 {
+                    continue;
+                }
+                pairs += 1;
+                let f = kernel.grad_factor(r2.sqrt());
+                let v_j = gs.vol[j];
+                // m_j/(ρ_iρ_j) = V_j/ρ_i
+                let coef = v_j * inv_rho_i;
+                // continuity with the mirrored velocity: -ρ_i V_j u_ji·∇_iW_ij   (spec §2)
+                let uji_r = (gs.umx[j] - ui[0]) * rij[0] + (gs.umz[j] - ui[1]) * rij[1];
+                drho_g += -rho_i * v_j * f * uji_r;
+                // pressure: -m_j/(ρ_iρ_j) (p_i + p_j) ∇_iW_ij   (spec §2)
+                let cp = -coef * (p_i + gs.p[j]) * f;
+                // viscous with the ghost's viscous velocity (-u at a no-slip wall)   (eq. IV.25)
+                let uvji_r = (gs.uvx[j] - ui[0]) * rij[0] + (gs.uvz[j] - ui[1]) * rij[1];
+                let pi_ij = -K_VISC * uvji_r / r2;
+                let cv = mu * coef * pi_ij * f;
                 a_pg[0] += cp * rij[0];
                 a_pg[1] += cp * rij[1];
                 a_vg[0] += cv * rij[0];
                 a_vg[1] += cv * rij[1];
             }
-        }
-    });
-    let drho = drho_f + drho_g;
+        });
+    }
+    let drho = fl.drho + drho_g;
     let acc = [
-        a_f[0] + a_pg[0] + a_vg[0] + ph.gravity[0],
-        a_f[1] + a_pg[1] + a_vg[1] + ph.gravity[1],
+        fl.a[0] + a_pg[0] + a_vg[0] + ph.gravity[0],
+        fl.a[1] + a_pg[1] + a_vg[1] + ph.gravity[1],
     ];
     let p_rho2 = p_i * inv_rho_i * inv_rho_i;
     // wall viscous work goes into heat: ė_i += -u_i·a_i^{visc,ghost}   (spec §3.2)
     let u_avg = ui[0] * a_vg[0] + ui[1] * a_vg[1];
     // De/Dt = (p_i/ρ_i²) Dρ_i/Dt + viscous heating   (spec §0.1, §2)
-    let de = p_rho2 * drho + heat_f - u_avg;
+    let de = p_rho2 * drho + fl.heat - u_avg;
     let u_apg = ui[0] * a_pg[0] + ui[1] * a_pg[1];
     (
         ParticleRates {
@@ -377,7 +485,7 @@ fn particle_rates(
             acc,
             de,
             p_c: m_i * p_rho2 * drho,
-            p_db_fluid: -m_i * heat_f,
+            p_db_fluid: -m_i * fl.heat,
             p_visc_wall: m_i * u_avg,
             p_wall_p: m_i * (u_apg + p_rho2 * drho_g),
         },

@@ -92,6 +92,14 @@ impl WendlandC2 {
         self.grad_coeff * t * t * t
     }
 
+    /// F(r) for r known to be inside the support (no test; for the pair loops, which select
+    /// r < 2h before calling it).
+    #[inline]
+    pub fn grad_factor_inside(&self, r: f64) -> f64 {
+        let t = 1.0 - 0.5 * r * self.inv_h;
+        self.grad_coeff * t * t * t
+    }
+
     /// F(r) from the squared distance; zero at and beyond the support.
     #[inline]
     pub fn grad_factor_r2(&self, r2: f64) -> f64 {

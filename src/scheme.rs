@@ -370,43 +370,72 @@ fn fluid_pairs(
     mu: f64,
 ) {
     let support2 = cells.support2();
+    // Candidates are first compacted without branches into a small buffer of accepted pairs
+    // (index and separation), then evaluated in a loop free of unpredictable branches.
+    const CAP: usize = 256;
+    let (xs, zs, uxs, uzs) = (&fs.x[..], &fs.z[..], &fs.ux[..], &fs.uz[..]);
+    let (rhos, inv_rhos, ps, vols) = (&fs.rho[..], &fs.inv_rho[..], &fs.p[..], &fs.vol[..]);
+    let mut nb_j = [0u32; CAP];
+    let mut nb_x = [0.0f64; CAP];
+    let mut nb_z = [0.0f64; CAP];
+    let mut nb_r2 = [0.0f64; CAP];
     for k in targets {
-        let (xk, zk) = (fs.x[k], fs.z[k]);
-        let (uxk, uzk) = (fs.ux[k], fs.uz[k]);
-        let (rho_k, inv_rho_k, p_k, vol_k) = (fs.rho[k], fs.inv_rho[k], fs.p[k], fs.vol[k]);
+        let (xk, zk) = (xs[k], zs[k]);
+        let (uxk, uzk) = (uxs[k], uzs[k]);
+        let (rho_k, inv_rho_k, p_k, vol_k) = (rhos[k], inv_rhos[k], ps[k], vols[k]);
         let mut s = PairSums::default();
-        cells.for_each_upper_run(k, |range, shift| {
-            let (px, pz) = (xk - shift[0], zk - shift[1]);
-            for j in range {
-                let rij = [px - fs.x[j], pz - fs.z[j]];
-                let r2 = rij[0] * rij[0] + rij[1] * rij[1];
-                if r2 >= support2 || r2 == 0.0 {
-                    continue;
-                }
+        let mut flush = |n: usize,
+                         nb_j: &[u32; CAP],
+                         nb_x: &[f64; CAP],
+                         nb_z: &[f64; CAP],
+                         nb_r2: &[f64; CAP],
+                         acc: &mut [PairSums]| {
+            for t in 0..n {
+                let j = nb_j[t] as usize;
+                let rij = [nb_x[t], nb_z[t]];
+                let r2 = nb_r2[t];
                 // ∇_iW_ij = F(r) r_ij   (spec §1)
-                let f = kernel.grad_factor(r2.sqrt());
-                let uji_r = (fs.ux[j] - uxk) * rij[0] + (fs.uz[j] - uzk) * rij[1];
+                let f = kernel.grad_factor_inside(r2.sqrt());
+                let uji_r = (uxs[j] - uxk) * rij[0] + (uzs[j] - uzk) * rij[1];
                 let fu = f * uji_r;
-                let vol_j = fs.vol[j];
+                let vol_j = vols[j];
                 // π_ij = K u_ji·r_ji/|r_ji|² = -K u_ji·r_ij/r²   (eq. IV.25)
                 let pi_ij = -K_VISC * uji_r / r2;
-                let b = (mu * pi_ij - (p_k + fs.p[j])) * f;
+                let b = (mu * pi_ij - (p_k + ps[j])) * f;
                 let ck = vol_j * inv_rho_k;
-                let cj = vol_k * fs.inv_rho[j];
+                let cj = vol_k * inv_rhos[j];
                 let hv = 0.5 * mu * pi_ij * fu;
                 s.drho -= rho_k * vol_j * fu;
                 s.a[0] += ck * b * rij[0];
                 s.a[1] += ck * b * rij[1];
                 s.heat += ck * hv;
-                s.pairs += 1;
                 let o = &mut acc[j - base];
-                o.drho -= fs.rho[j] * vol_k * fu;
+                o.drho -= rhos[j] * vol_k * fu;
                 o.a[0] -= cj * b * rij[0];
                 o.a[1] -= cj * b * rij[1];
                 o.heat += cj * hv;
                 o.pairs += 1;
             }
+            s.pairs += n as u32;
+        };
+        let mut n = 0usize;
+        cells.for_each_upper_run(k, |range, shift| {
+            let (px, pz) = (xk - shift[0], zk - shift[1]);
+            for j in range {
+                let rij = [px - xs[j], pz - zs[j]];
+                let r2 = rij[0] * rij[0] + rij[1] * rij[1];
+                nb_j[n] = j as u32;
+                nb_x[n] = rij[0];
+                nb_z[n] = rij[1];
+                nb_r2[n] = r2;
+                n += ((r2 < support2) & (r2 > 0.0)) as usize;
+                if n == CAP {
+                    flush(n, &nb_j, &nb_x, &nb_z, &nb_r2, acc);
+                    n = 0;
+                }
+            }
         });
+        flush(n, &nb_j, &nb_x, &nb_z, &nb_r2, acc);
         let o = &mut acc[k - base];
         o.drho += s.drho;
         o.a[0] += s.a[0];

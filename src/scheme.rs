@@ -370,78 +370,139 @@ fn fluid_pairs(
     mu: f64,
 ) {
     let support2 = cells.support2();
-    // Candidates are first compacted without branches into a small buffer of accepted pairs
-    // (index and separation), then evaluated in a loop free of unpredictable branches.
-    const CAP: usize = 256;
-    let (xs, zs, uxs, uzs) = (&fs.x[..], &fs.z[..], &fs.ux[..], &fs.uz[..]);
-    let (rhos, inv_rhos, ps, vols) = (&fs.rho[..], &fs.inv_rho[..], &fs.p[..], &fs.vol[..]);
-    let mut nb_j = [0u32; CAP];
-    let mut nb_x = [0.0f64; CAP];
-    let mut nb_z = [0.0f64; CAP];
-    let mut nb_r2 = [0.0f64; CAP];
+    // Candidates are first compacted without branches into a buffer of accepted pairs (index and
+    // separation), then evaluated by `pair_block`, whose accumulators stay in registers.
+    let v = FluidView {
+        x: &fs.x,
+        z: &fs.z,
+        ux: &fs.ux,
+        uz: &fs.uz,
+        rho: &fs.rho,
+        inv_rho: &fs.inv_rho,
+        p: &fs.p,
+        vol: &fs.vol,
+    };
+    let mut nb = Candidates {
+        j: [0; CAP],
+        x: [0.0; CAP],
+        z: [0.0; CAP],
+        r2: [0.0; CAP],
+    };
     for k in targets {
-        let (xk, zk) = (xs[k], zs[k]);
-        let (uxk, uzk) = (uxs[k], uzs[k]);
-        let (rho_k, inv_rho_k, p_k, vol_k) = (rhos[k], inv_rhos[k], ps[k], vols[k]);
-        let mut s = PairSums::default();
-        let mut flush = |n: usize,
-                         nb_j: &[u32; CAP],
-                         nb_x: &[f64; CAP],
-                         nb_z: &[f64; CAP],
-                         nb_r2: &[f64; CAP],
-                         acc: &mut [PairSums]| {
-            for t in 0..n {
-                let j = nb_j[t] as usize;
-                let rij = [nb_x[t], nb_z[t]];
-                let r2 = nb_r2[t];
-                // ∇_iW_ij = F(r) r_ij   (spec §1)
-                let f = kernel.grad_factor_inside(r2.sqrt());
-                let uji_r = (uxs[j] - uxk) * rij[0] + (uzs[j] - uzk) * rij[1];
-                let fu = f * uji_r;
-                let vol_j = vols[j];
-                // π_ij = K u_ji·r_ji/|r_ji|² = -K u_ji·r_ij/r²   (eq. IV.25)
-                let pi_ij = -K_VISC * uji_r / r2;
-                let b = (mu * pi_ij - (p_k + ps[j])) * f;
-                let ck = vol_j * inv_rho_k;
-                let cj = vol_k * inv_rhos[j];
-                let hv = 0.5 * mu * pi_ij * fu;
-                s.drho -= rho_k * vol_j * fu;
-                s.a[0] += ck * b * rij[0];
-                s.a[1] += ck * b * rij[1];
-                s.heat += ck * hv;
-                let o = &mut acc[j - base];
-                o.drho -= rhos[j] * vol_k * fu;
-                o.a[0] -= cj * b * rij[0];
-                o.a[1] -= cj * b * rij[1];
-                o.heat += cj * hv;
-                o.pairs += 1;
-            }
-            s.pairs += n as u32;
-        };
+        let (xk, zk) = (v.x[k], v.z[k]);
         let mut n = 0usize;
+        let mut spill = PairSums::default();
         cells.for_each_upper_run(k, |range, shift| {
             let (px, pz) = (xk - shift[0], zk - shift[1]);
             for j in range {
-                let rij = [px - xs[j], pz - zs[j]];
-                let r2 = rij[0] * rij[0] + rij[1] * rij[1];
-                nb_j[n] = j as u32;
-                nb_x[n] = rij[0];
-                nb_z[n] = rij[1];
-                nb_r2[n] = r2;
+                let rx = px - v.x[j];
+                let rz = pz - v.z[j];
+                let r2 = rx * rx + rz * rz;
+                nb.j[n] = j as u32;
+                nb.x[n] = rx;
+                nb.z[n] = rz;
+                nb.r2[n] = r2;
                 n += ((r2 < support2) & (r2 > 0.0)) as usize;
                 if n == CAP {
-                    flush(n, &nb_j, &nb_x, &nb_z, &nb_r2, acc);
+                    // a crowded neighbourhood: evaluate what is buffered and go on
+                    let part = pair_block(k, n, &nb, &v, base, acc, kernel, mu);
+                    spill = spill.add(&part);
                     n = 0;
                 }
             }
         });
-        flush(n, &nb_j, &nb_x, &nb_z, &nb_r2, acc);
+        let s = pair_block(k, n, &nb, &v, base, acc, kernel, mu).add(&spill);
         let o = &mut acc[k - base];
         o.drho += s.drho;
         o.a[0] += s.a[0];
         o.a[1] += s.a[1];
         o.heat += s.heat;
         o.pairs += s.pairs;
+    }
+}
+
+/// Capacity of the candidate buffer of one target.
+const CAP: usize = 512;
+
+/// Accepted neighbours of one target: cell-order index and separation r_ij.
+struct Candidates {
+    j: [u32; CAP],
+    x: [f64; CAP],
+    z: [f64; CAP],
+    r2: [f64; CAP],
+}
+
+/// The fluid arrays the pair loop reads.
+struct FluidView<'a> {
+    x: &'a [f64],
+    z: &'a [f64],
+    ux: &'a [f64],
+    uz: &'a [f64],
+    rho: &'a [f64],
+    inv_rho: &'a [f64],
+    p: &'a [f64],
+    vol: &'a [f64],
+}
+
+/// The pairs (k, j) of the first `n` buffered candidates: j's sums are updated in `acc`, k's are
+/// returned (formulas in [`fluid_pairs`]).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn pair_block(
+    k: usize,
+    n: usize,
+    nb: &Candidates,
+    v: &FluidView,
+    base: usize,
+    acc: &mut [PairSums],
+    kernel: &WendlandC2,
+    mu: f64,
+) -> PairSums {
+    let (uxk, uzk) = (v.ux[k], v.uz[k]);
+    let (p_k, vol_k) = (v.p[k], v.vol[k]);
+    // The sums are kept without each particle's own factor (ρ_i in Dρ_i/Dt, 1/ρ_i in the
+    // acceleration and the heating), which `finish_rates` applies once.
+    let (mut drho, mut ax, mut az, mut heat) = (0.0, 0.0, 0.0, 0.0);
+    for t in 0..n {
+        let j = nb.j[t] as usize;
+        let (rx, rz, r2) = (nb.x[t], nb.z[t], nb.r2[t]);
+        // ∇_iW_ij = F(r) r_ij   (spec §1)
+        let f = kernel.grad_factor_inside(r2.sqrt());
+        let uji_r = (v.ux[j] - uxk) * rx + (v.uz[j] - uzk) * rz;
+        let fu = f * uji_r;
+        let vol_j = v.vol[j];
+        // μ π_ij, π_ij = K u_ji·r_ji/|r_ji|² = -K u_ji·r_ij/r²   (eq. IV.25)
+        let mpi = -(mu * K_VISC) * uji_r / r2;
+        let b = (mpi - (p_k + v.p[j])) * f;
+        let (brx, brz) = (b * rx, b * rz);
+        let hv = 0.5 * mpi * fu;
+        drho -= vol_j * fu;
+        ax += vol_j * brx;
+        az += vol_j * brz;
+        heat += vol_j * hv;
+        let o = &mut acc[j - base];
+        o.drho -= vol_k * fu;
+        o.a[0] -= vol_k * brx;
+        o.a[1] -= vol_k * brz;
+        o.heat += vol_k * hv;
+    }
+    PairSums {
+        drho,
+        a: [ax, az],
+        heat,
+        // both orders of each pair, counted at the target (only the total is used)
+        pairs: 2 * n as u32,
+    }
+}
+
+impl PairSums {
+    fn add(mut self, o: &PairSums) -> PairSums {
+        self.drho += o.drho;
+        self.a[0] += o.a[0];
+        self.a[1] += o.a[1];
+        self.heat += o.heat;
+        self.pairs += o.pairs;
+        self
     }
 }
 
@@ -497,16 +558,22 @@ fn finish_rates(
             }
         });
     }
-    let drho = fl.drho + drho_g;
+    // the fluid-fluid sums without their factors ρ_i and 1/ρ_i (see `pair_block`)
+    let (drho_f, a_f, heat_f) = (
+        rho_i * fl.drho,
+        [inv_rho_i * fl.a[0], inv_rho_i * fl.a[1]],
+        inv_rho_i * fl.heat,
+    );
+    let drho = drho_f + drho_g;
     let acc = [
-        fl.a[0] + a_pg[0] + a_vg[0] + ph.gravity[0],
-        fl.a[1] + a_pg[1] + a_vg[1] + ph.gravity[1],
+        a_f[0] + a_pg[0] + a_vg[0] + ph.gravity[0],
+        a_f[1] + a_pg[1] + a_vg[1] + ph.gravity[1],
     ];
     let p_rho2 = p_i * inv_rho_i * inv_rho_i;
     // wall viscous work goes into heat: ė_i += -u_i·a_i^{visc,ghost}   (spec §3.2)
     let u_avg = ui[0] * a_vg[0] + ui[1] * a_vg[1];
     // De/Dt = (p_i/ρ_i²) Dρ_i/Dt + viscous heating   (spec §0.1, §2)
-    let de = p_rho2 * drho + fl.heat - u_avg;
+    let de = p_rho2 * drho + heat_f - u_avg;
     let u_apg = ui[0] * a_pg[0] + ui[1] * a_pg[1];
     (
         ParticleRates {
@@ -514,7 +581,7 @@ fn finish_rates(
             acc,
             de,
             p_c: m_i * p_rho2 * drho,
-            p_db_fluid: -m_i * fl.heat,
+            p_db_fluid: -m_i * heat_f,
             p_visc_wall: m_i * u_avg,
             p_wall_p: m_i * (u_apg + p_rho2 * drho_g),
         },

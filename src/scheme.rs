@@ -377,8 +377,6 @@ fn fluid_pairs(
         z: &fs.z,
         ux: &fs.ux,
         uz: &fs.uz,
-        rho: &fs.rho,
-        inv_rho: &fs.inv_rho,
         p: &fs.p,
         vol: &fs.vol,
     };
@@ -438,8 +436,6 @@ struct FluidView<'a> {
     z: &'a [f64],
     ux: &'a [f64],
     uz: &'a [f64],
-    rho: &'a [f64],
-    inv_rho: &'a [f64],
     p: &'a [f64],
     vol: &'a [f64],
 }

@@ -159,7 +159,8 @@ impl CellList {
     fn cell_coords(&self, p: Vec2) -> [usize; DIM] {
         let mut c = [0usize; DIM];
         for a in 0..DIM {
-            let f = ((p[a] - self.origin[a]) / self.cell_size[a]).floor();
+            // truncation is the floor for f > 0 (and avoids a libm call)
+            let f = (p[a] - self.origin[a]) / self.cell_size[a];
             c[a] = if f <= 0.0 {
                 0
             } else {
@@ -211,7 +212,9 @@ impl CellList {
         // cells within reach, or none)
         let mut c = [0isize; DIM];
         for a in 0..DIM {
-            let f = ((pw[a] - self.origin[a]) / self.cell_size[a]).floor();
+            let f = (pw[a] - self.origin[a]) / self.cell_size[a];
+            let t = f as isize;
+            let f = (if (t as f64) > f { t - 1 } else { t }) as f64; // floor, without libm
             let n = self.ncell[a] as isize;
             c[a] = if self.periodic[a] {
                 (f.max(0.0) as isize).min(n - 1)
@@ -364,7 +367,10 @@ impl CellList {
         for (a, x) in pw.iter_mut().enumerate() {
             if self.periodic[a] {
                 let l = self.period[a];
-                *x -= l * ((*x - self.origin[a]) / l).floor();
+                let t = (*x - self.origin[a]) / l;
+                if !(0.0..1.0).contains(&t) {
+                    *x -= l * t.floor();
+                }
             }
         }
         pw

@@ -216,31 +216,39 @@ impl Scheme {
         // Gather the point data in cell order so that the pair loops read contiguous memory.
         let fc = &ws.fluid_cells;
         let fs = &mut ws.fluid;
-        for v in [
-            &mut fs.x,
-            &mut fs.z,
-            &mut fs.ux,
-            &mut fs.uz,
-            &mut fs.rho,
-            &mut fs.inv_rho,
-            &mut fs.p,
-            &mut fs.vol,
-            &mut fs.mass,
-        ] {
-            v.clear();
-        }
-        for (k, &i) in fc.order().iter().enumerate() {
-            let q = fc.sorted_positions()[k];
-            fs.x.push(q[0]);
-            fs.z.push(q[1]);
-            fs.ux.push(vel[i][0]);
-            fs.uz.push(vel[i][1]);
-            fs.rho.push(rho[i]);
-            fs.inv_rho.push(1.0 / rho[i]);
-            fs.p.push(ws.fluid_p[i]);
-            fs.vol.push(mass[i] / rho[i]);
-            fs.mass.push(mass[i]);
-        }
+        let (order, spos, fluid_p) = (fc.order(), fc.sorted_positions(), &ws.fluid_p);
+        // two halves of the gather side by side (each a plain loop: the result is the same)
+        rayon::join(
+            || {
+                for v in [&mut fs.x, &mut fs.z, &mut fs.ux, &mut fs.uz] {
+                    v.clear();
+                }
+                for (k, &i) in order.iter().enumerate() {
+                    fs.x.push(spos[k][0]);
+                    fs.z.push(spos[k][1]);
+                    fs.ux.push(vel[i][0]);
+                    fs.uz.push(vel[i][1]);
+                }
+            },
+            || {
+                for v in [
+                    &mut fs.rho,
+                    &mut fs.inv_rho,
+                    &mut fs.p,
+                    &mut fs.vol,
+                    &mut fs.mass,
+                ] {
+                    v.clear();
+                }
+                for &i in order {
+                    fs.rho.push(rho[i]);
+                    fs.inv_rho.push(1.0 / rho[i]);
+                    fs.p.push(fluid_p[i]);
+                    fs.vol.push(mass[i] / rho[i]);
+                    fs.mass.push(mass[i]);
+                }
+            },
+        );
         let (g, gc, gs) = (&ws.ghosts, &ws.ghost_cells, &mut ws.ghost);
         for v in [
             &mut gs.x,

@@ -633,6 +633,14 @@ fn sweep(a: SweepArgs) -> Result<()> {
     Ok(())
 }
 
+/// Peak resident set size of this process (Linux: VmHWM of /proc/self/status).
+fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
 fn bench(a: BenchArgs) -> Result<()> {
     use sph_energy::integrator::{Rk4, State};
     use sph_energy::scheme::{Reduction, Workspace};
@@ -692,6 +700,7 @@ fn bench(a: BenchArgs) -> Result<()> {
     }
     let n = state.len();
     let rhs = 4 * a.steps;
+    let peak_rss = peak_rss_bytes();
     let out = serde_json::json!({
         "case": case.name,
         "particles": n,
@@ -705,6 +714,8 @@ fn bench(a: BenchArgs) -> Result<()> {
         "threads": rayon::current_num_threads(),
         "profile": if cfg!(debug_assertions) { "debug" } else { "release" },
         "determinism": determinism,
+        "peak_rss_bytes": peak_rss,
+        "peak_rss_bytes_per_particle": peak_rss.map(|b| b as f64 / n as f64),
     });
     if a.json {
         println!("{out}");
@@ -719,6 +730,13 @@ fn bench(a: BenchArgs) -> Result<()> {
             rayon::current_num_threads(),
             out["profile"].as_str().unwrap_or("")
         );
+        if let Some(b) = peak_rss {
+            println!(
+                "peak resident memory {:.1} MB ({:.0} bytes per particle, the whole process: state, RK4 stages, neighbour lists, ghosts)",
+                b as f64 / 1e6,
+                b as f64 / n as f64
+            );
+        }
         if let Some(d) = out["determinism"].as_object() {
             println!(
                 "determinism: ordered reduction {:.3} s, unordered {:.3} s for the same steps: throughput ratio ordered/unordered = {:.4}; unordered result bitwise equal: {}",

@@ -5,9 +5,9 @@
 //! These are diagnostics: they read the state and never change it.
 
 use crate::boundary::{GhostParams, Ghosts, Vec2, build_ghosts};
-use crate::free_surface::{SurfaceInfo, detect_at};
+use crate::free_surface::{Step1, SurfaceInfo, classify};
 use crate::integrator::State;
-use crate::mls::{Cloud, Gradient, gradient_at};
+use crate::mls::{Cloud, Gradient, gradient_with};
 use crate::neighbours::{CellList, NeighbourError};
 use crate::scheme::Scheme;
 use rayon::prelude::*;
@@ -113,10 +113,12 @@ impl Diagnostics {
             .into_par_iter()
             .with_min_len(64)
             .map(|i| {
-                (
-                    gradient_at(i, &cloud, &kernel),
-                    detect_at(i, &cloud, &kernel),
-                )
+                // one neighbour search for the MLS moments and the detector's step 1
+                let mut s1 = Step1::default();
+                let g = gradient_with(i, &cloud, &kernel, |j, rij, r| {
+                    s1.add(i, j, rij, r, cloud.vol[j], &kernel)
+                });
+                (g, classify(i, &s1, &cloud, &kernel))
             })
             .collect();
         let mu = ph.mu;

@@ -45,23 +45,43 @@ fn eig_sym2(a: f64, b: f64, d: f64) -> (f64, f64) {
     (m - r, m + r)
 }
 
-/// Detect at point `i` of `cloud` (step 1: λ and normal; step 2: the scan for candidates).
-pub fn detect_at(i: usize, cloud: &Cloud, kernel: &WendlandC2) -> SurfaceInfo {
-    let ri = cloud.pos[i];
-    // L_i⁻¹ = Σ_j (r_j - r_i) ⊗ ∇_iW_ij V_j = -Σ_j F r_ij ⊗ r_ij V_j   (spec §6, step 1)
-    let mut l = [0.0f64; 3]; // (xx, xz, zz)
-    let mut gsum = [0.0f64; 2]; // Σ_j ∇_iW_ij V_j
-    cloud.cells.for_each_neighbour(ri, |j, rij, r2| {
-        if j == i || r2 == 0.0 {
+/// The sums of step 1 at one point: L⁻¹ (xx, xz, zz) and Σ_j ∇_iW_ij V_j.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Step1 {
+    l: [f64; 3],
+    gsum: [f64; 2],
+}
+
+impl Step1 {
+    /// Add neighbour j of point i (r_ij and r = |r_ij| of the minimum image).
+    /// L_i⁻¹ = Σ_j (r_j - r_i) ⊗ ∇_iW_ij V_j = -Σ_j F r_ij ⊗ r_ij V_j   (spec §6, step 1)
+    #[inline]
+    pub fn add(&mut self, i: usize, j: usize, rij: Vec2, r: f64, vol: f64, kernel: &WendlandC2) {
+        if j == i || r == 0.0 {
             return;
         }
-        let f = kernel.grad_factor(r2.sqrt()) * cloud.vol[j];
-        l[0] -= f * rij[0] * rij[0];
-        l[1] -= f * rij[0] * rij[1];
-        l[2] -= f * rij[1] * rij[1];
-        gsum[0] += f * rij[0];
-        gsum[1] += f * rij[1];
+        let f = kernel.grad_factor(r) * vol;
+        self.l[0] -= f * rij[0] * rij[0];
+        self.l[1] -= f * rij[0] * rij[1];
+        self.l[2] -= f * rij[1] * rij[1];
+        self.gsum[0] += f * rij[0];
+        self.gsum[1] += f * rij[1];
+    }
+}
+
+/// Detect at point `i` of `cloud` (step 1: λ and normal; step 2: the scan for candidates).
+pub fn detect_at(i: usize, cloud: &Cloud, kernel: &WendlandC2) -> SurfaceInfo {
+    let mut s1 = Step1::default();
+    cloud.cells.for_each_neighbour(cloud.pos[i], |j, rij, r2| {
+        s1.add(i, j, rij, r2.sqrt(), cloud.vol[j], kernel)
     });
+    classify(i, &s1, cloud, kernel)
+}
+
+/// Finish the detection at point `i` from its step-1 sums (λ, the normal, the step-2 scan).
+pub fn classify(i: usize, s1: &Step1, cloud: &Cloud, kernel: &WendlandC2) -> SurfaceInfo {
+    let ri = cloud.pos[i];
+    let (l, gsum) = (s1.l, s1.gsum);
     let (lambda, _) = eig_sym2(l[0], l[1], l[2]);
     if lambda > LAMBDA_INTERIOR {
         return SurfaceInfo {

@@ -72,20 +72,52 @@ fn frobenius(m: &[[f64; 3]; 3]) -> f64 {
 
 /// MLS velocity gradient at point `i` of `cloud` (eq. IV.35, spec §7).
 pub fn gradient_at(i: usize, cloud: &Cloud, kernel: &WendlandC2) -> Gradient {
+    gradient_with(i, cloud, kernel, |_, _, _| {})
+}
+
+/// [`gradient_at`], also calling `visit(j, r_ij, |r_ij|)` for every neighbour in the first pass
+/// (so that other sums over the same neighbours need no second search).
+pub fn gradient_with(
+    i: usize,
+    cloud: &Cloud,
+    kernel: &WendlandC2,
+    mut visit: impl FnMut(usize, Vec2, f64),
+) -> Gradient {
     let h = kernel.h;
     let inv_h = 1.0 / h;
     let ri = cloud.pos[i];
-    // moment matrix M_i = Σ_j W_ij V_j q_ij q_ijᵀ (j = i included)
+    // moment matrix M_i = Σ_j W_ij V_j q_ij q_ijᵀ (j = i included); the neighbours are kept
+    // for the second sum (up to NB of them; beyond, it searches again)
+    const NB: usize = 320;
+    let mut nb_j = [0u32; NB];
+    let mut nb_w = [0.0f64; NB];
+    let mut nb_q = [[0.0f64; 2]; NB];
+    let mut count = 0usize;
     let mut m = [[0.0f64; 3]; 3];
     cloud.cells.for_each_neighbour(ri, |j, rij, r2| {
-        let w = kernel.w_r2(r2) * cloud.vol[j];
+        let r = r2.sqrt();
+        visit(j, rij, r);
+        let w = kernel.w(r) * cloud.vol[j];
         let q = [1.0, -rij[0] * inv_h, -rij[1] * inv_h]; // r_j - r_i = -r_ij
+        // the six distinct entries of the symmetric M_i
         for a in 0..3 {
-            for b in 0..3 {
-                m[a][b] += w * q[a] * q[b];
+            let wq = w * q[a];
+            for b in a..3 {
+                m[a][b] += wq * q[b];
             }
         }
+        if count < NB {
+            nb_j[count] = j as u32;
+            nb_w[count] = w;
+            nb_q[count] = [q[1], q[2]];
+        }
+        count += 1;
     });
+    for a in 0..3 {
+        for b in 0..a {
+            m[a][b] = m[b][a];
+        }
+    }
     let Some(bm) = inverse3(&m) else {
         return Gradient {
             condition: f64::INFINITY,
@@ -101,9 +133,8 @@ pub fn gradient_at(i: usize, cloud: &Cloud, kernel: &WendlandC2) -> Gradient {
     }
     // ⟨∂u_a/∂x_b⟩_i = Σ_j u_{j,a} (∇W^MLS_ij)_b V_j
     let mut g = [[0.0f64; 2]; 2];
-    cloud.cells.for_each_neighbour(ri, |j, rij, r2| {
-        let w = kernel.w_r2(r2) * cloud.vol[j] * inv_h;
-        let q = [1.0, -rij[0] * inv_h, -rij[1] * inv_h];
+    let mut term = |j: usize, wv: f64, q: [f64; 3]| {
+        let w = wv * inv_h;
         let gx = (bm[1][0] * q[0] + bm[1][1] * q[1] + bm[1][2] * q[2]) * w;
         let gz = (bm[2][0] * q[0] + bm[2][1] * q[1] + bm[2][2] * q[2]) * w;
         let u = cloud.vel[j];
@@ -111,7 +142,17 @@ pub fn gradient_at(i: usize, cloud: &Cloud, kernel: &WendlandC2) -> Gradient {
         g[0][1] += u[0] * gz;
         g[1][0] += u[1] * gx;
         g[1][1] += u[1] * gz;
-    });
+    };
+    if count <= NB {
+        for t in 0..count {
+            term(nb_j[t] as usize, nb_w[t], [1.0, nb_q[t][0], nb_q[t][1]]);
+        }
+    } else {
+        cloud.cells.for_each_neighbour(ri, |j, rij, r2| {
+            let wv = kernel.w_r2(r2) * cloud.vol[j];
+            term(j, wv, [1.0, -rij[0] * inv_h, -rij[1] * inv_h]);
+        });
+    }
     Gradient {
         g,
         div: g[0][0] + g[1][1],

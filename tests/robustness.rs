@@ -745,3 +745,32 @@ fn sigint_checkpoints_and_resume_finishes_the_run() {
     );
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// `--checkpoint-every`: a number is simulated time, a suffix s/m/h wall-clock time; anything
+/// else is refused with the accepted forms named.
+#[test]
+fn checkpoint_intervals_parse_or_are_refused() {
+    use std::str::FromStr;
+    for (text, want) in [
+        ("0.5", CheckpointEvery::Simulated(0.5)),
+        ("2t", CheckpointEvery::Simulated(2.0)),
+        ("90s", CheckpointEvery::Wall(90.0)),
+        ("10m", CheckpointEvery::Wall(600.0)),
+        ("2h", CheckpointEvery::Wall(7200.0)),
+    ] {
+        assert_eq!(CheckpointEvery::from_str(text), Ok(want), "{text}");
+    }
+    for (text, fragment) in [
+        ("0", "positive"),
+        ("-3m", "positive"),
+        ("nan", "expected a simulated time"),
+        ("1e400", "positive"),
+        ("5w", "unknown unit"),
+        ("5 weeks", "expected a simulated time"),
+        ("soon", "expected a simulated time"),
+        ("", "expected a simulated time"),
+    ] {
+        let e = CheckpointEvery::from_str(text).unwrap_err();
+        assert!(e.contains(fragment), "{text}: {e}");
+    }
+}

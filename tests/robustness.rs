@@ -774,3 +774,72 @@ fn checkpoint_intervals_parse_or_are_refused() {
         assert!(e.contains(fragment), "{text}: {e}");
     }
 }
+
+/// A wall-clock interval: with a tiny one a checkpoint is written after every step, so the last
+/// one on disk is that of the step before the end, and resuming from it reproduces the end.
+#[test]
+fn wall_clock_checkpoints_follow_the_run() {
+    let mut sw = StandingWave::new(250.0, 0.1, 20);
+    sw.t_end_over_t_lin = Some(0.1);
+    let case = sw.case().unwrap();
+    let dir = tmp("wall");
+    let cfg = RunConfig {
+        snapshots: false,
+        checkpoint_every: Some(CheckpointEvery::Wall(1e-9)),
+        ..RunConfig::new(&dir)
+    };
+    let full = run(&case, &cfg, &mut Quiet).unwrap();
+    let (t, step, snapshots, decomposition) = sph_energy::run::checkpoint_options(&dir).unwrap();
+    assert_eq!(step, full.steps - 1);
+    assert!(t < case.time.t_end && !snapshots && decomposition);
+    let csv = std::fs::read(dir.join("energy.csv")).unwrap();
+    let again = resume(&dir, &cfg, &mut Quiet).unwrap();
+    assert_eq!(without_timings(again), without_timings(full));
+    assert_eq!(std::fs::read(dir.join("energy.csv")).unwrap(), csv);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// SIGTERM (a batch system's kill) is handled like SIGINT: exit status 130 with a checkpoint.
+#[test]
+fn sigterm_checkpoints_too() {
+    let dir = tmp("sigterm");
+    let child = bin()
+        .args([
+            "standing-wave",
+            "--re",
+            "250",
+            "--eps",
+            "0.1",
+            "--resolution",
+            "30",
+            "--t-end",
+            "3",
+            "--no-snapshots",
+            "--out",
+        ])
+        .arg(dir.join("run"))
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let csv = dir.join("run/energy.csv");
+    let start = std::time::Instant::now();
+    while std::fs::read_to_string(&csv).map_or(0, |s| s.lines().count()) < 10 {
+        assert!(start.elapsed().as_secs() < 60, "the run did not start");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let kill = Command::new("kill")
+        .arg("-TERM")
+        .arg(child.id().to_string())
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(checkpoint::read(&dir.join("run").join(CHECKPOINT)).is_ok());
+    let _ = std::fs::remove_dir_all(dir);
+}

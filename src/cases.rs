@@ -570,6 +570,13 @@ impl Case {
                     format!("the fluid block crosses the wall at {name} = {}", range[1]),
                 ));
             }
+            if block[0] < range[0] - tol || block[1] > range[1] + tol {
+                return Err(invalid(
+                    bfield,
+                    format!("{block:?}"),
+                    format!("the fluid block lies outside the box domain.{name} = {range:?}"),
+                ));
+            }
         }
         let t = &self.time;
         pos("time.t_end", t.t_end)?;

@@ -101,6 +101,15 @@ fn bad_case_files_give_messages_with_field_range_and_position() {
         ),
         (
             "block_z = [-1.0, 0.0]",
+            "block_z = [-1.0, 0.75]",
+            &[
+                "particles.block_z",
+                "outside the box domain.z = [-1.0, 0.5]",
+            ],
+            "block_z",
+        ),
+        (
+            "block_z = [-1.0, 0.0]",
             "block_z = [0.0, -1.0]",
             &["particles.block_z", "min < max"],
             "block_z",

@@ -801,6 +801,38 @@ impl<'c> Driver<'c> {
         }
     }
 
+    /// The driver of `case` at `state` with its books; the energy origin is the initial state,
+    /// rebuilt exactly from the case (also on resume).
+    fn assemble(
+        case: Case,
+        cfg: &'c RunConfig,
+        setup: Setup,
+        state: State,
+        csv: CsvSeries,
+        book: Book,
+    ) -> Self {
+        let origin = EnergyOrigin::new(&setup.state, &setup.scheme.physics);
+        let mut d = Driver {
+            case,
+            cfg,
+            prev: state.clone(),
+            state,
+            setup,
+            origin,
+            ws: Workspace::default(),
+            rk: Rk4::default(),
+            diag: Diagnostics::default(),
+            diag_t: f64::NAN,
+            csv,
+            book,
+            started: Instant::now(),
+            last_checkpoint: Instant::now(),
+            next_checkpoint_t: f64::INFINITY,
+        };
+        d.next_checkpoint_t = d.next_checkpoint_after(d.state.t);
+        d
+    }
+
     /// A new run: write case.toml, reference.csv, the CSV header and snapshot 0.
     fn fresh(case: &Case, cfg: &'c RunConfig) -> Result<Self, RunError> {
         let setup = case.build()?;
@@ -819,25 +851,7 @@ impl<'c> Driver<'c> {
         let csv =
             CsvSeries::create(&csv_path, &header(cfg.decomposition)).map_err(io_err(&csv_path))?;
         let state = setup.state.clone();
-        let origin = EnergyOrigin::new(&state, &setup.scheme.physics);
-        let mut d = Driver {
-            case: case.clone(),
-            cfg,
-            prev: state.clone(),
-            state,
-            setup,
-            origin,
-            ws: Workspace::default(),
-            rk: Rk4::default(),
-            diag: Diagnostics::default(),
-            diag_t: f64::NAN,
-            csv,
-            book: Book::default(),
-            started: Instant::now(),
-            last_checkpoint: Instant::now(),
-            next_checkpoint_t: f64::INFINITY,
-        };
-        d.next_checkpoint_t = d.next_checkpoint_after(0.0);
+        let mut d = Driver::assemble(case.clone(), cfg, setup, state, csv, Book::default());
         let ph = d.setup.scheme.physics;
         let dec0 = d.sample()?;
         d.book.last_dec = dec0;
@@ -900,26 +914,7 @@ impl<'c> Driver<'c> {
             let pvd_path = dir.join("snapshots.pvd");
             book.pvd.write(&pvd_path).map_err(io_err(&pvd_path))?;
         }
-        // the energy origin is the initial state, rebuilt exactly from the case
-        let origin = EnergyOrigin::new(&setup.state, &setup.scheme.physics);
-        let mut d = Driver {
-            case,
-            cfg,
-            prev: state.clone(),
-            state,
-            setup,
-            origin,
-            ws: Workspace::default(),
-            rk: Rk4::default(),
-            diag: Diagnostics::default(),
-            diag_t: f64::NAN,
-            csv,
-            book,
-            started: Instant::now(),
-            last_checkpoint: Instant::now(),
-            next_checkpoint_t: f64::INFINITY,
-        };
-        d.next_checkpoint_t = d.next_checkpoint_after(d.state.t);
+        let d = Driver::assemble(case, cfg, setup, state, csv, book);
         Ok(d)
     }
 

@@ -693,24 +693,52 @@ fn write_errors_stop_the_run_and_keep_previous_files() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
+/// A standing-wave run of a few seconds (H/Δx = 30, 3 T_lin, no snapshots).
+const WAVE_3_TLIN: [&str; 10] = [
+    "standing-wave",
+    "--re",
+    "250",
+    "--eps",
+    "0.1",
+    "--resolution",
+    "30",
+    "--t-end",
+    "3",
+    "--no-snapshots",
+];
+
+/// Start the binary with `args` writing into `out`, wait until energy.csv has `rows` lines, send
+/// `signal` (`-INT`, `-TERM`) and return what the process printed and its status.
+fn signal_after_rows(args: &[&str], out: &Path, rows: usize, signal: &str) -> std::process::Output {
+    let child = bin()
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let csv = out.join("energy.csv");
+    let start = std::time::Instant::now();
+    while std::fs::read_to_string(&csv).map_or(0, |s| s.lines().count()) < rows {
+        assert!(start.elapsed().as_secs() < 60, "the run did not start");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let kill = Command::new("kill")
+        .arg(signal)
+        .arg(child.id().to_string())
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    child.wait_with_output().unwrap()
+}
+
 /// SIGINT through the binary: exit status 130 with a checkpoint; `sph-energy resume` (on one
 /// thread, where the run started on all cores) finishes the run, and its energy.csv is byte for
 /// byte that of an uninterrupted run.
 #[test]
 fn sigint_checkpoints_and_resume_finishes_the_run() {
     let dir = tmp("sigint");
-    let args = [
-        "standing-wave",
-        "--re",
-        "250",
-        "--eps",
-        "0.1",
-        "--resolution",
-        "30",
-        "--t-end",
-        "3",
-        "--no-snapshots",
-    ];
+    let args = WAVE_3_TLIN;
     let o = bin()
         .args(args)
         .arg("--out")
@@ -718,26 +746,8 @@ fn sigint_checkpoints_and_resume_finishes_the_run() {
         .output()
         .unwrap();
     assert!(o.status.success());
-    let child = bin()
-        .args(args)
-        .arg("--out")
-        .arg(dir.join("cut"))
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let out = signal_after_rows(&args, &dir.join("cut"), 30, "-INT");
     let csv = dir.join("cut/energy.csv");
-    let start = std::time::Instant::now();
-    while std::fs::read_to_string(&csv).map_or(0, |s| s.lines().count()) < 30 {
-        assert!(start.elapsed().as_secs() < 60, "the run did not start");
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    let kill = Command::new("kill")
-        .arg("-INT")
-        .arg(child.id().to_string())
-        .status()
-        .unwrap();
-    assert!(kill.success());
-    let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(130), "{err}");
     assert!(err.contains("interrupted after step"), "{err}");
@@ -812,37 +822,8 @@ fn wall_clock_checkpoints_follow_the_run() {
 #[test]
 fn sigterm_checkpoints_too() {
     let dir = tmp("sigterm");
-    let child = bin()
-        .args([
-            "standing-wave",
-            "--re",
-            "250",
-            "--eps",
-            "0.1",
-            "--resolution",
-            "30",
-            "--t-end",
-            "3",
-            "--no-snapshots",
-            "--out",
-        ])
-        .arg(dir.join("run"))
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let csv = dir.join("run/energy.csv");
-    let start = std::time::Instant::now();
-    while std::fs::read_to_string(&csv).map_or(0, |s| s.lines().count()) < 10 {
-        assert!(start.elapsed().as_secs() < 60, "the run did not start");
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    let kill = Command::new("kill")
-        .arg("-TERM")
-        .arg(child.id().to_string())
-        .status()
-        .unwrap();
-    assert!(kill.success());
-    let out = child.wait_with_output().unwrap();
+    let args = WAVE_3_TLIN;
+    let out = signal_after_rows(&args, &dir.join("run"), 10, "-TERM");
     assert_eq!(
         out.status.code(),
         Some(130),

@@ -868,20 +868,13 @@ impl<'c> Driver<'c> {
     /// Continue the run of `dir` from its checkpoint.
     fn resume(dir: &Path, cfg: &'c RunConfig) -> Result<Self, RunError> {
         let ck_path = dir.join(CHECKPOINT);
-        let payload = checkpoint::read(&ck_path)?;
-        let malformed = |m: Malformed| {
-            RunError::Checkpoint(CheckpointError::Malformed {
-                path: ck_path.display().to_string(),
-                what: m.0,
-            })
-        };
-        let mut r = Decoder::new(&payload);
-        let case_text = r.str("case").map_err(malformed)?;
-        let snapshots = r.bool("options").map_err(malformed)?;
-        let decomposition = r.bool("options").map_err(malformed)?;
-        let state = r.state().map_err(malformed)?;
-        let book = Book::decode(&mut r).map_err(malformed)?;
-        r.finish().map_err(malformed)?;
+        let Saved {
+            case_text,
+            snapshots,
+            decomposition,
+            state,
+            book,
+        } = Saved::read(&ck_path)?;
         if snapshots != cfg.snapshots || decomposition != cfg.decomposition {
             return Err(RunError::Resume(format!(
                 "the checkpoint was written with snapshots = {snapshots}, decomposition = \
@@ -1288,19 +1281,37 @@ pub fn resume(dir: &Path, cfg: &RunConfig, obs: &mut dyn Observer) -> Result<Sum
 
 /// What a checkpoint records: (time, step, snapshots, decomposition).
 pub fn checkpoint_options(dir: &Path) -> Result<(f64, u64, bool, bool), RunError> {
-    let path = dir.join(CHECKPOINT);
-    let payload = checkpoint::read(&path)?;
-    let malformed = |m: Malformed| {
-        RunError::Checkpoint(CheckpointError::Malformed {
-            path: path.display().to_string(),
-            what: m.0,
-        })
-    };
-    let mut r = Decoder::new(&payload);
-    r.str("case").map_err(malformed)?;
-    let snapshots = r.bool("options").map_err(malformed)?;
-    let decomposition = r.bool("options").map_err(malformed)?;
-    let state = r.state().map_err(malformed)?;
-    let book = Book::decode(&mut r).map_err(malformed)?;
-    Ok((state.t, book.steps, snapshots, decomposition))
+    let s = Saved::read(&dir.join(CHECKPOINT))?;
+    Ok((s.state.t, s.book.steps, s.snapshots, s.decomposition))
+}
+
+/// The decoded payload of a checkpoint (layout written by `Driver::write_checkpoint`).
+struct Saved {
+    case_text: String,
+    snapshots: bool,
+    decomposition: bool,
+    state: State,
+    book: Book,
+}
+
+impl Saved {
+    fn read(path: &Path) -> Result<Self, RunError> {
+        let payload = checkpoint::read(path)?;
+        let malformed = |m: Malformed| {
+            RunError::Checkpoint(CheckpointError::Malformed {
+                path: path.display().to_string(),
+                what: m.0,
+            })
+        };
+        let mut r = Decoder::new(&payload);
+        let saved = Saved {
+            case_text: r.str("case").map_err(malformed)?,
+            snapshots: r.bool("options").map_err(malformed)?,
+            decomposition: r.bool("options").map_err(malformed)?,
+            state: r.state().map_err(malformed)?,
+            book: Book::decode(&mut r).map_err(malformed)?,
+        };
+        r.finish().map_err(malformed)?;
+        Ok(saved)
+    }
 }

@@ -100,6 +100,12 @@ impl WendlandC2 {
         self.grad_coeff * t * t * t
     }
 
+    /// The constants of [`WendlandC2::grad_factor_inside`], F(r) = c (1 - r i/2)³, as (c, i):
+    /// for vectorised pair loops that evaluate the same expression.
+    pub fn grad_constants(&self) -> (f64, f64) {
+        (self.grad_coeff, self.inv_h)
+    }
+
     /// F(r) from the squared distance; zero at and beyond the support.
     #[inline]
     pub fn grad_factor_r2(&self, r2: f64) -> f64 {

@@ -3,9 +3,9 @@
 //! ((2k+1)² cells of size 2h/k) holds fewer candidates than 3 × 3 cells of size 2h; the cells of a
 //! stencil row are contiguous in cell order and are scanned as one range.
 //!
-//! Points are bucketed by a stable counting sort, so the order in which neighbours are visited is a
-//! function of the input order alone: sums over neighbours are bitwise reproducible for any thread
-//! count.
+//! Points are bucketed by a stable counting sort and sorted by x within each cell (stably), so
+//! every cell row is sorted by x and the order in which neighbours are visited is a function of
+//! the input order alone: sums over neighbours are bitwise reproducible for any thread count.
 
 use crate::boundary::{DIM, Domain, Vec2};
 use thiserror::Error;
@@ -39,6 +39,7 @@ pub enum NeighbourError {
 #[derive(Debug, Default, Clone)]
 pub struct CellList {
     support2: f64,
+    support: f64,
     origin: Vec2,
     cell_size: Vec2,
     ncell: [usize; DIM],
@@ -71,6 +72,7 @@ impl CellList {
         support: f64,
     ) -> Result<(), NeighbourError> {
         self.support2 = support * support;
+        self.support = support;
         let mut lo = [f64::INFINITY; DIM];
         let mut hi = [f64::NEG_INFINITY; DIM];
         for (i, p) in pos.iter().enumerate() {
@@ -152,6 +154,21 @@ impl CellList {
             self.sorted_pos[k] = domain.wrap(pos[i]);
             self.fill[c] += 1;
         }
+        // Within each cell, sort by x (stable insertion sort: a cell holds a few points). Cells
+        // of a row are in column order and the column is monotone in x, so every cell row is then
+        // sorted by x: the points of a row within an x interval are one contiguous range, which
+        // [`UpperSweep`] trims to the part of the row inside the support.
+        for c in 0..ncells {
+            let (a, b) = (self.cell_start[c], self.cell_start[c + 1]);
+            for k in a + 1..b {
+                let mut m = k;
+                while m > a && self.sorted_pos[m - 1][0] > self.sorted_pos[m][0] {
+                    self.sorted_pos.swap(m - 1, m);
+                    self.order.swap(m - 1, m);
+                    m -= 1;
+                }
+            }
+        }
         Ok(())
     }
 
@@ -184,7 +201,8 @@ impl CellList {
         self.order.is_empty()
     }
 
-    /// Point indices in cell order (stable counting sort of the input order).
+    /// Point indices in cell order (stable counting sort of the input order, then sorted by x
+    /// within each cell).
     pub fn order(&self) -> &[usize] {
         &self.order
     }
@@ -301,47 +319,6 @@ impl CellList {
         self.periodic[1]
     }
 
-    /// The half stencil of the listed point `k` (cell order), for pair sums that update both
-    /// sides: the rest of its own row after `k` (its own cell after `k` and the cells to its
-    /// right) and the full rows above it, up to [`CELLS_PER_SUPPORT`] rows. Over all points every
-    /// unordered pair of listed points closer than the support is visited exactly once (tested).
-    /// Calls `f(range, shift)` like [`CellList::for_each_cell`].
-    #[inline]
-    pub fn for_each_upper_run(&self, k: usize, mut f: impl FnMut(std::ops::Range<usize>, Vec2)) {
-        const K: isize = CELLS_PER_SUPPORT as isize;
-        let c = self.cell_coords(self.sorted_pos[k]);
-        let Some((runs, nruns)) = self.x_runs(c[0] as isize) else {
-            return;
-        };
-        let nz = self.ncell[1] as isize;
-        for dz in 0..=K {
-            let r = c[1] as isize + dz;
-            let (cz, sz) = if r < nz {
-                (r as usize, 0.0)
-            } else if self.periodic[1] {
-                ((r - nz) as usize, self.period[1])
-            } else {
-                break;
-            };
-            let row = cz * self.ncell[0];
-            for &(lo, hi, sx, tag) in &runs[..nruns] {
-                let end = self.cell_start[row + hi + 1];
-                let start = if dz > 0 {
-                    self.cell_start[row + lo]
-                } else {
-                    match tag {
-                        -1 => continue,
-                        0 => k + 1,
-                        _ => self.cell_start[row + lo],
-                    }
-                };
-                if start < end {
-                    f(start..end, [sx, sz]);
-                }
-            }
-        }
-    }
-
     /// Call `f(j, r_pj, r²)` for every point j with |r_p - r_j|² < support² (minimum image), where
     /// r_pj = r_p - r_j. The point itself is included (r² = 0) if `p` is one of the points.
     #[inline]
@@ -374,6 +351,130 @@ impl CellList {
             }
         }
         pw
+    }
+}
+
+/// The half stencils of the points of one cell row, visited in row order (increasing x): for
+/// each of the [`CELLS_PER_SUPPORT`] + 1 rows of the half stencil it keeps the range of points
+/// within reach of the last point, and moves it along as the points advance, so a point costs a
+/// few steps per row instead of a search. The ranges are those of
+/// [`CellList::for_each_upper_strip`] (each row trimmed to |x_j - x_k| < sqrt(s² - Δz²)); every
+/// unordered pair of listed points closer than the support is visited exactly once when every
+/// row is swept (tested).
+pub struct UpperSweep<'a> {
+    cells: &'a CellList,
+    row: usize,
+    /// Per stencil row: first point, number of points, z shift, lower edge (unwrapped).
+    rows: [(usize, isize, f64, f64); CELLS_PER_SUPPORT + 1],
+    nrows: usize,
+    /// Per stencil row: the range [lo, hi) of virtual indices (a periodic row repeated to the
+    /// left and right: index v ∈ [-m, 2m) is point v mod m shifted by ⌊v/m⌋ periods).
+    lo: [isize; CELLS_PER_SUPPORT + 1],
+    hi: [isize; CELLS_PER_SUPPORT + 1],
+    margin: f64,
+}
+
+impl<'a> UpperSweep<'a> {
+    /// The sweep of cell row `row` (`row < rows()`).
+    pub fn new(cells: &'a CellList, row: usize) -> Self {
+        let (nx, nz) = (cells.ncell[0], cells.ncell[1]);
+        let mut rows = [(0usize, 0isize, 0.0, 0.0); CELLS_PER_SUPPORT + 1];
+        let mut nrows = 0;
+        for (dz, slot) in rows.iter_mut().enumerate() {
+            let r = row + dz;
+            let (cz, sz) = if r < nz {
+                (r, 0.0)
+            } else if cells.periodic[1] {
+                (r - nz, cells.period[1])
+            } else {
+                break;
+            };
+            let (a, b) = (cells.cell_start[cz * nx], cells.cell_start[(cz + 1) * nx]);
+            let edge = cells.origin[1] + r as f64 * cells.cell_size[1];
+            *slot = (a, (b - a) as isize, sz, edge);
+            nrows += 1;
+        }
+        Self {
+            cells,
+            row,
+            rows,
+            nrows,
+            lo: [0; CELLS_PER_SUPPORT + 1],
+            hi: [0; CELLS_PER_SUPPORT + 1],
+            // against round-off in the cell edges: a wider range only adds candidates that the
+            // exact test r² < s² rejects
+            margin: 1e-9 * cells.cell_size[1].max(cells.cell_size[0]),
+        }
+    }
+
+    /// The points of the row, in order.
+    pub fn points(&self) -> std::ops::Range<usize> {
+        let nx = self.cells.ncell[0];
+        self.cells.cell_start[self.row * nx]..self.cells.cell_start[(self.row + 1) * nx]
+    }
+
+    /// Call `f(range, shift)` (like [`CellList::for_each_cell`]) for the half stencil of point
+    /// `k` of the row; the points must be visited in order.
+    #[inline]
+    pub fn visit(&mut self, k: usize, mut f: impl FnMut(std::ops::Range<usize>, Vec2)) {
+        let cl = self.cells;
+        let xs = &cl.sorted_pos;
+        let p = xs[k];
+        let (s, s2, margin) = (cl.support, cl.support2, self.margin);
+        let periodic = cl.periodic[0];
+        let l = cl.period[0];
+        for d in 0..self.nrows {
+            let (rs, m, sz, edge) = self.rows[d];
+            if m == 0 {
+                continue;
+            }
+            let reach = if d == 0 {
+                s
+            } else {
+                // distance from the point up to the row's lower edge
+                let gap = (edge - p[1] - margin).max(0.0);
+                if gap >= s {
+                    break;
+                }
+                (s2 - gap * gap).max(0.0).sqrt()
+            } + margin;
+            let (x0, x1) = (p[0] - reach, p[0] + reach);
+            // x of virtual index v
+            let xv = |v: isize| {
+                let q = (v >= m) as isize - (v < 0) as isize;
+                xs[rs + (v - q * m) as usize][0] + q as f64 * l
+            };
+            let (vmin, vmax) = if periodic { (-m, 2 * m) } else { (0, m) };
+            // lo: the first v with x(v) > x0; hi: the first v with x(v) >= x1
+            let (mut lo, mut hi) = (self.lo[d], self.hi[d]);
+            while lo < vmax && xv(lo) <= x0 {
+                lo += 1;
+            }
+            while lo > vmin && xv(lo - 1) > x0 {
+                lo -= 1;
+            }
+            hi = hi.max(lo);
+            while hi < vmax && xv(hi) < x1 {
+                hi += 1;
+            }
+            while hi > lo && xv(hi - 1) >= x1 {
+                hi -= 1;
+            }
+            self.lo[d] = lo;
+            self.hi[d] = hi;
+            if d == 0 {
+                // the own row: only the points after k (and those reached across the right seam)
+                lo = lo.max((k - rs) as isize + 1);
+            }
+            // the parts left of, inside and right of the row, with their periodic shifts
+            for q in -1..=1isize {
+                let (a, b) = (lo.max(q * m), hi.min((q + 1) * m));
+                if a < b {
+                    let base = rs as isize - q * m;
+                    f((base + a) as usize..(base + b) as usize, [q as f64 * l, sz]);
+                }
+            }
+        }
     }
 }
 
@@ -447,10 +548,10 @@ mod tests {
         check(&doubly, &pos, 0.2);
     }
 
-    /// The half stencil visits every unordered pair within the support exactly once, with the
+    /// The sweep visits every unordered pair within the support exactly once, with the
     /// minimum-image separation, for periodic, walled and doubly periodic boxes.
     #[test]
-    fn upper_runs_visit_each_pair_once() {
+    fn upper_sweep_visits_each_pair_once() {
         let mut s = 5u64;
         let pos: Vec<Vec2> = (0..1200)
             .map(|_| [lcg(&mut s), 0.7 * lcg(&mut s)])
@@ -468,24 +569,36 @@ mod tests {
             let support = 0.11;
             let mut cl = CellList::default();
             cl.build(&pos, &domain, support).unwrap();
+            for (k, w) in cl.sorted_positions().windows(2).enumerate() {
+                let same_row = cl.cell_coords(w[0])[1] == cl.cell_coords(w[1])[1];
+                assert!(
+                    !same_row || w[0][0] <= w[1][0],
+                    "row not sorted by x at {k}"
+                );
+            }
             let mut seen = std::collections::BTreeMap::new();
-            for k in 0..pos.len() {
-                let p = cl.sorted_positions()[k];
-                cl.for_each_upper_run(k, |range, shift| {
-                    for j in range {
-                        let q = cl.sorted_positions()[j];
-                        let d = [p[0] - shift[0] - q[0], p[1] - shift[1] - q[1]];
-                        let r2 = d[0] * d[0] + d[1] * d[1];
-                        if r2 < support * support {
-                            let (a, b) = (cl.order()[k], cl.order()[j]);
-                            let key = (a.min(b), a.max(b));
-                            *seen.entry(key).or_insert(0) += 1;
-                            let m =
-                                domain.min_image([pos[a][0] - pos[b][0], pos[a][1] - pos[b][1]]);
-                            assert!((m[0] * m[0] + m[1] * m[1] - r2).abs() < 1e-14);
+            let mut candidates = 0usize;
+            for row in 0..cl.rows() {
+                let mut sweep = UpperSweep::new(&cl, row);
+                for k in sweep.points() {
+                    let p = cl.sorted_positions()[k];
+                    sweep.visit(k, |range, shift| {
+                        candidates += range.len();
+                        for j in range {
+                            let q = cl.sorted_positions()[j];
+                            let d = [p[0] - shift[0] - q[0], p[1] - shift[1] - q[1]];
+                            let r2 = d[0] * d[0] + d[1] * d[1];
+                            if r2 < support * support {
+                                let (a, b) = (cl.order()[k], cl.order()[j]);
+                                let key = (a.min(b), a.max(b));
+                                *seen.entry(key).or_insert(0) += 1;
+                                let m = domain
+                                    .min_image([pos[a][0] - pos[b][0], pos[a][1] - pos[b][1]]);
+                                assert!((m[0] * m[0] + m[1] * m[1] - r2).abs() < 1e-14);
+                            }
                         }
-                    }
-                });
+                    });
+                }
             }
             let mut want = 0;
             for a in 0..pos.len() {
@@ -497,6 +610,13 @@ mod tests {
                 }
             }
             assert_eq!(seen.len(), want);
+            // the trimmed rows hold ≈ 1.2 candidates per pair for uniform points (whole cells of
+            // the 7 × 3.5 half stencil would hold 1.73)
+            let per_pair = candidates as f64 / want as f64;
+            assert!(
+                (1.0..1.35).contains(&per_pair),
+                "{per_pair} candidates per pair"
+            );
         }
     }
 

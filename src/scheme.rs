@@ -5,8 +5,9 @@
 
 use crate::boundary::{DIM, Domain, GhostParams, Ghosts, Vec2, Wall, build_ghosts};
 use crate::kernel::WendlandC2;
-use crate::neighbours::{CELLS_PER_SUPPORT, CellList, NeighbourError};
+use crate::neighbours::{CELLS_PER_SUPPORT, CellList, NeighbourError, UpperSweep};
 use rayon::prelude::*;
+use wide::f64x4;
 
 /// Physical constants of the scheme.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -105,7 +106,7 @@ pub struct Workspace {
     fluid: FluidSorted,
     ghost: GhostSorted,
     /// Fluid-fluid sums of the symmetric pass, in cell order.
-    acc: Vec<PairSums>,
+    acc: PairAcc,
     /// Rates in cell order.
     sorted_rates: Vec<(ParticleRates, u32)>,
 }
@@ -279,8 +280,7 @@ impl Scheme {
         // parallel, then odd blocks; blocks whose reach wraps a periodic z axis run last, in
         // order. The blocks do not depend on the thread count: every sum is bitwise the same
         // for any number of threads.
-        ws.acc.clear();
-        ws.acc.resize(n, PairSums::default());
+        ws.acc.reset(n);
         let rows = fc.rows();
         let per = ROWS_PER_BLOCK.max(CELLS_PER_SUPPORT);
         let nblocks = rows.div_ceil(per);
@@ -288,25 +288,25 @@ impl Scheme {
         let wraps = |b: usize| fc.periodic_rows() && (b + 1) * per - 1 + CELLS_PER_SUPPORT >= rows;
         let (fs, kernel, mu) = (&ws.fluid, &self.kernel, ph.mu);
         for parity in 0..2 {
-            let mut blocks: Vec<(usize, usize, &mut [PairSums])> = Vec::new();
-            let mut rest: &mut [PairSums] = &mut ws.acc;
+            let mut blocks: Vec<(usize, usize, AccMut)> = Vec::new();
+            let mut rest = ws.acc.as_mut();
             let mut offset = 0;
             for b in (parity..nblocks).step_by(2).filter(|&b| !wraps(b)) {
                 let (lo, hi) = (row_at(b * per), row_at((b + 2) * per));
-                let (_, tail) = std::mem::take(&mut rest).split_at_mut(lo - offset);
-                let (mine, tail) = tail.split_at_mut(hi - lo);
+                let (_, tail) = rest.split_at(lo - offset);
+                let (mine, tail) = tail.split_at(hi - lo);
                 blocks.push((b, lo, mine));
                 rest = tail;
                 offset = hi;
             }
-            blocks.into_par_iter().for_each(|(b, base, acc)| {
-                let targets = row_at(b * per)..row_at((b + 1) * per);
-                fluid_pairs(targets, base, acc, fs, fc, kernel, mu);
+            blocks.into_par_iter().for_each(|(b, base, mut acc)| {
+                let targets = b * per..((b + 1) * per).min(rows);
+                fluid_pairs(targets, base, &mut acc, fs, fc, kernel, mu);
             });
         }
         for b in (0..nblocks).filter(|&b| wraps(b)) {
-            let targets = row_at(b * per)..row_at((b + 1) * per);
-            fluid_pairs(targets, 0, &mut ws.acc, fs, fc, kernel, mu);
+            let targets = b * per..((b + 1) * per).min(rows);
+            fluid_pairs(targets, 0, &mut ws.acc.as_mut(), fs, fc, kernel, mu);
         }
 
         // Ghost pairs (gathered) and the rates of every fluid particle, in cell order.
@@ -315,7 +315,7 @@ impl Scheme {
         (0..n)
             .into_par_iter()
             .with_min_len(256)
-            .map(|k| finish_rates(k, &acc[k], fs, gs, gc, with_ghosts, kernel, &ph))
+            .map(|k| finish_rates(k, &acc.at(k), fs, gs, gc, with_ghosts, kernel, &ph))
             .collect_into_vec(&mut ws.sorted_rates);
         let mut rates = std::mem::take(&mut ws.rates);
         let mut counts = std::mem::take(&mut ws.pair_counts);
@@ -361,152 +361,360 @@ impl Scheme {
 const ROWS_PER_BLOCK: usize = CELLS_PER_SUPPORT;
 
 /// Fluid-fluid pair sums of spec §2 for the targets `targets` (cell order), each pair once with
-/// both sides updated: `acc[j - base]` receives the sums of point j. With r_ij, u_ji = u_j - u_i,
-/// V = m/ρ and F = F(|r_ij|) (∇_iW_ij = F r_ij, ∇_jW_ji = -F r_ij):
+/// both sides updated: `acc` (starting at cell-order index `base`) receives the sums of point j.
+/// With r_ij, u_ji = u_j - u_i, V = m/ρ and F = F(|r_ij|) (∇_iW_ij = F r_ij, ∇_jW_ji = -F r_ij):
 ///   Dρ_i/Dt += -ρ_i V_j F u_ji·r_ij,   Dρ_j/Dt += -ρ_j V_i F u_ji·r_ij          (continuity)
 ///   Du_i/Dt += (V_j/ρ_i) B r_ij,        Du_j/Dt -= (V_i/ρ_j) B r_ij,
 ///   B = [μ π_ij - (p_i + p_j)] F,  π_ij = -K u_ji·r_ij/r²                       (eq. IV.25)
 ///   heat_i += ½ μ (V_j/ρ_i) π_ij F u_ji·r_ij, heat_j likewise with V_i/ρ_j      (spec §0.2)
+/// The sums are kept without each particle's own factor (ρ_i in Dρ_i/Dt, 1/ρ_i in the
+/// acceleration and the heating), which `finish_rates` applies once.
+///
+/// The neighbours of a target come as a few contiguous ranges of the cell order (the rows of its
+/// half stencil trimmed to the support, [`CellList::for_each_upper_strip`]); each range is
+/// evaluated [`LANES`] points at a time with contiguous loads and stores, candidates outside the
+/// support masked to exact zeros (they add ±0 to every sum).
 #[allow(clippy::too_many_arguments)]
 fn fluid_pairs(
-    targets: std::ops::Range<usize>,
+    rows: std::ops::Range<usize>,
     base: usize,
-    acc: &mut [PairSums],
+    acc: &mut AccMut,
     fs: &FluidSorted,
     cells: &CellList,
     kernel: &WendlandC2,
     mu: f64,
 ) {
-    let support2 = cells.support2();
-    // Candidates are first compacted without branches into a buffer of accepted pairs (index and
-    // separation), then evaluated by `pair_block`, whose accumulators stay in registers.
-    let v = FluidView {
-        x: &fs.x,
-        z: &fs.z,
-        ux: &fs.ux,
-        uz: &fs.uz,
-        p: &fs.p,
-        vol: &fs.vol,
+    let splat = f64x4::splat;
+    let (grad_coeff, inv_h) = kernel.grad_constants();
+    let c = PairConst {
+        support2: splat(cells.support2()),
+        inv_h: splat(inv_h),
+        half: splat(0.5),
+        grad_coeff: splat(grad_coeff),
+        neg_mu_k: splat(-(mu * K_VISC)),
+        zero: f64x4::ZERO,
+        one: f64x4::ONE,
+        lane: f64x4::new([0.0, 1.0, 2.0, 3.0]),
     };
-    let mut nb = Candidates {
-        j: [0; CAP],
-        x: [0.0; CAP],
-        z: [0.0; CAP],
-        r2: [0.0; CAP],
-    };
-    for k in targets {
-        let (xk, zk) = (v.x[k], v.z[k]);
-        let mut n = 0usize;
-        let mut spill = PairSums::default();
-        cells.for_each_upper_run(k, |range, shift| {
-            let (px, pz) = (xk - shift[0], zk - shift[1]);
-            for j in range {
-                let rx = px - v.x[j];
-                let rz = pz - v.z[j];
-                let r2 = rx * rx + rz * rz;
-                nb.j[n] = j as u32;
-                nb.x[n] = rx;
-                nb.z[n] = rz;
-                nb.r2[n] = r2;
-                n += ((r2 < support2) & (r2 > 0.0)) as usize;
-                if n == CAP {
-                    // a crowded neighbourhood: evaluate what is buffered and go on
-                    let part = pair_block(k, n, &nb, &v, base, acc, kernel, mu);
-                    spill = spill.add(&part);
-                    n = 0;
-                }
-            }
-        });
-        let s = pair_block(k, n, &nb, &v, base, acc, kernel, mu).add(&spill);
-        let o = &mut acc[k - base];
-        o.drho += s.drho;
-        o.a[0] += s.a[0];
-        o.a[1] += s.a[1];
-        o.heat += s.heat;
-        o.pairs += s.pairs;
+    for row in rows {
+        let mut sweep = UpperSweep::new(cells, row);
+        for k in sweep.points() {
+            let (xk, zk) = (fs.x[k], fs.z[k]);
+            let mut lanes = Lanes::new();
+            sweep.visit(k, |range, shift| {
+                let me = Target {
+                    x: splat(xk - shift[0]),
+                    z: splat(zk - shift[1]),
+                    ux: splat(fs.ux[k]),
+                    uz: splat(fs.uz[k]),
+                    p: splat(fs.p[k]),
+                    vol: splat(fs.vol[k]),
+                };
+                strip(&me, range, fs, base, acc, &c, &mut lanes);
+            });
+            let o = k - base;
+            acc.drho[o] += lane_sum(lanes.drho);
+            acc.ax[o] += lane_sum(lanes.ax);
+            acc.az[o] += lane_sum(lanes.az);
+            acc.heat[o] += lane_sum(lanes.heat);
+            // both orders of each pair, counted at the target (only the total is used)
+            acc.pairs[o] += 2 * lane_sum(lanes.n) as u32;
+        }
     }
 }
 
-/// Capacity of the candidate buffer of one target.
-const CAP: usize = 512;
+/// Points evaluated together by [`strip`]: one f64x4 vector (one AVX register, or two SSE2
+/// registers). The lane count fixes the grouping of the sums, so the results do not depend on
+/// the instruction set the crate is compiled for.
+const LANES: usize = 4;
 
-/// Accepted neighbours of one target: cell-order index and separation r_ij.
-struct Candidates {
-    j: [u32; CAP],
-    x: [f64; CAP],
-    z: [f64; CAP],
-    r2: [f64; CAP],
+/// Constants of the pair terms.
+struct PairConst {
+    support2: f64x4,
+    /// 1/h
+    inv_h: f64x4,
+    half: f64x4,
+    grad_coeff: f64x4,
+    /// -μ K
+    neg_mu_k: f64x4,
+    zero: f64x4,
+    one: f64x4,
+    /// lane index (0, 1, 2, 3)
+    lane: f64x4,
 }
 
-/// The fluid arrays the pair loop reads.
-struct FluidView<'a> {
-    x: &'a [f64],
-    z: &'a [f64],
-    ux: &'a [f64],
-    uz: &'a [f64],
-    p: &'a [f64],
-    vol: &'a [f64],
+/// The target's own data, in every lane.
+struct Target {
+    x: f64x4,
+    z: f64x4,
+    ux: f64x4,
+    uz: f64x4,
+    p: f64x4,
+    vol: f64x4,
 }
 
-/// The pairs (k, j) of the first `n` buffered candidates: j's sums are updated in `acc`, k's are
-/// returned (formulas in [`fluid_pairs`]).
+/// The target's sums, one per lane.
+struct Lanes {
+    drho: f64x4,
+    ax: f64x4,
+    az: f64x4,
+    heat: f64x4,
+    n: f64x4,
+}
+
+impl Lanes {
+    fn new() -> Self {
+        let z = f64x4::ZERO;
+        Lanes {
+            drho: z,
+            ax: z,
+            az: z,
+            heat: z,
+            n: z,
+        }
+    }
+}
+
+/// Sum of the four lanes in a fixed order.
+#[inline(always)]
+fn lane_sum(v: f64x4) -> f64 {
+    let a = v.to_array();
+    (a[0] + a[1]) + (a[2] + a[3])
+}
+
+#[inline(always)]
+fn load(v: &[f64], at: usize) -> f64x4 {
+    let a: [f64; LANES] = v[at..at + LANES].try_into().unwrap();
+    f64x4::new(a)
+}
+
+/// The pairs of the target `me` (at its periodic image) with the points `range`, in windows of
+/// [`LANES`] contiguous points (formulas in [`fluid_pairs`]). The last window of a range reaches
+/// past its end, and the lanes beyond are masked (they add exact zeros to the sums of the points
+/// they load); where that would leave `acc` the rest is loaded point by point.
 #[allow(clippy::too_many_arguments)]
-#[inline]
-fn pair_block(
-    k: usize,
-    n: usize,
-    nb: &Candidates,
-    v: &FluidView,
+#[inline(always)]
+fn strip(
+    me: &Target,
+    range: std::ops::Range<usize>,
+    fs: &FluidSorted,
     base: usize,
-    acc: &mut [PairSums],
-    kernel: &WendlandC2,
-    mu: f64,
-) -> PairSums {
-    let (uxk, uzk) = (v.ux[k], v.uz[k]);
-    let (p_k, vol_k) = (v.p[k], v.vol[k]);
-    // The sums are kept without each particle's own factor (ρ_i in Dρ_i/Dt, 1/ρ_i in the
-    // acceleration and the heating), which `finish_rates` applies once.
-    let (mut drho, mut ax, mut az, mut heat) = (0.0, 0.0, 0.0, 0.0);
-    for t in 0..n {
-        let j = nb.j[t] as usize;
-        let (rx, rz, r2) = (nb.x[t], nb.z[t], nb.r2[t]);
-        // ∇_iW_ij = F(r) r_ij   (spec §1)
-        let f = kernel.grad_factor_inside(r2.sqrt());
-        let uji_r = (v.ux[j] - uxk) * rx + (v.uz[j] - uzk) * rz;
-        let fu = f * uji_r;
-        let vol_j = v.vol[j];
-        // μ π_ij, π_ij = K u_ji·r_ji/|r_ji|² = -K u_ji·r_ij/r²   (eq. IV.25)
-        let mpi = -(mu * K_VISC) * uji_r / r2;
-        let b = (mpi - (p_k + v.p[j])) * f;
-        let (brx, brz) = (b * rx, b * rz);
-        let hv = 0.5 * mpi * fu;
-        drho -= vol_j * fu;
-        ax += vol_j * brx;
-        az += vol_j * brz;
-        heat += vol_j * hv;
-        let o = &mut acc[j - base];
-        o.drho -= vol_k * fu;
-        o.a[0] -= vol_k * brx;
-        o.a[1] -= vol_k * brz;
-        o.heat += vol_k * hv;
+    acc: &mut AccMut,
+    c: &PairConst,
+    lanes: &mut Lanes,
+) {
+    let (start, end) = (range.start, range.end);
+    if end < base + LANES {
+        let mut w = start;
+        while w < end {
+            let stop = end.min(w + LANES);
+            let valid = c.lane.simd_lt(f64x4::splat((stop - w) as f64));
+            strip_edge(me, w..stop, fs, base, acc, c, lanes, valid);
+            w = stop;
+        }
+        return;
     }
-    PairSums {
-        drho,
-        a: [ax, az],
-        heat,
-        // both orders of each pair, counted at the target (only the total is used)
-        pairs: 2 * n as u32,
+    let mut j = start;
+    while j < end {
+        // the window [w, w + LANES); lanes below `j` were done by the previous window
+        let w = j.min(end - LANES);
+        let valid = c.lane.simd_ge(f64x4::splat((j - w) as f64));
+        let t = pair_terms(
+            me,
+            [
+                load(&fs.x, w),
+                load(&fs.z, w),
+                load(&fs.ux, w),
+                load(&fs.uz, w),
+                load(&fs.p, w),
+            ],
+            valid,
+            c,
+        );
+        lanes.add(load(&fs.vol, w), &t);
+        let o = w - base;
+        let upd = |v: &mut [f64], d: f64x4| {
+            let cur = load(v, o) + d;
+            v[o..o + LANES].copy_from_slice(&cur.to_array());
+        };
+        upd(acc.drho, -(me.vol * t.fu));
+        upd(acc.ax, -(me.vol * t.brx));
+        upd(acc.az, -(me.vol * t.brz));
+        upd(acc.heat, me.vol * t.hv);
+        j = w + LANES;
     }
 }
 
-impl PairSums {
-    fn add(mut self, o: &PairSums) -> PairSums {
-        self.drho += o.drho;
-        self.a[0] += o.a[0];
-        self.a[1] += o.a[1];
-        self.heat += o.heat;
-        self.pairs += o.pairs;
-        self
+/// The last window of a range whose full window would leave `acc`: the points are loaded one by
+/// one (the lanes beyond the range repeat its first point, masked by `valid`).
+#[allow(clippy::too_many_arguments)]
+#[cold]
+fn strip_edge(
+    me: &Target,
+    range: std::ops::Range<usize>,
+    fs: &FluidSorted,
+    base: usize,
+    acc: &mut AccMut,
+    c: &PairConst,
+    lanes: &mut Lanes,
+    valid: f64x4,
+) {
+    let (w, end) = (range.start, range.end);
+    let pick = |v: &[f64]| {
+        f64x4::new(std::array::from_fn(|l| {
+            v[if w + l < end { w + l } else { w }]
+        }))
+    };
+    let t = pair_terms(
+        me,
+        [
+            pick(&fs.x),
+            pick(&fs.z),
+            pick(&fs.ux),
+            pick(&fs.uz),
+            pick(&fs.p),
+        ],
+        valid,
+        c,
+    );
+    lanes.add(pick(&fs.vol), &t);
+    let (d, ax, az, h) = (
+        (me.vol * t.fu).to_array(),
+        (me.vol * t.brx).to_array(),
+        (me.vol * t.brz).to_array(),
+        (me.vol * t.hv).to_array(),
+    );
+    for l in 0..end - w {
+        let o = w + l - base;
+        acc.drho[o] -= d[l];
+        acc.ax[o] -= ax[l];
+        acc.az[o] -= az[l];
+        acc.heat[o] += h[l];
+    }
+}
+
+impl Lanes {
+    /// The target's side of the pair terms `t` with neighbour volumes `vol`.
+    #[inline(always)]
+    fn add(&mut self, vol: f64x4, t: &Terms) {
+        self.drho -= vol * t.fu;
+        self.ax += vol * t.brx;
+        self.az += vol * t.brz;
+        self.heat += vol * t.hv;
+        self.n += t.count;
+    }
+}
+
+/// The terms of pairs (formulas in [`fluid_pairs`]); exact zeros in the lanes outside the
+/// support, at zero distance or not `valid`.
+struct Terms {
+    /// F u_ji·r_ij
+    fu: f64x4,
+    /// B r_ij
+    brx: f64x4,
+    brz: f64x4,
+    /// ½ μ π_ij F u_ji·r_ij
+    hv: f64x4,
+    /// 1 inside the support, else 0
+    count: f64x4,
+}
+
+#[inline(always)]
+fn pair_terms(me: &Target, [x, z, ux, uz, p]: [f64x4; 5], valid: f64x4, c: &PairConst) -> Terms {
+    let (rx, rz) = (me.x - x, me.z - z);
+    let r2 = rx * rx + rz * rz;
+    let inside = r2.simd_lt(c.support2) & r2.simd_gt(c.zero) & valid;
+    // a masked lane is evaluated at r = s (finite) and its factor set to zero
+    let r2 = inside.select(r2, c.support2);
+    // ∇_iW_ij = F(r) r_ij, F = grad_coeff (1 - r/2h)³   (spec §1)
+    let t = c.one - c.half * r2.sqrt() * c.inv_h;
+    let f = inside.select(c.grad_coeff * t * t * t, c.zero);
+    let uji_r = (ux - me.ux) * rx + (uz - me.uz) * rz;
+    let fu = f * uji_r;
+    // μ π_ij, π_ij = K u_ji·r_ji/|r_ji|² = -K u_ji·r_ij/r²   (eq. IV.25)
+    let mpi = c.neg_mu_k * uji_r / r2;
+    let b = (mpi - (me.p + p)) * f;
+    Terms {
+        fu,
+        brx: b * rx,
+        brz: b * rz,
+        hv: c.half * mpi * fu,
+        count: inside.select(c.one, c.zero),
+    }
+}
+
+/// Fluid-fluid sums of every point in cell order (structure of arrays).
+#[derive(Debug, Default)]
+struct PairAcc {
+    drho: Vec<f64>,
+    ax: Vec<f64>,
+    az: Vec<f64>,
+    heat: Vec<f64>,
+    pairs: Vec<u32>,
+}
+
+impl PairAcc {
+    fn reset(&mut self, n: usize) {
+        for v in [&mut self.drho, &mut self.ax, &mut self.az, &mut self.heat] {
+            v.clear();
+            v.resize(n, 0.0);
+        }
+        self.pairs.clear();
+        self.pairs.resize(n, 0);
+    }
+
+    fn as_mut(&mut self) -> AccMut<'_> {
+        AccMut {
+            drho: &mut self.drho,
+            ax: &mut self.ax,
+            az: &mut self.az,
+            heat: &mut self.heat,
+            pairs: &mut self.pairs,
+        }
+    }
+
+    fn at(&self, k: usize) -> PairSums {
+        PairSums {
+            drho: self.drho[k],
+            a: [self.ax[k], self.az[k]],
+            heat: self.heat[k],
+            pairs: self.pairs[k],
+        }
+    }
+}
+
+/// A contiguous part of [`PairAcc`].
+struct AccMut<'a> {
+    drho: &'a mut [f64],
+    ax: &'a mut [f64],
+    az: &'a mut [f64],
+    heat: &'a mut [f64],
+    pairs: &'a mut [u32],
+}
+
+impl<'a> AccMut<'a> {
+    fn split_at(self, m: usize) -> (AccMut<'a>, AccMut<'a>) {
+        let (d0, d1) = self.drho.split_at_mut(m);
+        let (x0, x1) = self.ax.split_at_mut(m);
+        let (z0, z1) = self.az.split_at_mut(m);
+        let (h0, h1) = self.heat.split_at_mut(m);
+        let (p0, p1) = self.pairs.split_at_mut(m);
+        (
+            AccMut {
+                drho: d0,
+                ax: x0,
+                az: z0,
+                heat: h0,
+                pairs: p0,
+            },
+            AccMut {
+                drho: d1,
+                ax: x1,
+                az: z1,
+                heat: h1,
+                pairs: p1,
+            },
+        )
     }
 }
 

@@ -20,7 +20,8 @@ fn plain(
     vel: &[Vec2],
     rho: &[f64],
     mass: &[f64],
-) -> Vec<(f64, Vec2, f64)> {
+) -> (Vec<(f64, Vec2, f64)>, u64) {
+    let mut pairs = 0u64;
     let p: Vec<f64> = rho.iter().map(|r| ph.c0 * ph.c0 * (r - ph.rho0)).collect();
     let mut g = Ghosts::default();
     build_ghosts(
@@ -73,6 +74,7 @@ fn plain(
             if r >= k.support() || r == 0.0 {
                 continue;
             }
+            pairs += 1;
             let grad = [k.dw_dr(r) * d[0] / r, k.dw_dr(r) * d[1] / r]; // ∇_iW_ij
             let uji = [um[0] - vel[i][0], um[1] - vel[i][1]];
             drho -= rho[i] * mj / rhoj * (uji[0] * grad[0] + uji[1] * grad[1]);
@@ -97,17 +99,28 @@ fn plain(
             - (vel[i][0] * a_visc_ghost[0] + vel[i][1] * a_visc_ghost[1]);
         out.push((drho, a, de));
     }
-    out
+    (out, pairs)
 }
 
 #[test]
 fn optimised_rhs_equals_the_plain_double_loop() {
+    // the standing wave's box, a walled tank and a doubly periodic box: every branch of the
+    // pair sweep (seams along x and z, side walls)
+    for sides in [
+        [[Side::Periodic; 2], [Side::NoSlip, Side::Open]],
+        [[Side::NoSlip; 2], [Side::NoSlip, Side::Open]],
+        [[Side::Periodic; 2], [Side::Periodic; 2]],
+    ] {
+        check_against_plain(Domain {
+            lo: [0.0, -1.0],
+            hi: [1.0, 0.2],
+            sides,
+        });
+    }
+}
+
+fn check_against_plain(dom: Domain) {
     let mut rng = Lcg(99);
-    let dom = Domain {
-        lo: [0.0, -1.0],
-        hi: [1.0, 0.2],
-        sides: [[Side::Periodic; 2], [Side::NoSlip, Side::Open]],
-    };
     let dx = 1.0 / 30.0;
     let (mut pos, mut vel, mut rho, mut mass) = (vec![], vec![], vec![], vec![]);
     for j in 0..30 {
@@ -131,8 +144,10 @@ fn optimised_rhs_equals_the_plain_double_loop() {
     };
     let scheme = Scheme::new(k, ph, dom.clone());
     let mut ws = Workspace::default();
-    scheme.rhs(&mut ws, &pos, &vel, &rho, &mass).unwrap();
-    let reference = plain(&dom, &k, &ph, &pos, &vel, &rho, &mass);
+    let powers = scheme.rhs(&mut ws, &pos, &vel, &rho, &mass).unwrap();
+    let (reference, pairs) = plain(&dom, &k, &ph, &pos, &vel, &rho, &mass);
+    // the pair count behind the benchmark's pairs per second
+    assert_eq!(powers.pairs, pairs, "ordered pairs in {:?}", dom.sides);
     let (mut sd, mut sa, mut se) = (0.0f64, 0.0f64, 0.0f64);
     for r in &reference {
         sd = sd.max(r.0.abs());
@@ -142,16 +157,23 @@ fn optimised_rhs_equals_the_plain_double_loop() {
     for (i, (got, want)) in ws.rates.iter().zip(&reference).enumerate() {
         assert!(
             (got.drho - want.0).abs() < 1e-12 * sd,
-            "particle {i}: Dρ/Dt"
+            "particle {i}: Dρ/Dt in {:?}",
+            dom.sides
         );
         assert!(
             (got.acc[0] - want.1[0]).abs() < 1e-12 * sa,
-            "particle {i}: a_x"
+            "particle {i}: a_x in {:?}",
+            dom.sides
         );
         assert!(
             (got.acc[1] - want.1[1]).abs() < 1e-12 * sa,
-            "particle {i}: a_z"
+            "particle {i}: a_z in {:?}",
+            dom.sides
         );
-        assert!((got.de - want.2).abs() < 1e-12 * se, "particle {i}: De/Dt");
+        assert!(
+            (got.de - want.2).abs() < 1e-12 * se,
+            "particle {i}: De/Dt in {:?}",
+            dom.sides
+        );
     }
 }

@@ -514,33 +514,44 @@ fn strip(
         }
         return;
     }
-    let mut j = start;
-    while j < end {
+    // The arrays from s0 = min(start, end - LANES) to end, sliced once: the windows inside need
+    // no further bounds checks (w + LANES <= len is evident to the compiler).
+    let s0 = start.min(end - LANES);
+    let len = end - s0;
+    let (x, z, ux, uz) = (
+        &fs.x[s0..end],
+        &fs.z[s0..end],
+        &fs.ux[s0..end],
+        &fs.uz[s0..end],
+    );
+    let (p, vol) = (&fs.p[s0..end], &fs.vol[s0..end]);
+    let o = s0 - base;
+    let (adrho, aax, aaz, aheat) = (
+        &mut acc.drho[o..o + len],
+        &mut acc.ax[o..o + len],
+        &mut acc.az[o..o + len],
+        &mut acc.heat[o..o + len],
+    );
+    let mut j = start - s0;
+    while j < len {
         // the window [w, w + LANES); lanes below `j` were done by the previous window
-        let w = j.min(end - LANES);
+        let w = j.min(len - LANES);
         let valid = c.lane.simd_ge(f64x4::splat((j - w) as f64));
         let t = pair_terms(
             me,
-            [
-                load(&fs.x, w),
-                load(&fs.z, w),
-                load(&fs.ux, w),
-                load(&fs.uz, w),
-                load(&fs.p, w),
-            ],
+            [load(x, w), load(z, w), load(ux, w), load(uz, w), load(p, w)],
             valid,
             c,
         );
-        lanes.add(load(&fs.vol, w), &t);
-        let o = w - base;
+        lanes.add(load(vol, w), &t);
         let upd = |v: &mut [f64], d: f64x4| {
-            let cur = load(v, o) + d;
-            v[o..o + LANES].copy_from_slice(&cur.to_array());
+            let cur = load(v, w) + d;
+            v[w..w + LANES].copy_from_slice(&cur.to_array());
         };
-        upd(acc.drho, -(me.vol * t.fu));
-        upd(acc.ax, -(me.vol * t.brx));
-        upd(acc.az, -(me.vol * t.brz));
-        upd(acc.heat, me.vol * t.hv);
+        upd(adrho, -(me.vol * t.fu));
+        upd(aax, -(me.vol * t.brx));
+        upd(aaz, -(me.vol * t.brz));
+        upd(aheat, me.vol * t.hv);
         j = w + LANES;
     }
 }

@@ -105,8 +105,10 @@ pub struct Workspace {
     /// Fluid and ghost point data in cell order (structure of arrays) for the pair loops.
     fluid: FluidSorted,
     ghost: GhostSorted,
-    /// Fluid-fluid sums of the symmetric pass, in cell order.
+    /// Fluid-fluid sums of the symmetric pass, in cell order: those a block of rows adds to
+    /// its own points, and those it adds to the points of the next block.
     acc: PairAcc,
+    acc_up: PairAcc,
     /// Rates in cell order.
     sorted_rates: Vec<(ParticleRates, u32)>,
 }
@@ -276,46 +278,68 @@ impl Scheme {
         }
 
         // Fluid-fluid pairs, each evaluated once with both sides updated, over blocks of cell
-        // rows: a block writes only to itself and the next block, so even blocks run in
-        // parallel, then odd blocks; blocks whose reach wraps a periodic z axis run last, in
-        // order. The blocks do not depend on the thread count: every sum is bitwise the same
-        // for any number of threads.
+        // rows: a block writes the sums of its own points and, into separate upper sums, those of
+        // the next block, so all blocks run in parallel; blocks whose reach wraps a periodic z
+        // axis run last, in order. The blocks do not depend on the thread count: every sum is
+        // bitwise the same for any number of threads.
         ws.acc.reset(n);
+        ws.acc_up.reset(n);
         let rows = fc.rows();
         let per = ROWS_PER_BLOCK.max(CELLS_PER_SUPPORT);
         let nblocks = rows.div_ceil(per);
         let row_at = |r: usize| fc.row_start(r.min(rows));
         let wraps = |b: usize| fc.periodic_rows() && (b + 1) * per - 1 + CELLS_PER_SUPPORT >= rows;
         let (fs, kernel, mu) = (&ws.fluid, &self.kernel, ph.mu);
-        for parity in 0..2 {
-            let mut blocks: Vec<(usize, usize, AccMut)> = Vec::new();
-            let mut rest = ws.acc.as_mut();
-            let mut offset = 0;
-            for b in (parity..nblocks).step_by(2).filter(|&b| !wraps(b)) {
-                let (lo, hi) = (row_at(b * per), row_at((b + 2) * per));
-                let (_, tail) = rest.split_at(lo - offset);
-                let (mine, tail) = tail.split_at(hi - lo);
-                blocks.push((b, lo, mine));
-                rest = tail;
-                offset = hi;
-            }
-            blocks.into_par_iter().for_each(|(b, base, mut acc)| {
-                let targets = b * per..((b + 1) * per).min(rows);
-                fluid_pairs(targets, base, &mut acc, fs, fc, kernel, mu);
-            });
+        let mut blocks: Vec<(usize, Dest)> = Vec::new();
+        let (mut own_rest, mut up_rest) = (ws.acc.as_mut(), ws.acc_up.as_mut());
+        let (mut own_at, mut up_at) = (0, 0);
+        for b in (0..nblocks).filter(|&b| !wraps(b)) {
+            let (lo, mid, hi) = (
+                row_at(b * per),
+                row_at((b + 1) * per),
+                row_at((b + 2) * per),
+            );
+            let (_, tail) = own_rest.split_at(lo - own_at);
+            let (own, tail) = tail.split_at(mid - lo);
+            own_rest = tail;
+            own_at = mid;
+            let (_, tail) = up_rest.split_at(mid - up_at);
+            let (up, tail) = tail.split_at(hi - mid);
+            up_rest = tail;
+            up_at = hi;
+            blocks.push((
+                b,
+                Dest {
+                    own,
+                    own_base: lo,
+                    up,
+                    up_base: mid,
+                },
+            ));
         }
+        blocks.into_par_iter().for_each(|(b, mut dest)| {
+            let targets = b * per..((b + 1) * per).min(rows);
+            fluid_pairs(targets, &mut dest, fs, fc, kernel, mu);
+        });
+        // blocks whose reach wraps a periodic z axis: last, in order, onto the own sums
         for b in (0..nblocks).filter(|&b| wraps(b)) {
             let targets = b * per..((b + 1) * per).min(rows);
-            fluid_pairs(targets, 0, &mut ws.acc.as_mut(), fs, fc, kernel, mu);
+            let mut dest = Dest {
+                own: ws.acc.as_mut(),
+                own_base: 0,
+                up: ws.acc_up.as_mut().split_at(0).0,
+                up_base: n,
+            };
+            fluid_pairs(targets, &mut dest, fs, fc, kernel, mu);
         }
 
         // Ghost pairs (gathered) and the rates of every fluid particle, in cell order.
-        let (acc, gs, gc) = (&ws.acc, &ws.ghost, &ws.ghost_cells);
+        let (acc, acc_up, gs, gc) = (&ws.acc, &ws.acc_up, &ws.ghost, &ws.ghost_cells);
         let with_ghosts = !gs.x.is_empty();
         (0..n)
             .into_par_iter()
             .with_min_len(256)
-            .map(|k| finish_rates(k, &acc.at(k), fs, gs, gc, with_ghosts, kernel, &ph))
+            .map(|k| finish_rates(k, &acc.at(k, acc_up), fs, gs, gc, with_ghosts, kernel, &ph))
             .collect_into_vec(&mut ws.sorted_rates);
         let mut rates = std::mem::take(&mut ws.rates);
         let mut counts = std::mem::take(&mut ws.pair_counts);
@@ -360,8 +384,8 @@ impl Scheme {
 /// half stencil).
 const ROWS_PER_BLOCK: usize = CELLS_PER_SUPPORT;
 
-/// Fluid-fluid pair sums of spec §2 for the targets `targets` (cell order), each pair once with
-/// both sides updated: `acc` (starting at cell-order index `base`) receives the sums of point j.
+/// Fluid-fluid pair sums of spec §2 for the points of the cell rows `rows`, each pair once with
+/// both sides updated: `dest` receives the sums of both points.
 /// With r_ij, u_ji = u_j - u_i, V = m/ρ and F = F(|r_ij|) (∇_iW_ij = F r_ij, ∇_jW_ji = -F r_ij):
 ///   Dρ_i/Dt += -ρ_i V_j F u_ji·r_ij,   Dρ_j/Dt += -ρ_j V_i F u_ji·r_ij          (continuity)
 ///   Du_i/Dt += (V_j/ρ_i) B r_ij,        Du_j/Dt -= (V_i/ρ_j) B r_ij,
@@ -377,8 +401,7 @@ const ROWS_PER_BLOCK: usize = CELLS_PER_SUPPORT;
 #[allow(clippy::too_many_arguments)]
 fn fluid_pairs(
     rows: std::ops::Range<usize>,
-    base: usize,
-    acc: &mut AccMut,
+    dest: &mut Dest,
     fs: &FluidSorted,
     cells: &CellList,
     kernel: &WendlandC2,
@@ -410,9 +433,14 @@ fn fluid_pairs(
                     p: splat(fs.p[k]),
                     vol: splat(fs.vol[k]),
                 };
+                let (acc, base) = if range.start >= dest.up_base {
+                    (&mut dest.up, dest.up_base)
+                } else {
+                    (&mut dest.own, dest.own_base)
+                };
                 strip(&me, range, fs, base, acc, &c, &mut lanes);
             });
-            let o = k - base;
+            let (acc, o) = (&mut dest.own, k - dest.own_base);
             acc.drho[o] += lane_sum(lanes.drho);
             acc.ax[o] += lane_sum(lanes.ax);
             acc.az[o] += lane_sum(lanes.az);
@@ -684,14 +712,26 @@ impl PairAcc {
         }
     }
 
-    fn at(&self, k: usize) -> PairSums {
+    /// The sums of point k: these plus those of `up` (in this order).
+    fn at(&self, k: usize, up: &PairAcc) -> PairSums {
         PairSums {
-            drho: self.drho[k],
-            a: [self.ax[k], self.az[k]],
-            heat: self.heat[k],
+            drho: self.drho[k] + up.drho[k],
+            a: [self.ax[k] + up.ax[k], self.az[k] + up.az[k]],
+            heat: self.heat[k] + up.heat[k],
             pairs: self.pairs[k],
         }
     }
+}
+
+/// Where a block of rows puts its sums: its own points (from `own_base`) in the own sums, the
+/// points of the next block (from `up_base`) in the upper sums. Blocks write disjoint parts, so
+/// they run in parallel, and a point's total (own + upper) is grouped the same way for any
+/// thread count.
+struct Dest<'a> {
+    own: AccMut<'a>,
+    own_base: usize,
+    up: AccMut<'a>,
+    up_base: usize,
 }
 
 /// A contiguous part of [`PairAcc`].

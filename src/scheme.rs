@@ -392,7 +392,8 @@ const ROWS_PER_BLOCK: usize = CELLS_PER_SUPPORT;
 ///   B = [μ π_ij - (p_i + p_j)] F,  π_ij = -K u_ji·r_ij/r²                       (eq. IV.25)
 ///   heat_i += ½ μ (V_j/ρ_i) π_ij F u_ji·r_ij, heat_j likewise with V_i/ρ_j      (spec §0.2)
 /// The sums are kept without each particle's own factor (ρ_i in Dρ_i/Dt, 1/ρ_i in the
-/// acceleration and the heating), which `finish_rates` applies once.
+/// acceleration and the heating), without the kernel constant c of F = c (1 - r/2h)³ and without
+/// the ½ of the heating: `finish_rates` applies them once.
 ///
 /// The neighbours of a target come as a few contiguous ranges of the cell order (the rows of its
 /// half stencil trimmed to the support, [`CellList::for_each_upper_strip`]); each range is
@@ -408,12 +409,10 @@ fn fluid_pairs(
     mu: f64,
 ) {
     let splat = f64x4::splat;
-    let (grad_coeff, inv_h) = kernel.grad_constants();
+    let (_, inv_h) = kernel.grad_constants();
     let c = PairConst {
         support2: splat(cells.support2()),
-        inv_h: splat(inv_h),
-        half: splat(0.5),
-        grad_coeff: splat(grad_coeff),
+        half_inv_h: splat(0.5 * inv_h),
         neg_mu_k: splat(-(mu * K_VISC)),
         zero: f64x4::ZERO,
         one: f64x4::ONE,
@@ -446,7 +445,7 @@ fn fluid_pairs(
             acc.az[o] += lane_sum(lanes.az);
             acc.heat[o] += lane_sum(lanes.heat);
             // both orders of each pair, counted at the target (only the total is used)
-            acc.pairs[o] += 2 * lane_sum(lanes.n) as u32;
+            acc.pairs[o] += 2 * lanes.n;
         }
     }
 }
@@ -459,10 +458,8 @@ const LANES: usize = 4;
 /// Constants of the pair terms.
 struct PairConst {
     support2: f64x4,
-    /// 1/h
-    inv_h: f64x4,
-    half: f64x4,
-    grad_coeff: f64x4,
+    /// 1/(2h)
+    half_inv_h: f64x4,
     /// -μ K
     neg_mu_k: f64x4,
     zero: f64x4,
@@ -487,7 +484,7 @@ struct Lanes {
     ax: f64x4,
     az: f64x4,
     heat: f64x4,
-    n: f64x4,
+    n: u32,
 }
 
 impl Lanes {
@@ -498,7 +495,7 @@ impl Lanes {
             ax: z,
             az: z,
             heat: z,
-            n: z,
+            n: 0,
         }
     }
 }
@@ -576,9 +573,13 @@ fn strip(
             let cur = load(v, w) + d;
             v[w..w + LANES].copy_from_slice(&cur.to_array());
         };
-        upd(adrho, -(me.vol * t.fu));
-        upd(aax, -(me.vol * t.brx));
-        upd(aaz, -(me.vol * t.brz));
+        let sub = |v: &mut [f64], d: f64x4| {
+            let cur = load(v, w) - d;
+            v[w..w + LANES].copy_from_slice(&cur.to_array());
+        };
+        sub(adrho, me.vol * t.fu);
+        sub(aax, me.vol * t.brx);
+        sub(aaz, me.vol * t.brz);
         upd(aheat, me.vol * t.hv);
         j = w + LANES;
     }
@@ -654,8 +655,8 @@ struct Terms {
     brz: f64x4,
     /// ½ μ π_ij F u_ji·r_ij
     hv: f64x4,
-    /// 1 inside the support, else 0
-    count: f64x4,
+    /// lanes inside the support
+    count: u32,
 }
 
 #[inline(always)]
@@ -666,8 +667,9 @@ fn pair_terms(me: &Target, [x, z, ux, uz, p]: [f64x4; 5], valid: f64x4, c: &Pair
     // a masked lane is evaluated at r = s (finite) and its factor set to zero
     let r2 = inside.select(r2, c.support2);
     // ∇_iW_ij = F(r) r_ij, F = grad_coeff (1 - r/2h)³   (spec §1)
-    let t = c.one - c.half * r2.sqrt() * c.inv_h;
-    let f = inside.select(c.grad_coeff * t * t * t, c.zero);
+    // (the constant grad_coeff is applied to the sums in `finish_rates`)
+    let t = c.one - r2.sqrt() * c.half_inv_h;
+    let f = inside.select(t * t * t, c.zero);
     let uji_r = (ux - me.ux) * rx + (uz - me.uz) * rz;
     let fu = f * uji_r;
     // μ π_ij, π_ij = K u_ji·r_ji/|r_ji|² = -K u_ji·r_ij/r²   (eq. IV.25)
@@ -677,8 +679,8 @@ fn pair_terms(me: &Target, [x, z, ux, uz, p]: [f64x4; 5], valid: f64x4, c: &Pair
         fu,
         brx: b * rx,
         brz: b * rz,
-        hv: c.half * mpi * fu,
-        count: inside.select(c.one, c.zero),
+        hv: mpi * fu,
+        count: inside.to_bitmask().count_ones(),
     }
 }
 
@@ -821,11 +823,13 @@ fn finish_rates(
             }
         });
     }
-    // the fluid-fluid sums without their factors ρ_i and 1/ρ_i (see `pair_block`)
+    // the fluid-fluid sums without their factors ρ_i and 1/ρ_i, the kernel constant c of
+    // F = c (1 - r/2h)³ and the ½ of the heating (see `fluid_pairs`)
+    let c = kernel.grad_constants().0;
     let (drho_f, a_f, heat_f) = (
-        rho_i * fl.drho,
-        [inv_rho_i * fl.a[0], inv_rho_i * fl.a[1]],
-        inv_rho_i * fl.heat,
+        rho_i * (c * fl.drho),
+        [inv_rho_i * (c * fl.a[0]), inv_rho_i * (c * fl.a[1])],
+        inv_rho_i * (0.5 * c * fl.heat),
     );
     let drho = drho_f + drho_g;
     let acc = [

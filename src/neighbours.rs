@@ -354,13 +354,15 @@ impl CellList {
     }
 }
 
-/// The half stencils of the points of one cell row, visited in row order (increasing x): for
-/// each of the [`CELLS_PER_SUPPORT`] + 1 rows of the half stencil it keeps the range of points
-/// within reach of the last point, and moves it along as the points advance, so a point costs a
-/// few steps per row instead of a search. The ranges are those of
-/// [`CellList::for_each_upper_strip`] (each row trimmed to |x_j - x_k| < sqrt(s² - Δz²)); every
-/// unordered pair of listed points closer than the support is visited exactly once when every
-/// row is swept (tested).
+/// The half stencils of the points of one cell row, visited in row order (increasing x): the
+/// rest of the own row after the point and the [`CELLS_PER_SUPPORT`] rows above it, each
+/// trimmed to the points with |x_j - x_k| < sqrt(s² - Δz²) (s the support, Δz the distance from
+/// the point up to the row's lower edge). Rows are sorted by x, so each trimmed row is one
+/// contiguous range (split where a periodic x wraps); the sweep keeps each row's range and moves
+/// it along as the points advance, a few steps per point, no search. The ranges hold ≈ 1.2
+/// candidates per pair inside the support for uniform points (whole cells of the 7 × 3.5 half
+/// stencil: 1.73). Every unordered pair of listed points closer than the support is visited
+/// exactly once when every row is swept (tested).
 pub struct UpperSweep<'a> {
     cells: &'a CellList,
     row: usize,

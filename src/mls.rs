@@ -30,9 +30,9 @@ pub const MAX_CONDITION: f64 = 1e8;
 /// MLS result at one particle.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Gradient {
-    /// g[a][b] = ⟨∂u_a/∂x_b⟩ (a, b ∈ {x, z}).
+    /// `g[a][b]` = ⟨∂u_a/∂x_b⟩ (a, b ∈ {x, z}).
     pub g: [[f64; 2]; 2],
-    /// ⟨div u⟩ = g[0][0] + g[1][1].
+    /// ⟨div u⟩ = `g[0][0] + g[1][1]`.
     pub div: f64,
     /// ⟨ω⟩ = ∂w/∂x - ∂u/∂z (2D scalar vorticity).
     pub vorticity: f64,

@@ -83,7 +83,8 @@ impl Domain {
     #[inline]
     pub fn wrap(&self, mut p: Vec2) -> Vec2 {
         for (a, pa) in p.iter_mut().enumerate() {
-            if self.periodic(a) {
+            // (a point inside the box is returned as it is, without the libm floor)
+            if self.periodic(a) && !(*pa >= self.lo[a] && *pa < self.hi[a]) {
                 let l = self.length(a);
                 *pa -= l * ((*pa - self.lo[a]) / l).floor();
                 if *pa >= self.hi[a] {

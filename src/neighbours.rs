@@ -54,6 +54,10 @@ pub struct CellList {
     cell_of: Vec<usize>,
     /// Fill pointers of the counting sort (kept to avoid an allocation per build).
     fill: Vec<usize>,
+    /// Wrapped positions in input order (scratch of the build).
+    wrapped_input: Vec<Vec2>,
+    /// Position of each point in cell order: `order[rank[i]] = i`.
+    rank: Vec<usize>,
 }
 
 const MAX_CELLS_PER_AXIS: usize = 1 << 20;
@@ -135,12 +139,17 @@ impl CellList {
         self.cell_of.clear();
         self.sorted_pos.clear();
         self.sorted_pos.resize(pos.len(), [0.0; DIM]);
-        for p in pos {
-            let w = domain.wrap(*p);
-            let c = self.cell_index(self.cell_coords(w));
+        self.wrapped_input.clear();
+        self.wrapped_input.resize(pos.len(), [0.0; DIM]);
+        // the wrapped positions in input order, computed once
+        let mut wrapped = std::mem::take(&mut self.wrapped_input);
+        for (p, w) in pos.iter().zip(wrapped.iter_mut()) {
+            *w = domain.wrap(*p);
+            let c = self.cell_index(self.cell_coords(*w));
             self.cell_of.push(c);
             self.cell_start[c + 1] += 1;
         }
+        self.wrapped_input = wrapped;
         for c in 0..ncells {
             self.cell_start[c + 1] += self.cell_start[c];
         }
@@ -151,7 +160,7 @@ impl CellList {
         for (i, &c) in self.cell_of.iter().enumerate() {
             let k = self.fill[c];
             self.order[k] = i;
-            self.sorted_pos[k] = domain.wrap(pos[i]);
+            self.sorted_pos[k] = self.wrapped_input[i];
             self.fill[c] += 1;
         }
         // Within each cell, sort by x (stable insertion sort: a cell holds a few points). Cells
@@ -168,6 +177,11 @@ impl CellList {
                     m -= 1;
                 }
             }
+        }
+        self.rank.clear();
+        self.rank.resize(pos.len(), 0);
+        for (k, &i) in self.order.iter().enumerate() {
+            self.rank[i] = k;
         }
         Ok(())
     }
@@ -205,6 +219,11 @@ impl CellList {
     /// within each cell).
     pub fn order(&self) -> &[usize] {
         &self.order
+    }
+
+    /// The position of each point in cell order (the inverse of [`CellList::order`]).
+    pub fn rank(&self) -> &[usize] {
+        &self.rank
     }
 
     /// Positions in cell order, wrapped into the box along periodic axes.

@@ -111,6 +111,8 @@ pub struct Workspace {
     acc_up: PairAcc,
     /// Rates in cell order.
     sorted_rates: Vec<(ParticleRates, u32)>,
+    /// Partial sums of the powers over fixed chunks.
+    partials: Vec<Powers>,
 }
 
 /// Fluid point data in cell order.
@@ -153,7 +155,8 @@ struct PairSums {
 /// How the per-particle powers are summed into the totals of [`Powers`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Reduction {
-    /// Serially in particle order: bitwise the same for any thread count (the default).
+    /// Over fixed chunks of the cell order, each summed in order, then the chunks' sums in order:
+    /// bitwise the same for any thread count (the default).
     #[default]
     Ordered,
     /// A parallel tree reduction (rayon fold/reduce): the grouping of the sums depends on the
@@ -220,38 +223,48 @@ impl Scheme {
         let fc = &ws.fluid_cells;
         let fs = &mut ws.fluid;
         let (order, spos, fluid_p) = (fc.order(), fc.sorted_positions(), &ws.fluid_p);
-        // two halves of the gather side by side (each a plain loop: the result is the same)
-        rayon::join(
-            || {
-                for v in [&mut fs.x, &mut fs.z, &mut fs.ux, &mut fs.uz] {
-                    v.clear();
+        // in parallel over fixed chunks (each element written once: the same for any thread
+        // count)
+        let FluidSorted {
+            x,
+            z,
+            ux,
+            uz,
+            rho: srho,
+            inv_rho,
+            p,
+            vol,
+            mass: smass,
+        } = fs;
+        for v in [&mut *x, z, ux, uz, srho, inv_rho, p, vol, smass] {
+            v.resize(n, 0.0);
+        }
+        const CHUNK: usize = 2048;
+        x.par_chunks_mut(CHUNK)
+            .zip(z.par_chunks_mut(CHUNK))
+            .zip(ux.par_chunks_mut(CHUNK))
+            .zip(uz.par_chunks_mut(CHUNK))
+            .zip(srho.par_chunks_mut(CHUNK))
+            .zip(inv_rho.par_chunks_mut(CHUNK))
+            .zip(p.par_chunks_mut(CHUNK))
+            .zip(vol.par_chunks_mut(CHUNK))
+            .zip(smass.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(c, ((((((((x, z), ux), uz), r), ir), p), v), m))| {
+                for t in 0..x.len() {
+                    let k = c * CHUNK + t;
+                    let i = order[k];
+                    x[t] = spos[k][0];
+                    z[t] = spos[k][1];
+                    ux[t] = vel[i][0];
+                    uz[t] = vel[i][1];
+                    r[t] = rho[i];
+                    ir[t] = 1.0 / rho[i];
+                    p[t] = fluid_p[i];
+                    v[t] = mass[i] / rho[i];
+                    m[t] = mass[i];
                 }
-                for (k, &i) in order.iter().enumerate() {
-                    fs.x.push(spos[k][0]);
-                    fs.z.push(spos[k][1]);
-                    fs.ux.push(vel[i][0]);
-                    fs.uz.push(vel[i][1]);
-                }
-            },
-            || {
-                for v in [
-                    &mut fs.rho,
-                    &mut fs.inv_rho,
-                    &mut fs.p,
-                    &mut fs.vol,
-                    &mut fs.mass,
-                ] {
-                    v.clear();
-                }
-                for &i in order {
-                    fs.rho.push(rho[i]);
-                    fs.inv_rho.push(1.0 / rho[i]);
-                    fs.p.push(fluid_p[i]);
-                    fs.vol.push(mass[i] / rho[i]);
-                    fs.mass.push(mass[i]);
-                }
-            },
-        );
+            });
         let (g, gc, gs) = (&ws.ghosts, &ws.ghost_cells, &mut ws.ghost);
         for v in [
             &mut gs.x,
@@ -341,41 +354,52 @@ impl Scheme {
             .with_min_len(256)
             .map(|k| finish_rates(k, &acc.at(k, acc_up), fs, gs, gc, with_ghosts, kernel, &ph))
             .collect_into_vec(&mut ws.sorted_rates);
-        let mut rates = std::mem::take(&mut ws.rates);
-        let mut counts = std::mem::take(&mut ws.pair_counts);
-        rates.resize(n, ParticleRates::default());
-        counts.resize(n, 0);
-        for (k, &i) in ws.fluid_cells.order().iter().enumerate() {
-            rates[i] = ws.sorted_rates[k].0;
-            counts[i] = ws.sorted_rates[k].1;
-        }
+        // the rates back in particle order (a parallel gather through the cell-order rank)
+        let (sorted, rank) = (&ws.sorted_rates, ws.fluid_cells.rank());
+        ws.rates.resize(n, ParticleRates::default());
+        ws.pair_counts.resize(n, 0);
+        ws.rates
+            .par_iter_mut()
+            .zip(ws.pair_counts.par_iter_mut())
+            .enumerate()
+            .with_min_len(4096)
+            .for_each(|(i, (r, c))| (*r, *c) = sorted[rank[i]]);
+        // the summed powers, from the rates in cell order
         let g = ph.gravity;
-        let term = |i: usize| {
-            let r = &rates[i];
-            let u = vel[i];
+        let term = |k: usize| {
+            let (r, pairs) = &sorted[k];
+            let (u, m) = ([fs.ux[k], fs.uz[k]], fs.mass[k]);
             Powers {
                 p_c: r.p_c,
                 p_db: r.p_db_fluid + r.p_visc_wall,
                 p_visc_wall: r.p_visc_wall,
                 p_wall: r.p_wall_p,
-                p_gravity: mass[i] * (g[0] * u[0] + g[1] * u[1]),
-                dek_dt: mass[i] * (u[0] * r.acc[0] + u[1] * r.acc[1]),
-                dei_dt: mass[i] * r.de,
+                p_gravity: m * (g[0] * u[0] + g[1] * u[1]),
+                dek_dt: m * (u[0] * r.acc[0] + u[1] * r.acc[1]),
+                dei_dt: m * r.de,
                 max_speed: (u[0] * u[0] + u[1] * u[1]).sqrt(),
                 max_acc: (r.acc[0] * r.acc[0] + r.acc[1] * r.acc[1]).sqrt(),
-                pairs: counts[i] as u64,
+                pairs: *pairs as u64,
             }
         };
         let pw = match self.reduction {
-            // Deterministic serial reduction in particle order.
-            Reduction::Ordered => (0..n).fold(Powers::default(), |a, i| a.add(&term(i))),
+            // Fixed chunks of the cell order, each summed in order, then the chunks in order.
+            Reduction::Ordered => {
+                const CHUNK: usize = 4096;
+                (0..n.div_ceil(CHUNK))
+                    .into_par_iter()
+                    .map(|c| {
+                        (c * CHUNK..n.min((c + 1) * CHUNK))
+                            .fold(Powers::default(), |a, k| a.add(&term(k)))
+                    })
+                    .collect_into_vec(&mut ws.partials);
+                ws.partials.iter().fold(Powers::default(), |a, b| a.add(b))
+            }
             Reduction::Unordered => (0..n)
                 .into_par_iter()
-                .fold(Powers::default, |a, i| a.add(&term(i)))
+                .fold(Powers::default, |a, k| a.add(&term(k)))
                 .reduce(Powers::default, |a, b| a.add(&b)),
         };
-        ws.rates = rates;
-        ws.pair_counts = counts;
         Ok(pw)
     }
 }

@@ -236,11 +236,13 @@ impl CellList {
         self.support2
     }
 
-    /// Call `f(range, shift)` for each contiguous run of cells of the stencil around `p` (one per
-    /// stencil row, split where a periodic axis wraps): `range` indexes the cell-ordered arrays,
-    /// and `shift` is the periodic image offset to subtract from `p` (wrapped) so that
-    /// `p - shift - q` is the minimum-image separation from any point q of the run.
-    /// Returns the wrapped `p`.
+    /// Call `f(range, shift)` for each stencil row around `p` (split where a periodic axis
+    /// wraps), trimmed to the points with |x_q - x_p| < sqrt(s² - Δz²) (Δz the distance from `p`
+    /// to the row; the rows are sorted by x): ≈ 1.2 candidates per neighbour for uniform points
+    /// instead of 1.73 for the whole 7 × 7 cells. `range` indexes the cell-ordered arrays, and
+    /// `shift` is the periodic image offset to subtract from `p` (wrapped) so that
+    /// `p - shift - q` is the minimum-image separation from any point q of the range. Every point
+    /// closer than the support is in a range. Returns the wrapped `p`.
     #[inline]
     pub fn for_each_cell(&self, p: Vec2, mut f: impl FnMut(std::ops::Range<usize>, Vec2)) -> Vec2 {
         const K: isize = CELLS_PER_SUPPORT as isize;
@@ -265,6 +267,7 @@ impl CellList {
             return pw;
         };
         let nz = self.ncell[1] as isize;
+        let margin = 1e-9 * self.cell_size[1].max(self.cell_size[0]);
         for dz in -K..=K {
             let k = c[1] + dz;
             let (cz, sz) = if self.periodic[1] {
@@ -280,12 +283,30 @@ impl CellList {
             } else {
                 (k as usize, 0.0)
             };
+            // the row trimmed to the x interval that can hold a neighbour: |x_j - x_p| <
+            // sqrt(s² - Δz²), Δz the distance from p to the row (unwrapped row index), with a
+            // margin against round-off (a wider range only adds candidates the caller rejects)
+            let row_lo = self.origin[1] + k as f64 * self.cell_size[1];
+            let gap = (row_lo - pw[1]).max(pw[1] - (row_lo + self.cell_size[1]));
+            let gap = (gap - margin).max(0.0);
+            if gap >= self.support {
+                continue;
+            }
+            let reach = (self.support2 - gap * gap).max(0.0).sqrt() + margin;
             let row = cz * self.ncell[0];
             for &(lo, hi, sx, _) in &runs[..nruns] {
-                f(
-                    self.cell_start[row + lo]..self.cell_start[row + hi + 1],
-                    [sx, sz],
-                );
+                let (x0, x1) = (pw[0] - sx - reach, pw[0] - sx + reach);
+                let mut start = self.cell_start[row + lo];
+                let mut end = self.cell_start[row + hi + 1];
+                while start < end && self.sorted_pos[start][0] <= x0 {
+                    start += 1;
+                }
+                while end > start && self.sorted_pos[end - 1][0] >= x1 {
+                    end -= 1;
+                }
+                if start < end {
+                    f(start..end, [sx, sz]);
+                }
             }
         }
         pw

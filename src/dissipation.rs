@@ -53,6 +53,7 @@ pub struct Diagnostics {
     vel: Vec<Vec2>,
     vol: Vec<f64>,
     pub fields: ParticleFields,
+    per: Vec<(Gradient, SurfaceInfo)>,
 }
 
 impl Diagnostics {
@@ -109,7 +110,9 @@ impl Diagnostics {
             vol: &self.vol,
             cells: &self.cells,
         };
-        let per: Vec<(Gradient, SurfaceInfo)> = (0..n)
+        // into a kept buffer (a fresh megabyte per evaluation would be mapped and faulted in)
+        let mut per = std::mem::take(&mut self.per);
+        (0..n)
             .into_par_iter()
             .with_min_len(64)
             .map(|i| {
@@ -120,12 +123,12 @@ impl Diagnostics {
                 });
                 (g, classify(i, &s1, &cloud, &kernel))
             })
-            .collect();
+            .collect_into_vec(&mut per);
         let mu = ph.mu;
         let mut out = DissipationPowers::default();
         self.fields.gradient.clear();
         self.fields.surface.clear();
-        for (i, (g, s)) in per.into_iter().enumerate() {
+        for (i, &(g, s)) in per.iter().enumerate() {
             let v = self.vol[i];
             if g.ok {
                 out.p_omega -= mu * g.vorticity * g.vorticity * v;
@@ -157,6 +160,7 @@ impl Diagnostics {
             self.fields.gradient.push(g);
             self.fields.surface.push(s);
         }
+        self.per = per;
         Ok(out)
     }
 }

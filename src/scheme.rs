@@ -538,9 +538,10 @@ fn load(v: &[f64], at: usize) -> f64x4 {
 }
 
 /// The pairs of the target `me` (at its periodic image) with the points `range`, in windows of
-/// [`LANES`] contiguous points (formulas in [`fluid_pairs`]). The last window of a range reaches
-/// past its end, and the lanes beyond are masked (they add exact zeros to the sums of the points
-/// they load); where that would leave `acc` the rest is loaded point by point.
+/// [`LANES`] contiguous points (formulas in [`fluid_pairs`]). A range that is not a multiple of
+/// [`LANES`] long ends with a window shifted back to end at `range.end`, whose lanes already
+/// evaluated are masked (they add exact zeros); a range too close to the start of `acc` for that
+/// is loaded point by point.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn strip(
@@ -586,13 +587,13 @@ fn strip(
         // the window [w, w + LANES); lanes below `j` were done by the previous window
         let w = j.min(len - LANES);
         let valid = c.lane.simd_ge(f64x4::splat((j - w) as f64));
-        let t = pair_terms(
+        let [d, ax, az, h] = window(
             me,
-            [load(x, w), load(z, w), load(ux, w), load(uz, w), load(p, w)],
+            [x, z, ux, uz, p, vol].map(|v| load(v, w)),
             valid,
             c,
+            lanes,
         );
-        lanes.add(load(vol, w), &t);
         let upd = |v: &mut [f64], d: f64x4| {
             let cur = load(v, w) + d;
             v[w..w + LANES].copy_from_slice(&cur.to_array());
@@ -601,10 +602,10 @@ fn strip(
             let cur = load(v, w) - d;
             v[w..w + LANES].copy_from_slice(&cur.to_array());
         };
-        sub(adrho, me.vol * t.fu);
-        sub(aax, me.vol * t.brx);
-        sub(aaz, me.vol * t.brz);
-        upd(aheat, me.vol * t.hv);
+        sub(adrho, d);
+        sub(aax, ax);
+        sub(aaz, az);
+        upd(aheat, h);
         j = w + LANES;
     }
 }
@@ -629,25 +630,8 @@ fn strip_edge(
             v[if w + l < end { w + l } else { w }]
         }))
     };
-    let t = pair_terms(
-        me,
-        [
-            pick(&fs.x),
-            pick(&fs.z),
-            pick(&fs.ux),
-            pick(&fs.uz),
-            pick(&fs.p),
-        ],
-        valid,
-        c,
-    );
-    lanes.add(pick(&fs.vol), &t);
-    let (d, ax, az, h) = (
-        (me.vol * t.fu).to_array(),
-        (me.vol * t.brx).to_array(),
-        (me.vol * t.brz).to_array(),
-        (me.vol * t.hv).to_array(),
-    );
+    let points = [&fs.x, &fs.z, &fs.ux, &fs.uz, &fs.p, &fs.vol].map(|v| pick(v));
+    let [d, ax, az, h] = window(me, points, valid, c, lanes).map(|v| v.to_array());
     for l in 0..end - w {
         let o = w + l - base;
         acc.drho[o] -= d[l];
@@ -655,6 +639,22 @@ fn strip_edge(
         acc.az[o] -= az[l];
         acc.heat[o] += h[l];
     }
+}
+
+/// The pairs of the target `me` with the points (x, z, u_x, u_z, p, V) of one window: the
+/// target's side added to `lanes`, the points' side returned as the increments
+/// (V_i F u_ji·r_ij, V_i B r_ij, ½-less heating) to subtract, subtract, subtract and add.
+#[inline(always)]
+fn window(
+    me: &Target,
+    [x, z, ux, uz, p, vol]: [f64x4; 6],
+    valid: f64x4,
+    c: &PairConst,
+    lanes: &mut Lanes,
+) -> [f64x4; 4] {
+    let t = pair_terms(me, [x, z, ux, uz, p], valid, c);
+    lanes.add(vol, &t);
+    [me.vol * t.fu, me.vol * t.brx, me.vol * t.brz, me.vol * t.hv]
 }
 
 impl Lanes {

@@ -5,12 +5,14 @@
 //! These are diagnostics: they read the state and never change it.
 
 use crate::boundary::{GhostParams, Ghosts, Vec2, build_ghosts};
-use crate::free_surface::{Step1, SurfaceInfo, classify};
+use crate::free_surface::{Class, Step1, SurfaceInfo, classify};
 use crate::integrator::State;
-use crate::mls::{Cloud, Gradient, gradient_with};
+use crate::kernel::WendlandC2;
+use crate::mls::{Cloud, Gradient, Moments};
 use crate::neighbours::{CellList, NeighbourError};
 use crate::scheme::Scheme;
 use rayon::prelude::*;
+use wide::f64x4;
 
 /// Which product enters the free-surface integrand. `Standard` is (⟨∇u⟩u)_a = Σ_b ∂u_a/∂x_b u_b,
 /// i.e. n·(u·∇)u (spec §8.2); `Transposed` is the wrong one, kept so that a test can show that it
@@ -53,7 +55,21 @@ pub struct Diagnostics {
     vel: Vec<Vec2>,
     vol: Vec<f64>,
     pub fields: ParticleFields,
+    /// The cloud's point data in cell order, for the fused pass.
+    sorted: CloudSorted,
+    /// Per-point results in cell order (kept between evaluations: a fresh megabyte per
+    /// evaluation would be mapped and faulted in).
     per: Vec<(Gradient, SurfaceInfo)>,
+}
+
+/// Point data of the diagnostic cloud in cell order (structure of arrays).
+#[derive(Debug, Default)]
+struct CloudSorted {
+    x: Vec<f64>,
+    z: Vec<f64>,
+    ux: Vec<f64>,
+    uz: Vec<f64>,
+    vol: Vec<f64>,
 }
 
 impl Diagnostics {
@@ -110,25 +126,51 @@ impl Diagnostics {
             vol: &self.vol,
             cells: &self.cells,
         };
-        // into a kept buffer (a fresh megabyte per evaluation would be mapped and faulted in)
+        // the cloud's data in cell order (positions wrapped into the box)
+        let (order, rank) = (self.cells.order(), self.cells.rank());
+        let cs = &mut self.sorted;
+        for v in [&mut cs.x, &mut cs.z, &mut cs.ux, &mut cs.uz, &mut cs.vol] {
+            v.clear();
+        }
+        for (k, &j) in order.iter().enumerate() {
+            let q = self.cells.sorted_positions()[k];
+            cs.x.push(q[0]);
+            cs.z.push(q[1]);
+            cs.ux.push(self.vel[j][0]);
+            cs.uz.push(self.vel[j][1]);
+            cs.vol.push(self.vol[j]);
+        }
+        // One pass over the neighbours of each fluid particle, in cell order, for the MLS
+        // moments and the detector's step 1; step 2 only for the candidates.
+        let (cs, cells) = (&self.sorted, &self.cells);
+        let c = FusedConst::new(&kernel, cells.support2());
+        let placeholder = (
+            Gradient::default(),
+            SurfaceInfo {
+                lambda: 0.0,
+                normal: [0.0, 0.0],
+                class: Class::Interior,
+            },
+        );
         let mut per = std::mem::take(&mut self.per);
-        (0..n)
+        (0..order.len())
             .into_par_iter()
             .with_min_len(64)
-            .map(|i| {
-                // one neighbour search for the MLS moments and the detector's step 1
-                let mut s1 = Step1::default();
-                let g = gradient_with(i, &cloud, &kernel, |j, rij, r| {
-                    s1.add(i, j, rij, r, cloud.vol[j], &kernel)
-                });
-                (g, classify(i, &s1, &cloud, &kernel))
+            .map(|k| {
+                let i = order[k];
+                if i >= n {
+                    return placeholder; // a ghost: not a target
+                }
+                let (mo, s1) = point_sums(k, cs, cells, &c);
+                (mo.gradient(kernel.h), classify(i, &s1, &cloud, &kernel))
             })
             .collect_into_vec(&mut per);
         let mu = ph.mu;
         let mut out = DissipationPowers::default();
         self.fields.gradient.clear();
         self.fields.surface.clear();
-        for (i, &(g, s)) in per.iter().enumerate() {
+        for (i, &k) in rank[..n].iter().enumerate() {
+            let (g, s) = per[k];
             let v = self.vol[i];
             if g.ok {
                 out.p_omega -= mu * g.vorticity * g.vorticity * v;
@@ -165,6 +207,156 @@ impl Diagnostics {
     }
 }
 
+/// Points evaluated together by the fused pass (one f64x4 vector).
+const LANES: usize = 4;
+
+/// Constants of the fused pass.
+struct FusedConst {
+    support2: f64x4,
+    /// 1/(2h)
+    half_inv_h: f64x4,
+    /// -1/h
+    neg_inv_h: f64x4,
+    /// α_d of W = α_d t⁴ (5 - 4t) and c of F = c t³ (t = 1 - r/2h), applied per point
+    w_coeff: f64,
+    grad_coeff: f64,
+    lane: f64x4,
+}
+
+impl FusedConst {
+    fn new(kernel: &WendlandC2, support2: f64) -> Self {
+        let (grad_coeff, inv_h) = kernel.grad_constants();
+        FusedConst {
+            support2: f64x4::splat(support2),
+            half_inv_h: f64x4::splat(0.5 * inv_h),
+            neg_inv_h: f64x4::splat(-inv_h),
+            w_coeff: kernel.w_coeff(),
+            grad_coeff,
+            lane: f64x4::new([0.0, 1.0, 2.0, 3.0]),
+        }
+    }
+}
+
+/// Per-lane sums of the fused pass: the MLS moments M (six entries) and S_a, the detector's
+/// L⁻¹ (three entries) and Σ ∇W V, all without their kernel constant.
+struct FusedLanes {
+    m: [f64x4; 6],
+    s: [[f64x4; 3]; 2],
+    l: [f64x4; 3],
+    g: [f64x4; 2],
+}
+
+/// Sum of the four lanes in a fixed order.
+#[inline(always)]
+fn lane_sum(v: f64x4) -> f64 {
+    let a = v.to_array();
+    (a[0] + a[1]) + (a[2] + a[3])
+}
+
+#[inline(always)]
+fn load(v: &[f64], at: usize) -> f64x4 {
+    let a: [f64; LANES] = v[at..at + LANES].try_into().unwrap();
+    f64x4::new(a)
+}
+
+/// The sums at point `k` (cell order) of the MLS gradient (eq. IV.35, as [`Moments`]) and of step 1
+/// of the free-surface detector (spec §6, as [`Step1`]) over its neighbours, j = k included, in
+/// windows of [`LANES`] contiguous points of the trimmed stencil rows; lanes outside the support
+/// or outside the row add exact zeros. The same sums as [`crate::mls::gradient_at`] and
+/// [`crate::free_surface::detect_at`], grouped by lanes.
+fn point_sums(k: usize, cs: &CloudSorted, cells: &CellList, c: &FusedConst) -> (Moments, Step1) {
+    let z = f64x4::ZERO;
+    let mut acc = FusedLanes {
+        m: [z; 6],
+        s: [[z; 3]; 2],
+        l: [z; 3],
+        g: [z; 2],
+    };
+    let len = cs.x.len();
+    let p = [cs.x[k], cs.z[k]];
+    let pw = cells.wrapped(p);
+    cells.for_each_cell(p, |range, shift| {
+        let (px, pz) = (
+            f64x4::splat(pw[0] - shift[0]),
+            f64x4::splat(pw[1] - shift[1]),
+        );
+        if len < LANES {
+            // fewer points than lanes: one by one, the missing lanes masked
+            for j in range {
+                let pick = |v: &[f64]| f64x4::new([v[j], v[j], v[j], v[j]]);
+                let one = c.lane.simd_lt(f64x4::ONE);
+                let pts = [&cs.x, &cs.z, &cs.ux, &cs.uz, &cs.vol].map(|v| pick(v));
+                fused_window(px, pz, pts, one, c, &mut acc);
+            }
+            return;
+        }
+        let (start, end) = (range.start, range.end);
+        let mut j = start;
+        while j < end {
+            // the window [w, w + LANES) inside the arrays; its lanes outside [j, end) were done
+            // by the previous window or lie beyond the row
+            let w = j.min(end.max(LANES) - LANES);
+            let valid = c.lane.simd_ge(f64x4::splat((j - w) as f64))
+                & c.lane.simd_lt(f64x4::splat((end - w) as f64));
+            let pts = [&cs.x, &cs.z, &cs.ux, &cs.uz, &cs.vol].map(|v| load(v, w));
+            fused_window(px, pz, pts, valid, c, &mut acc);
+            j = w + LANES;
+        }
+    });
+    let (a, g) = (c.w_coeff, c.grad_coeff);
+    let mo = Moments {
+        m: acc.m.map(|v| a * lane_sum(v)),
+        s: acc.s.map(|r| r.map(|v| a * lane_sum(v))),
+    };
+    let s1 = Step1::from_sums(
+        acc.l.map(|v| g * lane_sum(v)),
+        acc.g.map(|v| g * lane_sum(v)),
+    );
+    (mo, s1)
+}
+
+/// One window of the fused pass: target at (px, pz) (its periodic image), points
+/// (x, z, u_x, u_z, V); r_ij = r_i - r_j, t = 1 - |r_ij|/2h.
+#[inline(always)]
+fn fused_window(
+    px: f64x4,
+    pz: f64x4,
+    [x, z, ux, uz, vol]: [f64x4; 5],
+    valid: f64x4,
+    c: &FusedConst,
+    acc: &mut FusedLanes,
+) {
+    let (rx, rz) = (px - x, pz - z);
+    let r2 = rx * rx + rz * rz;
+    let inside = r2.simd_lt(c.support2) & valid;
+    let t = f64x4::ONE - r2.sqrt() * c.half_inv_h;
+    // F V_j = c t³ V_j and W V_j = α_d t⁴ (5 - 4t) V_j   (spec §1; constants applied per point)
+    let f = inside.select(t * t * t, f64x4::ZERO) * vol;
+    let w = f * t * (f64x4::splat(5.0) - f64x4::splat(4.0) * t);
+    // MLS moments with q_ij = [1, -r_ij/h]   (eq. IV.35, spec §7)
+    let (q1, q2) = (rx * c.neg_inv_h, rz * c.neg_inv_h);
+    let (wq1, wq2) = (w * q1, w * q2);
+    let m = &mut acc.m;
+    m[0] += w;
+    m[1] += wq1;
+    m[2] += wq2;
+    m[3] += wq1 * q1;
+    m[4] += wq1 * q2;
+    m[5] += wq2 * q2;
+    for (s, u) in acc.s.iter_mut().zip([ux, uz]) {
+        s[0] += w * u;
+        s[1] += wq1 * u;
+        s[2] += wq2 * u;
+    }
+    // detector step 1: L⁻¹ = -Σ_j F r_ij ⊗ r_ij V_j, Σ_j ∇_iW_ij V_j = Σ_j F r_ij V_j   (spec §6)
+    let (fx, fz) = (f * rx, f * rz);
+    acc.l[0] -= fx * rx;
+    acc.l[1] -= fx * rz;
+    acc.l[2] -= fz * rz;
+    acc.g[0] += fx;
+    acc.g[1] += fz;
+}
+
 /// Trapezoid-rule time integral of sampled powers (the stated rule for the MLS terms).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Trapezoid {
@@ -179,5 +371,82 @@ impl Trapezoid {
         }
         self.last = Some((t, p));
         self.integral
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cases::StandingWave;
+    use crate::free_surface::detect_at;
+    use crate::mls::gradient_at;
+
+    fn lcg(s: &mut u64) -> f64 {
+        *s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (*s >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// The fused, vectorised pass gives, particle by particle, what the plain point-by-point
+    /// MLS gradient and free-surface detector give on the same cloud (periodic images, wall
+    /// ghosts, a disordered free surface), to round-off.
+    #[test]
+    fn fused_pass_matches_the_plain_point_by_point_evaluation() {
+        let setup = StandingWave::new(125.0, 0.1, 24)
+            .case()
+            .unwrap()
+            .build()
+            .unwrap();
+        let mut state = setup.state.clone();
+        let dx = 1.0 / 24.0;
+        let mut s = 7u64;
+        for (p, u) in state.pos.iter_mut().zip(state.vel.iter_mut()) {
+            // jitter (a disordered cloud, a ragged surface) and a non-linear velocity field
+            p[0] += 0.3 * dx * (lcg(&mut s) - 0.5);
+            p[1] += 0.3 * dx * (lcg(&mut s) - 0.5);
+            *u = [u[0] + (3.0 * p[1]).sin(), u[1] + p[0] * p[0]];
+        }
+        let mut d = Diagnostics::default();
+        let powers = d
+            .evaluate(&setup.scheme, &state, Convention::Standard)
+            .unwrap();
+        assert!(powers.n_surface > 20 && powers.n_mls_flagged == 0);
+        let kernel = setup.scheme.kernel;
+        let cloud = Cloud {
+            pos: &d.pos,
+            vel: &d.vel,
+            vol: &d.vol,
+            cells: &d.cells,
+        };
+        let scale = d
+            .fields
+            .gradient
+            .iter()
+            .flat_map(|g| g.g.iter().flatten())
+            .fold(0.0f64, |a, x| a.max(x.abs()));
+        let mut candidates = 0;
+        for i in 0..state.len() {
+            let (g, f) = (d.fields.gradient[i], d.fields.surface[i]);
+            let (gr, fr) = (
+                gradient_at(i, &cloud, &kernel),
+                detect_at(i, &cloud, &kernel),
+            );
+            assert!(g.ok && gr.ok);
+            for (a, b) in g.g.iter().flatten().zip(gr.g.iter().flatten()) {
+                assert!(
+                    (a - b).abs() < 1e-11 * scale,
+                    "particle {i}: {g:?} vs {gr:?}"
+                );
+            }
+            assert!((g.condition - gr.condition).abs() < 1e-10 * gr.condition);
+            assert!((f.lambda - fr.lambda).abs() < 1e-12, "particle {i}");
+            assert_eq!(f.class, fr.class, "particle {i}");
+            for a in 0..2 {
+                assert!((f.normal[a] - fr.normal[a]).abs() < 1e-10, "particle {i}");
+            }
+            candidates += (f.class == Class::CandidateInterior) as usize;
+        }
+        assert!(candidates > 0, "the step-2 scan was not exercised");
     }
 }

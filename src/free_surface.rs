@@ -53,6 +53,11 @@ pub struct Step1 {
 }
 
 impl Step1 {
+    /// From sums gathered elsewhere: L⁻¹ as (xx, xz, zz) and Σ_j ∇_iW_ij V_j.
+    pub fn from_sums(l: [f64; 3], gsum: [f64; 2]) -> Self {
+        Step1 { l, gsum }
+    }
+
     /// Add neighbour j of point i (r_ij and r = |r_ij| of the minimum image).
     /// L_i⁻¹ = Σ_j (r_j - r_i) ⊗ ∇_iW_ij V_j = -Σ_j F r_ij ⊗ r_ij V_j   (spec §6, step 1)
     #[inline]

@@ -106,6 +106,12 @@ impl WendlandC2 {
         (self.grad_coeff, self.inv_h)
     }
 
+    /// The constants of W in the variable t = 1 - r/2h of the pair loops: with q = r/h = 2(1 - t),
+    /// W = α_d t⁴ (2q + 1) = α_d t⁴ (5 - 4t) (spec §1). Returns α_d.
+    pub fn w_coeff(&self) -> f64 {
+        self.alpha
+    }
+
     /// F(r) from the squared distance; zero at and beyond the support.
     #[inline]
     pub fn grad_factor_r2(&self, r2: f64) -> f64 {
@@ -169,6 +175,23 @@ mod tests {
         assert!((k1.dw_dr(0.5).abs() - 0.58751).abs() < 5e-6);
         assert_eq!(k1.w(2.0), 0.0);
         assert_eq!(k1.grad_factor(2.0), 0.0);
+    }
+
+    /// The t-form of the pair loops, W = α_d t⁴ (5 - 4t) and F = c t³ with t = 1 - r/2h, is the
+    /// kernel of spec §1.
+    #[test]
+    fn t_form_matches_the_kernel() {
+        for dim in [2, 3] {
+            let k = WendlandC2::new(0.37, dim);
+            let (c, inv_h) = k.grad_constants();
+            for i in 0..=100 {
+                let r = k.support() * i as f64 / 100.0;
+                let t = 1.0 - 0.5 * r * inv_h;
+                let w = k.w_coeff() * t.powi(4) * (5.0 - 4.0 * t);
+                assert!((w - k.w(r)).abs() <= 1e-14 * k.w(0.0), "W at r = {r}");
+                assert!((c * t.powi(3) - k.grad_factor(r)).abs() <= 1e-14 * c.abs());
+            }
+        }
     }
 
     /// Spec §1 lattice sums at h/Δx = 2.8: 96 neighbours, Shepard 1.00023, Σ r⊗∇W V = 0.99937 I.

@@ -114,6 +114,11 @@ struct BenchArgs {
     /// is not bitwise reproducible across thread counts, and report the cost of determinism.
     #[arg(long)]
     determinism: bool,
+    /// Also time the energy-decomposition diagnostics (MLS gradients, free-surface detection,
+    /// dissipation powers) on the final state, and the share of a run's wall time they take at
+    /// the case's default energy interval.
+    #[arg(long)]
+    diagnostics: bool,
 }
 
 #[derive(Args)]
@@ -663,18 +668,44 @@ fn bench(a: BenchArgs) -> Result<()> {
     }
     // the same steps from the same state, timed with either reduction
     let start_state = state.clone();
-    let mut measure = |scheme: &sph_energy::scheme::Scheme| -> Result<(f64, u64, State)> {
+    let mut measure = |scheme: &sph_energy::scheme::Scheme| -> Result<(f64, u64, State, f64)> {
         let mut s = start_state.clone();
         let start = Instant::now();
-        let mut pairs = 0u64;
+        let (mut pairs, mut dt) = (0u64, 0.0);
         for _ in 0..a.steps {
-            pairs += rk
-                .step(scheme, &mut ws, &mut s, &setup.control, f64::INFINITY)?
-                .pairs;
+            let info = rk.step(scheme, &mut ws, &mut s, &setup.control, f64::INFINITY)?;
+            pairs += info.pairs;
+            dt = info.dt;
         }
-        Ok((start.elapsed().as_secs_f64(), pairs, s))
+        Ok((start.elapsed().as_secs_f64(), pairs, s, dt))
     };
-    let (wall, pairs, state) = measure(&setup.scheme)?;
+    let (wall, pairs, state, dt) = measure(&setup.scheme)?;
+    let mut diagnostics = serde_json::Value::Null;
+    if a.diagnostics {
+        use sph_energy::dissipation::{Convention, Diagnostics};
+        let mut diag = Diagnostics::default();
+        diag.evaluate(&setup.scheme, &state, Convention::Standard)?; // warm-up
+        let reps = (a.steps / 4).max(3);
+        let mut times = Vec::with_capacity(reps);
+        for _ in 0..reps {
+            let start = Instant::now();
+            diag.evaluate(&setup.scheme, &state, Convention::Standard)?;
+            times.push(start.elapsed().as_secs_f64());
+        }
+        times.sort_by(f64::total_cmp);
+        let per_eval = times[times.len() / 2];
+        let per_step = wall / a.steps as f64;
+        // a run lands on every energy row, so a row takes ceil(interval / dt) steps
+        let steps_per_row = (case.time.energy_interval / dt).ceil();
+        diagnostics = serde_json::json!({
+            "evaluations": reps,
+            "median_seconds_per_evaluation": per_eval,
+            "rhs_evaluations_equivalent": per_eval / (per_step / 4.0),
+            "energy_interval": case.time.energy_interval,
+            "steps_per_energy_row": steps_per_row,
+            "added_wall_time_fraction": per_eval / (steps_per_row * per_step),
+        });
+    }
     let mut determinism = serde_json::Value::Null;
     if a.determinism {
         // alternate the two, best of two rounds each, to keep the machine's noise out
@@ -683,7 +714,7 @@ fn bench(a: BenchArgs) -> Result<()> {
         let mut identical = true;
         for round in 0..2 {
             setup.scheme.reduction = Reduction::Unordered;
-            let (w, _, s) = measure(&setup.scheme)?;
+            let (w, _, s, _) = measure(&setup.scheme)?;
             unordered = unordered.min(w);
             identical &= s == state;
             setup.scheme.reduction = Reduction::Ordered;
@@ -714,6 +745,7 @@ fn bench(a: BenchArgs) -> Result<()> {
         "threads": rayon::current_num_threads(),
         "profile": if cfg!(debug_assertions) { "debug" } else { "release" },
         "determinism": determinism,
+        "diagnostics": diagnostics,
         "peak_rss_bytes": peak_rss,
         "peak_rss_bytes_per_particle": peak_rss.map(|b| b as f64 / n as f64),
     });
@@ -735,6 +767,18 @@ fn bench(a: BenchArgs) -> Result<()> {
                 "peak resident memory {:.1} MB ({:.0} bytes per particle, the whole process: state, RK4 stages, neighbour lists, ghosts)",
                 b as f64 / 1e6,
                 b as f64 / n as f64
+            );
+        }
+        if let Some(d) = out["diagnostics"].as_object() {
+            let f = |k: &str| d[k].as_f64().unwrap_or(0.0);
+            println!(
+                "diagnostics: {:.2} ms per evaluation (median of {}) = {:.2} RHS evaluations; one per energy row of {:.4} s = {} steps: +{:.1} % wall time",
+                1e3 * f("median_seconds_per_evaluation"),
+                d["evaluations"],
+                f("rhs_evaluations_equivalent"),
+                f("energy_interval"),
+                f("steps_per_energy_row"),
+                100.0 * f("added_wall_time_fraction")
             );
         }
         if let Some(d) = out["determinism"].as_object() {

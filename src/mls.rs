@@ -70,96 +70,83 @@ fn frobenius(m: &[[f64; 3]; 3]) -> f64 {
     m.iter().flatten().map(|x| x * x).sum::<f64>().sqrt()
 }
 
-/// MLS velocity gradient at point `i` of `cloud` (eq. IV.35, spec §7).
-pub fn gradient_at(i: usize, cloud: &Cloud, kernel: &WendlandC2) -> Gradient {
-    gradient_with(i, cloud, kernel, |_, _, _| {})
+/// The sums behind the MLS gradient at one point (eq. IV.35): the moment matrix
+/// M_i = Σ_j W_ij V_j q_ij q_ijᵀ by its six distinct entries (00, 01, 02, 11, 12, 22), and
+/// S_a = Σ_j u_{j,a} q_ij W_ij V_j for a = x, z. The gradient is linear in the velocities, so
+/// ⟨∂u_a/∂x_b⟩_i = Σ_j u_{j,a} (1/h) (B_i q_ij)_{b+1} W_ij V_j = (1/h) (B_i S_a)_{b+1}: one pass
+/// over the neighbours gives both M_i and S_a.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Moments {
+    pub m: [f64; 6],
+    pub s: [[f64; 3]; 2],
 }
 
-/// [`gradient_at`], also calling `visit(j, r_ij, |r_ij|)` for every neighbour in the first pass
-/// (so that other sums over the same neighbours need no second search).
-pub fn gradient_with(
-    i: usize,
-    cloud: &Cloud,
-    kernel: &WendlandC2,
-    mut visit: impl FnMut(usize, Vec2, f64),
-) -> Gradient {
-    let h = kernel.h;
-    let inv_h = 1.0 / h;
-    let ri = cloud.pos[i];
-    // moment matrix M_i = Σ_j W_ij V_j q_ij q_ijᵀ (j = i included); the neighbours are kept
-    // for the second sum (up to NB of them; beyond, it searches again)
-    const NB: usize = 320;
-    let mut nb_j = [0u32; NB];
-    let mut nb_w = [0.0f64; NB];
-    let mut nb_q = [[0.0f64; 2]; NB];
-    let mut count = 0usize;
-    let mut m = [[0.0f64; 3]; 3];
-    cloud.cells.for_each_neighbour(ri, |j, rij, r2| {
-        let r = r2.sqrt();
-        visit(j, rij, r);
-        let w = kernel.w(r) * cloud.vol[j];
+impl Moments {
+    /// Add neighbour j (r_ij = r_i - r_j) with weight w = W_ij V_j and velocity u_j.
+    #[inline]
+    pub fn add(&mut self, rij: Vec2, w: f64, u: Vec2, inv_h: f64) {
         let q = [1.0, -rij[0] * inv_h, -rij[1] * inv_h]; // r_j - r_i = -r_ij
-        // the six distinct entries of the symmetric M_i
-        for a in 0..3 {
-            let wq = w * q[a];
-            for b in a..3 {
-                m[a][b] += wq * q[b];
+        let wq = [w, w * q[1], w * q[2]];
+        let m = &mut self.m;
+        m[0] += wq[0];
+        m[1] += wq[1];
+        m[2] += wq[2];
+        m[3] += wq[1] * q[1];
+        m[4] += wq[1] * q[2];
+        m[5] += wq[2] * q[2];
+        for (a, s) in self.s.iter_mut().enumerate() {
+            for c in 0..3 {
+                s[c] += wq[c] * u[a];
             }
         }
-        if count < NB {
-            nb_j[count] = j as u32;
-            nb_w[count] = w;
-            nb_q[count] = [q[1], q[2]];
-        }
-        count += 1;
-    });
-    for a in 0..3 {
-        for b in 0..a {
-            m[a][b] = m[b][a];
-        }
     }
-    let Some(bm) = inverse3(&m) else {
-        return Gradient {
-            condition: f64::INFINITY,
-            ..Gradient::default()
+
+    /// The gradient from the sums (h the smoothing length of the basis scaling); flagged, with
+    /// zero gradient, when M_i is singular or its condition exceeds [`MAX_CONDITION`].
+    pub fn gradient(&self, h: f64) -> Gradient {
+        let e = self.m;
+        let m = [[e[0], e[1], e[2]], [e[1], e[3], e[4]], [e[2], e[4], e[5]]];
+        let Some(bm) = inverse3(&m) else {
+            return Gradient {
+                condition: f64::INFINITY,
+                ..Gradient::default()
+            };
         };
-    };
-    let condition = frobenius(&m) * frobenius(&bm);
-    if !(condition.is_finite() && condition <= MAX_CONDITION) {
-        return Gradient {
+        let condition = frobenius(&m) * frobenius(&bm);
+        if !(condition.is_finite() && condition <= MAX_CONDITION) {
+            return Gradient {
+                condition,
+                ..Gradient::default()
+            };
+        }
+        // ⟨∂u_a/∂x_b⟩_i = (1/h) (B_i S_a)_{b+1}
+        let inv_h = 1.0 / h;
+        let mut g = [[0.0f64; 2]; 2];
+        for (a, s) in self.s.iter().enumerate() {
+            for b in 0..2 {
+                let row = &bm[b + 1];
+                g[a][b] = (row[0] * s[0] + row[1] * s[1] + row[2] * s[2]) * inv_h;
+            }
+        }
+        Gradient {
+            g,
+            div: g[0][0] + g[1][1],
+            vorticity: g[1][0] - g[0][1],
             condition,
-            ..Gradient::default()
-        };
-    }
-    // ⟨∂u_a/∂x_b⟩_i = Σ_j u_{j,a} (∇W^MLS_ij)_b V_j
-    let mut g = [[0.0f64; 2]; 2];
-    let mut term = |j: usize, wv: f64, q: [f64; 3]| {
-        let w = wv * inv_h;
-        let gx = (bm[1][0] * q[0] + bm[1][1] * q[1] + bm[1][2] * q[2]) * w;
-        let gz = (bm[2][0] * q[0] + bm[2][1] * q[1] + bm[2][2] * q[2]) * w;
-        let u = cloud.vel[j];
-        g[0][0] += u[0] * gx;
-        g[0][1] += u[0] * gz;
-        g[1][0] += u[1] * gx;
-        g[1][1] += u[1] * gz;
-    };
-    if count <= NB {
-        for t in 0..count {
-            term(nb_j[t] as usize, nb_w[t], [1.0, nb_q[t][0], nb_q[t][1]]);
+            ok: true,
         }
-    } else {
-        cloud.cells.for_each_neighbour(ri, |j, rij, r2| {
-            let wv = kernel.w_r2(r2) * cloud.vol[j];
-            term(j, wv, [1.0, -rij[0] * inv_h, -rij[1] * inv_h]);
-        });
     }
-    Gradient {
-        g,
-        div: g[0][0] + g[1][1],
-        vorticity: g[1][0] - g[0][1],
-        condition,
-        ok: true,
-    }
+}
+
+/// MLS velocity gradient at point `i` of `cloud` (eq. IV.35, spec §7), point by point: the plain
+/// form of the fused, vectorised pass of [`crate::dissipation::Diagnostics`].
+pub fn gradient_at(i: usize, cloud: &Cloud, kernel: &WendlandC2) -> Gradient {
+    let inv_h = 1.0 / kernel.h;
+    let mut mo = Moments::default();
+    cloud.cells.for_each_neighbour(cloud.pos[i], |j, rij, r2| {
+        mo.add(rij, kernel.w(r2.sqrt()) * cloud.vol[j], cloud.vel[j], inv_h);
+    });
+    mo.gradient(kernel.h)
 }
 
 #[cfg(test)]

@@ -285,7 +285,13 @@ fn point_sums(k: usize, cs: &CloudSorted, cells: &CellList, c: &FusedConst) -> (
             for j in range {
                 let pick = |v: &[f64]| f64x4::new([v[j], v[j], v[j], v[j]]);
                 let one = c.lane.simd_lt(f64x4::ONE);
-                let pts = [&cs.x, &cs.z, &cs.ux, &cs.uz, &cs.vol].map(|v| pick(v));
+                let pts = [
+                    pick(&cs.x),
+                    pick(&cs.z),
+                    pick(&cs.ux),
+                    pick(&cs.uz),
+                    pick(&cs.vol),
+                ];
                 fused_window(px, pz, pts, one, c, &mut acc);
             }
             return;
@@ -298,7 +304,14 @@ fn point_sums(k: usize, cs: &CloudSorted, cells: &CellList, c: &FusedConst) -> (
             let w = j.min(end.max(LANES) - LANES);
             let valid = c.lane.simd_ge(f64x4::splat((j - w) as f64))
                 & c.lane.simd_lt(f64x4::splat((end - w) as f64));
-            let pts = [&cs.x, &cs.z, &cs.ux, &cs.uz, &cs.vol].map(|v| load(v, w));
+            // element by element (an array `map` can stay an out-of-line call with a memcpy)
+            let pts = [
+                load(&cs.x, w),
+                load(&cs.z, w),
+                load(&cs.ux, w),
+                load(&cs.uz, w),
+                load(&cs.vol, w),
+            ];
             fused_window(px, pz, pts, valid, c, &mut acc);
             j = w + LANES;
         }

@@ -589,7 +589,16 @@ fn strip(
         let valid = c.lane.simd_ge(f64x4::splat((j - w) as f64));
         let [d, ax, az, h] = window(
             me,
-            [x, z, ux, uz, p, vol].map(|v| load(v, w)),
+            // element by element: an array `map` here is left as an out-of-line call with a
+            // 192-byte memcpy per window (measured: 14 % of the RHS)
+            [
+                load(x, w),
+                load(z, w),
+                load(ux, w),
+                load(uz, w),
+                load(p, w),
+                load(vol, w),
+            ],
             valid,
             c,
             lanes,
@@ -630,7 +639,14 @@ fn strip_edge(
             v[if w + l < end { w + l } else { w }]
         }))
     };
-    let points = [&fs.x, &fs.z, &fs.ux, &fs.uz, &fs.p, &fs.vol].map(|v| pick(v));
+    let points = [
+        pick(&fs.x),
+        pick(&fs.z),
+        pick(&fs.ux),
+        pick(&fs.uz),
+        pick(&fs.p),
+        pick(&fs.vol),
+    ];
     let [d, ax, az, h] = window(me, points, valid, c, lanes).map(|v| v.to_array());
     for l in 0..end - w {
         let o = w + l - base;

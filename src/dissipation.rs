@@ -152,19 +152,22 @@ impl Diagnostics {
                 class: Class::Interior,
             },
         );
+        // in place over fixed chunks of the cell order (as the rates of the scheme)
+        const CHUNK: usize = 256;
         let mut per = std::mem::take(&mut self.per);
-        (0..order.len())
-            .into_par_iter()
-            .with_min_len(64)
-            .map(|k| {
+        per.resize(order.len(), placeholder);
+        per.par_chunks_mut(CHUNK).enumerate().for_each(|(ch, out)| {
+            for (t, o) in out.iter_mut().enumerate() {
+                let k = ch * CHUNK + t;
                 let i = order[k];
-                if i >= n {
-                    return placeholder; // a ghost: not a target
-                }
-                let (mo, s1) = point_sums(k, cs, cells, &c);
-                (mo.gradient(kernel.h), classify(i, &s1, &cloud, &kernel))
-            })
-            .collect_into_vec(&mut per);
+                *o = if i >= n {
+                    placeholder // a ghost: not a target
+                } else {
+                    let (mo, s1) = point_sums(k, cs, cells, &c);
+                    (mo.gradient(kernel.h), classify(i, &s1, &cloud, &kernel))
+                };
+            }
+        });
         let mu = ph.mu;
         let mut out = DissipationPowers::default();
         self.fields.gradient.clear();

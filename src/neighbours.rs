@@ -8,6 +8,7 @@
 //! the input order alone: sums over neighbours are bitwise reproducible for any thread count.
 
 use crate::boundary::{DIM, Domain, Vec2};
+use rayon::prelude::*;
 use thiserror::Error;
 
 /// Why a neighbour structure could not be built.
@@ -62,6 +63,73 @@ pub struct CellList {
 
 const MAX_CELLS_PER_AXIS: usize = 1 << 20;
 
+/// Points per chunk of the parallel passes of a build.
+const BUILD_CHUNK: usize = 4096;
+
+/// The cell grid of a build (a copy for the parallel passes).
+#[derive(Debug, Clone, Copy)]
+struct Grid {
+    origin: Vec2,
+    cell_size: Vec2,
+    ncell: [usize; DIM],
+}
+
+impl Grid {
+    #[inline]
+    fn coords(&self, p: Vec2) -> [usize; DIM] {
+        let mut c = [0usize; DIM];
+        for a in 0..DIM {
+            // truncation is the floor for f > 0 (and avoids a libm call)
+            let f = (p[a] - self.origin[a]) / self.cell_size[a];
+            c[a] = if f <= 0.0 {
+                0
+            } else {
+                (f as usize).min(self.ncell[a] - 1)
+            };
+        }
+        c
+    }
+
+    #[inline]
+    fn index(&self, c: [usize; DIM]) -> usize {
+        c[1] * self.ncell[0] + c[0]
+    }
+}
+
+/// Sort the points of each cell of the cell rows `rows` by x (stable insertion sort), `pos` and
+/// `order` being the cell-ordered data from index `base`; halves of the rows in parallel.
+fn sort_rows(
+    cell_start: &[usize],
+    ncx: usize,
+    rows: std::ops::Range<usize>,
+    base: usize,
+    pos: &mut [Vec2],
+    order: &mut [usize],
+) {
+    if rows.len() >= 8 && pos.len() >= 2 * BUILD_CHUNK {
+        let mid = rows.start + rows.len() / 2;
+        let split = cell_start[mid * ncx] - base;
+        let (p0, p1) = pos.split_at_mut(split);
+        let (o0, o1) = order.split_at_mut(split);
+        rayon::join(
+            || sort_rows(cell_start, ncx, rows.start..mid, base, p0, o0),
+            || sort_rows(cell_start, ncx, mid..rows.end, base + split, p1, o1),
+        );
+        return;
+    }
+    for c in rows.start * ncx..rows.end * ncx {
+        let (a, b) = (cell_start[c] - base, cell_start[c + 1] - base);
+        for k in a + 1..b {
+            let mut m = k;
+            while m > a && pos[m - 1][0] > pos[m][0] {
+                pos.swap(m - 1, m);
+                order.swap(m - 1, m);
+                m -= 1;
+            }
+        }
+    }
+}
+
 /// Cells per kernel support along each axis (k): the stencil is (2k+1)² cells. Measured on the
 /// standing wave at H/Δx = 100, one thread (docs/performance.md): k = 1, 2, 3, 4 gave 4.7e7,
 /// 5.15e7, 5.5e7, 5.4e7 pairs/s (the stencil covers 9, 6.25, 5.4, 5.1 (2h)²).
@@ -77,20 +145,43 @@ impl CellList {
     ) -> Result<(), NeighbourError> {
         self.support2 = support * support;
         self.support = support;
-        let mut lo = [f64::INFINITY; DIM];
-        let mut hi = [f64::NEG_INFINITY; DIM];
-        for (i, p) in pos.iter().enumerate() {
-            if !(p[0].is_finite() && p[1].is_finite()) {
-                return Err(NeighbourError::NonFinite {
-                    index: i,
-                    x: p[0],
-                    z: p[1],
-                });
-            }
-            for a in 0..DIM {
-                lo[a] = lo[a].min(p[a]);
-                hi[a] = hi[a].max(p[a]);
-            }
+        // finite check and bounding box, in parallel over fixed chunks (min and max are exact,
+        // and the first bad index is the smallest: the same for any thread count)
+        let (bad, lo, hi) = pos
+            .par_chunks(BUILD_CHUNK)
+            .enumerate()
+            .map(|(c, chunk)| {
+                let mut lo = [f64::INFINITY; DIM];
+                let mut hi = [f64::NEG_INFINITY; DIM];
+                for (t, p) in chunk.iter().enumerate() {
+                    if !(p[0].is_finite() && p[1].is_finite()) {
+                        return (Some(c * BUILD_CHUNK + t), lo, hi);
+                    }
+                    for a in 0..DIM {
+                        lo[a] = lo[a].min(p[a]);
+                        hi[a] = hi[a].max(p[a]);
+                    }
+                }
+                (None, lo, hi)
+            })
+            .reduce(
+                || (None, [f64::INFINITY; DIM], [f64::NEG_INFINITY; DIM]),
+                |x, y| {
+                    let bad = match (x.0, y.0) {
+                        (Some(i), Some(j)) => Some(i.min(j)),
+                        (i, j) => i.or(j),
+                    };
+                    let lo = [x.1[0].min(y.1[0]), x.1[1].min(y.1[1])];
+                    let hi = [x.2[0].max(y.2[0]), x.2[1].max(y.2[1])];
+                    (bad, lo, hi)
+                },
+            );
+        if let Some(i) = bad {
+            return Err(NeighbourError::NonFinite {
+                index: i,
+                x: pos[i][0],
+                z: pos[i][1],
+            });
         }
         for a in 0..DIM {
             self.periodic[a] = domain.periodic(a);
@@ -134,27 +225,32 @@ impl CellList {
                 cells: self.ncell[a],
             });
         }
+        let n = pos.len();
         self.cell_start.clear();
         self.cell_start.resize(ncells + 1, 0);
-        self.cell_of.clear();
-        self.sorted_pos.clear();
-        self.sorted_pos.resize(pos.len(), [0.0; DIM]);
-        self.wrapped_input.clear();
-        self.wrapped_input.resize(pos.len(), [0.0; DIM]);
-        // the wrapped positions in input order, computed once
-        let mut wrapped = std::mem::take(&mut self.wrapped_input);
-        for (p, w) in pos.iter().zip(wrapped.iter_mut()) {
-            *w = domain.wrap(*p);
-            let c = self.cell_index(self.cell_coords(*w));
-            self.cell_of.push(c);
+        self.cell_of.resize(n, 0);
+        self.sorted_pos.resize(n, [0.0; DIM]);
+        self.wrapped_input.resize(n, [0.0; DIM]);
+        // the wrapped positions and cells in input order, in parallel
+        let grid = self.grid();
+        self.wrapped_input
+            .par_chunks_mut(BUILD_CHUNK)
+            .zip(self.cell_of.par_chunks_mut(BUILD_CHUNK))
+            .zip(pos.par_chunks(BUILD_CHUNK))
+            .for_each(|((w, c), p)| {
+                for t in 0..p.len() {
+                    w[t] = domain.wrap(p[t]);
+                    c[t] = grid.index(grid.coords(w[t]));
+                }
+            });
+        // counting sort by cell (serial: a few operations per point)
+        for &c in &self.cell_of {
             self.cell_start[c + 1] += 1;
         }
-        self.wrapped_input = wrapped;
         for c in 0..ncells {
             self.cell_start[c + 1] += self.cell_start[c];
         }
-        self.order.clear();
-        self.order.resize(pos.len(), 0);
+        self.order.resize(n, 0);
         self.fill.clear();
         self.fill.extend_from_slice(&self.cell_start[..ncells]);
         for (i, &c) in self.cell_of.iter().enumerate() {
@@ -166,18 +262,15 @@ impl CellList {
         // Within each cell, sort by x (stable insertion sort: a cell holds a few points). Cells
         // of a row are in column order and the column is monotone in x, so every cell row is then
         // sorted by x: the points of a row within an x interval are one contiguous range, which
-        // [`UpperSweep`] trims to the part of the row inside the support.
-        for c in 0..ncells {
-            let (a, b) = (self.cell_start[c], self.cell_start[c + 1]);
-            for k in a + 1..b {
-                let mut m = k;
-                while m > a && self.sorted_pos[m - 1][0] > self.sorted_pos[m][0] {
-                    self.sorted_pos.swap(m - 1, m);
-                    self.order.swap(m - 1, m);
-                    m -= 1;
-                }
-            }
-        }
+        // [`UpperSweep`] trims to the part of the row inside the support. Rows in parallel.
+        sort_rows(
+            &self.cell_start,
+            self.ncell[0],
+            0..self.ncell[1],
+            0,
+            &mut self.sorted_pos,
+            &mut self.order,
+        );
         self.rank.clear();
         self.rank.resize(pos.len(), 0);
         for (k, &i) in self.order.iter().enumerate() {
@@ -186,24 +279,17 @@ impl CellList {
         Ok(())
     }
 
-    #[inline]
-    fn cell_coords(&self, p: Vec2) -> [usize; DIM] {
-        let mut c = [0usize; DIM];
-        for a in 0..DIM {
-            // truncation is the floor for f > 0 (and avoids a libm call)
-            let f = (p[a] - self.origin[a]) / self.cell_size[a];
-            c[a] = if f <= 0.0 {
-                0
-            } else {
-                (f as usize).min(self.ncell[a] - 1)
-            };
-        }
-        c
+    /// The cell (column, row) of a point of the box.
+    pub fn cell_coords(&self, p: Vec2) -> [usize; DIM] {
+        self.grid().coords(p)
     }
 
-    #[inline]
-    fn cell_index(&self, c: [usize; DIM]) -> usize {
-        c[1] * self.ncell[0] + c[0]
+    fn grid(&self) -> Grid {
+        Grid {
+            origin: self.origin,
+            cell_size: self.cell_size,
+            ncell: self.ncell,
+        }
     }
 
     /// Number of points in the structure.
@@ -729,6 +815,49 @@ mod tests {
                 assert_eq!(bf, inside, "brute force, factor {factor}, pair ({a},{b})");
             }
             check(&domain, &pos, support);
+        }
+    }
+
+    /// A build large enough for the parallel passes (several chunks, rows sorted in parallel
+    /// halves) is a consistent structure: `order` a permutation with `rank` its inverse, each
+    /// point in its cell at its wrapped position, every cell row sorted by x; and the first
+    /// non-finite point is the one reported.
+    #[test]
+    fn large_parallel_build_is_consistent() {
+        let mut s = 99u64;
+        let domain = Domain {
+            lo: [0.0, 0.0],
+            hi: [2.0, 1.0],
+            sides: [[Side::Periodic; 2], [Side::NoSlip, Side::Open]],
+        };
+        let mut pos: Vec<Vec2> = (0..30_000)
+            .map(|_| [4.0 * lcg(&mut s) - 1.0, lcg(&mut s)])
+            .collect();
+        let support = 0.03;
+        let mut cl = CellList::default();
+        cl.build(&pos, &domain, support).unwrap();
+        let n = pos.len();
+        let mut seen = vec![false; n];
+        for k in 0..n {
+            let i = cl.order()[k];
+            assert!(!seen[i]);
+            seen[i] = true;
+            assert_eq!(cl.rank()[i], k);
+            let w = domain.wrap(pos[i]);
+            assert_eq!(cl.sorted_positions()[k], w);
+            let c = cl.cell_coords(w);
+            let cell = c[1] * cl.ncell[0] + c[0];
+            assert!(cl.cell_start[cell] <= k && k < cl.cell_start[cell + 1]);
+        }
+        for r in 0..cl.rows() {
+            let row = &cl.sorted_positions()[cl.row_start(r)..cl.row_start(r + 1)];
+            assert!(row.windows(2).all(|w| w[0][0] <= w[1][0]), "row {r}");
+        }
+        pos[12_345][1] = f64::NAN;
+        pos[20_000][0] = f64::INFINITY;
+        match cl.build(&pos, &domain, support) {
+            Err(NeighbourError::NonFinite { index, .. }) => assert_eq!(index, 12_345),
+            other => panic!("{other:?}"),
         }
     }
 

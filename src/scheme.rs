@@ -143,6 +143,35 @@ struct GhostSorted {
     vol: Vec<f64>,
 }
 
+impl GhostSorted {
+    /// The ghosts' data in the cell order of `cells`.
+    fn gather(&mut self, g: &Ghosts, cells: &CellList) {
+        for v in [
+            &mut self.x,
+            &mut self.z,
+            &mut self.umx,
+            &mut self.umz,
+            &mut self.uvx,
+            &mut self.uvz,
+            &mut self.p,
+            &mut self.vol,
+        ] {
+            v.clear();
+        }
+        for (k, &j) in cells.order().iter().enumerate() {
+            let q = cells.sorted_positions()[k];
+            self.x.push(q[0]);
+            self.z.push(q[1]);
+            self.umx.push(g.vel_mirror[j][0]);
+            self.umz.push(g.vel_mirror[j][1]);
+            self.uvx.push(g.vel_viscous[j][0]);
+            self.uvz.push(g.vel_viscous[j][1]);
+            self.p.push(g.p[j]);
+            self.vol.push(g.mass[j] / g.rho[j]);
+        }
+    }
+}
+
 /// Fluid-fluid pair sums of one particle.
 #[derive(Debug, Clone, Copy, Default)]
 struct PairSums {
@@ -200,24 +229,40 @@ impl Scheme {
         let ph = self.physics;
         ws.fluid_p.clear();
         ws.fluid_p.extend(rho.iter().map(|&r| ph.pressure(r)));
-        build_ghosts(
-            &self.walls,
-            &GhostParams {
-                support: self.kernel.support(),
-                rho0: ph.rho0,
-                c0: ph.c0,
-                gravity: ph.gravity,
-            },
-            pos,
-            vel,
-            &ws.fluid_p,
-            mass,
-            &mut ws.ghosts,
-        );
         let support = self.kernel.support();
-        ws.fluid_cells.build(pos, &self.domain, support)?;
-        ws.ghost_cells
-            .build(&ws.ghosts.pos, &self.domain, support)?;
+        // The fluid cell list, and at the same time the ghosts, their cell list and their data
+        // in cell order (independent serial work: one thread each).
+        let (walls, domain) = (&self.walls, &self.domain);
+        let (fluid_p, ghosts, ghost_cells, ghost) = (
+            &ws.fluid_p,
+            &mut ws.ghosts,
+            &mut ws.ghost_cells,
+            &mut ws.ghost,
+        );
+        let (built, ghosts_built) = rayon::join(
+            || ws.fluid_cells.build(pos, domain, support),
+            || -> Result<(), NeighbourError> {
+                build_ghosts(
+                    walls,
+                    &GhostParams {
+                        support,
+                        rho0: ph.rho0,
+                        c0: ph.c0,
+                        gravity: ph.gravity,
+                    },
+                    pos,
+                    vel,
+                    fluid_p,
+                    mass,
+                    ghosts,
+                );
+                ghost_cells.build(&ghosts.pos, domain, support)?;
+                GhostSorted::gather(ghost, ghosts, ghost_cells);
+                Ok(())
+            },
+        );
+        built?;
+        ghosts_built?;
 
         // Gather the point data in cell order so that the pair loops read contiguous memory.
         let fc = &ws.fluid_cells;
@@ -265,31 +310,6 @@ impl Scheme {
                     m[t] = mass[i];
                 }
             });
-        let (g, gc, gs) = (&ws.ghosts, &ws.ghost_cells, &mut ws.ghost);
-        for v in [
-            &mut gs.x,
-            &mut gs.z,
-            &mut gs.umx,
-            &mut gs.umz,
-            &mut gs.uvx,
-            &mut gs.uvz,
-            &mut gs.p,
-            &mut gs.vol,
-        ] {
-            v.clear();
-        }
-        for (k, &j) in gc.order().iter().enumerate() {
-            let q = gc.sorted_positions()[k];
-            gs.x.push(q[0]);
-            gs.z.push(q[1]);
-            gs.umx.push(g.vel_mirror[j][0]);
-            gs.umz.push(g.vel_mirror[j][1]);
-            gs.uvx.push(g.vel_viscous[j][0]);
-            gs.uvz.push(g.vel_viscous[j][1]);
-            gs.p.push(g.p[j]);
-            gs.vol.push(g.mass[j] / g.rho[j]);
-        }
-
         // Fluid-fluid pairs, each evaluated once with both sides updated, over blocks of cell
         // rows: a block writes the sums of its own points and, into separate upper sums, those of
         // the next block, so all blocks run in parallel; blocks whose reach wraps a periodic z
@@ -349,25 +369,14 @@ impl Scheme {
         // Ghost pairs (gathered) and the rates of every fluid particle, in cell order.
         let (acc, acc_up, gs, gc) = (&ws.acc, &ws.acc_up, &ws.ghost, &ws.ghost_cells);
         let with_ghosts = !gs.x.is_empty();
-        (0..n)
-            .into_par_iter()
-            .with_min_len(256)
-            .map(|k| finish_rates(k, &acc.at(k, acc_up), fs, gs, gc, with_ghosts, kernel, &ph))
-            .collect_into_vec(&mut ws.sorted_rates);
-        // the rates back in particle order (a parallel gather through the cell-order rank)
-        let (sorted, rank) = (&ws.sorted_rates, ws.fluid_cells.rank());
-        ws.rates.resize(n, ParticleRates::default());
-        ws.pair_counts.resize(n, 0);
-        ws.rates
-            .par_iter_mut()
-            .zip(ws.pair_counts.par_iter_mut())
-            .enumerate()
-            .with_min_len(4096)
-            .for_each(|(i, (r, c))| (*r, *c) = sorted[rank[i]]);
-        // the summed powers, from the rates in cell order
+        // One parallel pass over fixed chunks of the cell order: the rates of every particle and,
+        // for the ordered reduction, each chunk's powers summed in order (then the chunks' sums
+        // in order below): bitwise the same for any thread count.
+        // (In place over fixed chunks: rayon's `collect_into_vec` here cost 2.7x this pass on
+        // 2 threads, measured.)
+        const RATES_CHUNK: usize = 512;
         let g = ph.gravity;
-        let term = |k: usize| {
-            let (r, pairs) = &sorted[k];
+        let term = |k: usize, (r, pairs): &(ParticleRates, u32)| {
             let (u, m) = ([fs.ux[k], fs.uz[k]], fs.mass[k]);
             Powers {
                 p_c: r.p_c,
@@ -382,22 +391,40 @@ impl Scheme {
                 pairs: *pairs as u64,
             }
         };
+        let ordered = self.reduction == Reduction::Ordered;
+        ws.sorted_rates.resize(n, Default::default());
+        ws.partials
+            .resize(n.div_ceil(RATES_CHUNK), Powers::default());
+        ws.sorted_rates
+            .par_chunks_mut(RATES_CHUNK)
+            .zip(ws.partials.par_iter_mut())
+            .enumerate()
+            .for_each(|(c, (out, partial))| {
+                let mut sum = Powers::default();
+                for (t, o) in out.iter_mut().enumerate() {
+                    let k = c * RATES_CHUNK + t;
+                    *o = finish_rates(k, &acc.at(k, acc_up), fs, gs, gc, with_ghosts, kernel, &ph);
+                    if ordered {
+                        sum = sum.add(&term(k, o));
+                    }
+                }
+                *partial = sum;
+            });
+        // the rates back in particle order (a parallel gather through the cell-order rank)
+        let (sorted, rank) = (&ws.sorted_rates, ws.fluid_cells.rank());
+        ws.rates.resize(n, ParticleRates::default());
+        ws.pair_counts.resize(n, 0);
+        ws.rates
+            .par_iter_mut()
+            .zip(ws.pair_counts.par_iter_mut())
+            .enumerate()
+            .with_min_len(4096)
+            .for_each(|(i, (r, c))| (*r, *c) = sorted[rank[i]]);
         let pw = match self.reduction {
-            // Fixed chunks of the cell order, each summed in order, then the chunks in order.
-            Reduction::Ordered => {
-                const CHUNK: usize = 4096;
-                (0..n.div_ceil(CHUNK))
-                    .into_par_iter()
-                    .map(|c| {
-                        (c * CHUNK..n.min((c + 1) * CHUNK))
-                            .fold(Powers::default(), |a, k| a.add(&term(k)))
-                    })
-                    .collect_into_vec(&mut ws.partials);
-                ws.partials.iter().fold(Powers::default(), |a, b| a.add(b))
-            }
+            Reduction::Ordered => ws.partials.iter().fold(Powers::default(), |a, b| a.add(b)),
             Reduction::Unordered => (0..n)
                 .into_par_iter()
-                .fold(Powers::default, |a, k| a.add(&term(k)))
+                .fold(Powers::default, |a, k| a.add(&term(k, &sorted[k])))
                 .reduce(Powers::default, |a, b| a.add(&b)),
         };
         Ok(pw)
@@ -828,12 +855,10 @@ fn finish_rates(
     let ui = [fs.ux[k], fs.uz[k]];
     let (rho_i, inv_rho_i, p_i, m_i) = (fs.rho[k], fs.inv_rho[k], fs.p[k], fs.mass[k]);
     let mu = ph.mu;
-    let support2 = gc.support2();
-    let mut drho_g = 0.0;
-    let mut a_pg = [0.0; DIM];
-    let mut a_vg = [0.0; DIM];
     let mut pairs = fl.pairs;
+    let (mut drho_g, mut a_pg, mut a_vg) = (0.0, [0.0; DIM], [0.0; DIM]);
     if with_ghosts {
+        let support2 = gc.support2();
         gc.for_each_cell([fs.x[k], fs.z[k]], |range, shift| {
             let (px, pz) = (fs.x[k] - shift[0], fs.z[k] - shift[1]);
             for j in range {

@@ -8,7 +8,7 @@ use crate::boundary::{GhostParams, Ghosts, Vec2, build_ghosts};
 use crate::free_surface::{Class, Step1, SurfaceInfo, classify};
 use crate::integrator::State;
 use crate::kernel::WendlandC2;
-use crate::mls::{Cloud, Gradient, Moments};
+use crate::mls::{Gradient, Moments};
 use crate::neighbours::{CellList, NeighbourError};
 use crate::scheme::Scheme;
 use rayon::prelude::*;
@@ -50,16 +50,12 @@ pub struct ParticleFields {
 #[derive(Debug, Default)]
 pub struct Diagnostics {
     ghosts: Ghosts,
+    /// Cell list over the fluid particles and then the ghosts (`pos`).
     cells: CellList,
     pos: Vec<Vec2>,
-    vel: Vec<Vec2>,
-    vol: Vec<f64>,
     pub fields: ParticleFields,
     /// The cloud's point data in cell order, for the fused pass.
     sorted: CloudSorted,
-    /// Per-point results in cell order (kept between evaluations: a fresh megabyte per
-    /// evaluation would be mapped and faulted in).
-    per: Vec<(Gradient, SurfaceInfo)>,
 }
 
 /// Point data of the diagnostic cloud in cell order (structure of arrays).
@@ -105,76 +101,69 @@ impl Diagnostics {
         self.pos.clear();
         self.pos.extend_from_slice(&state.pos);
         self.pos.extend_from_slice(&self.ghosts.pos);
-        self.vel.clear();
-        self.vel.extend_from_slice(&state.vel);
-        self.vel.extend_from_slice(&self.ghosts.vel_viscous);
-        self.vol.clear();
-        self.vol
-            .extend(state.mass.iter().zip(&state.rho).map(|(m, r)| m / r));
-        self.vol.extend(
-            self.ghosts
-                .mass
-                .iter()
-                .zip(&self.ghosts.rho)
-                .map(|(m, r)| m / r),
-        );
         self.cells
             .build(&self.pos, &scheme.domain, kernel.support())?;
-        let cloud = Cloud {
-            pos: &self.pos,
-            vel: &self.vel,
-            vol: &self.vol,
-            cells: &self.cells,
-        };
-        // the cloud's data in cell order (positions wrapped into the box)
+        // the cloud's data in cell order (positions wrapped into the box): velocity (the ghosts'
+        // viscous one) and volume V = m/ρ
         let (order, rank) = (self.cells.order(), self.cells.rank());
-        let cs = &mut self.sorted;
+        let (g, cs) = (&self.ghosts, &mut self.sorted);
         for v in [&mut cs.x, &mut cs.z, &mut cs.ux, &mut cs.uz, &mut cs.vol] {
             v.clear();
         }
         for (k, &j) in order.iter().enumerate() {
             let q = self.cells.sorted_positions()[k];
+            let (u, vol) = if j < n {
+                (state.vel[j], state.mass[j] / state.rho[j])
+            } else {
+                let j = j - n;
+                (g.vel_viscous[j], g.mass[j] / g.rho[j])
+            };
             cs.x.push(q[0]);
             cs.z.push(q[1]);
-            cs.ux.push(self.vel[j][0]);
-            cs.uz.push(self.vel[j][1]);
-            cs.vol.push(self.vol[j]);
+            cs.ux.push(u[0]);
+            cs.uz.push(u[1]);
+            cs.vol.push(vol);
         }
-        // One pass over the neighbours of each fluid particle, in cell order, for the MLS
-        // moments and the detector's step 1; step 2 only for the candidates.
+        // One pass over the neighbours of each fluid particle for the MLS moments and the
+        // detector's step 1, step 2 only for the candidates; in parallel over fixed chunks of the
+        // particles, written in place into the per-particle fields.
         let (cs, cells) = (&self.sorted, &self.cells);
         let c = FusedConst::new(&kernel, cells.support2());
-        let placeholder = (
-            Gradient::default(),
+        let fields = &mut self.fields;
+        fields.gradient.resize(n, Gradient::default());
+        fields.surface.resize(
+            n,
             SurfaceInfo {
                 lambda: 0.0,
                 normal: [0.0, 0.0],
                 class: Class::Interior,
             },
         );
-        // in place over fixed chunks of the cell order (as the rates of the scheme)
         const CHUNK: usize = 256;
-        let mut per = std::mem::take(&mut self.per);
-        per.resize(order.len(), placeholder);
-        per.par_chunks_mut(CHUNK).enumerate().for_each(|(ch, out)| {
-            for (t, o) in out.iter_mut().enumerate() {
-                let k = ch * CHUNK + t;
-                let i = order[k];
-                *o = if i >= n {
-                    placeholder // a ghost: not a target
-                } else {
+        fields
+            .gradient
+            .par_chunks_mut(CHUNK)
+            .zip(fields.surface.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(ch, (gs, ss))| {
+                for (t, (g, s)) in gs.iter_mut().zip(ss.iter_mut()).enumerate() {
+                    let i = ch * CHUNK + t;
+                    let k = rank[i];
                     let (mo, s1) = point_sums(k, cs, cells, &c);
-                    (mo.gradient(kernel.h), classify(i, &s1, &cloud, &kernel))
-                };
-            }
-        });
+                    *g = mo.gradient(kernel.h);
+                    *s = classify(i, state.pos[i], &s1, cells, &kernel);
+                }
+            });
         let mu = ph.mu;
         let mut out = DissipationPowers::default();
-        self.fields.gradient.clear();
-        self.fields.surface.clear();
-        for (i, &k) in rank[..n].iter().enumerate() {
-            let (g, s) = per[k];
-            let v = self.vol[i];
+        for (i, (&g, &s)) in self
+            .fields
+            .gradient
+            .iter()
+            .zip(&self.fields.surface)
+            .enumerate()
+        {
+            let v = state.mass[i] / state.rho[i];
             if g.ok {
                 out.p_omega -= mu * g.vorticity * g.vorticity * v;
                 out.p_bulk -= 2.0 * mu * g.div * g.div * v;
@@ -202,10 +191,7 @@ impl Diagnostics {
                     out.p_fs_mls += 2.0 * mu * (g.div * un - ngu) * v.sqrt();
                 }
             }
-            self.fields.gradient.push(g);
-            self.fields.surface.push(s);
         }
-        self.per = per;
         Ok(out)
     }
 }
@@ -395,7 +381,7 @@ mod tests {
     use super::*;
     use crate::cases::StandingWave;
     use crate::free_surface::detect_at;
-    use crate::mls::gradient_at;
+    use crate::mls::{Cloud, gradient_at};
 
     fn lcg(s: &mut u64) -> f64 {
         *s = s
@@ -429,10 +415,17 @@ mod tests {
             .unwrap();
         assert!(powers.n_surface > 20 && powers.n_mls_flagged == 0);
         let kernel = setup.scheme.kernel;
+        // the same cloud as plain arrays: fluid particles, then the ghosts
+        let g = &d.ghosts;
+        let vel: Vec<Vec2> = state.vel.iter().chain(&g.vel_viscous).copied().collect();
+        let vol: Vec<f64> = (state.mass.iter().zip(&state.rho))
+            .chain(g.mass.iter().zip(&g.rho))
+            .map(|(m, r)| m / r)
+            .collect();
         let cloud = Cloud {
             pos: &d.pos,
-            vel: &d.vel,
-            vol: &d.vol,
+            vel: &vel,
+            vol: &vol,
             cells: &d.cells,
         };
         let scale = d

@@ -6,6 +6,7 @@
 use crate::boundary::Vec2;
 use crate::kernel::WendlandC2;
 use crate::mls::Cloud;
+use crate::neighbours::CellList;
 
 /// Classification of a particle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -80,12 +81,18 @@ pub fn detect_at(i: usize, cloud: &Cloud, kernel: &WendlandC2) -> SurfaceInfo {
     cloud.cells.for_each_neighbour(cloud.pos[i], |j, rij, r2| {
         s1.add(i, j, rij, r2.sqrt(), cloud.vol[j], kernel)
     });
-    classify(i, &s1, cloud, kernel)
+    classify(i, cloud.pos[i], &s1, cloud.cells, kernel)
 }
 
-/// Finish the detection at point `i` from its step-1 sums (λ, the normal, the step-2 scan).
-pub fn classify(i: usize, s1: &Step1, cloud: &Cloud, kernel: &WendlandC2) -> SurfaceInfo {
-    let ri = cloud.pos[i];
+/// Finish the detection at point `i` (at `ri`, in the cell list `cells`) from its step-1 sums
+/// (λ, the normal, the step-2 scan).
+pub fn classify(
+    i: usize,
+    ri: Vec2,
+    s1: &Step1,
+    cells: &CellList,
+    kernel: &WendlandC2,
+) -> SurfaceInfo {
     let (l, gsum) = (s1.l, s1.gsum);
     let (lambda, _) = eig_sym2(l[0], l[1], l[2]);
     if lambda > LAMBDA_INTERIOR {
@@ -124,7 +131,7 @@ pub fn classify(i: usize, s1: &Step1, cloud: &Cloud, kernel: &WendlandC2) -> Sur
     let h = kernel.h;
     let tau = [-normal[1], normal[0]];
     let mut covered = false;
-    cloud.cells.for_each_neighbour(ri, |j, rij, r2| {
+    cells.for_each_neighbour(ri, |j, rij, r2| {
         if covered || j == i {
             return;
         }

@@ -3,7 +3,33 @@
 
 use crate::boundary::Vec2;
 use crate::neighbours::NeighbourError;
-use crate::scheme::{Powers, Scheme, Workspace};
+use crate::scheme::{ParticleRates, Powers, Scheme, Workspace};
+use rayon::prelude::*;
+
+/// Particles per chunk of the parallel stage updates (element-wise: the result does not depend
+/// on the chunking or the thread count).
+const STAGE_CHUNK: usize = 4096;
+
+/// The weighted sums of the RK4 stages' rates of one particle: Σ w_s (u_s, a_s, Dρ_s/Dt, ė_s).
+#[derive(Debug, Clone, Copy, Default)]
+struct StageSums {
+    pos: Vec2,
+    vel: Vec2,
+    rho: f64,
+    e: f64,
+}
+
+impl StageSums {
+    #[inline]
+    fn add(&mut self, w: f64, v: Vec2, r: &ParticleRates) {
+        self.pos[0] += w * v[0];
+        self.pos[1] += w * v[1];
+        self.vel[0] += w * r.acc[0];
+        self.vel[1] += w * r.acc[1];
+        self.rho += w * r.drho;
+        self.e += w * r.de;
+    }
+}
 
 /// Time integrals of the powers, ΔE_X = ∫ P_X dt (paper eq. IV.34), advanced inside the RK4 stages
 /// with weights (1, 2, 2, 1)/6 (spec §5.1).
@@ -105,10 +131,7 @@ pub struct Rk4 {
     stage_pos: Vec<Vec2>,
     stage_vel: Vec<Vec2>,
     stage_rho: Vec<f64>,
-    sum_pos: Vec<Vec2>,
-    sum_vel: Vec<Vec2>,
-    sum_rho: Vec<f64>,
-    sum_e: Vec<f64>,
+    sums: Vec<StageSums>,
 }
 
 impl Rk4 {
@@ -141,38 +164,43 @@ impl Rk4 {
         } else {
             dt_max / (dt_max / dt_rule).ceil()
         };
-        self.sum_pos.clear();
-        self.sum_pos.extend_from_slice(&state.vel);
-        self.sum_vel.clear();
-        self.sum_vel.extend(ws.rates.iter().map(|r| r.acc));
-        self.sum_rho.clear();
-        self.sum_rho.extend(ws.rates.iter().map(|r| r.drho));
-        self.sum_e.clear();
-        self.sum_e.extend(ws.rates.iter().map(|r| r.de));
         let mut acc_sum = Accumulators::default();
         acc_sum.axpy(1.0, &p1);
         let mut pairs = p1.pairs;
 
-        // Stages 2-4: y_s = y_n + c_s dt k_{s-1}, with weights 2, 2, 1 (classical RK4).
+        // Stages 2-4: y_s = y_n + c_s dt k_{s-1}, with weights 2, 2, 1 (classical RK4); k_1 enters
+        // the sums with weight 1. Each pass over the particles adds the last stage's rates to the
+        // sums and forms the next stage (element-wise, in parallel over fixed chunks).
+        self.sums.clear();
+        self.sums.resize(n, StageSums::default());
         self.stage_vel.clear();
         self.stage_vel.extend_from_slice(&state.vel);
         self.stage_pos.resize(n, [0.0; 2]);
         self.stage_rho.resize(n, 0.0);
+        let mut w_prev = 1.0;
         for (c, w) in [(0.5, 2.0), (0.5, 2.0), (1.0, 1.0)] {
             let cdt = c * dt;
-            for i in 0..n {
-                let r = &ws.rates[i];
-                let v_prev = self.stage_vel[i];
-                self.stage_pos[i] = [
-                    state.pos[i][0] + cdt * v_prev[0],
-                    state.pos[i][1] + cdt * v_prev[1],
-                ];
-                self.stage_vel[i] = [
-                    state.vel[i][0] + cdt * r.acc[0],
-                    state.vel[i][1] + cdt * r.acc[1],
-                ];
-                self.stage_rho[i] = state.rho[i] + cdt * r.drho;
-            }
+            let (ws_r, st) = (&*ws, &*state);
+            self.stage_pos
+                .par_chunks_mut(STAGE_CHUNK)
+                .zip(self.stage_vel.par_chunks_mut(STAGE_CHUNK))
+                .zip(self.stage_rho.par_chunks_mut(STAGE_CHUNK))
+                .zip(self.sums.par_chunks_mut(STAGE_CHUNK))
+                .enumerate()
+                .for_each(|(ch, (((sp, sv), sr), sums))| {
+                    for t in 0..sp.len() {
+                        let i = ch * STAGE_CHUNK + t;
+                        let r = ws_r.rate(i);
+                        let v_prev = sv[t];
+                        sums[t].add(w_prev, v_prev, r);
+                        sp[t] = [
+                            st.pos[i][0] + cdt * v_prev[0],
+                            st.pos[i][1] + cdt * v_prev[1],
+                        ];
+                        sv[t] = [st.vel[i][0] + cdt * r.acc[0], st.vel[i][1] + cdt * r.acc[1]];
+                        sr[t] = st.rho[i] + cdt * r.drho;
+                    }
+                });
             let ps = scheme.rhs(
                 ws,
                 &self.stage_pos,
@@ -180,29 +208,34 @@ impl Rk4 {
                 &self.stage_rho,
                 &state.mass,
             )?;
-            for i in 0..n {
-                let r = &ws.rates[i];
-                let v = self.stage_vel[i];
-                self.sum_pos[i][0] += w * v[0];
-                self.sum_pos[i][1] += w * v[1];
-                self.sum_vel[i][0] += w * r.acc[0];
-                self.sum_vel[i][1] += w * r.acc[1];
-                self.sum_rho[i] += w * r.drho;
-                self.sum_e[i] += w * r.de;
-            }
             acc_sum.axpy(w, &ps);
             pairs += ps.pairs;
+            w_prev = w;
         }
-        // y_{n+1} = y_n + dt/6 (k1 + 2 k2 + 2 k3 + k4)
+        // y_{n+1} = y_n + dt/6 (k1 + 2 k2 + 2 k3 + k4), with k4 added to the sums here
         let h6 = dt / 6.0;
-        for i in 0..n {
-            state.pos[i][0] += h6 * self.sum_pos[i][0];
-            state.pos[i][1] += h6 * self.sum_pos[i][1];
-            state.vel[i][0] += h6 * self.sum_vel[i][0];
-            state.vel[i][1] += h6 * self.sum_vel[i][1];
-            state.rho[i] += h6 * self.sum_rho[i];
-            state.e[i] += h6 * self.sum_e[i];
-        }
+        let (ws_r, sv) = (&*ws, &self.stage_vel);
+        state
+            .pos
+            .par_chunks_mut(STAGE_CHUNK)
+            .zip(state.vel.par_chunks_mut(STAGE_CHUNK))
+            .zip(state.rho.par_chunks_mut(STAGE_CHUNK))
+            .zip(state.e.par_chunks_mut(STAGE_CHUNK))
+            .zip(self.sums.par_chunks_mut(STAGE_CHUNK))
+            .enumerate()
+            .for_each(|(ch, ((((pos, vel), rho), e), sums))| {
+                for t in 0..pos.len() {
+                    let i = ch * STAGE_CHUNK + t;
+                    let s = &mut sums[t];
+                    s.add(w_prev, sv[i], ws_r.rate(i));
+                    pos[t][0] += h6 * s.pos[0];
+                    pos[t][1] += h6 * s.pos[1];
+                    vel[t][0] += h6 * s.vel[0];
+                    vel[t][1] += h6 * s.vel[1];
+                    rho[t] += h6 * s.rho;
+                    e[t] += h6 * s.e;
+                }
+            });
         state.acc.axpy(
             h6,
             &Powers {

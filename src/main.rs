@@ -403,15 +403,21 @@ fn main() -> std::process::ExitCode {
 }
 
 fn real_main(cli: Cli) -> Result<()> {
+    let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = cli.threads {
         if n == 0 {
             bail!("--threads must be at least 1");
         }
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build_global()
-            .context("setting up the thread pool")?;
+        pool = pool.num_threads(n);
     }
+    // The command runs on a worker of the pool: the parallel loops of a step are then forked from
+    // inside the pool, not injected from outside and waited for (a sleep and a wake-up of the
+    // calling thread per loop otherwise).
+    let pool = pool.build().context("setting up the thread pool")?;
+    pool.install(|| dispatch(cli))
+}
+
+fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Run { case, out } => {
             let c = Case::from_file(&case)?;

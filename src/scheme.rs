@@ -99,9 +99,6 @@ pub struct Workspace {
     fluid_cells: CellList,
     ghost_cells: CellList,
     fluid_p: Vec<f64>,
-    /// Rates of the last evaluation, per fluid particle.
-    pub rates: Vec<ParticleRates>,
-    pair_counts: Vec<u32>,
     /// Fluid and ghost point data in cell order (structure of arrays) for the pair loops.
     fluid: FluidSorted,
     ghost: GhostSorted,
@@ -113,6 +110,23 @@ pub struct Workspace {
     sorted_rates: Vec<(ParticleRates, u32)>,
     /// Partial sums of the powers over fixed chunks.
     partials: Vec<Powers>,
+}
+
+impl Workspace {
+    /// The rates of fluid particle `i` (particle order) from the last evaluation: they are kept in
+    /// cell order, and read through the cell-order rank by whoever needs them (the RK4 stages),
+    /// so no pass puts them back in particle order.
+    #[inline]
+    pub fn rate(&self, i: usize) -> &ParticleRates {
+        &self.sorted_rates[self.fluid_cells.rank()[i]].0
+    }
+
+    /// The rates of all fluid particles in particle order (a copy).
+    pub fn rates_by_particle(&self) -> Vec<ParticleRates> {
+        (0..self.sorted_rates.len())
+            .map(|i| *self.rate(i))
+            .collect()
+    }
 }
 
 /// Fluid point data in cell order.
@@ -216,7 +230,7 @@ impl Scheme {
         }
     }
 
-    /// Evaluate the rates of all fluid particles (stored in `ws.rates`) and the summed powers.
+    /// Evaluate the rates of all fluid particles (read them with [`Workspace::rate`]) and the summed powers.
     pub fn rhs(
         &self,
         ws: &mut Workspace,
@@ -410,16 +424,7 @@ impl Scheme {
                 }
                 *partial = sum;
             });
-        // the rates back in particle order (a parallel gather through the cell-order rank)
-        let (sorted, rank) = (&ws.sorted_rates, ws.fluid_cells.rank());
-        ws.rates.resize(n, ParticleRates::default());
-        ws.pair_counts.resize(n, 0);
-        ws.rates
-            .par_iter_mut()
-            .zip(ws.pair_counts.par_iter_mut())
-            .enumerate()
-            .with_min_len(4096)
-            .for_each(|(i, (r, c))| (*r, *c) = sorted[rank[i]]);
+        let sorted = &ws.sorted_rates;
         let pw = match self.reduction {
             Reduction::Ordered => ws.partials.iter().fold(Powers::default(), |a, b| a.add(b)),
             Reduction::Unordered => (0..n)

@@ -154,7 +154,7 @@ fn check_against_plain(dom: Domain) {
         sa = sa.max(r.1[0].abs().max(r.1[1].abs()));
         se = se.max(r.2.abs());
     }
-    for (i, (got, want)) in ws.rates.iter().zip(&reference).enumerate() {
+    for (i, (got, want)) in ws.rates_by_particle().iter().zip(&reference).enumerate() {
         assert!(
             (got.drho - want.0).abs() < 1e-12 * sd,
             "particle {i}: Dρ/Dt in {:?}",

@@ -71,7 +71,7 @@ fn check_energy_identity(s: &Scheme, c: &Cloud) {
     // the fluid-fluid viscous term is dissipative pair by pair (spec §0.2); the ghost part is
     // not sign-definite per particle for arbitrary velocity fields, so it is not asserted
     assert!(p.p_db - p.p_visc_wall < 0.0);
-    for r in &ws.rates {
+    for r in &ws.rates_by_particle() {
         assert!(r.p_db_fluid <= 0.0);
     }
     assert!(!ws.ghosts.is_empty() || s.domain.walls().is_empty());
@@ -115,7 +115,7 @@ fn energy_identity_and_momentum_doubly_periodic() {
     s.rhs(&mut ws, &c.pos, &c.vel, &c.rho, &c.mass).unwrap();
     let mut f = [0.0; 2];
     let mut scale = 0.0;
-    for (r, m) in ws.rates.iter().zip(&c.mass) {
+    for (r, m) in ws.rates_by_particle().iter().zip(&c.mass) {
         f[0] += m * r.acc[0];
         f[1] += m * r.acc[1];
         scale += m * (r.acc[0].abs() + r.acc[1].abs());

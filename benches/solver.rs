@@ -3,7 +3,7 @@
 //! ε = 0.1, h/Δx = 2.8). `cargo bench --bench solver`; the whole-step figures come from
 //! `sph-energy bench` (docs/performance.md).
 
-use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{BatchSize, Criterion, Throughput, criterion_group};
 use sph_energy::cases::StandingWave;
 use sph_energy::kernel::WendlandC2;
 use sph_energy::neighbours::CellList;
@@ -64,4 +64,14 @@ fn neighbours_and_rhs(c: &mut Criterion) {
 }
 
 criterion_group!(benches, kernel, neighbours_and_rhs);
-criterion_main!(benches);
+
+/// The benchmarks run on a worker of a rayon pool, as the CLI's commands do, so that the parallel
+/// loops are forked from inside the pool (from outside, each loop would be injected and waited
+/// for).
+fn main() {
+    let pool = rayon::ThreadPoolBuilder::new().build().expect("thread pool");
+    pool.install(|| {
+        benches();
+        Criterion::default().configure_from_args().final_summary();
+    });
+}

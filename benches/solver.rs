@@ -69,7 +69,9 @@ criterion_group!(benches, kernel, neighbours_and_rhs);
 /// loops are forked from inside the pool (from outside, each loop would be injected and waited
 /// for).
 fn main() {
-    let pool = rayon::ThreadPoolBuilder::new().build().expect("thread pool");
+    let pool = rayon::ThreadPoolBuilder::new()
+        .build()
+        .expect("thread pool");
     pool.install(|| {
         benches();
         Criterion::default().configure_from_args().final_summary();

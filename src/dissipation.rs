@@ -10,7 +10,7 @@ use crate::integrator::State;
 use crate::kernel::WendlandC2;
 use crate::mls::{Gradient, Moments};
 use crate::neighbours::{CellList, NeighbourError};
-use crate::scheme::Scheme;
+use crate::scheme::{LANES, Scheme, lane_sum, load};
 use rayon::prelude::*;
 use wide::f64x4;
 
@@ -196,9 +196,6 @@ impl Diagnostics {
     }
 }
 
-/// Points evaluated together by the fused pass (one f64x4 vector).
-const LANES: usize = 4;
-
 /// Constants of the fused pass.
 struct FusedConst {
     support2: f64x4,
@@ -233,19 +230,6 @@ struct FusedLanes {
     s: [[f64x4; 3]; 2],
     l: [f64x4; 3],
     g: [f64x4; 2],
-}
-
-/// Sum of the four lanes in a fixed order.
-#[inline(always)]
-fn lane_sum(v: f64x4) -> f64 {
-    let a = v.to_array();
-    (a[0] + a[1]) + (a[2] + a[3])
-}
-
-#[inline(always)]
-fn load(v: &[f64], at: usize) -> f64x4 {
-    let a: [f64; LANES] = v[at..at + LANES].try_into().unwrap();
-    f64x4::new(a)
 }
 
 /// The sums at point `k` (cell order) of the MLS gradient (eq. IV.35, as [`Moments`]) and of step 1

@@ -509,7 +509,7 @@ fn fluid_pairs(
 /// Points evaluated together by [`strip`]: one f64x4 vector (one AVX register, or two SSE2
 /// registers). The lane count fixes the grouping of the sums, so the results do not depend on
 /// the instruction set the crate is compiled for.
-const LANES: usize = 4;
+pub(crate) const LANES: usize = 4;
 
 /// Constants of the pair terms.
 struct PairConst {
@@ -558,13 +558,14 @@ impl Lanes {
 
 /// Sum of the four lanes in a fixed order.
 #[inline(always)]
-fn lane_sum(v: f64x4) -> f64 {
+pub(crate) fn lane_sum(v: f64x4) -> f64 {
     let a = v.to_array();
     (a[0] + a[1]) + (a[2] + a[3])
 }
 
+/// The [`LANES`] values of `v` from `at`.
 #[inline(always)]
-fn load(v: &[f64], at: usize) -> f64x4 {
+pub(crate) fn load(v: &[f64], at: usize) -> f64x4 {
     let a: [f64; LANES] = v[at..at + LANES].try_into().unwrap();
     f64x4::new(a)
 }

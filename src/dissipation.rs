@@ -366,13 +366,7 @@ mod tests {
     use crate::cases::StandingWave;
     use crate::free_surface::detect_at;
     use crate::mls::{Cloud, gradient_at};
-
-    fn lcg(s: &mut u64) -> f64 {
-        *s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (*s >> 11) as f64 / (1u64 << 53) as f64
-    }
+    use crate::test_util::lcg;
 
     /// The fused, vectorised pass gives, particle by particle, what the plain point-by-point
     /// MLS gradient and free-surface detector give on the same cloud (periodic images, wall

@@ -26,3 +26,5 @@ pub mod report;
 pub mod run;
 pub mod scheme;
 pub mod sweep;
+#[cfg(test)]
+mod test_util;

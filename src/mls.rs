@@ -153,13 +153,7 @@ pub fn gradient_at(i: usize, cloud: &Cloud, kernel: &WendlandC2) -> Gradient {
 mod tests {
     use super::*;
     use crate::boundary::{Domain, Side};
-
-    fn lcg(s: &mut u64) -> f64 {
-        *s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (*s >> 11) as f64 / (1u64 << 53) as f64
-    }
+    use crate::test_util::lcg;
 
     /// Linear fields are differentiated to round-off on random particles, also in a half disc
     /// (truncated support at the flat edge).

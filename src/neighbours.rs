@@ -628,13 +628,7 @@ pub fn brute_force_neighbours(
 mod tests {
     use super::*;
     use crate::boundary::Side;
-
-    fn lcg(seed: &mut u64) -> f64 {
-        *seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (*seed >> 11) as f64 / (1u64 << 53) as f64
-    }
+    use crate::test_util::lcg;
 
     fn check(domain: &Domain, pos: &[Vec2], support: f64) {
         let mut cl = CellList::default();

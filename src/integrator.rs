@@ -3,12 +3,8 @@
 
 use crate::boundary::Vec2;
 use crate::neighbours::NeighbourError;
+use crate::parallel;
 use crate::scheme::{ParticleRates, Powers, Scheme, Workspace};
-use rayon::prelude::*;
-
-/// Particles per chunk of the parallel stage updates (element-wise: the result does not depend
-/// on the chunking or the thread count).
-const STAGE_CHUNK: usize = 4096;
 
 /// The weighted sums of the RK4 stages' rates of one particle: Σ w_s (u_s, a_s, Dρ_s/Dt, ė_s).
 #[derive(Debug, Clone, Copy, Default)]
@@ -170,7 +166,7 @@ impl Rk4 {
 
         // Stages 2-4: y_s = y_n + c_s dt k_{s-1}, with weights 2, 2, 1 (classical RK4); k_1 enters
         // the sums with weight 1. Each pass over the particles adds the last stage's rates to the
-        // sums and forms the next stage (element-wise, in parallel over fixed chunks).
+        // sums and forms the next stage (element-wise, in thread-affine parts, see `parallel`).
         self.sums.clear();
         self.sums.resize(n, StageSums::default());
         self.stage_vel.clear();
@@ -181,26 +177,26 @@ impl Rk4 {
         for (c, w) in [(0.5, 2.0), (0.5, 2.0), (1.0, 1.0)] {
             let cdt = c * dt;
             let (ws_r, st) = (&*ws, &*state);
-            self.stage_pos
-                .par_chunks_mut(STAGE_CHUNK)
-                .zip(self.stage_vel.par_chunks_mut(STAGE_CHUNK))
-                .zip(self.stage_rho.par_chunks_mut(STAGE_CHUNK))
-                .zip(self.sums.par_chunks_mut(STAGE_CHUNK))
-                .enumerate()
-                .for_each(|(ch, (((sp, sv), sr), sums))| {
-                    for t in 0..sp.len() {
-                        let i = ch * STAGE_CHUNK + t;
-                        let r = ws_r.rate(i);
-                        let v_prev = sv[t];
-                        sums[t].add(w_prev, v_prev, r);
-                        sp[t] = [
-                            st.pos[i][0] + cdt * v_prev[0],
-                            st.pos[i][1] + cdt * v_prev[1],
-                        ];
-                        sv[t] = [st.vel[i][0] + cdt * r.acc[0], st.vel[i][1] + cdt * r.acc[1]];
-                        sr[t] = st.rho[i] + cdt * r.drho;
-                    }
-                });
+            let t = parallel::threads();
+            let parts = parallel::split_mut(&mut self.stage_pos, t)
+                .zip(parallel::split_mut(&mut self.stage_vel, t))
+                .zip(parallel::split_mut(&mut self.stage_rho, t))
+                .zip(parallel::split_mut(&mut self.sums, t))
+                .zip(parallel::part_ranges(n, t));
+            parallel::on_threads(parts, |_, ((((sp, sv), sr), sums), range)| {
+                for t in 0..sp.len() {
+                    let i = range.start + t;
+                    let r = ws_r.rate(i);
+                    let v_prev = sv[t];
+                    sums[t].add(w_prev, v_prev, r);
+                    sp[t] = [
+                        st.pos[i][0] + cdt * v_prev[0],
+                        st.pos[i][1] + cdt * v_prev[1],
+                    ];
+                    sv[t] = [st.vel[i][0] + cdt * r.acc[0], st.vel[i][1] + cdt * r.acc[1]];
+                    sr[t] = st.rho[i] + cdt * r.drho;
+                }
+            });
             let ps = scheme.rhs(
                 ws,
                 &self.stage_pos,
@@ -215,27 +211,26 @@ impl Rk4 {
         // y_{n+1} = y_n + dt/6 (k1 + 2 k2 + 2 k3 + k4), with k4 added to the sums here
         let h6 = dt / 6.0;
         let (ws_r, sv) = (&*ws, &self.stage_vel);
-        state
-            .pos
-            .par_chunks_mut(STAGE_CHUNK)
-            .zip(state.vel.par_chunks_mut(STAGE_CHUNK))
-            .zip(state.rho.par_chunks_mut(STAGE_CHUNK))
-            .zip(state.e.par_chunks_mut(STAGE_CHUNK))
-            .zip(self.sums.par_chunks_mut(STAGE_CHUNK))
-            .enumerate()
-            .for_each(|(ch, ((((pos, vel), rho), e), sums))| {
-                for t in 0..pos.len() {
-                    let i = ch * STAGE_CHUNK + t;
-                    let s = &mut sums[t];
-                    s.add(w_prev, sv[i], ws_r.rate(i));
-                    pos[t][0] += h6 * s.pos[0];
-                    pos[t][1] += h6 * s.pos[1];
-                    vel[t][0] += h6 * s.vel[0];
-                    vel[t][1] += h6 * s.vel[1];
-                    rho[t] += h6 * s.rho;
-                    e[t] += h6 * s.e;
-                }
-            });
+        let t = parallel::threads();
+        let parts = parallel::split_mut(&mut state.pos, t)
+            .zip(parallel::split_mut(&mut state.vel, t))
+            .zip(parallel::split_mut(&mut state.rho, t))
+            .zip(parallel::split_mut(&mut state.e, t))
+            .zip(parallel::split_mut(&mut self.sums, t))
+            .zip(parallel::part_ranges(n, t));
+        parallel::on_threads(parts, |_, (((((pos, vel), rho), e), sums), range)| {
+            for t in 0..pos.len() {
+                let i = range.start + t;
+                let s = &mut sums[t];
+                s.add(w_prev, sv[i], ws_r.rate(i));
+                pos[t][0] += h6 * s.pos[0];
+                pos[t][1] += h6 * s.pos[1];
+                vel[t][0] += h6 * s.vel[0];
+                vel[t][1] += h6 * s.vel[1];
+                rho[t] += h6 * s.rho;
+                e[t] += h6 * s.e;
+            }
+        });
         state.acc.axpy(
             h6,
             &Powers {

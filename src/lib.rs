@@ -21,6 +21,7 @@ pub mod kernel;
 pub mod mls;
 pub mod neighbours;
 pub mod output;
+pub mod parallel;
 pub mod plots;
 pub mod report;
 pub mod run;

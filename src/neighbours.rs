@@ -8,7 +8,7 @@
 //! the input order alone: sums over neighbours are bitwise reproducible for any thread count.
 
 use crate::boundary::{DIM, Domain, Vec2};
-use rayon::prelude::*;
+use crate::parallel;
 use thiserror::Error;
 
 /// Why a neighbour structure could not be built.
@@ -59,6 +59,9 @@ pub struct CellList {
     wrapped_input: Vec<Vec2>,
     /// Position of each point in cell order: `order[rank[i]] = i`.
     rank: Vec<usize>,
+    /// Per part of a build's first pass: the first non-finite index, and the bounding box.
+    #[allow(clippy::type_complexity)]
+    part_bounds: Vec<(Option<usize>, Vec2, Vec2)>,
 }
 
 const MAX_CELLS_PER_AXIS: usize = 1 << 20;
@@ -145,37 +148,41 @@ impl CellList {
     ) -> Result<(), NeighbourError> {
         self.support2 = support * support;
         self.support = support;
-        // finite check and bounding box, in parallel over fixed chunks (min and max are exact,
-        // and the first bad index is the smallest: the same for any thread count)
-        let (bad, lo, hi) = pos
-            .par_chunks(BUILD_CHUNK)
-            .enumerate()
-            .map(|(c, chunk)| {
-                let mut lo = [f64::INFINITY; DIM];
-                let mut hi = [f64::NEG_INFINITY; DIM];
-                for (t, p) in chunk.iter().enumerate() {
-                    if !(p[0].is_finite() && p[1].is_finite()) {
-                        return (Some(c * BUILD_CHUNK + t), lo, hi);
-                    }
-                    for a in 0..DIM {
-                        lo[a] = lo[a].min(p[a]);
-                        hi[a] = hi[a].max(p[a]);
-                    }
+        // finite check and bounding box, in thread-affine parts (see `parallel`; min and max are
+        // exact, and the first bad index is the smallest: the same for any thread count)
+        let threads = parallel::threads();
+        self.part_bounds.clear();
+        self.part_bounds.resize(
+            threads,
+            (None, [f64::INFINITY; DIM], [f64::NEG_INFINITY; DIM]),
+        );
+        let parts = self
+            .part_bounds
+            .iter_mut()
+            .zip(parallel::part_ranges(pos.len(), threads));
+        parallel::on_threads(parts, |_, (out, range)| {
+            let (mut lo, mut hi) = (out.1, out.2);
+            for (t, p) in pos[range.clone()].iter().enumerate() {
+                if !(p[0].is_finite() && p[1].is_finite()) {
+                    out.0 = Some(range.start + t);
+                    return;
                 }
-                (None, lo, hi)
-            })
-            .reduce(
-                || (None, [f64::INFINITY; DIM], [f64::NEG_INFINITY; DIM]),
-                |x, y| {
-                    let bad = match (x.0, y.0) {
-                        (Some(i), Some(j)) => Some(i.min(j)),
-                        (i, j) => i.or(j),
-                    };
-                    let lo = [x.1[0].min(y.1[0]), x.1[1].min(y.1[1])];
-                    let hi = [x.2[0].max(y.2[0]), x.2[1].max(y.2[1])];
-                    (bad, lo, hi)
-                },
-            );
+                for a in 0..DIM {
+                    lo[a] = lo[a].min(p[a]);
+                    hi[a] = hi[a].max(p[a]);
+                }
+            }
+            (out.1, out.2) = (lo, hi);
+        });
+        let (bad, lo, hi) = self.part_bounds.iter().fold(
+            (None, [f64::INFINITY; DIM], [f64::NEG_INFINITY; DIM]),
+            |x, y| {
+                let bad = x.0.or(y.0);
+                let lo = [x.1[0].min(y.1[0]), x.1[1].min(y.1[1])];
+                let hi = [x.2[0].max(y.2[0]), x.2[1].max(y.2[1])];
+                (bad, lo, hi)
+            },
+        );
         if let Some(i) = bad {
             return Err(NeighbourError::NonFinite {
                 index: i,
@@ -231,18 +238,17 @@ impl CellList {
         self.cell_of.resize(n, 0);
         self.sorted_pos.resize(n, [0.0; DIM]);
         self.wrapped_input.resize(n, [0.0; DIM]);
-        // the wrapped positions and cells in input order, in parallel
+        // the wrapped positions and cells in input order, in thread-affine parts
         let grid = self.grid();
-        self.wrapped_input
-            .par_chunks_mut(BUILD_CHUNK)
-            .zip(self.cell_of.par_chunks_mut(BUILD_CHUNK))
-            .zip(pos.par_chunks(BUILD_CHUNK))
-            .for_each(|((w, c), p)| {
-                for t in 0..p.len() {
-                    w[t] = domain.wrap(p[t]);
-                    c[t] = grid.index(grid.coords(w[t]));
-                }
-            });
+        let parts = parallel::split_mut(&mut self.wrapped_input, threads)
+            .zip(parallel::split_mut(&mut self.cell_of, threads))
+            .zip(parallel::part_ranges(n, threads));
+        parallel::on_threads(parts, |_, ((w, c), range)| {
+            for (t, p) in pos[range].iter().enumerate() {
+                w[t] = domain.wrap(*p);
+                c[t] = grid.index(grid.coords(w[t]));
+            }
+        });
         // counting sort by cell (serial: a few operations per point)
         for &c in &self.cell_of {
             self.cell_start[c + 1] += 1;
@@ -333,6 +339,16 @@ impl CellList {
     pub fn for_each_cell(&self, p: Vec2, mut f: impl FnMut(std::ops::Range<usize>, Vec2)) -> Vec2 {
         const K: isize = CELLS_PER_SUPPORT as isize;
         let pw = self.wrapped(p);
+        // a point farther than the support from the grid along an open axis has no neighbour
+        // (checked first: the cell lookup below divides)
+        for a in 0..DIM {
+            let lo = self.origin[a] - self.support;
+            let hi = self.origin[a] + self.ncell[a] as f64 * self.cell_size[a] + self.support;
+            let within = pw[a] >= lo && pw[a] <= hi;
+            if !self.periodic[a] && !within {
+                return pw;
+            }
+        }
         // the stencil's centre, unclamped along open axes (a point beyond the grid sees only the
         // cells within reach, or none)
         let mut c = [0isize; DIM];
@@ -470,9 +486,12 @@ impl CellList {
         for (a, x) in pw.iter_mut().enumerate() {
             if self.periodic[a] {
                 let l = self.period[a];
-                let t = (*x - self.origin[a]) / l;
-                if !(0.0..1.0).contains(&t) {
-                    *x -= l * t.floor();
+                // (no division for a point inside the period, the usual case)
+                if !(*x >= self.origin[a] && *x < self.origin[a] + l) {
+                    let t = (*x - self.origin[a]) / l;
+                    if !(0.0..1.0).contains(&t) {
+                        *x -= l * t.floor();
+                    }
                 }
             }
         }

@@ -6,6 +6,7 @@
 use crate::boundary::{DIM, Domain, GhostParams, Ghosts, Vec2, Wall, build_ghosts};
 use crate::kernel::WendlandC2;
 use crate::neighbours::{CELLS_PER_SUPPORT, CellList, NeighbourError, UpperSweep};
+use crate::parallel;
 use rayon::prelude::*;
 use wide::f64x4;
 
@@ -143,6 +144,23 @@ struct FluidSorted {
     mass: Vec<f64>,
 }
 
+impl FluidSorted {
+    /// The columns, in the order x, z, u_x, u_z, ρ, 1/ρ, p, V, m.
+    fn columns_mut(&mut self) -> [&mut Vec<f64>; 9] {
+        [
+            &mut self.x,
+            &mut self.z,
+            &mut self.ux,
+            &mut self.uz,
+            &mut self.rho,
+            &mut self.inv_rho,
+            &mut self.p,
+            &mut self.vol,
+            &mut self.mass,
+        ]
+    }
+}
+
 /// Ghost point data in cell order: the mirrored velocity (continuity) and the viscous-term
 /// velocity (spec §3.1).
 #[derive(Debug, Default)]
@@ -241,6 +259,7 @@ impl Scheme {
     ) -> Result<Powers, NeighbourError> {
         let n = pos.len();
         let ph = self.physics;
+        let threads = parallel::threads();
         ws.fluid_p.clear();
         ws.fluid_p.extend(rho.iter().map(|&r| ph.pressure(r)));
         let support = self.kernel.support();
@@ -280,38 +299,19 @@ impl Scheme {
 
         // Gather the point data in cell order so that the pair loops read contiguous memory.
         let fc = &ws.fluid_cells;
-        let fs = &mut ws.fluid;
-        let (order, spos, fluid_p) = (fc.order(), fc.sorted_positions(), &ws.fluid_p);
-        // in parallel over fixed chunks (each element written once: the same for any thread
-        // count)
-        let FluidSorted {
-            x,
-            z,
-            ux,
-            uz,
-            rho: srho,
-            inv_rho,
-            p,
-            vol,
-            mass: smass,
-        } = fs;
-        for v in [&mut *x, z, ux, uz, srho, inv_rho, p, vol, smass] {
-            v.resize(n, 0.0);
-        }
-        const CHUNK: usize = 2048;
-        x.par_chunks_mut(CHUNK)
-            .zip(z.par_chunks_mut(CHUNK))
-            .zip(ux.par_chunks_mut(CHUNK))
-            .zip(uz.par_chunks_mut(CHUNK))
-            .zip(srho.par_chunks_mut(CHUNK))
-            .zip(inv_rho.par_chunks_mut(CHUNK))
-            .zip(p.par_chunks_mut(CHUNK))
-            .zip(vol.par_chunks_mut(CHUNK))
-            .zip(smass.par_chunks_mut(CHUNK))
-            .enumerate()
-            .for_each(|(c, ((((((((x, z), ux), uz), r), ir), p), v), m))| {
+        {
+            let fs = &mut ws.fluid;
+            let (order, spos, fluid_p) = (fc.order(), fc.sorted_positions(), &ws.fluid_p);
+            // in thread-affine parts (each element written once: the same for any thread count)
+            let mut cols = fs.columns_mut().map(|c| {
+                c.resize(n, 0.0);
+                parallel::split_mut(c, threads)
+            });
+            let parts = parallel::part_ranges(n, threads)
+                .map(|r| (r.start, cols.each_mut().map(|c| c.next().unwrap())));
+            parallel::on_threads(parts, |_, (start, [x, z, ux, uz, r, ir, p, v, m])| {
                 for t in 0..x.len() {
-                    let k = c * CHUNK + t;
+                    let k = start + t;
                     let i = order[k];
                     x[t] = spos[k][0];
                     z[t] = spos[k][1];
@@ -324,6 +324,7 @@ impl Scheme {
                     m[t] = mass[i];
                 }
             });
+        }
         // Fluid-fluid pairs, each evaluated once with both sides updated, over blocks of cell
         // rows: a block writes the sums of its own points and, into separate upper sums, those of
         // the next block, so all blocks run in parallel; blocks whose reach wraps a periodic z
@@ -387,7 +388,9 @@ impl Scheme {
         // for the ordered reduction, each chunk's powers summed in order (then the chunks' sums
         // in order below): bitwise the same for any thread count.
         // (In place over fixed chunks: rayon's `collect_into_vec` here cost 2.7x this pass on
-        // 2 threads, measured.)
+        // 2 threads, measured. Dynamic rather than thread-affine (`parallel`): the ghost pairs
+        // make the chunks of the bottom rows the heaviest, and an affine split left one thread
+        // 100 ms of work against 56 ms for the other at H/Δx = 100, measured.)
         const RATES_CHUNK: usize = 512;
         let g = ph.gravity;
         let term = |k: usize, (r, pairs): &(ParticleRates, u32)| {
@@ -400,8 +403,10 @@ impl Scheme {
                 p_gravity: m * (g[0] * u[0] + g[1] * u[1]),
                 dek_dt: m * (u[0] * r.acc[0] + u[1] * r.acc[1]),
                 dei_dt: m * r.de,
-                max_speed: (u[0] * u[0] + u[1] * u[1]).sqrt(),
-                max_acc: (r.acc[0] * r.acc[0] + r.acc[1] * r.acc[1]).sqrt(),
+                // squared here, the square root of the maxima taken once below (the same value:
+                // √ is monotone)
+                max_speed: u[0] * u[0] + u[1] * u[1],
+                max_acc: r.acc[0] * r.acc[0] + r.acc[1] * r.acc[1],
                 pairs: *pairs as u64,
             }
         };
@@ -425,13 +430,15 @@ impl Scheme {
                 *partial = sum;
             });
         let sorted = &ws.sorted_rates;
-        let pw = match self.reduction {
+        let mut pw = match self.reduction {
             Reduction::Ordered => ws.partials.iter().fold(Powers::default(), |a, b| a.add(b)),
             Reduction::Unordered => (0..n)
                 .into_par_iter()
                 .fold(Powers::default, |a, k| a.add(&term(k, &sorted[k])))
                 .reduce(Powers::default, |a, b| a.add(&b)),
         };
+        pw.max_speed = pw.max_speed.sqrt();
+        pw.max_acc = pw.max_acc.sqrt();
         Ok(pw)
     }
 }

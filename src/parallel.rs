@@ -1,0 +1,159 @@
+//! Thread-affine parallel passes.
+//!
+//! The memory-bound passes of a step (the cell list's first passes, the gather into cell order,
+//! the RK4 stage updates) each touch every particle once, with little arithmetic. On the
+//! development machine a cache line that the other core wrote last costs about four times as
+//! much to read as one this core wrote (measured: 4.4 against 1.1 ns per line, sequential reads,
+//! 64 KB to 4 MB; docs/performance.md), and with rayon's work stealing a chunk lands on either
+//! thread. Here the index range is cut into one contiguous part per pool thread, at the same
+//! boundaries in every pass, and part t always runs on thread t (`rayon::broadcast`), so that
+//! each core mostly reads what it wrote itself in the pass before (the particles are numbered
+//! row by row, close to the cell order, so the parts of the particle order and of the cell
+//! order hold mostly the same particles).
+//!
+//! The parts are aligned to [`ALIGN`] elements. A pass whose work per element varies a lot (the
+//! rates, where the ghost pairs sit in the bottom rows) stays on rayon's dynamic scheduling.
+
+use std::ops::Range;
+use std::sync::Mutex;
+
+/// The parts' boundaries are multiples of this many elements (the rates' chunk).
+pub const ALIGN: usize = 512;
+
+/// The `parts` contiguous parts of `0..n`, in order: boundaries at multiples of [`ALIGN`], as
+/// even as that allows (the last part ends at `n`; parts may be empty when `n` is small).
+pub fn part_ranges(n: usize, parts: usize) -> impl Iterator<Item = Range<usize>> + Clone {
+    cuts(n.div_ceil(ALIGN), parts, ALIGN, n)
+}
+
+/// Part t of `chunks` chunks of `unit` elements (`n` in all) starts at chunk ⌊t·chunks/parts⌋.
+fn cuts(
+    chunks: usize,
+    parts: usize,
+    unit: usize,
+    n: usize,
+) -> impl Iterator<Item = Range<usize>> + Clone {
+    let parts = parts.max(1);
+    let at = move |t: usize| ((t * chunks / parts) * unit).min(n);
+    (0..parts).map(move |t| at(t)..at(t + 1))
+}
+
+fn split_at_cuts<T>(
+    v: &mut [T],
+    cuts: impl Iterator<Item = Range<usize>>,
+) -> impl Iterator<Item = &mut [T]> {
+    let mut rest = v;
+    let mut at = 0;
+    cuts.map(move |r| {
+        let (head, tail) = std::mem::take(&mut rest).split_at_mut(r.end - at);
+        rest = tail;
+        at = r.end;
+        head
+    })
+}
+
+/// `v` cut at the boundaries of [`part_ranges`]`(v.len(), parts)`.
+pub fn split_mut<T>(v: &mut [T], parts: usize) -> impl Iterator<Item = &mut [T]> {
+    let n = v.len();
+    split_at_cuts(v, part_ranges(n, parts))
+}
+
+/// `v`, holding one entry per [`ALIGN`]-chunk of the elements, cut where [`part_ranges`] cuts
+/// the elements.
+pub fn split_per_chunk_mut<T>(v: &mut [T], parts: usize) -> impl Iterator<Item = &mut [T]> {
+    let chunks = v.len();
+    split_at_cuts(v, cuts(chunks, parts, 1, chunks))
+}
+
+/// Number of parts a pass is cut into: the threads of the current pool.
+pub fn threads() -> usize {
+    rayon::current_num_threads()
+}
+
+/// Run `f(t, part)` for each of the [`threads`] parts, part t on pool thread t (`parts` must
+/// yield one part per thread, in order). With one thread the parts run in order on the caller.
+/// (Each call allocates two vectors of one entry per thread: the parts' slots here, and rayon's
+/// job list.)
+pub fn on_threads<P: Send>(parts: impl IntoIterator<Item = P>, f: impl Fn(usize, P) + Sync) {
+    let t = threads();
+    if t == 1 {
+        for (i, p) in parts.into_iter().enumerate() {
+            f(i, p);
+        }
+        return;
+    }
+    let slots: Vec<Mutex<Option<P>>> = parts.into_iter().map(|p| Mutex::new(Some(p))).collect();
+    assert_eq!(slots.len(), t, "one part per pool thread");
+    rayon::broadcast(|ctx| {
+        let i = ctx.index();
+        let part = slots[i].lock().unwrap_or_else(|e| e.into_inner()).take();
+        if let Some(p) = part {
+            f(i, p);
+        }
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parts_cover_the_range_in_order_at_aligned_boundaries() {
+        for n in [0, 1, 511, 512, 513, 10_000, 40_000, 1_000_003] {
+            for parts in 1..=7 {
+                let r: Vec<_> = part_ranges(n, parts).collect();
+                assert_eq!(r.len(), parts);
+                assert_eq!(r[0].start, 0);
+                assert_eq!(r[parts - 1].end, n);
+                for w in r.windows(2) {
+                    assert_eq!(w[0].end, w[1].start);
+                    assert!(w[0].end % ALIGN == 0 || w[0].end == n);
+                }
+                // as even as the alignment allows
+                let chunks = n.div_ceil(ALIGN);
+                for p in &r {
+                    assert!(p.len() <= (chunks.div_ceil(parts)) * ALIGN);
+                }
+                let mut v: Vec<usize> = (0..n).collect();
+                let lens: Vec<usize> = split_mut(&mut v, parts).map(|s| s.len()).collect();
+                assert_eq!(lens, r.iter().map(|p| p.len()).collect::<Vec<_>>());
+                // one entry per chunk, cut at the same places
+                let mut per_chunk = vec![0u8; chunks];
+                let lens: Vec<usize> = split_per_chunk_mut(&mut per_chunk, parts)
+                    .map(|s| s.len())
+                    .collect();
+                assert_eq!(
+                    lens,
+                    r.iter()
+                        .map(|p| p.len().div_ceil(ALIGN))
+                        .collect::<Vec<_>>()
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn each_part_runs_once_on_its_own_thread() {
+        for t in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let n = 5000;
+                let mut v = vec![usize::MAX; n];
+                let ranges: Vec<_> = part_ranges(n, threads()).collect();
+                on_threads(split_mut(&mut v, threads()), |i, part| {
+                    let who = rayon::current_thread_index().unwrap();
+                    assert_eq!(who, i);
+                    for x in part.iter_mut() {
+                        *x = i;
+                    }
+                });
+                for (i, r) in ranges.iter().enumerate() {
+                    assert!(v[r.clone()].iter().all(|&x| x == i));
+                }
+            });
+        }
+    }
+}

@@ -43,6 +43,9 @@ pub struct CellList {
     support: f64,
     origin: Vec2,
     cell_size: Vec2,
+    /// 1 / cell_size: cells are found by a multiplication (a division per axis and point cost
+    /// about a third of a build, measured); the sweeps' margin covers the round-off at the edges.
+    inv_cell: Vec2,
     ncell: [usize; DIM],
     periodic: [bool; DIM],
     period: Vec2,
@@ -73,7 +76,7 @@ const BUILD_CHUNK: usize = 4096;
 #[derive(Debug, Clone, Copy)]
 struct Grid {
     origin: Vec2,
-    cell_size: Vec2,
+    inv_cell: Vec2,
     ncell: [usize; DIM],
 }
 
@@ -83,7 +86,7 @@ impl Grid {
         let mut c = [0usize; DIM];
         for a in 0..DIM {
             // truncation is the floor for f > 0 (and avoids a libm call)
-            let f = (p[a] - self.origin[a]) / self.cell_size[a];
+            let f = (p[a] - self.origin[a]) * self.inv_cell[a];
             c[a] = if f <= 0.0 {
                 0
             } else {
@@ -223,6 +226,7 @@ impl CellList {
                 self.cell_size[a] = cell;
             }
         }
+        self.inv_cell = [1.0 / self.cell_size[0], 1.0 / self.cell_size[1]];
         let ncells = self.ncell[0] * self.ncell[1];
         if ncells > 64 * pos.len() + 4096 {
             let a = if self.ncell[0] > self.ncell[1] { 0 } else { 1 };
@@ -293,7 +297,7 @@ impl CellList {
     fn grid(&self) -> Grid {
         Grid {
             origin: self.origin,
-            cell_size: self.cell_size,
+            inv_cell: self.inv_cell,
             ncell: self.ncell,
         }
     }
@@ -353,7 +357,7 @@ impl CellList {
         // cells within reach, or none)
         let mut c = [0isize; DIM];
         for a in 0..DIM {
-            let f = (pw[a] - self.origin[a]) / self.cell_size[a];
+            let f = (pw[a] - self.origin[a]) * self.inv_cell[a];
             let t = f as isize;
             let f = (if (t as f64) > f { t - 1 } else { t }) as f64; // floor, without libm
             let n = self.ncell[a] as isize;

@@ -177,7 +177,7 @@ impl Rk4 {
         for (c, w) in [(0.5, 2.0), (0.5, 2.0), (1.0, 1.0)] {
             let cdt = c * dt;
             let (ws_r, st) = (&*ws, &*state);
-            let t = parallel::threads();
+            let t = parallel::parts_for(n, parallel::PARALLEL_MIN);
             let parts = parallel::split_mut(&mut self.stage_pos, t)
                 .zip(parallel::split_mut(&mut self.stage_vel, t))
                 .zip(parallel::split_mut(&mut self.stage_rho, t))
@@ -211,7 +211,7 @@ impl Rk4 {
         // y_{n+1} = y_n + dt/6 (k1 + 2 k2 + 2 k3 + k4), with k4 added to the sums here
         let h6 = dt / 6.0;
         let (ws_r, sv) = (&*ws, &self.stage_vel);
-        let t = parallel::threads();
+        let t = parallel::parts_for(n, parallel::PARALLEL_MIN);
         let parts = parallel::split_mut(&mut state.pos, t)
             .zip(parallel::split_mut(&mut state.vel, t))
             .zip(parallel::split_mut(&mut state.rho, t))

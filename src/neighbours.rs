@@ -69,8 +69,13 @@ pub struct CellList {
 
 const MAX_CELLS_PER_AXIS: usize = 1 << 20;
 
-/// Points per chunk of the parallel passes of a build.
-const BUILD_CHUNK: usize = 4096;
+/// Below this many points a build runs on the calling thread (its first passes as one part,
+/// the x sort of the rows without a split). The scheme builds the fluid list beside the ghosts
+/// (`rayon::join`), so a build split over the threads first waits for the ghosts' thread.
+/// Measured on 2 threads (docs/performance.md, interleaved runs, the cell lists and ghosts
+/// together): one-part builds took 0.68 of the split time at 10⁴ fluid particles, 0.76 at 4·10⁴
+/// and 0.99 at 1.6·10⁵.
+const BUILD_PARALLEL_MIN: usize = 131_072;
 
 /// The cell grid of a build (a copy for the parallel passes).
 #[derive(Debug, Clone, Copy)]
@@ -112,7 +117,7 @@ fn sort_rows(
     pos: &mut [Vec2],
     order: &mut [usize],
 ) {
-    if rows.len() >= 8 && pos.len() >= 2 * BUILD_CHUNK {
+    if rows.len() >= 8 && pos.len() >= BUILD_PARALLEL_MIN {
         let mid = rows.start + rows.len() / 2;
         let split = cell_start[mid * ncx] - base;
         let (p0, p1) = pos.split_at_mut(split);
@@ -153,7 +158,7 @@ impl CellList {
         self.support = support;
         // finite check and bounding box, in thread-affine parts (see `parallel`; min and max are
         // exact, and the first bad index is the smallest: the same for any thread count)
-        let threads = parallel::threads();
+        let threads = parallel::parts_for(pos.len(), BUILD_PARALLEL_MIN);
         self.part_bounds.clear();
         self.part_bounds.resize(
             threads,
@@ -847,12 +852,23 @@ mod tests {
             hi: [2.0, 1.0],
             sides: [[Side::Periodic; 2], [Side::NoSlip, Side::Open]],
         };
-        let mut pos: Vec<Vec2> = (0..30_000)
+        // enough points for the split build (BUILD_PARALLEL_MIN)
+        let mut pos: Vec<Vec2> = (0..BUILD_PARALLEL_MIN + 20_000)
             .map(|_| [4.0 * lcg(&mut s) - 1.0, lcg(&mut s)])
             .collect();
         let support = 0.03;
         let mut cl = CellList::default();
         cl.build(&pos, &domain, support).unwrap();
+        // the same order from a one-part build on one thread
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let mut serial = CellList::default();
+        one.install(|| serial.build(&pos, &domain, support))
+            .unwrap();
+        assert_eq!(serial.order(), cl.order());
+        assert_eq!(serial.sorted_positions(), cl.sorted_positions());
         let n = pos.len();
         let mut seen = vec![false; n];
         for k in 0..n {

@@ -70,19 +70,44 @@ pub fn threads() -> usize {
     rayon::current_num_threads()
 }
 
+/// Below this many elements the gather and the RK4 updates run as one part on the calling
+/// thread. Measured on 2 threads (docs/performance.md, interleaved runs): at 10⁴ particles the
+/// one-part passes took 0.77 (gather) and 0.85 (RK4) of the two-part time (a part is ≈ 30 µs of
+/// work, comparable to waking the other thread and moving its cache lines across), at 4·10⁴ the
+/// two-part passes took 1/1.2 and 1/1.4 of the one-part time.
+pub const PARALLEL_MIN: usize = 16_384;
+
+/// Number of parts for a pass over `n` elements: [`threads`], or 1 when `n < min`.
+pub fn parts_for(n: usize, min: usize) -> usize {
+    if n < min { 1 } else { threads() }
+}
+
 /// Run `f(t, part)` for each of the [`threads`] parts, part t on pool thread t (`parts` must
-/// yield one part per thread, in order). With one thread the parts run in order on the caller.
+/// yield one part per thread, in order, or a single part). With one thread, or a single part,
+/// the parts run in order on the caller.
 /// (Each call allocates two vectors of one entry per thread: the parts' slots here, and rayon's
 /// job list.)
 pub fn on_threads<P: Send>(parts: impl IntoIterator<Item = P>, f: impl Fn(usize, P) + Sync) {
     let t = threads();
+    let mut parts = parts.into_iter().peekable();
     if t == 1 {
-        for (i, p) in parts.into_iter().enumerate() {
+        for (i, p) in parts.enumerate() {
             f(i, p);
         }
         return;
     }
-    let slots: Vec<Mutex<Option<P>>> = parts.into_iter().map(|p| Mutex::new(Some(p))).collect();
+    let first = parts.next();
+    if parts.peek().is_none() {
+        if let Some(p) = first {
+            f(0, p);
+        }
+        return;
+    }
+    let slots: Vec<Mutex<Option<P>>> = first
+        .into_iter()
+        .chain(parts)
+        .map(|p| Mutex::new(Some(p)))
+        .collect();
     assert_eq!(slots.len(), t, "one part per pool thread");
     rayon::broadcast(|ctx| {
         let i = ctx.index();
@@ -130,6 +155,31 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn a_small_pass_runs_as_one_part_on_the_caller() {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            assert_eq!(parts_for(PARALLEL_MIN - 1, PARALLEL_MIN), 1);
+            assert_eq!(parts_for(PARALLEL_MIN, PARALLEL_MIN), 2);
+            let n = 1000;
+            let mut v = vec![0usize; n];
+            let caller = rayon::current_thread_index();
+            let calls = std::sync::atomic::AtomicUsize::new(0);
+            on_threads(split_mut(&mut v, parts_for(n, PARALLEL_MIN)), |i, part| {
+                assert_eq!((i, rayon::current_thread_index()), (0, caller));
+                calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                for x in part.iter_mut() {
+                    *x += 1;
+                }
+            });
+            assert_eq!(calls.into_inner(), 1);
+            assert!(v.iter().all(|&x| x == 1));
+        });
     }
 
     #[test]

@@ -259,7 +259,7 @@ impl Scheme {
     ) -> Result<Powers, NeighbourError> {
         let n = pos.len();
         let ph = self.physics;
-        let threads = parallel::threads();
+        let threads = parallel::parts_for(n, parallel::PARALLEL_MIN);
         ws.fluid_p.clear();
         ws.fluid_p.extend(rho.iter().map(|&r| ph.pressure(r)));
         let support = self.kernel.support();

@@ -26,6 +26,7 @@ pub mod plots;
 pub mod report;
 pub mod run;
 pub mod scheme;
+pub mod simd;
 pub mod sweep;
 #[cfg(test)]
 mod test_util;

@@ -750,6 +750,7 @@ fn bench(a: BenchArgs) -> Result<()> {
         "particle_steps_per_second": (n * a.steps) as f64 / wall,
         "threads": rayon::current_num_threads(),
         "profile": if cfg!(debug_assertions) { "debug" } else { "release" },
+        "simd": sph_energy::simd::form(),
         "determinism": determinism,
         "diagnostics": diagnostics,
         "peak_rss_bytes": peak_rss,
@@ -759,14 +760,15 @@ fn bench(a: BenchArgs) -> Result<()> {
         println!("{out}");
     } else {
         println!(
-            "particles {n} (+{} ghosts), mean neighbours {:.1}, RHS evaluations {rhs}, wall {:.3} s, {:.3e} pair interactions/s, {:.3e} particle-steps/s, {} threads, {} build",
+            "particles {n} (+{} ghosts), mean neighbours {:.1}, RHS evaluations {rhs}, wall {:.3} s, {:.3e} pair interactions/s, {:.3e} particle-steps/s, {} threads, {} build, {} pair pass",
             ws.ghosts.len(),
             out["mean_neighbours"].as_f64().unwrap_or(0.0),
             wall,
             pairs as f64 / wall,
             (n * a.steps) as f64 / wall,
             rayon::current_num_threads(),
-            out["profile"].as_str().unwrap_or("")
+            out["profile"].as_str().unwrap_or(""),
+            sph_energy::simd::form()
         );
         if let Some(b) = peak_rss {
             println!(

@@ -7,8 +7,8 @@ use crate::boundary::{DIM, Domain, GhostParams, Ghosts, Vec2, Wall, build_ghosts
 use crate::kernel::WendlandC2;
 use crate::neighbours::{CELLS_PER_SUPPORT, CellList, NeighbourError, UpperSweep};
 use crate::parallel;
+use crate::simd::{F64x4, M64x4};
 use rayon::prelude::*;
-use wide::f64x4;
 
 /// Physical constants of the scheme.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -447,6 +447,55 @@ impl Scheme {
 /// half stencil).
 const ROWS_PER_BLOCK: usize = CELLS_PER_SUPPORT;
 
+/// The body of the pair pass, expanded in each instruction-set form of it (a closure defined
+/// inside a `#[target_feature]` function is compiled for those features; one defined in a
+/// function inlined there is not, measured: the window arithmetic stayed SSE2).
+macro_rules! fluid_pairs_body {
+    ($rows:ident, $dest:ident, $fs:ident, $cells:ident, $kernel:ident, $mu:ident) => {{
+        let (rows, dest, fs, cells, kernel, mu) = ($rows, $dest, $fs, $cells, $kernel, $mu);
+        let splat = F64x4::splat;
+        let (_, inv_h) = kernel.grad_constants();
+        let c = PairConst {
+            support2: splat(cells.support2()),
+            half_inv_h: splat(0.5 * inv_h),
+            neg_mu_k: splat(-(mu * K_VISC)),
+            zero: F64x4::ZERO,
+            one: F64x4::ONE,
+            lane: F64x4::new([0.0, 1.0, 2.0, 3.0]),
+        };
+        for row in rows {
+            let mut sweep = UpperSweep::new(cells, row);
+            for k in sweep.points() {
+                let (xk, zk) = (fs.x[k], fs.z[k]);
+                let mut lanes = Lanes::new();
+                sweep.visit(k, |range, shift| {
+                    let me = Target {
+                        x: splat(xk - shift[0]),
+                        z: splat(zk - shift[1]),
+                        ux: splat(fs.ux[k]),
+                        uz: splat(fs.uz[k]),
+                        p: splat(fs.p[k]),
+                        vol: splat(fs.vol[k]),
+                    };
+                    let (acc, base) = if range.start >= dest.up_base {
+                        (&mut dest.up, dest.up_base)
+                    } else {
+                        (&mut dest.own, dest.own_base)
+                    };
+                    strip(&me, range, fs, base, acc, &c, &mut lanes);
+                });
+                let (acc, o) = (&mut dest.own, k - dest.own_base);
+                acc.drho[o] += lane_sum(lanes.drho);
+                acc.ax[o] += lane_sum(lanes.ax);
+                acc.az[o] += lane_sum(lanes.az);
+                acc.heat[o] += lane_sum(lanes.heat);
+                // both orders of each pair, counted at the target (only the total is used)
+                acc.pairs[o] += 2 * lanes.n;
+            }
+        }
+    }};
+}
+
 /// Fluid-fluid pair sums of spec §2 for the points of the cell rows `rows`, each pair once with
 /// both sides updated: `dest` receives the sums of both points.
 /// With r_ij, u_ji = u_j - u_i, V = m/ρ and F = F(|r_ij|) (∇_iW_ij = F r_ij, ∇_jW_ji = -F r_ij):
@@ -462,7 +511,6 @@ const ROWS_PER_BLOCK: usize = CELLS_PER_SUPPORT;
 /// half stencil trimmed to the support, [`CellList::for_each_upper_strip`]); each range is
 /// evaluated [`LANES`] points at a time with contiguous loads and stores, candidates outside the
 /// support masked to exact zeros (they add ±0 to every sum).
-#[allow(clippy::too_many_arguments)]
 fn fluid_pairs(
     rows: std::ops::Range<usize>,
     dest: &mut Dest,
@@ -471,88 +519,84 @@ fn fluid_pairs(
     kernel: &WendlandC2,
     mu: f64,
 ) {
-    let splat = f64x4::splat;
-    let (_, inv_h) = kernel.grad_constants();
-    let c = PairConst {
-        support2: splat(cells.support2()),
-        half_inv_h: splat(0.5 * inv_h),
-        neg_mu_k: splat(-(mu * K_VISC)),
-        zero: f64x4::ZERO,
-        one: f64x4::ONE,
-        lane: f64x4::new([0.0, 1.0, 2.0, 3.0]),
-    };
-    for row in rows {
-        let mut sweep = UpperSweep::new(cells, row);
-        for k in sweep.points() {
-            let (xk, zk) = (fs.x[k], fs.z[k]);
-            let mut lanes = Lanes::new();
-            sweep.visit(k, |range, shift| {
-                let me = Target {
-                    x: splat(xk - shift[0]),
-                    z: splat(zk - shift[1]),
-                    ux: splat(fs.ux[k]),
-                    uz: splat(fs.uz[k]),
-                    p: splat(fs.p[k]),
-                    vol: splat(fs.vol[k]),
-                };
-                let (acc, base) = if range.start >= dest.up_base {
-                    (&mut dest.up, dest.up_base)
-                } else {
-                    (&mut dest.own, dest.own_base)
-                };
-                strip(&me, range, fs, base, acc, &c, &mut lanes);
-            });
-            let (acc, o) = (&mut dest.own, k - dest.own_base);
-            acc.drho[o] += lane_sum(lanes.drho);
-            acc.ax[o] += lane_sum(lanes.ax);
-            acc.az[o] += lane_sum(lanes.az);
-            acc.heat[o] += lane_sum(lanes.heat);
-            // both orders of each pair, counted at the target (only the total is used)
-            acc.pairs[o] += 2 * lanes.n;
-        }
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::avx2() {
+        // SAFETY: `simd::avx2` has checked at run time that the CPU has every feature the
+        // function is compiled for. (Why `unsafe`: one binary that runs everywhere and uses the
+        // AVX2 units where they exist; measured on an AVX-512 Xeon, one thread, H/Δx = 100:
+        // +30–36 % for the whole RHS against the SSE2 form, docs/performance.md.)
+        unsafe { fluid_pairs_avx2(rows, dest, fs, cells, kernel, mu) };
+        return;
     }
+    fluid_pairs_sse2(rows, dest, fs, cells, kernel, mu);
 }
 
-/// Points evaluated together by [`strip`]: one f64x4 vector (one AVX register, or two SSE2
+/// [`fluid_pairs`] compiled for x86-64-v3 (AVX2 and friends): each [`F64x4`] is one register.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+fn fluid_pairs_avx2(
+    rows: std::ops::Range<usize>,
+    dest: &mut Dest,
+    fs: &FluidSorted,
+    cells: &CellList,
+    kernel: &WendlandC2,
+    mu: f64,
+) {
+    fluid_pairs_body!(rows, dest, fs, cells, kernel, mu)
+}
+
+/// [`fluid_pairs`] in the crate's baseline instruction set (SSE2 on x86-64).
+fn fluid_pairs_sse2(
+    rows: std::ops::Range<usize>,
+    dest: &mut Dest,
+    fs: &FluidSorted,
+    cells: &CellList,
+    kernel: &WendlandC2,
+    mu: f64,
+) {
+    fluid_pairs_body!(rows, dest, fs, cells, kernel, mu)
+}
+
+/// Points evaluated together by [`strip`]: one F64x4 vector (one AVX register, or two SSE2
 /// registers). The lane count fixes the grouping of the sums, so the results do not depend on
 /// the instruction set the crate is compiled for.
 pub(crate) const LANES: usize = 4;
 
 /// Constants of the pair terms.
 struct PairConst {
-    support2: f64x4,
+    support2: F64x4,
     /// 1/(2h)
-    half_inv_h: f64x4,
+    half_inv_h: F64x4,
     /// -μ K
-    neg_mu_k: f64x4,
-    zero: f64x4,
-    one: f64x4,
+    neg_mu_k: F64x4,
+    zero: F64x4,
+    one: F64x4,
     /// lane index (0, 1, 2, 3)
-    lane: f64x4,
+    lane: F64x4,
 }
 
 /// The target's own data, in every lane.
 struct Target {
-    x: f64x4,
-    z: f64x4,
-    ux: f64x4,
-    uz: f64x4,
-    p: f64x4,
-    vol: f64x4,
+    x: F64x4,
+    z: F64x4,
+    ux: F64x4,
+    uz: F64x4,
+    p: F64x4,
+    vol: F64x4,
 }
 
 /// The target's sums, one per lane.
 struct Lanes {
-    drho: f64x4,
-    ax: f64x4,
-    az: f64x4,
-    heat: f64x4,
+    drho: F64x4,
+    ax: F64x4,
+    az: F64x4,
+    heat: F64x4,
     n: u32,
 }
 
 impl Lanes {
     fn new() -> Self {
-        let z = f64x4::ZERO;
+        let z = F64x4::ZERO;
         Lanes {
             drho: z,
             ax: z,
@@ -565,16 +609,16 @@ impl Lanes {
 
 /// Sum of the four lanes in a fixed order.
 #[inline(always)]
-pub(crate) fn lane_sum(v: f64x4) -> f64 {
+pub(crate) fn lane_sum(v: F64x4) -> f64 {
     let a = v.to_array();
     (a[0] + a[1]) + (a[2] + a[3])
 }
 
 /// The [`LANES`] values of `v` from `at`.
 #[inline(always)]
-pub(crate) fn load(v: &[f64], at: usize) -> f64x4 {
+pub(crate) fn load(v: &[f64], at: usize) -> F64x4 {
     let a: [f64; LANES] = v[at..at + LANES].try_into().unwrap();
-    f64x4::new(a)
+    F64x4::new(a)
 }
 
 /// The pairs of the target `me` (at its periodic image) with the points `range`, in windows of
@@ -598,7 +642,7 @@ fn strip(
         let mut w = start;
         while w < end {
             let stop = end.min(w + LANES);
-            let valid = c.lane.simd_lt(f64x4::splat((stop - w) as f64));
+            let valid = c.lane.simd_lt(F64x4::splat((stop - w) as f64));
             strip_edge(me, w..stop, fs, base, acc, c, lanes, valid);
             w = stop;
         }
@@ -626,7 +670,7 @@ fn strip(
     while j < len {
         // the window [w, w + LANES); lanes below `j` were done by the previous window
         let w = j.min(len - LANES);
-        let valid = c.lane.simd_ge(f64x4::splat((j - w) as f64));
+        let valid = c.lane.simd_ge(F64x4::splat((j - w) as f64));
         let [d, ax, az, h] = window(
             me,
             // element by element: an array `map` here is left as an out-of-line call with a
@@ -643,11 +687,11 @@ fn strip(
             c,
             lanes,
         );
-        let upd = |v: &mut [f64], d: f64x4| {
+        let upd = |v: &mut [f64], d: F64x4| {
             let cur = load(v, w) + d;
             v[w..w + LANES].copy_from_slice(&cur.to_array());
         };
-        let sub = |v: &mut [f64], d: f64x4| {
+        let sub = |v: &mut [f64], d: F64x4| {
             let cur = load(v, w) - d;
             v[w..w + LANES].copy_from_slice(&cur.to_array());
         };
@@ -671,11 +715,11 @@ fn strip_edge(
     acc: &mut AccMut,
     c: &PairConst,
     lanes: &mut Lanes,
-    valid: f64x4,
+    valid: M64x4,
 ) {
     let (w, end) = (range.start, range.end);
     let pick = |v: &[f64]| {
-        f64x4::new(std::array::from_fn(|l| {
+        F64x4::new(std::array::from_fn(|l| {
             v[if w + l < end { w + l } else { w }]
         }))
     };
@@ -703,11 +747,11 @@ fn strip_edge(
 #[inline(always)]
 fn window(
     me: &Target,
-    [x, z, ux, uz, p, vol]: [f64x4; 6],
-    valid: f64x4,
+    [x, z, ux, uz, p, vol]: [F64x4; 6],
+    valid: M64x4,
     c: &PairConst,
     lanes: &mut Lanes,
-) -> [f64x4; 4] {
+) -> [F64x4; 4] {
     let t = pair_terms(me, [x, z, ux, uz, p], valid, c);
     lanes.add(vol, &t);
     [me.vol * t.fu, me.vol * t.brx, me.vol * t.brz, me.vol * t.hv]
@@ -716,7 +760,7 @@ fn window(
 impl Lanes {
     /// The target's side of the pair terms `t` with neighbour volumes `vol`.
     #[inline(always)]
-    fn add(&mut self, vol: f64x4, t: &Terms) {
+    fn add(&mut self, vol: F64x4, t: &Terms) {
         self.drho -= vol * t.fu;
         self.ax += vol * t.brx;
         self.az += vol * t.brz;
@@ -729,18 +773,18 @@ impl Lanes {
 /// support, at zero distance or not `valid`.
 struct Terms {
     /// F u_ji·r_ij
-    fu: f64x4,
+    fu: F64x4,
     /// B r_ij
-    brx: f64x4,
-    brz: f64x4,
+    brx: F64x4,
+    brz: F64x4,
     /// ½ μ π_ij F u_ji·r_ij
-    hv: f64x4,
+    hv: F64x4,
     /// lanes inside the support
     count: u32,
 }
 
 #[inline(always)]
-fn pair_terms(me: &Target, [x, z, ux, uz, p]: [f64x4; 5], valid: f64x4, c: &PairConst) -> Terms {
+fn pair_terms(me: &Target, [x, z, ux, uz, p]: [F64x4; 5], valid: M64x4, c: &PairConst) -> Terms {
     let (rx, rz) = (me.x - x, me.z - z);
     let r2 = rx * rx + rz * rz;
     let inside = r2.simd_lt(c.support2) & r2.simd_gt(c.zero) & valid;
@@ -760,7 +804,7 @@ fn pair_terms(me: &Target, [x, z, ux, uz, p]: [f64x4; 5], valid: f64x4, c: &Pair
         brx: b * rx,
         brz: b * rz,
         hv: mpi * fu,
-        count: inside.to_bitmask().count_ones(),
+        count: inside.count(),
     }
 }
 

@@ -101,7 +101,10 @@ fn write_case_then_run_reproduces_the_standing_wave_bitwise() {
         .unwrap();
     assert!(w.status.success());
     assert!(!dir.join("b").exists());
+    // route b also runs the pair pass in its baseline SSE2 form (route a in the AVX2 form where
+    // the CPU has it): the two forms are bitwise the same (src/simd.rs)
     let b = bin()
+        .env("SPH_ENERGY_SIMD", "sse2")
         .arg("--threads")
         .arg("1")
         .arg("run")
@@ -115,7 +118,7 @@ fn write_case_then_run_reproduces_the_standing_wave_bitwise() {
     let eb = std::fs::read_to_string(dir.join("b/energy.csv")).unwrap();
     assert_eq!(
         ea, eb,
-        "energy.csv differs between the two routes (and thread counts)"
+        "energy.csv differs between the two routes (thread counts, SIMD forms)"
     );
 
     // energy.csv: the required columns, one row per interval, residual consistent with its parts

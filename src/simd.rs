@@ -1,0 +1,192 @@
+//! Four f64 lanes for the pair loops, written as plain arrays so that the compiler chooses the
+//! instructions: two SSE2 registers in the baseline x86-64 build, one AVX register inside a
+//! function compiled for AVX2. Every operation is lane by lane and
+//! IEEE-exact (no fused multiply-add), so both forms give bitwise the same results.
+//!
+//! (The `wide` crate picks its instructions when the crate is compiled, so its `f64x4` stays two
+//! SSE2 registers inside an AVX2 function: measured on an AVX-512 Xeon, one thread, H/Δx = 100:
+//! +7.5 % for the pair pass compiled for AVX2 with `wide`, against +46 % for the whole crate
+//! built with `-C target-cpu=native`; docs/performance.md.)
+
+use std::ops::{Add, BitAnd, Div, Mul, Sub, SubAssign};
+
+/// Four f64 lanes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(align(32))]
+pub struct F64x4(pub [f64; 4]);
+
+/// A lane mask (the result of a comparison).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct M64x4([bool; 4]);
+
+macro_rules! lanes {
+    ($f:expr) => {
+        F64x4([$f(0), $f(1), $f(2), $f(3)])
+    };
+}
+
+impl F64x4 {
+    pub const ZERO: F64x4 = F64x4([0.0; 4]);
+    pub const ONE: F64x4 = F64x4([1.0; 4]);
+
+    #[inline(always)]
+    pub fn new(a: [f64; 4]) -> Self {
+        F64x4(a)
+    }
+
+    #[inline(always)]
+    pub fn splat(v: f64) -> Self {
+        F64x4([v; 4])
+    }
+
+    #[inline(always)]
+    pub fn to_array(self) -> [f64; 4] {
+        self.0
+    }
+
+    #[inline(always)]
+    pub fn sqrt(self) -> Self {
+        lanes!(|l: usize| self.0[l].sqrt())
+    }
+
+    #[inline(always)]
+    pub fn simd_lt(self, o: Self) -> M64x4 {
+        M64x4(std::array::from_fn(|l| self.0[l] < o.0[l]))
+    }
+
+    #[inline(always)]
+    pub fn simd_gt(self, o: Self) -> M64x4 {
+        M64x4(std::array::from_fn(|l| self.0[l] > o.0[l]))
+    }
+
+    #[inline(always)]
+    pub fn simd_ge(self, o: Self) -> M64x4 {
+        M64x4(std::array::from_fn(|l| self.0[l] >= o.0[l]))
+    }
+}
+
+impl M64x4 {
+    /// `t` in the lanes of the mask, `f` elsewhere.
+    #[inline(always)]
+    pub fn select(self, t: F64x4, f: F64x4) -> F64x4 {
+        lanes!(|l: usize| if self.0[l] { t.0[l] } else { f.0[l] })
+    }
+
+    /// Number of lanes set.
+    #[inline(always)]
+    pub fn count(self) -> u32 {
+        self.0.iter().map(|&b| b as u32).sum()
+    }
+}
+
+impl BitAnd for M64x4 {
+    type Output = M64x4;
+    #[inline(always)]
+    fn bitand(self, o: Self) -> Self {
+        M64x4(std::array::from_fn(|l| self.0[l] & o.0[l]))
+    }
+}
+
+macro_rules! binop {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl $tr for F64x4 {
+            type Output = F64x4;
+            #[inline(always)]
+            fn $f(self, o: Self) -> Self {
+                lanes!(|l: usize| self.0[l] $op o.0[l])
+            }
+        }
+    };
+}
+binop!(Add, add, +);
+binop!(Sub, sub, -);
+binop!(Mul, mul, *);
+binop!(Div, div, /);
+
+impl std::ops::AddAssign for F64x4 {
+    #[inline(always)]
+    fn add_assign(&mut self, o: Self) {
+        *self = *self + o;
+    }
+}
+
+impl SubAssign for F64x4 {
+    #[inline(always)]
+    fn sub_assign(&mut self, o: Self) {
+        *self = *self - o;
+    }
+}
+
+/// Whether the pair loops run their AVX2 form (x86-64-v3: AVX2, FMA, BMI1/2, LZCNT, POPCNT; the
+/// compiler emits no fused multiply-add on its own, so FMA changes no result): the CPU has them
+/// and the environment variable `SPH_ENERGY_SIMD` is not `sse2` (read once).
+pub fn avx2() -> bool {
+    static AVX2: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *AVX2.get_or_init(|| {
+        let forced_off = std::env::var("SPH_ENERGY_SIMD").is_ok_and(|v| v == "sse2");
+        detected() && !forced_off
+    })
+}
+
+/// The form of the pair loops this process runs: "avx2" or "sse2" (the baseline build).
+pub fn form() -> &'static str {
+    if avx2() { "avx2" } else { "sse2" }
+}
+
+#[cfg(target_arch = "x86_64")]
+fn detected() -> bool {
+    use std::arch::is_x86_feature_detected as has;
+    has!("avx2") && has!("fma") && has!("bmi1") && has!("bmi2") && has!("lzcnt") && has!("popcnt")
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn detected() -> bool {
+    false
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_util::lcg;
+
+    #[test]
+    fn lanes_are_the_scalar_ieee_operations() {
+        let mut s = 7u64;
+        let special = [0.0, -0.0, 1e-310, f64::INFINITY, f64::NAN, 1.0];
+        for round in 0..200 {
+            let mut pick = |l: usize| {
+                if round % 10 == 0 {
+                    special[(l + round / 10) % special.len()]
+                } else {
+                    4.0 * lcg(&mut s) - 1.0
+                }
+            };
+            let a = F64x4([pick(0), pick(1), pick(2), pick(3)]);
+            let b = F64x4(std::array::from_fn(|_| 4.0 * lcg(&mut s) - 2.0));
+            let same = |v: F64x4, f: &dyn Fn(f64, f64) -> f64| {
+                for l in 0..4 {
+                    let r = f(a.0[l], b.0[l]);
+                    assert!(
+                        v.0[l].to_bits() == r.to_bits() || (v.0[l].is_nan() && r.is_nan()),
+                        "lane {l}: {} against {r}",
+                        v.0[l]
+                    );
+                }
+            };
+            same(a + b, &|x, y| x + y);
+            same(a - b, &|x, y| x - y);
+            same(a * b, &|x, y| x * y);
+            same(a / b, &|x, y| x / y);
+            same(a.sqrt(), &|x, _| x.sqrt());
+            let lt = a.simd_lt(b);
+            let inside = lt & a.simd_gt(F64x4::ZERO) & b.simd_ge(F64x4::splat(-1.0));
+            same(inside.select(a, b), &|x, y| {
+                if x < y && x > 0.0 && y >= -1.0 { x } else { y }
+            });
+            let expect = (0..4)
+                .filter(|&l| a.0[l] < b.0[l] && a.0[l] > 0.0 && b.0[l] >= -1.0)
+                .count();
+            assert_eq!(inside.count() as usize, expect);
+        }
+    }
+}

@@ -144,6 +144,10 @@ fn check_against_plain(dom: Domain) {
     };
     let scheme = Scheme::new(k, ph, dom.clone());
     let mut ws = Workspace::default();
+    // a first evaluation with other velocities leaves other sums in the reused workspace, which
+    // the evaluation checked below must not see
+    let other: Vec<[f64; 2]> = vel.iter().map(|v| [3.0 * v[1], -2.0 * v[0]]).collect();
+    scheme.rhs(&mut ws, &pos, &other, &rho, &mass).unwrap();
     let powers = scheme.rhs(&mut ws, &pos, &vel, &rho, &mass).unwrap();
     let (reference, pairs) = plain(&dom, &k, &ph, &pos, &vel, &rho, &mass);
     // the pair count behind the benchmark's pairs per second

@@ -11,26 +11,13 @@ use crate::kernel::WendlandC2;
 use crate::mls::{Gradient, Moments};
 use crate::neighbours::{CellList, NeighbourError};
 use crate::scheme::{LANES, Scheme};
+use crate::simd::{lane_sum, load};
 use rayon::prelude::*;
 use wide::f64x4;
 
 // The diagnostics keep `wide`'s f64x4 (the SSE2 instructions chosen when the crate is compiled):
 // on `simd::F64x4` their windows took 15–17.5 ms against 9–13 ms per evaluation (10⁴ particles,
 // one thread, measured), unlike the pair pass, which runs as fast on either.
-
-/// Sum of the four lanes in a fixed order.
-#[inline(always)]
-fn lane_sum(v: f64x4) -> f64 {
-    let a = v.to_array();
-    (a[0] + a[1]) + (a[2] + a[3])
-}
-
-/// The [`LANES`] values of `v` from `at`.
-#[inline(always)]
-fn load(v: &[f64], at: usize) -> f64x4 {
-    let a: [f64; LANES] = v[at..at + LANES].try_into().unwrap();
-    f64x4::new(a)
-}
 
 /// Which product enters the free-surface integrand. `Standard` is (⟨∇u⟩u)_a = Σ_b ∂u_a/∂x_b u_b,
 /// i.e. n·(u·∇)u (spec §8.2); `Transposed` is the wrong one, kept so that a test can show that it

@@ -7,7 +7,7 @@ use crate::boundary::{DIM, Domain, GhostParams, Ghosts, Vec2, Wall, build_ghosts
 use crate::kernel::WendlandC2;
 use crate::neighbours::{CELLS_PER_SUPPORT, CellList, NeighbourError, UpperSweep};
 use crate::parallel;
-use crate::simd::{F64x4, M64x4};
+use crate::simd::{F64x4, M64x4, lane_sum, load};
 use rayon::prelude::*;
 
 /// Physical constants of the scheme.
@@ -607,20 +607,6 @@ impl Lanes {
     }
 }
 
-/// Sum of the four lanes in a fixed order.
-#[inline(always)]
-pub(crate) fn lane_sum(v: F64x4) -> f64 {
-    let a = v.to_array();
-    (a[0] + a[1]) + (a[2] + a[3])
-}
-
-/// The [`LANES`] values of `v` from `at`.
-#[inline(always)]
-pub(crate) fn load(v: &[f64], at: usize) -> F64x4 {
-    let a: [f64; LANES] = v[at..at + LANES].try_into().unwrap();
-    F64x4::new(a)
-}
-
 /// The pairs of the target `me` (at its periodic image) with the points `range`, in windows of
 /// [`LANES`] contiguous points (formulas in [`fluid_pairs`]). A range that is not a multiple of
 /// [`LANES`] long ends with a window shifted back to end at `range.end`, whose lanes already
@@ -688,11 +674,11 @@ fn strip(
             lanes,
         );
         let upd = |v: &mut [f64], d: F64x4| {
-            let cur = load(v, w) + d;
+            let cur = load::<F64x4>(v, w) + d;
             v[w..w + LANES].copy_from_slice(&cur.to_array());
         };
         let sub = |v: &mut [f64], d: F64x4| {
-            let cur = load(v, w) - d;
+            let cur = load::<F64x4>(v, w) - d;
             v[w..w + LANES].copy_from_slice(&cur.to_array());
         };
         sub(adrho, d);

@@ -117,6 +117,49 @@ impl SubAssign for F64x4 {
     }
 }
 
+/// Four f64 lanes as a plain array: our [`F64x4`] (the pair pass) and `wide::f64x4` (the
+/// diagnostics), so that both share [`load`] and [`lane_sum`].
+pub trait Lanes4: Copy {
+    fn from_array(a: [f64; 4]) -> Self;
+    fn into_array(self) -> [f64; 4];
+}
+
+impl Lanes4 for F64x4 {
+    #[inline(always)]
+    fn from_array(a: [f64; 4]) -> Self {
+        F64x4(a)
+    }
+    #[inline(always)]
+    fn into_array(self) -> [f64; 4] {
+        self.0
+    }
+}
+
+impl Lanes4 for wide::f64x4 {
+    #[inline(always)]
+    fn from_array(a: [f64; 4]) -> Self {
+        wide::f64x4::new(a)
+    }
+    #[inline(always)]
+    fn into_array(self) -> [f64; 4] {
+        self.to_array()
+    }
+}
+
+/// The four values of `v` from `at`.
+#[inline(always)]
+pub fn load<T: Lanes4>(v: &[f64], at: usize) -> T {
+    let a: [f64; 4] = v[at..at + 4].try_into().unwrap();
+    T::from_array(a)
+}
+
+/// Sum of the four lanes in a fixed order.
+#[inline(always)]
+pub fn lane_sum<T: Lanes4>(v: T) -> f64 {
+    let a = v.into_array();
+    (a[0] + a[1]) + (a[2] + a[3])
+}
+
 /// Whether the pair loops run their AVX2 form (x86-64-v3: AVX2, FMA, BMI1/2, LZCNT, POPCNT; the
 /// compiler emits no fused multiply-add on its own, so FMA changes no result): the CPU has them
 /// and the environment variable `SPH_ENERGY_SIMD` is not `sse2` (read once).

@@ -43,8 +43,10 @@ pub struct CellList {
     support: f64,
     origin: Vec2,
     cell_size: Vec2,
-    /// 1 / cell_size: cells are found by a multiplication (a division per axis and point cost
-    /// about a third of a build, measured); the sweeps' margin covers the round-off at the edges.
+    /// 1 / cell_size: cells are found by a multiplication instead of a division per axis and
+    /// point (the pass that wraps the points and finds their cells was 39 % of a build in a
+    /// profile; the wall-time gain was within the noise); a point within round-off of a cell edge
+    /// may land in either cell, which the sweeps' margin covers.
     inv_cell: Vec2,
     ncell: [usize; DIM],
     periodic: [bool; DIM],

@@ -447,53 +447,63 @@ impl Scheme {
 /// half stencil).
 const ROWS_PER_BLOCK: usize = CELLS_PER_SUPPORT;
 
-/// The body of the pair pass, expanded in each instruction-set form of it (a closure defined
-/// inside a `#[target_feature]` function is compiled for those features; one defined in a
-/// function inlined there is not, measured: the window arithmetic stayed SSE2).
-macro_rules! fluid_pairs_body {
-    ($rows:ident, $dest:ident, $fs:ident, $cells:ident, $kernel:ident, $mu:ident) => {{
-        let (rows, dest, fs, cells, kernel, mu) = ($rows, $dest, $fs, $cells, $kernel, $mu);
-        let splat = F64x4::splat;
-        let (_, inv_h) = kernel.grad_constants();
-        let c = PairConst {
-            support2: splat(cells.support2()),
-            half_inv_h: splat(0.5 * inv_h),
-            neg_mu_k: splat(-(mu * K_VISC)),
-            zero: F64x4::ZERO,
-            one: F64x4::ONE,
-            lane: F64x4::new([0.0, 1.0, 2.0, 3.0]),
-        };
-        for row in rows {
-            let mut sweep = UpperSweep::new(cells, row);
-            for k in sweep.points() {
-                let (xk, zk) = (fs.x[k], fs.z[k]);
-                let mut lanes = Lanes::new();
-                sweep.visit(k, |range, shift| {
-                    let me = Target {
-                        x: splat(xk - shift[0]),
-                        z: splat(zk - shift[1]),
-                        ux: splat(fs.ux[k]),
-                        uz: splat(fs.uz[k]),
-                        p: splat(fs.p[k]),
-                        vol: splat(fs.vol[k]),
-                    };
-                    let (acc, base) = if range.start >= dest.up_base {
-                        (&mut dest.up, dest.up_base)
-                    } else {
-                        (&mut dest.own, dest.own_base)
-                    };
-                    strip(&me, range, fs, base, acc, &c, &mut lanes);
-                });
-                let (acc, o) = (&mut dest.own, k - dest.own_base);
-                acc.drho[o] += lane_sum(lanes.drho);
-                acc.ax[o] += lane_sum(lanes.ax);
-                acc.az[o] += lane_sum(lanes.az);
-                acc.heat[o] += lane_sum(lanes.heat);
-                // both orders of each pair, counted at the target (only the total is used)
-                acc.pairs[o] += 2 * lanes.n;
+/// Defines one instruction-set form of the pair pass [`fluid_pairs`] (attributes, name): the
+/// whole body is expanded in each form because a closure defined inside a `#[target_feature]`
+/// function is compiled for those features, one defined in a function inlined there is not
+/// (measured: the window arithmetic stayed SSE2).
+macro_rules! fluid_pairs_form {
+    ($(#[$attr:meta])* fn $name:ident) => {
+        $(#[$attr])*
+        fn $name(
+            rows: std::ops::Range<usize>,
+            dest: &mut Dest,
+            fs: &FluidSorted,
+            cells: &CellList,
+            kernel: &WendlandC2,
+            mu: f64,
+        ) {
+            let splat = F64x4::splat;
+            let (_, inv_h) = kernel.grad_constants();
+            let c = PairConst {
+                support2: splat(cells.support2()),
+                half_inv_h: splat(0.5 * inv_h),
+                neg_mu_k: splat(-(mu * K_VISC)),
+                zero: F64x4::ZERO,
+                one: F64x4::ONE,
+                lane: F64x4::new([0.0, 1.0, 2.0, 3.0]),
+            };
+            for row in rows {
+                let mut sweep = UpperSweep::new(cells, row);
+                for k in sweep.points() {
+                    let (xk, zk) = (fs.x[k], fs.z[k]);
+                    let mut lanes = Lanes::new();
+                    sweep.visit(k, |range, shift| {
+                        let me = Target {
+                            x: splat(xk - shift[0]),
+                            z: splat(zk - shift[1]),
+                            ux: splat(fs.ux[k]),
+                            uz: splat(fs.uz[k]),
+                            p: splat(fs.p[k]),
+                            vol: splat(fs.vol[k]),
+                        };
+                        let (acc, base) = if range.start >= dest.up_base {
+                            (&mut dest.up, dest.up_base)
+                        } else {
+                            (&mut dest.own, dest.own_base)
+                        };
+                        strip(&me, range, fs, base, acc, &c, &mut lanes);
+                    });
+                    let (acc, o) = (&mut dest.own, k - dest.own_base);
+                    acc.drho[o] += lane_sum(lanes.drho);
+                    acc.ax[o] += lane_sum(lanes.ax);
+                    acc.az[o] += lane_sum(lanes.az);
+                    acc.heat[o] += lane_sum(lanes.heat);
+                    // both orders of each pair, counted at the target (only the total is used)
+                    acc.pairs[o] += 2 * lanes.n;
+                }
             }
         }
-    }};
+    };
 }
 
 /// Fluid-fluid pair sums of spec §2 for the points of the cell rows `rows`, each pair once with
@@ -524,38 +534,25 @@ fn fluid_pairs(
         // SAFETY: `simd::avx2` has checked at run time that the CPU has every feature the
         // function is compiled for. (Why `unsafe`: one binary that runs everywhere and uses the
         // AVX2 units where they exist; measured on an AVX-512 Xeon, one thread, H/Δx = 100:
-        // +30–36 % for the whole RHS against the SSE2 form, docs/performance.md.)
+        // 1.25× the pairs/s of the SSE2-only build, 1.18× this code's SSE2 form;
+        // docs/performance.md.)
         unsafe { fluid_pairs_avx2(rows, dest, fs, cells, kernel, mu) };
         return;
     }
     fluid_pairs_sse2(rows, dest, fs, cells, kernel, mu);
 }
 
-/// [`fluid_pairs`] compiled for x86-64-v3 (AVX2 and friends): each [`F64x4`] is one register.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-fn fluid_pairs_avx2(
-    rows: std::ops::Range<usize>,
-    dest: &mut Dest,
-    fs: &FluidSorted,
-    cells: &CellList,
-    kernel: &WendlandC2,
-    mu: f64,
-) {
-    fluid_pairs_body!(rows, dest, fs, cells, kernel, mu)
-}
+fluid_pairs_form!(
+    /// [`fluid_pairs`] compiled for x86-64-v3 (AVX2 and friends): each [`F64x4`] is one register.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+    fn fluid_pairs_avx2
+);
 
-/// [`fluid_pairs`] in the crate's baseline instruction set (SSE2 on x86-64).
-fn fluid_pairs_sse2(
-    rows: std::ops::Range<usize>,
-    dest: &mut Dest,
-    fs: &FluidSorted,
-    cells: &CellList,
-    kernel: &WendlandC2,
-    mu: f64,
-) {
-    fluid_pairs_body!(rows, dest, fs, cells, kernel, mu)
-}
+fluid_pairs_form!(
+    /// [`fluid_pairs`] in the crate's baseline instruction set (SSE2 on x86-64).
+    fn fluid_pairs_sse2
+);
 
 /// Points evaluated together by [`strip`]: one F64x4 vector (one AVX register, or two SSE2
 /// registers). The lane count fixes the grouping of the sums, so the results do not depend on

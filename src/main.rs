@@ -119,6 +119,13 @@ struct BenchArgs {
     /// the case's default energy interval.
     #[arg(long)]
     diagnostics: bool,
+    /// Also measure the parallel efficiency: ROUNDS rounds, each timing the same steps from the
+    /// same state on one thread and on all the pool's threads (alternating which goes first), so
+    /// that the machine's drift over minutes cancels in each round's ratio. Reports the median
+    /// and the range of the per-round efficiencies (rate on N threads / (N × rate on one)), and
+    /// checks that both give the bitwise same state.
+    #[arg(long, value_name = "ROUNDS")]
+    scaling: Option<usize>,
 }
 
 #[derive(Args)]
@@ -735,6 +742,65 @@ fn bench(a: BenchArgs) -> Result<()> {
             "unordered_result_bitwise_equal": identical,
         });
     }
+    let mut scaling = serde_json::Value::Null;
+    if let Some(rounds) = a.scaling {
+        let threads = rayon::current_num_threads();
+        if rounds == 0 {
+            bail!("--scaling needs at least 1 round");
+        }
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .context("setting up the one-thread pool for --scaling")?;
+        let (mut effs, mut t1s, mut tns) = (Vec::new(), Vec::new(), Vec::new());
+        let mut identical = true;
+        for round in 0..rounds {
+            let mut timed = |on_one: bool| -> Result<f64> {
+                let (w, _, s, _) = if on_one {
+                    one.install(|| measure(&setup.scheme))?
+                } else {
+                    measure(&setup.scheme)?
+                };
+                identical &= s == state;
+                Ok(w)
+            };
+            let (t1, tn) = if round % 2 == 0 {
+                let t1 = timed(true)?;
+                (t1, timed(false)?)
+            } else {
+                let tn = timed(false)?;
+                (timed(true)?, tn)
+            };
+            effs.push(t1 / (threads as f64 * tn));
+            t1s.push(t1);
+            tns.push(tn);
+        }
+        let mut sorted = effs.clone();
+        sorted.sort_by(f64::total_cmp);
+        let median = if rounds % 2 == 1 {
+            sorted[rounds / 2]
+        } else {
+            0.5 * (sorted[rounds / 2 - 1] + sorted[rounds / 2])
+        };
+        let (s1, sn): (f64, f64) = (t1s.iter().sum(), tns.iter().sum());
+        scaling = serde_json::json!({
+            "rounds": rounds,
+            "threads": threads,
+            "efficiency_median": median,
+            "efficiency_min": sorted[0],
+            "efficiency_max": sorted[rounds - 1],
+            "efficiency_of_totals": s1 / (threads as f64 * sn),
+            "efficiencies": effs,
+            "one_thread_wall_seconds": t1s,
+            "threads_wall_seconds": tns,
+            "bitwise_equal": identical,
+        });
+        if !identical {
+            bail!(
+                "--scaling: the one-thread and {threads}-thread steps gave different states (the scheme must be bitwise independent of the thread count)"
+            );
+        }
+    }
     let n = state.len();
     let rhs = 4 * a.steps;
     let peak_rss = peak_rss_bytes();
@@ -753,6 +819,7 @@ fn bench(a: BenchArgs) -> Result<()> {
         "simd": sph_energy::simd::form(),
         "determinism": determinism,
         "diagnostics": diagnostics,
+        "scaling": scaling,
         "peak_rss_bytes": peak_rss,
         "peak_rss_bytes_per_particle": peak_rss.map(|b| b as f64 / n as f64),
     });
@@ -787,6 +854,21 @@ fn bench(a: BenchArgs) -> Result<()> {
                 f("energy_interval"),
                 f("steps_per_energy_row"),
                 100.0 * f("added_wall_time_fraction")
+            );
+        }
+        if let Some(d) = out["scaling"].as_object() {
+            let f = |k: &str| d[k].as_f64().unwrap_or(0.0);
+            println!(
+                "scaling: parallel efficiency on {} threads, {} rounds of the same {} steps on 1 and {} threads: median {:.1} % (range {:.1}–{:.1} %, of the summed times {:.1} %); states bitwise equal: {}",
+                d["threads"],
+                d["rounds"],
+                a.steps,
+                d["threads"],
+                100.0 * f("efficiency_median"),
+                100.0 * f("efficiency_min"),
+                100.0 * f("efficiency_max"),
+                100.0 * f("efficiency_of_totals"),
+                d["bitwise_equal"]
             );
         }
         if let Some(d) = out["determinism"].as_object() {

@@ -118,6 +118,75 @@ pub fn on_threads<P: Send>(parts: impl IntoIterator<Item = P>, f: impl Fn(usize,
     });
 }
 
+/// Where each of `t` runs starts (and, last, where the items end): run k starts at the first
+/// item before which the running weight reaches k/t of the total.
+fn balanced_starts(w: &[usize], t: usize) -> Vec<usize> {
+    let total: usize = w.iter().sum();
+    let mut starts = vec![w.len(); t + 1];
+    starts[0] = 0;
+    let (mut run, mut k) = (0usize, 1usize);
+    for (i, wi) in w.iter().enumerate() {
+        while k < t && run * t >= k * total {
+            starts[k] = i;
+            k += 1;
+        }
+        run += wi;
+    }
+    starts
+}
+
+/// Run `f` once on every item, in parallel: the items are cut into one contiguous run per pool
+/// thread, of about equal total `weight`, and run t starts on pool thread t (in order, so a thread
+/// mostly reads what it wrote in the thread-affine passes before); a thread that has finished its
+/// own run takes the not yet started items from the far end of the other runs, one at a time.
+/// With one thread, or a single item, the items run in order on the caller. The order in which
+/// items run is not fixed: `f` must write disjoint data.
+pub fn for_each_balanced<I: Send>(
+    items: Vec<I>,
+    weight: impl Fn(&I) -> usize,
+    f: impl Fn(I) + Sync,
+) {
+    let t = threads();
+    if t == 1 || items.len() <= 1 {
+        items.into_iter().for_each(f);
+        return;
+    }
+    let w: Vec<usize> = items.iter().map(&weight).collect();
+    let starts = balanced_starts(&w, t);
+    let slots: Vec<Mutex<Option<I>>> = items.into_iter().map(|i| Mutex::new(Some(i))).collect();
+    // the items of run r not yet started
+    let left: Vec<Mutex<Range<usize>>> = (0..t)
+        .map(|r| Mutex::new(starts[r]..starts[r + 1]))
+        .collect();
+    let take = |i: usize| {
+        slots[i]
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .take()
+            .expect("each item is taken once")
+    };
+    let lock = |r: usize| left[r].lock().unwrap_or_else(|e| e.into_inner());
+    rayon::broadcast(|ctx| {
+        let me = ctx.index();
+        loop {
+            let next = lock(me).next();
+            match next {
+                Some(i) => f(take(i)),
+                None => break,
+            }
+        }
+        for r in (1..t).map(|d| (me + d) % t) {
+            loop {
+                let next = lock(r).next_back();
+                match next {
+                    Some(i) => f(take(i)),
+                    None => break,
+                }
+            }
+        }
+    });
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -205,5 +274,78 @@ mod tests {
                 }
             });
         }
+    }
+
+    #[test]
+    fn runs_are_cut_by_weight() {
+        // weights 1..=40, total 820: the weight before item 28 is Σ_{i<28} (i+1) = 406 < 410,
+        // before item 29 it is 435: the second run starts at 29
+        let w: Vec<usize> = (1..=40).collect();
+        assert_eq!(balanced_starts(&w, 2), vec![0, 29, 40]);
+        assert_eq!(balanced_starts(&w, 1), vec![0, 40]);
+        // equal weights: even runs; more runs than items: empty runs at the end
+        assert_eq!(balanced_starts(&[1; 9], 3), vec![0, 3, 6, 9]);
+        assert_eq!(balanced_starts(&[5, 5], 4), vec![0, 1, 1, 2, 2]);
+        assert_eq!(balanced_starts(&[], 2), vec![0, 0, 0]);
+    }
+
+    #[test]
+    fn balanced_items_run_once_each() {
+        for t in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                // weights 1..=40: run t of 2 threads starts where the running sum reaches half
+                let n = 40;
+                let ran: Vec<Mutex<Vec<usize>>> = (0..n).map(|_| Mutex::new(Vec::new())).collect();
+                let items: Vec<usize> = (0..n).collect();
+                for_each_balanced(
+                    items,
+                    |&i| i + 1,
+                    |i| {
+                        let who = rayon::current_thread_index().unwrap_or(0);
+                        ran[i].lock().unwrap().push(who);
+                    },
+                );
+                for r in &ran {
+                    assert_eq!(r.lock().unwrap().len(), 1, "every item exactly once");
+                }
+            });
+        }
+    }
+
+    #[test]
+    fn a_stalled_thread_s_items_are_taken_by_the_other() {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            // thread 1 stalls on the first item it takes (until thread 0 has done 15 items):
+            // thread 0 must take the rest of run 1 (items 10..20) from its far end
+            let done0 = std::sync::atomic::AtomicUsize::new(0);
+            let who: Vec<Mutex<Option<usize>>> = (0..20).map(|_| Mutex::new(None)).collect();
+            for_each_balanced(
+                (0..20).collect(),
+                |_| 1,
+                |i: usize| {
+                    let me = rayon::current_thread_index().unwrap();
+                    if me == 1 {
+                        while done0.load(std::sync::atomic::Ordering::Acquire) < 15 {
+                            std::hint::spin_loop();
+                        }
+                    } else {
+                        done0.fetch_add(1, std::sync::atomic::Ordering::Release);
+                    }
+                    *who[i].lock().unwrap() = Some(me);
+                },
+            );
+            // (thread 1 may have woken too late to take any item: then thread 0 ran them all)
+            let who: Vec<usize> = who.iter().map(|w| w.lock().unwrap().unwrap()).collect();
+            assert!(who[..10].iter().all(|&w| w == 0), "{who:?}");
+            assert!(who[15..].iter().all(|&w| w == 0), "{who:?}");
+        });
     }
 }

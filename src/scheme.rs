@@ -365,10 +365,21 @@ impl Scheme {
                 },
             ));
         }
-        blocks.into_par_iter().for_each(|(b, mut dest)| {
-            let targets = b * per..((b + 1) * per).min(rows);
-            fluid_pairs(targets, &mut dest, fs, fc, kernel, mu);
-        });
+        // Each thread starts on a contiguous run of blocks holding its share of the points (from
+        // 16 384 points on, about the part of the cell order it gathered), then takes the far
+        // ends of the others' runs. Measured against rayon's `par_iter` over the blocks
+        // (`bench --scaling`, 2 threads, five or six alternated pairs of runs): efficiency 0.94
+        // against 0.88 (medians) at H/Δx = 200, 0.83 against 0.81 at 100; splitting rayon's
+        // iterator to single blocks instead gave 0.89 of the throughput (the blocks then land on
+        // either thread).
+        parallel::for_each_balanced(
+            blocks,
+            |(_, dest)| dest.own.pairs.len(),
+            |(b, mut dest)| {
+                let targets = b * per..((b + 1) * per).min(rows);
+                fluid_pairs(targets, &mut dest, fs, fc, kernel, mu);
+            },
+        );
         // blocks whose reach wraps a periodic z axis: last, in order, onto the own sums
         for b in (0..nblocks).filter(|&b| wraps(b)) {
             let targets = b * per..((b + 1) * per).min(rows);

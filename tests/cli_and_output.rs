@@ -265,3 +265,74 @@ fn analytic_cli_and_reference_csv() {
     assert_eq!(reference[0][1], 1.0);
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// `bench --json` carries the keys the speed issue names, and `--scaling` runs the same steps on
+/// one and two threads and finds bitwise the same state (the scheme's sums do not depend on the
+/// thread count), with the pair count consistent with the reported rate.
+#[test]
+fn bench_json_and_scaling_rounds_give_the_same_state_on_one_and_two_threads() {
+    let out = bin()
+        .args([
+            "--threads",
+            "2",
+            "bench",
+            "--resolution",
+            "20",
+            "--steps",
+            "2",
+        ])
+        .args(["--scaling", "3", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for k in [
+        "particles",
+        "mean_neighbours",
+        "rhs_evaluations",
+        "wall_seconds",
+        "pair_interactions_per_second",
+        "particle_steps_per_second",
+        "threads",
+    ] {
+        assert!(v[k].is_number(), "key {k} in {v}");
+    }
+    assert_eq!(v["particles"], 400);
+    assert_eq!(v["rhs_evaluations"], 8);
+    assert_eq!(v["threads"], 2);
+    // ≈ 90 neighbours at h/Δx = 2.8 with 20 particles per wavelength (the wall rows have fewer)
+    let nb = v["mean_neighbours"].as_f64().unwrap();
+    assert!((80.0..100.0).contains(&nb), "{nb}");
+    let s = &v["scaling"];
+    assert_eq!(s["bitwise_equal"], true);
+    assert_eq!(s["rounds"], 3);
+    let effs = s["efficiencies"].as_array().unwrap();
+    assert_eq!(effs.len(), 3);
+    let (t1, t2) = (
+        s["one_thread_wall_seconds"].as_array().unwrap(),
+        s["threads_wall_seconds"].as_array().unwrap(),
+    );
+    for r in 0..3 {
+        let (a, b) = (t1[r].as_f64().unwrap(), t2[r].as_f64().unwrap());
+        assert!(a > 0.0 && b > 0.0);
+        assert!((effs[r].as_f64().unwrap() - a / (2.0 * b)).abs() < 1e-12);
+    }
+    let bad = bin()
+        .args([
+            "bench",
+            "--resolution",
+            "20",
+            "--steps",
+            "1",
+            "--scaling",
+            "0",
+        ])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--scaling"));
+}

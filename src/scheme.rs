@@ -111,6 +111,9 @@ pub struct Workspace {
     sorted_rates: Vec<(ParticleRates, u32)>,
     /// Partial sums of the powers over fixed chunks.
     partials: Vec<Powers>,
+    /// Work of each chunk of the rates pass in the last evaluation (points plus ghost pairs):
+    /// the weights that cut the next evaluation's chunks into the threads' runs.
+    rates_work: Vec<usize>,
 }
 
 impl Workspace {
@@ -399,9 +402,14 @@ impl Scheme {
         // for the ordered reduction, each chunk's powers summed in order (then the chunks' sums
         // in order below): bitwise the same for any thread count.
         // (In place over fixed chunks: rayon's `collect_into_vec` here cost 2.7x this pass on
-        // 2 threads, measured. Dynamic rather than thread-affine (`parallel`): the ghost pairs
-        // make the chunks of the bottom rows the heaviest, and an affine split left one thread
-        // 100 ms of work against 56 ms for the other at H/Δx = 100, measured.)
+        // 2 threads, measured. The ghost pairs make the chunks of the bottom rows the heaviest:
+        // an even split by points left one thread 100 ms of work against 56 ms for the other at
+        // H/Δx = 100, measured. So the chunks are cut into the threads' runs by the work each
+        // did in the last evaluation (points + ghost pairs; on the first, points), like the
+        // pair blocks; measured against rayon's dynamic `par_chunks_mut` (2 threads, phase
+        // timers, alternated runs, medians of the per-round ratios): this pass 0.87× the time at
+        // H/Δx = 100 (12 rounds), 0.96× at 200 (8 rounds), and the RK4 updates that read its
+        // rates 0.98× and 0.90×.)
         const RATES_CHUNK: usize = 512;
         let g = ph.gravity;
         let term = |k: usize, (r, pairs): &(ParticleRates, u32)| {
@@ -425,21 +433,37 @@ impl Scheme {
         ws.sorted_rates.resize(n, Default::default());
         ws.partials
             .resize(n.div_ceil(RATES_CHUNK), Powers::default());
-        ws.sorted_rates
-            .par_chunks_mut(RATES_CHUNK)
-            .zip(ws.partials.par_iter_mut())
+        let chunks = n.div_ceil(RATES_CHUNK);
+        if ws.rates_work.len() != chunks {
+            ws.rates_work.clear();
+            ws.rates_work.resize(chunks, RATES_CHUNK);
+        }
+        let items: Vec<_> = ws
+            .sorted_rates
+            .chunks_mut(RATES_CHUNK)
+            .zip(ws.partials.iter_mut())
+            .zip(ws.rates_work.iter_mut())
             .enumerate()
-            .for_each(|(c, (out, partial))| {
+            .collect();
+        parallel::for_each_balanced(
+            items,
+            |(_, (_, work))| **work,
+            |(c, ((out, partial), work))| {
                 let mut sum = Powers::default();
+                let mut ghost_pairs = 0;
                 for (t, o) in out.iter_mut().enumerate() {
                     let k = c * RATES_CHUNK + t;
-                    *o = finish_rates(k, &acc.at(k, acc_up), fs, gs, gc, with_ghosts, kernel, &ph);
+                    let fl = acc.at(k, acc_up);
+                    *o = finish_rates(k, &fl, fs, gs, gc, with_ghosts, kernel, &ph);
+                    ghost_pairs += (o.1 - fl.pairs) as usize;
                     if ordered {
                         sum = sum.add(&term(k, o));
                     }
                 }
                 *partial = sum;
-            });
+                *work = out.len() + ghost_pairs;
+            },
+        );
         let sorted = &ws.sorted_rates;
         let mut pw = match self.reduction {
             Reduction::Ordered => ws.partials.iter().fold(Powers::default(), |a, b| a.add(b)),

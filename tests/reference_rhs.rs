@@ -105,16 +105,25 @@ fn plain(
 #[test]
 fn optimised_rhs_equals_the_plain_double_loop() {
     // the standing wave's box, a walled tank and a doubly periodic box: every branch of the
-    // pair sweep (seams along x and z, side walls)
-    for sides in [
-        [[Side::Periodic; 2], [Side::NoSlip, Side::Open]],
-        [[Side::NoSlip; 2], [Side::NoSlip, Side::Open]],
-        [[Side::Periodic; 2], [Side::Periodic; 2]],
-    ] {
-        check_against_plain(Domain {
-            lo: [0.0, -1.0],
-            hi: [1.0, 0.2],
-            sides,
+    // pair sweep (seams along x and z, side walls); on 1, 2 and 3 threads (the blocks and the
+    // chunks of the rates cut into runs per thread, and taken from the other runs' ends)
+    for threads in [1, 2, 3] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            for sides in [
+                [[Side::Periodic; 2], [Side::NoSlip, Side::Open]],
+                [[Side::NoSlip; 2], [Side::NoSlip, Side::Open]],
+                [[Side::Periodic; 2], [Side::Periodic; 2]],
+            ] {
+                check_against_plain(Domain {
+                    lo: [0.0, -1.0],
+                    hi: [1.0, 0.2],
+                    sides,
+                });
+            }
         });
     }
 }

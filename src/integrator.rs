@@ -166,7 +166,7 @@ impl Rk4 {
 
         // Stages 2-4: y_s = y_n + c_s dt k_{s-1}, with weights 2, 2, 1 (classical RK4); k_1 enters
         // the sums with weight 1. Each pass over the particles adds the last stage's rates to the
-        // sums and forms the next stage (element-wise, in thread-affine parts, see `parallel`).
+        // sums and forms the next stage (element-wise, in chunks cut into runs per thread, see `parallel::for_each_balanced`).
         self.sums.clear();
         self.sums.resize(n, StageSums::default());
         self.stage_vel.clear();
@@ -177,26 +177,33 @@ impl Rk4 {
         for (c, w) in [(0.5, 2.0), (0.5, 2.0), (1.0, 1.0)] {
             let cdt = c * dt;
             let (ws_r, st) = (&*ws, &*state);
-            let t = parallel::parts_for(n, parallel::PARALLEL_MIN);
-            let parts = parallel::split_mut(&mut self.stage_pos, t)
-                .zip(parallel::split_mut(&mut self.stage_vel, t))
-                .zip(parallel::split_mut(&mut self.stage_rho, t))
-                .zip(parallel::split_mut(&mut self.sums, t))
-                .zip(parallel::part_ranges(n, t));
-            parallel::on_threads(parts, |_, ((((sp, sv), sr), sums), range)| {
-                for t in 0..sp.len() {
-                    let i = range.start + t;
-                    let r = ws_r.rate(i);
-                    let v_prev = sv[t];
-                    sums[t].add(w_prev, v_prev, r);
-                    sp[t] = [
-                        st.pos[i][0] + cdt * v_prev[0],
-                        st.pos[i][1] + cdt * v_prev[1],
-                    ];
-                    sv[t] = [st.vel[i][0] + cdt * r.acc[0], st.vel[i][1] + cdt * r.acc[1]];
-                    sr[t] = st.rho[i] + cdt * r.drho;
-                }
-            });
+            let ch = parallel::chunk_len(n);
+            let parts: Vec<_> = self
+                .stage_pos
+                .chunks_mut(ch)
+                .zip(self.stage_vel.chunks_mut(ch))
+                .zip(self.stage_rho.chunks_mut(ch))
+                .zip(self.sums.chunks_mut(ch))
+                .enumerate()
+                .collect();
+            parallel::for_each_balanced(
+                parts,
+                |p| p.1.0.0.0.len(),
+                |(b, (((sp, sv), sr), sums))| {
+                    for t in 0..sp.len() {
+                        let i = b * ch + t;
+                        let r = ws_r.rate(i);
+                        let v_prev = sv[t];
+                        sums[t].add(w_prev, v_prev, r);
+                        sp[t] = [
+                            st.pos[i][0] + cdt * v_prev[0],
+                            st.pos[i][1] + cdt * v_prev[1],
+                        ];
+                        sv[t] = [st.vel[i][0] + cdt * r.acc[0], st.vel[i][1] + cdt * r.acc[1]];
+                        sr[t] = st.rho[i] + cdt * r.drho;
+                    }
+                },
+            );
             let ps = scheme.rhs(
                 ws,
                 &self.stage_pos,
@@ -211,26 +218,33 @@ impl Rk4 {
         // y_{n+1} = y_n + dt/6 (k1 + 2 k2 + 2 k3 + k4), with k4 added to the sums here
         let h6 = dt / 6.0;
         let (ws_r, sv) = (&*ws, &self.stage_vel);
-        let t = parallel::parts_for(n, parallel::PARALLEL_MIN);
-        let parts = parallel::split_mut(&mut state.pos, t)
-            .zip(parallel::split_mut(&mut state.vel, t))
-            .zip(parallel::split_mut(&mut state.rho, t))
-            .zip(parallel::split_mut(&mut state.e, t))
-            .zip(parallel::split_mut(&mut self.sums, t))
-            .zip(parallel::part_ranges(n, t));
-        parallel::on_threads(parts, |_, (((((pos, vel), rho), e), sums), range)| {
-            for t in 0..pos.len() {
-                let i = range.start + t;
-                let s = &mut sums[t];
-                s.add(w_prev, sv[i], ws_r.rate(i));
-                pos[t][0] += h6 * s.pos[0];
-                pos[t][1] += h6 * s.pos[1];
-                vel[t][0] += h6 * s.vel[0];
-                vel[t][1] += h6 * s.vel[1];
-                rho[t] += h6 * s.rho;
-                e[t] += h6 * s.e;
-            }
-        });
+        let ch = parallel::chunk_len(n);
+        let parts: Vec<_> = state
+            .pos
+            .chunks_mut(ch)
+            .zip(state.vel.chunks_mut(ch))
+            .zip(state.rho.chunks_mut(ch))
+            .zip(state.e.chunks_mut(ch))
+            .zip(self.sums.chunks_mut(ch))
+            .enumerate()
+            .collect();
+        parallel::for_each_balanced(
+            parts,
+            |p| p.1.1.len(),
+            |(b, ((((pos, vel), rho), e), sums))| {
+                for t in 0..pos.len() {
+                    let i = b * ch + t;
+                    let s = &mut sums[t];
+                    s.add(w_prev, sv[i], ws_r.rate(i));
+                    pos[t][0] += h6 * s.pos[0];
+                    pos[t][1] += h6 * s.pos[1];
+                    vel[t][0] += h6 * s.vel[0];
+                    vel[t][1] += h6 * s.vel[1];
+                    rho[t] += h6 * s.rho;
+                    e[t] += h6 * s.e;
+                }
+            },
+        );
         state.acc.axpy(
             h6,
             &Powers {

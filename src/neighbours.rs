@@ -79,6 +79,11 @@ const MAX_CELLS_PER_AXIS: usize = 1 << 20;
 /// and 0.99 at 1.6·10⁵.
 const BUILD_PARALLEL_MIN: usize = 131_072;
 
+/// Whether a build of `points` points runs parallel passes of its own (on every pool thread).
+pub fn build_is_split(points: usize) -> bool {
+    points >= BUILD_PARALLEL_MIN
+}
+
 /// The cell grid of a build (a copy for the parallel passes).
 #[derive(Debug, Clone, Copy)]
 struct Grid {

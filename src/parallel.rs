@@ -1,18 +1,23 @@
-//! Thread-affine parallel passes.
+//! Parallel passes that keep each thread on the same part of the particles.
 //!
 //! The memory-bound passes of a step (the cell list's first passes, the gather into cell order,
 //! the RK4 stage updates) each touch every particle once, with little arithmetic. On the
 //! development machine a cache line that the other core wrote last costs about four times as
 //! much to read as one this core wrote (measured: 4.4 against 1.1 ns per line, sequential reads,
 //! 64 KB to 4 MB; docs/performance.md), and with rayon's work stealing a chunk lands on either
-//! thread. Here the index range is cut into one contiguous part per pool thread, at the same
-//! boundaries in every pass, and part t always runs on thread t (`rayon::broadcast`), so that
-//! each core mostly reads what it wrote itself in the pass before (the particles are numbered
-//! row by row, close to the cell order, so the parts of the particle order and of the cell
-//! order hold mostly the same particles).
+//! thread. Two ways of cutting a pass keep a core mostly on what it wrote itself in the pass
+//! before (the particles are numbered row by row, close to the cell order, so the same parts of
+//! the particle order and of the cell order hold mostly the same particles):
 //!
-//! The parts are aligned to [`ALIGN`] elements. A pass whose work per element varies a lot (the
-//! rates, where the ghost pairs sit in the bottom rows) stays on rayon's dynamic scheduling.
+//! * [`on_threads`]: one contiguous part per pool thread, at the same boundaries in every pass,
+//!   part t always on thread t (`rayon::broadcast`: every thread must take part). The cell
+//!   list's passes at 131 072 points and more.
+//! * [`for_each_balanced`]: items (chunks, blocks of rows) cut into one contiguous run per
+//!   thread by their work, the caller on run 0, a thread done with its run taking the far ends
+//!   of the others' (a late or slowed thread's share is taken over; the caller never waits for
+//!   a sleeping thread to wake). The gather, the pair blocks, the rates and the RK4 updates.
+//!
+//! The parts are aligned to [`ALIGN`] elements.
 
 use std::ops::Range;
 use std::sync::Mutex;
@@ -70,13 +75,6 @@ pub fn threads() -> usize {
     rayon::current_num_threads()
 }
 
-/// Below this many elements the gather and the RK4 updates run as one part on the calling
-/// thread. Measured on 2 threads (docs/performance.md, interleaved runs): at 10⁴ particles the
-/// one-part passes took 0.77 (gather) and 0.85 (RK4) of the two-part time (a part is ≈ 30 µs of
-/// work, comparable to waking the other thread and moving its cache lines across), at 4·10⁴ the
-/// two-part passes took 1/1.2 and 1/1.4 of the one-part time.
-pub const PARALLEL_MIN: usize = 16_384;
-
 /// Number of parts for a pass over `n` elements: [`threads`], or 1 when `n < min`.
 pub fn parts_for(n: usize, min: usize) -> usize {
     if n < min { 1 } else { threads() }
@@ -118,6 +116,12 @@ pub fn on_threads<P: Send>(parts: impl IntoIterator<Item = P>, f: impl Fn(usize,
     });
 }
 
+/// Elements per chunk of a [`for_each_balanced`] pass over `n` elements of equal work: about
+/// eight chunks per thread, a multiple of [`ALIGN`].
+pub fn chunk_len(n: usize) -> usize {
+    n.div_ceil(8 * threads()).div_ceil(ALIGN).max(1) * ALIGN
+}
+
 /// Where each of `t` runs starts (and, last, where the items end): run k starts at the first
 /// item before which the running weight reaches k/t of the total.
 fn balanced_starts(w: &[usize], t: usize) -> Vec<usize> {
@@ -136,9 +140,10 @@ fn balanced_starts(w: &[usize], t: usize) -> Vec<usize> {
 }
 
 /// Run `f` once on every item, in parallel: the items are cut into one contiguous run per pool
-/// thread, of about equal total `weight`, and run t starts on pool thread t (in order, so a thread
-/// mostly reads what it wrote in the thread-affine passes before); a thread that has finished its
-/// own run takes the not yet started items from the far end of the other runs, one at a time.
+/// thread, of about equal total `weight`; the calling thread starts on run 0 and the others on
+/// the rest (with two threads, each pass's runs then land on the same threads, so a thread mostly
+/// reads what it wrote in the pass before); a thread that has finished its own run takes the not
+/// yet started items from the far end of the other runs, one at a time.
 /// With one thread, or a single item, the items run in order on the caller. The order in which
 /// items run is not fixed: `f` must write disjoint data.
 pub fn for_each_balanced<I: Send>(
@@ -166,8 +171,12 @@ pub fn for_each_balanced<I: Send>(
             .expect("each item is taken once")
     };
     let lock = |r: usize| left[r].lock().unwrap_or_else(|e| e.into_inner());
-    rayon::broadcast(|ctx| {
-        let me = ctx.index();
+    // Run r's worker does run r from its front, then the others' from their ends. The caller
+    // does run 0 at once and the other runs are spawned for the pool's threads to take: a worker
+    // the caller pops back unstarted finds its items taken and returns, so the caller never
+    // waits for a sleeping thread to wake (`broadcast` would wait for each thread's turn: the
+    // passes of a 10⁴-point step are shorter than the ≈ 40 µs a sleeping thread takes to wake).
+    let worker = |me: usize| {
         loop {
             let next = lock(me).next();
             match next {
@@ -184,6 +193,13 @@ pub fn for_each_balanced<I: Send>(
                 }
             }
         }
+    };
+    rayon::scope(|s| {
+        for r in 1..t {
+            let worker = &worker;
+            s.spawn(move |_| worker(r));
+        }
+        worker(0);
     });
 }
 
@@ -233,13 +249,14 @@ mod tests {
             .build()
             .unwrap();
         pool.install(|| {
-            assert_eq!(parts_for(PARALLEL_MIN - 1, PARALLEL_MIN), 1);
-            assert_eq!(parts_for(PARALLEL_MIN, PARALLEL_MIN), 2);
+            const MIN: usize = 16_384;
+            assert_eq!(parts_for(MIN - 1, MIN), 1);
+            assert_eq!(parts_for(MIN, MIN), 2);
             let n = 1000;
             let mut v = vec![0usize; n];
             let caller = rayon::current_thread_index();
             let calls = std::sync::atomic::AtomicUsize::new(0);
-            on_threads(split_mut(&mut v, parts_for(n, PARALLEL_MIN)), |i, part| {
+            on_threads(split_mut(&mut v, parts_for(n, MIN)), |i, part| {
                 assert_eq!((i, rayon::current_thread_index()), (0, caller));
                 calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 for x in part.iter_mut() {
@@ -323,29 +340,32 @@ mod tests {
             .build()
             .unwrap();
         pool.install(|| {
-            // thread 1 stalls on the first item it takes (until thread 0 has done 15 items):
-            // thread 0 must take the rest of run 1 (items 10..20) from its far end
-            let done0 = std::sync::atomic::AtomicUsize::new(0);
+            // the other thread stalls on the first item it takes (until the caller has done 15
+            // items): the caller does its run 0 (items 0..10), then must take the rest of run 1
+            // (items 10..20) from its far end
+            let caller = rayon::current_thread_index().unwrap();
+            let done = std::sync::atomic::AtomicUsize::new(0);
             let who: Vec<Mutex<Option<usize>>> = (0..20).map(|_| Mutex::new(None)).collect();
             for_each_balanced(
                 (0..20).collect(),
                 |_| 1,
                 |i: usize| {
                     let me = rayon::current_thread_index().unwrap();
-                    if me == 1 {
-                        while done0.load(std::sync::atomic::Ordering::Acquire) < 15 {
+                    if me != caller {
+                        while done.load(std::sync::atomic::Ordering::Acquire) < 15 {
                             std::hint::spin_loop();
                         }
                     } else {
-                        done0.fetch_add(1, std::sync::atomic::Ordering::Release);
+                        done.fetch_add(1, std::sync::atomic::Ordering::Release);
                     }
                     *who[i].lock().unwrap() = Some(me);
                 },
             );
-            // (thread 1 may have woken too late to take any item: then thread 0 ran them all)
+            // (the other thread may have woken too late to take any item: then the caller ran
+            // them all)
             let who: Vec<usize> = who.iter().map(|w| w.lock().unwrap().unwrap()).collect();
-            assert!(who[..10].iter().all(|&w| w == 0), "{who:?}");
-            assert!(who[15..].iter().all(|&w| w == 0), "{who:?}");
+            assert!(who[..10].iter().all(|&w| w == caller), "{who:?}");
+            assert!(who[15..].iter().all(|&w| w == caller), "{who:?}");
         });
     }
 }

@@ -5,10 +5,11 @@
 
 use crate::boundary::{DIM, Domain, GhostParams, Ghosts, Vec2, Wall, build_ghosts};
 use crate::kernel::WendlandC2;
-use crate::neighbours::{CELLS_PER_SUPPORT, CellList, NeighbourError, UpperSweep};
+use crate::neighbours::{self, CELLS_PER_SUPPORT, CellList, NeighbourError, UpperSweep};
 use crate::parallel;
 use crate::simd::{F64x4, M64x4, lane_sum, load};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Physical constants of the scheme.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -262,7 +263,6 @@ impl Scheme {
     ) -> Result<Powers, NeighbourError> {
         let n = pos.len();
         let ph = self.physics;
-        let threads = parallel::parts_for(n, parallel::PARALLEL_MIN);
         ws.fluid_p.clear();
         ws.fluid_p.extend(rho.iter().map(|&r| ph.pressure(r)));
         let support = self.kernel.support();
@@ -275,8 +275,18 @@ impl Scheme {
             &mut ws.ghost_cells,
             &mut ws.ghost,
         );
+        // The ghosts' thread, done first, then waits spinning for the fluid list (when that
+        // build is serial: a split build needs this thread for its own passes), so that it is
+        // awake for the passes that follow at once: a pool thread that finds no work falls
+        // asleep within microseconds and takes ≈ 40 µs to wake (docs/performance.md).
+        let fluid_built = AtomicBool::new(false);
+        let wait_awake = !neighbours::build_is_split(n);
         let (built, ghosts_built) = rayon::join(
-            || ws.fluid_cells.build(pos, domain, support),
+            || {
+                // set however the build ends (a panic included: the spinning thread must stop)
+                let _done = SetOnDrop(&fluid_built);
+                ws.fluid_cells.build(pos, domain, support)
+            },
             || -> Result<(), NeighbourError> {
                 build_ghosts(
                     walls,
@@ -294,6 +304,10 @@ impl Scheme {
                 );
                 ghost_cells.build(&ghosts.pos, domain, support)?;
                 GhostSorted::gather(ghost, ghosts, ghost_cells);
+                // (when this closure runs on the caller after the fluid build, the flag is set)
+                while wait_awake && !fluid_built.load(Ordering::Acquire) {
+                    std::hint::spin_loop();
+                }
                 Ok(())
             },
         );
@@ -305,28 +319,36 @@ impl Scheme {
         {
             let fs = &mut ws.fluid;
             let (order, spos, fluid_p) = (fc.order(), fc.sorted_positions(), &ws.fluid_p);
-            // in thread-affine parts (each element written once: the same for any thread count)
+            // in chunks cut into runs per thread like the pair blocks below, so that a thread
+            // mostly writes the data it then reads (each element written once: the same for
+            // any thread count)
+            let ch = parallel::chunk_len(n);
             let mut cols = fs.columns_mut().map(|c| {
                 c.resize(n, 0.0);
-                parallel::split_mut(c, threads)
+                c.chunks_mut(ch)
             });
-            let parts = parallel::part_ranges(n, threads)
-                .map(|r| (r.start, cols.each_mut().map(|c| c.next().unwrap())));
-            parallel::on_threads(parts, |_, (start, [x, z, ux, uz, r, ir, p, v, m])| {
-                for t in 0..x.len() {
-                    let k = start + t;
-                    let i = order[k];
-                    x[t] = spos[k][0];
-                    z[t] = spos[k][1];
-                    ux[t] = vel[i][0];
-                    uz[t] = vel[i][1];
-                    r[t] = rho[i];
-                    ir[t] = 1.0 / rho[i];
-                    p[t] = fluid_p[i];
-                    v[t] = mass[i] / rho[i];
-                    m[t] = mass[i];
-                }
-            });
+            let items: Vec<_> = (0..n.div_ceil(ch))
+                .map(|b| (b * ch, cols.each_mut().map(|c| c.next().unwrap())))
+                .collect();
+            parallel::for_each_balanced(
+                items,
+                |(_, [x, ..])| x.len(),
+                |(start, [x, z, ux, uz, r, ir, p, v, m])| {
+                    for t in 0..x.len() {
+                        let k = start + t;
+                        let i = order[k];
+                        x[t] = spos[k][0];
+                        z[t] = spos[k][1];
+                        ux[t] = vel[i][0];
+                        uz[t] = vel[i][1];
+                        r[t] = rho[i];
+                        ir[t] = 1.0 / rho[i];
+                        p[t] = fluid_p[i];
+                        v[t] = mass[i] / rho[i];
+                        m[t] = mass[i];
+                    }
+                },
+            );
         }
         // Fluid-fluid pairs, each evaluated once with both sides updated, over blocks of cell
         // rows: a block writes the sums of its own points and, into separate upper sums, those of
@@ -368,9 +390,8 @@ impl Scheme {
                 },
             ));
         }
-        // Each thread starts on a contiguous run of blocks holding its share of the points (from
-        // 16 384 points on, about the part of the cell order it gathered), then takes the far
-        // ends of the others' runs. Measured against rayon's `par_iter` over the blocks
+        // Each thread starts on a contiguous run of blocks holding its share of the points (about
+        // the part of the cell order it gathered), then takes the far ends of the others' runs. Measured against rayon's `par_iter` over the blocks
         // (`bench --scaling`, 2 threads, five or six alternated pairs of runs): efficiency 0.94
         // against 0.88 (medians) at H/Δx = 200, 0.83 against 0.81 at 100; splitting rayon's
         // iterator to single blocks instead gave 0.89 of the throughput (the blocks then land on
@@ -475,6 +496,15 @@ impl Scheme {
         pw.max_speed = pw.max_speed.sqrt();
         pw.max_acc = pw.max_acc.sqrt();
         Ok(pw)
+    }
+}
+
+/// Sets the flag when dropped.
+struct SetOnDrop<'a>(&'a AtomicBool);
+
+impl Drop for SetOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Release);
     }
 }
 

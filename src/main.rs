@@ -659,6 +659,34 @@ fn peak_rss_bytes() -> Option<u64> {
     Some(kb * 1024)
 }
 
+/// Private floating-point work for `bench --scaling`'s machine reference: four independent
+/// chains of a square root and a division per iteration (the pair pass's limiting operations),
+/// on registers only.
+fn machine_reference_work(seed: f64, iterations: usize) -> f64 {
+    let mut a = [seed, seed + 0.1, seed + 0.2, seed + 0.3];
+    let mut s = [0.0f64; 4];
+    for _ in 0..iterations {
+        for l in 0..4 {
+            s[l] += 1.0 / (a[l] * a[l] + 1.0).sqrt();
+            a[l] = a[l] * 0.999_999 + 1e-7;
+        }
+    }
+    s.iter().sum()
+}
+
+/// (min, median, max) of a non-empty list.
+fn spread(v: &[f64]) -> (f64, f64, f64) {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    let med = if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    };
+    (s[0], med, s[n - 1])
+}
+
 fn bench(a: BenchArgs) -> Result<()> {
     use sph_energy::integrator::{Rk4, State};
     use sph_energy::scheme::{Reduction, Workspace};
@@ -752,7 +780,35 @@ fn bench(a: BenchArgs) -> Result<()> {
             .num_threads(1)
             .build()
             .context("setting up the one-thread pool for --scaling")?;
+        // The machine's own two-thread capacity in the same seconds: private floating-point
+        // work (no shared data), timed around each round's steps. On a shared virtual machine
+        // it moves between rounds (the vCPUs share their physical cores with other guests).
+        let unit = {
+            let start = Instant::now();
+            std::hint::black_box(machine_reference_work(1.0, 100_000));
+            // a one-thread reference of about a quarter of the one-thread steps (≈ threads ×
+            // the timed run's wall time), at least 20 ms
+            let per = start.elapsed().as_secs_f64() / 100_000.0;
+            let one_thread_steps = threads as f64 * wall;
+            ((0.25 * one_thread_steps).max(0.02) / (threads as f64 * per)).ceil() as usize
+        };
+        let reference = |on_one: bool| -> f64 {
+            let start = Instant::now();
+            if on_one {
+                one.install(|| {
+                    for t in 0..threads {
+                        std::hint::black_box(machine_reference_work(t as f64, unit));
+                    }
+                });
+            } else {
+                rayon::broadcast(|ctx| {
+                    std::hint::black_box(machine_reference_work(ctx.index() as f64, unit));
+                });
+            }
+            start.elapsed().as_secs_f64()
+        };
         let (mut effs, mut t1s, mut tns) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut machine, mut relative) = (Vec::new(), Vec::new());
         let mut identical = true;
         for round in 0..rounds {
             let mut timed = |on_one: bool| -> Result<f64> {
@@ -764,35 +820,46 @@ fn bench(a: BenchArgs) -> Result<()> {
                 identical &= s == state;
                 Ok(w)
             };
-            let (t1, tn) = if round % 2 == 0 {
+            // one thread, then all (or the reverse), each beside its reference
+            let (t1, tn, r1, rn) = if round % 2 == 0 {
+                let r1 = reference(true);
                 let t1 = timed(true)?;
-                (t1, timed(false)?)
-            } else {
                 let tn = timed(false)?;
-                (timed(true)?, tn)
+                (t1, tn, r1, reference(false))
+            } else {
+                let rn = reference(false);
+                let tn = timed(false)?;
+                let t1 = timed(true)?;
+                (t1, tn, reference(true), rn)
             };
-            effs.push(t1 / (threads as f64 * tn));
+            let (e, m) = (t1 / (threads as f64 * tn), r1 / (threads as f64 * rn));
+            effs.push(e);
+            machine.push(m);
+            relative.push(e / m);
             t1s.push(t1);
             tns.push(tn);
         }
-        let mut sorted = effs.clone();
-        sorted.sort_by(f64::total_cmp);
-        let median = if rounds % 2 == 1 {
-            sorted[rounds / 2]
-        } else {
-            0.5 * (sorted[rounds / 2 - 1] + sorted[rounds / 2])
-        };
         let (s1, sn): (f64, f64) = (t1s.iter().sum(), tns.iter().sum());
+        let (lo, med, hi) = spread(&effs);
+        let (mlo, mmed, mhi) = spread(&machine);
+        let (rlo, rmed, rhi) = spread(&relative);
         scaling = serde_json::json!({
             "rounds": rounds,
             "threads": threads,
-            "efficiency_median": median,
-            "efficiency_min": sorted[0],
-            "efficiency_max": sorted[rounds - 1],
+            "efficiency_median": med,
+            "efficiency_min": lo,
+            "efficiency_max": hi,
             "efficiency_of_totals": s1 / (threads as f64 * sn),
             "efficiencies": effs,
             "one_thread_wall_seconds": t1s,
             "threads_wall_seconds": tns,
+            "machine_efficiency_median": mmed,
+            "machine_efficiency_min": mlo,
+            "machine_efficiency_max": mhi,
+            "machine_efficiencies": machine,
+            "relative_efficiency_median": rmed,
+            "relative_efficiency_min": rlo,
+            "relative_efficiency_max": rhi,
             "bitwise_equal": identical,
         });
         if !identical {
@@ -869,6 +936,15 @@ fn bench(a: BenchArgs) -> Result<()> {
                 100.0 * f("efficiency_max"),
                 100.0 * f("efficiency_of_totals"),
                 d["bitwise_equal"]
+            );
+            println!(
+                "scaling: the machine's own efficiency in the same rounds (private floating-point work per thread): median {:.1} % (range {:.1}–{:.1} %); the steps' efficiency relative to it: median {:.1} % (range {:.1}–{:.1} %)",
+                100.0 * f("machine_efficiency_median"),
+                100.0 * f("machine_efficiency_min"),
+                100.0 * f("machine_efficiency_max"),
+                100.0 * f("relative_efficiency_median"),
+                100.0 * f("relative_efficiency_min"),
+                100.0 * f("relative_efficiency_max"),
             );
         }
         if let Some(d) = out["determinism"].as_object() {

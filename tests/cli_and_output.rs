@@ -321,6 +321,13 @@ fn bench_json_and_scaling_rounds_give_the_same_state_on_one_and_two_threads() {
         assert!(a > 0.0 && b > 0.0);
         assert!((effs[r].as_f64().unwrap() - a / (2.0 * b)).abs() < 1e-12);
     }
+    // the machine's own two-thread efficiency beside each round: a ratio of positive times (no
+    // bound asserted: a shared machine gives anything from ≈ 0.5 to ≈ 1)
+    let machine = s["machine_efficiencies"].as_array().unwrap();
+    assert_eq!(machine.len(), 3);
+    assert!(machine.iter().all(|m| m.as_f64().unwrap() > 0.0));
+    let rel = s["relative_efficiency_median"].as_f64().unwrap();
+    assert!(rel.is_finite() && rel > 0.0);
     let bad = bin()
         .args([
             "bench",

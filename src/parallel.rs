@@ -145,7 +145,8 @@ fn balanced_starts(w: &[usize], t: usize) -> Vec<usize> {
 /// reads what it wrote in the pass before); a thread that has finished its own run takes the not
 /// yet started items from the far end of the other runs, one at a time.
 /// With one thread, or a single item, the items run in order on the caller. The order in which
-/// items run is not fixed: `f` must write disjoint data.
+/// items run is not fixed: `f` must write disjoint data. (Each call allocates four vectors of
+/// one entry per item or per thread, and rayon one job per thread beyond the caller's.)
 pub fn for_each_balanced<I: Send>(
     items: Vec<I>,
     weight: impl Fn(&I) -> usize,

@@ -93,7 +93,9 @@ impl Powers {
     }
 }
 
-/// Reusable storage for right-hand-side evaluations (no allocation once warmed up).
+/// Reusable storage for right-hand-side evaluations: once warmed up, an evaluation allocates
+/// only the short lists of work items of its parallel passes (one entry per block of rows or
+/// chunk of points, a few dozen at 10⁴ particles), no per-particle storage.
 #[derive(Debug, Default)]
 pub struct Workspace {
     pub ghosts: Ghosts,

@@ -71,18 +71,13 @@ pub struct CellList {
 
 const MAX_CELLS_PER_AXIS: usize = 1 << 20;
 
-/// Below this many points a build runs on the calling thread (its first passes as one part,
-/// the x sort of the rows without a split). The scheme builds the fluid list beside the ghosts
-/// (`rayon::join`), so a build split over the threads first waits for the ghosts' thread.
-/// Measured on 2 threads (docs/performance.md, interleaved runs, the cell lists and ghosts
-/// together): one-part builds took 0.68 of the split time at 10⁴ fluid particles, 0.76 at 4·10⁴
-/// and 0.99 at 1.6·10⁵.
-const BUILD_PARALLEL_MIN: usize = 131_072;
+/// From this many points (and more than one thread) the scatter into cell order, the x sort of
+/// the rows and the ranks run in one part per thread.
+const SPLIT_SCATTER_MIN: usize = 4096;
 
-/// Whether a build of `points` points runs parallel passes of its own (on every pool thread).
-pub fn build_is_split(points: usize) -> bool {
-    points >= BUILD_PARALLEL_MIN
-}
+/// From this many points in a part of the rows, its x sort is split again in two halves
+/// (`rayon::join`).
+const BUILD_PARALLEL_MIN: usize = 131_072;
 
 /// The cell grid of a build (a copy for the parallel passes).
 #[derive(Debug, Clone, Copy)]
@@ -163,32 +158,38 @@ impl CellList {
     ) -> Result<(), NeighbourError> {
         self.support2 = support * support;
         self.support = support;
-        // finite check and bounding box, in thread-affine parts (see `parallel`; min and max are
-        // exact, and the first bad index is the smallest: the same for any thread count)
-        let threads = parallel::parts_for(pos.len(), BUILD_PARALLEL_MIN);
+        // finite check and bounding box, in chunks run on the threads (see `parallel`; min and
+        // max are exact, and the first bad index is the smallest: the same for any thread count)
+        let ch = parallel::chunk_len(pos.len());
         self.part_bounds.clear();
         self.part_bounds.resize(
-            threads,
+            pos.len().div_ceil(ch),
             (None, [f64::INFINITY; DIM], [f64::NEG_INFINITY; DIM]),
         );
-        let parts = self
+        let items: Vec<_> = self
             .part_bounds
             .iter_mut()
-            .zip(parallel::part_ranges(pos.len(), threads));
-        parallel::on_threads(parts, |_, (out, range)| {
-            let (mut lo, mut hi) = (out.1, out.2);
-            for (t, p) in pos[range.clone()].iter().enumerate() {
-                if !(p[0].is_finite() && p[1].is_finite()) {
-                    out.0 = Some(range.start + t);
-                    return;
+            .zip(pos.chunks(ch))
+            .enumerate()
+            .collect();
+        parallel::for_each_balanced(
+            items,
+            |(_, (_, p))| p.len(),
+            |(b, (out, chunk))| {
+                let (mut lo, mut hi) = (out.1, out.2);
+                for (t, p) in chunk.iter().enumerate() {
+                    if !(p[0].is_finite() && p[1].is_finite()) {
+                        out.0 = Some(b * ch + t);
+                        return;
+                    }
+                    for a in 0..DIM {
+                        lo[a] = lo[a].min(p[a]);
+                        hi[a] = hi[a].max(p[a]);
+                    }
                 }
-                for a in 0..DIM {
-                    lo[a] = lo[a].min(p[a]);
-                    hi[a] = hi[a].max(p[a]);
-                }
-            }
-            (out.1, out.2) = (lo, hi);
-        });
+                (out.1, out.2) = (lo, hi);
+            },
+        );
         let (bad, lo, hi) = self.part_bounds.iter().fold(
             (None, [f64::INFINITY; DIM], [f64::NEG_INFINITY; DIM]),
             |x, y| {
@@ -254,17 +255,24 @@ impl CellList {
         self.cell_of.resize(n, 0);
         self.sorted_pos.resize(n, [0.0; DIM]);
         self.wrapped_input.resize(n, [0.0; DIM]);
-        // the wrapped positions and cells in input order, in thread-affine parts
+        // the wrapped positions and cells in input order, in chunks run on the threads
         let grid = self.grid();
-        let parts = parallel::split_mut(&mut self.wrapped_input, threads)
-            .zip(parallel::split_mut(&mut self.cell_of, threads))
-            .zip(parallel::part_ranges(n, threads));
-        parallel::on_threads(parts, |_, ((w, c), range)| {
-            for (t, p) in pos[range].iter().enumerate() {
-                w[t] = domain.wrap(*p);
-                c[t] = grid.index(grid.coords(w[t]));
-            }
-        });
+        let items: Vec<_> = self
+            .wrapped_input
+            .chunks_mut(ch)
+            .zip(self.cell_of.chunks_mut(ch))
+            .zip(pos.chunks(ch))
+            .collect();
+        parallel::for_each_balanced(
+            items,
+            |(_, p)| p.len(),
+            |((w, c), p)| {
+                for t in 0..p.len() {
+                    w[t] = domain.wrap(p[t]);
+                    c[t] = grid.index(grid.coords(w[t]));
+                }
+            },
+        );
         // counting sort by cell (serial: a few operations per point)
         for &c in &self.cell_of {
             self.cell_start[c + 1] += 1;
@@ -275,29 +283,101 @@ impl CellList {
         self.order.resize(n, 0);
         self.fill.clear();
         self.fill.extend_from_slice(&self.cell_start[..ncells]);
-        for (i, &c) in self.cell_of.iter().enumerate() {
-            let k = self.fill[c];
-            self.order[k] = i;
-            self.sorted_pos[k] = self.wrapped_input[i];
-            self.fill[c] += 1;
-        }
-        // Within each cell, sort by x (stable insertion sort: a cell holds a few points). Cells
-        // of a row are in column order and the column is monotone in x, so every cell row is then
-        // sorted by x: the points of a row within an x interval are one contiguous range, which
-        // [`UpperSweep`] trims to the part of the row inside the support. Rows in parallel.
-        sort_rows(
-            &self.cell_start,
-            self.ncell[0],
-            0..self.ncell[1],
-            0,
-            &mut self.sorted_pos,
-            &mut self.order,
-        );
         self.rank.clear();
-        self.rank.resize(pos.len(), 0);
-        for (k, &i) in self.order.iter().enumerate() {
-            self.rank[i] = k;
+        self.rank.resize(n, 0);
+        let (ncx, nrows) = (self.ncell[0], self.ncell[1]);
+        let parts = parallel::threads();
+        if parts == 1 || n < SPLIT_SCATTER_MIN || nrows < 2 * parts {
+            for (i, &c) in self.cell_of.iter().enumerate() {
+                let k = self.fill[c];
+                self.order[k] = i;
+                self.sorted_pos[k] = self.wrapped_input[i];
+                self.fill[c] += 1;
+            }
+            // Within each cell, sort by x (stable insertion sort: a cell holds a few points).
+            // Cells of a row are in column order and the column is monotone in x, so every cell
+            // row is then sorted by x: the points of a row within an x interval are one
+            // contiguous range, which [`UpperSweep`] trims to the part of the row inside the
+            // support.
+            sort_rows(
+                &self.cell_start,
+                ncx,
+                0..nrows,
+                0,
+                &mut self.sorted_pos,
+                &mut self.order,
+            );
+            for (k, &i) in self.order.iter().enumerate() {
+                self.rank[i] = k;
+            }
+            return Ok(());
         }
+        // The same in parallel, the same result: one part of the cell rows per thread (cut by
+        // points), each scanning all points in input order for those of its cells (so each
+        // cell keeps the input order, as above) into its own part of the cell order, then
+        // sorting its rows; then one part of the ranks per thread, each scanning the order.
+        let cs = &self.cell_start;
+        let mut row_cuts = vec![0usize; parts + 1];
+        for (t, cut) in row_cuts.iter_mut().enumerate().skip(1) {
+            let target = t * n / parts;
+            // the first row whose start reaches the target share of the points
+            *cut = (0..=nrows)
+                .find(|&r| cs[r * ncx] >= target)
+                .unwrap_or(nrows);
+        }
+        row_cuts[parts] = nrows;
+        let mut items = Vec::with_capacity(parts);
+        {
+            let (mut order, mut spos, mut fill) = (
+                &mut self.order[..],
+                &mut self.sorted_pos[..],
+                &mut self.fill[..],
+            );
+            for t in 0..parts {
+                let (r0, r1) = (row_cuts[t], row_cuts[t + 1]);
+                let len = cs[r1 * ncx] - cs[r0 * ncx];
+                let (o, rest) = std::mem::take(&mut order).split_at_mut(len);
+                order = rest;
+                let (p, rest) = std::mem::take(&mut spos).split_at_mut(len);
+                spos = rest;
+                let (f, rest) = std::mem::take(&mut fill).split_at_mut((r1 - r0) * ncx);
+                fill = rest;
+                items.push((r0..r1, o, p, f));
+            }
+        }
+        let (cell_of, wrapped) = (&self.cell_of, &self.wrapped_input);
+        parallel::for_each_balanced(
+            items,
+            |(_, o, _, _)| o.len(),
+            |(rows, o, p, f)| {
+                let (c0, c1) = (rows.start * ncx, rows.end * ncx);
+                let base = cs[c0];
+                for (i, &c) in cell_of.iter().enumerate() {
+                    if c >= c0 && c < c1 {
+                        let k = f[c - c0];
+                        o[k - base] = i;
+                        p[k - base] = wrapped[i];
+                        f[c - c0] += 1;
+                    }
+                }
+                sort_rows(cs, ncx, rows, base, p, o);
+            },
+        );
+        let order = &self.order;
+        let items: Vec<_> = parallel::split_mut(&mut self.rank, parts)
+            .zip(parallel::part_ranges(n, parts))
+            .collect();
+        parallel::for_each_balanced(
+            items,
+            |(r, _)| r.len(),
+            |(r, range)| {
+                for (k, &i) in order.iter().enumerate() {
+                    if range.contains(&i) {
+                        r[i - range.start] = k;
+                    }
+                }
+            },
+        );
         Ok(())
     }
 
@@ -808,6 +888,43 @@ mod tests {
                     .collect();
                 want.sort_unstable();
                 assert_eq!(got, want, "query {q:?}");
+            }
+        }
+    }
+
+    /// The build's parallel scatter, row sort and ranks (2 and 3 threads, a few thousand points,
+    /// with duplicate x inside cells) give exactly the one-thread order.
+    #[test]
+    fn split_scatter_gives_the_one_thread_order() {
+        let mut s = 7u64;
+        let domain = Domain {
+            lo: [0.0, 0.0],
+            hi: [1.0, 1.0],
+            sides: [[Side::Periodic; 2], [Side::NoSlip, Side::Open]],
+        };
+        for n in [SPLIT_SCATTER_MIN, 3 * SPLIT_SCATTER_MIN + 17] {
+            // x on a coarse grid, so that points of one cell share their x (the order among
+            // them is the input order)
+            let pos: Vec<Vec2> = (0..n)
+                .map(|_| [(64.0 * lcg(&mut s)).floor() / 64.0, 1.2 * lcg(&mut s) - 0.1])
+                .collect();
+            let one = rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .build()
+                .unwrap();
+            let mut want = CellList::default();
+            one.install(|| want.build(&pos, &domain, 0.05)).unwrap();
+            for t in [2, 3] {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(t)
+                    .build()
+                    .unwrap();
+                let mut got = CellList::default();
+                pool.install(|| got.build(&pos, &domain, 0.05)).unwrap();
+                assert_eq!(got.order(), want.order(), "{n} points, {t} threads");
+                assert_eq!(got.rank(), want.rank());
+                assert_eq!(got.sorted_positions(), want.sorted_positions());
+                assert_eq!(got.cell_start, want.cell_start);
             }
         }
     }

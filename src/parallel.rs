@@ -1,23 +1,20 @@
 //! Parallel passes that keep each thread on the same part of the particles.
 //!
-//! The memory-bound passes of a step (the cell list's first passes, the gather into cell order,
-//! the RK4 stage updates) each touch every particle once, with little arithmetic. On the
+//! The memory-bound passes of a step (the cell list's passes, the gather into cell order, the
+//! RK4 stage updates) each touch every particle once, with little arithmetic. On the
 //! development machine a cache line that the other core wrote last costs about four times as
 //! much to read as one this core wrote (measured: 4.4 against 1.1 ns per line, sequential reads,
 //! 64 KB to 4 MB; docs/performance.md), and with rayon's work stealing a chunk lands on either
-//! thread. Two ways of cutting a pass keep a core mostly on what it wrote itself in the pass
-//! before (the particles are numbered row by row, close to the cell order, so the same parts of
-//! the particle order and of the cell order hold mostly the same particles):
+//! thread. [`for_each_balanced`] cuts a pass's items (chunks, blocks of rows) into one
+//! contiguous run per thread by their work, the caller on run 0, a thread done with its run
+//! taking the far ends of the others' (a late or slowed thread's share is taken over; the caller
+//! never waits for a sleeping thread to wake): with the particles numbered row by row, close to
+//! the cell order, the same runs of the particle order and of the cell order hold mostly the
+//! same particles, so a core mostly reads what it wrote itself in the pass before. No pass is a
+//! `rayon::broadcast` (which needs every thread to take part: a thread waiting in
+//! `rayon::yield_now` does not run it).
 //!
-//! * [`on_threads`]: one contiguous part per pool thread, at the same boundaries in every pass,
-//!   part t always on thread t (`rayon::broadcast`: every thread must take part). The cell
-//!   list's passes at 131 072 points and more.
-//! * [`for_each_balanced`]: items (chunks, blocks of rows) cut into one contiguous run per
-//!   thread by their work, the caller on run 0, a thread done with its run taking the far ends
-//!   of the others' (a late or slowed thread's share is taken over; the caller never waits for
-//!   a sleeping thread to wake). The gather, the pair blocks, the rates and the RK4 updates.
-//!
-//! The parts are aligned to [`ALIGN`] elements.
+//! [`part_ranges`] and [`split_mut`] cut a range into parts aligned to [`ALIGN`] elements.
 
 use std::ops::Range;
 use std::sync::Mutex;
@@ -63,57 +60,9 @@ pub fn split_mut<T>(v: &mut [T], parts: usize) -> impl Iterator<Item = &mut [T]>
     split_at_cuts(v, part_ranges(n, parts))
 }
 
-/// `v`, holding one entry per [`ALIGN`]-chunk of the elements, cut where [`part_ranges`] cuts
-/// the elements.
-pub fn split_per_chunk_mut<T>(v: &mut [T], parts: usize) -> impl Iterator<Item = &mut [T]> {
-    let chunks = v.len();
-    split_at_cuts(v, cuts(chunks, parts, 1, chunks))
-}
-
 /// Number of parts a pass is cut into: the threads of the current pool.
 pub fn threads() -> usize {
     rayon::current_num_threads()
-}
-
-/// Number of parts for a pass over `n` elements: [`threads`], or 1 when `n < min`.
-pub fn parts_for(n: usize, min: usize) -> usize {
-    if n < min { 1 } else { threads() }
-}
-
-/// Run `f(t, part)` for each of the [`threads`] parts, part t on pool thread t (`parts` must
-/// yield one part per thread, in order, or a single part). With one thread, or a single part,
-/// the parts run in order on the caller.
-/// (Each call allocates two vectors of one entry per thread: the parts' slots here, and rayon's
-/// job list.)
-pub fn on_threads<P: Send>(parts: impl IntoIterator<Item = P>, f: impl Fn(usize, P) + Sync) {
-    let t = threads();
-    let mut parts = parts.into_iter().peekable();
-    if t == 1 {
-        for (i, p) in parts.enumerate() {
-            f(i, p);
-        }
-        return;
-    }
-    let first = parts.next();
-    if parts.peek().is_none() {
-        if let Some(p) = first {
-            f(0, p);
-        }
-        return;
-    }
-    let slots: Vec<Mutex<Option<P>>> = first
-        .into_iter()
-        .chain(parts)
-        .map(|p| Mutex::new(Some(p)))
-        .collect();
-    assert_eq!(slots.len(), t, "one part per pool thread");
-    rayon::broadcast(|ctx| {
-        let i = ctx.index();
-        let part = slots[i].lock().unwrap_or_else(|e| e.into_inner()).take();
-        if let Some(p) = part {
-            f(i, p);
-        }
-    });
 }
 
 /// Elements per chunk of a [`for_each_balanced`] pass over `n` elements of equal work: about
@@ -228,69 +177,7 @@ mod tests {
                 let mut v: Vec<usize> = (0..n).collect();
                 let lens: Vec<usize> = split_mut(&mut v, parts).map(|s| s.len()).collect();
                 assert_eq!(lens, r.iter().map(|p| p.len()).collect::<Vec<_>>());
-                // one entry per chunk, cut at the same places
-                let mut per_chunk = vec![0u8; chunks];
-                let lens: Vec<usize> = split_per_chunk_mut(&mut per_chunk, parts)
-                    .map(|s| s.len())
-                    .collect();
-                assert_eq!(
-                    lens,
-                    r.iter()
-                        .map(|p| p.len().div_ceil(ALIGN))
-                        .collect::<Vec<_>>()
-                );
             }
-        }
-    }
-
-    #[test]
-    fn a_small_pass_runs_as_one_part_on_the_caller() {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(2)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            const MIN: usize = 16_384;
-            assert_eq!(parts_for(MIN - 1, MIN), 1);
-            assert_eq!(parts_for(MIN, MIN), 2);
-            let n = 1000;
-            let mut v = vec![0usize; n];
-            let caller = rayon::current_thread_index();
-            let calls = std::sync::atomic::AtomicUsize::new(0);
-            on_threads(split_mut(&mut v, parts_for(n, MIN)), |i, part| {
-                assert_eq!((i, rayon::current_thread_index()), (0, caller));
-                calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                for x in part.iter_mut() {
-                    *x += 1;
-                }
-            });
-            assert_eq!(calls.into_inner(), 1);
-            assert!(v.iter().all(|&x| x == 1));
-        });
-    }
-
-    #[test]
-    fn each_part_runs_once_on_its_own_thread() {
-        for t in [1, 2, 3] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(t)
-                .build()
-                .unwrap();
-            pool.install(|| {
-                let n = 5000;
-                let mut v = vec![usize::MAX; n];
-                let ranges: Vec<_> = part_ranges(n, threads()).collect();
-                on_threads(split_mut(&mut v, threads()), |i, part| {
-                    let who = rayon::current_thread_index().unwrap();
-                    assert_eq!(who, i);
-                    for x in part.iter_mut() {
-                        *x = i;
-                    }
-                });
-                for (i, r) in ranges.iter().enumerate() {
-                    assert!(v[r.clone()].iter().all(|&x| x == i));
-                }
-            });
         }
     }
 

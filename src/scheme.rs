@@ -5,7 +5,7 @@
 
 use crate::boundary::{DIM, Domain, GhostParams, Ghosts, Vec2, Wall, build_ghosts};
 use crate::kernel::WendlandC2;
-use crate::neighbours::{self, CELLS_PER_SUPPORT, CellList, NeighbourError, UpperSweep};
+use crate::neighbours::{CELLS_PER_SUPPORT, CellList, NeighbourError, UpperSweep};
 use crate::parallel;
 use crate::simd::{F64x4, M64x4, lane_sum, load};
 use rayon::prelude::*;
@@ -277,12 +277,12 @@ impl Scheme {
             &mut ws.ghost_cells,
             &mut ws.ghost,
         );
-        // The ghosts' thread, done first, then waits spinning for the fluid list (when that
-        // build is serial: a split build needs this thread for its own passes), so that it is
-        // awake for the passes that follow at once: a pool thread that finds no work falls
+        // The ghosts' thread, done first, then takes part in the fluid list's parallel passes
+        // (`rayon::yield_now` runs the pool's pending jobs: no pass of the build is a
+        // `broadcast`, which it would not run) and waits, spinning, for the build's end, so that
+        // it is awake for the passes that follow at once: a pool thread that finds no work falls
         // asleep within microseconds and takes ≈ 40 µs to wake (docs/performance.md).
         let fluid_built = AtomicBool::new(false);
-        let wait_awake = !neighbours::build_is_split(n);
         let (built, ghosts_built) = rayon::join(
             || {
                 // set however the build ends (a panic included: the spinning thread must stop)
@@ -307,8 +307,10 @@ impl Scheme {
                 ghost_cells.build(&ghosts.pos, domain, support)?;
                 GhostSorted::gather(ghost, ghosts, ghost_cells);
                 // (when this closure runs on the caller after the fluid build, the flag is set)
-                while wait_awake && !fluid_built.load(Ordering::Acquire) {
-                    std::hint::spin_loop();
+                while !fluid_built.load(Ordering::Acquire) {
+                    if rayon::yield_now() != Some(rayon::Yield::Executed) {
+                        std::hint::spin_loop();
+                    }
                 }
                 Ok(())
             },

@@ -141,6 +141,21 @@ impl Rk4 {
         ctl: &TimeStepControl,
         dt_max: f64,
     ) -> Result<StepInfo, NeighbourError> {
+        // The pool's other threads kept awake through the step's passes, so no pass waits for a
+        // thread to wake. Measured on 2 threads (docs/performance.md, 12 and 8 alternated rounds):
+        // 1.035x the throughput at H/Δx = 100, 1.043x at 200; the RK4 updates 0.81x their time,
+        // the rates 0.88x, the cell build 0.90x at 100.
+        parallel::keep_awake(|| self.step_awake(scheme, ws, state, ctl, dt_max))
+    }
+
+    fn step_awake(
+        &mut self,
+        scheme: &Scheme,
+        ws: &mut Workspace,
+        state: &mut State,
+        ctl: &TimeStepControl,
+        dt_max: f64,
+    ) -> Result<StepInfo, NeighbourError> {
         let n = state.len();
         let nu = scheme.physics.mu / scheme.physics.rho0;
         // Stage 1 at t_n.

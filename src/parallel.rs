@@ -18,6 +18,7 @@
 
 use std::ops::Range;
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// The parts' boundaries are multiples of this many elements (the rates' chunk).
 pub const ALIGN: usize = 512;
@@ -153,6 +154,47 @@ pub fn for_each_balanced<I: Send>(
     });
 }
 
+/// Sets the flag when dropped (however the scope ends: a panic included).
+pub(crate) struct SetOnDrop<'a>(pub(crate) &'a AtomicBool);
+
+impl Drop for SetOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Release);
+    }
+}
+
+/// Run `f` on the calling thread while the pool's other threads stay awake: each waits in
+/// `rayon::yield_now` (running whatever the passes of `f` spawn) until `f` returns, instead of
+/// falling asleep between passes and taking ≈ 40 µs to wake for the next one
+/// (docs/performance.md). A helper that lands on the calling thread itself (popped back by it,
+/// unstarted or while it waits inside `f`) returns at once, so no thread ever waits on itself.
+pub fn keep_awake<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    let t = threads();
+    if t == 1 {
+        return f();
+    }
+    let done = AtomicBool::new(false);
+    let done = &done;
+    rayon::scope(move |s| {
+        // (the scope's body runs on a pool thread even when called from outside the pool)
+        let caller = rayon::current_thread_index();
+        for _ in 1..t {
+            s.spawn(move |_| {
+                if rayon::current_thread_index() == caller {
+                    return;
+                }
+                while !done.load(Ordering::Acquire) {
+                    if rayon::yield_now() != Some(rayon::Yield::Executed) {
+                        std::hint::spin_loop();
+                    }
+                }
+            });
+        }
+        let _done = SetOnDrop(done);
+        f()
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -255,5 +297,42 @@ mod tests {
             assert!(who[..10].iter().all(|&w| w == caller), "{who:?}");
             assert!(who[15..].iter().all(|&w| w == caller), "{who:?}");
         });
+    }
+
+    #[test]
+    fn keep_awake_runs_nested_passes_and_ends_on_a_panic() {
+        let pass = || {
+            // passes separated by serial gaps, one with a nested join, as in a step
+            let mut total = 0;
+            for p in 0..20 {
+                let ran: Vec<Mutex<usize>> = (0..64).map(|_| Mutex::new(0)).collect();
+                for_each_balanced(
+                    (0..64).collect(),
+                    |_| 1,
+                    |i: usize| {
+                        let (a, b) = rayon::join(|| i, || 1);
+                        *ran[i].lock().unwrap() += a + b - i;
+                    },
+                );
+                assert!(ran.iter().all(|r| *r.lock().unwrap() == 1), "pass {p}");
+                total += 1;
+                std::thread::sleep(std::time::Duration::from_micros(200));
+            }
+            total
+        };
+        for t in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .unwrap();
+            assert_eq!(pool.install(|| keep_awake(pass)), 20, "{t} threads");
+            // a panic inside ends the helpers too (no hang) and reaches the caller
+            let r = pool.install(|| {
+                std::panic::catch_unwind(|| keep_awake(|| -> usize { panic!("inside") }))
+            });
+            assert!(r.is_err(), "{t} threads");
+        }
+        // called from outside any pool: the body then runs on a thread of the global pool
+        assert_eq!(keep_awake(pass), 20);
     }
 }

@@ -6,7 +6,7 @@
 use crate::boundary::{DIM, Domain, GhostParams, Ghosts, Vec2, Wall, build_ghosts};
 use crate::kernel::WendlandC2;
 use crate::neighbours::{CELLS_PER_SUPPORT, CellList, NeighbourError, UpperSweep};
-use crate::parallel;
+use crate::parallel::{self, SetOnDrop};
 use crate::simd::{F64x4, M64x4, lane_sum, load};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -500,15 +500,6 @@ impl Scheme {
         pw.max_speed = pw.max_speed.sqrt();
         pw.max_acc = pw.max_acc.sqrt();
         Ok(pw)
-    }
-}
-
-/// Sets the flag when dropped.
-struct SetOnDrop<'a>(&'a AtomicBool);
-
-impl Drop for SetOnDrop<'_> {
-    fn drop(&mut self) {
-        self.0.store(true, Ordering::Release);
     }
 }
 

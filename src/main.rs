@@ -123,7 +123,10 @@ struct BenchArgs {
     /// same state on one thread and on all the pool's threads (alternating which goes first), so
     /// that the machine's drift over minutes cancels in each round's ratio. Reports the median
     /// and the range of the per-round efficiencies (rate on N threads / (N × rate on one)), and
-    /// checks that both give the bitwise same state.
+    /// checks that both give the bitwise same state. Beside each round, two references of what
+    /// the machine itself gives N threads then: private register arithmetic, and the same
+    /// one-thread steps run at once on every thread, each on its own copy (the workload's
+    /// capacity: caches, memory, clock and the hypervisor included).
     #[arg(long, value_name = "ROUNDS")]
     scaling: Option<usize>,
 }
@@ -807,42 +810,112 @@ fn bench(a: BenchArgs) -> Result<()> {
             }
             start.elapsed().as_secs_f64()
         };
+        // The workload's own reference: the same one-thread steps run at once on every thread,
+        // each on its own one-thread pool, copy of the state and workspace (no shared data, no
+        // synchronisation): what the machine gives `threads` threads of exactly this work
+        // (caches, memory bandwidth, clock and the hypervisor's placement included). Its wall
+        // time is that of the last to finish; the workspaces are warmed by one step first.
+        let pools: Vec<rayon::ThreadPool> = (0..threads)
+            .map(|_| rayon::ThreadPoolBuilder::new().num_threads(1).build())
+            .collect::<Result<_, _>>()
+            .context("setting up the one-thread pools for --scaling")?;
+        let mut copies: Vec<(Workspace, Rk4)> = Vec::with_capacity(threads);
+        for p in &pools {
+            let (mut w, mut r, mut s) = (Workspace::default(), Rk4::default(), start_state.clone());
+            p.install(|| r.step(&setup.scheme, &mut w, &mut s, &setup.control, f64::INFINITY))?;
+            copies.push((w, r));
+        }
+        let (scheme, control, steps) = (&setup.scheme, &setup.control, a.steps);
+        let (start_ref, end_ref) = (&start_state, &state);
+        let co_run = |copies: &mut Vec<(Workspace, Rk4)>| -> Result<(f64, bool)> {
+            let go = std::sync::Barrier::new(threads);
+            let walls: Vec<Result<(f64, bool)>> = std::thread::scope(|sc| {
+                let handles: Vec<_> = copies
+                    .iter_mut()
+                    .zip(&pools)
+                    .map(|((w, r), p)| {
+                        let go = &go;
+                        sc.spawn(move || {
+                            p.install(|| -> Result<(f64, bool)> {
+                                let mut s = start_ref.clone();
+                                go.wait();
+                                let t0 = Instant::now();
+                                for _ in 0..steps {
+                                    r.step(scheme, w, &mut s, control, f64::INFINITY)?;
+                                }
+                                Ok((t0.elapsed().as_secs_f64(), s == *end_ref))
+                            })
+                        })
+                    })
+                    .collect();
+                handles
+                    .into_iter()
+                    .map(|h| {
+                        h.join()
+                            .unwrap_or_else(|_| Err(anyhow::anyhow!("a co-run thread panicked")))
+                    })
+                    .collect()
+            });
+            let (mut wall, mut same) = (0.0f64, true);
+            for w in walls {
+                let (t, s) = w?;
+                wall = wall.max(t);
+                same &= s;
+            }
+            Ok((wall, same))
+        };
         let (mut effs, mut t1s, mut tns) = (Vec::new(), Vec::new(), Vec::new());
         let (mut machine, mut relative) = (Vec::new(), Vec::new());
+        let (mut workload, mut to_workload, mut tcos) = (Vec::new(), Vec::new(), Vec::new());
         let mut identical = true;
         for round in 0..rounds {
-            let mut timed = |on_one: bool| -> Result<f64> {
-                let (w, _, s, _) = if on_one {
-                    one.install(|| measure(&setup.scheme))?
-                } else {
-                    measure(&setup.scheme)?
+            let mut timed = |which: usize| -> Result<f64> {
+                let (w, s) = match which {
+                    0 => {
+                        let (w, _, s, _) = one.install(|| measure(&setup.scheme))?;
+                        (w, s == state)
+                    }
+                    1 => {
+                        let (w, _, s, _) = measure(&setup.scheme)?;
+                        (w, s == state)
+                    }
+                    _ => co_run(&mut copies)?,
                 };
-                identical &= s == state;
+                identical &= s;
                 Ok(w)
             };
-            // one thread, then all (or the reverse), each beside its reference
-            let (t1, tn, r1, rn) = if round % 2 == 0 {
+            // one thread, all threads, the co-run (or the reverse), between the references
+            let (t1, tn, tco, r1, rn) = if round % 2 == 0 {
                 let r1 = reference(true);
-                let t1 = timed(true)?;
-                let tn = timed(false)?;
-                (t1, tn, r1, reference(false))
+                let t1 = timed(0)?;
+                let tn = timed(1)?;
+                let tco = timed(2)?;
+                (t1, tn, tco, r1, reference(false))
             } else {
                 let rn = reference(false);
-                let tn = timed(false)?;
-                let t1 = timed(true)?;
-                (t1, tn, reference(true), rn)
+                let tco = timed(2)?;
+                let tn = timed(1)?;
+                let t1 = timed(0)?;
+                (t1, tn, tco, reference(true), rn)
             };
             let (e, m) = (t1 / (threads as f64 * tn), r1 / (threads as f64 * rn));
+            // the co-run does `threads` times the one-thread work on `threads` threads
+            let w = t1 / tco;
             effs.push(e);
             machine.push(m);
             relative.push(e / m);
+            workload.push(w);
+            to_workload.push(e / w);
             t1s.push(t1);
             tns.push(tn);
+            tcos.push(tco);
         }
         let (s1, sn): (f64, f64) = (t1s.iter().sum(), tns.iter().sum());
         let (lo, med, hi) = spread(&effs);
         let (mlo, mmed, mhi) = spread(&machine);
         let (rlo, rmed, rhi) = spread(&relative);
+        let (wlo, wmed, whi) = spread(&workload);
+        let (xlo, xmed, xhi) = spread(&to_workload);
         scaling = serde_json::json!({
             "rounds": rounds,
             "threads": threads,
@@ -860,6 +933,14 @@ fn bench(a: BenchArgs) -> Result<()> {
             "relative_efficiency_median": rmed,
             "relative_efficiency_min": rlo,
             "relative_efficiency_max": rhi,
+            "co_run_wall_seconds": tcos,
+            "workload_efficiencies": workload,
+            "workload_efficiency_median": wmed,
+            "workload_efficiency_min": wlo,
+            "workload_efficiency_max": whi,
+            "efficiency_relative_to_workload_median": xmed,
+            "efficiency_relative_to_workload_min": xlo,
+            "efficiency_relative_to_workload_max": xhi,
             "bitwise_equal": identical,
         });
         if !identical {
@@ -945,6 +1026,15 @@ fn bench(a: BenchArgs) -> Result<()> {
                 100.0 * f("relative_efficiency_median"),
                 100.0 * f("relative_efficiency_min"),
                 100.0 * f("relative_efficiency_max"),
+            );
+            println!(
+                "scaling: the same one-thread steps run at once on every thread, each on its own copy (the machine's capacity for this work): efficiency median {:.1} % (range {:.1}–{:.1} %); the steps' efficiency relative to it: median {:.1} % (range {:.1}–{:.1} %)",
+                100.0 * f("workload_efficiency_median"),
+                100.0 * f("workload_efficiency_min"),
+                100.0 * f("workload_efficiency_max"),
+                100.0 * f("efficiency_relative_to_workload_median"),
+                100.0 * f("efficiency_relative_to_workload_min"),
+                100.0 * f("efficiency_relative_to_workload_max"),
             );
         }
         if let Some(d) = out["determinism"].as_object() {

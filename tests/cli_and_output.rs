@@ -268,7 +268,8 @@ fn analytic_cli_and_reference_csv() {
 
 /// `bench --json` carries the keys the speed issue names, and `--scaling` runs the same steps on
 /// one and two threads and finds bitwise the same state (the scheme's sums do not depend on the
-/// thread count), with the pair count consistent with the reported rate.
+/// thread count), as do the same one-thread steps run at once on both threads (the workload's
+/// reference), with the pair count consistent with the reported rate.
 #[test]
 fn bench_json_and_scaling_rounds_give_the_same_state_on_one_and_two_threads() {
     let out = bin()
@@ -328,6 +329,18 @@ fn bench_json_and_scaling_rounds_give_the_same_state_on_one_and_two_threads() {
     assert!(machine.iter().all(|m| m.as_f64().unwrap() > 0.0));
     let rel = s["relative_efficiency_median"].as_f64().unwrap();
     assert!(rel.is_finite() && rel > 0.0);
+    // the workload's reference: the one-thread steps on both threads at once, each on its own
+    // copy (its states are checked too: `bitwise_equal` above); efficiency = t1 / t_co-run
+    let (tco, work) = (
+        s["co_run_wall_seconds"].as_array().unwrap(),
+        s["workload_efficiencies"].as_array().unwrap(),
+    );
+    assert_eq!((tco.len(), work.len()), (3, 3));
+    for r in 0..3 {
+        let (a, c) = (t1[r].as_f64().unwrap(), tco[r].as_f64().unwrap());
+        assert!(c > 0.0);
+        assert!((work[r].as_f64().unwrap() - a / c).abs() < 1e-12);
+    }
     let bad = bin()
         .args([
             "bench",

@@ -331,13 +331,27 @@ impl Scheme {
                 c.resize(n, 0.0);
                 c.chunks_mut(ch)
             });
+            // the pair sums of the same chunk zeroed in the same pass (parallel, and by the
+            // thread whose pair blocks then mostly add to them)
+            ws.acc.resize(n);
+            ws.acc_up.resize(n);
+            let (mut own, mut up) = (ws.acc.as_mut(), ws.acc_up.as_mut());
             let items: Vec<_> = (0..n.div_ceil(ch))
-                .map(|b| (b * ch, cols.each_mut().map(|c| c.next().unwrap())))
+                .map(|b| {
+                    let len = ch.min(n - b * ch);
+                    let (o, rest) = own.take().split_at(len);
+                    own = rest;
+                    let (u, rest) = up.take().split_at(len);
+                    up = rest;
+                    (b * ch, cols.each_mut().map(|c| c.next().unwrap()), o, u)
+                })
                 .collect();
             parallel::for_each_balanced(
                 items,
-                |(_, [x, ..])| x.len(),
-                |(start, [x, z, ux, uz, r, ir, p, v, m])| {
+                |(_, [x, ..], _, _)| x.len(),
+                |(start, [x, z, ux, uz, r, ir, p, v, m], mut own, mut up)| {
+                    own.zero();
+                    up.zero();
                     for t in 0..x.len() {
                         let k = start + t;
                         let i = order[k];
@@ -359,8 +373,6 @@ impl Scheme {
         // the next block, so all blocks run in parallel; blocks whose reach wraps a periodic z
         // axis run last, in order. The blocks do not depend on the thread count: every sum is
         // bitwise the same for any number of threads.
-        ws.acc.reset(n);
-        ws.acc_up.reset(n);
         let rows = fc.rows();
         let per = ROWS_PER_BLOCK.max(CELLS_PER_SUPPORT);
         let nblocks = rows.div_ceil(per);
@@ -862,12 +874,11 @@ struct PairAcc {
 }
 
 impl PairAcc {
-    fn reset(&mut self, n: usize) {
+    /// n entries (not zeroed: see [`AccMut::zero`]).
+    fn resize(&mut self, n: usize) {
         for v in [&mut self.drho, &mut self.ax, &mut self.az, &mut self.heat] {
-            v.clear();
             v.resize(n, 0.0);
         }
-        self.pairs.clear();
         self.pairs.resize(n, 0);
     }
 
@@ -913,6 +924,29 @@ struct AccMut<'a> {
 }
 
 impl<'a> AccMut<'a> {
+    fn zero(&mut self) {
+        for v in [
+            &mut *self.drho,
+            &mut *self.ax,
+            &mut *self.az,
+            &mut *self.heat,
+        ] {
+            v.fill(0.0);
+        }
+        self.pairs.fill(0);
+    }
+
+    /// This part, leaving an empty one in its place.
+    fn take(&mut self) -> AccMut<'a> {
+        AccMut {
+            drho: std::mem::take(&mut self.drho),
+            ax: std::mem::take(&mut self.ax),
+            az: std::mem::take(&mut self.az),
+            heat: std::mem::take(&mut self.heat),
+            pairs: std::mem::take(&mut self.pairs),
+        }
+    }
+
     fn split_at(self, m: usize) -> (AccMut<'a>, AccMut<'a>) {
         let (d0, d1) = self.drho.split_at_mut(m);
         let (x0, x1) = self.ax.split_at_mut(m);

@@ -176,18 +176,26 @@ impl CellList {
             items,
             |(_, (_, p))| p.len(),
             |(b, (out, chunk))| {
+                // without a branch per point (the loop vectorises): finiteness and-ed, the
+                // bounds by comparison (exact for finite points), the first bad index looked
+                // up only when there is one
                 let (mut lo, mut hi) = (out.1, out.2);
-                for (t, p) in chunk.iter().enumerate() {
-                    if !(p[0].is_finite() && p[1].is_finite()) {
-                        out.0 = Some(b * ch + t);
-                        return;
-                    }
+                let mut finite = true;
+                for p in chunk {
+                    finite &= p[0].is_finite() & p[1].is_finite();
                     for a in 0..DIM {
-                        lo[a] = lo[a].min(p[a]);
-                        hi[a] = hi[a].max(p[a]);
+                        lo[a] = if p[a] < lo[a] { p[a] } else { lo[a] };
+                        hi[a] = if p[a] > hi[a] { p[a] } else { hi[a] };
                     }
                 }
-                (out.1, out.2) = (lo, hi);
+                if finite {
+                    (out.1, out.2) = (lo, hi);
+                } else {
+                    out.0 = chunk
+                        .iter()
+                        .position(|p| !(p[0].is_finite() && p[1].is_finite()))
+                        .map(|t| b * ch + t);
+                }
             },
         );
         let (bad, lo, hi) = self.part_bounds.iter().fold(

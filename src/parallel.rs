@@ -14,6 +14,9 @@
 //! `rayon::broadcast` (which needs every thread to take part: a thread waiting in
 //! `rayon::yield_now` does not run it).
 //!
+//! [`keep_awake`] keeps the pool's other threads waiting for work (not asleep) through a step,
+//! so that each pass finds them ready.
+//!
 //! [`part_ranges`] and [`split_mut`] cut a range into parts aligned to [`ALIGN`] elements.
 
 use std::ops::Range;

@@ -154,7 +154,7 @@ impl Diagnostics {
                 for (t, (g, s)) in gs.iter_mut().zip(ss.iter_mut()).enumerate() {
                     let i = ch * CHUNK + t;
                     let k = rank[i];
-                    let (mo, s1) = point_sums(k, cs, cells, &c);
+                    let (mo, s1) = sums_at(k, cs, cells, &c);
                     *g = mo.gradient(kernel.h);
                     *s = classify(i, state.pos[i], &s1, cells, &kernel);
                 }
@@ -306,6 +306,159 @@ fn point_sums(k: usize, cs: &CloudSorted, cells: &CellList, c: &FusedConst) -> (
     (mo, s1)
 }
 
+/// [`point_sums`], in its AVX2 form where the CPU has it (as the pair pass: `simd::avx2`).
+#[inline]
+fn sums_at(k: usize, cs: &CloudSorted, cells: &CellList, c: &FusedConst) -> (Moments, Step1) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::avx2() {
+        // SAFETY: `simd::avx2` has checked at run time that the CPU has every feature the
+        // function is compiled for. (Why `unsafe`: the fused pass in 256-bit registers, 1
+        // thread, 10⁴ particles: docs/performance.md, third session of 2026-12-16.)
+        return unsafe { avx2::point_sums(k, cs, cells, c) };
+    }
+    point_sums(k, cs, cells, c)
+}
+
+/// The fused pass in AVX2 intrinsics: the same IEEE operations, lane by lane and in the same
+/// order, as [`point_sums`] with `wide`'s f64x4 (no fused multiply-add), so bitwise the same
+/// sums (tested). (Written with intrinsics: the same body on `simd::F64x4` inside a
+/// `#[target_feature]` function was compiled to scalar square roots and lane shuffles, 1.5×
+/// slower than the SSE2 form, measured.)
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{CloudSorted, FusedConst, Moments, Step1};
+    use crate::neighbours::CellList;
+    use crate::scheme::LANES;
+    use std::arch::x86_64::*;
+
+    /// Sum of the four lanes in the order of `simd::lane_sum`.
+    #[inline]
+    #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+    fn lane_sum(v: __m256d) -> f64 {
+        let mut a = [0.0f64; 4];
+        // SAFETY: `a` has room for the four lanes (an unaligned store)
+        unsafe { _mm256_storeu_pd(a.as_mut_ptr(), v) };
+        (a[0] + a[1]) + (a[2] + a[3])
+    }
+
+    /// Four values of `v` from `at` (bounds-checked).
+    #[inline]
+    #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+    fn load4(v: &[f64], at: usize) -> __m256d {
+        let s = &v[at..at + 4];
+        // SAFETY: `s` holds four f64 (an unaligned load)
+        unsafe { _mm256_loadu_pd(s.as_ptr()) }
+    }
+
+    /// As [`super::point_sums`].
+    #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+    pub(super) fn point_sums(
+        k: usize,
+        cs: &CloudSorted,
+        cells: &CellList,
+        c: &FusedConst,
+    ) -> (Moments, Step1) {
+        let sp = |v: f64| _mm256_set1_pd(v);
+        let (support2, half_inv_h, neg_inv_h) = (
+            sp(cells.support2()),
+            sp(c.half_inv_h.to_array()[0]),
+            sp(c.neg_inv_h.to_array()[0]),
+        );
+        let (zero, one, five, four) = (sp(0.0), sp(1.0), sp(5.0), sp(4.0));
+        let lane = _mm256_set_pd(3.0, 2.0, 1.0, 0.0);
+        let mut m = [zero; 6];
+        let mut s = [[zero; 3]; 2];
+        let mut l = [zero; 3];
+        let mut g = [zero; 2];
+        let len = cs.x.len();
+        let p = [cs.x[k], cs.z[k]];
+        let pw = cells.wrapped(p);
+        cells.for_each_cell(p, |range, shift| {
+            let (px, pz) = (sp(pw[0] - shift[0]), sp(pw[1] - shift[1]));
+            // one window: points (x, z, u_x, u_z, V), lanes outside `valid` add exact zeros
+            let mut window = |[x, z, ux, uz, vol]: [__m256d; 5], valid: __m256d| {
+                let (rx, rz) = (_mm256_sub_pd(px, x), _mm256_sub_pd(pz, z));
+                let r2 = _mm256_add_pd(_mm256_mul_pd(rx, rx), _mm256_mul_pd(rz, rz));
+                let inside = _mm256_and_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(r2, support2), valid);
+                let t = _mm256_sub_pd(one, _mm256_mul_pd(_mm256_sqrt_pd(r2), half_inv_h));
+                // F V_j = c t³ V_j and W V_j = α_d t⁴ (5 - 4t) V_j   (spec §1)
+                let t3 = _mm256_mul_pd(_mm256_mul_pd(t, t), t);
+                let f = _mm256_mul_pd(_mm256_blendv_pd(zero, t3, inside), vol);
+                let w = _mm256_mul_pd(
+                    _mm256_mul_pd(f, t),
+                    _mm256_sub_pd(five, _mm256_mul_pd(four, t)),
+                );
+                // MLS moments with q_ij = [1, -r_ij/h]   (eq. IV.35, spec §7)
+                let (q1, q2) = (_mm256_mul_pd(rx, neg_inv_h), _mm256_mul_pd(rz, neg_inv_h));
+                let (wq1, wq2) = (_mm256_mul_pd(w, q1), _mm256_mul_pd(w, q2));
+                m[0] = _mm256_add_pd(m[0], w);
+                m[1] = _mm256_add_pd(m[1], wq1);
+                m[2] = _mm256_add_pd(m[2], wq2);
+                m[3] = _mm256_add_pd(m[3], _mm256_mul_pd(wq1, q1));
+                m[4] = _mm256_add_pd(m[4], _mm256_mul_pd(wq1, q2));
+                m[5] = _mm256_add_pd(m[5], _mm256_mul_pd(wq2, q2));
+                for (sa, u) in s.iter_mut().zip([ux, uz]) {
+                    sa[0] = _mm256_add_pd(sa[0], _mm256_mul_pd(w, u));
+                    sa[1] = _mm256_add_pd(sa[1], _mm256_mul_pd(wq1, u));
+                    sa[2] = _mm256_add_pd(sa[2], _mm256_mul_pd(wq2, u));
+                }
+                // detector step 1   (spec §6)
+                let (fx, fz) = (_mm256_mul_pd(f, rx), _mm256_mul_pd(f, rz));
+                l[0] = _mm256_sub_pd(l[0], _mm256_mul_pd(fx, rx));
+                l[1] = _mm256_sub_pd(l[1], _mm256_mul_pd(fx, rz));
+                l[2] = _mm256_sub_pd(l[2], _mm256_mul_pd(fz, rz));
+                g[0] = _mm256_add_pd(g[0], fx);
+                g[1] = _mm256_add_pd(g[1], fz);
+            };
+            if len < LANES {
+                // fewer points than lanes: one by one, the missing lanes masked
+                let first = _mm256_cmp_pd::<_CMP_LT_OQ>(lane, one);
+                for j in range {
+                    let pick = |v: &[f64]| sp(v[j]);
+                    window(
+                        [
+                            pick(&cs.x),
+                            pick(&cs.z),
+                            pick(&cs.ux),
+                            pick(&cs.uz),
+                            pick(&cs.vol),
+                        ],
+                        first,
+                    );
+                }
+                return;
+            }
+            let (start, end) = (range.start, range.end);
+            let mut j = start;
+            while j < end {
+                let w = j.min(end.max(LANES) - LANES);
+                let valid = _mm256_and_pd(
+                    _mm256_cmp_pd::<_CMP_GE_OQ>(lane, sp((j - w) as f64)),
+                    _mm256_cmp_pd::<_CMP_LT_OQ>(lane, sp((end - w) as f64)),
+                );
+                window(
+                    [
+                        load4(&cs.x, w),
+                        load4(&cs.z, w),
+                        load4(&cs.ux, w),
+                        load4(&cs.uz, w),
+                        load4(&cs.vol, w),
+                    ],
+                    valid,
+                );
+                j = w + LANES;
+            }
+        });
+        let (a, gc) = (c.w_coeff, c.grad_coeff);
+        let mo = Moments {
+            m: m.map(|v| a * lane_sum(v)),
+            s: s.map(|r| r.map(|v| a * lane_sum(v))),
+        };
+        let s1 = Step1::from_sums(l.map(|v| gc * lane_sum(v)), g.map(|v| gc * lane_sum(v)));
+        (mo, s1)
+    }
+}
+
 /// One window of the fused pass: target at (px, pz) (its periodic image), points
 /// (x, z, u_x, u_z, V); r_ij = r_i - r_j, t = 1 - |r_ij|/2h.
 #[inline(always)]
@@ -440,5 +593,43 @@ mod tests {
             candidates += (f.class == Class::CandidateInterior) as usize;
         }
         assert!(candidates > 0, "the step-2 scan was not exercised");
+    }
+
+    /// The AVX2 form of the fused pass gives bitwise the sums of the baseline form, point by
+    /// point, on a disordered cloud with periodic images and wall ghosts (on a CPU with AVX2;
+    /// elsewhere only the baseline form runs and there is nothing to compare).
+    #[test]
+    fn avx2_form_of_the_fused_pass_is_bitwise_the_baseline() {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if !std::arch::is_x86_feature_detected!("avx2") || !crate::simd::avx2() {
+                eprintln!("no AVX2 form on this CPU: nothing to compare");
+                return;
+            }
+            let setup = StandingWave::new(125.0, 0.1, 24)
+                .case()
+                .unwrap()
+                .build()
+                .unwrap();
+            let mut state = setup.state.clone();
+            let mut s = 11u64;
+            for (p, u) in state.pos.iter_mut().zip(state.vel.iter_mut()) {
+                p[0] += 0.3 / 24.0 * (lcg(&mut s) - 0.5);
+                p[1] += 0.3 / 24.0 * (lcg(&mut s) - 0.5);
+                *u = [u[0] + (3.0 * p[1]).sin(), u[1] + p[0] * p[0]];
+            }
+            let mut d = Diagnostics::default();
+            d.evaluate(&setup.scheme, &state, Convention::Standard)
+                .unwrap();
+            let c = FusedConst::new(&setup.scheme.kernel, d.cells.support2());
+            for i in 0..state.len() {
+                let k = d.cells.rank()[i];
+                let base = point_sums(k, &d.sorted, &d.cells, &c);
+                // SAFETY: AVX2 and the form's other features were detected above
+                let fast = unsafe { avx2::point_sums(k, &d.sorted, &d.cells, &c) };
+                // (Debug prints the shortest exact form of each f64: equal strings, equal bits)
+                assert_eq!(format!("{base:?}"), format!("{fast:?}"), "particle {i}");
+            }
+        }
     }
 }

@@ -526,11 +526,9 @@ mod tests {
     use crate::mls::{Cloud, gradient_at};
     use crate::test_util::lcg;
 
-    /// The fused, vectorised pass gives, particle by particle, what the plain point-by-point
-    /// MLS gradient and free-surface detector give on the same cloud (periodic images, wall
-    /// ghosts, a disordered free surface), to round-off.
-    #[test]
-    fn fused_pass_matches_the_plain_point_by_point_evaluation() {
+    /// The standing wave at 24 particles per wavelength, its particles jittered by up to 0.15 Δx
+    /// (a disordered cloud, a ragged surface) and a non-linear velocity field added.
+    fn disordered_wave(seed: u64) -> (crate::cases::Setup, State) {
         let setup = StandingWave::new(125.0, 0.1, 24)
             .case()
             .unwrap()
@@ -538,13 +536,21 @@ mod tests {
             .unwrap();
         let mut state = setup.state.clone();
         let dx = 1.0 / 24.0;
-        let mut s = 7u64;
+        let mut s = seed;
         for (p, u) in state.pos.iter_mut().zip(state.vel.iter_mut()) {
-            // jitter (a disordered cloud, a ragged surface) and a non-linear velocity field
             p[0] += 0.3 * dx * (lcg(&mut s) - 0.5);
             p[1] += 0.3 * dx * (lcg(&mut s) - 0.5);
             *u = [u[0] + (3.0 * p[1]).sin(), u[1] + p[0] * p[0]];
         }
+        (setup, state)
+    }
+
+    /// The fused, vectorised pass gives, particle by particle, what the plain point-by-point
+    /// MLS gradient and free-surface detector give on the same cloud (periodic images, wall
+    /// ghosts, a disordered free surface), to round-off.
+    #[test]
+    fn fused_pass_matches_the_plain_point_by_point_evaluation() {
+        let (setup, state) = disordered_wave(7);
         let mut d = Diagnostics::default();
         let powers = d
             .evaluate(&setup.scheme, &state, Convention::Standard)
@@ -606,18 +612,7 @@ mod tests {
                 eprintln!("no AVX2 form on this CPU: nothing to compare");
                 return;
             }
-            let setup = StandingWave::new(125.0, 0.1, 24)
-                .case()
-                .unwrap()
-                .build()
-                .unwrap();
-            let mut state = setup.state.clone();
-            let mut s = 11u64;
-            for (p, u) in state.pos.iter_mut().zip(state.vel.iter_mut()) {
-                p[0] += 0.3 / 24.0 * (lcg(&mut s) - 0.5);
-                p[1] += 0.3 / 24.0 * (lcg(&mut s) - 0.5);
-                *u = [u[0] + (3.0 * p[1]).sin(), u[1] + p[0] * p[0]];
-            }
+            let (setup, state) = disordered_wave(11);
             let mut d = Diagnostics::default();
             d.evaluate(&setup.scheme, &state, Convention::Standard)
                 .unwrap();

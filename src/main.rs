@@ -126,7 +126,8 @@ struct BenchArgs {
     /// checks that both give the bitwise same state. Beside each round, two references of what
     /// the machine itself gives N threads then: private register arithmetic, and the same
     /// one-thread steps run at once on every thread, each on its own copy (the workload's
-    /// capacity: caches, memory, clock and the hypervisor included).
+    /// capacity: caches, memory, clock and the hypervisor included; it holds one more state and
+    /// workspace per thread, which the peak memory printed then includes).
     #[arg(long, value_name = "ROUNDS")]
     scaling: Option<usize>,
 }

@@ -1,6 +1,7 @@
 //! `sph-energy` command-line interface: a thin layer over the library.
 
 use anyhow::{Context, Result, bail};
+use clap::ValueEnum;
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use sph_energy::analytic::Method;
@@ -149,7 +150,7 @@ struct SweepArgs {
     eps: Option<Vec<f64>>,
     /// Initial fields.
     #[arg(long, value_enum, default_value = "normal-mode")]
-    init: InitKind,
+    init: InitArg,
     /// End time of every run in T_lin (default: the paper's t_f of each Re).
     #[arg(long = "t-end")]
     t_end: Option<f64>,
@@ -179,7 +180,7 @@ struct AnalyticArgs {
     kh: f64,
     /// Initial fields.
     #[arg(long, value_enum, default_value = "normal-mode")]
-    init: InitKind,
+    init: InitArg,
     /// End time in T_lin (default: the paper's t_f for that Re).
     #[arg(long = "t-end")]
     t_end: Option<f64>,
@@ -188,7 +189,7 @@ struct AnalyticArgs {
     samples_per_period: f64,
     /// Method: Laplace transform exact in y, or Chebyshev collocation.
     #[arg(long, value_enum, default_value = "laplace")]
-    method: Method,
+    method: MethodArg,
     /// Output CSV file.
     #[arg(long)]
     out: PathBuf,
@@ -210,7 +211,7 @@ struct StandingWaveArgs {
     t_end: Option<f64>,
     /// Initial fields: the damped normal mode (IC-N) or the irrotational start (IC-I).
     #[arg(long, value_enum, default_value = "normal-mode")]
-    init: InitKind,
+    init: InitArg,
     /// Speed of sound in √(gH).
     #[arg(long, default_value_t = 10.0)]
     c0: f64,
@@ -240,6 +241,42 @@ struct StandingWaveArgs {
     run: bool,
     #[command(flatten)]
     out: OutArgs,
+}
+
+/// How the standing wave is started (the library's [`InitKind`]).
+#[derive(Clone, Copy, ValueEnum)]
+enum InitArg {
+    /// IC-N: the damped normal mode, with its surface vorticity layer at t = 0 (default).
+    NormalMode,
+    /// IC-I: the irrotational start.
+    Irrotational,
+}
+
+impl From<InitArg> for InitKind {
+    fn from(a: InitArg) -> Self {
+        match a {
+            InitArg::NormalMode => InitKind::NormalMode,
+            InitArg::Irrotational => InitKind::Irrotational,
+        }
+    }
+}
+
+/// Which independent method computes the linear reference (the library's [`Method`]).
+#[derive(Clone, Copy, ValueEnum)]
+enum MethodArg {
+    /// Laplace transform exact in y (Bromwich inversion for IC-I, exact mode evolution for IC-N).
+    Laplace,
+    /// Chebyshev collocation in y with exact exponential time stepping.
+    Chebyshev,
+}
+
+impl From<MethodArg> for Method {
+    fn from(a: MethodArg) -> Self {
+        match a {
+            MethodArg::Laplace => Method::Laplace,
+            MethodArg::Chebyshev => Method::Chebyshev,
+        }
+    }
 }
 
 /// Progress as a bar on a terminal, as plain log lines otherwise.
@@ -438,7 +475,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Sweep(a) => sweep(a)?,
         Command::Bench(a) => bench(a)?,
         Command::Report { dir } => {
-            let files = sph_energy::report::report(&dir)
+            let files = sph_energy_plots::report::report(&dir)
                 .with_context(|| format!("report {}", dir.display()))?;
             eprintln!(
                 "[sph-energy] report: {} files in {}",
@@ -448,7 +485,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             println!("{}", dir.join("report/report.md").display());
         }
         Command::Plot { dir } => {
-            let files = sph_energy::report::plot_run(&dir)
+            let files = sph_energy_plots::report::plot_run(&dir)
                 .with_context(|| format!("plot {}", dir.display()))?;
             for f in files {
                 println!("{}", f.display());
@@ -476,15 +513,22 @@ fn dispatch(cli: Cli) -> Result<()> {
             let steps = (tf * a.samples_per_period).round().max(1.0) as usize;
             let dt = tf * tl / steps as f64;
             let start = Instant::now();
-            let series = sph_energy::analytic::reference(a.re, a.kh, a.init, a.method, dt, steps)?;
+            let series = sph_energy::analytic::reference(
+                a.re,
+                a.kh,
+                a.init.into(),
+                a.method.into(),
+                dt,
+                steps,
+            )?;
             series
                 .write_csv(&a.out)
                 .with_context(|| format!("writing {}", a.out.display()))?;
             let n = series.len() - 1;
             eprintln!(
                 "[sph-energy] {:?} {:?} Re = {}: {} samples to t = {:.4} ({} T_lin) in {:.2} s; E_M(t_f) = {:.6e}, dE_omega(t_f) = {:.6e}, dE_FS(t_f) = {:.6e} → {}",
-                a.method,
-                a.init,
+                Method::from(a.method),
+                InitKind::from(a.init),
                 a.re,
                 n + 1,
                 series.t[n],
@@ -516,7 +560,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         }
         Command::StandingWave(a) => {
             let mut sw = StandingWave::new(a.re, a.eps, a.resolution);
-            sw.init = a.init;
+            sw.init = a.init.into();
             sw.t_end_over_t_lin = a.t_end;
             sw.c0 = a.c0;
             sw.h_over_dx = a.h_over_dx;
@@ -560,7 +604,7 @@ fn sweep(a: SweepArgs) -> Result<()> {
             if let Some(eps) = a.eps {
                 m.eps = eps;
             }
-            m.init = a.init;
+            m.init = a.init.into();
             m.t_end = a.t_end;
             m.snapshot_every = a.snapshot_every;
             m

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// How the standing wave is started (spec `linear-reference.md` §3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum InitKind {
     /// IC-N: the damped normal mode, with its surface vorticity layer at t = 0 (default).
@@ -26,7 +26,7 @@ pub enum InitKind {
 pub use InitKind as Start;
 
 /// Which independent method computes the reference.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
     /// Laplace transform exact in y (Bromwich inversion for IC-I, exact mode evolution for IC-N).

@@ -29,8 +29,10 @@ fn bin() -> Command {
 }
 
 fn still_tank() -> String {
-    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/still_tank.toml"))
-        .unwrap()
+    std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/still_tank.toml"),
+    )
+    .unwrap()
 }
 
 /// Line (from 1) of the first line of `text` that contains `needle`.

@@ -2,10 +2,10 @@
 //! run. Reads only what runs wrote (`case.toml`, `summary.json`, `energy.csv`, `reference.csv`,
 //! snapshots); never re-runs anything.
 
-use crate::cases::{Case, StandingWaveMeta};
-use crate::output::{atomic_write, read_csv, read_pvd, read_vtu};
 use crate::plots::{Legend, Line, LinePlot, ScatterPlot, line_plot, scatter_plot, with_suffix};
-use crate::run::Summary;
+use sph_energy::cases::{Case, StandingWaveMeta};
+use sph_energy::output::{atomic_write, read_csv, read_pvd, read_vtu};
+use sph_energy::run::Summary;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use thiserror::Error;

@@ -290,7 +290,7 @@ fn write_png(path: &Path, buf: &[u8]) -> Result<(), String> {
         let mut w = enc.write_header().map_err(|e| e.to_string())?;
         w.write_image_data(buf).map_err(|e| e.to_string())?;
     }
-    crate::output::atomic_write(path, &out).map_err(|e| format!("{}: {e}", path.display()))
+    sph_energy::output::atomic_write(path, &out).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// Draw the same picture into a PNG (through an RGB buffer and the png encoder) and an SVG.
@@ -305,7 +305,7 @@ fn render(
     write_png(&with_suffix(stem, "png"), &buf)?;
     let mut svg = String::new();
     svg_draw(SVGBackend::with_string(&mut svg, SIZE).into_drawing_area())?;
-    crate::output::atomic_write(&with_suffix(stem, "svg"), svg.as_bytes())
+    sph_energy::output::atomic_write(&with_suffix(stem, "svg"), svg.as_bytes())
         .map_err(|e| e.to_string())
 }
 

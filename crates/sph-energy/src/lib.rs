@@ -22,8 +22,6 @@ pub mod mls;
 pub mod neighbours;
 pub mod output;
 pub mod parallel;
-pub mod plots;
-pub mod report;
 pub mod run;
 pub mod scheme;
 pub mod simd;

@@ -13,7 +13,7 @@ use std::path::Path;
 fn load(name: &str) -> Case {
     Case::from_file(
         &Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("cases")
+            .join("../../cases")
             .join(name),
     )
     .unwrap()

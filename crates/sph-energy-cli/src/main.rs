@@ -7,6 +7,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use sph_energy::analytic::Method;
 use sph_energy::cases::{Case, InitKind, StandingWave};
 use sph_energy::integrator::TimeStepControl;
+use sph_energy::lanes::SimdForm;
 use sph_energy::run::{
     CheckpointEvery, Observer, Progress, RunConfig, RunError, Summary, resume, run,
 };
@@ -353,6 +354,16 @@ impl Observer for CliProgress {
     }
 }
 
+/// The instruction-set form of the vectorised passes: the widest the CPU has, or the baseline
+/// when the environment variable `SPH_ENERGY_SIMD` is `sse2` (both give bitwise the same
+/// results).
+fn simd_form() -> SimdForm {
+    match std::env::var("SPH_ENERGY_SIMD") {
+        Ok(v) if v == "sse2" => SimdForm::Baseline,
+        _ => SimdForm::Auto,
+    }
+}
+
 /// A flag raised by SIGINT or SIGTERM: the run stops at the end of the step with a checkpoint.
 fn interrupt_flag() -> Result<Arc<AtomicBool>> {
     let flag = Arc::new(AtomicBool::new(false));
@@ -395,11 +406,12 @@ fn execute(case: &Case, out: &OutArgs) -> Result<Summary> {
     );
     let mut obs = CliProgress::new(case.time.t_end);
     let cfg = RunConfig {
-        out_dir: dir.clone(),
         snapshots: !out.no_snapshots,
         decomposition: !out.no_decomposition,
         checkpoint_every: out.ckpt.checkpoint_every,
         interrupt: Some(interrupt_flag()?),
+        simd: simd_form(),
+        ..RunConfig::new(dir.clone())
     };
     let result = run(case, &cfg, &mut obs);
     if let Some(b) = &obs.bar {
@@ -422,11 +434,12 @@ fn resume_run(dir: &std::path::Path, ckpt: &CheckpointArgs) -> Result<Summary> {
         rayon::current_num_threads()
     );
     let cfg = RunConfig {
-        out_dir: dir.to_path_buf(),
         snapshots,
         decomposition,
         checkpoint_every: ckpt.checkpoint_every,
         interrupt: Some(interrupt_flag()?),
+        simd: simd_form(),
+        ..RunConfig::new(dir)
     };
     let mut obs = CliProgress::new(case.time.t_end);
     let result = resume(dir, &cfg, &mut obs);
@@ -654,6 +667,7 @@ fn sweep(a: SweepArgs) -> Result<()> {
     let template = RunConfig {
         checkpoint_every: a.ckpt.checkpoint_every,
         interrupt: Some(interrupt_flag()?),
+        simd: simd_form(),
         ..RunConfig::new(&root)
     };
     let start = Instant::now();
@@ -736,13 +750,15 @@ fn spread(v: &[f64]) -> (f64, f64, f64) {
 }
 
 fn bench(a: BenchArgs) -> Result<()> {
-    use sph_energy::integrator::{Rk4, State};
+    use sph_energy::integrator::Rk4;
+    use sph_energy::particles::State;
     use sph_energy::scheme::{Reduction, Workspace};
     if a.steps == 0 {
         bail!("--steps must be at least 1");
     }
     let case = StandingWave::new(125.0, 0.1, a.resolution).case()?;
     let mut setup = case.build()?;
+    setup.scheme.simd = simd_form();
     let mut state = setup.state.clone();
     let mut ws = Workspace::default();
     let mut rk = Rk4::default();
@@ -1009,7 +1025,7 @@ fn bench(a: BenchArgs) -> Result<()> {
         "particle_steps_per_second": (n * a.steps) as f64 / wall,
         "threads": rayon::current_num_threads(),
         "profile": if cfg!(debug_assertions) { "debug" } else { "release" },
-        "simd": sph_energy::simd::form(),
+        "simd": setup.scheme.simd.name(),
         "determinism": determinism,
         "diagnostics": diagnostics,
         "scaling": scaling,
@@ -1028,7 +1044,7 @@ fn bench(a: BenchArgs) -> Result<()> {
             (n * a.steps) as f64 / wall,
             rayon::current_num_threads(),
             out["profile"].as_str().unwrap_or(""),
-            sph_energy::simd::form()
+            setup.scheme.simd.name()
         );
         if let Some(b) = peak_rss {
             println!(

@@ -9,8 +9,8 @@
 
 use crate::cases::Case;
 use crate::dissipation::{Convention, Diagnostics, Trapezoid};
-use crate::integrator::{Accumulators, State};
 use crate::output::{atomic_write, read_csv, read_pvd, read_vtu};
+use crate::particles::{Accumulators, State};
 use crate::run::RunError;
 use crate::scheme::Workspace;
 use std::fmt::Write as _;

@@ -5,9 +5,11 @@
 //! constants. Density follows from the state equation ρ = ρ0 + p/c0² and mass is m = ρ Δx².
 
 use crate::analytic::{self, DampedMode};
-use crate::boundary::{Domain, Side, Vec2};
-use crate::integrator::{Accumulators, State, TimeStepControl};
+use crate::boundary::{Domain, Side};
+use crate::integrator::TimeStepControl;
 use crate::kernel::WendlandC2;
+use crate::particles::Vec2;
+use crate::particles::{Accumulators, State};
 use crate::scheme::{Physics, Scheme};
 use exmex::prelude::*;
 use serde::{Deserialize, Serialize};

@@ -13,9 +13,9 @@
 //! | 4 | CRC-32 (IEEE) of the payload |
 //! | n | payload |
 
-use crate::boundary::Vec2;
-use crate::integrator::{Accumulators, State};
 use crate::output::atomic_write;
+use crate::particles::Vec2;
+use crate::particles::{Accumulators, State};
 use std::path::Path;
 use thiserror::Error;
 

@@ -4,14 +4,15 @@
 //!
 //! These are diagnostics: they read the state and never change it.
 
-use crate::boundary::{GhostParams, Ghosts, Vec2, build_ghosts};
+use crate::boundary::mirror::{GhostParams, Ghosts, build_ghosts};
 use crate::free_surface::{Class, Step1, SurfaceInfo, classify};
-use crate::integrator::State;
 use crate::kernel::WendlandC2;
+use crate::lanes::{lane_sum, load};
 use crate::mls::{Gradient, Moments};
 use crate::neighbours::{CellList, NeighbourError};
+use crate::particles::State;
+use crate::particles::Vec2;
 use crate::scheme::{LANES, Scheme};
-use crate::simd::{lane_sum, load};
 use rayon::prelude::*;
 use wide::f64x4;
 
@@ -134,6 +135,7 @@ impl Diagnostics {
         // particles, written in place into the per-particle fields.
         let (cs, cells) = (&self.sorted, &self.cells);
         let c = FusedConst::new(&kernel, cells.support2());
+        let avx2 = scheme.simd.avx2();
         let fields = &mut self.fields;
         fields.gradient.resize(n, Gradient::default());
         fields.surface.resize(
@@ -154,7 +156,7 @@ impl Diagnostics {
                 for (t, (g, s)) in gs.iter_mut().zip(ss.iter_mut()).enumerate() {
                     let i = ch * CHUNK + t;
                     let k = rank[i];
-                    let (mo, s1) = sums_at(k, cs, cells, &c);
+                    let (mo, s1) = sums_at(k, cs, cells, &c, avx2);
                     *g = mo.gradient(kernel.h);
                     *s = classify(i, state.pos[i], &s1, cells, &kernel);
                 }
@@ -308,14 +310,21 @@ fn point_sums(k: usize, cs: &CloudSorted, cells: &CellList, c: &FusedConst) -> (
 
 /// [`point_sums`], in its AVX2 form where the CPU has it (as the pair pass: `simd::avx2`).
 #[inline]
-fn sums_at(k: usize, cs: &CloudSorted, cells: &CellList, c: &FusedConst) -> (Moments, Step1) {
+fn sums_at(
+    k: usize,
+    cs: &CloudSorted,
+    cells: &CellList,
+    c: &FusedConst,
+    avx2: bool,
+) -> (Moments, Step1) {
     #[cfg(target_arch = "x86_64")]
-    if crate::simd::avx2() {
+    if avx2 {
         // SAFETY: `simd::avx2` has checked at run time that the CPU has every feature the
         // function is compiled for. (Why `unsafe`: the fused pass in 256-bit registers, 1
         // thread, 10⁴ particles: docs/performance.md, third session of 2026-12-16.)
         return unsafe { avx2::point_sums(k, cs, cells, c) };
     }
+    let _ = avx2;
     point_sums(k, cs, cells, c)
 }
 
@@ -608,7 +617,7 @@ mod tests {
     fn avx2_form_of_the_fused_pass_is_bitwise_the_baseline() {
         #[cfg(target_arch = "x86_64")]
         {
-            if !std::arch::is_x86_feature_detected!("avx2") || !crate::simd::avx2() {
+            if !crate::lanes::avx2_available() {
                 eprintln!("no AVX2 form on this CPU: nothing to compare");
                 return;
             }

@@ -1,8 +1,8 @@
 //! Energy bookkeeping (paper eq. IV.26–IV.34; spec `methods.md` §5). All energies are accumulated
 //! as differences from t = 0 in f64.
 
-use crate::boundary::Vec2;
-use crate::integrator::State;
+use crate::particles::State;
+use crate::particles::Vec2;
 use crate::scheme::Physics;
 
 /// What is fixed at t = 0.

@@ -3,10 +3,10 @@
 //! and the geometric "umbrella" scan of the candidates. Usable on any particle set: ghosts and
 //! periodic images must be in the cloud so that wall-adjacent and seam particles get full support.
 
-use crate::boundary::Vec2;
 use crate::kernel::WendlandC2;
 use crate::mls::Cloud;
 use crate::neighbours::CellList;
+use crate::particles::Vec2;
 
 /// Classification of a particle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -1,9 +1,9 @@
 //! Classical fourth-order Runge–Kutta on (r, u, ρ, e) and on the power accumulators (spec
 //! `methods.md` §4.2), with the time-step rule of spec §4.3.
 
-use crate::boundary::Vec2;
 use crate::neighbours::NeighbourError;
 use crate::parallel;
+use crate::particles::{Accumulators, State, Vec2};
 use crate::scheme::{ParticleRates, Powers, Scheme, Workspace};
 
 /// The weighted sums of the RK4 stages' rates of one particle: Σ w_s (u_s, a_s, Dρ_s/Dt, ė_s).
@@ -27,53 +27,12 @@ impl StageSums {
     }
 }
 
-/// Time integrals of the powers, ΔE_X = ∫ P_X dt (paper eq. IV.34), advanced inside the RK4 stages
-/// with weights (1, 2, 2, 1)/6 (spec §5.1).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Accumulators {
-    /// ΔE_{D+B} = ∫ P_{D+B} dt (≤ 0), wall viscous part included.
-    pub de_db: f64,
-    /// ∫ P_visc,wall dt (≤ 0), the wall part of `de_db`.
-    pub de_visc_wall: f64,
-    /// ∫ P_wall,p dt: ghost pressure work (spec §3.2).
-    pub de_wall: f64,
-    /// ∫ P_C dt: compressible power integrated in time (compare with the state function ΔE_C).
-    pub de_c: f64,
-}
-
-impl Accumulators {
-    fn axpy(&mut self, w: f64, p: &Powers) {
-        self.de_db += w * p.p_db;
-        self.de_visc_wall += w * p.p_visc_wall;
-        self.de_wall += w * p.p_wall;
-        self.de_c += w * p.p_c;
-    }
-}
-
-/// The particle state advanced in time.
-#[derive(Debug, Clone, PartialEq)]
-pub struct State {
-    /// Positions, not wrapped along periodic axes (so that displacements stay continuous).
-    pub pos: Vec<Vec2>,
-    pub vel: Vec<Vec2>,
-    pub rho: Vec<f64>,
-    /// Specific internal energy, e(0) = 0.
-    pub e: Vec<f64>,
-    pub mass: Vec<f64>,
-    /// Particle ids (lattice order at t = 0).
-    pub id: Vec<u64>,
-    pub t: f64,
-    pub acc: Accumulators,
-}
-
-impl State {
-    pub fn len(&self) -> usize {
-        self.pos.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.pos.is_empty()
-    }
+/// acc += w · p, term by term.
+fn axpy(acc: &mut Accumulators, w: f64, p: &Powers) {
+    acc.de_db += w * p.p_db;
+    acc.de_visc_wall += w * p.p_visc_wall;
+    acc.de_wall += w * p.p_wall;
+    acc.de_c += w * p.p_c;
 }
 
 /// Courant numbers of the time-step rule (spec §4.3).
@@ -122,15 +81,36 @@ pub struct StepInfo {
 }
 
 /// RK4 stepper with its stage buffers (reused; no allocation in the step once warmed up).
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub struct Rk4 {
+    /// Keep the pool's other threads waiting for work through each step
+    /// ([`parallel::keep_awake`]), so that no pass waits for a sleeping thread to wake; turn it
+    /// off where the threads share their cores with other work.
+    pub keep_awake: bool,
     stage_pos: Vec<Vec2>,
     stage_vel: Vec<Vec2>,
     stage_rho: Vec<f64>,
     sums: Vec<StageSums>,
 }
 
+impl Default for Rk4 {
+    fn default() -> Self {
+        Self::new(true)
+    }
+}
+
 impl Rk4 {
+    /// A stepper; `keep_awake` as [`Rk4::keep_awake`].
+    pub fn new(keep_awake: bool) -> Self {
+        Self {
+            keep_awake,
+            stage_pos: Vec::new(),
+            stage_vel: Vec::new(),
+            stage_rho: Vec::new(),
+            sums: Vec::new(),
+        }
+    }
+
     /// Advance `state` by one step. `dt_max` is the time left to the next output time: the step
     /// is the rule's Δt shortened so that equal steps land exactly on it.
     pub fn step(
@@ -141,11 +121,11 @@ impl Rk4 {
         ctl: &TimeStepControl,
         dt_max: f64,
     ) -> Result<StepInfo, NeighbourError> {
-        // The pool's other threads kept awake through the step's passes, so no pass waits for a
-        // thread to wake. Measured on 2 threads (docs/performance.md, 12 and 8 alternated rounds):
-        // 1.035x the throughput at H/Δx = 100, 1.043x at 200; the RK4 updates 0.81x their time,
-        // the rates 0.88x, the cell build 0.90x at 100.
-        parallel::keep_awake(|| self.step_awake(scheme, ws, state, ctl, dt_max))
+        if self.keep_awake {
+            parallel::keep_awake(|| self.step_awake(scheme, ws, state, ctl, dt_max))
+        } else {
+            self.step_awake(scheme, ws, state, ctl, dt_max)
+        }
     }
 
     fn step_awake(
@@ -176,7 +156,7 @@ impl Rk4 {
             dt_max / (dt_max / dt_rule).ceil()
         };
         let mut acc_sum = Accumulators::default();
-        acc_sum.axpy(1.0, &p1);
+        axpy(&mut acc_sum, 1.0, &p1);
         let mut pairs = p1.pairs;
 
         // Stages 2-4: y_s = y_n + c_s dt k_{s-1}, with weights 2, 2, 1 (classical RK4); k_1 enters
@@ -226,7 +206,7 @@ impl Rk4 {
                 &self.stage_rho,
                 &state.mass,
             )?;
-            acc_sum.axpy(w, &ps);
+            axpy(&mut acc_sum, w, &ps);
             pairs += ps.pairs;
             w_prev = w;
         }
@@ -260,7 +240,8 @@ impl Rk4 {
                 }
             },
         );
-        state.acc.axpy(
+        axpy(
+            &mut state.acc,
             h6,
             &Powers {
                 p_c: acc_sum.de_c,

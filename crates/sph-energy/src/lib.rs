@@ -18,13 +18,14 @@ pub mod energy;
 pub mod free_surface;
 pub mod integrator;
 pub mod kernel;
+pub mod lanes;
 pub mod mls;
 pub mod neighbours;
 pub mod output;
 pub mod parallel;
+pub mod particles;
 pub mod run;
 pub mod scheme;
-pub mod simd;
 pub mod sweep;
 #[cfg(test)]
 mod test_util;

@@ -8,9 +8,9 @@
 //! (the sum includes j = i). It reproduces linear fields exactly for any particle distribution with
 //! an invertible M_i (spec §7), also where the support is truncated at the free surface.
 
-use crate::boundary::Vec2;
 use crate::kernel::WendlandC2;
 use crate::neighbours::CellList;
+use crate::particles::Vec2;
 
 /// The points an MLS or free-surface evaluation sees: targets first, then the other points
 /// (ghosts); periodic images come from the cell list.

@@ -7,8 +7,9 @@
 //! every cell row is sorted by x and the order in which neighbours are visited is a function of
 //! the input order alone: sums over neighbours are bitwise reproducible for any thread count.
 
-use crate::boundary::{DIM, Domain, Vec2};
+use crate::boundary::Domain;
 use crate::parallel;
+use crate::particles::{DIM, Vec2};
 use thiserror::Error;
 
 /// Why a neighbour structure could not be built.

@@ -4,14 +4,17 @@
 //! energy interval, flushed as written), `snapshots/*.vtu` with `snapshots.pvd`, `summary.json`.
 //! Files other than the append-only CSV are replaced atomically.
 
-use crate::boundary::{Domain, Vec2};
+use crate::boundary::Domain;
 use crate::cases::{Action, Case, CaseError, HealthSpec, MAX_STEPS, Setup};
 use crate::checkpoint::{self, CheckpointError, Decoder, Encoder, Malformed};
 use crate::dissipation::{Convention, Diagnostics, DissipationPowers, Trapezoid};
 use crate::energy::{Energies, EnergyOrigin};
-use crate::integrator::{Rk4, State};
+use crate::integrator::Rk4;
+use crate::lanes::SimdForm;
 use crate::neighbours::NeighbourError;
 use crate::output::{Collection, CsvSeries, PointField, atomic_write, vtu_string};
+use crate::particles::State;
+use crate::particles::Vec2;
 use crate::scheme::{Physics, Powers, Workspace};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -286,6 +289,10 @@ pub struct RunConfig {
     pub checkpoint_every: Option<CheckpointEvery>,
     /// Set (by a signal handler) to stop at the end of the current step with a checkpoint.
     pub interrupt: Option<Arc<AtomicBool>>,
+    /// The instruction-set form of the vectorised passes (results are bitwise the same).
+    pub simd: SimdForm,
+    /// Keep the pool's threads waiting for work through each step ([`Rk4::keep_awake`]).
+    pub keep_awake: bool,
 }
 
 impl RunConfig {
@@ -297,6 +304,8 @@ impl RunConfig {
             decomposition: true,
             checkpoint_every: None,
             interrupt: None,
+            simd: SimdForm::Auto,
+            keep_awake: true,
         }
     }
 }
@@ -811,6 +820,8 @@ impl<'c> Driver<'c> {
         csv: CsvSeries,
         book: Book,
     ) -> Self {
+        let mut setup = setup;
+        setup.scheme.simd = cfg.simd;
         let origin = EnergyOrigin::new(&setup.state, &setup.scheme.physics);
         let mut d = Driver {
             case,
@@ -820,7 +831,7 @@ impl<'c> Driver<'c> {
             setup,
             origin,
             ws: Workspace::default(),
-            rk: Rk4::default(),
+            rk: Rk4::new(cfg.keep_awake),
             diag: Diagnostics::default(),
             diag_t: f64::NAN,
             csv,

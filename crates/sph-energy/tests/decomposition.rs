@@ -3,13 +3,15 @@
 
 #![allow(clippy::needless_range_loop)]
 
-use sph_energy::boundary::{Domain, Side, Vec2};
+use sph_energy::boundary::{Domain, Side};
 use sph_energy::cases::StandingWave;
 use sph_energy::dissipation::Trapezoid;
 use sph_energy::dissipation::{Convention, Diagnostics};
-use sph_energy::integrator::{Accumulators, Rk4, State};
+use sph_energy::integrator::Rk4;
 use sph_energy::kernel::WendlandC2;
 use sph_energy::output::read_csv;
+use sph_energy::particles::Vec2;
+use sph_energy::particles::{Accumulators, State};
 use sph_energy::run::{Quiet, RunConfig, run};
 use sph_energy::scheme::{Physics, Scheme, Workspace};
 use std::f64::consts::PI;

@@ -5,7 +5,8 @@
 #![allow(clippy::needless_range_loop)]
 
 use sph_energy::cases::Case;
-use sph_energy::integrator::{Rk4, State};
+use sph_energy::integrator::Rk4;
+use sph_energy::particles::State;
 use sph_energy::scheme::Workspace;
 use std::f64::consts::PI;
 use std::path::Path;

@@ -3,8 +3,9 @@
 
 #![allow(clippy::needless_range_loop)]
 
-use sph_energy::boundary::{Domain, Side, Vec2};
+use sph_energy::boundary::{Domain, Side};
 use sph_energy::kernel::WendlandC2;
+use sph_energy::particles::Vec2;
 use sph_energy::scheme::{Physics, Scheme, Workspace};
 
 mod common;

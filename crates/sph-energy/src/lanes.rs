@@ -1,4 +1,4 @@
-//! Four f64 lanes for the pair loops, written as plain arrays so that the compiler chooses the
+//! The lane type of the vectorised passes: four f64 lanes, written as plain arrays so that the compiler chooses the
 //! instructions: two SSE2 registers in the baseline x86-64 build, one AVX register inside a
 //! function compiled for AVX2. Every operation is lane by lane and
 //! IEEE-exact (no fused multiply-add), so both forms give bitwise the same results.
@@ -160,20 +160,35 @@ pub fn lane_sum<T: Lanes4>(v: T) -> f64 {
     (a[0] + a[1]) + (a[2] + a[3])
 }
 
-/// Whether the pair loops run their AVX2 form (x86-64-v3: AVX2, FMA, BMI1/2, LZCNT, POPCNT; the
-/// compiler emits no fused multiply-add on its own, so FMA changes no result): the CPU has them
-/// and the environment variable `SPH_ENERGY_SIMD` is not `sse2` (read once).
-pub fn avx2() -> bool {
-    static AVX2: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *AVX2.get_or_init(|| {
-        let forced_off = std::env::var("SPH_ENERGY_SIMD").is_ok_and(|v| v == "sse2");
-        detected() && !forced_off
-    })
+/// The instruction-set form of the vectorised passes (the fluid pair pass and the diagnostics'
+/// fused pass). Every form gives bitwise the same results: the lanes are IEEE operations in a
+/// fixed order and the compiler emits no fused multiply-add on its own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SimdForm {
+    /// The AVX2 form (x86-64-v3: AVX2, FMA, BMI1/2, LZCNT, POPCNT) where the CPU has it, else the
+    /// baseline.
+    #[default]
+    Auto,
+    /// The baseline instruction set of the build (SSE2 on x86-64).
+    Baseline,
 }
 
-/// The form of the pair loops this process runs: "avx2" or "sse2" (the baseline build).
-pub fn form() -> &'static str {
-    if avx2() { "avx2" } else { "sse2" }
+impl SimdForm {
+    /// Whether this form runs the AVX2 code on this CPU.
+    pub fn avx2(self) -> bool {
+        self == SimdForm::Auto && avx2_available()
+    }
+
+    /// The form that runs: "avx2" or "sse2" (the baseline build).
+    pub fn name(self) -> &'static str {
+        if self.avx2() { "avx2" } else { "sse2" }
+    }
+}
+
+/// Whether the CPU has the features of the AVX2 forms (detected once).
+pub fn avx2_available() -> bool {
+    static AVX2: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *AVX2.get_or_init(detected)
 }
 
 #[cfg(target_arch = "x86_64")]

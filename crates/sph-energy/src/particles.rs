@@ -1,0 +1,51 @@
+//! The particle arrays every stage of the pipeline shares: the 2D vector type and the state
+//! advanced in time (positions, velocities, densities, internal energies, masses, ids) with the
+//! time integrals of the powers that close the energy budget.
+
+use serde::{Deserialize, Serialize};
+
+/// Spatial dimension of the solver.
+pub const DIM: usize = 2;
+
+/// A 2D vector (x, z).
+pub type Vec2 = [f64; DIM];
+
+/// Time integrals of the powers, ΔE_X = ∫ P_X dt (paper eq. IV.34), advanced inside the RK4 stages
+/// with weights (1, 2, 2, 1)/6 (spec §5.1).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Accumulators {
+    /// ΔE_{D+B} = ∫ P_{D+B} dt (≤ 0), wall viscous part included.
+    pub de_db: f64,
+    /// ∫ P_visc,wall dt (≤ 0), the wall part of `de_db`.
+    pub de_visc_wall: f64,
+    /// ∫ P_wall,p dt: ghost pressure work (spec §3.2).
+    pub de_wall: f64,
+    /// ∫ P_C dt: compressible power integrated in time (compare with the state function ΔE_C).
+    pub de_c: f64,
+}
+
+/// The particle state advanced in time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct State {
+    /// Positions, not wrapped along periodic axes (so that displacements stay continuous).
+    pub pos: Vec<Vec2>,
+    pub vel: Vec<Vec2>,
+    pub rho: Vec<f64>,
+    /// Specific internal energy, e(0) = 0.
+    pub e: Vec<f64>,
+    pub mass: Vec<f64>,
+    /// Particle ids (lattice order at t = 0).
+    pub id: Vec<u64>,
+    pub t: f64,
+    pub acc: Accumulators,
+}
+
+impl State {
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+}

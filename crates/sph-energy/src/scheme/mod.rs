@@ -1,0 +1,227 @@
+//! Right-hand side of the WCSPH scheme (paper eq. IV.24–IV.25, corrected as in docs/theory.md
+//! §0) and its exact power bookkeeping (docs/theory.md §3.2, §5).
+//!
+//! The scheme knows nothing of output: it maps a state to rates and powers. One evaluation runs
+//! four passes:
+//! 1. the fluid cell list and, beside it, the wall model's ghosts and their cell list;
+//! 2. [`workspace`]: the point data gathered in cell order;
+//! 3. [`fluid_pairs`]: the fluid-fluid pairs, each once for both particles (vectorised);
+//! 4. [`rates`]: the ghost pairs and every particle's rates and powers.
+//!
+//! The equations of one pair are written once, in [`equations`].
+
+pub mod equations;
+mod fluid_pairs;
+mod rates;
+mod workspace;
+
+pub use equations::K_VISC;
+pub use workspace::Workspace;
+
+use crate::boundary::mirror::{GhostParams, build_ghosts};
+use crate::boundary::{Domain, Wall};
+use crate::kernel::WendlandC2;
+use crate::lanes::SimdForm;
+use crate::neighbours::NeighbourError;
+use crate::parallel::SetOnDrop;
+use crate::particles::Vec2;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+pub(crate) use fluid_pairs::LANES;
+
+/// Physical constants of the scheme.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Physics {
+    pub rho0: f64,
+    pub c0: f64,
+    /// Dynamic viscosity μ = ρ0 ν.
+    pub mu: f64,
+    pub gravity: Vec2,
+}
+
+impl Physics {
+    /// Linear state equation p = c0² (ρ - ρ0)   (paper eq. II.2).
+    #[inline]
+    pub fn pressure(&self, rho: f64) -> f64 {
+        equations::pressure(self.c0, self.rho0, rho)
+    }
+}
+
+/// Rates of one fluid particle.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ParticleRates {
+    /// Dρ/Dt (fluid and ghost neighbours).
+    pub drho: f64,
+    /// Du/Dt including gravity.
+    pub acc: Vec2,
+    /// De/Dt.
+    pub de: f64,
+    /// m (p/ρ²) Dρ/Dt: contribution to P_C (eq. IV.28).
+    pub p_c: f64,
+    /// Contribution to the fluid-fluid P_{D+B} (docs/theory.md §0.2), ≤ 0.
+    pub p_db_fluid: f64,
+    /// m u·a^{visc,ghost}: viscous power at the walls, ≤ 0 (P_visc,wall, docs/theory.md §3.2).
+    pub p_visc_wall: f64,
+    /// m [u·a^{p,ghost} + (p/ρ²)(Dρ/Dt)^{ghost}]: ghost pressure power (P_wall,p, §3.2).
+    pub p_wall_p: f64,
+}
+
+/// Summed powers of one right-hand-side evaluation.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Powers {
+    /// P_C^SPH = Σ m (p/ρ²) Dρ/Dt   (eq. IV.28, corrected).
+    pub p_c: f64,
+    /// P_{D+B}^SPH including the wall viscous part (docs/theory.md §5.1), ≤ 0.
+    pub p_db: f64,
+    /// The wall part of P_{D+B} (P_visc,wall), ≤ 0.
+    pub p_visc_wall: f64,
+    /// P_wall,p (docs/theory.md §3.2).
+    pub p_wall: f64,
+    /// Power of gravity Σ m g·u = -dE_P/dt.
+    pub p_gravity: f64,
+    /// Σ m u·a (= dE_K/dt).
+    pub dek_dt: f64,
+    /// Σ m ė (= dE_I/dt).
+    pub dei_dt: f64,
+    /// max |u| over fluid particles.
+    pub max_speed: f64,
+    /// max |a| over fluid particles.
+    pub max_acc: f64,
+    /// Number of ordered (fluid, neighbour) pairs inside the support, neighbour ≠ self.
+    pub pairs: u64,
+}
+
+impl Powers {
+    /// Sums of the powers and counts, maxima of the speeds.
+    fn add(mut self, o: &Powers) -> Powers {
+        self.p_c += o.p_c;
+        self.p_db += o.p_db;
+        self.p_visc_wall += o.p_visc_wall;
+        self.p_wall += o.p_wall;
+        self.p_gravity += o.p_gravity;
+        self.dek_dt += o.dek_dt;
+        self.dei_dt += o.dei_dt;
+        self.max_speed = self.max_speed.max(o.max_speed);
+        self.max_acc = self.max_acc.max(o.max_acc);
+        self.pairs += o.pairs;
+        self
+    }
+}
+
+/// How the per-particle powers are summed into the totals of [`Powers`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Reduction {
+    /// Over fixed chunks of the cell order, each summed in order, then the chunks' sums in order:
+    /// bitwise the same for any thread count (the default).
+    #[default]
+    Ordered,
+    /// A parallel tree reduction (rayon fold/reduce): the grouping of the sums depends on the
+    /// thread count and on work stealing, so totals may differ in the last bits between runs.
+    /// Kept to measure what determinism costs (`sph-energy bench --determinism`).
+    Unordered,
+}
+
+/// The scheme: kernel, physics and boundaries, and how the passes run (instruction set, the
+/// reduction of the powers).
+#[derive(Debug, Clone)]
+pub struct Scheme {
+    pub kernel: WendlandC2,
+    pub physics: Physics,
+    pub domain: Domain,
+    pub reduction: Reduction,
+    /// The instruction-set form of the vectorised passes (both give bitwise the same results).
+    pub simd: SimdForm,
+    walls: Vec<Wall>,
+}
+
+impl Scheme {
+    pub fn new(kernel: WendlandC2, physics: Physics, domain: Domain) -> Self {
+        let walls = domain.walls();
+        Self {
+            kernel,
+            physics,
+            domain,
+            reduction: Reduction::Ordered,
+            simd: SimdForm::Auto,
+            walls,
+        }
+    }
+
+    /// Evaluate the rates of all fluid particles (read them with [`Workspace::rate`]) and the
+    /// summed powers.
+    pub fn rhs(
+        &self,
+        ws: &mut Workspace,
+        pos: &[Vec2],
+        vel: &[Vec2],
+        rho: &[f64],
+        mass: &[f64],
+    ) -> Result<Powers, NeighbourError> {
+        let ph = self.physics;
+        ws.fluid_p.clear();
+        ws.fluid_p.extend(rho.iter().map(|&r| ph.pressure(r)));
+        self.build_cells_and_ghosts(ws, pos, vel, mass)?;
+        ws.gather_fluid(pos, vel, rho, mass);
+        fluid_pairs::pass(ws, &self.kernel, ph.mu, self.simd.avx2());
+        Ok(rates::pass(ws, &self.kernel, &ph, self.reduction))
+    }
+
+    /// The fluid cell list and, at the same time, the ghosts of the wall model, their cell list
+    /// and their data in cell order (independent serial work: one thread each).
+    fn build_cells_and_ghosts(
+        &self,
+        ws: &mut Workspace,
+        pos: &[Vec2],
+        vel: &[Vec2],
+        mass: &[f64],
+    ) -> Result<(), NeighbourError> {
+        let ph = self.physics;
+        let support = self.kernel.support();
+        let (walls, domain) = (&self.walls, &self.domain);
+        let (fluid_p, ghosts, ghost_cells, ghost) = (
+            &ws.fluid_p,
+            &mut ws.ghosts,
+            &mut ws.ghost_cells,
+            &mut ws.ghost,
+        );
+        // The ghosts' thread, done first, helps with the fluid list's parallel passes
+        // (`rayon::yield_now`) and then waits, spinning, for the build's end, so that it is
+        // awake for the passes that follow (a pool thread that finds no work falls asleep and is
+        // slow to wake).
+        let fluid_built = AtomicBool::new(false);
+        let (built, ghosts_built) = rayon::join(
+            || {
+                // set however the build ends (a panic included: the spinning thread must stop)
+                let _done = SetOnDrop(&fluid_built);
+                ws.fluid_cells.build(pos, domain, support)
+            },
+            || -> Result<(), NeighbourError> {
+                build_ghosts(
+                    walls,
+                    &GhostParams {
+                        support,
+                        rho0: ph.rho0,
+                        c0: ph.c0,
+                        gravity: ph.gravity,
+                    },
+                    pos,
+                    vel,
+                    fluid_p,
+                    mass,
+                    ghosts,
+                );
+                ghost_cells.build(&ghosts.pos, domain, support)?;
+                ghost.gather(ghosts, ghost_cells);
+                // (when this closure runs on the caller after the fluid build, the flag is set)
+                while !fluid_built.load(Ordering::Acquire) {
+                    if rayon::yield_now() != Some(rayon::Yield::Executed) {
+                        std::hint::spin_loop();
+                    }
+                }
+                Ok(())
+            },
+        );
+        built?;
+        ghosts_built
+    }
+}

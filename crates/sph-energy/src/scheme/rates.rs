@@ -1,0 +1,182 @@
+//! The rates pass: the ghost pairs of each fluid particle (gathered) and its rates from those and
+//! the fluid-fluid sums, with the powers of the energy budget (docs/theory.md §3.2, §5) summed in
+//! a fixed order.
+
+use super::equations::{self, p_over_rho2};
+use super::workspace::{FluidSorted, GhostSorted, PairSums, Workspace};
+use super::{ParticleRates, Physics, Powers, Reduction};
+use crate::kernel::WendlandC2;
+use crate::neighbours::CellList;
+use crate::parallel;
+use crate::particles::DIM;
+use rayon::prelude::*;
+
+/// Points per chunk of the rates pass (chunks are cut into the threads' runs by the work of the
+/// last evaluation: the ghost pairs make the bottom rows the heaviest).
+const RATES_CHUNK: usize = 512;
+
+/// The rates of every fluid particle (kept in cell order in the workspace) and the summed powers.
+pub(super) fn pass(
+    ws: &mut Workspace,
+    kernel: &WendlandC2,
+    ph: &Physics,
+    reduction: Reduction,
+) -> Powers {
+    let n = ws.fluid_cells.len();
+    let fs = &ws.fluid;
+    // Ghost pairs (gathered) and the rates of every fluid particle, in cell order.
+    let (acc, acc_up, gs, gc) = (&ws.acc, &ws.acc_up, &ws.ghost, &ws.ghost_cells);
+    let with_ghosts = !gs.x.is_empty();
+    // One parallel pass over fixed chunks of the cell order, written in place: the rates of
+    // every particle and, for the ordered reduction, each chunk's powers summed in order (then
+    // the chunks' sums in order below): bitwise the same for any thread count. The chunks are
+    // cut into the threads' runs by the work each did in the last evaluation (points + ghost
+    // pairs; on the first, points).
+    let g = ph.gravity;
+    let term = |k: usize, (r, pairs): &(ParticleRates, u32)| {
+        let (u, m) = ([fs.ux[k], fs.uz[k]], fs.mass[k]);
+        Powers {
+            p_c: r.p_c,
+            p_db: r.p_db_fluid + r.p_visc_wall,
+            p_visc_wall: r.p_visc_wall,
+            p_wall: r.p_wall_p,
+            p_gravity: m * (g[0] * u[0] + g[1] * u[1]),
+            dek_dt: m * (u[0] * r.acc[0] + u[1] * r.acc[1]),
+            dei_dt: m * r.de,
+            // squared here, the square root of the maxima taken once below (the same value:
+            // √ is monotone)
+            max_speed: u[0] * u[0] + u[1] * u[1],
+            max_acc: r.acc[0] * r.acc[0] + r.acc[1] * r.acc[1],
+            pairs: *pairs as u64,
+        }
+    };
+    let ordered = reduction == Reduction::Ordered;
+    ws.sorted_rates.resize(n, Default::default());
+    ws.partials
+        .resize(n.div_ceil(RATES_CHUNK), Powers::default());
+    let chunks = n.div_ceil(RATES_CHUNK);
+    if ws.rates_work.len() != chunks {
+        ws.rates_work.clear();
+        ws.rates_work.resize(chunks, RATES_CHUNK);
+    }
+    let items: Vec<_> = ws
+        .sorted_rates
+        .chunks_mut(RATES_CHUNK)
+        .zip(ws.partials.iter_mut())
+        .zip(ws.rates_work.iter_mut())
+        .enumerate()
+        .collect();
+    parallel::for_each_balanced(
+        items,
+        |(_, (_, work))| **work,
+        |(c, ((out, partial), work))| {
+            let mut sum = Powers::default();
+            let mut ghost_pairs = 0;
+            for (t, o) in out.iter_mut().enumerate() {
+                let k = c * RATES_CHUNK + t;
+                let fl = acc.at(k, acc_up);
+                *o = finish_rates(k, &fl, fs, gs, gc, with_ghosts, kernel, ph);
+                ghost_pairs += (o.1 - fl.pairs) as usize;
+                if ordered {
+                    sum = sum.add(&term(k, o));
+                }
+            }
+            *partial = sum;
+            *work = out.len() + ghost_pairs;
+        },
+    );
+    let sorted = &ws.sorted_rates;
+    let mut pw = match reduction {
+        Reduction::Ordered => ws.partials.iter().fold(Powers::default(), |a, b| a.add(b)),
+        Reduction::Unordered => (0..n)
+            .into_par_iter()
+            .fold(Powers::default, |a, k| a.add(&term(k, &sorted[k])))
+            .reduce(Powers::default, |a, b| a.add(&b)),
+    };
+    pw.max_speed = pw.max_speed.sqrt();
+    pw.max_acc = pw.max_acc.sqrt();
+    pw
+}
+
+/// The ghost-pair sums (the equations of [`super::equations`], with the ghost velocities of the
+/// wall model, docs/theory.md §3.2) for the fluid point `k` (cell order), gathered, and its rates
+/// from those and the fluid-fluid sums `fl`.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn finish_rates(
+    k: usize,
+    fl: &PairSums,
+    fs: &FluidSorted,
+    gs: &GhostSorted,
+    gc: &CellList,
+    with_ghosts: bool,
+    kernel: &WendlandC2,
+    ph: &Physics,
+) -> (ParticleRates, u32) {
+    let ui = [fs.ux[k], fs.uz[k]];
+    let (rho_i, inv_rho_i, p_i, m_i) = (fs.rho[k], fs.inv_rho[k], fs.p[k], fs.mass[k]);
+    let mu = ph.mu;
+    let mut pairs = fl.pairs;
+    let (mut drho_g, mut a_pg, mut a_vg) = (0.0, [0.0; DIM], [0.0; DIM]);
+    if with_ghosts {
+        let support2 = gc.support2();
+        gc.for_each_cell([fs.x[k], fs.z[k]], |range, shift| {
+            let (px, pz) = (fs.x[k] - shift[0], fs.z[k] - shift[1]);
+            for j in range {
+                let rij = [px - gs.x[j], pz - gs.z[j]];
+                let r2 = rij[0] * rij[0] + rij[1] * rij[1];
+                if r2 >= support2 || r2 == 0.0 {
+                    continue;
+                }
+                pairs += 1;
+                let f = kernel.grad_factor(r2.sqrt());
+                let v_j = gs.vol[j];
+                // m_j/(ρ_iρ_j) = V_j/ρ_i
+                let coef = v_j * inv_rho_i;
+                // continuity and pressure with the mirrored velocity, viscous with the ghost's
+                // viscous velocity (-u at a no-slip wall)
+                let uji_r = equations::uji_dot_rij(ui, [gs.umx[j], gs.umz[j]], rij);
+                drho_g += equations::continuity(rho_i, v_j, f, uji_r);
+                let cp = equations::pressure_factor(coef, p_i, gs.p[j], f);
+                let uvji_r = equations::uji_dot_rij(ui, [gs.uvx[j], gs.uvz[j]], rij);
+                let pi_ij = equations::pi_ij(uvji_r, r2);
+                let cv = equations::viscous_factor(mu, coef, pi_ij, f);
+                a_pg[0] += cp * rij[0];
+                a_pg[1] += cp * rij[1];
+                a_vg[0] += cv * rij[0];
+                a_vg[1] += cv * rij[1];
+            }
+        });
+    }
+    // the fluid-fluid sums without their factors ρ_i and 1/ρ_i, the kernel constant c of
+    // F = c (1 - r/2h)³ and the ½ of the heating (see `fluid_pairs`)
+    let c = kernel.grad_constants().0;
+    let (drho_f, a_f, heat_f) = (
+        rho_i * (c * fl.drho),
+        [inv_rho_i * (c * fl.a[0]), inv_rho_i * (c * fl.a[1])],
+        inv_rho_i * (0.5 * c * fl.heat),
+    );
+    let drho = drho_f + drho_g;
+    let acc = [
+        a_f[0] + a_pg[0] + a_vg[0] + ph.gravity[0],
+        a_f[1] + a_pg[1] + a_vg[1] + ph.gravity[1],
+    ];
+    let p_rho2 = p_over_rho2(p_i, inv_rho_i);
+    // wall viscous work goes into heat: ė_i += -u_i·a_i^{visc,ghost}   (docs/theory.md §3.2)
+    let u_avg = ui[0] * a_vg[0] + ui[1] * a_vg[1];
+    // De/Dt = (p_i/ρ_i²) Dρ_i/Dt + viscous heating   (IV.24 corrected, docs/theory.md §0)
+    let de = p_rho2 * drho + heat_f - u_avg;
+    let u_apg = ui[0] * a_pg[0] + ui[1] * a_pg[1];
+    (
+        ParticleRates {
+            drho,
+            acc,
+            de,
+            p_c: m_i * p_rho2 * drho,
+            p_db_fluid: -m_i * heat_f,
+            p_visc_wall: m_i * u_avg,
+            p_wall_p: m_i * (u_apg + p_rho2 * drho_g),
+        },
+        pairs,
+    )
+}

@@ -1,0 +1,300 @@
+//! The scheme's reusable storage: the cell lists, the ghosts, the point data gathered in cell
+//! order (structure of arrays) and the pair sums. Once warmed up, an evaluation allocates only
+//! the short lists of work items of its parallel passes (one entry per block of rows or chunk of
+//! points), no per-particle storage.
+
+use super::ParticleRates;
+use crate::boundary::mirror::Ghosts;
+use crate::neighbours::CellList;
+use crate::parallel;
+use crate::particles::Vec2;
+
+/// Reusable storage for right-hand-side evaluations.
+#[derive(Debug, Default)]
+pub struct Workspace {
+    pub ghosts: Ghosts,
+    /// Cell list of the fluid particles, and one of the ghosts.
+    pub(super) fluid_cells: CellList,
+    pub(super) ghost_cells: CellList,
+    pub(super) fluid_p: Vec<f64>,
+    /// Fluid and ghost point data in cell order (structure of arrays) for the pair loops.
+    pub(super) fluid: FluidSorted,
+    pub(super) ghost: GhostSorted,
+    /// Fluid-fluid sums of the symmetric pass, in cell order: those a block of rows adds to
+    /// its own points, and those it adds to the points of the next block.
+    pub(super) acc: PairAcc,
+    pub(super) acc_up: PairAcc,
+    /// Rates in cell order.
+    pub(super) sorted_rates: Vec<(ParticleRates, u32)>,
+    /// Partial sums of the powers over fixed chunks.
+    pub(super) partials: Vec<super::Powers>,
+    /// Work of each chunk of the rates pass in the last evaluation (points plus ghost pairs):
+    /// the weights that cut the next evaluation's chunks into the threads' runs.
+    pub(super) rates_work: Vec<usize>,
+}
+
+impl Workspace {
+    /// The rates of fluid particle `i` (particle order) from the last evaluation: they are kept in
+    /// cell order, and read through the cell-order rank by whoever needs them (the RK4 stages),
+    /// so no pass puts them back in particle order.
+    #[inline]
+    pub fn rate(&self, i: usize) -> &ParticleRates {
+        &self.sorted_rates[self.fluid_cells.rank()[i]].0
+    }
+
+    /// The rates of all fluid particles in particle order (a copy).
+    pub fn rates_by_particle(&self) -> Vec<ParticleRates> {
+        (0..self.sorted_rates.len())
+            .map(|i| *self.rate(i))
+            .collect()
+    }
+}
+
+/// Fluid point data in cell order.
+#[derive(Debug, Default)]
+pub(super) struct FluidSorted {
+    pub(super) x: Vec<f64>,
+    pub(super) z: Vec<f64>,
+    pub(super) ux: Vec<f64>,
+    pub(super) uz: Vec<f64>,
+    pub(super) rho: Vec<f64>,
+    pub(super) inv_rho: Vec<f64>,
+    pub(super) p: Vec<f64>,
+    pub(super) vol: Vec<f64>,
+    pub(super) mass: Vec<f64>,
+}
+
+impl FluidSorted {
+    /// The columns, in the order x, z, u_x, u_z, ρ, 1/ρ, p, V, m.
+    pub(super) fn columns_mut(&mut self) -> [&mut Vec<f64>; 9] {
+        [
+            &mut self.x,
+            &mut self.z,
+            &mut self.ux,
+            &mut self.uz,
+            &mut self.rho,
+            &mut self.inv_rho,
+            &mut self.p,
+            &mut self.vol,
+            &mut self.mass,
+        ]
+    }
+}
+
+/// Ghost point data in cell order: the mirrored velocity (continuity) and the viscous-term
+/// velocity (docs/theory.md §3.2).
+#[derive(Debug, Default)]
+pub(super) struct GhostSorted {
+    pub(super) x: Vec<f64>,
+    pub(super) z: Vec<f64>,
+    pub(super) umx: Vec<f64>,
+    pub(super) umz: Vec<f64>,
+    pub(super) uvx: Vec<f64>,
+    pub(super) uvz: Vec<f64>,
+    pub(super) p: Vec<f64>,
+    pub(super) vol: Vec<f64>,
+}
+
+impl GhostSorted {
+    /// The ghosts' data in the cell order of `cells`.
+    pub(super) fn gather(&mut self, g: &Ghosts, cells: &CellList) {
+        for v in [
+            &mut self.x,
+            &mut self.z,
+            &mut self.umx,
+            &mut self.umz,
+            &mut self.uvx,
+            &mut self.uvz,
+            &mut self.p,
+            &mut self.vol,
+        ] {
+            v.clear();
+        }
+        for (k, &j) in cells.order().iter().enumerate() {
+            let q = cells.sorted_positions()[k];
+            self.x.push(q[0]);
+            self.z.push(q[1]);
+            self.umx.push(g.vel_mirror[j][0]);
+            self.umz.push(g.vel_mirror[j][1]);
+            self.uvx.push(g.vel_viscous[j][0]);
+            self.uvz.push(g.vel_viscous[j][1]);
+            self.p.push(g.p[j]);
+            self.vol.push(g.mass[j] / g.rho[j]);
+        }
+    }
+}
+
+/// Fluid-fluid pair sums of one particle.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct PairSums {
+    pub(super) drho: f64,
+    pub(super) a: Vec2,
+    pub(super) heat: f64,
+    pub(super) pairs: u32,
+}
+
+/// Fluid-fluid sums of every point in cell order (structure of arrays).
+#[derive(Debug, Default)]
+pub(super) struct PairAcc {
+    pub(super) drho: Vec<f64>,
+    pub(super) ax: Vec<f64>,
+    pub(super) az: Vec<f64>,
+    pub(super) heat: Vec<f64>,
+    pub(super) pairs: Vec<u32>,
+}
+
+impl PairAcc {
+    /// n entries (not zeroed: see [`AccMut::zero`]).
+    pub(super) fn resize(&mut self, n: usize) {
+        for v in [&mut self.drho, &mut self.ax, &mut self.az, &mut self.heat] {
+            v.resize(n, 0.0);
+        }
+        self.pairs.resize(n, 0);
+    }
+
+    pub(super) fn as_mut(&mut self) -> AccMut<'_> {
+        AccMut {
+            drho: &mut self.drho,
+            ax: &mut self.ax,
+            az: &mut self.az,
+            heat: &mut self.heat,
+            pairs: &mut self.pairs,
+        }
+    }
+
+    /// The sums of point k: these plus those of `up` (in this order).
+    pub(super) fn at(&self, k: usize, up: &PairAcc) -> PairSums {
+        PairSums {
+            drho: self.drho[k] + up.drho[k],
+            a: [self.ax[k] + up.ax[k], self.az[k] + up.az[k]],
+            heat: self.heat[k] + up.heat[k],
+            pairs: self.pairs[k],
+        }
+    }
+}
+
+/// Where a block of rows puts its sums: its own points (from `own_base`) in the own sums, the
+/// points of the next block (from `up_base`) in the upper sums. Blocks write disjoint parts, so
+/// they run in parallel, and a point's total (own + upper) is grouped the same way for any
+/// thread count.
+pub(super) struct Dest<'a> {
+    pub(super) own: AccMut<'a>,
+    pub(super) own_base: usize,
+    pub(super) up: AccMut<'a>,
+    pub(super) up_base: usize,
+}
+
+/// A contiguous part of [`PairAcc`].
+pub(super) struct AccMut<'a> {
+    pub(super) drho: &'a mut [f64],
+    pub(super) ax: &'a mut [f64],
+    pub(super) az: &'a mut [f64],
+    pub(super) heat: &'a mut [f64],
+    pub(super) pairs: &'a mut [u32],
+}
+
+impl<'a> AccMut<'a> {
+    pub(super) fn zero(&mut self) {
+        for v in [
+            &mut *self.drho,
+            &mut *self.ax,
+            &mut *self.az,
+            &mut *self.heat,
+        ] {
+            v.fill(0.0);
+        }
+        self.pairs.fill(0);
+    }
+
+    /// This part, leaving an empty one in its place.
+    pub(super) fn take(&mut self) -> AccMut<'a> {
+        AccMut {
+            drho: std::mem::take(&mut self.drho),
+            ax: std::mem::take(&mut self.ax),
+            az: std::mem::take(&mut self.az),
+            heat: std::mem::take(&mut self.heat),
+            pairs: std::mem::take(&mut self.pairs),
+        }
+    }
+
+    pub(super) fn split_at(self, m: usize) -> (AccMut<'a>, AccMut<'a>) {
+        let (d0, d1) = self.drho.split_at_mut(m);
+        let (x0, x1) = self.ax.split_at_mut(m);
+        let (z0, z1) = self.az.split_at_mut(m);
+        let (h0, h1) = self.heat.split_at_mut(m);
+        let (p0, p1) = self.pairs.split_at_mut(m);
+        (
+            AccMut {
+                drho: d0,
+                ax: x0,
+                az: z0,
+                heat: h0,
+                pairs: p0,
+            },
+            AccMut {
+                drho: d1,
+                ax: x1,
+                az: z1,
+                heat: h1,
+                pairs: p1,
+            },
+        )
+    }
+}
+
+impl Workspace {
+    /// Gather the fluid point data in the cell order of the fluid cell list (so that the pair
+    /// loops read contiguous memory) and zero the pair sums, in chunks cut into runs per thread
+    /// like the pair blocks, so that a thread mostly writes the data it then reads (each element
+    /// is written once: the same for any thread count).
+    pub(super) fn gather_fluid(&mut self, pos: &[Vec2], vel: &[Vec2], rho: &[f64], mass: &[f64]) {
+        let n = pos.len();
+        let ws = self;
+        let fc = &ws.fluid_cells;
+        {
+            let fs = &mut ws.fluid;
+            let (order, spos, fluid_p) = (fc.order(), fc.sorted_positions(), &ws.fluid_p);
+            let ch = parallel::chunk_len(n);
+            let mut cols = fs.columns_mut().map(|c| {
+                c.resize(n, 0.0);
+                c.chunks_mut(ch)
+            });
+            // the pair sums of the same chunk zeroed in the same pass (parallel, and by the
+            // thread whose pair blocks then mostly add to them)
+            ws.acc.resize(n);
+            ws.acc_up.resize(n);
+            let (mut own, mut up) = (ws.acc.as_mut(), ws.acc_up.as_mut());
+            let items: Vec<_> = (0..n.div_ceil(ch))
+                .map(|b| {
+                    let len = ch.min(n - b * ch);
+                    let (o, rest) = own.take().split_at(len);
+                    own = rest;
+                    let (u, rest) = up.take().split_at(len);
+                    up = rest;
+                    (b * ch, cols.each_mut().map(|c| c.next().unwrap()), o, u)
+                })
+                .collect();
+            parallel::for_each_balanced(
+                items,
+                |(_, [x, ..], _, _)| x.len(),
+                |(start, [x, z, ux, uz, r, ir, p, v, m], mut own, mut up)| {
+                    own.zero();
+                    up.zero();
+                    for t in 0..x.len() {
+                        let k = start + t;
+                        let i = order[k];
+                        x[t] = spos[k][0];
+                        z[t] = spos[k][1];
+                        ux[t] = vel[i][0];
+                        uz[t] = vel[i][1];
+                        r[t] = rho[i];
+                        ir[t] = 1.0 / rho[i];
+                        p[t] = fluid_p[i];
+                        v[t] = mass[i] / rho[i];
+                        m[t] = mass[i];
+                    }
+                },
+            );
+        }
+    }
+}

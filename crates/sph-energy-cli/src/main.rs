@@ -787,7 +787,7 @@ fn bench(a: BenchArgs) -> Result<()> {
     let (wall, pairs, state, dt) = measure(&setup.scheme)?;
     let mut diagnostics = serde_json::Value::Null;
     if a.diagnostics {
-        use sph_energy::dissipation::{Convention, Diagnostics};
+        use sph_energy::diagnostics::dissipation::{Convention, Diagnostics};
         let mut diag = Diagnostics::default();
         diag.evaluate(&setup.scheme, &state, Convention::Standard)?; // warm-up
         let reps = (a.steps / 4).max(3);

@@ -8,7 +8,7 @@
 //! time, else the trapezoid of the snapshot P_DB; dE_FS_sub = dE_DB - dE_omega (eq. IV.37).
 
 use crate::cases::Case;
-use crate::dissipation::{Convention, Diagnostics, Trapezoid};
+use crate::diagnostics::dissipation::{Convention, Diagnostics, Trapezoid, fs_by_subtraction};
 use crate::output::{atomic_write, read_csv, read_pvd, read_vtu};
 use crate::particles::{Accumulators, State};
 use crate::run::RunError;
@@ -119,10 +119,10 @@ pub fn analyse(dir: &Path) -> Result<Vec<[f64; 12]>, RunError> {
             p.p_db,
             d.p_omega,
             d.p_fs_mls,
-            p.p_db - d.p_omega,
+            fs_by_subtraction(p.p_db, d.p_omega),
             de_omega,
             de_fs,
-            de_db - de_omega,
+            fs_by_subtraction(de_db, de_omega),
             de_db,
             d.p_bulk,
             d.n_surface as f64,

@@ -1,23 +1,20 @@
-//! The lane type of the vectorised passes: four f64 lanes, written as plain arrays so that the compiler chooses the
-//! instructions: two SSE2 registers in the baseline x86-64 build, one AVX register inside a
-//! function compiled for AVX2. Every operation is lane by lane and
-//! IEEE-exact (no fused multiply-add), so both forms give bitwise the same results.
-//!
-//! (The `wide` crate picks its instructions when the crate is compiled, so its `f64x4` stays two
-//! SSE2 registers inside an AVX2 function: measured on an AVX-512 Xeon, one thread, H/Δx = 100:
-//! +7.5 % for the pair pass compiled for AVX2 with `wide`, against +46 % for the whole crate
-//! built with `-C target-cpu=native`; docs/performance.md.)
+//! The one lane type of the vectorised passes: four f64 lanes written as plain arrays, so that the
+//! compiler chooses the instructions where the code is compiled: two SSE2 registers in the
+//! baseline x86-64 build, one AVX register inside a function compiled for AVX2 (a crate such as
+//! `wide` fixes its instructions when it is compiled, so its lanes stay SSE2 there). Every
+//! operation is lane by lane and IEEE-exact (no fused multiply-add), so both forms give bitwise
+//! the same results.
 
 use std::ops::{Add, BitAnd, Div, Mul, Sub, SubAssign};
 
 /// Four f64 lanes.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[repr(align(32))]
 pub struct F64x4(pub [f64; 4]);
 
 /// A lane mask (the result of a comparison).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct M64x4([bool; 4]);
+pub struct M64x4([u64; 4]);
 
 macro_rules! lanes {
     ($f:expr) => {
@@ -51,17 +48,23 @@ impl F64x4 {
 
     #[inline(always)]
     pub fn simd_lt(self, o: Self) -> M64x4 {
-        M64x4(std::array::from_fn(|l| self.0[l] < o.0[l]))
+        M64x4(std::array::from_fn(|l| {
+            if self.0[l] < o.0[l] { u64::MAX } else { 0 }
+        }))
     }
 
     #[inline(always)]
     pub fn simd_gt(self, o: Self) -> M64x4 {
-        M64x4(std::array::from_fn(|l| self.0[l] > o.0[l]))
+        M64x4(std::array::from_fn(|l| {
+            if self.0[l] > o.0[l] { u64::MAX } else { 0 }
+        }))
     }
 
     #[inline(always)]
     pub fn simd_ge(self, o: Self) -> M64x4 {
-        M64x4(std::array::from_fn(|l| self.0[l] >= o.0[l]))
+        M64x4(std::array::from_fn(|l| {
+            if self.0[l] >= o.0[l] { u64::MAX } else { 0 }
+        }))
     }
 }
 
@@ -69,13 +72,15 @@ impl M64x4 {
     /// `t` in the lanes of the mask, `f` elsewhere.
     #[inline(always)]
     pub fn select(self, t: F64x4, f: F64x4) -> F64x4 {
-        lanes!(|l: usize| if self.0[l] { t.0[l] } else { f.0[l] })
+        lanes!(|l: usize| f64::from_bits(
+            (t.0[l].to_bits() & self.0[l]) | (f.0[l].to_bits() & !self.0[l])
+        ))
     }
 
     /// Number of lanes set.
     #[inline(always)]
     pub fn count(self) -> u32 {
-        self.0.iter().map(|&b| b as u32).sum()
+        self.0.iter().map(|&b| (b & 1) as u32).sum()
     }
 }
 
@@ -117,46 +122,16 @@ impl SubAssign for F64x4 {
     }
 }
 
-/// Four f64 lanes as a plain array: our [`F64x4`] (the pair pass) and `wide::f64x4` (the
-/// diagnostics), so that both share [`load`] and [`lane_sum`].
-pub trait Lanes4: Copy {
-    fn from_array(a: [f64; 4]) -> Self;
-    fn into_array(self) -> [f64; 4];
-}
-
-impl Lanes4 for F64x4 {
-    #[inline(always)]
-    fn from_array(a: [f64; 4]) -> Self {
-        F64x4(a)
-    }
-    #[inline(always)]
-    fn into_array(self) -> [f64; 4] {
-        self.0
-    }
-}
-
-impl Lanes4 for wide::f64x4 {
-    #[inline(always)]
-    fn from_array(a: [f64; 4]) -> Self {
-        wide::f64x4::new(a)
-    }
-    #[inline(always)]
-    fn into_array(self) -> [f64; 4] {
-        self.to_array()
-    }
-}
-
 /// The four values of `v` from `at`.
 #[inline(always)]
-pub fn load<T: Lanes4>(v: &[f64], at: usize) -> T {
-    let a: [f64; 4] = v[at..at + 4].try_into().unwrap();
-    T::from_array(a)
+pub fn load(v: &[f64], at: usize) -> F64x4 {
+    F64x4(v[at..at + 4].try_into().unwrap())
 }
 
 /// Sum of the four lanes in a fixed order.
 #[inline(always)]
-pub fn lane_sum<T: Lanes4>(v: T) -> f64 {
-    let a = v.into_array();
+pub fn lane_sum(v: F64x4) -> f64 {
+    let a = v.0;
     (a[0] + a[1]) + (a[2] + a[3])
 }
 

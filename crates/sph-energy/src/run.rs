@@ -7,8 +7,10 @@
 use crate::boundary::Domain;
 use crate::cases::{Action, Case, CaseError, HealthSpec, MAX_STEPS, Setup};
 use crate::checkpoint::{self, CheckpointError, Decoder, Encoder, Malformed};
-use crate::dissipation::{Convention, Diagnostics, DissipationPowers, Trapezoid};
-use crate::energy::{Energies, EnergyOrigin};
+use crate::diagnostics::dissipation::{
+    Convention, Diagnostics, DissipationPowers, Trapezoid, fs_by_subtraction,
+};
+use crate::diagnostics::energy::{Energies, EnergyOrigin};
 use crate::integrator::Rk4;
 use crate::lanes::SimdForm;
 use crate::neighbours::NeighbourError;
@@ -483,10 +485,10 @@ fn energy_values(
         v.extend_from_slice(&[
             d.p_omega,
             d.p_fs_mls,
-            p.p_db - d.p_omega, // eq. (IV.37)
+            fs_by_subtraction(p.p_db, d.p_omega),
             *de_omega,
             *de_fs_mls,
-            e.de_db - de_omega,
+            fs_by_subtraction(e.de_db, *de_omega),
             d.p_bulk,
             d.n_surface as f64,
             d.n_mls_flagged as f64,
@@ -1221,7 +1223,7 @@ impl<'c> Driver<'c> {
         let b = &self.book;
         let last = b.last;
         let decomposition = b.last_dec.map(|(_, de_omega, de_fs_mls)| {
-            let de_fs_sub = last.de_db - de_omega;
+            let de_fs_sub = fs_by_subtraction(last.de_db, de_omega);
             DecompositionSummary {
                 de_omega,
                 de_fs_mls,

@@ -5,8 +5,7 @@
 
 use sph_energy::boundary::{Domain, Side};
 use sph_energy::cases::StandingWave;
-use sph_energy::dissipation::Trapezoid;
-use sph_energy::dissipation::{Convention, Diagnostics};
+use sph_energy::diagnostics::dissipation::{Convention, Diagnostics, Trapezoid, fs_by_subtraction};
 use sph_energy::integrator::Rk4;
 use sph_energy::kernel::WendlandC2;
 use sph_energy::output::read_csv;
@@ -323,7 +322,7 @@ fn standing_wave_free_surface_term_two_ways() {
             sample(&st, &mut d);
         }
     }
-    let sub = st.acc.de_db - om.integral;
+    let sub = fs_by_subtraction(st.acc.de_db, om.integral);
     let mismatch = (fs.integral - sub).abs() / sub.abs();
     let transposed = (fs_t.integral - sub).abs() / sub.abs();
     eprintln!(

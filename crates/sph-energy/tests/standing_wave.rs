@@ -4,7 +4,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use sph_energy::cases::{Case, InitKind, StandingWave};
-use sph_energy::energy::EnergyOrigin;
+use sph_energy::diagnostics::energy::EnergyOrigin;
 use sph_energy::run::{Quiet, RunConfig, run};
 use std::path::PathBuf;
 

@@ -311,11 +311,11 @@ fn strip(
             lanes,
         );
         let upd = |v: &mut [f64], d: F64x4| {
-            let cur = load::<F64x4>(v, w) + d;
+            let cur = load(v, w) + d;
             v[w..w + LANES].copy_from_slice(&cur.to_array());
         };
         let sub = |v: &mut [f64], d: F64x4| {
-            let cur = load::<F64x4>(v, w) - d;
+            let cur = load(v, w) - d;
             v[w..w + LANES].copy_from_slice(&cur.to_array());
         };
         sub(adrho, d);

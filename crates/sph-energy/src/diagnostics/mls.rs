@@ -139,7 +139,7 @@ impl Moments {
 }
 
 /// MLS velocity gradient at point `i` of `cloud` (eq. IV.35, spec §7), point by point: the plain
-/// form of the fused, vectorised pass of [`crate::dissipation::Diagnostics`].
+/// form of the fused, vectorised pass of [`crate::diagnostics::dissipation::Diagnostics`].
 pub fn gradient_at(i: usize, cloud: &Cloud, kernel: &WendlandC2) -> Gradient {
     let inv_h = 1.0 / kernel.h;
     let mut mo = Moments::default();

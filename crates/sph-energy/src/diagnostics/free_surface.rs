@@ -3,8 +3,8 @@
 //! and the geometric "umbrella" scan of the candidates. Usable on any particle set: ghosts and
 //! periodic images must be in the cloud so that wall-adjacent and seam particles get full support.
 
+use super::mls::Cloud;
 use crate::kernel::WendlandC2;
-use crate::mls::Cloud;
 use crate::neighbours::CellList;
 use crate::particles::Vec2;
 

@@ -1,0 +1,312 @@
+//! Decomposition of the viscous dissipation (paper §III-B, §IV-C/D; docs/theory.md §7): the
+//! enstrophy term P_ω^MLS, the free-surface term P_FS^MLS (eq. IV.36) and, by subtraction from
+//! the exact SPH budget, P_FS^sub = P_{D+B}^SPH - P_ω^MLS (eq. IV.37, [`fs_by_subtraction`]).
+//!
+//! These are diagnostics: they read the state and never change it.
+
+use super::free_surface::{Class, SurfaceInfo, classify};
+use super::fused::{CloudSorted, FusedConst, point_sums};
+use super::mls::Gradient;
+use crate::boundary::mirror::{GhostParams, Ghosts, build_ghosts};
+use crate::neighbours::{CellList, NeighbourError};
+use crate::particles::{State, Vec2};
+use crate::scheme::Scheme;
+use rayon::prelude::*;
+
+/// The free-surface term by subtraction from the exact SPH budget (eq. IV.37): P_FS^sub =
+/// P_{D+B}^SPH - P_ω^MLS for powers, and ΔE_FS^sub = ΔE_{D+B} - ΔE_ω for their time integrals.
+#[inline]
+pub fn fs_by_subtraction(db: f64, omega: f64) -> f64 {
+    db - omega
+}
+
+/// Which product enters the free-surface integrand. `Standard` is (⟨∇u⟩u)_a = Σ_b ∂u_a/∂x_b u_b,
+/// i.e. n·(u·∇)u (docs/theory.md §7); `Transposed` is the wrong one, kept so that a test can show that it
+/// breaks the agreement of P_FS^MLS with P_FS^sub.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Convention {
+    #[default]
+    Standard,
+    Transposed,
+}
+
+/// Summed powers of one diagnostic evaluation.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct DissipationPowers {
+    /// P_ω^MLS = -μ Σ_i ⟨ω⟩_i² V_i over fluid particles (eq. III.22 discretised).
+    pub p_omega: f64,
+    /// P_FS^MLS = 2μ Σ_{k∈FS} [⟨div u⟩_k (u_k·n_k) - n_k·(⟨∇u⟩_k u_k)] ΔS_k, ΔS_k = V_k^{1/d} (IV.36).
+    pub p_fs_mls: f64,
+    /// P_B^MLS = -2μ Σ_i ⟨div u⟩_i² V_i (spec §0.3), for reporting.
+    pub p_bulk: f64,
+    /// Free-surface particles found.
+    pub n_surface: usize,
+    /// Particles whose MLS moment matrix was ill-conditioned (skipped, reported).
+    pub n_mls_flagged: usize,
+}
+
+/// Per-particle diagnostic fields (for snapshots).
+#[derive(Debug, Clone, Default)]
+pub struct ParticleFields {
+    pub gradient: Vec<Gradient>,
+    pub surface: Vec<SurfaceInfo>,
+}
+
+/// Reusable storage of the diagnostics (independent of the scheme's workspace).
+#[derive(Debug, Default)]
+pub struct Diagnostics {
+    ghosts: Ghosts,
+    /// Cell list over the fluid particles and then the ghosts (`pos`).
+    cells: CellList,
+    pos: Vec<Vec2>,
+    pub fields: ParticleFields,
+    /// The cloud's point data in cell order, for the fused pass.
+    sorted: CloudSorted,
+}
+
+impl Diagnostics {
+    /// Evaluate MLS gradients, free-surface detection and the dissipation powers of `state`.
+    ///
+    /// The cloud holds the fluid particles, their periodic images (through the cell list) and the
+    /// wall ghosts with the velocity the viscous term sees (-u at a no-slip wall), so that the wall
+    /// boundary layer enters ⟨ω⟩ and wall-adjacent particles are not taken for free surface.
+    pub fn evaluate(
+        &mut self,
+        scheme: &Scheme,
+        state: &State,
+        convention: Convention,
+    ) -> Result<DissipationPowers, NeighbourError> {
+        let ph = scheme.physics;
+        let kernel = scheme.kernel;
+        let n = state.len();
+        let p: Vec<f64> = state.rho.iter().map(|&r| ph.pressure(r)).collect();
+        build_ghosts(
+            &scheme.domain.walls(),
+            &GhostParams {
+                support: kernel.support(),
+                rho0: ph.rho0,
+                c0: ph.c0,
+                gravity: ph.gravity,
+            },
+            &state.pos,
+            &state.vel,
+            &p,
+            &state.mass,
+            &mut self.ghosts,
+        );
+        self.pos.clear();
+        self.pos.extend_from_slice(&state.pos);
+        self.pos.extend_from_slice(&self.ghosts.pos);
+        self.cells
+            .build(&self.pos, &scheme.domain, kernel.support())?;
+        // the cloud's data in cell order (positions wrapped into the box): velocity (the ghosts'
+        // viscous one) and volume V = m/ρ
+        let (order, rank) = (self.cells.order(), self.cells.rank());
+        let (g, cs) = (&self.ghosts, &mut self.sorted);
+        cs.clear();
+        for (k, &j) in order.iter().enumerate() {
+            let q = self.cells.sorted_positions()[k];
+            let (u, vol) = if j < n {
+                (state.vel[j], state.mass[j] / state.rho[j])
+            } else {
+                let j = j - n;
+                (g.vel_viscous[j], g.mass[j] / g.rho[j])
+            };
+            cs.push(q, u, vol);
+        }
+        // One pass over the neighbours of each fluid particle for the MLS moments and the
+        // detector's step 1, step 2 only for the candidates; in parallel over fixed chunks of the
+        // particles, written in place into the per-particle fields.
+        let (cs, cells) = (&self.sorted, &self.cells);
+        let c = FusedConst::new(&kernel, cells.support2());
+        let avx2 = scheme.simd.avx2();
+        let fields = &mut self.fields;
+        fields.gradient.resize(n, Gradient::default());
+        fields.surface.resize(
+            n,
+            SurfaceInfo {
+                lambda: 0.0,
+                normal: [0.0, 0.0],
+                class: Class::Interior,
+            },
+        );
+        const CHUNK: usize = 256;
+        fields
+            .gradient
+            .par_chunks_mut(CHUNK)
+            .zip(fields.surface.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(ch, (gs, ss))| {
+                for (t, (g, s)) in gs.iter_mut().zip(ss.iter_mut()).enumerate() {
+                    let i = ch * CHUNK + t;
+                    let k = rank[i];
+                    let (mo, s1) = point_sums(k, cs, cells, &c, avx2);
+                    *g = mo.gradient(kernel.h);
+                    *s = classify(i, state.pos[i], &s1, cells, &kernel);
+                }
+            });
+        let mu = ph.mu;
+        let mut out = DissipationPowers::default();
+        for (i, (&g, &s)) in self
+            .fields
+            .gradient
+            .iter()
+            .zip(&self.fields.surface)
+            .enumerate()
+        {
+            let v = state.mass[i] / state.rho[i];
+            if g.ok {
+                out.p_omega -= mu * g.vorticity * g.vorticity * v;
+                out.p_bulk -= 2.0 * mu * g.div * g.div * v;
+            } else {
+                out.n_mls_flagged += 1;
+            }
+            if s.is_surface() {
+                out.n_surface += 1;
+                if g.ok {
+                    let u = state.vel[i];
+                    let nn = s.normal;
+                    let gu = match convention {
+                        Convention::Standard => [
+                            g.g[0][0] * u[0] + g.g[0][1] * u[1],
+                            g.g[1][0] * u[0] + g.g[1][1] * u[1],
+                        ],
+                        Convention::Transposed => [
+                            g.g[0][0] * u[0] + g.g[1][0] * u[1],
+                            g.g[0][1] * u[0] + g.g[1][1] * u[1],
+                        ],
+                    };
+                    let un = u[0] * nn[0] + u[1] * nn[1];
+                    let ngu = nn[0] * gu[0] + nn[1] * gu[1];
+                    // eq. (IV.36), ΔS_k = V_k^{1/2} in 2D
+                    out.p_fs_mls += 2.0 * mu * (g.div * un - ngu) * v.sqrt();
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// Trapezoid-rule time integral of sampled powers (the stated rule for the MLS terms).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Trapezoid {
+    pub last: Option<(f64, f64)>,
+    pub integral: f64,
+}
+
+impl Trapezoid {
+    pub fn push(&mut self, t: f64, p: f64) -> f64 {
+        if let Some((t0, p0)) = self.last {
+            self.integral += 0.5 * (p0 + p) * (t - t0);
+        }
+        self.last = Some((t, p));
+        self.integral
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::free_surface::detect_at;
+    use super::super::mls::{Cloud, gradient_at};
+    use super::*;
+    use crate::cases::StandingWave;
+    use crate::test_util::lcg;
+
+    /// The standing wave at 24 particles per wavelength, its particles jittered by up to 0.15 Δx
+    /// (a disordered cloud, a ragged surface) and a non-linear velocity field added.
+    fn disordered_wave(seed: u64) -> (crate::cases::Setup, State) {
+        let setup = StandingWave::new(125.0, 0.1, 24)
+            .case()
+            .unwrap()
+            .build()
+            .unwrap();
+        let mut state = setup.state.clone();
+        let dx = 1.0 / 24.0;
+        let mut s = seed;
+        for (p, u) in state.pos.iter_mut().zip(state.vel.iter_mut()) {
+            p[0] += 0.3 * dx * (lcg(&mut s) - 0.5);
+            p[1] += 0.3 * dx * (lcg(&mut s) - 0.5);
+            *u = [u[0] + (3.0 * p[1]).sin(), u[1] + p[0] * p[0]];
+        }
+        (setup, state)
+    }
+
+    /// The fused, vectorised pass gives, particle by particle, what the plain point-by-point
+    /// MLS gradient and free-surface detector give on the same cloud (periodic images, wall
+    /// ghosts, a disordered free surface), to round-off.
+    #[test]
+    fn fused_pass_matches_the_plain_point_by_point_evaluation() {
+        let (setup, state) = disordered_wave(7);
+        let mut d = Diagnostics::default();
+        let powers = d
+            .evaluate(&setup.scheme, &state, Convention::Standard)
+            .unwrap();
+        assert!(powers.n_surface > 20 && powers.n_mls_flagged == 0);
+        let kernel = setup.scheme.kernel;
+        // the same cloud as plain arrays: fluid particles, then the ghosts
+        let g = &d.ghosts;
+        let vel: Vec<Vec2> = state.vel.iter().chain(&g.vel_viscous).copied().collect();
+        let vol: Vec<f64> = (state.mass.iter().zip(&state.rho))
+            .chain(g.mass.iter().zip(&g.rho))
+            .map(|(m, r)| m / r)
+            .collect();
+        let cloud = Cloud {
+            pos: &d.pos,
+            vel: &vel,
+            vol: &vol,
+            cells: &d.cells,
+        };
+        let scale = d
+            .fields
+            .gradient
+            .iter()
+            .flat_map(|g| g.g.iter().flatten())
+            .fold(0.0f64, |a, x| a.max(x.abs()));
+        let mut candidates = 0;
+        for i in 0..state.len() {
+            let (g, f) = (d.fields.gradient[i], d.fields.surface[i]);
+            let (gr, fr) = (
+                gradient_at(i, &cloud, &kernel),
+                detect_at(i, &cloud, &kernel),
+            );
+            assert!(g.ok && gr.ok);
+            for (a, b) in g.g.iter().flatten().zip(gr.g.iter().flatten()) {
+                assert!(
+                    (a - b).abs() < 1e-11 * scale,
+                    "particle {i}: {g:?} vs {gr:?}"
+                );
+            }
+            assert!((g.condition - gr.condition).abs() < 1e-10 * gr.condition);
+            assert!((f.lambda - fr.lambda).abs() < 1e-12, "particle {i}");
+            assert_eq!(f.class, fr.class, "particle {i}");
+            for a in 0..2 {
+                assert!((f.normal[a] - fr.normal[a]).abs() < 1e-10, "particle {i}");
+            }
+            candidates += (f.class == Class::CandidateInterior) as usize;
+        }
+        assert!(candidates > 0, "the step-2 scan was not exercised");
+    }
+
+    /// The AVX2 form of the fused pass gives bitwise the sums of the baseline form, point by
+    /// point, on a disordered cloud with periodic images and wall ghosts (on a CPU with AVX2;
+    /// elsewhere only the baseline form runs and there is nothing to compare).
+    #[test]
+    fn avx2_form_of_the_fused_pass_is_bitwise_the_baseline() {
+        if !crate::lanes::avx2_available() {
+            eprintln!("no AVX2 form on this CPU: nothing to compare");
+            return;
+        }
+        let (setup, state) = disordered_wave(11);
+        let mut d = Diagnostics::default();
+        d.evaluate(&setup.scheme, &state, Convention::Standard)
+            .unwrap();
+        let c = FusedConst::new(&setup.scheme.kernel, d.cells.support2());
+        for i in 0..state.len() {
+            let k = d.cells.rank()[i];
+            let base = point_sums(k, &d.sorted, &d.cells, &c, false);
+            let fast = point_sums(k, &d.sorted, &d.cells, &c, true);
+            // (Debug prints the shortest exact form of each f64: equal strings, equal bits)
+            assert_eq!(format!("{base:?}"), format!("{fast:?}"), "particle {i}");
+        }
+    }
+}

@@ -1,0 +1,14 @@
+//! Diagnostics: they read the state and never change it.
+//!
+//! - [`energy`]: the exact energy budget (E_K, ΔE_P, ΔE_C, E_I, the accumulated powers and the
+//!   closure residuals of eq. IV.32–IV.33);
+//! - [`mls`]: first-order MLS velocity gradients (eq. IV.35);
+//! - [`free_surface`]: the free-surface detector of Marrone et al. (2010);
+//! - [`dissipation`]: the decomposition of the dissipation into the enstrophy and free-surface
+//!   terms (eq. IV.36–IV.37), evaluated through the vectorised pass of `fused`.
+
+pub mod dissipation;
+pub mod energy;
+pub mod free_surface;
+mod fused;
+pub mod mls;

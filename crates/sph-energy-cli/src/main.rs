@@ -4,8 +4,10 @@ use anyhow::{Context, Result, bail};
 use clap::ValueEnum;
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use sph_energy::analytic::InitKind;
 use sph_energy::analytic::Method;
-use sph_energy::cases::{Case, InitKind, StandingWave};
+use sph_energy::apps::standing_wave::StandingWave;
+use sph_energy::case::Case;
 use sph_energy::integrator::TimeStepControl;
 use sph_energy::lanes::SimdForm;
 use sph_energy::run::{
@@ -521,7 +523,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             let tf = match a.t_end {
                 Some(t) if t.is_finite() && t > 0.0 => t,
                 Some(t) => bail!("--t-end = {t}: must be a positive number of T_lin"),
-                None => sph_energy::analytic::default_t_final_over_t_lin(a.re, a.kh)?,
+                None => sph_energy::apps::standing_wave::default_t_final_over_t_lin(a.re, a.kh)?,
             };
             let steps = (tf * a.samples_per_period).round().max(1.0) as usize;
             let dt = tf * tl / steps as f64;
@@ -601,7 +603,9 @@ fn dispatch(cli: Cli) -> Result<()> {
 }
 
 fn sweep(a: SweepArgs) -> Result<()> {
-    use sph_energy::sweep::{Matrix, RunState, execute, runs, state, write_matrix};
+    use sph_energy::apps::standing_wave::sweep::{
+        Matrix, RunState, execute, runs, state, write_matrix,
+    };
     let matrix = match &a.matrix {
         Some(f) => {
             let text = std::fs::read_to_string(f)

@@ -7,7 +7,7 @@
 use base64::Engine;
 use quick_xml::Reader;
 use quick_xml::events::Event;
-use sph_energy::cases::Case;
+use sph_energy::case::Case;
 use sph_energy::output::read_csv;
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -5,7 +5,8 @@
 //! the previous files intact, SIGINT through the binary.
 
 use proptest::prelude::*;
-use sph_energy::cases::{Case, StandingWave};
+use sph_energy::apps::standing_wave::StandingWave;
+use sph_energy::case::Case;
 use sph_energy::checkpoint;
 use sph_energy::output::read_csv;
 use sph_energy::run::{

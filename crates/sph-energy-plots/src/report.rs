@@ -3,7 +3,8 @@
 //! snapshots); never re-runs anything.
 
 use crate::plots::{Legend, Line, LinePlot, ScatterPlot, line_plot, scatter_plot, with_suffix};
-use sph_energy::cases::{Case, StandingWaveMeta};
+use sph_energy::apps::standing_wave::{StandingWaveMeta, paper_table1};
+use sph_energy::case::Case;
 use sph_energy::output::{atomic_write, read_csv, read_pvd, read_vtu};
 use sph_energy::run::Summary;
 use std::fmt::Write as _;
@@ -173,22 +174,6 @@ pub struct TableRow {
     pub ref_de_omega: f64,
     pub ref_share: f64,
     pub wall_seconds: f64,
-}
-
-/// The paper's Table I (rows Re = 125 … 2000, columns ε = 0.1 … 0.4).
-pub fn paper_table1(re: f64, eps: f64) -> Option<f64> {
-    const RE: [f64; 5] = [125.0, 250.0, 500.0, 1000.0, 2000.0];
-    const EPS: [f64; 4] = [0.1, 0.2, 0.3, 0.4];
-    const T: [[f64; 4]; 5] = [
-        [1e-4, 1.2e-3, 3.2e-3, 6.4e-3],
-        [1.9e-3, 3.0e-3, 5.2e-3, 8.1e-3],
-        [7.2e-3, 7.8e-3, 1.1e-2, 1.7e-2],
-        [5.6e-3, 6.3e-3, 7.6e-3, 1.1e-2],
-        [6.4e-3, 1.1e-2, 1.1e-2, 7.1e-3],
-    ];
-    let i = RE.iter().position(|&r| (r - re).abs() < 1e-9)?;
-    let j = EPS.iter().position(|&e| (e - eps).abs() < 1e-9)?;
-    Some(T[i][j])
 }
 
 fn plot(stem: &Path, p: &LinePlot) -> Result<PathBuf, ReportError> {

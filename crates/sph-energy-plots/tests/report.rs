@@ -1,7 +1,7 @@
 //! Sweep resume logic and the report of a tiny matrix.
 
+use sph_energy::apps::standing_wave::sweep::{Matrix, RunState, execute, runs, state};
 use sph_energy::run::{Quiet, RunConfig};
-use sph_energy::sweep::{Matrix, RunState, execute, runs, state};
 use std::path::PathBuf;
 
 fn no_snapshots() -> RunConfig {
@@ -35,7 +35,7 @@ fn completed_runs_are_skipped_and_changed_ones_rerun() {
         assert!(execute(s, &no_snapshots(), &mut Quiet).unwrap().is_some());
         assert_eq!(state(s), RunState::Completed);
     }
-    let stamp = |s: &sph_energy::sweep::RunSpec| {
+    let stamp = |s: &sph_energy::apps::standing_wave::sweep::RunSpec| {
         std::fs::metadata(s.dir.join("summary.json"))
             .unwrap()
             .modified()

@@ -4,7 +4,7 @@
 //! `sph-energy bench` (docs/performance.md).
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group};
-use sph_energy::cases::StandingWave;
+use sph_energy::apps::standing_wave::StandingWave;
 use sph_energy::kernel::WendlandC2;
 use sph_energy::neighbours::CellList;
 use sph_energy::scheme::Workspace;

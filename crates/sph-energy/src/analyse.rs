@@ -7,7 +7,7 @@
 //! rule. dE_DB is the run's own RK4 integral from `energy.csv` when it has a row at the snapshot
 //! time, else the trapezoid of the snapshot P_DB; dE_FS_sub = dE_DB - dE_omega (eq. IV.37).
 
-use crate::cases::Case;
+use crate::case::Case;
 use crate::diagnostics::dissipation::{Convention, Diagnostics, Trapezoid, fs_by_subtraction};
 use crate::output::{atomic_write, read_csv, read_pvd, read_vtu};
 use crate::particles::{Accumulators, State};

@@ -10,8 +10,9 @@
 
 pub mod analyse;
 pub mod analytic;
+pub mod apps;
 pub mod boundary;
-pub mod cases;
+pub mod case;
 pub mod checkpoint;
 pub mod diagnostics;
 pub mod integrator;
@@ -23,6 +24,5 @@ pub mod parallel;
 pub mod particles;
 pub mod run;
 pub mod scheme;
-pub mod sweep;
 #[cfg(test)]
 mod test_util;

@@ -5,7 +5,7 @@
 //! Files other than the append-only CSV are replaced atomically.
 
 use crate::boundary::Domain;
-use crate::cases::{Action, Case, CaseError, HealthSpec, MAX_STEPS, Setup};
+use crate::case::{Action, Case, CaseError, HealthSpec, MAX_STEPS, Setup};
 use crate::checkpoint::{self, CheckpointError, Decoder, Encoder, Malformed};
 use crate::diagnostics::dissipation::{
     Convention, Diagnostics, DissipationPowers, Trapezoid, fs_by_subtraction,
@@ -69,8 +69,8 @@ pub enum RunError {
     Checkpoint(#[from] CheckpointError),
     #[error("cannot resume: {0}")]
     Resume(String),
-    #[error("linear reference: {0}")]
-    Reference(#[from] crate::analytic::RootError),
+    #[error(transparent)]
+    App(#[from] crate::apps::AppError),
     #[error("writing {path}: {source}")]
     Io {
         path: String,
@@ -497,26 +497,6 @@ fn energy_values(
     v
 }
 
-/// The linear viscous reference of a standing-wave case on the energy rows' time grid
-/// (`reference.csv`: t, E_K, E_P, E_M, dE_omega, dE_FS, energies divided by E_M0): the exact mode
-/// evolution (method 1) for IC-N, the Chebyshev solution (method 2) for IC-I.
-pub fn write_reference(
-    case: &Case,
-    meta: &crate::cases::StandingWaveMeta,
-    path: &Path,
-) -> Result<(), RunError> {
-    use crate::analytic::{InitKind, Method, reference};
-    let dt = case.time.energy_interval;
-    let steps = (case.time.t_end / dt + 1e-9).floor() as usize;
-    let method = match meta.init {
-        InitKind::NormalMode => Method::Laplace,
-        InitKind::Irrotational => Method::Chebyshev,
-    };
-    let kh = 2.0 * std::f64::consts::PI;
-    let series = reference(meta.re, kh, meta.init, method, dt, steps)?;
-    series.write_csv(path).map_err(io_err(path))
-}
-
 /// Decomposition sample at an energy row: the powers and their trapezoid integrals ΔE_ω, ΔE_FS.
 type Dec = (DissipationPowers, f64, f64);
 
@@ -853,8 +833,8 @@ impl<'c> Driver<'c> {
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
         let case_path = dir.join("case.toml");
         atomic_write(&case_path, case.to_toml().as_bytes()).map_err(io_err(&case_path))?;
-        if let Some(meta) = &case.standing_wave {
-            write_reference(case, meta, &dir.join("reference.csv"))?;
+        if let Some(app) = crate::apps::app_of(case) {
+            app.on_start(case, dir)?;
         }
         if cfg.snapshots {
             let snap_dir = dir.join("snapshots");

@@ -3,8 +3,8 @@
 
 #![allow(clippy::needless_range_loop)]
 
+use sph_energy::apps::standing_wave::StandingWave;
 use sph_energy::boundary::{Domain, Side};
-use sph_energy::cases::StandingWave;
 use sph_energy::diagnostics::dissipation::{Convention, Diagnostics, Trapezoid, fs_by_subtraction};
 use sph_energy::integrator::Rk4;
 use sph_energy::kernel::WendlandC2;

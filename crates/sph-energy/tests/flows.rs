@@ -4,7 +4,7 @@
 
 #![allow(clippy::needless_range_loop)]
 
-use sph_energy::cases::Case;
+use sph_energy::case::Case;
 use sph_energy::integrator::Rk4;
 use sph_energy::particles::State;
 use sph_energy::scheme::Workspace;
@@ -20,7 +20,7 @@ fn load(name: &str) -> Case {
     .unwrap()
 }
 
-fn advance(case: &Case, t_end: f64) -> (State, sph_energy::cases::Setup) {
+fn advance(case: &Case, t_end: f64) -> (State, sph_energy::case::Setup) {
     let setup = case.build().unwrap();
     let mut state = setup.state.clone();
     let mut ws = Workspace::default();

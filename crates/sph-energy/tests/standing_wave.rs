@@ -3,7 +3,9 @@
 
 #![allow(clippy::needless_range_loop)]
 
-use sph_energy::cases::{Case, InitKind, StandingWave};
+use sph_energy::analytic::InitKind;
+use sph_energy::apps::standing_wave::StandingWave;
+use sph_energy::case::Case;
 use sph_energy::diagnostics::energy::EnergyOrigin;
 use sph_energy::run::{Quiet, RunConfig, run};
 use std::path::PathBuf;

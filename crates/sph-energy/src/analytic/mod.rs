@@ -112,31 +112,6 @@ pub fn t_lin(g: f64, k: f64, depth: f64) -> f64 {
     2.0 * PI / (g * k * (k * depth).tanh()).sqrt()
 }
 
-/// The paper's final times t_f/T_lin for its five Reynolds numbers (Table I).
-pub fn paper_t_final_over_t_lin(re: f64) -> Option<f64> {
-    const TABLE: [(f64, f64); 5] = [
-        (125.0, 2.4),
-        (250.0, 4.0),
-        (500.0, 6.4),
-        (1000.0, 12.0),
-        (2000.0, 20.0),
-    ];
-    TABLE
-        .iter()
-        .find(|(r, _)| (r - re).abs() < 1e-9 * re)
-        .map(|&(_, t)| t)
-}
-
-/// Default end time in T_lin: the paper's t_f for its five Reynolds numbers, elsewhere the time
-/// at which the linear E_M has fallen to 1 % of E_M0 (envelope e^{-2γt}, deep-water root).
-pub fn default_t_final_over_t_lin(re: f64, kh: f64) -> Result<f64, RootError> {
-    if let Some(t) = paper_t_final_over_t_lin(re) {
-        return Ok(t);
-    }
-    let mode = deep_water_mode(1.0 / re, 1.0, kh)?;
-    Ok((100f64).ln() / (2.0 * mode.gamma) / t_lin(1.0, kh, 1.0))
-}
-
 /// Damped standing-wave mode s1 = -γ + iω_d and the boundary-layer wavenumber m1 = m_r + i m_i.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DampedMode {
@@ -295,8 +270,6 @@ mod tests {
     fn t_lin_for_kh_2pi() {
         // T_lin = 2.50663 √(H/g) for kH = 2π (spec §8)
         assert!((t_lin(1.0, 2.0 * PI, 1.0) - 2.50663).abs() < 1e-5);
-        assert_eq!(paper_t_final_over_t_lin(125.0), Some(2.4));
-        assert_eq!(paper_t_final_over_t_lin(300.0), None);
     }
 
     /// IC-N satisfies the zero-shear condition ∂u/∂ζ + ∂w/∂x = 0 and the normal-stress condition

@@ -209,12 +209,12 @@ mod tests {
     use super::super::free_surface::detect_at;
     use super::super::mls::{Cloud, gradient_at};
     use super::*;
-    use crate::cases::StandingWave;
+    use crate::apps::standing_wave::StandingWave;
     use crate::test_util::lcg;
 
     /// The standing wave at 24 particles per wavelength, its particles jittered by up to 0.15 Δx
     /// (a disordered cloud, a ragged surface) and a non-linear velocity field added.
-    fn disordered_wave(seed: u64) -> (crate::cases::Setup, State) {
+    fn disordered_wave(seed: u64) -> (crate::case::Setup, State) {
         let setup = StandingWave::new(125.0, 0.1, 24)
             .case()
             .unwrap()

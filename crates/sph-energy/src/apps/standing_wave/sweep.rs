@@ -3,7 +3,8 @@
 //! skipped; an interrupted or changed one is run again from the start.
 
 use crate::analytic::InitKind;
-use crate::cases::{Case, CaseError, StandingWave};
+use crate::apps::standing_wave::StandingWave;
+use crate::case::{Case, CaseError};
 use crate::run::{Observer, RunConfig, RunError, Summary, run};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};

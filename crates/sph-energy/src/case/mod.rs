@@ -1,0 +1,172 @@
+//! Case files (TOML): the schema, its validation, the initial-field formulas, the error locator
+//! and the lattice builder. A case is a rectangular fluid block on a square lattice inside a box
+//! whose sides are periodic, open, or no-slip/free-slip walls; initial velocity and pressure are
+//! formulas of x, z and named constants. Density follows from the state equation ρ = ρ0 + p/c0²
+//! and mass is m = ρ Δx².
+
+mod formula;
+mod lattice;
+mod locate;
+mod schema;
+mod validate;
+
+pub use locate::closest;
+pub use schema::*;
+
+use crate::boundary::Domain;
+use crate::integrator::TimeStepControl;
+use crate::particles::State;
+use crate::scheme::Scheme;
+use std::path::Path;
+use thiserror::Error;
+
+/// Errors in a case, each naming the field (and formula/point where relevant).
+#[derive(Debug, Error)]
+pub enum CaseError {
+    #[error("cannot read case file {path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{path}:{line}:{column}: {message}")]
+    Parse {
+        path: String,
+        line: usize,
+        column: usize,
+        message: String,
+    },
+    /// An error of a field, located in the case file it came from.
+    #[error("{path}:{line}:{column}: {error}")]
+    At {
+        path: String,
+        line: usize,
+        column: usize,
+        error: Box<CaseError>,
+    },
+    #[error("`{field}` = {value}: {why}")]
+    Invalid {
+        field: String,
+        value: String,
+        why: String,
+    },
+    #[error("`{field}`: cannot parse formula \"{formula}\": {message}")]
+    FormulaParse {
+        field: String,
+        formula: String,
+        message: String,
+    },
+    #[error(
+        "`{field}`: formula \"{formula}\" uses unknown name `{name}` (known: x, z, built-ins {builtins}, and [initial.constants])"
+    )]
+    FormulaUnknown {
+        field: String,
+        formula: String,
+        name: String,
+        builtins: String,
+    },
+    #[error("`{field}`: formula \"{formula}\" gives {value} at (x, z) = ({x}, {z})")]
+    FormulaValue {
+        field: String,
+        formula: String,
+        x: f64,
+        z: f64,
+        value: String,
+    },
+}
+
+pub(crate) fn invalid(
+    field: &str,
+    value: impl std::fmt::Display,
+    why: impl Into<String>,
+) -> CaseError {
+    CaseError::Invalid {
+        field: field.to_string(),
+        value: value.to_string(),
+        why: why.into(),
+    }
+}
+
+/// What a validated case builds.
+pub struct Setup {
+    pub scheme: Scheme,
+    pub state: State,
+    pub control: TimeStepControl,
+}
+
+/// Largest particle count a case may ask for.
+pub const MAX_PARTICLES: usize = 50_000_000;
+/// Largest number of time steps (the time-step floor is t_end / MAX_STEPS).
+pub const MAX_STEPS: f64 = 1e9;
+
+impl Case {
+    /// Read, parse and check a case file: unknown keys are rejected with the closest valid key
+    /// suggested; every error carries the file position of the offending key (or of its table
+    /// when the key was left at its default); the initial-field formulas are evaluated at every
+    /// particle so that a bad formula is reported before anything runs.
+    pub fn from_file(path: &Path) -> Result<Self, CaseError> {
+        let text = std::fs::read_to_string(path).map_err(|source| CaseError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Self::from_toml_named(&text, &path.display().to_string())
+    }
+
+    /// Parse and check a case from TOML text (`<text>` in positions).
+    pub fn from_toml(text: &str) -> Result<Self, CaseError> {
+        Self::from_toml_named(text, "<text>")
+    }
+
+    fn from_toml_named(text: &str, path: &str) -> Result<Self, CaseError> {
+        let case: Case = toml::from_str(text).map_err(|e| {
+            let (line, column) = e
+                .span()
+                .map(|s| locate::line_column(text, s.start))
+                .unwrap_or((1, 1));
+            let message = locate::with_suggestion(e.message().trim_end());
+            let message = match e.span().and_then(|s| locate::key_at(text, s.start)) {
+                // a value of the wrong type: name its key
+                Some(key) if !message.starts_with("unknown field") => {
+                    format!("`{key}`: {message}")
+                }
+                _ => message,
+            };
+            CaseError::Parse {
+                path: path.to_string(),
+                line,
+                column,
+                message,
+            }
+        })?;
+        case.check()
+            .map_err(|e| locate::locate_error(e, text, path))?;
+        Ok(case)
+    }
+
+    /// [`Case::validate`] plus the initial-field formulas compiled and evaluated at every particle
+    /// (and the 1 % density rule of the sound speed, which needs the initial velocities).
+    pub fn check(&self) -> Result<(), CaseError> {
+        self.validate()?;
+        self.particle_fields(|_, _, _, _, _| {})?;
+        Ok(())
+    }
+
+    /// The case as TOML.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a case always serialises")
+    }
+
+    /// The domain of the case.
+    pub fn domain(&self) -> Domain {
+        let d = &self.domain;
+        Domain {
+            lo: [d.x[0], d.z[0]],
+            hi: [d.x[1], d.z[1]],
+            sides: [[d.x_min, d.x_max], [d.z_min, d.z_max]],
+        }
+    }
+
+    /// Smoothing length h = (h/Δx) Δx.
+    pub fn h(&self) -> f64 {
+        self.particles.h_over_dx * self.particles.dx
+    }
+}

@@ -1,0 +1,184 @@
+//! The case-file schema (TOML): the tables `[domain]`, `[fluid]`, `[particles]`, `[initial]`,
+//! `[time]`, `[health]` and the case apps' own tables. Unknown keys are refused
+//! (`deny_unknown_fields`).
+
+use crate::apps::standing_wave::StandingWaveMeta;
+use crate::boundary::Side;
+use crate::integrator::TimeStepControl;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// `[domain]`: the box and its sides.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DomainSpec {
+    /// [x_min, x_max] of the box.
+    pub x: [f64; 2],
+    /// [z_min, z_max] of the box.
+    pub z: [f64; 2],
+    pub x_min: Side,
+    pub x_max: Side,
+    pub z_min: Side,
+    pub z_max: Side,
+}
+
+/// `[fluid]`: material and body force.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FluidSpec {
+    /// Reference density ρ0.
+    pub rho0: f64,
+    /// Speed of sound c0.
+    pub c0: f64,
+    /// Kinematic viscosity ν (μ = ρ0 ν).
+    pub nu: f64,
+    /// Body force per unit mass (g_x, g_z), e.g. [0, -9.81].
+    pub gravity: [f64; 2],
+}
+
+fn default_h_over_dx() -> f64 {
+    2.8
+}
+
+/// `[particles]`: the lattice.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleSpec {
+    /// Lattice spacing Δx.
+    pub dx: f64,
+    /// h/Δx (default 2.8, the paper's value).
+    #[serde(default = "default_h_over_dx")]
+    pub h_over_dx: f64,
+    /// [x_min, x_max] of the fluid block (a whole number of Δx).
+    pub block_x: [f64; 2],
+    /// [z_min, z_max] of the fluid block (a whole number of Δx).
+    pub block_z: [f64; 2],
+}
+
+fn zero_formula() -> String {
+    "0".to_string()
+}
+
+/// `[initial]`: initial velocity and pressure as formulas of x, z and named constants.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    #[serde(default = "zero_formula")]
+    pub u: String,
+    #[serde(default = "zero_formula")]
+    pub w: String,
+    #[serde(default = "zero_formula")]
+    pub p: String,
+    #[serde(default)]
+    pub constants: BTreeMap<String, f64>,
+}
+
+fn d_ca() -> f64 {
+    TimeStepControl::default().courant_acoustic
+}
+fn d_cv() -> f64 {
+    TimeStepControl::default().courant_viscous
+}
+fn d_cf() -> f64 {
+    TimeStepControl::default().courant_force
+}
+
+/// `[time]`: end time, output intervals and Courant numbers (docs/theory.md §4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSpec {
+    pub t_end: f64,
+    /// Interval between rows of energy.csv.
+    pub energy_interval: f64,
+    /// Interval between VTU snapshots (0 = only the first and last).
+    #[serde(default)]
+    pub snapshot_interval: f64,
+    #[serde(default = "d_ca")]
+    pub courant_acoustic: f64,
+    #[serde(default = "d_cv")]
+    pub courant_viscous: f64,
+    #[serde(default = "d_cf")]
+    pub courant_force: f64,
+}
+
+/// What a run does when a health limit is crossed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Action {
+    /// Carry on without a message.
+    Ignore,
+    /// Print a warning (once per kind of violation) and record it in summary.json.
+    Warn,
+    /// Stop: write the last good snapshot and a checkpoint, exit non-zero.
+    Stop,
+}
+
+fn d_max_mach() -> f64 {
+    0.1
+}
+fn d_max_rho_dev() -> f64 {
+    0.05
+}
+fn d_warn() -> Action {
+    Action::Warn
+}
+fn d_stop() -> Action {
+    Action::Stop
+}
+fn d_true() -> bool {
+    true
+}
+
+/// `[health]`: limits checked after every step (non-finite values always stop the run).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HealthSpec {
+    /// Mach limit max|u|/c0 (docs/theory.md §4.1: raise c0 above 0.1).
+    #[serde(default = "d_max_mach")]
+    pub max_mach: f64,
+    /// Limit of max|ρ - ρ0|/ρ0 (the paper designs for 1 %; default 5 %).
+    #[serde(default = "d_max_rho_dev")]
+    pub max_density_deviation: f64,
+    #[serde(default = "d_warn")]
+    pub on_mach: Action,
+    #[serde(default = "d_warn")]
+    pub on_density: Action,
+    /// A particle outside the box along an axis that is not periodic (through a wall, or out of
+    /// an open side).
+    #[serde(default = "d_stop")]
+    pub on_escape: Action,
+    /// Check c0 against the 1 % density rule before running.
+    #[serde(default = "d_true")]
+    pub check_sound_speed: bool,
+}
+
+impl Default for HealthSpec {
+    fn default() -> Self {
+        Self {
+            max_mach: d_max_mach(),
+            max_density_deviation: d_max_rho_dev(),
+            on_mach: Action::Warn,
+            on_density: Action::Warn,
+            on_escape: Action::Stop,
+            check_sound_speed: true,
+        }
+    }
+}
+
+/// A complete case.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub domain: DomainSpec,
+    pub fluid: FluidSpec,
+    pub particles: ParticleSpec,
+    pub initial: InitialSpec,
+    pub time: TimeSpec,
+    #[serde(default)]
+    pub health: HealthSpec,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub standing_wave: Option<StandingWaveMeta>,
+}

@@ -10,9 +10,8 @@ use sph_energy::apps::standing_wave::StandingWave;
 use sph_energy::case::Case;
 use sph_energy::integrator::TimeStepControl;
 use sph_energy::lanes::SimdForm;
-use sph_energy::run::{
-    CheckpointEvery, Observer, Progress, RunConfig, RunError, Summary, resume, run,
-};
+use sph_energy::records::Summary;
+use sph_energy::run::{CheckpointEvery, Observer, Progress, RunConfig, RunError, resume, run};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -569,7 +568,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             if let Some(r) = rows.last() {
                 eprintln!(
                     "[sph-energy] t = {:.4}: dE_omega = {:.4e}, dE_FS_mls = {:.4e}, dE_FS_sub = {:.4e}, dE_DB = {:.4e}",
-                    r[0], r[5], r[6], r[7], r[8]
+                    r.t, r.de_omega, r.de_fs_mls, r.de_fs_sub, r.de_db
                 );
             }
         }

@@ -7,11 +7,12 @@
 use proptest::prelude::*;
 use sph_energy::apps::standing_wave::StandingWave;
 use sph_energy::case::Case;
-use sph_energy::checkpoint;
+use sph_energy::output::checkpoint;
 use sph_energy::output::read_csv;
+use sph_energy::records::Summary;
 use sph_energy::run::{
-    CHECKPOINT, CheckpointEvery, LAST_GOOD, Observer, Progress, Quiet, RunConfig, RunError,
-    Summary, resume, run,
+    CHECKPOINT, CheckpointEvery, LAST_GOOD, Observer, Progress, Quiet, RunConfig, RunError, resume,
+    run,
 };
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -560,7 +561,10 @@ fn a_damaged_checkpoint_is_refused() {
         (
             "future version",
             future,
-            &["format version 99", "version 1"],
+            &[
+                "format version 99",
+                &format!("version {}", checkpoint::VERSION),
+            ],
         ),
         ("foreign", foreign, &["not a sph-energy checkpoint"]),
     ];

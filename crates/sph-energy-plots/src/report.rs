@@ -5,8 +5,9 @@
 use crate::plots::{Legend, Line, LinePlot, ScatterPlot, line_plot, scatter_plot, with_suffix};
 use sph_energy::apps::standing_wave::{StandingWaveMeta, paper_table1};
 use sph_energy::case::Case;
-use sph_energy::output::{atomic_write, read_csv, read_pvd, read_vtu};
-use sph_energy::run::Summary;
+use sph_energy::output::{atomic_write, read_pvd, read_vtu};
+use sph_energy::records::Summary;
+use sph_energy::records::{EnergyRow, REFERENCE_COLUMNS, ReferenceRow, read_rows};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -31,32 +32,24 @@ fn input(path: &Path, message: impl std::fmt::Display) -> ReportError {
     }
 }
 
-/// A CSV table with named columns.
-pub struct Table {
-    pub header: Vec<String>,
-    pub rows: Vec<Vec<f64>>,
-}
-
-impl Table {
-    pub fn read(path: &Path) -> Result<Self, ReportError> {
-        let (header, rows) = read_csv(path).map_err(|e| input(path, e))?;
-        Ok(Self { header, rows })
-    }
-
-    pub fn col(&self, name: &str) -> Option<Vec<f64>> {
-        let c = self.header.iter().position(|h| h == name)?;
-        Some(self.rows.iter().map(|r| r[c]).collect())
-    }
-}
-
 /// Everything a finished standing-wave run left behind.
 pub struct RunData {
     pub dir: PathBuf,
     pub case: Case,
     pub meta: StandingWaveMeta,
     pub summary: Summary,
-    pub energy: Table,
-    pub reference: Option<Table>,
+    pub energy: Vec<EnergyRow>,
+    pub reference: Option<Vec<ReferenceRow>>,
+}
+
+/// A quantity of an energy row.
+type Of = fn(&EnergyRow) -> f64;
+
+/// A decomposition quantity of an energy row (NaN where the row has none).
+macro_rules! dec {
+    ($field:ident) => {
+        |r: &EnergyRow| r.decomposition.map_or(f64::NAN, |d| d.$field)
+    };
 }
 
 impl RunData {
@@ -71,8 +64,9 @@ impl RunData {
         let sp = dir.join("summary.json");
         let text = std::fs::read_to_string(&sp).map_err(|e| input(&sp, e))?;
         let summary: Summary = serde_json::from_str(&text).map_err(|e| input(&sp, e))?;
-        let energy = Table::read(&dir.join("energy.csv"))?;
-        let reference = Table::read(&dir.join("reference.csv")).ok();
+        let ep = dir.join("energy.csv");
+        let energy = EnergyRow::read(&ep).map_err(|e| input(&ep, e))?;
+        let reference = read_rows(&dir.join("reference.csv"), REFERENCE_COLUMNS).ok();
         Ok(Self {
             dir: dir.to_path_buf(),
             case,
@@ -83,69 +77,50 @@ impl RunData {
         })
     }
 
-    fn series(&self, name: &str) -> Vec<f64> {
-        self.energy.col(name).unwrap_or_default()
-    }
-
-    /// (t/T_lin, column × scale).
-    fn scaled(&self, name: &str, scale: f64) -> Vec<(f64, f64)> {
-        let t = self.series("t");
-        t.iter()
-            .zip(self.series(name))
-            .map(|(t, v)| (t / self.meta.t_lin, v * scale))
+    /// (t/T_lin, quantity × scale).
+    fn scaled(&self, of: Of, scale: f64) -> Vec<(f64, f64)> {
+        self.energy
+            .iter()
+            .map(|r| (r.t / self.meta.t_lin, of(r) * scale))
             .collect()
     }
 
-    /// (t/T_lin, column/E_M0).
-    fn normalised(&self, name: &str) -> Vec<(f64, f64)> {
-        self.scaled(name, 1.0 / self.summary.e_m0)
+    /// (t/T_lin, quantity/E_M0).
+    fn normalised(&self, of: Of) -> Vec<(f64, f64)> {
+        self.scaled(of, 1.0 / self.summary.e_m0)
     }
 
-    fn reference_series(&self, name: &str) -> Vec<(f64, f64)> {
-        match &self.reference {
-            Some(r) => {
-                let t = r.col("t").unwrap_or_default();
-                t.iter()
-                    .zip(r.col(name).unwrap_or_default())
-                    .map(|(t, v)| (t / self.meta.t_lin, v))
-                    .collect()
-            }
-            None => Vec::new(),
-        }
+    fn reference_series(&self, of: fn(&ReferenceRow) -> f64) -> Vec<(f64, f64)> {
+        self.reference
+            .iter()
+            .flatten()
+            .map(|r| (r.t / self.meta.t_lin, of(r)))
+            .collect()
     }
 
-    fn last(&self, name: &str) -> f64 {
-        self.series(name).last().copied().unwrap_or(f64::NAN)
+    fn last(&self, of: Of) -> f64 {
+        self.energy.last().map_or(f64::NAN, of)
     }
 
     /// One row of Table I and its parts (all divided by E_M0).
     pub fn table_row(&self) -> TableRow {
         let e0 = self.summary.e_m0;
-        let de_db = self.last("dE_DB") / e0;
-        let de_omega = self.last("dE_omega") / e0;
-        let de_fs_mls = self.last("dE_FS_mls") / e0;
-        let de_fs_sub = self.last("dE_FS_sub") / e0;
-        let ref_omega = self
-            .reference
-            .as_ref()
-            .and_then(|r| r.col("dE_omega"))
-            .and_then(|c| c.last().copied())
-            .unwrap_or(f64::NAN);
-        let ref_em = self
-            .reference
-            .as_ref()
-            .and_then(|r| r.col("E_M"))
-            .and_then(|c| c.last().copied())
-            .unwrap_or(f64::NAN);
+        let de_db = self.last(|r| r.de_db) / e0;
+        let de_omega = self.last(dec!(de_omega)) / e0;
+        let de_fs_mls = self.last(dec!(de_fs_mls)) / e0;
+        let de_fs_sub = self.last(dec!(de_fs_sub)) / e0;
+        let ref_last = self.reference.as_ref().and_then(|r| r.last());
+        let ref_omega = ref_last.map_or(f64::NAN, |r| r.de_omega);
+        let ref_em = ref_last.map_or(f64::NAN, |r| r.e_m);
         TableRow {
             re: self.meta.re,
             eps: self.meta.eps,
             resolution: self.meta.resolution,
             t_f: self.summary.t_end / self.meta.t_lin,
             q: 1.0 + de_db,
-            e_m: self.last("E_M") / e0,
-            e_c: self.last("E_C") / e0,
-            residual: self.last("residual"),
+            e_m: self.last(|r| r.e_m) / e0,
+            e_c: self.last(|r| r.e_c) / e0,
+            residual: self.last(|r| r.residual),
             de_omega,
             share: de_omega / de_db,
             fs_mismatch: (de_fs_mls - de_fs_sub).abs() / de_fs_sub.abs(),
@@ -163,7 +138,7 @@ pub struct TableRow {
     pub eps: f64,
     pub resolution: usize,
     pub t_f: f64,
-    /// [E_M0 - |ΔE_{D+B}(t_f)|]/E_M0 (the paper's Table I quantity, spec §5.5).
+    /// [E_M0 - |ΔE_{D+B}(t_f)|]/E_M0 (the paper's Table I quantity, docs/theory.md §5.5).
     pub q: f64,
     pub e_m: f64,
     pub e_c: f64,
@@ -265,9 +240,9 @@ pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
         run.meta.re, run.meta.eps, run.meta.resolution
     );
     let em_ec: Vec<(f64, f64)> = run
-        .normalised("E_M")
+        .normalised(|r| r.e_m)
         .iter()
-        .zip(run.normalised("E_C"))
+        .zip(run.normalised(|r| r.e_c))
         .map(|(a, b)| (a.0, a.1 + b.1))
         .collect();
     let mut files = vec![plot(
@@ -277,10 +252,10 @@ pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
             x_label: "t / T_lin".into(),
             y_label: "E / E_M0".into(),
             lines: vec![
-                line("E_K (SPH)", run.normalised("E_K"), 0, false),
+                line("E_K (SPH)", run.normalised(|r| r.e_k), 0, false),
                 line("E_M + ΔE_C (SPH)", em_ec, 1, false),
-                line("E_K (linear)", run.reference_series("E_K"), 0, true),
-                line("E_M (linear)", run.reference_series("E_M"), 1, true),
+                line("E_K (linear)", run.reference_series(|r| r.e_k), 0, true),
+                line("E_M (linear)", run.reference_series(|r| r.e_m), 1, true),
             ],
             log10_x: false,
             legend: Legend::default(),
@@ -293,16 +268,26 @@ pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
             x_label: "t / T_lin".into(),
             y_label: "ΔE / E_M0".into(),
             lines: vec![
-                line("ΔE_D+B (SPH)", run.normalised("dE_DB"), 0, false),
-                line("ΔE_ω (MLS)", run.normalised("dE_omega"), 1, false),
-                line("ΔE_FS (MLS, IV.36)", run.normalised("dE_FS_mls"), 2, false),
+                line("ΔE_D+B (SPH)", run.normalised(|r| r.de_db), 0, false),
+                line("ΔE_ω (MLS)", run.normalised(dec!(de_omega)), 1, false),
+                line(
+                    "ΔE_FS (MLS, IV.36)",
+                    run.normalised(dec!(de_fs_mls)),
+                    2,
+                    false,
+                ),
                 line(
                     "ΔE_FS (subtraction, IV.37)",
-                    run.normalised("dE_FS_sub"),
+                    run.normalised(dec!(de_fs_sub)),
                     3,
                     true,
                 ),
-                line("ΔE_ω (linear)", run.reference_series("dE_omega"), 1, true),
+                line(
+                    "ΔE_ω (linear)",
+                    run.reference_series(|r| r.de_omega),
+                    1,
+                    true,
+                ),
             ],
             log10_x: false,
             legend: Legend::default(),
@@ -317,13 +302,13 @@ pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
             lines: vec![
                 line(
                     "(E_K + E_P + ΔE_C - ΔE_D+B - ΔE_wall)/E_M0 - 1",
-                    run.scaled("residual", 1.0),
+                    run.scaled(|r| r.residual, 1.0),
                     0,
                     false,
                 ),
                 line(
                     "(E_K + E_P + E_I - ΔE_wall)/E_M0 - 1 (IV.32)",
-                    run.scaled("residual_internal", 1.0),
+                    run.scaled(|r| r.residual_internal, 1.0),
                     1,
                     false,
                 ),
@@ -485,22 +470,27 @@ pub fn report(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
         for (c, r) in group.iter().enumerate() {
             ek.push(line(
                 format!("SPH ε = {}", r.meta.eps),
-                r.normalised("E_K"),
+                r.normalised(|r| r.e_k),
                 c,
                 false,
             ));
             om.push(line(
                 format!("SPH ε = {}", r.meta.eps),
-                r.normalised("dE_omega"),
+                r.normalised(dec!(de_omega)),
                 c,
                 false,
             ));
         }
         if let Some(r) = group.first() {
-            ek.push(line("linear theory", r.reference_series("E_K"), 5, true));
+            ek.push(line(
+                "linear theory",
+                r.reference_series(|r| r.e_k),
+                5,
+                true,
+            ));
             om.push(line(
                 "linear theory",
-                r.reference_series("dE_omega"),
+                r.reference_series(|r| r.de_omega),
                 5,
                 true,
             ));
@@ -540,8 +530,18 @@ pub fn report(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
                     x_label: "t / T_lin".into(),
                     y_label: "ΔE_FS / E_M0".into(),
                     lines: vec![
-                        line("direct, MLS (IV.36)", r.normalised("dE_FS_mls"), 0, false),
-                        line("subtraction (IV.37)", r.normalised("dE_FS_sub"), 1, true),
+                        line(
+                            "direct, MLS (IV.36)",
+                            r.normalised(dec!(de_fs_mls)),
+                            0,
+                            false,
+                        ),
+                        line(
+                            "subtraction (IV.37)",
+                            r.normalised(dec!(de_fs_sub)),
+                            1,
+                            true,
+                        ),
                     ],
                     log10_x: false,
                     legend: Legend::LowerLeft,

@@ -9,28 +9,13 @@
 
 use crate::case::Case;
 use crate::diagnostics::dissipation::{Convention, Diagnostics, Trapezoid, fs_by_subtraction};
-use crate::output::{atomic_write, read_csv, read_pvd, read_vtu};
+use crate::output::{atomic_write, read_pvd, read_vtu};
 use crate::particles::{Accumulators, State};
+use crate::records::{ANALYSE_COLUMNS, AnalyseRow, EnergyRow};
 use crate::run::RunError;
 use crate::scheme::Workspace;
 use std::fmt::Write as _;
 use std::path::Path;
-
-/// Columns of decomposition.csv.
-pub const COLUMNS: [&str; 12] = [
-    "t",
-    "P_DB",
-    "P_omega",
-    "P_FS_mls",
-    "P_FS_sub",
-    "dE_omega",
-    "dE_FS_mls",
-    "dE_FS_sub",
-    "dE_DB",
-    "P_B_mls",
-    "n_surface",
-    "n_mls_flagged",
-];
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
     move |source| RunError::Io {
@@ -59,23 +44,20 @@ fn field<'a>(
 
 /// Recompute the decomposition of the run in `dir`; writes `dir/decomposition.csv` and returns its
 /// rows.
-pub fn analyse(dir: &Path) -> Result<Vec<[f64; 12]>, RunError> {
+pub fn analyse(dir: &Path) -> Result<Vec<AnalyseRow>, RunError> {
     let case = Case::from_file(&dir.join("case.toml"))?;
     let setup = case.build()?;
     let scheme = &setup.scheme;
     let pvd_path = dir.join("snapshots.pvd");
     let entries = read_pvd(&pvd_path).map_err(io(&pvd_path))?;
     // the run's own ΔE_DB at its energy rows, if present
-    let energy = read_csv(&dir.join("energy.csv")).ok();
+    let energy = EnergyRow::read(&dir.join("energy.csv")).ok();
     let run_de_db = |t: f64| -> Option<f64> {
-        let (h, rows) = energy.as_ref()?;
-        let (ct, cd) = (
-            h.iter().position(|c| c == "t")?,
-            h.iter().position(|c| c == "dE_DB")?,
-        );
-        rows.iter()
-            .find(|r| (r[ct] - t).abs() <= 1e-9 * t.abs().max(1.0))
-            .map(|r| r[cd])
+        energy
+            .as_ref()?
+            .iter()
+            .find(|r| (r.t - t).abs() <= 1e-9 * t.abs().max(1.0))
+            .map(|r| r.de_db)
     };
     let mut ws = Workspace::default();
     let mut diag = Diagnostics::default();
@@ -114,25 +96,29 @@ pub fn analyse(dir: &Path) -> Result<Vec<[f64; 12]>, RunError> {
         let de_fs = fs.push(t, d.p_fs_mls);
         let de_db_trap = db.push(t, p.p_db);
         let de_db = run_de_db(t).unwrap_or(de_db_trap);
-        rows.push([
+        rows.push(AnalyseRow {
             t,
-            p.p_db,
-            d.p_omega,
-            d.p_fs_mls,
-            fs_by_subtraction(p.p_db, d.p_omega),
+            p_db: p.p_db,
+            p_omega: d.p_omega,
+            p_fs_mls: d.p_fs_mls,
+            p_fs_sub: fs_by_subtraction(p.p_db, d.p_omega),
             de_omega,
-            de_fs,
-            fs_by_subtraction(de_db, de_omega),
+            de_fs_mls: de_fs,
+            de_fs_sub: fs_by_subtraction(de_db, de_omega),
             de_db,
-            d.p_bulk,
-            d.n_surface as f64,
-            d.n_mls_flagged as f64,
-        ]);
+            p_b_mls: d.p_bulk,
+            n_surface: d.n_surface,
+            n_mls_flagged: d.n_mls_flagged,
+        });
     }
-    let mut text = COLUMNS.join(",");
+    let names: Vec<&str> = ANALYSE_COLUMNS.iter().map(|c| c.name).collect();
+    let mut text = names.join(",");
     text.push('\n');
     for r in &rows {
-        let line: Vec<String> = r.iter().map(|v| format!("{v:e}")).collect();
+        let line: Vec<String> = ANALYSE_COLUMNS
+            .iter()
+            .map(|c| format!("{:e}", (c.get)(r)))
+            .collect();
         let _ = writeln!(text, "{}", line.join(","));
     }
     let out = dir.join("decomposition.csv");

@@ -13,7 +13,6 @@ pub mod analytic;
 pub mod apps;
 pub mod boundary;
 pub mod case;
-pub mod checkpoint;
 pub mod diagnostics;
 pub mod integrator;
 pub mod kernel;
@@ -22,6 +21,7 @@ pub mod neighbours;
 pub mod output;
 pub mod parallel;
 pub mod particles;
+pub mod records;
 pub mod run;
 pub mod scheme;
 #[cfg(test)]

@@ -394,14 +394,18 @@ fn analyse_recomputes_the_decomposition_from_snapshots() {
     assert_eq!(rows.len(), energy.len());
     let c = |n: &str| h.iter().position(|x| x == n).unwrap();
     for (a, e) in rows.iter().zip(&energy) {
-        assert_eq!(a[0], e[c("t")]);
-        assert_eq!(a[1], e[c("P_DB")]);
-        assert_eq!(a[2], e[c("P_omega")]);
-        assert_eq!(a[3], e[c("P_FS_mls")]);
-        assert_eq!(a[5], e[c("dE_omega")]);
-        assert_eq!(a[7], e[c("dE_FS_sub")]);
+        assert_eq!(a.t, e[c("t")]);
+        assert_eq!(a.p_db, e[c("P_DB")]);
+        assert_eq!(a.p_omega, e[c("P_omega")]);
+        assert_eq!(a.p_fs_mls, e[c("P_FS_mls")]);
+        assert_eq!(a.de_omega, e[c("dE_omega")]);
+        assert_eq!(a.de_fs_sub, e[c("dE_FS_sub")]);
     }
     let (h2, _) = read_csv(&dir.join("decomposition.csv")).unwrap();
-    assert_eq!(h2, sph_energy::analyse::COLUMNS);
+    let names: Vec<&str> = sph_energy::records::ANALYSE_COLUMNS
+        .iter()
+        .map(|c| c.name)
+        .collect();
+    assert_eq!(h2, names);
     let _ = std::fs::remove_dir_all(dir);
 }

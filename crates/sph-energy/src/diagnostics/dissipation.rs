@@ -31,7 +31,7 @@ pub enum Convention {
 }
 
 /// Summed powers of one diagnostic evaluation.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DissipationPowers {
     /// P_ω^MLS = -μ Σ_i ⟨ω⟩_i² V_i over fluid particles (eq. III.22 discretised).
     pub p_omega: f64,
@@ -188,7 +188,7 @@ impl Diagnostics {
 }
 
 /// Trapezoid-rule time integral of sampled powers (the stated rule for the MLS terms).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Trapezoid {
     pub last: Option<(f64, f64)>,
     pub integral: f64,

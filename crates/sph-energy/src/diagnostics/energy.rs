@@ -19,7 +19,7 @@ pub struct EnergyOrigin {
 }
 
 /// The energy terms at one instant.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Energies {
     pub t: f64,
     /// E_K = Σ ½ m |u|².

@@ -5,7 +5,8 @@
 use crate::analytic::InitKind;
 use crate::apps::standing_wave::StandingWave;
 use crate::case::{Case, CaseError};
-use crate::run::{Observer, RunConfig, RunError, Summary, run};
+use crate::records::Summary;
+use crate::run::{Observer, RunConfig, RunError, run};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 

@@ -1,0 +1,104 @@
+//! CSV time series: one header row, every row flushed as it is written, full round-trip
+//! precision; and their reader.
+
+use std::fmt::Write as _;
+use std::fs::{self, File};
+use std::io::{self, BufWriter, Write};
+use std::path::Path;
+
+/// A CSV time series with one header row; every row is flushed as it is written.
+pub struct CsvSeries {
+    out: BufWriter<File>,
+    columns: usize,
+    bytes: u64,
+}
+
+impl CsvSeries {
+    /// Create (truncate) `path` and write the header.
+    pub fn create(path: &Path, header: &[&str]) -> io::Result<Self> {
+        let mut out = BufWriter::new(File::create(path)?);
+        let line = format!("{}\n", header.join(","));
+        out.write_all(line.as_bytes())?;
+        out.flush()?;
+        Ok(Self {
+            out,
+            columns: header.len(),
+            bytes: line.len() as u64,
+        })
+    }
+
+    /// Reopen a series for appending after its first `bytes` bytes (the length recorded in a
+    /// checkpoint): rows written after that point are dropped, so none is duplicated. The file must
+    /// start with `header` and be at least `bytes` long.
+    pub fn resume(path: &Path, header: &[&str], bytes: u64) -> io::Result<Self> {
+        let bad = |why: String| io::Error::new(io::ErrorKind::InvalidData, why);
+        let mut f = fs::OpenOptions::new().read(true).write(true).open(path)?;
+        let len = f.metadata()?.len();
+        if len < bytes {
+            return Err(bad(format!(
+                "{len} bytes, fewer than the {bytes} recorded in the checkpoint"
+            )));
+        }
+        let want = format!("{}\n", header.join(","));
+        let mut head = vec![0u8; want.len()];
+        io::Read::read_exact(&mut f, &mut head)?;
+        if head != want.as_bytes() {
+            return Err(bad("its header differs from this run's columns".into()));
+        }
+        f.set_len(bytes)?;
+        io::Seek::seek(&mut f, io::SeekFrom::End(0))?;
+        Ok(Self {
+            out: BufWriter::new(f),
+            columns: header.len(),
+            bytes,
+        })
+    }
+
+    /// Bytes in the file so far (all flushed).
+    pub fn bytes(&self) -> u64 {
+        self.bytes
+    }
+
+    /// Append one row (full round-trip precision) and flush it.
+    pub fn row(&mut self, values: &[f64]) -> io::Result<()> {
+        debug_assert_eq!(values.len(), self.columns);
+        let mut line = String::with_capacity(24 * values.len());
+        for (k, v) in values.iter().enumerate() {
+            if k > 0 {
+                line.push(',');
+            }
+            write!(line, "{v:e}").expect("writing to a String");
+        }
+        line.push('\n');
+        self.out.write_all(line.as_bytes())?;
+        self.out.flush()?;
+        self.bytes += line.len() as u64;
+        Ok(())
+    }
+}
+
+/// Read a CSV written by [`CsvSeries`]: (header, rows).
+pub fn read_csv(path: &Path) -> io::Result<(Vec<String>, Vec<Vec<f64>>)> {
+    let text = fs::read_to_string(path)?;
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap_or("")
+        .split(',')
+        .map(|s| s.trim().to_string())
+        .collect();
+    let mut rows = Vec::new();
+    for (k, line) in lines.enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let row: Result<Vec<f64>, _> = line.split(',').map(|s| s.trim().parse::<f64>()).collect();
+        rows.push(row.map_err(|e| {
+            io::Error::new(
+                io::ErrorKind::InvalidData,
+                format!("{}: line {}: {e}", path.display(), k + 2),
+            )
+        })?);
+    }
+    Ok((header, rows))
+}

@@ -1,0 +1,78 @@
+//! ParaView collections (.pvd) of time-stamped snapshots, and their reader.
+
+use super::atomic::atomic_write;
+use super::vtu::bad;
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::fs;
+use std::io;
+use std::path::Path;
+
+/// A ParaView collection (.pvd) of time-stamped snapshots, rewritten atomically after each one.
+#[derive(Debug, Default, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Collection {
+    entries: Vec<(f64, String)>,
+}
+
+impl Collection {
+    pub fn from_entries(entries: Vec<(f64, String)>) -> Self {
+        Self { entries }
+    }
+
+    pub fn push(&mut self, t: f64, file: String) {
+        self.entries.push((t, file));
+    }
+
+    pub fn entries(&self) -> &[(f64, String)] {
+        &self.entries
+    }
+
+    pub fn to_xml(&self) -> String {
+        let mut s = String::from(
+            "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n<Collection>\n",
+        );
+        for (t, f) in &self.entries {
+            let _ = writeln!(
+                s,
+                "<DataSet timestep=\"{t:e}\" group=\"\" part=\"0\" file=\"{f}\"/>"
+            );
+        }
+        s.push_str("</Collection>\n</VTKFile>\n");
+        s
+    }
+
+    pub fn write(&self, path: &Path) -> io::Result<()> {
+        atomic_write(path, self.to_xml().as_bytes())
+    }
+}
+
+/// The (time, file) entries of a `.pvd` collection, files relative to the collection's folder.
+pub fn read_pvd(path: &Path) -> io::Result<Vec<(f64, String)>> {
+    use quick_xml::Reader;
+    use quick_xml::events::Event;
+    let text = fs::read_to_string(path)?;
+    let mut reader = Reader::from_str(&text);
+    let mut out = Vec::new();
+    loop {
+        match reader.read_event().map_err(|e| bad(path, e))? {
+            Event::Empty(e) | Event::Start(e) if AsRef::<str>::as_ref(&e.name()) == "DataSet" => {
+                let (mut t, mut f) = (None, None);
+                for a in e.attributes() {
+                    let a = a.map_err(|e| bad(path, e))?;
+                    match AsRef::<str>::as_ref(&a.key) {
+                        "timestep" => t = Some(a.value.parse::<f64>().map_err(|e| bad(path, e))?),
+                        "file" => f = Some(a.value.to_string()),
+                        _ => {}
+                    }
+                }
+                match (t, f) {
+                    (Some(t), Some(f)) => out.push((t, f)),
+                    _ => return Err(bad(path, "a DataSet lacks timestep or file")),
+                }
+            }
+            Event::Eof => break,
+            _ => {}
+        }
+    }
+    Ok(out)
+}

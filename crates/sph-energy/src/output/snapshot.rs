@@ -1,0 +1,47 @@
+//! The VTU snapshot of a particle state: positions wrapped into the periodic box, the state's
+//! fields and, when the decomposition has been evaluated for this state, its per-particle fields.
+
+use super::atomic::atomic_write;
+use super::vtu::{PointField, vtu_string};
+use crate::boundary::Domain;
+use crate::diagnostics::dissipation::ParticleFields;
+use crate::particles::{State, Vec2};
+use crate::scheme::Physics;
+use std::path::Path;
+
+/// Write one VTU snapshot of `state` to `path` (atomically), with the decomposition's fields
+/// (vorticity, div u, λ, the free-surface flag and normal) when `diag` holds them.
+pub fn write_snapshot(
+    path: &Path,
+    domain: &Domain,
+    physics: &Physics,
+    state: &State,
+    diag: Option<&ParticleFields>,
+) -> std::io::Result<()> {
+    let pos: Vec<Vec2> = state.pos.iter().map(|&p| domain.wrap(p)).collect();
+    let p: Vec<f64> = state.rho.iter().map(|&r| physics.pressure(r)).collect();
+    let mut fields = vec![
+        PointField::Vector("velocity", &state.vel),
+        PointField::Scalar("pressure", &p),
+        PointField::Scalar("density", &state.rho),
+        PointField::Scalar("internal_energy", &state.e),
+        PointField::Scalar("mass", &state.mass),
+        PointField::Id("id", &state.id),
+    ];
+    let (vort, div, lambda): (Vec<f64>, Vec<f64>, Vec<f64>);
+    let (flag, normal): (Vec<u8>, Vec<Vec2>);
+    if let Some(f) = diag {
+        vort = f.gradient.iter().map(|g| g.vorticity).collect();
+        div = f.gradient.iter().map(|g| g.div).collect();
+        lambda = f.surface.iter().map(|s| s.lambda).collect();
+        flag = f.surface.iter().map(|s| s.is_surface() as u8).collect();
+        normal = f.surface.iter().map(|s| s.normal).collect();
+        fields.push(PointField::Scalar("vorticity", &vort));
+        fields.push(PointField::Scalar("div_u", &div));
+        fields.push(PointField::Scalar("lambda", &lambda));
+        fields.push(PointField::Flag("free_surface", &flag));
+        fields.push(PointField::Vector("normal", &normal));
+    }
+    let xml = vtu_string(&pos, &fields);
+    atomic_write(path, xml.as_bytes())
+}

@@ -1,0 +1,342 @@
+//! The output records, in one place: the typed rows of `energy.csv` (with the decomposition's
+//! columns), of `decomposition.csv` and of `reference.csv`, each with its one column table
+//! (name, meaning, accessor) that the writers and the readers (`analyse`, `report`, `plot`) use,
+//! and `summary.json`.
+
+use crate::output::read_csv;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// One column of a CSV record: its header name, what it holds, and how to read and set it.
+pub struct Column<R> {
+    pub name: &'static str,
+    pub meaning: &'static str,
+    pub get: fn(&R) -> f64,
+    pub set: fn(&mut R, f64),
+}
+
+macro_rules! columns {
+    ($r:ty; $($name:literal => $field:ident $(as $int:ty)?, $meaning:literal;)*) => {
+        &[$(Column::<$r> {
+            name: $name,
+            meaning: $meaning,
+            get: |r: &$r| r.$field as f64,
+            set: |r: &mut $r, v: f64| r.$field = v $(as $int)?,
+        }),*]
+    };
+}
+
+/// One row of `energy.csv` (energies are changes since t = 0 except E_K and E_I).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EnergyRow {
+    pub t: f64,
+    pub e_k: f64,
+    pub e_p: f64,
+    pub e_c: f64,
+    pub e_i: f64,
+    pub de_db: f64,
+    pub de_wall: f64,
+    pub residual: f64,
+    pub e_m: f64,
+    pub residual_internal: f64,
+    pub de_visc_wall: f64,
+    pub de_c_int: f64,
+    pub p_db: f64,
+    pub p_c: f64,
+    pub p_wall: f64,
+    pub max_mach: f64,
+    pub max_density_deviation: f64,
+    /// The decomposition's columns, where it was evaluated.
+    pub decomposition: Option<DecompositionRow>,
+}
+
+/// The decomposition's columns of an `energy.csv` row (docs/theory.md §7).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct DecompositionRow {
+    pub p_omega: f64,
+    pub p_fs_mls: f64,
+    pub p_fs_sub: f64,
+    pub de_omega: f64,
+    pub de_fs_mls: f64,
+    pub de_fs_sub: f64,
+    pub p_b_mls: f64,
+    pub n_surface: usize,
+    pub n_mls_flagged: usize,
+}
+
+/// The columns of `energy.csv` without the decomposition, in file order.
+pub const ENERGY_COLUMNS: &[Column<EnergyRow>] = columns![EnergyRow;
+    "t" => t, "time";
+    "E_K" => e_k, "kinetic energy Σ ½ m |u|²";
+    "E_P" => e_p, "ΔE_P = -Σ m g·(r - r0)";
+    "E_C" => e_c, "ΔE_C, E_C = c0² Σ m [ln(ρ/ρ0) + ρ0/ρ - 1] (IV.30)";
+    "E_I" => e_i, "internal energy Σ m e";
+    "dE_DB" => de_db, "∫P_{D+B} dt ≤ 0 (IV.28; wall viscous work included)";
+    "dE_wall" => de_wall, "∫P_wall,p dt, the ghost pressure work";
+    "residual" => residual, "(E_K + E_P + E_C - dE_DB - dE_wall)/scale - 1 (IV.33)";
+    "E_M" => e_m, "E_K + E_P";
+    "residual_internal" => residual_internal, "(E_K + E_P + E_I - dE_wall)/scale - 1 (IV.32)";
+    "dE_visc_wall" => de_visc_wall, "the wall part of dE_DB";
+    "dE_C_int" => de_c_int, "∫P_C dt (compare with E_C)";
+    "P_DB" => p_db, "P_{D+B} at t";
+    "P_C" => p_c, "P_C at t";
+    "P_wall" => p_wall, "P_wall,p at t";
+    "max_mach" => max_mach, "max |u|/c0";
+    "max_density_deviation" => max_density_deviation, "max |ρ - ρ0|/ρ0";
+];
+
+/// The decomposition's columns of `energy.csv`, in file order after [`ENERGY_COLUMNS`].
+pub const DECOMPOSITION_COLUMNS: &[Column<DecompositionRow>] = columns![DecompositionRow;
+    "P_omega" => p_omega, "P_ω^MLS = -μ Σ ⟨ω⟩² V (IV.35)";
+    "P_FS_mls" => p_fs_mls, "P_FS^MLS over the free-surface particles (IV.36)";
+    "P_FS_sub" => p_fs_sub, "P_DB - P_omega (IV.37)";
+    "dE_omega" => de_omega, "trapezoid integral of P_omega over the rows";
+    "dE_FS_mls" => de_fs_mls, "trapezoid integral of P_FS_mls over the rows";
+    "dE_FS_sub" => de_fs_sub, "dE_DB - dE_omega (IV.37)";
+    "P_B_mls" => p_b_mls, "-2μ Σ ⟨div u⟩² V";
+    "n_surface" => n_surface as usize, "free-surface particles found";
+    "n_mls_flagged" => n_mls_flagged as usize, "particles with an ill-conditioned MLS matrix";
+];
+
+impl EnergyRow {
+    /// The header of `energy.csv`.
+    pub fn header(decomposition: bool) -> Vec<&'static str> {
+        let mut h: Vec<&str> = ENERGY_COLUMNS.iter().map(|c| c.name).collect();
+        if decomposition {
+            h.extend(DECOMPOSITION_COLUMNS.iter().map(|c| c.name));
+        }
+        h
+    }
+
+    /// The row's values in the order of [`EnergyRow::header`].
+    pub fn values(&self) -> Vec<f64> {
+        let mut v: Vec<f64> = ENERGY_COLUMNS.iter().map(|c| (c.get)(self)).collect();
+        if let Some(d) = &self.decomposition {
+            v.extend(DECOMPOSITION_COLUMNS.iter().map(|c| (c.get)(d)));
+        }
+        v
+    }
+
+    /// Read `energy.csv` (with or without the decomposition's columns).
+    pub fn read(path: &Path) -> std::io::Result<Vec<EnergyRow>> {
+        let (header, rows) = read_csv(path)?;
+        let idx = |name: &str| header.iter().position(|h| h == name);
+        let base: Vec<Option<usize>> = ENERGY_COLUMNS.iter().map(|c| idx(c.name)).collect();
+        if let Some(k) = base.iter().position(Option::is_none) {
+            return Err(missing(path, ENERGY_COLUMNS[k].name));
+        }
+        let dec: Vec<Option<usize>> = DECOMPOSITION_COLUMNS.iter().map(|c| idx(c.name)).collect();
+        let with_dec = dec.iter().all(Option::is_some);
+        Ok(rows
+            .iter()
+            .map(|r| {
+                let mut row = EnergyRow::default();
+                for (c, k) in ENERGY_COLUMNS.iter().zip(&base) {
+                    (c.set)(&mut row, r[k.expect("checked")]);
+                }
+                if with_dec {
+                    let mut d = DecompositionRow::default();
+                    for (c, k) in DECOMPOSITION_COLUMNS.iter().zip(&dec) {
+                        (c.set)(&mut d, r[k.expect("checked")]);
+                    }
+                    row.decomposition = Some(d);
+                }
+                row
+            })
+            .collect())
+    }
+}
+
+fn missing(path: &Path, name: &str) -> std::io::Error {
+    std::io::Error::new(
+        std::io::ErrorKind::InvalidData,
+        format!("{}: no column `{name}`", path.display()),
+    )
+}
+
+/// Read a CSV whose columns include every one of `columns` (in any order).
+pub fn read_rows<R: Default>(path: &Path, columns: &[Column<R>]) -> std::io::Result<Vec<R>> {
+    let (header, rows) = read_csv(path)?;
+    let mut idx = Vec::with_capacity(columns.len());
+    for c in columns {
+        match header.iter().position(|h| h == c.name) {
+            Some(k) => idx.push(k),
+            None => return Err(missing(path, c.name)),
+        }
+    }
+    Ok(rows
+        .iter()
+        .map(|r| {
+            let mut row = R::default();
+            for (c, &k) in columns.iter().zip(&idx) {
+                (c.set)(&mut row, r[k]);
+            }
+            row
+        })
+        .collect())
+}
+
+/// One row of `decomposition.csv`, written by `analyse` from the snapshots of a run.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct AnalyseRow {
+    pub t: f64,
+    pub p_db: f64,
+    pub p_omega: f64,
+    pub p_fs_mls: f64,
+    pub p_fs_sub: f64,
+    pub de_omega: f64,
+    pub de_fs_mls: f64,
+    pub de_fs_sub: f64,
+    pub de_db: f64,
+    pub p_b_mls: f64,
+    pub n_surface: usize,
+    pub n_mls_flagged: usize,
+}
+
+/// The columns of `decomposition.csv`, in file order.
+pub const ANALYSE_COLUMNS: &[Column<AnalyseRow>] = columns![AnalyseRow;
+    "t" => t, "snapshot time";
+    "P_DB" => p_db, "P_{D+B} of the snapshot";
+    "P_omega" => p_omega, "P_ω^MLS (IV.35)";
+    "P_FS_mls" => p_fs_mls, "P_FS^MLS (IV.36)";
+    "P_FS_sub" => p_fs_sub, "P_DB - P_omega (IV.37)";
+    "dE_omega" => de_omega, "trapezoid integral of P_omega over the snapshots";
+    "dE_FS_mls" => de_fs_mls, "trapezoid integral of P_FS_mls over the snapshots";
+    "dE_FS_sub" => de_fs_sub, "dE_DB - dE_omega (IV.37)";
+    "dE_DB" => de_db, "the run's own ∫P_DB dt where energy.csv has the time, else the trapezoid";
+    "P_B_mls" => p_b_mls, "-2μ Σ ⟨div u⟩² V";
+    "n_surface" => n_surface as usize, "free-surface particles found";
+    "n_mls_flagged" => n_mls_flagged as usize, "particles with an ill-conditioned MLS matrix";
+];
+
+/// One row of `reference.csv`, the linear viscous reference (energies divided by E_M0).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ReferenceRow {
+    pub t: f64,
+    pub e_k: f64,
+    pub e_p: f64,
+    pub e_m: f64,
+    pub de_omega: f64,
+    pub de_fs: f64,
+}
+
+/// The columns of `reference.csv`, in file order.
+pub const REFERENCE_COLUMNS: &[Column<ReferenceRow>] = columns![ReferenceRow;
+    "t" => t, "time";
+    "E_K" => e_k, "E_K/E_M0";
+    "E_P" => e_p, "ΔE_P/E_M0";
+    "E_M" => e_m, "E_M/E_M0";
+    "dE_omega" => de_omega, "ΔE_ω/E_M0";
+    "dE_FS" => de_fs, "ΔE_FS/E_M0";
+];
+
+/// Summary of a finished run (summary.json).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct Summary {
+    pub name: String,
+    pub status: String,
+    #[serde(rename = "E_M0")]
+    pub e_m0: f64,
+    /// Energy that normalises the residuals (E_M0 unless it is zero).
+    pub energy_scale: f64,
+    pub particles: usize,
+    pub steps: u64,
+    pub rhs_evaluations: u64,
+    pub pair_interactions: u64,
+    pub mean_neighbours: f64,
+    pub t_end: f64,
+    pub wall_seconds: f64,
+    pub threads: usize,
+    pub particle_steps_per_second: f64,
+    pub pair_interactions_per_second: f64,
+    pub max_abs_residual: f64,
+    pub max_abs_residual_internal: f64,
+    pub max_mach: f64,
+    pub max_density_deviation: f64,
+    pub min_dt: f64,
+    pub max_dt: f64,
+    /// The last energy row.
+    pub final_energies: FinalEnergies,
+    /// The dissipation decomposition at the end (absent when it was switched off).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub decomposition: Option<DecompositionSummary>,
+    /// Health warnings (the first of each kind, see `[health]`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
+}
+
+/// Final values of the decomposition.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Default)]
+pub struct DecompositionSummary {
+    #[serde(rename = "dE_omega")]
+    pub de_omega: f64,
+    #[serde(rename = "dE_FS_mls")]
+    pub de_fs_mls: f64,
+    #[serde(rename = "dE_FS_sub")]
+    pub de_fs_sub: f64,
+    /// dE_omega / dE_DB.
+    pub enstrophy_share: f64,
+    /// |dE_FS_mls - dE_FS_sub| / |dE_FS_sub|.
+    pub fs_mismatch: f64,
+}
+
+/// The energies at the end of a run (raw, not normalised).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Default)]
+pub struct FinalEnergies {
+    pub t: f64,
+    #[serde(rename = "E_K")]
+    pub e_k: f64,
+    #[serde(rename = "E_P")]
+    pub e_p: f64,
+    #[serde(rename = "E_C")]
+    pub e_c: f64,
+    #[serde(rename = "E_I")]
+    pub e_i: f64,
+    #[serde(rename = "dE_DB")]
+    pub de_db: f64,
+    #[serde(rename = "dE_wall")]
+    pub de_wall: f64,
+    pub residual: f64,
+    pub residual_internal: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A row written through the column table and read back is the same row, with and without
+    /// the decomposition, and the header is the table's.
+    #[test]
+    fn energy_rows_round_trip_through_the_column_table() {
+        let dir = std::env::temp_dir().join(format!("sph-energy-records-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for with in [false, true] {
+            let mut row = EnergyRow::default();
+            for (k, c) in ENERGY_COLUMNS.iter().enumerate() {
+                (c.set)(&mut row, 0.25 * k as f64 - 1.0 / 3.0);
+            }
+            if with {
+                let mut d = DecompositionRow::default();
+                for (k, c) in DECOMPOSITION_COLUMNS.iter().enumerate() {
+                    (c.set)(&mut d, 1.5 + k as f64);
+                }
+                row.decomposition = Some(d);
+            }
+            let header = EnergyRow::header(with);
+            assert_eq!(header.len(), row.values().len());
+            let text: String = format!(
+                "{}\n{}\n",
+                header.join(","),
+                row.values()
+                    .iter()
+                    .map(|v| format!("{v:e}"))
+                    .collect::<Vec<_>>()
+                    .join(",")
+            );
+            let path = dir.join("energy.csv");
+            std::fs::write(&path, text).unwrap();
+            assert_eq!(EnergyRow::read(&path).unwrap(), vec![row]);
+        }
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}

@@ -1,0 +1,599 @@
+//! The run loop: one RK4 step at a time with its health checks, the energy rows, snapshots and
+//! checkpoints, and the summary at the end.
+
+use super::book::{Book, Dec, Pending, Saved};
+use super::health::{first_non_finite, monitors, violations};
+use super::{
+    CHECKPOINT, CheckpointEvery, LAST_GOOD, Observer, Progress, RunConfig, RunError, io_err,
+};
+use crate::case::{Action, Case, MAX_STEPS, Setup};
+use crate::diagnostics::dissipation::{Convention, Diagnostics, fs_by_subtraction};
+use crate::diagnostics::energy::{Energies, EnergyOrigin};
+use crate::integrator::Rk4;
+use crate::output::snapshot::write_snapshot;
+use crate::output::{CsvSeries, atomic_write};
+use crate::particles::State;
+use crate::records::{DecompositionRow, DecompositionSummary, EnergyRow, FinalEnergies, Summary};
+use crate::scheme::{Powers, Workspace};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+use std::time::Instant;
+
+/// The energy row of `e` with the powers `p` (evaluated at its time), the monitors and the
+/// decomposition sample.
+fn energy_row(
+    e: &Energies,
+    p: &Powers,
+    mon: &super::health::Monitors,
+    dec: Option<&Dec>,
+) -> EnergyRow {
+    EnergyRow {
+        t: e.t,
+        e_k: e.e_k,
+        e_p: e.e_p,
+        e_c: e.e_c,
+        e_i: e.e_i,
+        de_db: e.de_db,
+        de_wall: e.de_wall,
+        residual: e.residual,
+        e_m: e.e_k + e.e_p,
+        residual_internal: e.residual_internal,
+        de_visc_wall: e.de_visc_wall,
+        de_c_int: e.de_c_int,
+        p_db: p.p_db,
+        p_c: p.p_c,
+        p_wall: p.p_wall,
+        max_mach: mon.max_mach,
+        max_density_deviation: mon.max_rho_dev,
+        decomposition: dec.map(|(d, de_omega, de_fs_mls)| DecompositionRow {
+            p_omega: d.p_omega,
+            p_fs_mls: d.p_fs_mls,
+            p_fs_sub: fs_by_subtraction(p.p_db, d.p_omega),
+            de_omega: *de_omega,
+            de_fs_mls: *de_fs_mls,
+            de_fs_sub: fs_by_subtraction(e.de_db, *de_omega),
+            p_b_mls: d.p_bulk,
+            n_surface: d.n_surface,
+            n_mls_flagged: d.n_mls_flagged,
+        }),
+    }
+}
+
+impl From<&Energies> for FinalEnergies {
+    fn from(e: &Energies) -> Self {
+        Self {
+            t: e.t,
+            e_k: e.e_k,
+            e_p: e.e_p,
+            e_c: e.e_c,
+            e_i: e.e_i,
+            de_db: e.de_db,
+            de_wall: e.de_wall,
+            residual: e.residual,
+            residual_internal: e.residual_internal,
+        }
+    }
+}
+
+/// The run in progress: the state, its bookkeeping and the open outputs.
+pub(super) struct Driver<'c> {
+    case: Case,
+    cfg: &'c RunConfig,
+    setup: Setup,
+    state: State,
+    /// The state before the current step (the last good state if the step goes bad).
+    prev: State,
+    origin: EnergyOrigin,
+    ws: Workspace,
+    rk: Rk4,
+    diag: Diagnostics,
+    /// Time of the state the diagnostics hold.
+    diag_t: f64,
+    csv: CsvSeries,
+    book: Book,
+    started: Instant,
+    last_checkpoint: Instant,
+    next_checkpoint_t: f64,
+}
+
+impl<'c> Driver<'c> {
+    fn dir(&self) -> &Path {
+        &self.cfg.out_dir
+    }
+
+    fn t_end(&self) -> f64 {
+        self.case.time.t_end
+    }
+
+    fn eps_t(&self) -> f64 {
+        1e-12 * self.t_end()
+    }
+
+    /// Time of energy row k: k Δt_E below t_end, then t_end.
+    fn energy_time(&self, k: u64) -> f64 {
+        let (t_end, e_int) = (self.t_end(), self.case.time.energy_interval);
+        let n = (t_end / e_int - 1e-9).ceil() as u64;
+        if k >= n { t_end } else { k as f64 * e_int }
+    }
+
+    fn snap_time(&self, k: u64) -> f64 {
+        let (t_end, s_int) = (self.t_end(), self.case.time.snapshot_interval);
+        if s_int == 0.0 {
+            return t_end;
+        }
+        let n = (t_end / s_int - 1e-9).ceil() as u64;
+        if k >= n { t_end } else { k as f64 * s_int }
+    }
+
+    fn next_checkpoint_after(&self, t: f64) -> f64 {
+        match self.cfg.checkpoint_every {
+            Some(CheckpointEvery::Simulated(dt)) => ((t / dt + 1e-9).floor() + 1.0) * dt,
+            _ => f64::INFINITY,
+        }
+    }
+
+    /// The driver of `case` at `state` with its books; the energy origin is the initial state,
+    /// rebuilt exactly from the case (also on resume).
+    fn assemble(
+        case: Case,
+        cfg: &'c RunConfig,
+        setup: Setup,
+        state: State,
+        csv: CsvSeries,
+        book: Book,
+    ) -> Self {
+        let mut setup = setup;
+        setup.scheme.simd = cfg.simd;
+        let origin = EnergyOrigin::new(&setup.state, &setup.scheme.physics);
+        let mut d = Driver {
+            case,
+            cfg,
+            prev: state.clone(),
+            state,
+            setup,
+            origin,
+            ws: Workspace::default(),
+            rk: Rk4::new(cfg.keep_awake),
+            diag: Diagnostics::default(),
+            diag_t: f64::NAN,
+            csv,
+            book,
+            started: Instant::now(),
+            last_checkpoint: Instant::now(),
+            next_checkpoint_t: f64::INFINITY,
+        };
+        d.next_checkpoint_t = d.next_checkpoint_after(d.state.t);
+        d
+    }
+
+    /// A new run: write case.toml, reference.csv, the CSV header and snapshot 0.
+    pub(super) fn fresh(case: &Case, cfg: &'c RunConfig) -> Result<Self, RunError> {
+        let setup = case.build()?;
+        let dir = &cfg.out_dir;
+        std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+        let case_path = dir.join("case.toml");
+        atomic_write(&case_path, case.to_toml().as_bytes()).map_err(io_err(&case_path))?;
+        if let Some(app) = crate::apps::app_of(case) {
+            app.on_start(case, dir)?;
+        }
+        if cfg.snapshots {
+            let snap_dir = dir.join("snapshots");
+            std::fs::create_dir_all(&snap_dir).map_err(io_err(&snap_dir))?;
+        }
+        let csv_path = dir.join("energy.csv");
+        let csv = CsvSeries::create(&csv_path, &EnergyRow::header(cfg.decomposition))
+            .map_err(io_err(&csv_path))?;
+        let state = setup.state.clone();
+        let mut d = Driver::assemble(case.clone(), cfg, setup, state, csv, Book::default());
+        let ph = d.setup.scheme.physics;
+        let dec0 = d.sample()?;
+        d.book.last_dec = dec0;
+        d.book.last = d.origin.energies(&d.state, &ph);
+        d.book.pending = Some(Pending {
+            e: d.book.last,
+            m: monitors(&d.state, &ph),
+            d: dec0,
+        });
+        d.snapshot(0)?;
+        Ok(d)
+    }
+
+    /// Continue the run of `dir` from its checkpoint.
+    pub(super) fn resume(dir: &Path, cfg: &'c RunConfig) -> Result<Self, RunError> {
+        let ck_path = dir.join(CHECKPOINT);
+        let Saved {
+            case_text,
+            snapshots,
+            decomposition,
+            state,
+            book,
+        } = Saved::read(&ck_path)?;
+        if snapshots != cfg.snapshots || decomposition != cfg.decomposition {
+            return Err(RunError::Resume(format!(
+                "the checkpoint was written with snapshots = {snapshots}, decomposition = \
+                 {decomposition}; resume with the same options"
+            )));
+        }
+        let case = Case::from_toml(&case_text)?;
+        let case_path = dir.join("case.toml");
+        let on_disk = Case::from_file(&case_path)?;
+        if on_disk != case {
+            return Err(RunError::Resume(format!(
+                "{} differs from the case the checkpoint was written for; a changed case is a \
+                 new run",
+                case_path.display()
+            )));
+        }
+        let setup = case.build()?;
+        if setup.state.len() != state.len() || setup.state.mass != state.mass {
+            return Err(RunError::Resume(format!(
+                "{}: the checkpoint's particles do not belong to this case",
+                ck_path.display()
+            )));
+        }
+        let csv_path = dir.join("energy.csv");
+        let csv = CsvSeries::resume(&csv_path, &EnergyRow::header(decomposition), book.csv_bytes)
+            .map_err(io_err(&csv_path))?;
+        if snapshots {
+            let snap_dir = dir.join("snapshots");
+            std::fs::create_dir_all(&snap_dir).map_err(io_err(&snap_dir))?;
+            let pvd_path = dir.join("snapshots.pvd");
+            book.pvd.write(&pvd_path).map_err(io_err(&pvd_path))?;
+        }
+        let d = Driver::assemble(case, cfg, setup, state, csv, book);
+        Ok(d)
+    }
+
+    /// Write `state` with the current bookkeeping as the checkpoint.
+    fn write_checkpoint(&self, state: &State) -> Result<PathBuf, RunError> {
+        let mut book = self.book.clone();
+        book.wall += self.started.elapsed().as_secs_f64();
+        book.csv_bytes = self.csv.bytes();
+        let saved = Saved {
+            case_text: self.case.to_toml(),
+            snapshots: self.cfg.snapshots,
+            decomposition: self.cfg.decomposition,
+            state: state.clone(),
+            book,
+        };
+        let path = self.dir().join(CHECKPOINT);
+        saved.write(&path).map_err(io_err(&path))?;
+        Ok(path)
+    }
+
+    fn sample(&mut self) -> Result<Option<Dec>, RunError> {
+        if !self.cfg.decomposition {
+            return Ok(None);
+        }
+        let (steps, t) = (self.book.steps, self.state.t);
+        let d = self
+            .diag
+            .evaluate(&self.setup.scheme, &self.state, Convention::Standard)
+            .map_err(|source| RunError::Neighbours {
+                step: steps,
+                t,
+                source,
+            })?;
+        self.diag_t = t;
+        let de_omega = self.book.integrals.omega.push(t, d.p_omega);
+        let de_fs = self.book.integrals.fs_mls.push(t, d.p_fs_mls);
+        Ok(Some((d, de_omega, de_fs)))
+    }
+
+    fn snapshot(&mut self, k: u64) -> Result<(), RunError> {
+        if !self.cfg.snapshots {
+            return Ok(());
+        }
+        if self.cfg.decomposition && self.diag_t != self.state.t {
+            let (steps, t) = (self.book.steps, self.state.t);
+            self.diag
+                .evaluate(&self.setup.scheme, &self.state, Convention::Standard)
+                .map_err(|source| RunError::Neighbours {
+                    step: steps,
+                    t,
+                    source,
+                })?;
+            self.diag_t = t;
+        }
+        let name = format!("snap_{k:06}.vtu");
+        let path = self.dir().join("snapshots").join(&name);
+        let diag = self.cfg.decomposition.then_some(&self.diag);
+        let s = &self.setup.scheme;
+        write_snapshot(
+            &path,
+            &s.domain,
+            &s.physics,
+            &self.state,
+            diag.map(|d| &d.fields),
+        )
+        .map_err(io_err(&path))?;
+        self.book
+            .pvd
+            .push(self.state.t, format!("snapshots/{name}"));
+        let pvd_path = self.dir().join("snapshots.pvd");
+        self.book.pvd.write(&pvd_path).map_err(io_err(&pvd_path))
+    }
+
+    /// The step went bad: go back to the last good state, keep it as a snapshot and a
+    /// checkpoint, and describe where they are.
+    fn keep_last_good(&mut self) -> String {
+        std::mem::swap(&mut self.state, &mut self.prev);
+        let mut kept = Vec::new();
+        let snap_dir = self.dir().join("snapshots");
+        let snap = snap_dir.join(LAST_GOOD);
+        let diag_ok = self.cfg.decomposition
+            && self
+                .diag
+                .evaluate(&self.setup.scheme, &self.state, Convention::Standard)
+                .is_ok();
+        let s = &self.setup.scheme;
+        let written = std::fs::create_dir_all(&snap_dir).and_then(|_| {
+            write_snapshot(
+                &snap,
+                &s.domain,
+                &s.physics,
+                &self.state,
+                diag_ok.then_some(&self.diag.fields),
+            )
+        });
+        match written {
+            Ok(()) => kept.push(snap.display().to_string()),
+            Err(e) => kept.push(format!("(snapshot not written: {e})")),
+        }
+        match self.write_checkpoint(&self.state) {
+            Ok(p) => kept.push(p.display().to_string()),
+            Err(e) => kept.push(format!("(checkpoint not written: {e})")),
+        }
+        format!(
+            "last good state (step {}, t = {}) kept in {}",
+            self.book.steps,
+            self.state.t,
+            kept.join(" and ")
+        )
+    }
+
+    /// One RK4 step with its health checks and outputs.
+    fn step(&mut self, obs: &mut dyn Observer) -> Result<(), RunError> {
+        let eps_t = self.eps_t();
+        let target = self
+            .energy_time(self.book.k_e)
+            .min(self.snap_time(self.book.k_s))
+            .min(self.t_end());
+        let dt_max = target - self.state.t;
+        self.prev.clone_from(&self.state);
+        let step_no = self.book.steps + 1;
+        let result = self.rk.step(
+            &self.setup.scheme,
+            &mut self.ws,
+            &mut self.state,
+            &self.setup.control,
+            dt_max,
+        );
+        let info = match result {
+            Ok(info) => info,
+            Err(source) => {
+                let t = self.prev.t;
+                let kept = self.keep_last_good();
+                return Err(RunError::Stopped {
+                    step: step_no,
+                    t,
+                    reason: source.to_string(),
+                    kept,
+                });
+            }
+        };
+        // health: never carry on from (or write) a state that is not finite
+        if let Some((i, field, value)) = first_non_finite(&self.state) {
+            let (t, id) = (self.state.t, self.state.id[i]);
+            let kept = self.keep_last_good();
+            return Err(RunError::NonFinite {
+                step: step_no,
+                t,
+                id,
+                field,
+                value,
+                kept,
+            });
+        }
+        let floor = self.t_end() / MAX_STEPS;
+        if info.dt < floor {
+            let t = self.state.t;
+            let kept = self.keep_last_good();
+            return Err(RunError::Stopped {
+                step: step_no,
+                t,
+                reason: format!(
+                    "the time step collapsed to {:e}, below the floor t_end/{MAX_STEPS:e} = \
+                     {floor:e} (max|a| = {:e})",
+                    info.dt, info.powers.max_acc
+                ),
+                kept,
+            });
+        }
+        let ph = self.setup.scheme.physics;
+        let hl = self.case.health;
+        for v in violations(&self.state, &ph, &self.setup.scheme.domain, &hl) {
+            let (what, action, limit) = (v.check.what(), v.check.action(&hl), v.check.limit(&hl));
+            let msg = format!(
+                "step {step_no}, t = {}: particle id {} has {what} {:.6e}, beyond {limit}",
+                self.state.t, self.state.id[v.index], v.value
+            );
+            match action {
+                Action::Ignore => {}
+                Action::Warn => {
+                    if !self.book.warned[v.check.index()] {
+                        self.book.warned[v.check.index()] = true;
+                        obs.warn(&format!("{msg} (warned once per kind)"));
+                        self.book.warnings.push(msg);
+                    }
+                }
+                Action::Stop => {
+                    let t = self.state.t;
+                    let kept = self.keep_last_good();
+                    return Err(RunError::Stopped {
+                        step: step_no,
+                        t,
+                        reason: format!(
+                            "particle id {} has {what} {:.6e}, beyond {limit}",
+                            self.prev.id[v.index], v.value
+                        ),
+                        kept,
+                    });
+                }
+            }
+        }
+        // the step is good: book it
+        let b = &mut self.book;
+        b.steps = step_no;
+        b.rhs_evals += 4;
+        b.pairs += info.pairs;
+        b.min_dt = b.min_dt.min(info.dt);
+        b.max_dt = b.max_dt.max(info.dt);
+        let csv_path = self.cfg.out_dir.join("energy.csv");
+        if let Some(p) = b.pending.take() {
+            // the first stage of this step evaluated the powers at the row's time
+            self.csv
+                .row(&energy_row(&p.e, &info.powers, &p.m, p.d.as_ref()).values())
+                .map_err(io_err(&csv_path))?;
+        }
+        if (self.state.t - target).abs() <= eps_t.max(1e-9 * info.dt) {
+            self.state.t = target; // land exactly on the output time
+        }
+        let mon = monitors(&self.state, &ph);
+        let b = &mut self.book;
+        b.max_mach = b.max_mach.max(mon.max_mach);
+        b.max_rho_dev = b.max_rho_dev.max(mon.max_rho_dev);
+        if self.state.t >= self.energy_time(self.book.k_e) - eps_t {
+            let e = self.origin.energies(&self.state, &ph);
+            let d = self.sample()?;
+            let b = &mut self.book;
+            b.max_res = b.max_res.max(e.residual.abs());
+            b.max_res_i = b.max_res_i.max(e.residual_internal.abs());
+            b.last = e;
+            b.last_dec = d;
+            b.pending = Some(Pending { e, m: mon, d });
+            b.k_e += 1;
+        }
+        if self.state.t >= self.snap_time(self.book.k_s) - eps_t {
+            self.snapshot(self.book.k_s)?;
+            self.book.k_s += 1;
+        }
+        obs.progress(&Progress {
+            t: self.state.t,
+            t_end: self.t_end(),
+            step: step_no,
+            dt: info.dt,
+            wall_seconds: self.book.wall + self.started.elapsed().as_secs_f64(),
+            residual: self.book.last.residual,
+        });
+        Ok(())
+    }
+
+    /// Periodic checkpoints and the interruption flag, between steps.
+    fn between_steps(&mut self) -> Result<(), RunError> {
+        let due = match self.cfg.checkpoint_every {
+            Some(CheckpointEvery::Simulated(_)) => {
+                self.state.t >= self.next_checkpoint_t - self.eps_t()
+            }
+            Some(CheckpointEvery::Wall(s)) => self.last_checkpoint.elapsed().as_secs_f64() >= s,
+            None => false,
+        };
+        if due && self.state.t < self.t_end() - self.eps_t() {
+            self.write_checkpoint(&self.state)?;
+            self.last_checkpoint = Instant::now();
+            self.next_checkpoint_t = self.next_checkpoint_after(self.state.t);
+        }
+        if let Some(flag) = &self.cfg.interrupt
+            && flag.load(Ordering::SeqCst)
+        {
+            let path = self.write_checkpoint(&self.state)?;
+            return Err(RunError::Interrupted {
+                step: self.book.steps,
+                t: self.state.t,
+                checkpoint: path.display().to_string(),
+            });
+        }
+        Ok(())
+    }
+
+    pub(super) fn run(&mut self, obs: &mut dyn Observer) -> Result<(), RunError> {
+        while self.state.t < self.t_end() - self.eps_t() {
+            self.step(obs)?;
+            self.between_steps()?;
+        }
+        Ok(())
+    }
+
+    /// The last row and summary.json.
+    pub(super) fn finish(mut self) -> Result<Summary, RunError> {
+        let csv_path = self.dir().join("energy.csv");
+        if let Some(p) = self.book.pending.take() {
+            // powers at the final time: one diagnostic evaluation (the state is not changed)
+            let s = &self.state;
+            let pw = self
+                .setup
+                .scheme
+                .rhs(&mut self.ws, &s.pos, &s.vel, &s.rho, &s.mass)
+                .map_err(|source| RunError::Neighbours {
+                    step: self.book.steps,
+                    t: s.t,
+                    source,
+                })?;
+            self.csv
+                .row(&energy_row(&p.e, &pw, &p.m, p.d.as_ref()).values())
+                .map_err(io_err(&csv_path))?;
+        }
+        let b = &self.book;
+        let last = b.last;
+        let decomposition = b.last_dec.map(|(_, de_omega, de_fs_mls)| {
+            let de_fs_sub = fs_by_subtraction(last.de_db, de_omega);
+            DecompositionSummary {
+                de_omega,
+                de_fs_mls,
+                de_fs_sub,
+                enstrophy_share: de_omega / last.de_db,
+                fs_mismatch: (de_fs_mls - de_fs_sub).abs() / de_fs_sub.abs(),
+            }
+        });
+        let wall = b.wall + self.started.elapsed().as_secs_f64();
+        let n = self.state.len();
+        let summary = Summary {
+            name: self.case.name.clone(),
+            status: "completed".into(),
+            e_m0: self.origin.e_m0,
+            energy_scale: self.origin.scale,
+            particles: n,
+            steps: b.steps,
+            rhs_evaluations: b.rhs_evals,
+            pair_interactions: b.pairs,
+            mean_neighbours: if b.rhs_evals > 0 {
+                b.pairs as f64 / (b.rhs_evals as f64 * n as f64)
+            } else {
+                0.0
+            },
+            t_end: self.state.t,
+            wall_seconds: wall,
+            threads: rayon::current_num_threads(),
+            particle_steps_per_second: (n as f64 * b.steps as f64) / wall,
+            pair_interactions_per_second: b.pairs as f64 / wall,
+            max_abs_residual: b.max_res,
+            max_abs_residual_internal: b.max_res_i,
+            max_mach: b.max_mach,
+            max_density_deviation: b.max_rho_dev,
+            min_dt: b.min_dt,
+            max_dt: b.max_dt,
+            final_energies: FinalEnergies::from(&last),
+            decomposition,
+            warnings: b.warnings.clone(),
+        };
+        let sum_path = self.dir().join("summary.json");
+        atomic_write(
+            &sum_path,
+            serde_json::to_string_pretty(&summary)
+                .expect("summary serialises")
+                .as_bytes(),
+        )
+        .map_err(io_err(&sum_path))?;
+        Ok(summary)
+    }
+}

@@ -1,0 +1,218 @@
+//! The run driver: case → initial particles → RK4 steps → energy diagnostics → writers.
+//!
+//! Output directory layout: `case.toml` (the fully resolved inputs), `energy.csv` (one row per
+//! energy interval, flushed as written), `snapshots/*.vtu` with `snapshots.pvd`, `summary.json`
+//! and, when asked or when a run stops early, `checkpoint.bin`. Files other than the append-only
+//! CSV are replaced atomically.
+//!
+//! [`driver`] holds the loop, [`health`] the checks after every step, [`book`] the bookkeeping
+//! that a checkpoint carries.
+
+mod book;
+mod driver;
+mod health;
+
+use crate::case::Case;
+use crate::case::CaseError;
+use crate::lanes::SimdForm;
+use crate::neighbours::NeighbourError;
+use crate::output::checkpoint::CheckpointError;
+use crate::records::Summary;
+use driver::Driver;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use thiserror::Error;
+
+/// Why a run stopped.
+#[derive(Debug, Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Case(#[from] CaseError),
+    #[error("step {step}, t = {t}: {source}")]
+    Neighbours {
+        step: u64,
+        t: f64,
+        source: NeighbourError,
+    },
+    #[error(
+        "step {step}, t = {t}: particle id {id} has a non-finite {field} ({value}); the run has \
+         blown up (try a smaller time step: lower time.courant_acoustic); {kept}"
+    )]
+    NonFinite {
+        step: u64,
+        t: f64,
+        id: u64,
+        field: &'static str,
+        value: f64,
+        /// Where the last good state was kept.
+        kept: String,
+    },
+    #[error("step {step}, t = {t}: stopped by a health check: {reason}; {kept}")]
+    Stopped {
+        step: u64,
+        t: f64,
+        reason: String,
+        kept: String,
+    },
+    #[error(
+        "interrupted after step {step} at t = {t}; checkpoint written to {checkpoint} \
+         (continue with `sph-energy resume <RUN_DIR>`)"
+    )]
+    Interrupted {
+        step: u64,
+        t: f64,
+        checkpoint: String,
+    },
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+    #[error("cannot resume: {0}")]
+    Resume(String),
+    #[error(transparent)]
+    App(#[from] crate::apps::AppError),
+    #[error("writing {path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+}
+
+impl RunError {
+    /// Exit status of the CLI: 3 for a run stopped by a health check (non-finite values, a limit
+    /// of `[health]` with action "stop"), 130 for an interruption (SIGINT/SIGTERM, checkpoint
+    /// written), 1 for anything else (bad input, I/O).
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            RunError::NonFinite { .. } | RunError::Stopped { .. } => 3,
+            RunError::Interrupted { .. } => 130,
+            _ => 1,
+        }
+    }
+}
+
+pub(crate) fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
+    move |source| RunError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+/// Progress of a run, reported to an [`Observer`] after every step.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress {
+    pub t: f64,
+    pub t_end: f64,
+    pub step: u64,
+    pub dt: f64,
+    pub wall_seconds: f64,
+    pub residual: f64,
+}
+
+/// Receives progress (the CLI draws a bar or prints log lines).
+pub trait Observer {
+    fn progress(&mut self, _p: &Progress) {}
+    /// A health warning (also recorded in summary.json).
+    fn warn(&mut self, _message: &str) {}
+}
+
+/// An observer that does nothing.
+pub struct Quiet;
+impl Observer for Quiet {}
+
+/// When to write a checkpoint.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CheckpointEvery {
+    /// Every this much simulated time.
+    Simulated(f64),
+    /// Every this many wall-clock seconds.
+    Wall(f64),
+}
+
+impl std::str::FromStr for CheckpointEvery {
+    type Err = String;
+    /// `0.5` (simulated time, the case's units) or `90s`, `10m`, `2h` (wall clock).
+    fn from_str(s: &str) -> Result<Self, String> {
+        let s = s.trim();
+        let (num, unit) = match s.char_indices().last() {
+            Some((i, c)) if c.is_ascii_alphabetic() => (&s[..i], Some(c)),
+            _ => (s, None),
+        };
+        let v: f64 = num.trim().parse().map_err(|_| {
+            format!("`{s}`: expected a simulated time (0.5) or a wall time (90s, 10m, 2h)")
+        })?;
+        if !(v.is_finite() && v > 0.0) {
+            return Err(format!("`{s}`: the interval must be positive"));
+        }
+        match unit {
+            None | Some('t') => Ok(Self::Simulated(v)),
+            Some('s') => Ok(Self::Wall(v)),
+            Some('m') => Ok(Self::Wall(60.0 * v)),
+            Some('h') => Ok(Self::Wall(3600.0 * v)),
+            Some(u) => Err(format!(
+                "`{s}`: unknown unit `{u}` (none or t: simulated time; s, m, h: wall clock)"
+            )),
+        }
+    }
+}
+
+/// Where and what to write.
+#[derive(Debug, Clone)]
+pub struct RunConfig {
+    pub out_dir: PathBuf,
+    /// Write VTU snapshots (at time.snapshot_interval, plus first and last).
+    pub snapshots: bool,
+    /// Evaluate the dissipation decomposition (MLS, free surface) at every energy row.
+    pub decomposition: bool,
+    /// Write `checkpoint.bin` at this interval (it is also written on a health stop and on an
+    /// interruption).
+    pub checkpoint_every: Option<CheckpointEvery>,
+    /// Set (by a signal handler) to stop at the end of the current step with a checkpoint.
+    pub interrupt: Option<Arc<AtomicBool>>,
+    /// The instruction-set form of the vectorised passes (results are bitwise the same).
+    pub simd: SimdForm,
+    /// Keep the pool's threads waiting for work through each step ([`Rk4::keep_awake`]).
+    pub keep_awake: bool,
+}
+
+impl RunConfig {
+    /// Snapshots and the decomposition on, no periodic checkpoint, no interruption flag.
+    pub fn new(out_dir: impl Into<PathBuf>) -> Self {
+        Self {
+            out_dir: out_dir.into(),
+            snapshots: true,
+            decomposition: true,
+            checkpoint_every: None,
+            interrupt: None,
+            simd: SimdForm::Auto,
+            keep_awake: true,
+        }
+    }
+}
+
+/// File name of the checkpoint inside a run directory.
+pub const CHECKPOINT: &str = "checkpoint.bin";
+/// File name of the last good snapshot written when a run is stopped by a health check.
+pub const LAST_GOOD: &str = "last_good.vtu";
+
+/// Run `case` to its end time, writing into `cfg.out_dir`.
+pub fn run(case: &Case, cfg: &RunConfig, obs: &mut dyn Observer) -> Result<Summary, RunError> {
+    let mut d = Driver::fresh(case, cfg)?;
+    d.run(obs)?;
+    d.finish()
+}
+
+/// Continue the run in `dir` from its `checkpoint.bin` to the case's end time. `cfg.snapshots`
+/// and `cfg.decomposition` must be those of the original run (the checkpoint records them; see
+/// [`checkpoint_options`]). The particles, the rows of energy.csv and summary.json (but for its
+/// wall-clock figures) are bitwise those of an uninterrupted run.
+pub fn resume(dir: &Path, cfg: &RunConfig, obs: &mut dyn Observer) -> Result<Summary, RunError> {
+    let mut d = Driver::resume(dir, cfg)?;
+    d.run(obs)?;
+    d.finish()
+}
+
+/// What a checkpoint records: (time, step, snapshots, decomposition).
+pub fn checkpoint_options(dir: &Path) -> Result<(f64, u64, bool, bool), RunError> {
+    let s = book::Saved::read(&dir.join(CHECKPOINT))?;
+    Ok((s.state.t, s.book.steps, s.snapshots, s.decomposition))
+}

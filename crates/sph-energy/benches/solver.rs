@@ -4,8 +4,9 @@
 //! `sph-energy bench` (docs/performance.md).
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group};
-use sph_energy::apps::standing_wave::StandingWave;
+use sph_energy::bench::Workload;
 use sph_energy::kernel::WendlandC2;
+use sph_energy::lanes::SimdForm;
 use sph_energy::neighbours::CellList;
 use sph_energy::scheme::Workspace;
 use std::hint::black_box;
@@ -26,10 +27,10 @@ fn kernel(c: &mut Criterion) {
 
 fn neighbours_and_rhs(c: &mut Criterion) {
     for resolution in [50usize, 100] {
-        let case = StandingWave::new(125.0, 0.1, resolution).case().unwrap();
-        let setup = case.build().unwrap();
-        let s = &setup.state;
-        let scheme = &setup.scheme;
+        // the workload of `sph-energy bench` (the standing wave after its warm-up steps)
+        let w = Workload::standing_wave(resolution, SimdForm::Auto, true).unwrap();
+        let s = &w.start;
+        let scheme = &w.setup.scheme;
         let mut g = c.benchmark_group(format!("H/dx={resolution}"));
         g.sample_size(20);
         g.throughput(Throughput::Elements(s.len() as u64));
@@ -46,7 +47,7 @@ fn neighbours_and_rhs(c: &mut Criterion) {
             .rhs(&mut ws, &s.pos, &s.vel, &s.rho, &s.mass)
             .unwrap()
             .pairs;
-        // throughput in pair interactions (the figure of issue 6)
+        // throughput in pair interactions, as `sph-energy bench` reports it
         g.throughput(Throughput::Elements(pairs));
         g.bench_function("rhs (pairs)", |b| {
             b.iter_batched_ref(

@@ -11,6 +11,7 @@
 pub mod analyse;
 pub mod analytic;
 pub mod apps;
+pub mod bench;
 pub mod boundary;
 pub mod case;
 pub mod diagnostics;

@@ -1,0 +1,270 @@
+//! The command line: subcommands, their options and the value enums mirrored from the library.
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use sph_energy::analytic::{InitKind, Method};
+use sph_energy::integrator::TimeStepControl;
+use sph_energy::run::CheckpointEvery;
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(
+    name = "sph-energy",
+    version,
+    about = "WCSPH for viscous free-surface flows with a verified energy decomposition"
+)]
+pub struct Cli {
+    /// Worker threads for every command (default: all cores).
+    #[arg(long, global = true)]
+    pub threads: Option<usize>,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Run a case file (TOML).
+    Run {
+        /// The case file.
+        case: PathBuf,
+        #[command(flatten)]
+        out: OutArgs,
+    },
+    /// The paper's viscous standing wave (§V): build, optionally write as TOML, and run.
+    StandingWave(StandingWaveArgs),
+    /// The linear viscous reference solution (E_K, E_P, E_M, ΔE_ω, ΔE_FS divided by E_M0; t in
+    /// √(H/g)), by either of two independent methods.
+    Analytic(AnalyticArgs),
+    /// The paper's matrix Re × ε (or a subset, or a matrix file) at one resolution, each run in its
+    /// own directory; completed runs of the same case are skipped (resume).
+    Sweep(SweepArgs),
+    /// Table I, the figures and report.md/report.html of a sweep directory (into DIR/report/).
+    Report {
+        /// The sweep directory.
+        dir: PathBuf,
+    },
+    /// Measure the solver's throughput on the standing wave (pair interactions per second).
+    Bench(BenchArgs),
+    /// Plots of one run (into RUN_DIR/plots/).
+    Plot {
+        /// The run directory.
+        dir: PathBuf,
+    },
+    /// Continue an interrupted or stopped run from RUN_DIR/checkpoint.bin to its end time; the
+    /// result is bitwise that of an uninterrupted run.
+    Resume {
+        /// The run directory (with case.toml, energy.csv and checkpoint.bin).
+        dir: PathBuf,
+        #[command(flatten)]
+        ckpt: CheckpointArgs,
+    },
+    /// Recompute the dissipation decomposition from the VTU snapshots of a finished run
+    /// (writes DIR/decomposition.csv).
+    Analyse {
+        /// The run directory (with case.toml, snapshots.pvd and snapshots/).
+        dir: PathBuf,
+    },
+}
+
+#[derive(Args)]
+pub struct OutArgs {
+    /// Output directory (default: runs/<case-name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Do not write VTU snapshots.
+    #[arg(long)]
+    pub no_snapshots: bool,
+    /// Do not evaluate the dissipation decomposition (MLS gradients, free surface) at the energy
+    /// rows; the simulated particles are bitwise the same either way.
+    #[arg(long)]
+    pub no_decomposition: bool,
+    #[command(flatten)]
+    pub ckpt: CheckpointArgs,
+}
+
+#[derive(Args, Clone)]
+pub struct CheckpointArgs {
+    /// Write RUN_DIR/checkpoint.bin every INTERVAL: a simulated time (`0.5`) or a wall-clock
+    /// time (`90s`, `10m`, `2h`). A checkpoint is also written on SIGINT/SIGTERM and when a
+    /// health check stops the run.
+    #[arg(long, value_name = "INTERVAL")]
+    pub checkpoint_every: Option<CheckpointEvery>,
+}
+
+#[derive(Args)]
+pub struct BenchArgs {
+    /// Resolution H/Δx of the standing wave (Re = 125, ε = 0.1).
+    #[arg(long, default_value_t = 100)]
+    pub resolution: usize,
+    /// RK4 steps to time (after 2 warm-up steps).
+    #[arg(long, default_value_t = 40)]
+    pub steps: usize,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Also time the same steps with an unordered (parallel tree) reduction of the powers, which
+    /// is not bitwise reproducible across thread counts, and report the cost of determinism.
+    #[arg(long)]
+    pub determinism: bool,
+    /// Also time the energy-decomposition diagnostics (MLS gradients, free-surface detection,
+    /// dissipation powers) on the final state, and the share of a run's wall time they take at
+    /// the case's default energy interval.
+    #[arg(long)]
+    pub diagnostics: bool,
+    /// Also measure the parallel efficiency: ROUNDS rounds, each timing the same steps from the
+    /// same state on one thread and on all the pool's threads (alternating which goes first), so
+    /// that the machine's drift over minutes cancels in each round's ratio. Reports the median
+    /// and the range of the per-round efficiencies (rate on N threads / (N × rate on one)), and
+    /// checks that both give the bitwise same state. Beside each round, two references of what
+    /// the machine itself gives N threads then: private register arithmetic, and the same
+    /// one-thread steps run at once on every thread, each on its own copy (the workload's
+    /// capacity: caches, memory, clock and the hypervisor included; it holds one more state and
+    /// workspace per thread, which the peak memory printed then includes).
+    #[arg(long, value_name = "ROUNDS")]
+    pub scaling: Option<usize>,
+}
+
+#[derive(Args)]
+pub struct SweepArgs {
+    /// Matrix file (TOML: re = [...], eps = [...], resolution, init, t_end, snapshot_every);
+    /// overrides the other matrix options.
+    #[arg(long)]
+    pub matrix: Option<PathBuf>,
+    /// Resolution H/Δx.
+    #[arg(long, default_value_t = 50)]
+    pub resolution: usize,
+    /// Reynolds numbers (comma separated; default the paper's five).
+    #[arg(long, value_delimiter = ',')]
+    pub re: Option<Vec<f64>>,
+    /// Amplitudes ε (comma separated; default the paper's four).
+    #[arg(long, value_delimiter = ',')]
+    pub eps: Option<Vec<f64>>,
+    /// Initial fields.
+    #[arg(long, value_enum, default_value = "normal-mode")]
+    pub init: InitArg,
+    /// End time of every run in T_lin (default: the paper's t_f of each Re).
+    #[arg(long = "t-end")]
+    pub t_end: Option<f64>,
+    /// Snapshot interval in T_lin.
+    #[arg(long, default_value_t = 0.25)]
+    pub snapshot_every: f64,
+    /// Output directory (default runs/sweep-N<resolution>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// List the runs (index, parameters, state) and exit.
+    #[arg(long)]
+    pub list: bool,
+    /// Run only the run with this index (for job arrays: SLURM --array, GNU parallel).
+    #[arg(long)]
+    pub only: Option<usize>,
+    #[command(flatten)]
+    pub ckpt: CheckpointArgs,
+}
+
+#[derive(Args)]
+pub struct AnalyticArgs {
+    /// Reynolds number Re = H√(gH)/ν.
+    #[arg(long)]
+    pub re: f64,
+    /// kH (the paper: 2π, L = H).
+    #[arg(long, default_value_t = 2.0 * std::f64::consts::PI)]
+    pub kh: f64,
+    /// Initial fields.
+    #[arg(long, value_enum, default_value = "normal-mode")]
+    pub init: InitArg,
+    /// End time in T_lin (default: the paper's t_f for that Re).
+    #[arg(long = "t-end")]
+    pub t_end: Option<f64>,
+    /// Output samples per T_lin.
+    #[arg(long, default_value_t = 200.0)]
+    pub samples_per_period: f64,
+    /// Method: Laplace transform exact in y, or Chebyshev collocation.
+    #[arg(long, value_enum, default_value = "laplace")]
+    pub method: MethodArg,
+    /// Output CSV file.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(Args)]
+pub struct StandingWaveArgs {
+    /// Reynolds number Re = H√(gH)/ν.
+    #[arg(long)]
+    pub re: f64,
+    /// Amplitude ε = 2A/L.
+    #[arg(long)]
+    pub eps: f64,
+    /// Resolution H/Δx.
+    #[arg(long)]
+    pub resolution: usize,
+    /// End time in T_lin (default: the paper's t_f for that Re).
+    #[arg(long = "t-end")]
+    pub t_end: Option<f64>,
+    /// Initial fields: the damped normal mode (IC-N) or the irrotational start (IC-I).
+    #[arg(long, value_enum, default_value = "normal-mode")]
+    pub init: InitArg,
+    /// Speed of sound in √(gH).
+    #[arg(long, default_value_t = 10.0)]
+    pub c0: f64,
+    /// h/Δx.
+    #[arg(long, default_value_t = 2.8)]
+    pub h_over_dx: f64,
+    /// Acoustic Courant number C_a (spec §4.3).
+    #[arg(long, default_value_t = TimeStepControl::default().courant_acoustic)]
+    pub courant_acoustic: f64,
+    /// Viscous Courant number C_ν.
+    #[arg(long, default_value_t = TimeStepControl::default().courant_viscous)]
+    pub courant_viscous: f64,
+    /// Force Courant number C_f.
+    #[arg(long, default_value_t = TimeStepControl::default().courant_force)]
+    pub courant_force: f64,
+    /// Energy rows per T_lin.
+    #[arg(long, default_value_t = 100.0)]
+    pub energy_per_period: f64,
+    /// Snapshot interval in T_lin (0: first and last only).
+    #[arg(long, default_value_t = 0.25)]
+    pub snapshot_every: f64,
+    /// Write the case as TOML to this file (and do not run unless --run is given too).
+    #[arg(long)]
+    pub write_case: Option<PathBuf>,
+    /// With --write-case: also run it.
+    #[arg(long)]
+    pub run: bool,
+    #[command(flatten)]
+    pub out: OutArgs,
+}
+
+/// How the standing wave is started (the library's [`InitKind`]).
+#[derive(Clone, Copy, ValueEnum)]
+pub enum InitArg {
+    /// IC-N: the damped normal mode, with its surface vorticity layer at t = 0 (default).
+    NormalMode,
+    /// IC-I: the irrotational start.
+    Irrotational,
+}
+
+impl From<InitArg> for InitKind {
+    fn from(a: InitArg) -> Self {
+        match a {
+            InitArg::NormalMode => InitKind::NormalMode,
+            InitArg::Irrotational => InitKind::Irrotational,
+        }
+    }
+}
+
+/// Which independent method computes the linear reference (the library's [`Method`]).
+#[derive(Clone, Copy, ValueEnum)]
+pub enum MethodArg {
+    /// Laplace transform exact in y (Bromwich inversion for IC-I, exact mode evolution for IC-N).
+    Laplace,
+    /// Chebyshev collocation in y with exact exponential time stepping.
+    Chebyshev,
+}
+
+impl From<MethodArg> for Method {
+    fn from(a: MethodArg) -> Self {
+        match a {
+            MethodArg::Laplace => Method::Laplace,
+            MethodArg::Chebyshev => Method::Chebyshev,
+        }
+    }
+}

@@ -1,0 +1,95 @@
+//! `sph-energy bench`: the library's benchmark harness, printed as text or JSON.
+
+use crate::args::BenchArgs;
+use crate::runs::simd_form;
+use anyhow::Result;
+use sph_energy::bench::{BenchConfig, run_bench};
+
+pub fn bench(a: BenchArgs) -> Result<()> {
+    let r = run_bench(&BenchConfig {
+        resolution: a.resolution,
+        steps: a.steps,
+        determinism: a.determinism,
+        diagnostics: a.diagnostics,
+        scaling: a.scaling,
+        simd: simd_form(),
+        keep_awake: true,
+    })?;
+    if a.json {
+        println!("{}", serde_json::to_string(&r)?);
+        return Ok(());
+    }
+    println!(
+        "particles {} (+{} ghosts), mean neighbours {:.1}, RHS evaluations {}, wall {:.3} s, {:.3e} pair interactions/s, {:.3e} particle-steps/s, {} threads, {} build, {} pair pass",
+        r.particles,
+        r.ghosts,
+        r.mean_neighbours,
+        r.rhs_evaluations,
+        r.wall_seconds,
+        r.pair_interactions_per_second,
+        r.particle_steps_per_second,
+        r.threads,
+        r.profile,
+        r.simd
+    );
+    if let Some(b) = r.peak_rss_bytes {
+        println!(
+            "peak resident memory {:.1} MB ({:.0} bytes per particle, the whole process: state, RK4 stages, neighbour lists, ghosts)",
+            b as f64 / 1e6,
+            b as f64 / r.particles as f64
+        );
+    }
+    if let Some(d) = &r.diagnostics {
+        println!(
+            "diagnostics: {:.2} ms per evaluation (median of {}) = {:.2} RHS evaluations; one per energy row of {:.4} s = {} steps: +{:.1} % wall time",
+            1e3 * d.median_seconds_per_evaluation,
+            d.evaluations,
+            d.rhs_evaluations_equivalent,
+            d.energy_interval,
+            d.steps_per_energy_row,
+            100.0 * d.added_wall_time_fraction
+        );
+    }
+    if let Some(d) = &r.scaling {
+        println!(
+            "scaling: parallel efficiency on {} threads, {} rounds of the same {} steps on 1 and {} threads: median {:.1} % (range {:.1}–{:.1} %, of the summed times {:.1} %); states bitwise equal: {}",
+            d.threads,
+            d.rounds,
+            r.steps,
+            d.threads,
+            100.0 * d.efficiency_median,
+            100.0 * d.efficiency_min,
+            100.0 * d.efficiency_max,
+            100.0 * d.efficiency_of_totals,
+            d.bitwise_equal
+        );
+        println!(
+            "scaling: the machine's own efficiency in the same rounds (private floating-point work per thread): median {:.1} % (range {:.1}–{:.1} %); the steps' efficiency relative to it: median {:.1} % (range {:.1}–{:.1} %)",
+            100.0 * d.machine_efficiency_median,
+            100.0 * d.machine_efficiency_min,
+            100.0 * d.machine_efficiency_max,
+            100.0 * d.relative_efficiency_median,
+            100.0 * d.relative_efficiency_min,
+            100.0 * d.relative_efficiency_max,
+        );
+        println!(
+            "scaling: the same one-thread steps run at once on every thread, each on its own copy (the machine's capacity for this work): efficiency median {:.1} % (range {:.1}–{:.1} %); the steps' efficiency relative to it: median {:.1} % (range {:.1}–{:.1} %)",
+            100.0 * d.workload_efficiency_median,
+            100.0 * d.workload_efficiency_min,
+            100.0 * d.workload_efficiency_max,
+            100.0 * d.efficiency_relative_to_workload_median,
+            100.0 * d.efficiency_relative_to_workload_min,
+            100.0 * d.efficiency_relative_to_workload_max,
+        );
+    }
+    if let Some(d) = &r.determinism {
+        println!(
+            "determinism: ordered reduction {:.3} s, unordered {:.3} s for the same steps: throughput ratio ordered/unordered = {:.4}; unordered result bitwise equal: {}",
+            d.ordered_wall_seconds,
+            d.unordered_wall_seconds,
+            d.throughput_ratio_ordered_over_unordered,
+            d.unordered_result_bitwise_equal
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,110 @@
+//! The commands that run cases: a run, a resume, the standing wave, with the options shared by
+//! all (SIMD form, interruption by SIGINT/SIGTERM, the end-of-run line).
+
+use crate::args::{CheckpointArgs, OutArgs};
+use crate::progress::CliProgress;
+use anyhow::{Context, Result};
+use sph_energy::case::Case;
+use sph_energy::lanes::SimdForm;
+use sph_energy::records::Summary;
+use sph_energy::run::{RunConfig, resume, run};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+/// The instruction-set form of the vectorised passes: the widest the CPU has, or the baseline
+/// when the environment variable `SPH_ENERGY_SIMD` is `sse2` (both give bitwise the same
+/// results).
+pub fn simd_form() -> SimdForm {
+    match std::env::var("SPH_ENERGY_SIMD") {
+        Ok(v) if v == "sse2" => SimdForm::Baseline,
+        _ => SimdForm::Auto,
+    }
+}
+
+/// A flag raised by SIGINT or SIGTERM: the run stops at the end of the step with a checkpoint.
+pub fn interrupt_flag() -> Result<Arc<AtomicBool>> {
+    let flag = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&flag))
+            .context("installing the SIGINT/SIGTERM handler")?;
+    }
+    Ok(flag)
+}
+
+pub fn report_done(dir: &std::path::Path, summary: &Summary) {
+    eprintln!(
+        "[sph-energy] done: {} particles, {} steps in {:.1} s ({:.3e} particle-steps/s, {:.3e} pairs/s, {:.1} neighbours); max |residual| = {:.3e} (IV.33), {:.3e} (IV.32); E_M0 = {:.6e}",
+        summary.particles,
+        summary.steps,
+        summary.wall_seconds,
+        summary.particle_steps_per_second,
+        summary.pair_interactions_per_second,
+        summary.mean_neighbours,
+        summary.max_abs_residual,
+        summary.max_abs_residual_internal,
+        summary.e_m0
+    );
+    for w in &summary.warnings {
+        eprintln!("[sph-energy] health warning: {w}");
+    }
+    println!("{}", dir.join("summary.json").display());
+}
+
+pub fn execute(case: &Case, out: &OutArgs) -> Result<Summary> {
+    let dir = out
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs").join(&case.name));
+    eprintln!(
+        "[sph-energy] case {} → {} ({} threads)",
+        case.name,
+        dir.display(),
+        rayon::current_num_threads()
+    );
+    let mut obs = CliProgress::new(case.time.t_end);
+    let cfg = RunConfig {
+        snapshots: !out.no_snapshots,
+        decomposition: !out.no_decomposition,
+        checkpoint_every: out.ckpt.checkpoint_every,
+        interrupt: Some(interrupt_flag()?),
+        simd: simd_form(),
+        ..RunConfig::new(dir.clone())
+    };
+    let result = run(case, &cfg, &mut obs);
+    if let Some(b) = &obs.bar {
+        b.finish_and_clear();
+    }
+    let summary = result.with_context(|| format!("run {}", case.name))?;
+    report_done(&dir, &summary);
+    Ok(summary)
+}
+
+pub fn resume_run(dir: &std::path::Path, ckpt: &CheckpointArgs) -> Result<Summary> {
+    let (t, step, snapshots, decomposition) = sph_energy::run::checkpoint_options(dir)
+        .with_context(|| format!("resume {}", dir.display()))?;
+    let case = Case::from_file(&dir.join("case.toml"))
+        .with_context(|| format!("resume {}", dir.display()))?;
+    eprintln!(
+        "[sph-energy] resuming {} from step {step}, t = {t} (of {}) ({} threads)",
+        dir.display(),
+        case.time.t_end,
+        rayon::current_num_threads()
+    );
+    let cfg = RunConfig {
+        snapshots,
+        decomposition,
+        checkpoint_every: ckpt.checkpoint_every,
+        interrupt: Some(interrupt_flag()?),
+        simd: simd_form(),
+        ..RunConfig::new(dir)
+    };
+    let mut obs = CliProgress::new(case.time.t_end);
+    let result = resume(dir, &cfg, &mut obs);
+    if let Some(b) = &obs.bar {
+        b.finish_and_clear();
+    }
+    let summary = result.with_context(|| format!("resume {}", dir.display()))?;
+    report_done(dir, &summary);
+    Ok(summary)
+}

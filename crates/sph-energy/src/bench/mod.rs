@@ -1,0 +1,292 @@
+//! The benchmark harness behind `sph-energy bench` and the criterion benchmarks: RK4 steps of
+//! the paper's standing wave (Re = 125, ε = 0.1) at a given resolution, timed, with a typed
+//! report. Optional parts: the cost of the bitwise-reproducible reduction, the diagnostics' share
+//! of a run, and the parallel efficiency measured in one process ([`scaling`]).
+
+mod scaling;
+
+pub use scaling::ScalingReport;
+
+use crate::apps::standing_wave::StandingWave;
+use crate::case::{Case, CaseError, Setup};
+use crate::diagnostics::dissipation::{Convention, Diagnostics};
+use crate::integrator::Rk4;
+use crate::lanes::SimdForm;
+use crate::neighbours::NeighbourError;
+use crate::particles::State;
+use crate::scheme::{Reduction, Scheme, Workspace};
+use serde::Serialize;
+use std::time::Instant;
+use thiserror::Error;
+
+/// Why a benchmark could not run.
+#[derive(Debug, Error)]
+pub enum BenchError {
+    #[error(transparent)]
+    Case(#[from] CaseError),
+    #[error(transparent)]
+    Neighbours(#[from] NeighbourError),
+    #[error("{0}")]
+    Input(String),
+    #[error("setting up a thread pool: {0}")]
+    Pool(#[from] rayon::ThreadPoolBuildError),
+    #[error(
+        "--scaling: the one-thread and {0}-thread steps gave different states (the scheme must \
+         be bitwise independent of the thread count)"
+    )]
+    NotBitwise(usize),
+    #[error("a co-run thread panicked")]
+    Panicked,
+}
+
+/// What to measure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchConfig {
+    /// H/Δx of the standing wave.
+    pub resolution: usize,
+    /// RK4 steps timed (after two warm-up steps).
+    pub steps: usize,
+    /// Also time the steps with the unordered reduction.
+    pub determinism: bool,
+    /// Also time the diagnostics on the final state.
+    pub diagnostics: bool,
+    /// Rounds of the in-process parallel-efficiency measurement.
+    pub scaling: Option<usize>,
+    pub simd: SimdForm,
+    pub keep_awake: bool,
+}
+
+impl Default for BenchConfig {
+    fn default() -> Self {
+        Self {
+            resolution: 100,
+            steps: 40,
+            determinism: false,
+            diagnostics: false,
+            scaling: None,
+            simd: SimdForm::Auto,
+            keep_awake: true,
+        }
+    }
+}
+
+/// The benchmark's figures (`sph-energy bench --json` prints this object).
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchReport {
+    pub case: String,
+    pub particles: usize,
+    pub ghosts: usize,
+    pub mean_neighbours: f64,
+    pub rhs_evaluations: usize,
+    pub steps: usize,
+    pub wall_seconds: f64,
+    pub pair_interactions_per_second: f64,
+    pub particle_steps_per_second: f64,
+    pub threads: usize,
+    pub profile: &'static str,
+    pub simd: &'static str,
+    pub determinism: Option<DeterminismReport>,
+    pub diagnostics: Option<DiagnosticsReport>,
+    pub scaling: Option<ScalingReport>,
+    pub peak_rss_bytes: Option<u64>,
+    pub peak_rss_bytes_per_particle: Option<f64>,
+}
+
+/// The cost of the bitwise-reproducible (ordered) reduction of the powers.
+#[derive(Debug, Clone, Serialize)]
+pub struct DeterminismReport {
+    pub ordered_wall_seconds: f64,
+    pub unordered_wall_seconds: f64,
+    pub throughput_ratio_ordered_over_unordered: f64,
+    pub unordered_result_bitwise_equal: bool,
+}
+
+/// The diagnostics' cost, per evaluation and as a share of a run at the case's energy interval.
+#[derive(Debug, Clone, Serialize)]
+pub struct DiagnosticsReport {
+    pub evaluations: usize,
+    pub median_seconds_per_evaluation: f64,
+    pub rhs_evaluations_equivalent: f64,
+    pub energy_interval: f64,
+    pub steps_per_energy_row: f64,
+    pub added_wall_time_fraction: f64,
+}
+
+/// The benchmark's case, built and warmed up by two RK4 steps.
+pub struct Workload {
+    pub case: Case,
+    pub setup: Setup,
+    /// The state after the warm-up steps: every timing starts from it.
+    pub start: State,
+    pub ws: Workspace,
+    pub rk: Rk4,
+}
+
+impl Workload {
+    /// The standing wave Re = 125, ε = 0.1 at `resolution`, with the given execution options.
+    pub fn standing_wave(
+        resolution: usize,
+        simd: SimdForm,
+        keep_awake: bool,
+    ) -> Result<Self, BenchError> {
+        let case = StandingWave::new(125.0, 0.1, resolution).case()?;
+        let mut setup = case.build()?;
+        setup.scheme.simd = simd;
+        let mut start = setup.state.clone();
+        let mut ws = Workspace::default();
+        let mut rk = Rk4::new(keep_awake);
+        for _ in 0..2 {
+            rk.step(
+                &setup.scheme,
+                &mut ws,
+                &mut start,
+                &setup.control,
+                f64::INFINITY,
+            )?;
+        }
+        Ok(Self {
+            case,
+            setup,
+            start,
+            ws,
+            rk,
+        })
+    }
+
+    /// `steps` RK4 steps from the start state with `scheme`: (wall seconds, pair interactions,
+    /// the final state, the last Δt).
+    pub fn measure(
+        &mut self,
+        scheme: &Scheme,
+        steps: usize,
+    ) -> Result<(f64, u64, State, f64), BenchError> {
+        let mut s = self.start.clone();
+        let start = Instant::now();
+        let (mut pairs, mut dt) = (0u64, 0.0);
+        for _ in 0..steps {
+            let info = self.rk.step(
+                scheme,
+                &mut self.ws,
+                &mut s,
+                &self.setup.control,
+                f64::INFINITY,
+            )?;
+            pairs += info.pairs;
+            dt = info.dt;
+        }
+        Ok((start.elapsed().as_secs_f64(), pairs, s, dt))
+    }
+}
+
+/// Run the benchmark of `cfg` on the current thread pool.
+pub fn run_bench(cfg: &BenchConfig) -> Result<BenchReport, BenchError> {
+    if cfg.steps == 0 {
+        return Err(BenchError::Input("--steps must be at least 1".into()));
+    }
+    if cfg.scaling == Some(0) {
+        return Err(BenchError::Input("--scaling needs at least 1 round".into()));
+    }
+    let mut w = Workload::standing_wave(cfg.resolution, cfg.simd, cfg.keep_awake)?;
+    let scheme = w.setup.scheme.clone();
+    let (wall, pairs, state, dt) = w.measure(&scheme, cfg.steps)?;
+    let diagnostics = if cfg.diagnostics {
+        Some(time_diagnostics(&w, &state, wall, dt, cfg.steps)?)
+    } else {
+        None
+    };
+    let determinism = if cfg.determinism {
+        // alternate the two, best of two rounds each, to keep the machine's noise out
+        let (mut ordered, mut unordered, mut identical) = (wall, f64::INFINITY, true);
+        let mut un = scheme.clone();
+        un.reduction = Reduction::Unordered;
+        for round in 0..2 {
+            let (t, _, s, _) = w.measure(&un, cfg.steps)?;
+            unordered = unordered.min(t);
+            identical &= s == state;
+            if round == 0 {
+                ordered = ordered.min(w.measure(&scheme, cfg.steps)?.0);
+            }
+        }
+        Some(DeterminismReport {
+            ordered_wall_seconds: ordered,
+            unordered_wall_seconds: unordered,
+            throughput_ratio_ordered_over_unordered: unordered / ordered,
+            unordered_result_bitwise_equal: identical,
+        })
+    } else {
+        None
+    };
+    let scaling = match cfg.scaling {
+        Some(rounds) => Some(scaling::measure(&mut w, &state, wall, cfg.steps, rounds)?),
+        None => None,
+    };
+    let n = state.len();
+    let rhs = 4 * cfg.steps;
+    let peak_rss = peak_rss_bytes();
+    Ok(BenchReport {
+        case: w.case.name.clone(),
+        particles: n,
+        ghosts: w.ws.ghosts.len(),
+        mean_neighbours: pairs as f64 / (rhs as f64 * n as f64),
+        rhs_evaluations: rhs,
+        steps: cfg.steps,
+        wall_seconds: wall,
+        pair_interactions_per_second: pairs as f64 / wall,
+        particle_steps_per_second: (n * cfg.steps) as f64 / wall,
+        threads: rayon::current_num_threads(),
+        profile: if cfg!(debug_assertions) {
+            "debug"
+        } else {
+            "release"
+        },
+        simd: scheme.simd.name(),
+        determinism,
+        diagnostics,
+        scaling,
+        peak_rss_bytes: peak_rss,
+        peak_rss_bytes_per_particle: peak_rss.map(|b| b as f64 / n as f64),
+    })
+}
+
+/// The diagnostics timed on `state` (median of several evaluations after a warm-up) against the
+/// steps' wall time.
+fn time_diagnostics(
+    w: &Workload,
+    state: &State,
+    wall: f64,
+    dt: f64,
+    steps: usize,
+) -> Result<DiagnosticsReport, BenchError> {
+    let scheme = &w.setup.scheme;
+    let mut diag = Diagnostics::default();
+    diag.evaluate(scheme, state, Convention::Standard)?; // warm-up
+    let reps = (steps / 4).max(3);
+    let mut times = Vec::with_capacity(reps);
+    for _ in 0..reps {
+        let start = Instant::now();
+        diag.evaluate(scheme, state, Convention::Standard)?;
+        times.push(start.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    let per_eval = times[times.len() / 2];
+    let per_step = wall / steps as f64;
+    // a run lands on every energy row, so a row takes ceil(interval / dt) steps
+    let interval = w.case.time.energy_interval;
+    let steps_per_row = (interval / dt).ceil();
+    Ok(DiagnosticsReport {
+        evaluations: reps,
+        median_seconds_per_evaluation: per_eval,
+        rhs_evaluations_equivalent: per_eval / (per_step / 4.0),
+        energy_interval: interval,
+        steps_per_energy_row: steps_per_row,
+        added_wall_time_fraction: per_eval / (steps_per_row * per_step),
+    })
+}
+
+/// Peak resident set size of this process (Linux: VmHWM of /proc/self/status).
+pub fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}

@@ -208,7 +208,7 @@ pub struct StandingWaveArgs {
     /// h/Δx.
     #[arg(long, default_value_t = 2.8)]
     pub h_over_dx: f64,
-    /// Acoustic Courant number C_a (spec §4.3).
+    /// Acoustic Courant number C_a (docs/theory.md §4.3).
     #[arg(long, default_value_t = TimeStepControl::default().courant_acoustic)]
     pub courant_acoustic: f64,
     /// Viscous Courant number C_ν.

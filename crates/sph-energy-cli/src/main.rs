@@ -53,7 +53,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Sweep(a) => sweep::sweep(a)?,
         Command::Bench(a) => bench::bench(a)?,
         Command::Report { dir } => {
-            let files = sph_energy_plots::report::report(&dir)
+            let files = sph_energy_plots::report(&dir)
                 .with_context(|| format!("report {}", dir.display()))?;
             eprintln!(
                 "[sph-energy] report: {} files in {}",
@@ -63,7 +63,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             println!("{}", dir.join("report/report.md").display());
         }
         Command::Plot { dir } => {
-            let files = sph_energy_plots::report::plot_run(&dir)
+            let files = sph_energy_plots::plot_run(&dir)
                 .with_context(|| format!("plot {}", dir.display()))?;
             for f in files {
                 println!("{}", f.display());

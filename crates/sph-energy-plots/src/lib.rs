@@ -3,3 +3,8 @@
 
 pub mod plots;
 pub mod report;
+pub mod run_data;
+pub mod run_plots;
+
+pub use report::report;
+pub use run_plots::plot_run;

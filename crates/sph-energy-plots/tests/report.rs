@@ -75,7 +75,7 @@ fn report_of_a_tiny_matrix_writes_every_file() {
     for s in runs(&m, &dir).unwrap() {
         execute(&s, &RunConfig::new(""), &mut Quiet).unwrap();
     }
-    let files = sph_energy_plots::report::report(&dir).unwrap();
+    let files = sph_energy_plots::report(&dir).unwrap();
     let out = dir.join("report");
     for f in [
         "table1.csv",
@@ -115,7 +115,7 @@ fn report_of_a_tiny_matrix_writes_every_file() {
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("Table I") && md.contains("fig11_final_enstrophy.png"));
     // a single run's plots
-    let run_plots = sph_energy_plots::report::plot_run(&dir.join("Re125-eps0.1")).unwrap();
+    let run_plots = sph_energy_plots::plot_run(&dir.join("Re125-eps0.1")).unwrap();
     assert!(run_plots.len() >= 4);
     assert!(run_plots.iter().all(|p| p.is_file()));
     let _ = std::fs::remove_dir_all(dir);

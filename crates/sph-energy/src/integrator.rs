@@ -1,5 +1,4 @@
-//! Classical fourth-order Runge–Kutta on (r, u, ρ, e) and on the power accumulators (spec
-//! `methods.md` §4.2), with the time-step rule of spec §4.3.
+//! Classical fourth-order Runge–Kutta on (r, u, ρ, e) and on the power accumulators (docs/theory.md §4.2), with the time-step rule of docs/theory.md §4.3.
 
 use crate::neighbours::NeighbourError;
 use crate::parallel;
@@ -35,7 +34,7 @@ fn axpy(acc: &mut Accumulators, w: f64, p: &Powers) {
     acc.de_c += w * p.p_c;
 }
 
-/// Courant numbers of the time-step rule (spec §4.3).
+/// Courant numbers of the time-step rule (docs/theory.md §4.3).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TimeStepControl {
     /// C_a in Δt ≤ C_a h/(c0 + max|u|); default 1.5.
@@ -57,7 +56,7 @@ impl Default for TimeStepControl {
 }
 
 impl TimeStepControl {
-    /// Δt = min(C_a h/(c0 + max|u|), C_ν h²/ν, C_f √(h/max|a|))   (spec §4.3).
+    /// Δt = min(C_a h/(c0 + max|u|), C_ν h²/ν, C_f √(h/max|a|))   (docs/theory.md §4.3).
     pub fn dt(&self, h: f64, c0: f64, nu: f64, max_speed: f64, max_acc: f64) -> f64 {
         let mut dt = self.courant_acoustic * h / (c0 + max_speed);
         if nu > 0.0 {

@@ -1,11 +1,11 @@
-//! Wendland C2 kernel with support radius 2h (spec `methods.md` §1).
+//! Wendland C2 kernel with support radius 2h (docs/theory.md §1).
 //!
 //! The dimension is a runtime constant of the kernel (`dim` = 2 or 3): only the normalisation α_d
 //! changes, so the 3D kernel is a constant, not a rewrite.
 
 use std::f64::consts::PI;
 
-/// Wendland C2 kernel, W(r, h) = α_d (1 - q/2)^4 (2q + 1), q = r/h < 2 (spec §1).
+/// Wendland C2 kernel, W(r, h) = α_d (1 - q/2)^4 (2q + 1), q = r/h < 2 (docs/theory.md §1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WendlandC2 {
     /// Smoothing length h (support radius is 2h).
@@ -28,7 +28,7 @@ impl WendlandC2 {
             h.is_finite() && h > 0.0,
             "smoothing length must be positive"
         );
-        // α_2D = 7/(4π h²), α_3D = 21/(16π h³)   (spec §1)
+        // α_2D = 7/(4π h²), α_3D = 21/(16π h³)   (docs/theory.md §1)
         let alpha = match dim {
             2 => 7.0 / (4.0 * PI * h * h),
             3 => 21.0 / (16.0 * PI * h * h * h),
@@ -40,7 +40,7 @@ impl WendlandC2 {
             alpha,
             inv_h: 1.0 / h,
             support2: 4.0 * h * h,
-            // ∇_iW_ij = -(5 α_d / h²) (1 - q/2)^3 r_ij   (spec §1)
+            // ∇_iW_ij = -(5 α_d / h²) (1 - q/2)^3 r_ij   (docs/theory.md §1)
             grad_coeff: -5.0 * alpha / (h * h),
         }
     }
@@ -69,7 +69,7 @@ impl WendlandC2 {
         self.alpha * t2 * t2 * (2.0 * q + 1.0)
     }
 
-    /// dW/dr = -(5 α_d / h) q (1 - q/2)^3 (spec §1).
+    /// dW/dr = -(5 α_d / h) q (1 - q/2)^3 (docs/theory.md §1).
     #[inline]
     pub fn dw_dr(&self, r: f64) -> f64 {
         let q = r * self.inv_h;
@@ -80,7 +80,7 @@ impl WendlandC2 {
         -5.0 * self.alpha * self.inv_h * q * t * t * t
     }
 
-    /// The factor F(r) = W'(r)/r ≤ 0 such that ∇_iW_ij = F(r_ij) (r_i - r_j) (spec §1).
+    /// The factor F(r) = W'(r)/r ≤ 0 such that ∇_iW_ij = F(r_ij) (r_i - r_j) (docs/theory.md §1).
     /// Finite at r = 0 (no singularity).
     #[inline]
     pub fn grad_factor(&self, r: f64) -> f64 {
@@ -107,7 +107,7 @@ impl WendlandC2 {
     }
 
     /// The constants of W in the variable t = 1 - r/2h of the pair loops: with q = r/h = 2(1 - t),
-    /// W = α_d t⁴ (2q + 1) = α_d t⁴ (5 - 4t) (spec §1). Returns α_d.
+    /// W = α_d t⁴ (2q + 1) = α_d t⁴ (5 - 4t) (docs/theory.md §1). Returns α_d.
     pub fn w_coeff(&self) -> f64 {
         self.alpha
     }
@@ -169,7 +169,7 @@ mod tests {
             assert!((fd - k.dw_dr(r)).abs() < 1e-7 * k.dw_dr(0.25).abs());
             assert!((k.grad_factor(r) * r - k.dw_dr(r)).abs() < 1e-12);
         }
-        // Spec §1: W(0) h² = 0.55704 and max|dW/dq| h² = 0.58751 at q = 0.5 in 2D.
+        // docs/theory.md §1: W(0) h² = 0.55704 and max|dW/dq| h² = 0.58751 at q = 0.5 in 2D.
         let k1 = WendlandC2::new(1.0, 2);
         assert!((k1.w(0.0) - 0.55704).abs() < 5e-6);
         assert!((k1.dw_dr(0.5).abs() - 0.58751).abs() < 5e-6);
@@ -178,7 +178,7 @@ mod tests {
     }
 
     /// The t-form of the pair loops, W = α_d t⁴ (5 - 4t) and F = c t³ with t = 1 - r/2h, is the
-    /// kernel of spec §1.
+    /// kernel of docs/theory.md §1.
     #[test]
     fn t_form_matches_the_kernel() {
         for dim in [2, 3] {
@@ -194,7 +194,7 @@ mod tests {
         }
     }
 
-    /// Spec §1 lattice sums at h/Δx = 2.8: 96 neighbours, Shepard 1.00023, Σ r⊗∇W V = 0.99937 I.
+    /// docs/theory.md §1 lattice sums at h/Δx = 2.8: 96 neighbours, Shepard 1.00023, Σ r⊗∇W V = 0.99937 I.
     #[test]
     fn lattice_sums_at_h_over_dx_2_8() {
         let dx = 1.0;

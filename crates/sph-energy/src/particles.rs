@@ -11,14 +11,14 @@ pub const DIM: usize = 2;
 pub type Vec2 = [f64; DIM];
 
 /// Time integrals of the powers, ΔE_X = ∫ P_X dt (paper eq. IV.34), advanced inside the RK4 stages
-/// with weights (1, 2, 2, 1)/6 (spec §5.1).
+/// with weights (1, 2, 2, 1)/6 (docs/theory.md §5.1).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Accumulators {
     /// ΔE_{D+B} = ∫ P_{D+B} dt (≤ 0), wall viscous part included.
     pub de_db: f64,
     /// ∫ P_visc,wall dt (≤ 0), the wall part of `de_db`.
     pub de_visc_wall: f64,
-    /// ∫ P_wall,p dt: ghost pressure work (spec §3.2).
+    /// ∫ P_wall,p dt: ghost pressure work (docs/theory.md §3.2).
     pub de_wall: f64,
     /// ∫ P_C dt: compressible power integrated in time (compare with the state function ΔE_C).
     pub de_c: f64,

@@ -1,4 +1,4 @@
-//! The linear viscous reference (spec `linear-reference.md`), computed two independent ways.
+//! The linear viscous reference (docs/theory.md §9), computed two independent ways.
 
 #![allow(clippy::needless_range_loop)]
 
@@ -17,7 +17,7 @@ fn layer(re: f64) -> Layer {
     }
 }
 
-/// Spec §4: exact finite-depth no-slip roots, γ and ω_d to 1e-6 relative.
+/// docs/theory.md §4: exact finite-depth no-slip roots, γ and ω_d to 1e-6 relative.
 #[test]
 fn finite_depth_roots_match_the_spec_table() {
     let table = [

@@ -1,5 +1,5 @@
 //! Free-surface detection (Marrone et al. 2010), MLS gradients and the dissipation decomposition
-//! (spec `methods.md` §6–§8.2) against independent values.
+//! (docs/theory.md §6–§8.2) against independent values.
 
 #![allow(clippy::needless_range_loop)]
 
@@ -58,7 +58,7 @@ fn tank_domain(depth: f64) -> Domain {
     }
 }
 
-/// Spec §6 lattice validation: λ by row 0.500, 0.591, 0.782, 0.939, 0.996; only the top row is
+/// docs/theory.md §6 lattice validation: λ by row 0.500, 0.591, 0.782, 0.939, 0.996; only the top row is
 /// flagged, with normal (0, 1); nothing next to the ghost wall or across the periodic seam.
 #[test]
 fn flat_surface_lattice_lambda_rows_and_flags() {
@@ -175,7 +175,7 @@ fn disc_and_filament_boundaries_are_flagged() {
     assert!(d.fields.surface.iter().all(|s| s.is_surface()));
 }
 
-/// MLS at the free surface is first order (spec §7 table): relative error of the velocity-gradient
+/// MLS at the free surface is first order (docs/theory.md §7 table): relative error of the velocity-gradient
 /// tensor of u = ∇(e^{kz} cos kx) on the surface row ≈ 7.1e-2, 3.6e-2, 1.8e-2 at H/Δx = 100, 200, 400.
 #[test]
 fn mls_is_first_order_at_the_free_surface() {
@@ -283,8 +283,9 @@ fn rotating_disc_free_surface_power() {
 
 /// Small-amplitude standing wave (Re = 125, ε = 0.1, IC-N, H/Δx = 40) over its first half period:
 /// ΔE_FS^MLS (direct surface sum, eq. IV.36) and ΔE_FS^sub = ΔE_{D+B} - ΔE_ω (eq. IV.37) agree
-/// within 10 %. Their difference is the difference of two discretisation errors (spec §8.2 measured
-/// several per cent at H/Δx = 40–50 for this case), not a tolerance of the budget, which is exact.
+/// within 10 %. Their difference is the difference of two discretisation errors (docs/theory.md
+/// §7: several per cent at H/Δx = 40–50 for this case), not a tolerance of the budget, which is
+/// exact.
 /// The transposed velocity-gradient convention, which an irrotational field cannot detect, gives
 /// a mismatch of tens of per cent with the IC-N surface vorticity layer and must fail.
 #[test]

@@ -33,7 +33,7 @@ fn advance(case: &Case, t_end: f64) -> (State, sph_energy::case::Setup) {
     (state, setup)
 }
 
-/// Spec §8.1: ρ = ρ0 e^{-gz/c0²}, p = ρ0 c0² (e^{-gz/c0²} - 1). Started there, the tank must stay
+/// docs/theory.md §8.1: ρ = ρ0 e^{-gz/c0²}, p = ρ0 c0² (e^{-gz/c0²} - 1). Started there, the tank must stay
 /// still: after 5 √(H/g) (several periods of the box's gravest sloshing mode), max|u| stays below
 /// 1e-4 √(gH). Below the surface layer of one kernel support the pressure stays within 1 % of
 /// ρ0 g H of the hydrostatic profile at H/Δx = 20 and the error falls at H/Δx = 40 (it is largest
@@ -116,7 +116,7 @@ fn poiseuille_start_up_matches_the_series_solution() {
     assert!(errors[1] < errors[0] / 1.5, "{errors:?}");
 }
 
-/// Total momentum along a periodic axis is conserved without walls (spec §2): the Taylor–Green
+/// Total momentum along a periodic axis is conserved without walls (docs/theory.md §2): the Taylor–Green
 /// vortex of `cases/taylor_green.toml` with a uniform drift added.
 #[test]
 fn momentum_is_conserved_in_a_doubly_periodic_box() {

@@ -1,4 +1,4 @@
-//! The optimised right-hand side against a plain O(N²) implementation of spec `methods.md` §2
+//! The optimised right-hand side against a plain O(N²) implementation of docs/theory.md §2
 //! and §3.2 written here from the formulas (minimum image by rounding, ghosts from the same
 //! mirror rules), to round-off.
 

@@ -1,4 +1,4 @@
-//! Exact semi-discrete identities of the scheme (spec `methods.md` §5.2) on random particles,
+//! Exact semi-discrete identities of the scheme (docs/theory.md §5.2) on random particles,
 //! with walls and periodicity: they hold to round-off at every right-hand-side evaluation.
 
 #![allow(clippy::needless_range_loop)]
@@ -60,7 +60,7 @@ fn scheme(domain: Domain, h: f64, gravity: Vec2) -> Scheme {
 fn check_energy_identity(s: &Scheme, c: &Cloud) {
     let mut ws = Workspace::default();
     let p = s.rhs(&mut ws, &c.pos, &c.vel, &c.rho, &c.mass).unwrap();
-    // Σ m u·a + Σ m g w + Σ m ė - P_wall,p = 0   (spec §5.2; Σ m g w = -Σ m g·u)
+    // Σ m u·a + Σ m g w + Σ m ė - P_wall,p = 0   (docs/theory.md §5.2; Σ m g w = -Σ m g·u)
     let sum = p.dek_dt - p.p_gravity + p.dei_dt - p.p_wall;
     let scale = p.dek_dt.abs() + p.p_gravity.abs() + p.dei_dt.abs() + p.p_wall.abs();
     assert!(
@@ -69,7 +69,7 @@ fn check_energy_identity(s: &Scheme, c: &Cloud) {
     );
     // dE_I/dt = P_C - P_{D+B}   (eq. IV.31)
     assert!((p.dei_dt - (p.p_c - p.p_db)).abs() <= 1e-13 * (p.p_c.abs() + p.p_db.abs()));
-    // the fluid-fluid viscous term is dissipative pair by pair (spec §0.2); the ghost part is
+    // the fluid-fluid viscous term is dissipative pair by pair (docs/theory.md §0.2); the ghost part is
     // not sign-definite per particle for arbitrary velocity fields, so it is not asserted
     assert!(p.p_db - p.p_visc_wall < 0.0);
     for r in &ws.rates_by_particle() {

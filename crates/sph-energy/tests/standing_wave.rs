@@ -1,5 +1,5 @@
 //! The paper's standing wave (§V): initial energy against linear theory and the convergence of the
-//! energy residual with the time step (spec `methods.md` §5.3–5.4).
+//! energy residual with the time step (docs/theory.md §5.3–5.4).
 
 #![allow(clippy::needless_range_loop)]
 
@@ -21,8 +21,8 @@ fn e_m0(sw: &StandingWave) -> f64 {
     EnergyOrigin::new(&s.state, &s.scheme.physics).e_m0
 }
 
-/// E_M0 = ρ0 g A² L/4 (spec §5.3) for the irrotational start; the normal-mode start carries the
-/// factor of spec linear-reference.md §3 (0.923769 at Re = 125, 0.969702 at Re = 250).
+/// E_M0 = ρ0 g A² L/4 (docs/theory.md §5.3) for the irrotational start; the normal-mode start carries the
+/// factor of docs/theory.md §9.3 (0.923769 at Re = 125, 0.969702 at Re = 250).
 #[test]
 fn initial_energy_matches_linear_theory_at_h_over_dx_40() {
     let eps = 0.1;
@@ -32,7 +32,7 @@ fn initial_energy_matches_linear_theory_at_h_over_dx_40() {
     sw.init = InitKind::Irrotational;
     let e = e_m0(&sw);
     assert!((e / theory - 1.0).abs() < 5e-3, "IC-I: {e} vs {theory}");
-    // spec §5.3 measured the lattice sum 6.229e-4 at H/Δx = 40
+    // the lattice sum at H/Δx = 40 (docs/theory.md §5.3)
     assert!((e - 6.229e-4).abs() < 1e-7, "{e}");
     for (re, factor) in [(125.0, 0.923769), (250.0, 0.969702)] {
         let e = e_m0(&StandingWave::new(re, eps, 40));
@@ -45,7 +45,7 @@ fn initial_energy_matches_linear_theory_at_h_over_dx_40() {
 }
 
 /// r(T/4) of eq. (IV.32) at Re = 250, ε = 0.1, H/Δx = 40 falls as the Courant number falls
-/// (spec §5.4 measured -4.6e-4, -5.3e-5, -1.6e-6 at C_a = 1.5, 0.75, 0.375): RK4 is fourth
+/// (docs/theory.md §5.4 measured -4.6e-4, -5.3e-5, -1.6e-6 at C_a = 1.5, 0.75, 0.375): RK4 is fourth
 /// order, so each halving must gain close to 16×; at least 6× is required. The second balance
 /// (IV.33) must converge alike.
 #[test]
@@ -77,7 +77,7 @@ fn energy_residual_falls_with_the_courant_number() {
             assert!(p33 / r33 > 6.0, "C_a = {ca}: IV.33 {p33:e} → {r33:e}");
         }
         last = Some((r32, r33));
-        // the ghost pressure work is part of the budget: spec §3.2 measured -2.6e-3 E_M0 here
+        // the ghost pressure work is part of the budget: docs/theory.md §3.2 measured -2.6e-3 E_M0 here
         let wall = s.final_energies.de_wall / s.e_m0;
         assert!((-4e-3..-1.5e-3).contains(&wall), "dE_wall/E_M0 = {wall}");
         let _ = std::fs::remove_dir_all(dir);
@@ -134,7 +134,7 @@ fn case_formulas_are_the_analytic_normal_mode() {
         let f = ic_normal_mode(&mode, nu, k, 0.1, r[0], r[1]);
         let u = setup.state.vel[i];
         assert!((u[0] - f[0]).abs() < 1e-14 && (u[1] - f[1]).abs() < 1e-14);
-        // ρ = ρ0 + p/c0² with the compressible hydrostatic part (spec §8.1)
+        // ρ = ρ0 + p/c0² with the compressible hydrostatic part (docs/theory.md §8.1)
         let c2 = 100.0;
         let p = c2 * ((-r[1] / c2).exp() - 1.0) + f[2];
         assert!((setup.state.rho[i] - (1.0 + p / c2)).abs() < 1e-15);

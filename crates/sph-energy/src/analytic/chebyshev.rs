@@ -1,4 +1,4 @@
-//! Method 2 of the linear reference (spec `linear-reference.md` §2, method (a)): Chebyshev
+//! Method 2 of the linear reference (docs/theory.md §9.2, method (a)): Chebyshev
 //! collocation in y of the linearised problem in its second-order (V, Ω) form, with exact
 //! exponential time stepping.
 //!
@@ -142,7 +142,7 @@ impl Collocation {
         let mut q = DVector::zeros(n);
         match start {
             Start::Irrotational => {
-                // interior Ω = 0, V′(H) = V0′(H) = ω0 k coth kH, a = 0 (spec §2)
+                // interior Ω = 0, V′(H) = V0′(H) = ω0 k coth kH, a = 0 (docs/theory.md §9.2)
                 let omega0 = (lay.g * k * (k * h).tanh()).sqrt();
                 q[n - 2] = omega0 * k / (k * h).tanh();
             }

@@ -1,4 +1,4 @@
-//! Method 1 of the linear reference (spec `linear-reference.md` §2, method (b)): the Laplace
+//! Method 1 of the linear reference (docs/theory.md §9.2, method (b)): the Laplace
 //! transform, exact in y, for the irrotational start (numerical Bromwich inversion on a parabolic
 //! contour, with the damped pole pair subtracted and inverted exactly from its residue), and the
 //! exact evolution of the damped finite-depth mode for the normal-mode start.
@@ -15,7 +15,7 @@ use num_complex::Complex64 as C;
 use rayon::prelude::*;
 use std::f64::consts::PI;
 
-/// Contour parameters (spec): s = μ(1 + iu)², μ = 0.26 N_c/t, u = j·3/N_c, |j| ≤ N_c.
+/// Contour parameters (docs/theory.md §9.2): s = μ(1 + iu)², μ = 0.26 N_c/t, u = j·3/N_c, |j| ≤ N_c.
 const N_CONTOUR: usize = 20;
 
 /// The velocity fields and elevation at one instant, on the quadrature nodes (A = 1).

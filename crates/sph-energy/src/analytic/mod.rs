@@ -1,4 +1,4 @@
-//! Linear viscous standing-wave theory (spec `linear-reference.md`): the damped-mode roots, the
+//! Linear viscous standing-wave theory (docs/theory.md §9): the damped-mode roots, the
 //! initial fields of the standing-wave case, and the reference series E_K, E_P, E_M, ΔE_ω, ΔE_FS
 //! computed two independent ways ([`laplace`]: Laplace transform exact in y; [`chebyshev`]:
 //! Chebyshev collocation with exact exponential time stepping).
@@ -12,7 +12,7 @@ use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
-/// How the standing wave is started (spec `linear-reference.md` §3).
+/// How the standing wave is started (docs/theory.md §9.3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum InitKind {
@@ -107,7 +107,7 @@ pub fn reference(
     }
 }
 
-/// Linear-theory period T_lin = 2π/√(g k tanh kH)   (paper §V; spec §8).
+/// Linear-theory period T_lin = 2π/√(g k tanh kH)   (paper §V; docs/theory.md §8).
 pub fn t_lin(g: f64, k: f64, depth: f64) -> f64 {
     2.0 * PI / (g * k * (k * depth).tanh()).sqrt()
 }
@@ -132,7 +132,7 @@ impl DampedMode {
     }
 }
 
-/// The exact finite-depth damped mode with a no-slip bottom (spec `linear-reference.md` §4):
+/// The exact finite-depth damped mode with a no-slip bottom (docs/theory.md §9.4):
 /// root of det M(s) = 0 of [`mode::Layer`], with m1 = √(k² + s1/ν).
 pub fn finite_depth_mode(nu: f64, g: f64, k: f64, depth: f64) -> Result<DampedMode, RootError> {
     if !(depth > 0.0 && depth.is_finite()) {
@@ -149,7 +149,7 @@ pub fn finite_depth_mode(nu: f64, g: f64, k: f64, depth: f64) -> Result<DampedMo
     })
 }
 
-/// The irrotational start IC-I of spec `linear-reference.md` §3 at (x, ζ = z - surface) in a
+/// The irrotational start IC-I of docs/theory.md §9.3 at (x, ζ = z - surface) in a
 /// layer of depth H: (u, w, p_dyn), with ω0 = √(gk tanh kH).
 pub fn ic_irrotational(
     nu: f64,
@@ -180,7 +180,7 @@ pub enum RootError {
     BadInput { nu: f64, g: f64, k: f64 },
 }
 
-/// Root of Lamb's exact deep-water dispersion relation (spec `linear-reference.md` §2–3):
+/// Root of Lamb's exact deep-water dispersion relation (docs/theory.md §9.2–3):
 /// (s + 2νk²)² + gk = 4ν²k³ √(k² + s/ν), by Newton iteration from s = -2νk² + i√(gk).
 pub fn deep_water_mode(nu: f64, g: f64, k: f64) -> Result<DampedMode, RootError> {
     if !(nu > 0.0 && g > 0.0 && k > 0.0 && nu.is_finite() && g.is_finite() && k.is_finite()) {
@@ -210,7 +210,7 @@ pub fn deep_water_mode(nu: f64, g: f64, k: f64) -> Result<DampedMode, RootError>
     Err(RootError::NoConvergence { nu, k })
 }
 
-/// The normal-mode start IC-N of spec `linear-reference.md` §3 at (x, ζ = z - surface), with the
+/// The normal-mode start IC-N of docs/theory.md §9.3 at (x, ζ = z - surface), with the
 /// derivatives needed to check its surface conditions: (u, w, p_dyn, ∂u/∂ζ, ∂w/∂x, ∂w/∂ζ).
 /// These are the fields the standing-wave case writes as formulas.
 pub fn ic_normal_mode(mode: &DampedMode, nu: f64, k: f64, amp: f64, x: f64, zeta: f64) -> [f64; 6] {
@@ -268,12 +268,12 @@ mod tests {
 
     #[test]
     fn t_lin_for_kh_2pi() {
-        // T_lin = 2.50663 √(H/g) for kH = 2π (spec §8)
+        // T_lin = 2.50663 √(H/g) for kH = 2π (docs/theory.md §8)
         assert!((t_lin(1.0, 2.0 * PI, 1.0) - 2.50663).abs() < 1e-5);
     }
 
     /// IC-N satisfies the zero-shear condition ∂u/∂ζ + ∂w/∂x = 0 and the normal-stress condition
-    /// p_dyn = 2μ ∂w/∂ζ at the flat surface to round-off (spec §3), for every Re of the paper.
+    /// p_dyn = 2μ ∂w/∂ζ at the flat surface to round-off (docs/theory.md §9.3), for every Re of the paper.
     #[test]
     fn normal_mode_start_satisfies_the_surface_conditions() {
         let k = 2.0 * PI;

@@ -1,5 +1,5 @@
 //! The linearised viscous layer 0 < y < H (surface at y = H, no-slip bottom at y = 0) for one
-//! Fourier mode cos kx (spec `linear-reference.md` §2): the Laplace-domain boundary-value matrix,
+//! Fourier mode cos kx (docs/theory.md §9.2): the Laplace-domain boundary-value matrix,
 //! the exact finite-depth damped mode and its residue.
 //!
 //! For t > 0 the transform of V solves (D² - k²)(s - ν(D² - k²))V̂ = 0 when the start is

@@ -54,7 +54,7 @@ pub struct GhostParams {
     pub gravity: Vec2,
 }
 
-/// Mirror every fluid particle closer than the kernel support to a wall (spec §3.2), including the
+/// Mirror every fluid particle closer than the kernel support to a wall (docs/theory.md §3.2), including the
 /// doubly-mirrored corner ghosts where two walls of different axes are both within reach.
 ///
 /// `p` holds the fluid pressures. Ghosts are rebuilt at every right-hand-side evaluation.
@@ -113,16 +113,16 @@ fn push_ghost(
     for wall in mirrors {
         let a = wall.axis;
         rg[a] = 2.0 * wall.position - rg[a];
-        // free-slip mirror: normal component reversed (spec §3.2)
+        // free-slip mirror: normal component reversed (docs/theory.md §3.2)
         um[a] = -um[a];
         if wall.no_slip {
-            // antisymmetric no-slip value u_g = 2 u_wall - u = -u (spec §3.2)
+            // antisymmetric no-slip value u_g = 2 u_wall - u = -u (docs/theory.md §3.2)
             uv = [-uv[0], -uv[1]];
         } else {
             uv[a] = -uv[a];
         }
     }
-    // Hydrostatic correction p_g = p_i + ρ0 g·(r_g - r_i)  (spec §3.2)
+    // Hydrostatic correction p_g = p_i + ρ0 g·(r_g - r_i)  (docs/theory.md §3.2)
     let g = params.gravity;
     let pg = p[i] + params.rho0 * (g[0] * (rg[0] - pos[i][0]) + g[1] * (rg[1] - pos[i][1]));
     out.pos.push(rg);

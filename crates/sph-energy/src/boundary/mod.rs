@@ -60,7 +60,7 @@ impl Domain {
         self.hi[axis] - self.lo[axis]
     }
 
-    /// Minimum-image form of a separation vector (spec §3.1).
+    /// Minimum-image form of a separation vector (docs/theory.md §3.1).
     #[inline]
     pub fn min_image(&self, mut d: Vec2) -> Vec2 {
         for (a, da) in d.iter_mut().enumerate() {

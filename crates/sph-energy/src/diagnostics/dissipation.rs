@@ -37,7 +37,7 @@ pub struct DissipationPowers {
     pub p_omega: f64,
     /// P_FS^MLS = 2μ Σ_{k∈FS} [⟨div u⟩_k (u_k·n_k) - n_k·(⟨∇u⟩_k u_k)] ΔS_k, ΔS_k = V_k^{1/d} (IV.36).
     pub p_fs_mls: f64,
-    /// P_B^MLS = -2μ Σ_i ⟨div u⟩_i² V_i (spec §0.3), for reporting.
+    /// P_B^MLS = -2μ Σ_i ⟨div u⟩_i² V_i (docs/theory.md §0.3), for reporting.
     pub p_bulk: f64,
     /// Free-surface particles found.
     pub n_surface: usize,

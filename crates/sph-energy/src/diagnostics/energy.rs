@@ -1,4 +1,4 @@
-//! Energy bookkeeping (paper eq. IV.26–IV.34; spec `methods.md` §5). All energies are accumulated
+//! Energy bookkeeping (paper eq. IV.26–IV.34; docs/theory.md §5). All energies are accumulated
 //! as differences from t = 0 in f64.
 
 use crate::particles::State;
@@ -30,7 +30,7 @@ pub struct Energies {
     pub e_c: f64,
     /// E_I = Σ m e.
     pub e_i: f64,
-    /// ΔE_{D+B} = ∫P_{D+B} dt ≤ 0 (eq. IV.34; spec §0.2).
+    /// ΔE_{D+B} = ∫P_{D+B} dt ≤ 0 (eq. IV.34; docs/theory.md §0.2).
     pub de_db: f64,
     /// ∫P_visc,wall dt ≤ 0 (part of de_db).
     pub de_visc_wall: f64,

@@ -1,5 +1,5 @@
 //! Free-surface detection of Marrone, Colagrossi, Le Touzé & Graziani (JCP 229, 2010), as specified
-//! in `methods.md` §6: λ from the renormalization matrix, the 0.2 / 0.75 bands, the outward normal,
+//! in docs/theory.md §6: λ from the renormalization matrix, the 0.2 / 0.75 bands, the outward normal,
 //! and the geometric "umbrella" scan of the candidates. Usable on any particle set: ghosts and
 //! periodic images must be in the cloud so that wall-adjacent and seam particles get full support.
 
@@ -60,7 +60,7 @@ impl Step1 {
     }
 
     /// Add neighbour j of point i (r_ij and r = |r_ij| of the minimum image).
-    /// L_i⁻¹ = Σ_j (r_j - r_i) ⊗ ∇_iW_ij V_j = -Σ_j F r_ij ⊗ r_ij V_j   (spec §6, step 1)
+    /// L_i⁻¹ = Σ_j (r_j - r_i) ⊗ ∇_iW_ij V_j = -Σ_j F r_ij ⊗ r_ij V_j   (docs/theory.md §6, step 1)
     #[inline]
     pub fn add(&mut self, i: usize, j: usize, rij: Vec2, r: f64, vol: f64, kernel: &WendlandC2) {
         if j == i || r == 0.0 {
@@ -127,7 +127,7 @@ pub fn classify(
         };
     }
     // Step 2: interior if some neighbour lies in the cone of half-angle 45° along n out to √2 h, or
-    // in the far cap of the disc of radius h about T = r_i + h n   (spec §6, step 2).
+    // in the far cap of the disc of radius h about T = r_i + h n   (docs/theory.md §6, step 2).
     let h = kernel.h;
     let tau = [-normal[1], normal[0]];
     let mut covered = false;

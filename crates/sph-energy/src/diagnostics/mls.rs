@@ -1,12 +1,11 @@
-//! First-order moving-least-squares gradients on scattered particles (paper eq. IV.35; spec
-//! `methods.md` §7): the velocity-gradient tensor, div u and vorticity from positions, velocities
+//! First-order moving-least-squares gradients on scattered particles (paper eq. IV.35; docs/theory.md §7): the velocity-gradient tensor, div u and vorticity from positions, velocities
 //! and volumes.
 //!
 //! Linear basis centred at r_i, scaled by h for conditioning: q_ij = [1, x_ji/h, z_ji/h]. With
 //! M_i = Σ_j W_ij V_j q_ij q_ijᵀ and B_i = M_i⁻¹ the diffuse-derivative MLS gradient kernel is
 //! ∇W^MLS_ij = (1/h) [(B_i q_ij)_1, (B_i q_ij)_2] W_ij, and ⟨∂u_a/∂x_b⟩_i = Σ_j u_{j,a} (∇W^MLS_ij)_b V_j
 //! (the sum includes j = i). It reproduces linear fields exactly for any particle distribution with
-//! an invertible M_i (spec §7), also where the support is truncated at the free surface.
+//! an invertible M_i (docs/theory.md §7), also where the support is truncated at the free surface.
 
 use crate::kernel::WendlandC2;
 use crate::neighbours::CellList;
@@ -24,7 +23,7 @@ pub struct Cloud<'a> {
     pub cells: &'a CellList,
 }
 
-/// Guard on the moment matrix (spec §7: flag when cond(M) > 1e8).
+/// Guard on the moment matrix (docs/theory.md §7: flag when cond(M) > 1e8).
 pub const MAX_CONDITION: f64 = 1e8;
 
 /// MLS result at one particle.
@@ -138,7 +137,7 @@ impl Moments {
     }
 }
 
-/// MLS velocity gradient at point `i` of `cloud` (eq. IV.35, spec §7), point by point: the plain
+/// MLS velocity gradient at point `i` of `cloud` (eq. IV.35, docs/theory.md §7), point by point: the plain
 /// form of the fused, vectorised pass of [`crate::diagnostics::dissipation::Diagnostics`].
 pub fn gradient_at(i: usize, cloud: &Cloud, kernel: &WendlandC2) -> Gradient {
     let inv_h = 1.0 / kernel.h;

@@ -41,7 +41,7 @@ pub struct StandingWave {
     pub init: InitKind,
     /// End time in T_lin (default: the paper's t_f for that Re).
     pub t_end_over_t_lin: Option<f64>,
-    /// c0 in √(gH) (default 10, spec §4.1).
+    /// c0 in √(gH) (default 10, docs/theory.md §4.1).
     pub c0: f64,
     pub h_over_dx: f64,
     /// Energy rows per T_lin (default 100).

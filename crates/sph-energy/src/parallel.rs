@@ -3,9 +3,8 @@
 //! The memory-bound passes of a step (the cell list's passes, the gather into cell order, the
 //! RK4 stage updates) each touch every particle once, with little arithmetic. On the
 //! development machine a cache line that the other core wrote last costs about four times as
-//! much to read as one this core wrote (measured: 4.4 against 1.1 ns per line, sequential reads,
-//! 64 KB to 4 MB; docs/performance.md), and with rayon's work stealing a chunk lands on either
-//! thread. [`for_each_balanced`] cuts a pass's items (chunks, blocks of rows) into one
+//! much to read as one this core wrote (docs/performance.md), and with rayon's work stealing a
+//! chunk lands on either thread. [`for_each_balanced`] cuts a pass's items (chunks, blocks of rows) into one
 //! contiguous run per thread by their work, the caller on run 0, a thread done with its run
 //! taking the far ends of the others' (a late or slowed thread's share is taken over; the caller
 //! never waits for a sleeping thread to wake): with the particles numbered row by row, close to

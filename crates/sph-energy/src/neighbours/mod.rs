@@ -51,9 +51,8 @@ pub struct CellList {
     origin: Vec2,
     cell_size: Vec2,
     /// 1 / cell_size: cells are found by a multiplication instead of a division per axis and
-    /// point (the pass that wraps the points and finds their cells was 39 % of a build in a
-    /// profile; the wall-time gain was within the noise); a point within round-off of a cell edge
-    /// may land in either cell, which the sweeps' margin covers.
+    /// point; a point within round-off of a cell edge may land in either cell, which the sweeps'
+    /// margin covers.
     inv_cell: Vec2,
     ncell: [usize; DIM],
     periodic: [bool; DIM],
@@ -150,9 +149,8 @@ fn sort_rows(
     }
 }
 
-/// Cells per kernel support along each axis (k): the stencil is (2k+1)² cells. Measured on the
-/// standing wave at H/Δx = 100, one thread (docs/performance.md): k = 1, 2, 3, 4 gave 4.7e7,
-/// 5.15e7, 5.5e7, 5.4e7 pairs/s (the stencil covers 9, 6.25, 5.4, 5.1 (2h)²).
+/// Cells per kernel support along each axis (k): the stencil is (2k+1)² cells, covering 9, 6.25,
+/// 5.4, 5.1 (2h)² for k = 1 … 4; k = 3 was the fastest (docs/performance.md).
 pub const CELLS_PER_SUPPORT: usize = 3;
 
 impl CellList {

@@ -83,7 +83,7 @@ pub(super) fn pass(ws: &mut Workspace, kernel: &WendlandC2, mu: f64, avx2: bool)
 /// Defines one instruction-set form of the pair pass [`fluid_pairs`] (attributes, name): the
 /// whole body is expanded in each form because a closure defined inside a `#[target_feature]`
 /// function is compiled for those features, one defined in a function inlined there is not
-/// (measured: the window arithmetic stayed SSE2).
+/// (the window arithmetic stayed SSE2).
 macro_rules! fluid_pairs_form {
     ($(#[$attr:meta])* fn $name:ident) => {
         $(#[$attr])*
@@ -297,7 +297,7 @@ fn strip(
         let [d, ax, az, h] = window(
             me,
             // element by element: an array `map` here is left as an out-of-line call with a
-            // 192-byte memcpy per window (measured: 14 % of the RHS)
+            // memcpy per window
             [
                 load(x, w),
                 load(z, w),

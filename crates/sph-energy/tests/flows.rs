@@ -148,6 +148,101 @@ fn momentum_is_conserved_in_a_doubly_periodic_box() {
     assert!(ek < 0.25 * 0.8 && ek > 0.25 * 0.5, "{ek}");
 }
 
+/// The case files' initial fields are the flows they claim. Taylor–Green: the pressure is the
+/// one of the exact solution, so the SPH acceleration at t = 0 is the exact Lagrangian one,
+/// Du/Dt = ∂u/∂t + (u·∇)u = -2νk² u + (u·∇)u (with the pressure's sign reversed it would be off
+/// by 2(u·∇)u, ≈ U²k = 6.3 against a viscous part of 0.8). Poiseuille: started from rest in
+/// uniform pressure, every particle feels the body force alone. Still tank: below the surface
+/// layer and off the walls the hydrostatic start is in equilibrium.
+#[test]
+fn case_files_start_from_the_flows_they_claim() {
+    let rhs = |case: &Case| {
+        let setup = case.build().unwrap();
+        let s = &setup.state;
+        let mut ws = Workspace::default();
+        setup
+            .scheme
+            .rhs(&mut ws, &s.pos, &s.vel, &s.rho, &s.mass)
+            .unwrap();
+        (setup.state.clone(), ws.rates_by_particle(), setup)
+    };
+    let case = load("taylor_green.toml");
+    let (u0, k) = (case.initial.constants["U"], case.initial.constants["k"]);
+    let nu = case.fluid.nu;
+    let (state, rates, _) = rhs(&case);
+    let mut worst: f64 = 0.0;
+    for (r, rate) in state.pos.iter().zip(&rates) {
+        let (x, z) = (r[0], r[1]);
+        let (sx, cx, sz, cz) = ((k * x).sin(), (k * x).cos(), (k * z).sin(), (k * z).cos());
+        let u = [-u0 * cx * sz, u0 * sx * cz];
+        // (u·∇)u for u = -U cos kx sin kz, w = U sin kx cos kz
+        let conv = [
+            -0.5 * u0 * u0 * k * (2.0 * k * x).sin(),
+            -0.5 * u0 * u0 * k * (2.0 * k * z).sin(),
+        ];
+        for d in 0..2 {
+            let exact = -2.0 * nu * k * k * u[d] + conv[d];
+            worst = worst.max((rate.acc[d] - exact).abs());
+        }
+    }
+    // the kernel smooths the pressure's 2k modes ((2kh)² = 0.77 here): about 10 % of the
+    // convective term at this resolution; the reversed sign is off by twice the term
+    let scale = 0.5 * u0 * u0 * k;
+    assert!(
+        worst < 0.15 * scale,
+        "Taylor–Green: max error {worst} of {scale}"
+    );
+
+    let case = load("poiseuille.toml");
+    let g = case.fluid.gravity;
+    let (_, rates, _) = rhs(&case);
+    assert!(
+        rates.iter().all(|r| r.acc == g),
+        "Poiseuille: a ≠ f at rest"
+    );
+
+    let case = load("still_tank.toml");
+    let (state, rates, setup) = rhs(&case);
+    let (h, dom) = (case.h(), &setup.scheme.domain);
+    let gmag = case.fluid.gravity[1].abs();
+    let mut checked = 0;
+    for (r, rate) in state.pos.iter().zip(&rates) {
+        let inside = r[1] < case.particles.block_z[1] - 2.0 * h
+            && r[1] > dom.lo[1] + 2.0 * h
+            && r[0] > dom.lo[0] + 2.0 * h
+            && r[0] < dom.hi[0] - 2.0 * h;
+        if inside {
+            checked += 1;
+            let a = (rate.acc[0].powi(2) + rate.acc[1].powi(2)).sqrt();
+            assert!(a < 1e-3 * gmag, "still tank: |a| = {a} at {r:?}");
+        }
+    }
+    assert!(checked > 100);
+}
+
+/// The Taylor–Green box at 128 particles per side (more than 4096 neighbour cells, no walls)
+/// runs: its first steps conserve momentum like the coarse one.
+#[test]
+fn a_fine_doubly_periodic_box_runs() {
+    let mut case = load("taylor_green.toml");
+    case.particles.dx = 1.0 / 128.0;
+    let setup = case.build().unwrap();
+    let mut state = setup.state.clone();
+    let (mut ws, mut rk) = (Workspace::default(), Rk4::default());
+    for _ in 0..2 {
+        rk.step(
+            &setup.scheme,
+            &mut ws,
+            &mut state,
+            &setup.control,
+            f64::INFINITY,
+        )
+        .unwrap();
+    }
+    let p = momentum(&state);
+    assert!(p[0].abs() < 1e-12 && p[1].abs() < 1e-12, "{p:?}");
+}
+
 fn momentum(s: &State) -> [f64; 2] {
     let mut p = [0.0; 2];
     for (u, m) in s.vel.iter().zip(&s.mass) {

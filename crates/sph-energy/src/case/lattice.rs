@@ -81,7 +81,7 @@ impl Case {
                 if r <= 0.0 {
                     return Err(CaseError::FormulaValue {
                         field: "initial.p".into(),
-                        formula: self.initial.p.clone(),
+                        formula: super::formula::echo(&self.initial.p),
                         x,
                         z,
                         value: format!("p = {pr}, a non-positive density {r}"),

@@ -1,7 +1,7 @@
 //! Validation of a case: every field checked for physical meaning before anything runs, each
 //! error naming the field, its value and the allowed range.
 
-use super::formula::BUILTINS;
+use super::formula::{is_reserved, reserved_names};
 use super::lattice::lattice_count;
 use super::{Case, CaseError, MAX_PARTICLES, MAX_STEPS, invalid};
 use crate::boundary::Side;
@@ -211,11 +211,11 @@ impl Case {
             ));
         }
         for name in self.initial.constants.keys() {
-            if name == "x" || name == "z" || BUILTINS.contains(&name.as_str()) {
+            if is_reserved(name) {
                 return Err(invalid(
                     &format!("initial.constants.{name}"),
                     name,
-                    "is a reserved name (x, z and the built-ins)",
+                    format!("is a reserved name ({})", reserved_names()),
                 ));
             }
         }

@@ -254,8 +254,17 @@ impl CellList {
         }
         self.inv_cell = [1.0 / self.cell_size[0], 1.0 / self.cell_size[1]];
         let ncells = self.ncell[0] * self.ncell[1];
-        if ncells > 64 * pos.len() + 4096 {
-            let a = if self.ncell[0] > self.ncell[1] { 0 } else { 1 };
+        // Far more cells than points along the axes sized by the points' span means particles
+        // have escaped; a periodic axis has the box's cells whatever the points (even none).
+        let open_cells: usize = (0..DIM)
+            .filter(|&a| !self.periodic[a])
+            .map(|a| self.ncell[a])
+            .product();
+        if open_cells > 64 * pos.len() + 4096 {
+            let a = (0..DIM)
+                .filter(|&a| !self.periodic[a])
+                .max_by_key(|&a| self.ncell[a])
+                .unwrap_or(0);
             return Err(NeighbourError::TooManyCells {
                 axis: a,
                 span: hi[a] - lo[a],

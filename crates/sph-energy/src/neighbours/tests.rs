@@ -295,3 +295,26 @@ fn errors_are_reported() {
         Err(NeighbourError::PeriodTooShort { axis: 0, .. })
     ));
 }
+
+/// A doubly periodic box has the box's cells whatever its points: an empty list (no ghosts) of a
+/// fine grid is valid, where a guard sized by the points' count used to refuse it.
+#[test]
+fn an_empty_list_in_a_fine_periodic_box_builds() {
+    let domain = Domain {
+        lo: [0.0, 0.0],
+        hi: [1.0, 1.0],
+        sides: [[Side::Periodic; 2], [Side::Periodic; 2]],
+    };
+    let mut cl = CellList::default();
+    cl.build(&[], &domain, 2.0 * 2.8 / 128.0).unwrap();
+    assert!(cl.is_empty() && cl.rows() > 64);
+    // an escaped particle along an open axis is still caught
+    let open = Domain {
+        sides: [[Side::Periodic; 2], [Side::Open; 2]],
+        ..domain
+    };
+    assert!(matches!(
+        cl.build(&[[0.5, 0.5], [0.5, 1e6]], &open, 0.05),
+        Err(NeighbourError::TooManyCells { axis: 1, .. })
+    ));
+}

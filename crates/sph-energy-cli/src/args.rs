@@ -77,6 +77,10 @@ pub struct OutArgs {
     /// rows; the simulated particles are bitwise the same either way.
     #[arg(long)]
     pub no_decomposition: bool,
+    /// Replace the files of an earlier run in the output directory (without it, a directory
+    /// holding a run is refused).
+    #[arg(long)]
+    pub force: bool,
     #[command(flatten)]
     pub ckpt: CheckpointArgs,
 }

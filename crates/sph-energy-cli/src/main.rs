@@ -17,15 +17,39 @@ use sph_energy::run::RunError;
 use std::time::Instant;
 
 fn main() -> std::process::ExitCode {
+    // A file-size limit (`ulimit -f`) must make a write fail with "File too large", which the
+    // run reports and survives, not kill the process by SIGXFSZ: a handler replaces the default
+    // action.
+    let _ = signal_hook::flag::register(
+        signal_hook::consts::SIGXFSZ,
+        std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false)),
+    );
     let cli = Cli::parse();
     match real_main(cli) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", describe(&e));
             let code = e.downcast_ref::<RunError>().map_or(1, RunError::exit_code);
             std::process::ExitCode::from(code)
         }
     }
+}
+
+/// The error and its causes, each cause once: a cause whose text the message already holds (an
+/// OS error quoted by the error that wraps it) is not repeated.
+fn describe(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let s = cause.to_string();
+        if out.contains(&s) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&s);
+    }
+    out
 }
 
 fn real_main(cli: Cli) -> Result<()> {

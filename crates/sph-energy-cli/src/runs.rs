@@ -69,6 +69,7 @@ pub fn execute(case: &Case, out: &OutArgs) -> Result<Summary> {
         checkpoint_every: out.ckpt.checkpoint_every,
         interrupt: Some(interrupt_flag()?),
         simd: simd_form(),
+        force: out.force,
         ..RunConfig::new(dir.clone())
     };
     let result = run(case, &cfg, &mut obs);

@@ -275,30 +275,78 @@ fn escaping_particles_stop_or_warn_as_configured() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
-/// A write error (a full disk: energy.csv on /dev/full) stops the run naming the file; a failed
-/// atomic replacement leaves the previous file intact.
+/// Hardening item 7: a link placed in a run directory is never followed: a run refuses the
+/// directory (it holds an earlier run's energy.csv), and `--force` removes the link itself, not
+/// the file it points to. A failed atomic replacement leaves the previous file intact.
 #[test]
-fn write_errors_stop_the_run_and_keep_previous_files() {
-    let dir = tmp("full");
+fn a_link_in_the_run_directory_is_never_followed() {
+    let dir = tmp("link");
     let mut sw = StandingWave::new(250.0, 0.1, 20);
     sw.t_end_over_t_lin = Some(0.05);
     let case = sw.case().unwrap();
-    if Path::new("/dev/full").exists() {
-        std::os::unix::fs::symlink("/dev/full", dir.join("energy.csv")).unwrap();
-        let msg = run(&case, &RunConfig::new(&dir), &mut Quiet)
-            .unwrap_err()
-            .to_string();
-        assert!(
-            msg.contains("energy.csv") && msg.contains("No space left"),
-            "{msg}"
-        );
-    }
+    let outside = tmp("link-outside").join("precious.csv");
+    std::fs::write(&outside, "keep").unwrap();
+    std::os::unix::fs::symlink(&outside, dir.join("energy.csv")).unwrap();
+    let msg = run(&case, &RunConfig::new(&dir), &mut Quiet)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("--force") && msg.contains("energy.csv"),
+        "{msg}"
+    );
+    let forced = RunConfig {
+        force: true,
+        ..RunConfig::new(&dir)
+    };
+    run(&case, &forced, &mut Quiet).unwrap();
+    assert_eq!(std::fs::read_to_string(&outside).unwrap(), "keep");
+    assert!(
+        std::fs::symlink_metadata(dir.join("energy.csv"))
+            .unwrap()
+            .is_file()
+    );
     let target = dir.join("summary.json");
-    std::fs::write(&target, "previous").unwrap();
     // the temporary name is taken by a directory: the write fails before the rename
     std::fs::create_dir_all(dir.join(".summary.json.tmp")).unwrap();
     assert!(sph_energy::output::atomic_write(&target, b"new").is_err());
-    assert_eq!(std::fs::read_to_string(&target).unwrap(), "previous");
+    assert!(
+        std::fs::read_to_string(&target)
+            .unwrap()
+            .contains("completed")
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Hardening item 10: a file-size limit (`ulimit -f`, as on quota'd clusters) makes a write fail
+/// with "File too large": the run stops with exit status 1 and a message naming the file, instead
+/// of being killed by SIGXFSZ with a torn row and temporary files left.
+#[test]
+fn a_file_size_limit_stops_the_run_with_a_message() {
+    let dir = tmp("fsize");
+    let out = dir.join("run");
+    let bin = env!("CARGO_BIN_EXE_sph-energy");
+    let cmd = format!(
+        "ulimit -f 200; exec '{bin}' --threads 1 standing-wave --re 250 --eps 0.1 --resolution 20 \
+         --t-end 3 --out '{}'",
+        out.display()
+    );
+    let o = Command::new("sh").arg("-c").arg(&cmd).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("energy.csv: File too large"), "{err}");
+    assert_eq!(err.matches("File too large").count(), 1, "said once: {err}");
+    // every row of energy.csv is whole
+    let text = std::fs::read_to_string(out.join("energy.csv")).unwrap();
+    assert!(text.ends_with('\n'));
+    let widths: Vec<usize> = text.lines().map(|l| l.split(',').count()).collect();
+    assert!(widths.len() > 10 && widths.iter().all(|&w| w == widths[0]));
+    let left: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .chain(std::fs::read_dir(out.join("snapshots")).unwrap())
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(left.is_empty(), "temporary files left: {left:?}");
     let _ = std::fs::remove_dir_all(dir);
 }
 

@@ -119,9 +119,15 @@ fn bad_case_files_give_messages_with_field_range_and_position() {
         ),
         (
             "u = \"0\"",
-            "u = \"1e-3*x\"",
-            &["initial.u", "scientific notation"],
-            "u = \"1e-3",
+            "u = \"foo(x)\"",
+            &["initial.u", "unknown name `foo`"],
+            "u = \"foo",
+        ),
+        (
+            "w = \"0\"",
+            "w = \"e\"\nconstants = { e = 0.001 }",
+            &["initial.constants.e", "reserved name"],
+            "constants = { e",
         ),
         (
             "u = \"0\"",

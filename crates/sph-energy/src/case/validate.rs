@@ -20,6 +20,8 @@ impl Case {
             }
         };
         if self.name.trim().is_empty()
+            || self.name == "."
+            || self.name == ".."
             || self
                 .name
                 .chars()
@@ -28,7 +30,7 @@ impl Case {
             return Err(invalid(
                 "name",
                 format!("{:?}", self.name),
-                "must be a non-empty name without path separators",
+                "must be a plain file name (not empty, `.` or `..`, no path separators)",
             ));
         }
         let f = &self.fluid;

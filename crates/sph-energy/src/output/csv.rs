@@ -1,14 +1,16 @@
-//! CSV time series: one header row, every row flushed as it is written, full round-trip
-//! precision; and their reader.
+//! CSV time series: one header row, every row written whole as it comes (no buffer), full
+//! round-trip precision; and their reader.
 
 use std::fmt::Write as _;
 use std::fs::{self, File};
-use std::io::{self, BufWriter, Write};
+use std::io::{self, Write};
 use std::path::Path;
 
-/// A CSV time series with one header row; every row is flushed as it is written.
+/// A CSV time series with one header row; every row is written with one call as it comes, and a
+/// row whose write fails (a full disk, a file-size limit) is cut off again, so the file always
+/// ends with a whole row.
 pub struct CsvSeries {
-    out: BufWriter<File>,
+    out: File,
     columns: usize,
     bytes: u64,
 }
@@ -16,10 +18,10 @@ pub struct CsvSeries {
 impl CsvSeries {
     /// Create (truncate) `path` and write the header.
     pub fn create(path: &Path, header: &[&str]) -> io::Result<Self> {
-        let mut out = BufWriter::new(File::create(path)?);
+        super::atomic::ensure_regular_or_absent(path)?;
+        let mut out = File::create(path)?;
         let line = format!("{}\n", header.join(","));
         out.write_all(line.as_bytes())?;
-        out.flush()?;
         Ok(Self {
             out,
             columns: header.len(),
@@ -32,6 +34,7 @@ impl CsvSeries {
     /// start with `header` and be at least `bytes` long.
     pub fn resume(path: &Path, header: &[&str], bytes: u64) -> io::Result<Self> {
         let bad = |why: String| io::Error::new(io::ErrorKind::InvalidData, why);
+        super::atomic::ensure_regular_or_absent(path)?;
         let mut f = fs::OpenOptions::new().read(true).write(true).open(path)?;
         let len = f.metadata()?.len();
         if len < bytes {
@@ -48,7 +51,7 @@ impl CsvSeries {
         f.set_len(bytes)?;
         io::Seek::seek(&mut f, io::SeekFrom::End(0))?;
         Ok(Self {
-            out: BufWriter::new(f),
+            out: f,
             columns: header.len(),
             bytes,
         })
@@ -70,8 +73,12 @@ impl CsvSeries {
             write!(line, "{v:e}").expect("writing to a String");
         }
         line.push('\n');
-        self.out.write_all(line.as_bytes())?;
-        self.out.flush()?;
+        if let Err(e) = self.out.write_all(line.as_bytes()) {
+            // cut a partly written row off again (best effort: the write error is what counts)
+            let _ = self.out.set_len(self.bytes);
+            let _ = io::Seek::seek(&mut self.out, io::SeekFrom::Start(self.bytes));
+            return Err(e);
+        }
         self.bytes += line.len() as u64;
         Ok(())
     }

@@ -9,7 +9,7 @@ mod pvd;
 pub mod snapshot;
 mod vtu;
 
-pub use atomic::atomic_write;
+pub use atomic::{atomic_write, ensure_real_dir, ensure_regular_or_absent};
 pub use csv::{CsvSeries, read_csv};
 pub use pvd::{Collection, read_pvd};
 pub use vtu::{PointField, VtuData, read_vtu, vtu_string};

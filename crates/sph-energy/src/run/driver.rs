@@ -2,6 +2,7 @@
 //! checkpoints, and the summary at the end.
 
 use super::book::{Book, Dec, Pending, Saved};
+use super::dir::DirLock;
 use super::health::{first_non_finite, monitors, violations};
 use super::{
     CHECKPOINT, CheckpointEvery, LAST_GOOD, Observer, Progress, RunConfig, RunError, io_err,
@@ -94,6 +95,8 @@ pub(super) struct Driver<'c> {
     started: Instant,
     last_checkpoint: Instant,
     next_checkpoint_t: f64,
+    /// The run directory's lock, held for the whole run.
+    _lock: DirLock,
 }
 
 impl<'c> Driver<'c> {
@@ -141,6 +144,7 @@ impl<'c> Driver<'c> {
         state: State,
         csv: CsvSeries,
         book: Book,
+        lock: DirLock,
     ) -> Self {
         let mut setup = setup;
         setup.scheme.simd = cfg.simd;
@@ -161,6 +165,7 @@ impl<'c> Driver<'c> {
             started: Instant::now(),
             last_checkpoint: Instant::now(),
             next_checkpoint_t: f64::INFINITY,
+            _lock: lock,
         };
         d.next_checkpoint_t = d.next_checkpoint_after(d.state.t);
         d
@@ -170,7 +175,7 @@ impl<'c> Driver<'c> {
     pub(super) fn fresh(case: &Case, cfg: &'c RunConfig) -> Result<Self, RunError> {
         let setup = case.build()?;
         let dir = &cfg.out_dir;
-        std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+        let lock = super::dir::prepare_fresh(dir, cfg.force)?;
         let case_path = dir.join("case.toml");
         atomic_write(&case_path, case.to_toml().as_bytes()).map_err(io_err(&case_path))?;
         if let Some(app) = crate::apps::app_of(case) {
@@ -178,13 +183,13 @@ impl<'c> Driver<'c> {
         }
         if cfg.snapshots {
             let snap_dir = dir.join("snapshots");
-            std::fs::create_dir_all(&snap_dir).map_err(io_err(&snap_dir))?;
+            crate::output::ensure_real_dir(&snap_dir).map_err(io_err(&snap_dir))?;
         }
         let csv_path = dir.join("energy.csv");
         let csv = CsvSeries::create(&csv_path, &EnergyRow::header(cfg.decomposition))
             .map_err(io_err(&csv_path))?;
         let state = setup.state.clone();
-        let mut d = Driver::assemble(case.clone(), cfg, setup, state, csv, Book::default());
+        let mut d = Driver::assemble(case.clone(), cfg, setup, state, csv, Book::default(), lock);
         let ph = d.setup.scheme.physics;
         let dec0 = d.sample()?;
         d.book.last_dec = dec0;
@@ -200,6 +205,7 @@ impl<'c> Driver<'c> {
 
     /// Continue the run of `dir` from its checkpoint.
     pub(super) fn resume(dir: &Path, cfg: &'c RunConfig) -> Result<Self, RunError> {
+        let lock = super::dir::lock(dir)?;
         let ck_path = dir.join(CHECKPOINT);
         let Saved {
             case_text,
@@ -236,11 +242,11 @@ impl<'c> Driver<'c> {
             .map_err(io_err(&csv_path))?;
         if snapshots {
             let snap_dir = dir.join("snapshots");
-            std::fs::create_dir_all(&snap_dir).map_err(io_err(&snap_dir))?;
+            crate::output::ensure_real_dir(&snap_dir).map_err(io_err(&snap_dir))?;
             let pvd_path = dir.join("snapshots.pvd");
             book.pvd.write(&pvd_path).map_err(io_err(&pvd_path))?;
         }
-        let d = Driver::assemble(case, cfg, setup, state, csv, book);
+        let d = Driver::assemble(case, cfg, setup, state, csv, book, lock);
         Ok(d)
     }
 
@@ -327,7 +333,7 @@ impl<'c> Driver<'c> {
                 .evaluate(&self.setup.scheme, &self.state, Convention::Standard)
                 .is_ok();
         let s = &self.setup.scheme;
-        let written = std::fs::create_dir_all(&snap_dir).and_then(|_| {
+        let written = crate::output::ensure_real_dir(&snap_dir).and_then(|_| {
             write_snapshot(
                 &snap,
                 &s.domain,

@@ -9,6 +9,7 @@
 //! that a checkpoint carries.
 
 mod book;
+pub mod dir;
 mod driver;
 mod health;
 
@@ -66,6 +67,17 @@ pub enum RunError {
     },
     #[error(transparent)]
     Checkpoint(#[from] CheckpointError),
+    #[error(
+        "{dir} is in use by another sph-energy process (it holds the lock {dir}/.sph-energy.lock); \
+         wait for it to finish or choose another --out"
+    )]
+    Locked { dir: String },
+    #[error("{dir} holds {what} ({files}); pass --force to replace it, or choose another --out")]
+    Occupied {
+        dir: String,
+        what: String,
+        files: String,
+    },
     #[error("cannot resume: {0}")]
     Resume(String),
     #[error(transparent)]
@@ -170,8 +182,11 @@ pub struct RunConfig {
     pub interrupt: Option<Arc<AtomicBool>>,
     /// The instruction-set form of the vectorised passes (results are bitwise the same).
     pub simd: SimdForm,
-    /// Keep the pool's threads waiting for work through each step ([`Rk4::keep_awake`]).
+    /// Keep the pool's threads waiting for work through each step
+    /// ([`crate::integrator::Rk4::keep_awake`]).
     pub keep_awake: bool,
+    /// Replace an earlier run's files in `out_dir` (otherwise a new run refuses them).
+    pub force: bool,
 }
 
 impl RunConfig {
@@ -185,6 +200,7 @@ impl RunConfig {
             interrupt: None,
             simd: SimdForm::Auto,
             keep_awake: true,
+            force: false,
         }
     }
 }
@@ -213,6 +229,8 @@ pub fn resume(dir: &Path, cfg: &RunConfig, obs: &mut dyn Observer) -> Result<Sum
 
 /// What a checkpoint records: (time, step, snapshots, decomposition).
 pub fn checkpoint_options(dir: &Path) -> Result<(f64, u64, bool, bool), RunError> {
+    // a run that is writing the directory is said so first (its checkpoint may not exist yet)
+    drop(dir::lock(dir)?);
     let s = book::Saved::read(&dir.join(CHECKPOINT))?;
     Ok((s.state.t, s.book.steps, s.snapshots, s.decomposition))
 }

@@ -16,6 +16,10 @@ pub struct Cli {
     /// Worker threads for every command (default: all cores).
     #[arg(long, global = true)]
     pub threads: Option<usize>,
+    /// Let the pool's threads sleep between the passes of a step instead of waiting for work
+    /// (for nodes shared with other jobs; the default spins when the threads fit the cores).
+    #[arg(long, global = true)]
+    pub no_spin: bool,
     #[command(subcommand)]
     pub command: Command,
 }

@@ -1,7 +1,7 @@
 //! `sph-energy bench`: the library's benchmark harness, printed as text or JSON.
 
 use crate::args::BenchArgs;
-use crate::runs::simd_form;
+use crate::runs::{keep_awake, simd_form};
 use anyhow::Result;
 use sph_energy::bench::{BenchConfig, run_bench};
 
@@ -13,13 +13,13 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         diagnostics: a.diagnostics,
         scaling: a.scaling,
         simd: simd_form(),
-        keep_awake: true,
+        keep_awake: keep_awake(),
     })?;
     if a.json {
-        println!("{}", serde_json::to_string(&r)?);
+        say!("{}", serde_json::to_string(&r)?);
         return Ok(());
     }
-    println!(
+    say!(
         "particles {} (+{} ghosts), mean neighbours {:.1}, RHS evaluations {}, wall {:.3} s, {:.3e} pair interactions/s, {:.3e} particle-steps/s, {} threads, {} build, {} pair pass",
         r.particles,
         r.ghosts,
@@ -33,14 +33,14 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         r.simd
     );
     if let Some(b) = r.peak_rss_bytes {
-        println!(
+        say!(
             "peak resident memory {:.1} MB ({:.0} bytes per particle, the whole process: state, RK4 stages, neighbour lists, ghosts)",
             b as f64 / 1e6,
             b as f64 / r.particles as f64
         );
     }
     if let Some(d) = &r.diagnostics {
-        println!(
+        say!(
             "diagnostics: {:.2} ms per evaluation (median of {}) = {:.2} RHS evaluations; one per energy row of {:.4} s = {} steps: +{:.1} % wall time",
             1e3 * d.median_seconds_per_evaluation,
             d.evaluations,
@@ -51,7 +51,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         );
     }
     if let Some(d) = &r.scaling {
-        println!(
+        say!(
             "scaling: parallel efficiency on {} threads, {} rounds of the same {} steps on 1 and {} threads: median {:.1} % (range {:.1}–{:.1} %, of the summed times {:.1} %); states bitwise equal: {}",
             d.threads,
             d.rounds,
@@ -63,7 +63,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
             100.0 * d.efficiency_of_totals,
             d.bitwise_equal
         );
-        println!(
+        say!(
             "scaling: the machine's own efficiency in the same rounds (private floating-point work per thread): median {:.1} % (range {:.1}–{:.1} %); the steps' efficiency relative to it: median {:.1} % (range {:.1}–{:.1} %)",
             100.0 * d.machine_efficiency_median,
             100.0 * d.machine_efficiency_min,
@@ -72,7 +72,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
             100.0 * d.relative_efficiency_min,
             100.0 * d.relative_efficiency_max,
         );
-        println!(
+        say!(
             "scaling: the same one-thread steps run at once on every thread, each on its own copy (the machine's capacity for this work): efficiency median {:.1} % (range {:.1}–{:.1} %); the steps' efficiency relative to it: median {:.1} % (range {:.1}–{:.1} %)",
             100.0 * d.workload_efficiency_median,
             100.0 * d.workload_efficiency_min,
@@ -83,7 +83,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         );
     }
     if let Some(d) = &r.determinism {
-        println!(
+        say!(
             "determinism: ordered reduction {:.3} s, unordered {:.3} s for the same steps: throughput ratio ordered/unordered = {:.4}; unordered result bitwise equal: {}",
             d.ordered_wall_seconds,
             d.unordered_wall_seconds,

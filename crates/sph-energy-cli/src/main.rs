@@ -1,5 +1,21 @@
 //! `sph-energy` command-line interface: a thin layer over the library.
 
+/// A line on standard output; a closed pipe (`sph-energy … | head`) is not an error of the run.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// A line on standard error, likewise never fatal.
+macro_rules! note {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($t)*);
+    }};
+}
+
 mod args;
 mod bench;
 mod progress;
@@ -28,7 +44,7 @@ fn main() -> std::process::ExitCode {
     match real_main(cli) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", describe(&e));
+            note!("error: {}", describe(&e));
             let code = e.downcast_ref::<RunError>().map_or(1, RunError::exit_code);
             std::process::ExitCode::from(code)
         }
@@ -54,12 +70,23 @@ fn describe(e: &anyhow::Error) -> String {
 
 fn real_main(cli: Cli) -> Result<()> {
     let mut pool = rayon::ThreadPoolBuilder::new();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut threads = cores;
     if let Some(n) = cli.threads {
         if n == 0 {
             bail!("--threads must be at least 1");
         }
+        if n > cores {
+            note!(
+                "[sph-energy] warning: --threads {n} is more than the {cores} cores this process \
+                 may use: the threads take turns on them (slower than --threads {cores})"
+            );
+        }
         pool = pool.num_threads(n);
+        threads = n;
     }
+    // threads waiting for work between passes only where each has a core of its own
+    runs::set_keep_awake(!cli.no_spin && threads <= cores);
     // The command runs on a worker of the pool: the parallel loops of a step are then forked from
     // inside the pool, not injected from outside and waited for (a sleep and a wake-up of the
     // calling thread per loop otherwise).
@@ -79,18 +106,18 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Report { dir } => {
             let files = sph_energy_plots::report(&dir)
                 .with_context(|| format!("report {}", dir.display()))?;
-            eprintln!(
+            note!(
                 "[sph-energy] report: {} files in {}",
                 files.len(),
                 dir.join("report").display()
             );
-            println!("{}", dir.join("report/report.md").display());
+            say!("{}", dir.join("report/report.md").display());
         }
         Command::Plot { dir } => {
             let files = sph_energy_plots::plot_run(&dir)
                 .with_context(|| format!("plot {}", dir.display()))?;
             for f in files {
-                println!("{}", f.display());
+                say!("{}", f.display());
             }
         }
         Command::Analytic(a) => {
@@ -127,7 +154,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                 .write_csv(&a.out)
                 .with_context(|| format!("writing {}", a.out.display()))?;
             let n = series.len() - 1;
-            eprintln!(
+            note!(
                 "[sph-energy] {:?} {:?} Re = {}: {} samples to t = {:.4} ({} T_lin) in {:.2} s; E_M(t_f) = {:.6e}, dE_omega(t_f) = {:.6e}, dE_FS(t_f) = {:.6e} → {}",
                 Method::from(a.method),
                 InitKind::from(a.init),
@@ -148,15 +175,19 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Analyse { dir } => {
             let rows = sph_energy::analyse::analyse(&dir)
                 .with_context(|| format!("analyse {}", dir.display()))?;
-            eprintln!(
+            note!(
                 "[sph-energy] {} snapshots analysed → {}",
                 rows.len(),
                 dir.join("decomposition.csv").display()
             );
             if let Some(r) = rows.last() {
-                eprintln!(
+                note!(
                     "[sph-energy] t = {:.4}: dE_omega = {:.4e}, dE_FS_mls = {:.4e}, dE_FS_sub = {:.4e}, dE_DB = {:.4e}",
-                    r.t, r.de_omega, r.de_fs_mls, r.de_fs_sub, r.de_db
+                    r.t,
+                    r.de_omega,
+                    r.de_fs_mls,
+                    r.de_fs_sub,
+                    r.de_db
                 );
             }
         }
@@ -178,7 +209,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             if let Some(path) = &a.write_case {
                 sph_energy::output::atomic_write(path, case.to_toml().as_bytes())
                     .with_context(|| format!("writing {}", path.display()))?;
-                eprintln!("[sph-energy] wrote {}", path.display());
+                note!("[sph-energy] wrote {}", path.display());
                 if !a.run {
                     return Ok(());
                 }

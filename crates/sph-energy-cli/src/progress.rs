@@ -42,7 +42,7 @@ impl Observer for CliProgress {
         let line = format!("[sph-energy] warning: {message}");
         match &self.bar {
             Some(b) => b.println(line),
-            None => eprintln!("{line}"),
+            None => note!("{line}"),
         }
     }
 
@@ -61,7 +61,7 @@ impl Observer for CliProgress {
             } else {
                 0.0
             };
-            eprintln!(
+            note!(
                 "[sph-energy] t = {:.4}/{:.4} ({:.0} %), step {}, dt = {:.3e}, {:.1} steps/s, residual {:.2e}, ETA {:.0} s",
                 p.t,
                 p.t_end,

@@ -22,6 +22,18 @@ pub fn simd_form() -> SimdForm {
     }
 }
 
+static KEEP_AWAKE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+
+/// Set once at start-up: whether the pool's threads wait for work through a step.
+pub fn set_keep_awake(on: bool) {
+    let _ = KEEP_AWAKE.set(on);
+}
+
+/// Whether the pool's threads wait for work through a step (see `set_keep_awake`).
+pub fn keep_awake() -> bool {
+    *KEEP_AWAKE.get().unwrap_or(&true)
+}
+
 /// A flag raised by SIGINT or SIGTERM: the run stops at the end of the step with a checkpoint.
 pub fn interrupt_flag() -> Result<Arc<AtomicBool>> {
     let flag = Arc::new(AtomicBool::new(false));
@@ -33,7 +45,7 @@ pub fn interrupt_flag() -> Result<Arc<AtomicBool>> {
 }
 
 pub fn report_done(dir: &std::path::Path, summary: &Summary) {
-    eprintln!(
+    note!(
         "[sph-energy] done: {} particles, {} steps in {:.1} s ({:.3e} particle-steps/s, {:.3e} pairs/s, {:.1} neighbours); max |residual| = {:.3e} (IV.33), {:.3e} (IV.32); E_M0 = {:.6e}",
         summary.particles,
         summary.steps,
@@ -46,9 +58,9 @@ pub fn report_done(dir: &std::path::Path, summary: &Summary) {
         summary.e_m0
     );
     for w in &summary.warnings {
-        eprintln!("[sph-energy] health warning: {w}");
+        note!("[sph-energy] health warning: {w}");
     }
-    println!("{}", dir.join("summary.json").display());
+    say!("{}", dir.join("summary.json").display());
 }
 
 pub fn execute(case: &Case, out: &OutArgs) -> Result<Summary> {
@@ -56,7 +68,7 @@ pub fn execute(case: &Case, out: &OutArgs) -> Result<Summary> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("runs").join(&case.name));
-    eprintln!(
+    note!(
         "[sph-energy] case {} → {} ({} threads)",
         case.name,
         dir.display(),
@@ -69,6 +81,7 @@ pub fn execute(case: &Case, out: &OutArgs) -> Result<Summary> {
         checkpoint_every: out.ckpt.checkpoint_every,
         interrupt: Some(interrupt_flag()?),
         simd: simd_form(),
+        keep_awake: keep_awake(),
         force: out.force,
         ..RunConfig::new(dir.clone())
     };
@@ -86,7 +99,7 @@ pub fn resume_run(dir: &std::path::Path, ckpt: &CheckpointArgs) -> Result<Summar
         .with_context(|| format!("resume {}", dir.display()))?;
     let case = Case::from_file(&dir.join("case.toml"))
         .with_context(|| format!("resume {}", dir.display()))?;
-    eprintln!(
+    note!(
         "[sph-energy] resuming {} from step {step}, t = {t} (of {}) ({} threads)",
         dir.display(),
         case.time.t_end,
@@ -98,6 +111,7 @@ pub fn resume_run(dir: &std::path::Path, ckpt: &CheckpointArgs) -> Result<Summar
         checkpoint_every: ckpt.checkpoint_every,
         interrupt: Some(interrupt_flag()?),
         simd: simd_form(),
+        keep_awake: keep_awake(),
         ..RunConfig::new(dir)
     };
     let mut obs = CliProgress::new(case.time.t_end);

@@ -2,7 +2,7 @@
 
 use crate::args::SweepArgs;
 use crate::progress::CliProgress;
-use crate::runs::{interrupt_flag, simd_form};
+use crate::runs::{interrupt_flag, keep_awake, simd_form};
 use anyhow::{Context, Result, bail};
 use sph_energy::run::RunConfig;
 use std::path::PathBuf;
@@ -39,9 +39,9 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         .unwrap_or_else(|| PathBuf::from(format!("runs/sweep-N{}", matrix.resolution)));
     let specs = runs(&matrix, &root)?;
     if a.list {
-        println!("index\tRe\teps\tresolution\tt_end\tstate\tdir");
+        say!("index\tRe\teps\tresolution\tt_end\tstate\tdir");
         for s in &specs {
-            println!(
+            say!(
                 "{}\t{}\t{}\t{}\t{:.4}\t{:?}\t{}",
                 s.index,
                 s.re,
@@ -78,6 +78,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         checkpoint_every: a.ckpt.checkpoint_every,
         interrupt: Some(interrupt_flag()?),
         simd: simd_form(),
+        keep_awake: keep_awake(),
         ..RunConfig::new(&root)
     };
     let start = Instant::now();
@@ -91,10 +92,10 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             s.eps
         );
         if state(s) == RunState::Completed {
-            eprintln!("[sph-energy] {tag}: completed, skipped");
+            note!("[sph-energy] {tag}: completed, skipped");
             continue;
         }
-        eprintln!("[sph-energy] {tag}: running → {}", s.dir.display());
+        note!("[sph-energy] {tag}: running → {}", s.dir.display());
         let mut obs = CliProgress::new(s.case.time.t_end);
         let summary =
             execute(s, &template, &mut obs).with_context(|| format!("run {}", s.dir.display()))?;
@@ -109,7 +110,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             0.0
         };
         if let Some(sm) = summary {
-            eprintln!(
+            note!(
                 "[sph-energy] {tag}: done in {:.1} s, max |residual| {:.2e}; sweep {:.0} % of the work, elapsed {:.0} s, ETA {:.0} s",
                 sm.wall_seconds,
                 sm.max_abs_residual,
@@ -119,6 +120,6 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             );
         }
     }
-    println!("{}", root.display());
+    say!("{}", root.display());
     Ok(())
 }

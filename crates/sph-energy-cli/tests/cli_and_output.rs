@@ -356,3 +356,35 @@ fn bench_json_and_scaling_rounds_give_the_same_state_on_one_and_two_threads() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--scaling"));
 }
+
+/// Hardening item 15: a closed standard output or error (`sph-energy … | head`) does not stop
+/// the run: it finishes with status 0 and writes its summary.
+#[test]
+fn a_closed_pipe_does_not_stop_the_run() {
+    let dir = std::env::temp_dir().join(format!("sph-energy-pipe-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut child = bin()
+        .args([
+            "standing-wave",
+            "--re",
+            "125",
+            "--eps",
+            "0.1",
+            "--resolution",
+            "20",
+            "--t-end",
+            "0.3",
+            "--out",
+        ])
+        .arg(&dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    drop(child.stderr.take());
+    let status = child.wait().unwrap();
+    assert!(status.success(), "{status:?}");
+    assert!(dir.join("summary.json").is_file());
+    let _ = std::fs::remove_dir_all(dir);
+}

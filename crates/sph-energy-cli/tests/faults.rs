@@ -268,10 +268,40 @@ fn escaping_particles_stop_or_warn_as_configured() {
         msg.contains("position outside the box") && msg.contains("health.on_escape"),
         "{msg}"
     );
-    let warn = Case::from_toml(&(base + "\n[health]\non_escape = \"warn\"\n")).unwrap();
+    let warn_text = base + "\n[health]\non_escape = \"warn\"\n";
+    let warn = Case::from_toml(&warn_text).unwrap();
     let s = run(&warn, &RunConfig::new(dir.join("warn")), &mut Quiet).unwrap();
     assert_eq!(s.warnings.len(), 1, "{:?}", s.warnings);
     assert!(s.warnings[0].contains("outside the box"));
+    // Hardening item 14: the stopped run continues once its [health] table says "warn" (and
+    // only that table may change); the change is recorded in the summary, and the result is
+    // that of the run started with "warn"
+    let stopped = dir.join("stop");
+    let mut toml = std::fs::read_to_string(stopped.join("case.toml")).unwrap();
+    let other = toml.replacen("t_end = 0.3", "t_end = 0.4", 1);
+    std::fs::write(stopped.join("case.toml"), &other).unwrap();
+    let msg = resume(&stopped, &RunConfig::new(&stopped), &mut Quiet)
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("beyond its [health] table"), "{msg}");
+    toml = toml.replacen("on_escape = \"stop\"", "on_escape = \"warn\"", 1);
+    assert!(toml.contains("on_escape = \"warn\""));
+    std::fs::write(stopped.join("case.toml"), &toml).unwrap();
+    let r = resume(&stopped, &RunConfig::new(&stopped), &mut Quiet).unwrap();
+    assert!(
+        r.warnings[0].contains("[health] changed: on_escape: \"stop\" → \"warn\""),
+        "{:?}",
+        r.warnings
+    );
+    assert!(r.warnings.iter().any(|w| w.contains("outside the box")));
+    let (a, b) = (
+        std::fs::read_to_string(stopped.join("energy.csv")).unwrap(),
+        std::fs::read_to_string(dir.join("warn/energy.csv")).unwrap(),
+    );
+    assert_eq!(
+        a, b,
+        "the continued run differs from the one started with warn"
+    );
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -488,5 +518,74 @@ fn sigterm_checkpoints_too() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(checkpoint::read(&dir.join("run").join(CHECKPOINT)).is_ok());
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Hardening item 13: a pool far larger than the machine (`--threads 256`) is warned about, does
+/// not spin, runs its steps in a fraction of a second, gives the same energy.csv as two threads
+/// and honours SIGTERM within a second.
+#[test]
+fn an_oversized_pool_runs_and_stops_promptly() {
+    let dir = tmp("threads");
+    let args = [
+        "standing-wave",
+        "--re",
+        "125",
+        "--eps",
+        "0.1",
+        "--resolution",
+        "20",
+        "--t-end",
+        "0.3",
+        "--no-snapshots",
+        "--out",
+    ];
+    let two = bin()
+        .args(["--threads", "2"])
+        .args(args)
+        .arg(dir.join("two"))
+        .output()
+        .unwrap();
+    assert!(two.status.success());
+    let many = bin()
+        .args(["--threads", "256"])
+        .args(args)
+        .arg(dir.join("many"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&many.stderr);
+    assert!(many.status.success(), "{err}");
+    assert!(err.contains("--threads 256 is more than the"), "{err}");
+    assert_eq!(
+        std::fs::read(dir.join("two/energy.csv")).unwrap(),
+        std::fs::read(dir.join("many/energy.csv")).unwrap()
+    );
+    // SIGTERM in the middle of a longer run: out within a second
+    let out = dir.join("term");
+    let mut long: Vec<&str> = vec!["--threads", "256"];
+    long.extend_from_slice(&WAVE_3_TLIN);
+    let mut child = bin()
+        .args(&long)
+        .arg("--out")
+        .arg(&out)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let csv = out.join("energy.csv");
+    let start = std::time::Instant::now();
+    while std::fs::read_to_string(&csv).map_or(0, |s| s.lines().count()) < 3 {
+        assert!(start.elapsed().as_secs() < 60, "the run did not start");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let sent = std::time::Instant::now();
+    let kill = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let status = child.wait().unwrap();
+    let took = sent.elapsed().as_secs_f64();
+    assert_eq!(status.code(), Some(130));
+    assert!(took < 1.0, "SIGTERM took {took} s");
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -104,8 +104,10 @@ pub fn for_each_balanced<I: Send>(
     weight: impl Fn(&I) -> usize,
     f: impl Fn(I) + Sync,
 ) {
-    let t = threads();
-    if t == 1 || items.len() <= 1 {
+    // no more runs than items: a pool larger than the work (or than the machine) would spawn,
+    // and wake, a job per thread for nothing
+    let t = threads().min(items.len());
+    if t <= 1 {
         items.into_iter().for_each(f);
         return;
     }

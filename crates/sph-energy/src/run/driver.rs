@@ -60,6 +60,29 @@ fn energy_row(
     }
 }
 
+/// The keys of `[health]` that differ between `a` and `b`, as `key: old → new`.
+fn health_change(a: &crate::case::HealthSpec, b: &crate::case::HealthSpec) -> String {
+    let lines = |h: &crate::case::HealthSpec| -> Vec<String> {
+        toml::to_string(h)
+            .unwrap_or_default()
+            .lines()
+            .map(str::to_string)
+            .collect()
+    };
+    let (la, lb) = (lines(a), lines(b));
+    la.iter()
+        .zip(&lb)
+        .filter(|(x, y)| x != y)
+        .map(|(x, y)| {
+            let key = x.split(" = ").next().unwrap_or(x);
+            let old = x.split(" = ").nth(1).unwrap_or("");
+            let new = y.split(" = ").nth(1).unwrap_or("");
+            format!("{key}: {old} → {new}")
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 impl From<&Energies> for FinalEnergies {
     fn from(e: &Energies) -> Self {
         Self {
@@ -220,15 +243,28 @@ impl<'c> Driver<'c> {
                  {decomposition}; resume with the same options"
             )));
         }
-        let case = Case::from_toml(&case_text)?;
+        let mut case = Case::from_toml(&case_text)?;
         let case_path = dir.join("case.toml");
         let on_disk = Case::from_file(&case_path)?;
-        if on_disk != case {
+        // only the [health] table may change on resume (to continue a run a check stopped)
+        let mut kept = case.clone();
+        kept.health = on_disk.health;
+        if on_disk != kept {
             return Err(RunError::Resume(format!(
-                "{} differs from the case the checkpoint was written for; a changed case is a \
-                 new run",
+                "{} differs from the case the checkpoint was written for beyond its [health] \
+                 table; a changed case is a new run",
                 case_path.display()
             )));
+        }
+        let mut book = book;
+        if on_disk.health != case.health {
+            book.warnings.push(format!(
+                "resumed at step {}, t = {} with [health] changed: {}",
+                book.steps,
+                state.t,
+                health_change(&case.health, &on_disk.health)
+            ));
+            case.health = on_disk.health;
         }
         let setup = case.build()?;
         if setup.state.len() != state.len() || setup.state.mass != state.mass {

@@ -51,6 +51,9 @@ fn main() -> std::process::ExitCode {
     }
 }
 
+/// Most samples `analytic` writes (six f64 columns each).
+const MAX_ANALYTIC_SAMPLES: f64 = 1e7;
+
 /// The error and its causes, each cause once: a cause whose text the message already holds (an
 /// OS error quoted by the error that wraps it) is not repeated.
 fn describe(e: &anyhow::Error) -> String {
@@ -98,6 +101,7 @@ fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Run { case, out } => {
             let c = Case::from_file(&case)?;
+            runs::fits(&c)?;
             c.build()?; // validate before creating any output
             runs::execute(&c, &out)?;
         }
@@ -139,7 +143,15 @@ fn dispatch(cli: Cli) -> Result<()> {
                 Some(t) => bail!("--t-end = {t}: must be a positive number of T_lin"),
                 None => sph_energy::apps::standing_wave::default_t_final_over_t_lin(a.re, a.kh)?,
             };
-            let steps = (tf * a.samples_per_period).round().max(1.0) as usize;
+            let samples = (tf * a.samples_per_period).round().max(1.0);
+            if !(samples <= MAX_ANALYTIC_SAMPLES) {
+                bail!(
+                    "--t-end {tf:e} T_lin × --samples-per-period {:e} = {samples:e} samples: at most \
+                     {MAX_ANALYTIC_SAMPLES:e}",
+                    a.samples_per_period
+                );
+            }
+            let steps = samples as usize;
             let dt = tf * tl / steps as f64;
             let start = Instant::now();
             let series = sph_energy::analytic::reference(
@@ -205,6 +217,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                 courant_force: a.courant_force,
             };
             let case = sw.case()?;
+            runs::fits(&case)?;
             case.build()?;
             if let Some(path) = &a.write_case {
                 sph_energy::output::atomic_write(path, case.to_toml().as_bytes())

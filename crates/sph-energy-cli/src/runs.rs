@@ -22,6 +22,16 @@ pub fn simd_form() -> SimdForm {
     }
 }
 
+/// Refuse a case whose run would not fit the machine's memory, before anything is built.
+pub fn fits(case: &Case) -> Result<()> {
+    let n = case.particle_count();
+    sph_energy::resources::check_here(
+        &format!("a run of {n} particles"),
+        sph_energy::resources::run_bytes(n),
+    )?;
+    Ok(())
+}
+
 static KEEP_AWAKE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
 
 /// Set once at start-up: whether the pool's threads wait for work through a step.

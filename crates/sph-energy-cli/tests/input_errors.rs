@@ -385,3 +385,38 @@ proptest! {
         check_never_panics(&s);
     }
 }
+
+/// Hardening item 11: inputs that cannot fit the machine are refused before anything is
+/// allocated or written, with the estimate: a benchmark of 4e8 particles, an analytic series of
+/// 2.4e11 samples or of an end time of 1e300 T_lin.
+#[test]
+fn jobs_too_large_for_the_machine_are_refused_at_once() {
+    let t = std::time::Instant::now();
+    let o = bin()
+        .args(["bench", "--resolution", "20000"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("needs about 440.1 GB") && err.contains("available"),
+        "{err}"
+    );
+    let dir = tmp("too-large");
+    for args in [["--samples-per-period", "1e11"], ["--t-end", "1e300"]] {
+        let out = dir.join("sub/a.csv");
+        let o = bin()
+            .args(["analytic", "--re", "125"])
+            .args(args)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        assert!(err.contains("samples: at most 1e7"), "{err}");
+        assert!(!out.exists());
+    }
+    assert!(t.elapsed().as_secs_f64() < 10.0);
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -23,6 +23,7 @@ pub mod output;
 pub mod parallel;
 pub mod particles;
 pub mod records;
+pub mod resources;
 pub mod run;
 pub mod scheme;
 #[cfg(test)]

@@ -37,6 +37,8 @@ pub enum BenchError {
     NotBitwise(usize),
     #[error("a co-run thread panicked")]
     Panicked,
+    #[error(transparent)]
+    Memory(#[from] crate::resources::TooLarge),
 }
 
 /// What to measure.
@@ -186,6 +188,14 @@ pub fn run_bench(cfg: &BenchConfig) -> Result<BenchReport, BenchError> {
     if cfg.scaling == Some(0) {
         return Err(BenchError::Input("--scaling needs at least 1 round".into()));
     }
+    let n = cfg.resolution.saturating_mul(cfg.resolution);
+    crate::resources::check_here(
+        &format!(
+            "a benchmark of {n} particles (--resolution {})",
+            cfg.resolution
+        ),
+        crate::resources::run_bytes(n),
+    )?;
     let mut w = Workload::standing_wave(cfg.resolution, cfg.simd, cfg.keep_awake)?;
     let scheme = w.setup.scheme.clone();
     let (wall, pairs, state, dt) = w.measure(&scheme, cfg.steps)?;

@@ -78,6 +78,8 @@ pub enum RunError {
         what: String,
         files: String,
     },
+    #[error(transparent)]
+    Memory(#[from] crate::resources::TooLarge),
     #[error("cannot resume: {0}")]
     Resume(String),
     #[error(transparent)]
@@ -212,6 +214,11 @@ pub const LAST_GOOD: &str = "last_good.vtu";
 
 /// Run `case` to its end time, writing into `cfg.out_dir`.
 pub fn run(case: &Case, cfg: &RunConfig, obs: &mut dyn Observer) -> Result<Summary, RunError> {
+    let n = case.particle_count();
+    crate::resources::check_here(
+        &format!("a run of {n} particles"),
+        crate::resources::run_bytes(n),
+    )?;
     let mut d = Driver::fresh(case, cfg)?;
     d.run(obs)?;
     d.finish()

@@ -144,7 +144,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                 None => sph_energy::apps::standing_wave::default_t_final_over_t_lin(a.re, a.kh)?,
             };
             let samples = (tf * a.samples_per_period).round().max(1.0);
-            if !(samples <= MAX_ANALYTIC_SAMPLES) {
+            if samples.is_nan() || samples > MAX_ANALYTIC_SAMPLES {
                 bail!(
                     "--t-end {tf:e} T_lin × --samples-per-period {:e} = {samples:e} samples: at most \
                      {MAX_ANALYTIC_SAMPLES:e}",

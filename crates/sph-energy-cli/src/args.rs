@@ -45,6 +45,10 @@ pub enum Command {
     Report {
         /// The sweep directory.
         dir: PathBuf,
+        /// Report the completed runs when some runs of DIR/sweep.toml are missing (they are
+        /// named in the report); without it the report is refused.
+        #[arg(long)]
+        allow_missing: bool,
     },
     /// Measure the solver's throughput on the standing wave (pair interactions per second).
     Bench(BenchArgs),

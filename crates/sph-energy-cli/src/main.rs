@@ -107,15 +107,18 @@ fn dispatch(cli: Cli) -> Result<()> {
         }
         Command::Sweep(a) => sweep::sweep(a)?,
         Command::Bench(a) => bench::bench(a)?,
-        Command::Report { dir } => {
-            let files = sph_energy_plots::report(&dir)
+        Command::Report { dir, allow_missing } => {
+            let r = sph_energy_plots::report(&dir, allow_missing)
                 .with_context(|| format!("report {}", dir.display()))?;
+            for w in &r.warnings {
+                note!("[sph-energy] warning: {w}");
+            }
             note!(
                 "[sph-energy] report: {} files in {}",
-                files.len(),
-                dir.join("report").display()
+                r.files.len(),
+                r.dir.display()
             );
-            say!("{}", dir.join("report/report.md").display());
+            say!("{}", r.dir.join("report.md").display());
         }
         Command::Plot { dir } => {
             let files = sph_energy_plots::plot_run(&dir)
@@ -185,13 +188,21 @@ fn dispatch(cli: Cli) -> Result<()> {
             runs::resume_run(&dir, &ckpt)?;
         }
         Command::Analyse { dir } => {
-            let rows = sph_energy::analyse::analyse(&dir)
+            let a = sph_energy::analyse::analyse(&dir)
                 .with_context(|| format!("analyse {}", dir.display()))?;
+            let rows = &a.rows;
             note!(
                 "[sph-energy] {} snapshots analysed → {}",
                 rows.len(),
                 dir.join("decomposition.csv").display()
             );
+            if !a.completed {
+                note!(
+                    "[sph-energy] note: the run did not finish (no completed summary.json): the \
+                     analysis ends at its last snapshot, t = {}",
+                    rows.last().map_or(0.0, |r| r.t)
+                );
+            }
             if let Some(r) = rows.last() {
                 note!(
                     "[sph-energy] t = {:.4}: dE_omega = {:.4e}, dE_FS_mls = {:.4e}, dE_FS_sub = {:.4e}, dE_DB = {:.4e}",

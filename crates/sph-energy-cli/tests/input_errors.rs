@@ -420,3 +420,58 @@ fn jobs_too_large_for_the_machine_are_refused_at_once() {
     assert!(t.elapsed().as_secs_f64() < 10.0);
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// Hardening item 9: `analyse` refuses a garbage or empty snapshots.pvd and a NaN time (exit
+/// status 1, "reading …"), and says when the run it analyses did not finish.
+#[test]
+fn analyse_refuses_garbage_and_says_what_it_analysed() {
+    let dir = tmp("analyse");
+    let out = dir.join("run");
+    let o = bin()
+        .args([
+            "standing-wave",
+            "--re",
+            "125",
+            "--eps",
+            "0.1",
+            "--resolution",
+            "20",
+            "--t-end",
+            "0.3",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let pvd = out.join("snapshots.pvd");
+    let good = std::fs::read_to_string(&pvd).unwrap();
+    let nan = good.replacen("timestep=\"0e0\"", "timestep=\"NaN\"", 1);
+    assert_ne!(nan, good);
+    let empty = "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\"><Collection>\n</Collection></VTKFile>\n";
+    for (what, text, want) in [
+        (
+            "garbage",
+            "this is not xml at all",
+            "not a ParaView collection",
+        ),
+        ("empty", empty, "lists no snapshot"),
+        ("NaN time", nan.as_str(), "timestep NaN"),
+    ] {
+        std::fs::write(&pvd, text).unwrap();
+        let o = bin().arg("analyse").arg(&out).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{what}: {err}");
+        assert!(
+            err.contains("reading") && err.contains(want),
+            "{what}: {err}"
+        );
+    }
+    std::fs::write(&pvd, &good).unwrap();
+    std::fs::remove_file(out.join("summary.json")).unwrap();
+    let o = bin().arg("analyse").arg(&out).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("the run did not finish"), "{err}");
+    let _ = std::fs::remove_dir_all(dir);
+}

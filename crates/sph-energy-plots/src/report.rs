@@ -18,38 +18,158 @@ fn fmt(v: f64) -> String {
     }
 }
 
-/// The report of a sweep directory (every subdirectory holding a completed standing-wave run),
-/// written into `DIR/report/`. Returns the files written.
-pub fn report(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
-    let mut runs = Vec::new();
-    let entries = std::fs::read_dir(dir).map_err(|e| input(dir, e))?;
-    let mut subdirs: Vec<PathBuf> = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.join("summary.json").is_file())
-        .collect();
-    subdirs.sort();
-    for d in subdirs {
-        let r = RunData::load(&d)?;
-        if r.summary.status == "completed" {
-            runs.push(r);
+/// What [`report`] wrote.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// `DIR/report/`.
+    pub dir: PathBuf,
+    /// Every file written (figures as PNG and SVG).
+    pub files: Vec<PathBuf>,
+    /// What the reader should know (runs left out, end times that are not the paper's).
+    pub warnings: Vec<String>,
+}
+
+/// The completed runs of a sweep directory. With `DIR/sweep.toml` every run of its matrix must
+/// be there and completed, or the missing ones are named (an error unless `allow_missing`, then
+/// a warning); without it, every subdirectory with a run in it is taken, and those that are not
+/// completed standing-wave runs are named in the warnings.
+fn collect_runs(
+    dir: &Path,
+    allow_missing: bool,
+) -> Result<(Vec<RunData>, Vec<String>), ReportError> {
+    use sph_energy::apps::standing_wave::sweep::{Matrix, RunState, runs, state};
+    let mut warnings = Vec::new();
+    let mut found = Vec::new();
+    let matrix_path = dir.join("sweep.toml");
+    if matrix_path.is_file() {
+        let text = std::fs::read_to_string(&matrix_path).map_err(|e| input(&matrix_path, e))?;
+        let matrix: Matrix = toml::from_str(&text).map_err(|e| input(&matrix_path, e))?;
+        let specs = runs(&matrix, dir).map_err(|e| input(&matrix_path, e))?;
+        let mut missing = Vec::new();
+        for spec in &specs {
+            match state(spec) {
+                RunState::Completed => found.push(RunData::load(&spec.dir)?),
+                st => missing.push(format!(
+                    "Re = {}, ε = {} ({}: {})",
+                    spec.re,
+                    spec.eps,
+                    spec.dir.display(),
+                    match st {
+                        RunState::Missing => "not run",
+                        RunState::Changed => "a different case",
+                        _ => "not completed",
+                    }
+                )),
+            }
+        }
+        if !missing.is_empty() {
+            let msg = format!(
+                "{} of the {} runs of sweep.toml are missing: {}",
+                missing.len(),
+                specs.len(),
+                missing.join("; ")
+            );
+            if !allow_missing || found.is_empty() {
+                return Err(input(
+                    dir,
+                    format!(
+                        "{msg} (run `sph-energy sweep` to complete them, or pass --allow-missing)"
+                    ),
+                ));
+            }
+            warnings.push(msg);
+        }
+    } else {
+        let entries = std::fs::read_dir(dir).map_err(|e| input(dir, e))?;
+        let mut subdirs: Vec<PathBuf> = entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.join("case.toml").is_file())
+            .collect();
+        subdirs.sort();
+        for d in subdirs {
+            match RunData::load(&d) {
+                Ok(r) if r.summary.status == "completed" => found.push(r),
+                Ok(_) => warnings.push(format!("{}: not completed, left out", d.display())),
+                Err(e) => warnings.push(format!("{e}: left out")),
+            }
+        }
+        if found.is_empty() {
+            return Err(input(
+                dir,
+                "no completed standing-wave run in this directory",
+            ));
         }
     }
-    if runs.is_empty() {
-        return Err(input(
-            dir,
-            "no completed standing-wave run in this directory",
-        ));
+    for r in &found {
+        let paper = sph_energy::apps::standing_wave::paper_t_final_over_t_lin(r.meta.re);
+        let t_f = r.summary.t_end / r.meta.t_lin;
+        if let Some(p) = paper
+            && (t_f - p).abs() > 1e-6 * p
+        {
+            warnings.push(format!(
+                "Re = {}, ε = {} ran to t_f = {t_f:.4} T_lin, not the paper's {p} T_lin: its Q \
+                 is not the one of the paper's Table I printed beside it",
+                r.meta.re, r.meta.eps
+            ));
+        }
     }
-    runs.sort_by(|a, b| {
+    found.sort_by(|a, b| {
         (a.meta.re, a.meta.eps)
             .partial_cmp(&(b.meta.re, b.meta.eps))
             .expect("finite parameters")
     });
-    let out = dir.join("report");
+    Ok((found, warnings))
+}
+
+/// The report of a sweep directory, written into `DIR/report/` atomically (into a temporary
+/// folder renamed at the end, so a failed report leaves the previous one whole).
+pub fn report(dir: &Path, allow_missing: bool) -> Result<Report, ReportError> {
+    let (runs, warnings) = collect_runs(dir, allow_missing)?;
+    let final_dir = dir.join("report");
+    let out = dir.join(format!(".report.tmp-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
     std::fs::create_dir_all(&out).map_err(|source| ReportError::Io {
         path: out.display().to_string(),
         source,
     })?;
+    let result = write_report(&runs, &warnings, &out);
+    if let Err(e) = result {
+        let _ = std::fs::remove_dir_all(&out);
+        return Err(e);
+    }
+    publish(&out, &final_dir)?;
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&final_dir)
+        .map_err(|e| input(&final_dir, e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    files.sort();
+    Ok(Report {
+        dir: final_dir,
+        files,
+        warnings,
+    })
+}
+
+/// Replace `to` by the folder `from` (the old one moved aside first, removed after).
+fn publish(from: &Path, to: &Path) -> Result<(), ReportError> {
+    let io = |p: &Path| {
+        let path = p.display().to_string();
+        move |source| ReportError::Io { path, source }
+    };
+    let old = to.with_file_name(format!(".report.old-{}", std::process::id()));
+    let had_old = std::fs::symlink_metadata(to).is_ok();
+    if had_old {
+        std::fs::rename(to, &old).map_err(io(to))?;
+    }
+    std::fs::rename(from, to).map_err(io(to))?;
+    if had_old {
+        let _ = std::fs::remove_dir_all(&old);
+    }
+    Ok(())
+}
+
+/// Write every file of the report of `runs` into `out`.
+fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(), ReportError> {
     let io = |p: &Path| {
         let path = p.display().to_string();
         move |source| ReportError::Io { path, source }
@@ -280,7 +400,7 @@ pub fn report(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
         },
     )?;
     figures.push(("ΔE_ω(t_f) over Re and ε (Fig. 11)".into(), f));
-    for r in &runs {
+    for r in runs {
         let prefix = format!("Re{}_eps{}_", r.meta.re, r.meta.eps);
         for f in vorticity_plots(r, &out, &prefix)? {
             figures.push((
@@ -292,19 +412,26 @@ pub fn report(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
 
     // report.md and report.html
     let c = &runs[0].case;
+    let start = match runs[0].meta.init {
+        sph_energy::analytic::InitKind::NormalMode => "the damped normal mode (IC-N)",
+        sph_energy::analytic::InitKind::Irrotational => "the irrotational start (IC-I)",
+    };
     let params = format!(
-        "H/Δx = {}, h/Δx = {}, c0 = {} √(gH), C_a = {}, C_ν = {}, start {:?}, {} runs, total wall time {:.0} s",
+        "H/Δx = {}, h/Δx = {}, c0 = {} √(gH), C_a = {}, C_ν = {}, started from {start}, {} runs, total wall time {:.0} s",
         rows[0].resolution,
         c.particles.h_over_dx,
         c.fluid.c0,
         c.time.courant_acoustic,
         c.time.courant_viscous,
-        runs[0].meta.init,
         runs.len(),
         rows.iter().map(|r| r.wall_seconds).sum::<f64>()
     );
+    let warning_md: String = warnings
+        .iter()
+        .map(|w| format!("> **Note.** {w}\n\n"))
+        .collect();
     let mut rmd = format!(
-        "# Energy decomposition of the viscous standing wave\n\nReproduction of Colagrossi, Bouscasse & Souto-Iglesias §V with sph-energy.\n\n{params}.\n\n{md}\n## Figures\n\n"
+        "# Energy decomposition of the viscous standing wave\n\nReproduction of Colagrossi, Bouscasse & Souto-Iglesias §V with sph-energy.\n\n{params}.\n\n{warning_md}{md}\n## Figures\n\n"
     );
     let mut html = format!(
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>sph-energy report</title><style>body{{font-family:sans-serif;max-width:1000px;margin:auto}} table{{border-collapse:collapse}} td,th{{border:1px solid #999;padding:3px 6px;text-align:right}} img{{max-width:100%}}</style></head><body>\n<h1>Energy decomposition of the viscous standing wave</h1>\n<p>Reproduction of Colagrossi, Bouscasse &amp; Souto-Iglesias §V with sph-energy.</p>\n<p>{params}.</p>\n<table><tr><th>Re</th><th>ε</th><th>t_f/T_lin</th><th>Q</th><th>paper Q</th><th>E_M/E_M0</th><th>ΔE_C/E_M0</th><th>residual</th><th>ΔE_ω/E_M0</th><th>ΔE_ω/ΔE_D+B</th><th>linear share</th><th>FS mismatch</th></tr>\n"
@@ -341,12 +468,5 @@ pub fn report(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
     atomic_write(&p, rmd.as_bytes()).map_err(io(&p))?;
     let p = out.join("report.html");
     atomic_write(&p, html.as_bytes()).map_err(io(&p))?;
-    let mut files: Vec<PathBuf> = vec![
-        out.join("table1.csv"),
-        out.join("table1.md"),
-        out.join("report.md"),
-        out.join("report.html"),
-    ];
-    files.extend(figures.into_iter().map(|(_, f)| f));
-    Ok(files)
+    Ok(())
 }

@@ -75,8 +75,14 @@ fn report_of_a_tiny_matrix_writes_every_file() {
     for s in runs(&m, &dir).unwrap() {
         execute(&s, &RunConfig::new(""), &mut Quiet).unwrap();
     }
-    let files = sph_energy_plots::report(&dir).unwrap();
+    let report = sph_energy_plots::report(&dir, false).unwrap();
+    let files = &report.files;
     let out = dir.join("report");
+    // every file is counted (PNG and SVG), and nothing else is in the folder
+    assert_eq!(files.len(), std::fs::read_dir(&out).unwrap().count());
+    // the runs ran to 0.3 T_lin, not the paper's t_f = 2.4: said so
+    assert_eq!(report.warnings.len(), 2, "{:?}", report.warnings);
+    assert!(report.warnings[0].contains("not the paper's 2.4 T_lin"));
     for f in [
         "table1.csv",
         "table1.md",
@@ -95,7 +101,7 @@ fn report_of_a_tiny_matrix_writes_every_file() {
         assert!(out.join(f).is_file(), "missing {f}");
     }
     let mut pngs = 0;
-    for f in &files {
+    for f in files {
         if f.extension().is_some_and(|e| e == "png") {
             let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(f).unwrap()));
             let reader = dec.read_info().unwrap();
@@ -114,9 +120,52 @@ fn report_of_a_tiny_matrix_writes_every_file() {
     assert_eq!(table.lines().count(), 3);
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("Table I") && md.contains("fig11_final_enstrophy.png"));
+    assert!(md.contains("IC-N") && !md.contains("NormalMode"));
+    assert!(md.contains("not the paper's 2.4 T_lin"));
     // a single run's plots
     let run_plots = sph_energy_plots::plot_run(&dir.join("Re125-eps0.1")).unwrap();
     assert!(run_plots.len() >= 4);
     assert!(run_plots.iter().all(|p| p.is_file()));
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Hardening item 8: with sweep.toml, every run of the matrix must be there: a missing or
+/// foreign one is named and the report refused (the old report left whole), or reported with
+/// `allow_missing` and named in the report.
+#[test]
+fn a_report_names_the_runs_it_lacks() {
+    use sph_energy::apps::standing_wave::sweep::write_matrix;
+    let (m, dir) = tiny("report-missing");
+    write_matrix(&m, &dir).unwrap();
+    for s in runs(&m, &dir).unwrap() {
+        execute(&s, &no_snapshots(), &mut Quiet).unwrap();
+    }
+    let first = sph_energy_plots::report(&dir, false).unwrap();
+    let before = std::fs::read(first.dir.join("table1.csv")).unwrap();
+    // a foreign summary.json in one run
+    let broken = dir.join("Re125-eps0.4/summary.json");
+    std::fs::write(&broken, "{ \"not\": \"ours\" }").unwrap();
+    let msg = sph_energy_plots::report(&dir, false)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("1 of the 2 runs of sweep.toml are missing")
+            && msg.contains("Re = 125, ε = 0.4")
+            && msg.contains("--allow-missing"),
+        "{msg}"
+    );
+    assert_eq!(std::fs::read(first.dir.join("table1.csv")).unwrap(), before);
+    let partial = sph_energy_plots::report(&dir, true).unwrap();
+    assert!(partial.warnings.iter().any(|w| w.contains("ε = 0.4")));
+    let table = std::fs::read_to_string(partial.dir.join("table1.csv")).unwrap();
+    assert_eq!(table.lines().count(), 2);
+    let md = std::fs::read_to_string(partial.dir.join("report.md")).unwrap();
+    assert!(md.contains("1 of the 2 runs of sweep.toml are missing"));
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with(".report"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -17,8 +17,8 @@ use crate::scheme::Workspace;
 use std::fmt::Write as _;
 use std::path::Path;
 
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
-    move |source| RunError::Io {
+fn read_err(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
+    move |source| RunError::Read {
         path: path.display().to_string(),
         source,
     }
@@ -32,7 +32,7 @@ fn field<'a>(
 ) -> Result<&'a [f64], RunError> {
     match data.get(name) {
         Some((c, v)) if c == comps || (comps == 2 && c == 3) => Ok(v),
-        _ => Err(RunError::Io {
+        _ => Err(RunError::Read {
             path: path.display().to_string(),
             source: std::io::Error::new(
                 std::io::ErrorKind::InvalidData,
@@ -44,12 +44,19 @@ fn field<'a>(
 
 /// Recompute the decomposition of the run in `dir`; writes `dir/decomposition.csv` and returns its
 /// rows.
-pub fn analyse(dir: &Path) -> Result<Vec<AnalyseRow>, RunError> {
+/// What `analyse` found: the rows of decomposition.csv, and whether the run had finished (a
+/// stopped or interrupted run is analysed up to its last snapshot).
+pub struct Analysis {
+    pub rows: Vec<AnalyseRow>,
+    pub completed: bool,
+}
+
+pub fn analyse(dir: &Path) -> Result<Analysis, RunError> {
     let case = Case::from_file(&dir.join("case.toml"))?;
     let setup = case.build()?;
     let scheme = &setup.scheme;
     let pvd_path = dir.join("snapshots.pvd");
-    let entries = read_pvd(&pvd_path).map_err(io(&pvd_path))?;
+    let entries = read_pvd(&pvd_path).map_err(read_err(&pvd_path))?;
     // the run's own ΔE_DB at its energy rows, if present
     let energy = EnergyRow::read(&dir.join("energy.csv")).ok();
     let run_de_db = |t: f64| -> Option<f64> {
@@ -69,7 +76,7 @@ pub fn analyse(dir: &Path) -> Result<Vec<AnalyseRow>, RunError> {
     let mut rows = Vec::new();
     for (t, file) in entries {
         let path = dir.join(&file);
-        let data = read_vtu(&path).map_err(io(&path))?;
+        let data = read_vtu(&path).map_err(read_err(&path))?;
         let pts = field(&data, "Points", 3, &path)?;
         let vel = field(&data, "velocity", 2, &path)?;
         let rho = field(&data, "density", 1, &path)?.to_vec();
@@ -122,6 +129,10 @@ pub fn analyse(dir: &Path) -> Result<Vec<AnalyseRow>, RunError> {
         let _ = writeln!(text, "{}", line.join(","));
     }
     let out = dir.join("decomposition.csv");
-    atomic_write(&out, text.as_bytes()).map_err(io(&out))?;
-    Ok(rows)
+    atomic_write(&out, text.as_bytes()).map_err(crate::run::io_err(&out))?;
+    let completed = std::fs::read_to_string(dir.join("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<crate::records::Summary>(&t).ok())
+        .is_some_and(|s| s.status == "completed");
+    Ok(Analysis { rows, completed })
 }

@@ -390,7 +390,7 @@ fn analyse_recomputes_the_decomposition_from_snapshots() {
         &mut Quiet,
     )
     .unwrap();
-    let rows = sph_energy::analyse::analyse(&dir).unwrap();
+    let rows = sph_energy::analyse::analyse(&dir).unwrap().rows;
     let (h, energy) = read_csv(&dir.join("energy.csv")).unwrap();
     assert_eq!(rows.len(), energy.len());
     let c = |n: &str| h.iter().position(|x| x == n).unwrap();

@@ -53,8 +53,14 @@ pub fn read_pvd(path: &Path) -> io::Result<Vec<(f64, String)>> {
     let text = fs::read_to_string(path)?;
     let mut reader = Reader::from_str(&text);
     let mut out = Vec::new();
+    let mut collection = false;
     loop {
         match reader.read_event().map_err(|e| bad(path, e))? {
+            Event::Start(e) | Event::Empty(e)
+                if AsRef::<str>::as_ref(&e.name()) == "Collection" =>
+            {
+                collection = true;
+            }
             Event::Empty(e) | Event::Start(e) if AsRef::<str>::as_ref(&e.name()) == "DataSet" => {
                 let (mut t, mut f) = (None, None);
                 for a in e.attributes() {
@@ -66,6 +72,9 @@ pub fn read_pvd(path: &Path) -> io::Result<Vec<(f64, String)>> {
                     }
                 }
                 match (t, f) {
+                    (Some(t), _) if !t.is_finite() => {
+                        return Err(bad(path, format!("a DataSet has the timestep {t}")));
+                    }
                     (Some(t), Some(f)) => out.push((t, f)),
                     _ => return Err(bad(path, "a DataSet lacks timestep or file")),
                 }
@@ -73,6 +82,15 @@ pub fn read_pvd(path: &Path) -> io::Result<Vec<(f64, String)>> {
             Event::Eof => break,
             _ => {}
         }
+    }
+    if !collection {
+        return Err(bad(
+            path,
+            "not a ParaView collection (no <Collection> element)",
+        ));
+    }
+    if out.is_empty() {
+        return Err(bad(path, "the collection lists no snapshot"));
     }
     Ok(out)
 }

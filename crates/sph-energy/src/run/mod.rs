@@ -84,6 +84,11 @@ pub enum RunError {
     Resume(String),
     #[error(transparent)]
     App(#[from] crate::apps::AppError),
+    #[error("reading {path}: {source}")]
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
     #[error("writing {path}: {source}")]
     Io {
         path: String,

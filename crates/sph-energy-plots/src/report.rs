@@ -402,7 +402,7 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
     figures.push(("ΔE_ω(t_f) over Re and ε (Fig. 11)".into(), f));
     for r in runs {
         let prefix = format!("Re{}_eps{}_", r.meta.re, r.meta.eps);
-        for f in vorticity_plots(r, &out, &prefix)? {
+        for f in vorticity_plots(r, out, &prefix)? {
             figures.push((
                 format!("vorticity, Re = {}, ε = {}", r.meta.re, r.meta.eps),
                 f,

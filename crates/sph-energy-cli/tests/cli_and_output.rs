@@ -388,3 +388,47 @@ fn a_closed_pipe_does_not_stop_the_run() {
     assert!(dir.join("summary.json").is_file());
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// Hardening item 19: counts are written as integers and zeros without a sign, and columns.csv
+/// gives the unit and meaning of every column of energy.csv and reference.csv.
+#[test]
+fn csv_files_are_plain_and_explained() {
+    let dir = std::env::temp_dir().join(format!("sph-energy-csv-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let o = bin()
+        .args([
+            "standing-wave",
+            "--re",
+            "125",
+            "--eps",
+            "0.1",
+            "--resolution",
+            "20",
+            "--t-end",
+            "0.2",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let (header, _) = read_csv(&dir.join("energy.csv")).unwrap();
+    let text = std::fs::read_to_string(dir.join("energy.csv")).unwrap();
+    assert!(!text.contains("-0e0"), "a signed zero");
+    let n = header.iter().position(|h| h == "n_surface").unwrap();
+    for line in text.lines().skip(1) {
+        let cell = line.split(',').nth(n).unwrap();
+        assert!(cell.parse::<u64>().is_ok(), "n_surface = {cell}");
+    }
+    let columns = std::fs::read_to_string(dir.join("columns.csv")).unwrap();
+    for h in &header {
+        assert!(
+            columns
+                .lines()
+                .any(|l| l.starts_with(&format!("energy.csv,{h},"))),
+            "{h} not in columns.csv"
+        );
+    }
+    assert!(columns.contains("reference.csv,E_K,E_M0,"));
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -1,7 +1,11 @@
 //! Golden outputs: `energy.csv`, `decomposition.csv` and `summary.json` (less its wall-clock and
 //! thread-count lines) of a fixed set of runs, byte for byte, on 1 and 2 threads. The checksums
-//! were taken at commit 2729f84 with the release binary; any change to them is a change of the
-//! simulated physics or of the files' format, and must be made on purpose (and said so).
+//! were taken at commit 2729f84 with the release binary (kept through the architecture
+//! redesign), then renewed once on purpose when the CSV format changed (counts as integers, −0
+//! as 0) and the residuals of flows started from rest got their energy scale: every value was
+//! checked equal to 2729f84's but the residual columns of still_tank and poiseuille. Any change
+//! to them is a change of the simulated physics or of the files' format, and must be made on
+//! purpose (and said so).
 //!
 //! The case files are frozen copies under `tests/golden/`, so that editing a shipped case under
 //! `cases/` does not move the reference.
@@ -112,8 +116,8 @@ fn goldens() -> Vec<Golden> {
             tag: "sw-Re125-eps0.1-N40",
             args: sw("125", "0.1"),
             sums: [
-                "aad1ecb621877ca3d8e461c7221584afc57204db8c742392e19f8fa872d4294f",
-                "1feb16531e599e759b7a81331c939a8624e162b4a5bb9e8d4212e59588a24332",
+                "bec1cb4bb224abce20bd871cbf3f25c82e5c5fd015e5469e5c6120208f42458f",
+                "5ec649f34f13ca82895c2af241e48c72d9f4a1fee757bbe4a8cc2266a14adafe",
                 "86c6355c96ee7c84023291815bd4cbb04067e5c368f2b5836e3670bc635cc075",
             ],
         },
@@ -121,8 +125,8 @@ fn goldens() -> Vec<Golden> {
             tag: "sw-Re2000-eps0.4-N40",
             args: sw("2000", "0.4"),
             sums: [
-                "cfdda9b43cf9dc3f525c5ae764c5d3916d0151f87bc75c3a0af2148848156da7",
-                "c9771c55b227ca3420fb86a96aa35822d44d58e81f548b06faebb588ed4c0ff2",
+                "fa35cd2e2308512bf9fcb883a2b4288001b7045c2f043111efec5f8884fb98d0",
+                "efb540e7051fc6a01ba33f6f80df8cb5cf28ceba4729f7165ea070f54326caa9",
                 "4fbc102e4f052e482d7e74a3c2c20bde9500839af0812043f3bddd4ea25f7eef",
             ],
         },
@@ -130,17 +134,17 @@ fn goldens() -> Vec<Golden> {
             tag: "still_tank",
             args: case("still_tank.toml"),
             sums: [
-                "25dc2bd3297f584fecdf4cd12bafcfbc884d4917726443e0e80e331c170f49df",
-                "eea5cbd5d2bcbe4f97d17ff41067b84cb7d6f8366a2564352ea7ce137aae2cce",
-                "716fac2624ec770bd61b922b240731d137425a84d2d6a1b7e4949ef18b4c09a9",
+                "5972784abf8d2906cdb7a5bb524e780c14b88381c90afce439393e6aa2f5f2f5",
+                "11cb53a4441134c2a48864082745d7aabe36b4d29ef24ac074365f00a4a5992c",
+                "11f3c8b3d9413a9f4c79b5d3bd803fd231c03943492185d9cca4d27034b64663",
             ],
         },
         Golden {
             tag: "taylor_green",
             args: case("taylor_green.toml"),
             sums: [
-                "19b0cbf6ca81f43c0ed5045ccf8297953b12140d0c745c8ed7eefa4dedbe0458",
-                "ec40e3455c7df27c5f3951bb7cc6d0476f8ab4fca47bcc80726ad9e381d6c0e6",
+                "5468051fb516125d92c7095b6a3feba9b5a23816fd876e92210d074dceaab5a3",
+                "2507faf972e5b9b537189d4c0e5a6d0b022700556c74da38e681f140a2732e53",
                 "b50affb00119e1d4e0aa19ae338868c6dd030dffffcb4d976329e7db1a73ca48",
             ],
         },
@@ -148,9 +152,9 @@ fn goldens() -> Vec<Golden> {
             tag: "poiseuille",
             args: case("poiseuille.toml"),
             sums: [
-                "cf246280a5ad3cf2595dd4b4cd28947d53cc8b460b4e6ea181efa9fc1a1a2d38",
-                "0cb223cdc4e48dc1b3cecdcbba39c05c2a1882ea844e62e0986917344bae73ce",
-                "94d22522f404ccb1dcd1e874c1b2c566013a008dd3b47accaaf1c2d0c126c7af",
+                "617746c591dc2d71e2767493d3e787f4629dbd434280a13b8c0e7ec21279c7df",
+                "38236f83ddc2075b111ff7302ac4498bc7f626c4a5b125611561869f2ad631e6",
+                "8d264b5775aeb8eac0f7ec951b2ab056f0f5f8cd19a5e6eec425a59b5c5bd8fe",
             ],
         },
     ]

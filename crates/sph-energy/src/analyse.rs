@@ -122,10 +122,7 @@ pub fn analyse(dir: &Path) -> Result<Analysis, RunError> {
     let mut text = names.join(",");
     text.push('\n');
     for r in &rows {
-        let line: Vec<String> = ANALYSE_COLUMNS
-            .iter()
-            .map(|c| format!("{:e}", (c.get)(r)))
-            .collect();
+        let line: Vec<String> = ANALYSE_COLUMNS.iter().map(|c| c.cell(r)).collect();
         let _ = writeln!(text, "{}", line.join(","));
     }
     let out = dir.join("decomposition.csv");

@@ -7,19 +7,39 @@ use crate::output::read_csv;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// One column of a CSV record: its header name, what it holds, and how to read and set it.
+/// One column of a CSV record: its header name, unit, what it holds, whether it is a count
+/// (written as an integer), and how to read and set it.
 pub struct Column<R> {
     pub name: &'static str,
+    pub unit: &'static str,
     pub meaning: &'static str,
+    pub integer: bool,
     pub get: fn(&R) -> f64,
     pub set: fn(&mut R, f64),
 }
 
+impl<R> Column<R> {
+    /// The value of `r` as the CSV holds it: a count as an integer, a number with full round-trip
+    /// precision (and −0 as 0).
+    pub fn cell(&self, r: &R) -> String {
+        let v = (self.get)(r);
+        if self.integer {
+            format!("{}", v as u64)
+        } else {
+            crate::output::format_f64(v)
+        }
+    }
+}
+
 macro_rules! columns {
-    ($r:ty; $($name:literal => $field:ident $(as $int:ty)?, $meaning:literal;)*) => {
+    (@int) => { false };
+    (@int $int:ty) => { true };
+    ($r:ty; $($name:literal => $field:ident $(as $int:ty)?, $unit:literal, $meaning:literal;)*) => {
         &[$(Column::<$r> {
             name: $name,
+            unit: $unit,
             meaning: $meaning,
+            integer: columns!(@int $($int)?),
             get: |r: &$r| r.$field as f64,
             set: |r: &mut $r, v: f64| r.$field = v $(as $int)?,
         }),*]
@@ -66,36 +86,36 @@ pub struct DecompositionRow {
 
 /// The columns of `energy.csv` without the decomposition, in file order.
 pub const ENERGY_COLUMNS: &[Column<EnergyRow>] = columns![EnergyRow;
-    "t" => t, "time";
-    "E_K" => e_k, "kinetic energy Σ ½ m |u|²";
-    "E_P" => e_p, "ΔE_P = -Σ m g·(r - r0)";
-    "E_C" => e_c, "ΔE_C, E_C = c0² Σ m [ln(ρ/ρ0) + ρ0/ρ - 1] (IV.30)";
-    "E_I" => e_i, "internal energy Σ m e";
-    "dE_DB" => de_db, "∫P_{D+B} dt ≤ 0 (IV.28; wall viscous work included)";
-    "dE_wall" => de_wall, "∫P_wall,p dt, the ghost pressure work";
-    "residual" => residual, "(E_K + E_P + E_C - dE_DB - dE_wall)/scale - 1 (IV.33)";
-    "E_M" => e_m, "E_K + E_P";
-    "residual_internal" => residual_internal, "(E_K + E_P + E_I - dE_wall)/scale - 1 (IV.32)";
-    "dE_visc_wall" => de_visc_wall, "the wall part of dE_DB";
-    "dE_C_int" => de_c_int, "∫P_C dt (compare with E_C)";
-    "P_DB" => p_db, "P_{D+B} at t";
-    "P_C" => p_c, "P_C at t";
-    "P_wall" => p_wall, "P_wall,p at t";
-    "max_mach" => max_mach, "max |u|/c0";
-    "max_density_deviation" => max_density_deviation, "max |ρ - ρ0|/ρ0";
+    "t" => t, "time", "time";
+    "E_K" => e_k, "energy", "kinetic energy Σ ½ m |u|²";
+    "E_P" => e_p, "energy", "ΔE_P = -Σ m g·(r - r0)";
+    "E_C" => e_c, "energy", "ΔE_C, E_C = c0² Σ m [ln(ρ/ρ0) + ρ0/ρ - 1] (IV.30)";
+    "E_I" => e_i, "energy", "internal energy Σ m e";
+    "dE_DB" => de_db, "energy", "∫P_{D+B} dt ≤ 0 (IV.28; wall viscous work included)";
+    "dE_wall" => de_wall, "energy", "∫P_wall,p dt, the ghost pressure work";
+    "residual" => residual, "1", "(E_K + E_P + E_C - dE_DB - dE_wall)/scale - 1 (IV.33)";
+    "E_M" => e_m, "energy", "E_K + E_P";
+    "residual_internal" => residual_internal, "1", "(E_K + E_P + E_I - dE_wall)/scale - 1 (IV.32)";
+    "dE_visc_wall" => de_visc_wall, "energy", "the wall part of dE_DB";
+    "dE_C_int" => de_c_int, "energy", "∫P_C dt (compare with E_C)";
+    "P_DB" => p_db, "power", "P_{D+B} at t";
+    "P_C" => p_c, "power", "P_C at t";
+    "P_wall" => p_wall, "power", "P_wall,p at t";
+    "max_mach" => max_mach, "1", "max |u|/c0";
+    "max_density_deviation" => max_density_deviation, "1", "max |ρ - ρ0|/ρ0";
 ];
 
 /// The decomposition's columns of `energy.csv`, in file order after [`ENERGY_COLUMNS`].
 pub const DECOMPOSITION_COLUMNS: &[Column<DecompositionRow>] = columns![DecompositionRow;
-    "P_omega" => p_omega, "P_ω^MLS = -μ Σ ⟨ω⟩² V (IV.35)";
-    "P_FS_mls" => p_fs_mls, "P_FS^MLS over the free-surface particles (IV.36)";
-    "P_FS_sub" => p_fs_sub, "P_DB - P_omega (IV.37)";
-    "dE_omega" => de_omega, "trapezoid integral of P_omega over the rows";
-    "dE_FS_mls" => de_fs_mls, "trapezoid integral of P_FS_mls over the rows";
-    "dE_FS_sub" => de_fs_sub, "dE_DB - dE_omega (IV.37)";
-    "P_B_mls" => p_b_mls, "-2μ Σ ⟨div u⟩² V";
-    "n_surface" => n_surface as usize, "free-surface particles found";
-    "n_mls_flagged" => n_mls_flagged as usize, "particles with an ill-conditioned MLS matrix";
+    "P_omega" => p_omega, "power", "P_ω^MLS = -μ Σ ⟨ω⟩² V (IV.35)";
+    "P_FS_mls" => p_fs_mls, "power", "P_FS^MLS over the free-surface particles (IV.36)";
+    "P_FS_sub" => p_fs_sub, "power", "P_DB - P_omega (IV.37)";
+    "dE_omega" => de_omega, "energy", "trapezoid integral of P_omega over the rows";
+    "dE_FS_mls" => de_fs_mls, "energy", "trapezoid integral of P_FS_mls over the rows";
+    "dE_FS_sub" => de_fs_sub, "energy", "dE_DB - dE_omega (IV.37)";
+    "P_B_mls" => p_b_mls, "power", "-2μ Σ ⟨div u⟩² V";
+    "n_surface" => n_surface as usize, "count", "free-surface particles found";
+    "n_mls_flagged" => n_mls_flagged as usize, "count", "particles with an ill-conditioned MLS matrix";
 ];
 
 impl EnergyRow {
@@ -108,11 +128,11 @@ impl EnergyRow {
         h
     }
 
-    /// The row's values in the order of [`EnergyRow::header`].
-    pub fn values(&self) -> Vec<f64> {
-        let mut v: Vec<f64> = ENERGY_COLUMNS.iter().map(|c| (c.get)(self)).collect();
+    /// The row's cells in the order of [`EnergyRow::header`].
+    pub fn cells(&self) -> Vec<String> {
+        let mut v: Vec<String> = ENERGY_COLUMNS.iter().map(|c| c.cell(self)).collect();
         if let Some(d) = &self.decomposition {
-            v.extend(DECOMPOSITION_COLUMNS.iter().map(|c| (c.get)(d)));
+            v.extend(DECOMPOSITION_COLUMNS.iter().map(|c| c.cell(d)));
         }
         v
     }
@@ -195,18 +215,18 @@ pub struct AnalyseRow {
 
 /// The columns of `decomposition.csv`, in file order.
 pub const ANALYSE_COLUMNS: &[Column<AnalyseRow>] = columns![AnalyseRow;
-    "t" => t, "snapshot time";
-    "P_DB" => p_db, "P_{D+B} of the snapshot";
-    "P_omega" => p_omega, "P_ω^MLS (IV.35)";
-    "P_FS_mls" => p_fs_mls, "P_FS^MLS (IV.36)";
-    "P_FS_sub" => p_fs_sub, "P_DB - P_omega (IV.37)";
-    "dE_omega" => de_omega, "trapezoid integral of P_omega over the snapshots";
-    "dE_FS_mls" => de_fs_mls, "trapezoid integral of P_FS_mls over the snapshots";
-    "dE_FS_sub" => de_fs_sub, "dE_DB - dE_omega (IV.37)";
-    "dE_DB" => de_db, "the run's own ∫P_DB dt where energy.csv has the time, else the trapezoid";
-    "P_B_mls" => p_b_mls, "-2μ Σ ⟨div u⟩² V";
-    "n_surface" => n_surface as usize, "free-surface particles found";
-    "n_mls_flagged" => n_mls_flagged as usize, "particles with an ill-conditioned MLS matrix";
+    "t" => t, "time", "snapshot time";
+    "P_DB" => p_db, "power", "P_{D+B} of the snapshot";
+    "P_omega" => p_omega, "power", "P_ω^MLS (IV.35)";
+    "P_FS_mls" => p_fs_mls, "power", "P_FS^MLS (IV.36)";
+    "P_FS_sub" => p_fs_sub, "power", "P_DB - P_omega (IV.37)";
+    "dE_omega" => de_omega, "energy", "trapezoid integral of P_omega over the snapshots";
+    "dE_FS_mls" => de_fs_mls, "energy", "trapezoid integral of P_FS_mls over the snapshots";
+    "dE_FS_sub" => de_fs_sub, "energy", "dE_DB - dE_omega (IV.37)";
+    "dE_DB" => de_db, "energy", "the run's own ∫P_DB dt where energy.csv has the time, else the trapezoid";
+    "P_B_mls" => p_b_mls, "power", "-2μ Σ ⟨div u⟩² V";
+    "n_surface" => n_surface as usize, "count", "free-surface particles found";
+    "n_mls_flagged" => n_mls_flagged as usize, "count", "particles with an ill-conditioned MLS matrix";
 ];
 
 /// One row of `reference.csv`, the linear viscous reference (energies divided by E_M0).
@@ -222,13 +242,38 @@ pub struct ReferenceRow {
 
 /// The columns of `reference.csv`, in file order.
 pub const REFERENCE_COLUMNS: &[Column<ReferenceRow>] = columns![ReferenceRow;
-    "t" => t, "time";
-    "E_K" => e_k, "E_K/E_M0";
-    "E_P" => e_p, "ΔE_P/E_M0";
-    "E_M" => e_m, "E_M/E_M0";
-    "dE_omega" => de_omega, "ΔE_ω/E_M0";
-    "dE_FS" => de_fs, "ΔE_FS/E_M0";
+    "t" => t, "time", "time";
+    "E_K" => e_k, "E_M0", "E_K/E_M0";
+    "E_P" => e_p, "E_M0", "ΔE_P/E_M0";
+    "E_M" => e_m, "E_M0", "E_M/E_M0";
+    "dE_omega" => de_omega, "E_M0", "ΔE_ω/E_M0";
+    "dE_FS" => de_fs, "E_M0", "ΔE_FS/E_M0";
 ];
+
+/// The text of `columns.csv`, the run directory's sidecar: for every column of energy.csv,
+/// decomposition.csv and reference.csv its file, name, unit and meaning. Units are those of the
+/// case (the standing wave: H = g = ρ0 = 1, so energies per unit width in ρ0 g H³); `E_M0` means
+/// divided by E_M0; `1` a ratio; counts are integers.
+pub fn columns_csv() -> String {
+    let quote = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
+    let mut out = String::from("file,column,unit,meaning\n");
+    let mut add = |file: &str, name: &str, unit: &str, meaning: &str| {
+        out.push_str(&format!("{file},{name},{unit},{}\n", quote(meaning)));
+    };
+    for c in ENERGY_COLUMNS {
+        add("energy.csv", c.name, c.unit, c.meaning);
+    }
+    for c in DECOMPOSITION_COLUMNS {
+        add("energy.csv", c.name, c.unit, c.meaning);
+    }
+    for c in ANALYSE_COLUMNS {
+        add("decomposition.csv", c.name, c.unit, c.meaning);
+    }
+    for c in REFERENCE_COLUMNS {
+        add("reference.csv", c.name, c.unit, c.meaning);
+    }
+    out
+}
 
 /// Summary of a finished run (summary.json).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -237,7 +282,8 @@ pub struct Summary {
     pub status: String,
     #[serde(rename = "E_M0")]
     pub e_m0: f64,
-    /// Energy that normalises the residuals (E_M0 unless it is zero).
+    /// Energy that normalises the residuals: the largest of E_M0 and the energy exchanged
+    /// (docs/theory.md §5.2).
     pub energy_scale: f64,
     pub particles: usize,
     pub steps: u64,
@@ -318,21 +364,13 @@ mod tests {
             if with {
                 let mut d = DecompositionRow::default();
                 for (k, c) in DECOMPOSITION_COLUMNS.iter().enumerate() {
-                    (c.set)(&mut d, 1.5 + k as f64);
+                    (c.set)(&mut d, if c.integer { k as f64 } else { 1.5 + k as f64 });
                 }
                 row.decomposition = Some(d);
             }
             let header = EnergyRow::header(with);
-            assert_eq!(header.len(), row.values().len());
-            let text: String = format!(
-                "{}\n{}\n",
-                header.join(","),
-                row.values()
-                    .iter()
-                    .map(|v| format!("{v:e}"))
-                    .collect::<Vec<_>>()
-                    .join(",")
-            );
+            assert_eq!(header.len(), row.cells().len());
+            let text: String = format!("{}\n{}\n", header.join(","), row.cells().join(","));
             let path = dir.join("energy.csv");
             std::fs::write(&path, text).unwrap();
             assert_eq!(EnergyRow::read(&path).unwrap(), vec![row]);

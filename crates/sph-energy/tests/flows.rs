@@ -251,3 +251,47 @@ fn momentum(s: &State) -> [f64; 2] {
     }
     p
 }
+
+/// Hardening item 18: the residual of a flow started from rest (a small dam break: a 0.5 × 0.5
+/// column in a 2 × 1 box) is divided by the energy it exchanged, not by E_C(0): the scale in the
+/// summary is the largest |ΔE_P| reached (the potential energy released), and the residual is a
+/// small fraction of it.
+#[test]
+fn a_flow_from_rest_is_normalised_by_the_energy_it_exchanged() {
+    let mut case = load("still_tank.toml");
+    case.name = "dam-break".into();
+    case.domain.x = [0.0, 2.0];
+    case.domain.z = [0.0, 1.0];
+    case.particles.dx = 0.025;
+    case.particles.block_x = [0.0, 0.5];
+    case.particles.block_z = [0.0, 0.5];
+    case.fluid.c0 = 20.0;
+    // (before the front's tip reaches the far wall)
+    case.time.t_end = 0.2;
+    case.time.energy_interval = 0.01;
+    case.time.snapshot_interval = 0.0;
+    case.initial.p = "rho0*c0^2*(exp(-g*(z - 0.5)/c0^2) - 1)".into();
+    let dir = std::env::temp_dir().join(format!("sph-energy-dam-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let cfg = sph_energy::run::RunConfig {
+        snapshots: false,
+        decomposition: false,
+        ..sph_energy::run::RunConfig::new(&dir)
+    };
+    let s = sph_energy::run::run(&case, &cfg, &mut sph_energy::run::Quiet).unwrap();
+    let rows = sph_energy::records::EnergyRow::read(&dir.join("energy.csv")).unwrap();
+    let released = rows.iter().map(|r| r.e_p.abs()).fold(0.0, f64::max);
+    assert!(released > 1e-3, "{released}");
+    assert_eq!(s.e_m0, 0.0);
+    assert!(
+        (s.energy_scale - released).abs() <= 1e-12 * released,
+        "{}",
+        s.energy_scale
+    );
+    // the release's first steps leave ≈ 3e-7 out of the budget (RK4 on the impulsive start), a
+    // few per cent of the little exchanged by the first row, 6e-4 of it by t = 0.2
+    let last = rows.last().unwrap().residual;
+    assert!(last.abs() < 1e-3, "{last}");
+    assert!(s.max_abs_residual < 0.05, "{}", s.max_abs_residual);
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -67,14 +67,22 @@ impl Series {
 
     /// Write as CSV with columns `t, E_K, E_P, E_M, dE_omega, dE_FS` (atomically).
     pub fn write_csv(&self, path: &std::path::Path) -> std::io::Result<()> {
-        use std::fmt::Write as _;
-        let mut s = String::from("t,E_K,E_P,E_M,dE_omega,dE_FS\n");
+        use crate::records::{REFERENCE_COLUMNS, ReferenceRow};
+        let names: Vec<&str> = REFERENCE_COLUMNS.iter().map(|c| c.name).collect();
+        let mut s = names.join(",");
+        s.push('\n');
         for i in 0..self.len() {
-            let _ = writeln!(
-                s,
-                "{:e},{:e},{:e},{:e},{:e},{:e}",
-                self.t[i], self.e_k[i], self.e_p[i], self.e_m[i], self.de_omega[i], self.de_fs[i]
-            );
+            let row = ReferenceRow {
+                t: self.t[i],
+                e_k: self.e_k[i],
+                e_p: self.e_p[i],
+                e_m: self.e_m[i],
+                de_omega: self.de_omega[i],
+                de_fs: self.de_fs[i],
+            };
+            let cells: Vec<String> = REFERENCE_COLUMNS.iter().map(|c| c.cell(&row)).collect();
+            s.push_str(&cells.join(","));
+            s.push('\n');
         }
         crate::output::atomic_write(path, s.as_bytes())
     }

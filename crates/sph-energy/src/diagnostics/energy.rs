@@ -14,8 +14,38 @@ pub struct EnergyOrigin {
     pub e_c0: f64,
     /// E_M0 = E_K0, with E_P(0) := 0 (paper §V).
     pub e_m0: f64,
-    /// Energy used to normalise the residuals: E_M0 if positive, else E_C(0), else 1.
-    pub scale: f64,
+}
+
+/// The energy that normalises the residuals (docs/theory.md §5.2): the largest of E_M0 and the
+/// energy exchanged so far, max over the past rows of E_K, |ΔE_P|, |ΔE_C| and |ΔE_{D+B}|. For a
+/// wave it is E_M0 (nothing exceeds it); for a flow from rest (a dam break, a driven channel) it
+/// is what the flow has moved, so the residual is a fraction of something that happened.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EnergyScale {
+    pub e_m0: f64,
+    /// The largest energy exchanged so far.
+    pub exchanged: f64,
+}
+
+impl EnergyScale {
+    pub fn new(e_m0: f64) -> Self {
+        Self {
+            e_m0,
+            exchanged: 0.0,
+        }
+    }
+
+    /// The scale now.
+    pub fn value(&self) -> f64 {
+        self.e_m0.max(self.exchanged)
+    }
+
+    /// Take the exchanges of `e` into account.
+    fn update(&mut self, e: &Energies) {
+        for v in [e.e_k, e.e_p.abs(), e.e_c.abs(), e.de_db.abs()] {
+            self.exchanged = self.exchanged.max(v);
+        }
+    }
 }
 
 /// The energy terms at one instant.
@@ -70,23 +100,16 @@ impl EnergyOrigin {
     pub fn new(state: &State, ph: &Physics) -> Self {
         let e_m0 = kinetic_energy(&state.vel, &state.mass);
         let e_c0 = compressible_energy(ph, &state.rho, &state.mass);
-        let scale = if e_m0 > 0.0 {
-            e_m0
-        } else if e_c0 > 0.0 {
-            e_c0
-        } else {
-            1.0
-        };
         Self {
             pos0: state.pos.clone(),
             e_c0,
             e_m0,
-            scale,
         }
     }
 
-    /// All energy terms of `state`.
-    pub fn energies(&self, state: &State, ph: &Physics) -> Energies {
+    /// All energy terms of `state`, its exchanges taken into `scale`, the residuals divided by
+    /// the scale (zero while nothing has been exchanged: every term is then zero).
+    pub fn energies(&self, state: &State, ph: &Physics, scale: &mut EnergyScale) -> Energies {
         let g = ph.gravity;
         let e_k = kinetic_energy(&state.vel, &state.mass);
         let e_p = -state
@@ -99,9 +122,7 @@ impl EnergyOrigin {
         let e_c = compressible_energy(ph, &state.rho, &state.mass) - self.e_c0;
         let e_i = state.e.iter().zip(&state.mass).map(|(e, m)| e * m).sum();
         let a = state.acc;
-        let residual = (e_k + e_p + e_c - a.de_db - a.de_wall - self.e_m0) / self.scale;
-        let residual_internal = (e_k + e_p + e_i - a.de_wall - self.e_m0) / self.scale;
-        Energies {
+        let mut e = Energies {
             t: state.t,
             e_k,
             e_p,
@@ -111,8 +132,16 @@ impl EnergyOrigin {
             de_visc_wall: a.de_visc_wall,
             de_wall: a.de_wall,
             de_c_int: a.de_c,
-            residual,
-            residual_internal,
+            residual: 0.0,
+            residual_internal: 0.0,
+        };
+        scale.update(&e);
+        let s = scale.value();
+        if s > 0.0 {
+            // (IV.33) and (IV.32)
+            e.residual = (e_k + e_p + e_c - a.de_db - a.de_wall - self.e_m0) / s;
+            e.residual_internal = (e_k + e_p + e_i - a.de_wall - self.e_m0) / s;
         }
+        e
     }
 }

@@ -62,16 +62,10 @@ impl CsvSeries {
         self.bytes
     }
 
-    /// Append one row (full round-trip precision) and flush it.
-    pub fn row(&mut self, values: &[f64]) -> io::Result<()> {
-        debug_assert_eq!(values.len(), self.columns);
-        let mut line = String::with_capacity(24 * values.len());
-        for (k, v) in values.iter().enumerate() {
-            if k > 0 {
-                line.push(',');
-            }
-            write!(line, "{v:e}").expect("writing to a String");
-        }
+    /// Append one row of formatted cells ([`format_f64`] for numbers) and write it.
+    pub fn row(&mut self, cells: &[String]) -> io::Result<()> {
+        debug_assert_eq!(cells.len(), self.columns);
+        let mut line = cells.join(",");
         line.push('\n');
         if let Err(e) = self.out.write_all(line.as_bytes()) {
             // cut a partly written row off again (best effort: the write error is what counts)
@@ -82,6 +76,14 @@ impl CsvSeries {
         self.bytes += line.len() as u64;
         Ok(())
     }
+}
+
+/// A number as the CSV files hold it: the shortest form that reads back to the same f64
+/// (`{:e}`), with −0 written as 0.
+pub fn format_f64(v: f64) -> String {
+    let mut s = String::new();
+    write!(s, "{:e}", v + 0.0).expect("writing to a String");
+    s
 }
 
 /// Read a CSV written by [`CsvSeries`]: (header, rows).

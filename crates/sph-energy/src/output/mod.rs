@@ -10,6 +10,6 @@ pub mod snapshot;
 mod vtu;
 
 pub use atomic::{atomic_write, ensure_real_dir, ensure_regular_or_absent};
-pub use csv::{CsvSeries, read_csv};
+pub use csv::{CsvSeries, format_f64, read_csv};
 pub use pvd::{Collection, read_pvd};
 pub use vtu::{PointField, VtuData, read_vtu, vtu_string};

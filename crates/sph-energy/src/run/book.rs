@@ -7,7 +7,7 @@
 use super::RunError;
 use super::health::Monitors;
 use crate::diagnostics::dissipation::{DissipationPowers, Trapezoid};
-use crate::diagnostics::energy::Energies;
+use crate::diagnostics::energy::{Energies, EnergyScale};
 use crate::output::Collection;
 use crate::output::checkpoint::{self, CheckpointError};
 use crate::particles::State;
@@ -49,6 +49,8 @@ pub(super) struct Book {
     pub(super) k_s: u64,
     pub(super) pending: Option<Pending>,
     pub(super) last: Energies,
+    /// The energy that normalises the residuals.
+    pub(super) scale: EnergyScale,
     pub(super) last_dec: Option<Dec>,
     pub(super) integrals: DecompositionIntegrals,
     pub(super) pvd: Collection,
@@ -77,6 +79,7 @@ impl Default for Book {
             k_s: 1,
             pending: None,
             last: Energies::default(),
+            scale: EnergyScale::default(),
             last_dec: None,
             integrals: DecompositionIntegrals::default(),
             pvd: Collection::default(),

@@ -13,7 +13,7 @@ pub const LOCK: &str = ".sph-energy.lock";
 pub const RUN_FILES: &[&str] = &[
     "case.toml",
     "energy.csv",
-    "energy_columns.csv",
+    "columns.csv",
     "reference.csv",
     "summary.json",
     "snapshots.pvd",

@@ -9,7 +9,7 @@ use super::{
 };
 use crate::case::{Action, Case, MAX_STEPS, Setup};
 use crate::diagnostics::dissipation::{Convention, Diagnostics, fs_by_subtraction};
-use crate::diagnostics::energy::{Energies, EnergyOrigin};
+use crate::diagnostics::energy::{Energies, EnergyOrigin, EnergyScale};
 use crate::integrator::Rk4;
 use crate::output::snapshot::write_snapshot;
 use crate::output::{CsvSeries, atomic_write};
@@ -208,6 +208,9 @@ impl<'c> Driver<'c> {
             let snap_dir = dir.join("snapshots");
             crate::output::ensure_real_dir(&snap_dir).map_err(io_err(&snap_dir))?;
         }
+        let columns = dir.join("columns.csv");
+        atomic_write(&columns, crate::records::columns_csv().as_bytes())
+            .map_err(io_err(&columns))?;
         let csv_path = dir.join("energy.csv");
         let csv = CsvSeries::create(&csv_path, &EnergyRow::header(cfg.decomposition))
             .map_err(io_err(&csv_path))?;
@@ -216,7 +219,8 @@ impl<'c> Driver<'c> {
         let ph = d.setup.scheme.physics;
         let dec0 = d.sample()?;
         d.book.last_dec = dec0;
-        d.book.last = d.origin.energies(&d.state, &ph);
+        d.book.scale = EnergyScale::new(d.origin.e_m0);
+        d.book.last = d.origin.energies(&d.state, &ph, &mut d.book.scale);
         d.book.pending = Some(Pending {
             e: d.book.last,
             m: monitors(&d.state, &ph),
@@ -495,7 +499,7 @@ impl<'c> Driver<'c> {
         if let Some(p) = b.pending.take() {
             // the first stage of this step evaluated the powers at the row's time
             self.csv
-                .row(&energy_row(&p.e, &info.powers, &p.m, p.d.as_ref()).values())
+                .row(&energy_row(&p.e, &info.powers, &p.m, p.d.as_ref()).cells())
                 .map_err(io_err(&csv_path))?;
         }
         if (self.state.t - target).abs() <= eps_t.max(1e-9 * info.dt) {
@@ -506,7 +510,7 @@ impl<'c> Driver<'c> {
         b.max_mach = b.max_mach.max(mon.max_mach);
         b.max_rho_dev = b.max_rho_dev.max(mon.max_rho_dev);
         if self.state.t >= self.energy_time(self.book.k_e) - eps_t {
-            let e = self.origin.energies(&self.state, &ph);
+            let e = self.origin.energies(&self.state, &ph, &mut self.book.scale);
             let d = self.sample()?;
             let b = &mut self.book;
             b.max_res = b.max_res.max(e.residual.abs());
@@ -582,7 +586,7 @@ impl<'c> Driver<'c> {
                     source,
                 })?;
             self.csv
-                .row(&energy_row(&p.e, &pw, &p.m, p.d.as_ref()).values())
+                .row(&energy_row(&p.e, &pw, &p.m, p.d.as_ref()).cells())
                 .map_err(io_err(&csv_path))?;
         }
         let b = &self.book;
@@ -603,7 +607,7 @@ impl<'c> Driver<'c> {
             name: self.case.name.clone(),
             status: "completed".into(),
             e_m0: self.origin.e_m0,
-            energy_scale: self.origin.scale,
+            energy_scale: b.scale.value(),
             particles: n,
             steps: b.steps,
             rhs_evaluations: b.rhs_evals,

@@ -89,6 +89,9 @@ pub struct OutArgs {
     /// holding a run is refused).
     #[arg(long)]
     pub force: bool,
+    /// Write the run's plots (RUN_DIR/plots/) when it ends.
+    #[arg(long)]
+    pub plots: bool,
     #[command(flatten)]
     pub ckpt: CheckpointArgs,
 }

@@ -101,6 +101,15 @@ pub fn execute(case: &Case, out: &OutArgs) -> Result<Summary> {
     }
     let summary = result.with_context(|| format!("run {}", case.name))?;
     report_done(&dir, &summary);
+    if out.plots {
+        let files =
+            sph_energy_plots::plot_run(&dir).with_context(|| format!("plot {}", dir.display()))?;
+        note!(
+            "[sph-energy] {} plots in {}",
+            files.len(),
+            dir.join("plots").display()
+        );
+    }
     Ok(summary)
 }
 

@@ -432,3 +432,43 @@ fn csv_files_are_plain_and_explained() {
     assert!(columns.contains("reference.csv,E_K,E_M0,"));
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// Hardening item 16: any run can be plotted (a case that is not the standing wave, at the end
+/// of the run with --plots): the energy budget, its residuals, the decomposition and particle
+/// pictures at the snapshot times, each as PNG and SVG.
+#[test]
+fn any_run_is_plotted() {
+    let dir = std::env::temp_dir().join(format!("sph-energy-plots-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/poiseuille.toml");
+    let o = bin()
+        .arg("run")
+        .arg(&case)
+        .arg("--out")
+        .arg(&dir)
+        .arg("--plots")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let plots = dir.join("plots");
+    for f in ["energy", "residual", "decomposition", "vorticity_000"] {
+        for ext in ["png", "svg"] {
+            assert!(plots.join(format!("{f}.{ext}")).is_file(), "{f}.{ext}");
+        }
+    }
+    // without the decomposition the pictures show the speed
+    let plain = dir.join("plain");
+    let o = bin()
+        .arg("run")
+        .arg(&case)
+        .args(["--no-decomposition", "--out"])
+        .arg(&plain)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let o = bin().arg("plot").arg(&plain).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(plain.join("plots/speed_000.png").is_file());
+    assert!(!plain.join("plots/decomposition.png").exists());
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -4,7 +4,7 @@
 
 use crate::plots::{Legend, Line, LinePlot};
 use crate::run_data::{ReportError, RunData, TableRow, dec, input, line, plot};
-use crate::run_plots::vorticity_plots;
+use crate::run_plots::particle_plots;
 use sph_energy::apps::standing_wave::paper_table1;
 use sph_energy::output::atomic_write;
 use std::fmt::Write as _;
@@ -48,7 +48,7 @@ fn collect_runs(
         let mut missing = Vec::new();
         for spec in &specs {
             match state(spec) {
-                RunState::Completed => found.push(RunData::load(&spec.dir)?),
+                RunState::Completed => found.push(RunData::load_wave(&spec.dir)?),
                 st => missing.push(format!(
                     "Re = {}, ε = {} ({}: {})",
                     spec.re,
@@ -87,9 +87,8 @@ fn collect_runs(
             .collect();
         subdirs.sort();
         for d in subdirs {
-            match RunData::load(&d) {
-                Ok(r) if r.summary.status == "completed" => found.push(r),
-                Ok(_) => warnings.push(format!("{}: not completed, left out", d.display())),
+            match RunData::load_wave(&d) {
+                Ok(r) => found.push(r),
                 Err(e) => warnings.push(format!("{e}: left out")),
             }
         }
@@ -101,21 +100,22 @@ fn collect_runs(
         }
     }
     for r in &found {
-        let paper = sph_energy::apps::standing_wave::paper_t_final_over_t_lin(r.meta.re);
-        let t_f = r.summary.t_end / r.meta.t_lin;
+        let paper = sph_energy::apps::standing_wave::paper_t_final_over_t_lin(r.wave().re);
+        let t_f = r.done().t_end / r.wave().t_lin;
         if let Some(p) = paper
             && (t_f - p).abs() > 1e-6 * p
         {
             warnings.push(format!(
                 "Re = {}, ε = {} ran to t_f = {t_f:.4} T_lin, not the paper's {p} T_lin: its Q \
                  is not the one of the paper's Table I printed beside it",
-                r.meta.re, r.meta.eps
+                r.wave().re,
+                r.wave().eps
             ));
         }
     }
     found.sort_by(|a, b| {
-        (a.meta.re, a.meta.eps)
-            .partial_cmp(&(b.meta.re, b.meta.eps))
+        (a.wave().re, a.wave().eps)
+            .partial_cmp(&(b.wave().re, b.wave().eps))
             .expect("finite parameters")
     });
     Ok((found, warnings))
@@ -273,18 +273,18 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
     // figures
     let mut figures: Vec<(String, PathBuf)> = Vec::new();
     for re in &res {
-        let group: Vec<&RunData> = runs.iter().filter(|r| r.meta.re == *re).collect();
+        let group: Vec<&RunData> = runs.iter().filter(|r| r.wave().re == *re).collect();
         let mut ek = Vec::new();
         let mut om = Vec::new();
         for (c, r) in group.iter().enumerate() {
             ek.push(line(
-                format!("SPH ε = {}", r.meta.eps),
+                format!("SPH ε = {}", r.wave().eps),
                 r.normalised(|r| r.e_k),
                 c,
                 false,
             ));
             om.push(line(
-                format!("SPH ε = {}", r.meta.eps),
+                format!("SPH ε = {}", r.wave().eps),
                 r.normalised(dec!(de_omega)),
                 c,
                 false,
@@ -312,6 +312,7 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
                 y_label: "E_K / E_M0".into(),
                 lines: ek,
                 log10_x: false,
+                x_ticks: None,
                 legend: Legend::default(),
             },
         )?;
@@ -324,17 +325,18 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
                 y_label: "ΔE_ω / E_M0".into(),
                 lines: om,
                 log10_x: false,
+                x_ticks: None,
                 legend: Legend::LowerLeft,
             },
         )?;
         figures.push((format!("ΔE_ω(t), Re = {re}"), f));
         for r in &group {
             let f = plot(
-                &out.join(format!("free_surface_Re{re}_eps{}", r.meta.eps)),
+                &out.join(format!("free_surface_Re{re}_eps{}", r.wave().eps)),
                 &LinePlot {
                     title: format!(
                         "Free-surface dissipation, Re = {re}, ε = {} (paper Figs 6, 10)",
-                        r.meta.eps
+                        r.wave().eps
                     ),
                     x_label: "t / T_lin".into(),
                     y_label: "ΔE_FS / E_M0".into(),
@@ -353,10 +355,14 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
                         ),
                     ],
                     log10_x: false,
+                    x_ticks: None,
                     legend: Legend::LowerLeft,
                 },
             )?;
-            figures.push((format!("ΔE_FS both ways, Re = {re}, ε = {}", r.meta.eps), f));
+            figures.push((
+                format!("ΔE_FS both ways, Re = {re}, ε = {}", r.wave().eps),
+                f,
+            ));
         }
     }
     // Fig. 11: final ΔE_ω over Re for each ε, linear theory dashed
@@ -396,15 +402,16 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
             y_label: "ΔE_ω(t_f) / E_M0".into(),
             lines,
             log10_x: true,
+            x_ticks: Some(res.clone()),
             legend: Legend::LowerRight,
         },
     )?;
     figures.push(("ΔE_ω(t_f) over Re and ε (Fig. 11)".into(), f));
     for r in runs {
-        let prefix = format!("Re{}_eps{}_", r.meta.re, r.meta.eps);
-        for f in vorticity_plots(r, out, &prefix)? {
+        let prefix = format!("Re{}_eps{}_", r.wave().re, r.wave().eps);
+        for f in particle_plots(r, out, &prefix)? {
             figures.push((
-                format!("vorticity, Re = {}, ε = {}", r.meta.re, r.meta.eps),
+                format!("vorticity, Re = {}, ε = {}", r.wave().re, r.wave().eps),
                 f,
             ));
         }
@@ -412,7 +419,7 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
 
     // report.md and report.html
     let c = &runs[0].case;
-    let start = match runs[0].meta.init {
+    let start = match runs[0].wave().init {
         sph_energy::analytic::InitKind::NormalMode => "the damped normal mode (IC-N)",
         sph_energy::analytic::InitKind::Irrotational => "the irrotational start (IC-I)",
     };
@@ -434,7 +441,7 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
         "# Energy decomposition of the viscous standing wave\n\nReproduction of Colagrossi, Bouscasse & Souto-Iglesias §V with sph-energy.\n\n{params}.\n\n{warning_md}{md}\n## Figures\n\n"
     );
     let mut html = format!(
-        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>sph-energy report</title><style>body{{font-family:sans-serif;max-width:1000px;margin:auto}} table{{border-collapse:collapse}} td,th{{border:1px solid #999;padding:3px 6px;text-align:right}} img{{max-width:100%}}</style></head><body>\n<h1>Energy decomposition of the viscous standing wave</h1>\n<p>Reproduction of Colagrossi, Bouscasse &amp; Souto-Iglesias §V with sph-energy.</p>\n<p>{params}.</p>\n<table><tr><th>Re</th><th>ε</th><th>t_f/T_lin</th><th>Q</th><th>paper Q</th><th>E_M/E_M0</th><th>ΔE_C/E_M0</th><th>residual</th><th>ΔE_ω/E_M0</th><th>ΔE_ω/ΔE_D+B</th><th>linear share</th><th>FS mismatch</th></tr>\n"
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>sph-energy report</title><style>body{{font-family:sans-serif;max-width:1000px;margin:auto}} table{{border-collapse:collapse}} td,th{{border:1px solid #999;padding:3px 6px;text-align:right;white-space:nowrap}} img{{max-width:100%}}</style></head><body>\n<h1>Energy decomposition of the viscous standing wave</h1>\n<p>Reproduction of Colagrossi, Bouscasse &amp; Souto-Iglesias §V with sph-energy.</p>\n<p>{params}.</p>\n<table><tr><th>Re</th><th>ε</th><th>t_f/T_lin</th><th>Q</th><th>paper Q</th><th>E_M/E_M0</th><th>ΔE_C/E_M0</th><th>residual</th><th>ΔE_ω/E_M0</th><th>ΔE_ω/ΔE_D+B</th><th>linear share</th><th>FS mismatch</th></tr>\n"
     );
     for r in &rows {
         let _ = writeln!(

@@ -1,5 +1,5 @@
-//! What a finished standing-wave run left behind, read back (case, summary, energy rows, the
-//! linear reference), and the helpers the report and the plots share.
+//! What a run left behind, read back (case, summary, energy rows, the linear reference of a
+//! standing wave), and the helpers the report and the plots share.
 
 use crate::plots::{Line, LinePlot, line_plot, with_suffix};
 use sph_energy::apps::standing_wave::StandingWaveMeta;
@@ -28,12 +28,13 @@ pub(crate) fn input(path: &Path, message: impl std::fmt::Display) -> ReportError
     }
 }
 
-/// Everything a finished standing-wave run left behind.
+/// Everything a run left behind. `meta` is there for a standing-wave run, `summary` for a run
+/// that finished.
 pub struct RunData {
     pub dir: PathBuf,
     pub case: Case,
-    pub meta: StandingWaveMeta,
-    pub summary: Summary,
+    pub meta: Option<StandingWaveMeta>,
+    pub summary: Option<Summary>,
     pub energy: Vec<EnergyRow>,
     pub reference: Option<Vec<ReferenceRow>>,
 }
@@ -49,17 +50,15 @@ macro_rules! dec {
 }
 
 impl RunData {
+    /// Any run, finished or not (its case.toml and energy.csv are needed).
     pub fn load(dir: &Path) -> Result<Self, ReportError> {
         let case = Case::from_file(&dir.join("case.toml")).map_err(|e| input(dir, e))?;
-        let meta = case.standing_wave.clone().ok_or_else(|| {
-            input(
-                dir,
-                "not a standing-wave run (case.toml has no [standing_wave])",
-            )
-        })?;
+        let meta = case.standing_wave.clone();
         let sp = dir.join("summary.json");
-        let text = std::fs::read_to_string(&sp).map_err(|e| input(&sp, e))?;
-        let summary: Summary = serde_json::from_str(&text).map_err(|e| input(&sp, e))?;
+        let summary = match std::fs::read_to_string(&sp) {
+            Ok(text) => Some(serde_json::from_str::<Summary>(&text).map_err(|e| input(&sp, e))?),
+            Err(_) => None,
+        };
         let ep = dir.join("energy.csv");
         let energy = EnergyRow::read(&ep).map_err(|e| input(&ep, e))?;
         let reference = read_rows(&dir.join("reference.csv"), REFERENCE_COLUMNS).ok();
@@ -73,24 +72,82 @@ impl RunData {
         })
     }
 
-    /// (t/T_lin, quantity × scale).
+    /// A completed standing-wave run (what the sweep report takes).
+    pub fn load_wave(dir: &Path) -> Result<Self, ReportError> {
+        let r = Self::load(dir)?;
+        if r.meta.is_none() {
+            return Err(input(
+                dir,
+                "not a standing-wave run (case.toml has no [standing_wave])",
+            ));
+        }
+        match &r.summary {
+            Some(s) if s.status == "completed" => Ok(r),
+            _ => Err(input(dir, "the run has not completed (no summary.json)")),
+        }
+    }
+
+    /// The standing wave's parameters (of a run loaded by [`RunData::load_wave`]).
+    pub(crate) fn wave(&self) -> &StandingWaveMeta {
+        self.meta.as_ref().expect("a standing-wave run")
+    }
+
+    /// The summary (of a run loaded by [`RunData::load_wave`]).
+    pub(crate) fn done(&self) -> &Summary {
+        self.summary.as_ref().expect("a completed run")
+    }
+
+    /// The time unit of the plots and its axis label: T_lin for a standing wave, else the case's.
+    pub(crate) fn t_unit(&self) -> (f64, &'static str) {
+        match &self.meta {
+            Some(m) => (m.t_lin, "t / T_lin"),
+            None => (1.0, "t"),
+        }
+    }
+
+    /// The energy the plots divide by and its name: E_M0 for a standing wave, else the run's
+    /// energy scale (from summary.json, or from the rows of a run that did not finish).
+    pub(crate) fn energy_unit(&self) -> (f64, &'static str) {
+        let first_ek = self.energy.first().map_or(0.0, |r| r.e_k);
+        if self.meta.is_some() && first_ek > 0.0 {
+            return (first_ek, "E_M0");
+        }
+        let scale = match &self.summary {
+            Some(s) => s.energy_scale,
+            None => self.energy.iter().fold(first_ek, |m, r| {
+                m.max(r.e_k)
+                    .max(r.e_p.abs())
+                    .max(r.e_c.abs())
+                    .max(r.de_db.abs())
+            }),
+        };
+        if scale > 0.0 {
+            (scale, "energy scale")
+        } else {
+            (1.0, "1")
+        }
+    }
+
+    /// (t in the time unit, quantity × scale).
     pub(crate) fn scaled(&self, of: Of, scale: f64) -> Vec<(f64, f64)> {
+        let tu = self.t_unit().0;
         self.energy
             .iter()
-            .map(|r| (r.t / self.meta.t_lin, of(r) * scale))
+            .map(|r| (r.t / tu, of(r) * scale))
             .collect()
     }
 
-    /// (t/T_lin, quantity/E_M0).
+    /// (t in the time unit, quantity divided by the energy unit).
     pub(crate) fn normalised(&self, of: Of) -> Vec<(f64, f64)> {
-        self.scaled(of, 1.0 / self.summary.e_m0)
+        self.scaled(of, 1.0 / self.energy_unit().0)
     }
 
     pub(crate) fn reference_series(&self, of: fn(&ReferenceRow) -> f64) -> Vec<(f64, f64)> {
+        let tu = self.t_unit().0;
         self.reference
             .iter()
             .flatten()
-            .map(|r| (r.t / self.meta.t_lin, of(r)))
+            .map(|r| (r.t / tu, of(r)))
             .collect()
     }
 
@@ -100,7 +157,8 @@ impl RunData {
 
     /// One row of Table I and its parts (all divided by E_M0).
     pub fn table_row(&self) -> TableRow {
-        let e0 = self.summary.e_m0;
+        let (meta, summary) = (self.wave(), self.done());
+        let e0 = summary.e_m0;
         let de_db = self.last(|r| r.de_db) / e0;
         let de_omega = self.last(dec!(de_omega)) / e0;
         let de_fs_mls = self.last(dec!(de_fs_mls)) / e0;
@@ -109,10 +167,10 @@ impl RunData {
         let ref_omega = ref_last.map_or(f64::NAN, |r| r.de_omega);
         let ref_em = ref_last.map_or(f64::NAN, |r| r.e_m);
         TableRow {
-            re: self.meta.re,
-            eps: self.meta.eps,
-            resolution: self.meta.resolution,
-            t_f: self.summary.t_end / self.meta.t_lin,
+            re: meta.re,
+            eps: meta.eps,
+            resolution: meta.resolution,
+            t_f: summary.t_end / meta.t_lin,
             q: 1.0 + de_db,
             e_m: self.last(|r| r.e_m) / e0,
             e_c: self.last(|r| r.e_c) / e0,
@@ -122,7 +180,7 @@ impl RunData {
             fs_mismatch: (de_fs_mls - de_fs_sub).abs() / de_fs_sub.abs(),
             ref_de_omega: ref_omega,
             ref_share: ref_omega / (ref_em - 1.0),
-            wall_seconds: self.summary.wall_seconds,
+            wall_seconds: summary.wall_seconds,
         }
     }
 }

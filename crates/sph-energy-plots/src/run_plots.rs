@@ -1,12 +1,42 @@
-//! The plots of one run (`sph-energy plot RUN_DIR`, into `RUN_DIR/plots/`).
+//! The plots of one run, any case (`sph-energy plot RUN_DIR`, or `--plots` at the end of a run;
+//! into `RUN_DIR/plots/`): the energy budget term by term, its residuals, the decomposition where
+//! it was evaluated, particle pictures of a field at the snapshot times; linear theory dashed
+//! where the case has one (the standing wave).
 
 use crate::plots::{Legend, LinePlot, ScatterPlot, scatter_plot, with_suffix};
 use crate::run_data::{ReportError, RunData, dec, input, line, plot};
 use sph_energy::output::{read_pvd, read_vtu};
 use std::path::{Path, PathBuf};
 
-/// Vorticity snapshots of a run (t = 0, T_lin/4 and the last one), as scatter plots.
-pub(crate) fn vorticity_plots(
+/// Most particle pictures of one run.
+const MAX_PICTURES: usize = 6;
+
+/// The snapshots to draw: the first, the last, and evenly spaced between (at most
+/// [`MAX_PICTURES`]); for a standing wave the one at T_lin/4 too (the paper's Figs 2, 4).
+fn pick(entries: &[(f64, String)], quarter: Option<f64>) -> Vec<usize> {
+    let n = entries.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let k = MAX_PICTURES.min(n);
+    let mut pick: Vec<usize> = if k == 1 {
+        vec![0]
+    } else {
+        (0..k).map(|j| j * (n - 1) / (k - 1)).collect()
+    };
+    if let Some(q) = quarter
+        && let Some(i) = entries.iter().position(|(t, _)| (t - q).abs() < 1e-6 * q)
+    {
+        pick.push(i);
+    }
+    pick.sort_unstable();
+    pick.dedup();
+    pick
+}
+
+/// Particle pictures of a run at its snapshot times: the vorticity where the decomposition wrote
+/// it (a symmetric scale), else the speed |u|.
+pub(crate) fn particle_plots(
     run: &RunData,
     out: &Path,
     prefix: &str,
@@ -15,46 +45,57 @@ pub(crate) fn vorticity_plots(
     let Ok(entries) = read_pvd(&pvd) else {
         return Ok(Vec::new());
     };
-    let mut pick: Vec<usize> = vec![0];
-    if let Some(i) = entries
-        .iter()
-        .position(|(t, _)| (t / run.meta.t_lin - 0.25).abs() < 1e-6)
-    {
-        pick.push(i);
-    }
-    if entries.len() > 1 {
-        pick.push(entries.len() - 1);
-    }
-    pick.dedup();
+    let (t_unit, t_label) = run.t_unit();
+    let quarter = run.meta.as_ref().map(|m| 0.25 * m.t_lin);
+    let d = &run.case.domain;
     let mut files = Vec::new();
-    for i in pick {
+    for i in pick(&entries, quarter) {
         let (t, file) = &entries[i];
         let path = run.dir.join(file);
         let data = read_vtu(&path).map_err(|e| input(&path, e))?;
-        let (Some((_, pts)), Some((_, w))) = (data.get("Points"), data.get("vorticity")) else {
+        let Some((_, pts)) = data.get("Points") else {
             continue;
         };
-        let points: Vec<(f64, f64, f64)> = (0..w.len())
-            .map(|k| (pts[3 * k], pts[3 * k + 1], w[k]))
+        let (name, values, symmetric, label): (&str, Vec<f64>, bool, &str) =
+            match (data.get("vorticity"), data.get("velocity")) {
+                (Some((_, w)), _) => ("vorticity", w.to_vec(), true, "ω"),
+                (None, Some((_, u))) => (
+                    "speed",
+                    u.chunks(3)
+                        .map(|c| (c[0] * c[0] + c[1] * c[1]).sqrt())
+                        .collect(),
+                    false,
+                    "|u|",
+                ),
+                _ => continue,
+            };
+        let points: Vec<(f64, f64, f64)> = (0..values.len())
+            .map(|k| (pts[3 * k], pts[3 * k + 1], values[k]))
             .collect();
-        let mut mags: Vec<f64> = w.iter().map(|v| v.abs()).collect();
+        let mut mags: Vec<f64> = values.iter().map(|v| v.abs()).collect();
         mags.sort_by(f64::total_cmp);
         let vmax = mags[(0.99 * (mags.len() - 1) as f64) as usize].max(1e-12);
-        let zmax = points.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
-        let stem = out.join(format!("{prefix}vorticity_{i:03}"));
+        let ztop = points.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+        let stem = out.join(format!("{prefix}{name}_{i:03}"));
+        let what = match &run.meta {
+            Some(m) => format!("Re = {}, ε = {}", m.re, m.eps),
+            None => run.case.name.clone(),
+        };
+        let t_text = if t_label.contains("T_lin") {
+            format!("{:.3} T_lin", t / t_unit)
+        } else {
+            format!("{t:.4}")
+        };
         scatter_plot(
             &stem,
             &ScatterPlot {
-                title: format!(
-                    "Vorticity, Re = {}, ε = {}, t = {:.3} T_lin",
-                    run.meta.re,
-                    run.meta.eps,
-                    t / run.meta.t_lin
-                ),
+                title: format!("{} of {what}, t = {t_text}", capitalise(name)),
                 points,
                 vmax,
-                x_range: (0.0, 1.0),
-                y_range: (-1.0, zmax + 0.05),
+                symmetric,
+                label: label.to_string(),
+                x_range: (d.x[0], d.x[1]),
+                y_range: (d.z[0], d.z[1].min(ztop + 0.05 * (d.z[1] - d.z[0]))),
             },
         )
         .map_err(|message| ReportError::Plot {
@@ -66,97 +107,133 @@ pub(crate) fn vorticity_plots(
     Ok(files)
 }
 
-/// Plots of one run into `RUN_DIR/plots/`: energies against the reference, the decomposition with
-/// the free-surface term both ways, the residual, vorticity snapshots.
+fn capitalise(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map(|f| f.to_uppercase().chain(c).collect())
+        .unwrap_or_default()
+}
+
+/// Plots of one run into `RUN_DIR/plots/`. Returns the PNG files (each has an SVG beside it).
 pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
     let run = RunData::load(dir)?;
     let out = dir.join("plots");
-    std::fs::create_dir_all(&out).map_err(|source| ReportError::Io {
+    sph_energy::output::ensure_real_dir(&out).map_err(|source| ReportError::Io {
         path: out.display().to_string(),
         source,
     })?;
-    let title = format!(
-        "Re = {}, ε = {}, H/Δx = {}",
-        run.meta.re, run.meta.eps, run.meta.resolution
-    );
+    let title = match &run.meta {
+        Some(m) => format!("Re = {}, ε = {}, H/Δx = {}", m.re, m.eps, m.resolution),
+        None => run.case.name.clone(),
+    };
+    let (_, t_label) = run.t_unit();
+    let (_, e_name) = run.energy_unit();
     let em_ec: Vec<(f64, f64)> = run
         .normalised(|r| r.e_m)
         .iter()
         .zip(run.normalised(|r| r.e_c))
         .map(|(a, b)| (a.0, a.1 + b.1))
         .collect();
+    let mut budget = vec![
+        line("E_K", run.normalised(|r| r.e_k), 0, false),
+        line("ΔE_P", run.normalised(|r| r.e_p), 1, false),
+        line("ΔE_C", run.normalised(|r| r.e_c), 2, false),
+        line("E_M + ΔE_C", em_ec, 3, false),
+        line("ΔE_D+B", run.normalised(|r| r.de_db), 4, false),
+        line("ΔE_wall", run.normalised(|r| r.de_wall), 5, false),
+    ];
+    if run.reference.is_some() {
+        budget.push(line(
+            "E_K (linear theory)",
+            run.reference_series(|r| r.e_k),
+            0,
+            true,
+        ));
+        budget.push(line(
+            "E_M (linear theory)",
+            run.reference_series(|r| r.e_m),
+            3,
+            true,
+        ));
+    }
     let mut files = vec![plot(
         &out.join("energy"),
         &LinePlot {
-            title: format!("Energies, {title}"),
-            x_label: "t / T_lin".into(),
-            y_label: "E / E_M0".into(),
-            lines: vec![
-                line("E_K (SPH)", run.normalised(|r| r.e_k), 0, false),
-                line("E_M + ΔE_C (SPH)", em_ec, 1, false),
-                line("E_K (linear)", run.reference_series(|r| r.e_k), 0, true),
-                line("E_M (linear)", run.reference_series(|r| r.e_m), 1, true),
-            ],
-            log10_x: false,
-            legend: Legend::default(),
+            title: format!("Energy budget, {title}"),
+            x_label: t_label.into(),
+            y_label: format!("E / {e_name}"),
+            lines: budget,
+            ..LinePlot::default()
         },
     )?];
     files.push(plot(
-        &out.join("decomposition"),
-        &LinePlot {
-            title: format!("Dissipation, {title}"),
-            x_label: "t / T_lin".into(),
-            y_label: "ΔE / E_M0".into(),
-            lines: vec![
-                line("ΔE_D+B (SPH)", run.normalised(|r| r.de_db), 0, false),
-                line("ΔE_ω (MLS)", run.normalised(dec!(de_omega)), 1, false),
-                line(
-                    "ΔE_FS (MLS, IV.36)",
-                    run.normalised(dec!(de_fs_mls)),
-                    2,
-                    false,
-                ),
-                line(
-                    "ΔE_FS (subtraction, IV.37)",
-                    run.normalised(dec!(de_fs_sub)),
-                    3,
-                    true,
-                ),
-                line(
-                    "ΔE_ω (linear)",
-                    run.reference_series(|r| r.de_omega),
-                    1,
-                    true,
-                ),
-            ],
-            log10_x: false,
-            legend: Legend::default(),
-        },
-    )?);
-    files.push(plot(
         &out.join("residual"),
         &LinePlot {
-            title: format!("Energy residual (IV.33), {title}"),
-            x_label: "t / T_lin".into(),
-            y_label: "residual".into(),
+            title: format!("Energy residual, {title}"),
+            x_label: t_label.into(),
+            y_label: format!("residual (per {})", energy_scale_name(&run)),
             lines: vec![
                 line(
-                    "(E_K + E_P + ΔE_C - ΔE_D+B - ΔE_wall)/E_M0 - 1",
+                    "E_K + ΔE_P + ΔE_C − ΔE_D+B − ΔE_wall − E_M0 (IV.33)",
                     run.scaled(|r| r.residual, 1.0),
                     0,
                     false,
                 ),
                 line(
-                    "(E_K + E_P + E_I - ΔE_wall)/E_M0 - 1 (IV.32)",
+                    "E_K + ΔE_P + E_I − ΔE_wall − E_M0 (IV.32)",
                     run.scaled(|r| r.residual_internal, 1.0),
                     1,
                     false,
                 ),
             ],
-            log10_x: false,
-            legend: Legend::default(),
+            ..LinePlot::default()
         },
     )?);
-    files.extend(vorticity_plots(&run, &out, "")?);
+    if run.energy.iter().any(|r| r.decomposition.is_some()) {
+        let mut lines = vec![
+            line("ΔE_D+B (SPH)", run.normalised(|r| r.de_db), 0, false),
+            line("ΔE_ω (MLS)", run.normalised(dec!(de_omega)), 1, false),
+            line(
+                "ΔE_FS (MLS, IV.36)",
+                run.normalised(dec!(de_fs_mls)),
+                2,
+                false,
+            ),
+            line(
+                "ΔE_FS (subtraction, IV.37)",
+                run.normalised(dec!(de_fs_sub)),
+                3,
+                false,
+            ),
+        ];
+        if run.reference.is_some() {
+            lines.push(line(
+                "ΔE_ω (linear theory)",
+                run.reference_series(|r| r.de_omega),
+                1,
+                true,
+            ));
+        }
+        files.push(plot(
+            &out.join("decomposition"),
+            &LinePlot {
+                title: format!("Dissipation, {title}"),
+                x_label: t_label.into(),
+                y_label: format!("ΔE / {e_name}"),
+                lines,
+                legend: Legend::LowerLeft,
+                ..LinePlot::default()
+            },
+        )?);
+    }
+    files.extend(particle_plots(&run, &out, "")?);
     Ok(files)
+}
+
+/// What the residuals are divided by.
+fn energy_scale_name(run: &RunData) -> &'static str {
+    match (&run.meta, run.energy.first()) {
+        (Some(_), Some(r)) if r.e_k > 0.0 => "E_M0",
+        _ => "energy scale",
+    }
 }

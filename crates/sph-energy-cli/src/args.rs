@@ -148,19 +148,19 @@ pub struct SweepArgs {
     #[arg(long, default_value_t = 50)]
     pub resolution: usize,
     /// Reynolds numbers (comma separated; default the paper's five).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(allow_negative_numbers = true, long, value_delimiter = ',')]
     pub re: Option<Vec<f64>>,
     /// Amplitudes ε (comma separated; default the paper's four).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(allow_negative_numbers = true, long, value_delimiter = ',')]
     pub eps: Option<Vec<f64>>,
     /// Initial fields.
     #[arg(long, value_enum, default_value = "normal-mode")]
     pub init: InitArg,
     /// End time of every run in T_lin (default: the paper's t_f of each Re).
-    #[arg(long = "t-end")]
+    #[arg(allow_negative_numbers = true, long = "t-end")]
     pub t_end: Option<f64>,
     /// Snapshot interval in T_lin.
-    #[arg(long, default_value_t = 0.25)]
+    #[arg(allow_negative_numbers = true, long, default_value_t = 0.25)]
     pub snapshot_every: f64,
     /// Output directory (default runs/sweep-N<resolution>).
     #[arg(long)]
@@ -178,19 +178,19 @@ pub struct SweepArgs {
 #[derive(Args)]
 pub struct AnalyticArgs {
     /// Reynolds number Re = H√(gH)/ν.
-    #[arg(long)]
+    #[arg(allow_negative_numbers = true, long)]
     pub re: f64,
     /// kH (the paper: 2π, L = H).
-    #[arg(long, default_value_t = 2.0 * std::f64::consts::PI)]
+    #[arg(allow_negative_numbers = true, long, default_value_t = 2.0 * std::f64::consts::PI)]
     pub kh: f64,
     /// Initial fields.
     #[arg(long, value_enum, default_value = "normal-mode")]
     pub init: InitArg,
     /// End time in T_lin (default: the paper's t_f for that Re).
-    #[arg(long = "t-end")]
+    #[arg(allow_negative_numbers = true, long = "t-end")]
     pub t_end: Option<f64>,
     /// Output samples per T_lin.
-    #[arg(long, default_value_t = 200.0)]
+    #[arg(allow_negative_numbers = true, long, default_value_t = 200.0)]
     pub samples_per_period: f64,
     /// Method: Laplace transform exact in y, or Chebyshev collocation.
     #[arg(long, value_enum, default_value = "laplace")]
@@ -203,40 +203,40 @@ pub struct AnalyticArgs {
 #[derive(Args)]
 pub struct StandingWaveArgs {
     /// Reynolds number Re = H√(gH)/ν.
-    #[arg(long)]
+    #[arg(allow_negative_numbers = true, long)]
     pub re: f64,
     /// Amplitude ε = 2A/L.
-    #[arg(long)]
+    #[arg(allow_negative_numbers = true, long)]
     pub eps: f64,
     /// Resolution H/Δx.
     #[arg(long)]
     pub resolution: usize,
     /// End time in T_lin (default: the paper's t_f for that Re).
-    #[arg(long = "t-end")]
+    #[arg(allow_negative_numbers = true, long = "t-end")]
     pub t_end: Option<f64>,
     /// Initial fields: the damped normal mode (IC-N) or the irrotational start (IC-I).
     #[arg(long, value_enum, default_value = "normal-mode")]
     pub init: InitArg,
     /// Speed of sound in √(gH).
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(allow_negative_numbers = true, long, default_value_t = 10.0)]
     pub c0: f64,
     /// h/Δx.
-    #[arg(long, default_value_t = 2.8)]
+    #[arg(allow_negative_numbers = true, long, default_value_t = 2.8)]
     pub h_over_dx: f64,
     /// Acoustic Courant number C_a (docs/theory.md §4.3).
-    #[arg(long, default_value_t = TimeStepControl::default().courant_acoustic)]
+    #[arg(allow_negative_numbers = true, long, default_value_t = TimeStepControl::default().courant_acoustic)]
     pub courant_acoustic: f64,
     /// Viscous Courant number C_ν.
-    #[arg(long, default_value_t = TimeStepControl::default().courant_viscous)]
+    #[arg(allow_negative_numbers = true, long, default_value_t = TimeStepControl::default().courant_viscous)]
     pub courant_viscous: f64,
     /// Force Courant number C_f.
-    #[arg(long, default_value_t = TimeStepControl::default().courant_force)]
+    #[arg(allow_negative_numbers = true, long, default_value_t = TimeStepControl::default().courant_force)]
     pub courant_force: f64,
     /// Energy rows per T_lin.
-    #[arg(long, default_value_t = 100.0)]
+    #[arg(allow_negative_numbers = true, long, default_value_t = 100.0)]
     pub energy_per_period: f64,
     /// Snapshot interval in T_lin (0: first and last only).
-    #[arg(long, default_value_t = 0.25)]
+    #[arg(allow_negative_numbers = true, long, default_value_t = 0.25)]
     pub snapshot_every: f64,
     /// Write the case as TOML to this file (and do not run unless --run is given too).
     #[arg(long)]

@@ -157,6 +157,10 @@ fn dispatch(cli: Cli) -> Result<()> {
             let steps = samples as usize;
             let dt = tf * tl / steps as f64;
             let start = Instant::now();
+            if let Some(parent) = a.out.parent().filter(|p| !p.as_os_str().is_empty()) {
+                std::fs::create_dir_all(parent)
+                    .with_context(|| format!("creating {}", parent.display()))?;
+            }
             let series = sph_energy::analytic::reference(
                 a.re,
                 a.kh,

@@ -39,14 +39,16 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         .unwrap_or_else(|| PathBuf::from(format!("runs/sweep-N{}", matrix.resolution)));
     let specs = runs(&matrix, &root)?;
     if a.list {
-        say!("index\tRe\teps\tresolution\tt_end\tstate\tdir");
+        say!("index\tRe\teps\tresolution\tt_end [T_lin]\tt_end [√(H/g)]\tstate\tdir");
         for s in &specs {
+            let t_lin = s.case.standing_wave.as_ref().map_or(1.0, |m| m.t_lin);
             say!(
-                "{}\t{}\t{}\t{}\t{:.4}\t{:?}\t{}",
+                "{}\t{}\t{}\t{}\t{:.4}\t{:.4}\t{:?}\t{}",
                 s.index,
                 s.re,
                 s.eps,
                 matrix.resolution,
+                s.case.time.t_end / t_lin,
                 s.case.time.t_end,
                 state(s),
                 s.dir.display()

@@ -265,7 +265,9 @@ fn escaping_particles_stop_or_warn_as_configured() {
     let msg = err.to_string();
     assert_eq!(err.exit_code(), 3, "{msg}");
     assert!(
-        msg.contains("position outside the box") && msg.contains("health.on_escape"),
+        msg.contains("position outside the box")
+            && msg.contains("health.on_escape")
+            && msg.contains("above the z_max side at z = 0.05 (an open side)"),
         "{msg}"
     );
     let warn_text = base + "\n[health]\non_escape = \"warn\"\n";

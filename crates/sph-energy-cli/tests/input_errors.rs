@@ -475,3 +475,43 @@ fn analyse_refuses_garbage_and_says_what_it_analysed() {
     assert!(err.contains("the run did not finish"), "{err}");
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// Hardening item 20: negative values reach the range check (`--re -5`), a missing `name` is
+/// named as such, `analytic --out` creates its folder, an escape names the side it crossed.
+#[test]
+fn small_things_of_everyday_use() {
+    let o = bin()
+        .args([
+            "standing-wave",
+            "--re",
+            "-5",
+            "--eps",
+            "0.1",
+            "--resolution",
+            "20",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("`--re` = -5: must be a positive number"),
+        "{err}"
+    );
+    let text = still_tank().replacen("name = \"still-tank\"\n", "", 1);
+    let msg = Case::from_toml(&text).unwrap_err().to_string();
+    assert!(
+        msg.contains("missing field `name`") && !msg.contains("`description`"),
+        "{msg}"
+    );
+    let dir = tmp("small");
+    let out = dir.join("new/folder/reference.csv");
+    let o = bin()
+        .args(["analytic", "--re", "125", "--t-end", "0.1", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.is_file());
+    let _ = std::fs::remove_dir_all(dir);
+}

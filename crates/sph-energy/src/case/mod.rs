@@ -123,9 +123,13 @@ impl Case {
                 .map(|s| locate::line_column(text, s.start))
                 .unwrap_or((1, 1));
             let message = locate::with_suggestion(e.message().trim_end());
+            // a field missing from the top level has the whole document as its span: no key
+            let top_level = e.span().is_none_or(|s| s.start == 0);
+            let keyless = message.starts_with("unknown field")
+                || (message.starts_with("missing field") && top_level);
             let message = match e.span().and_then(|s| locate::key_at(text, s.start)) {
                 // a value of the wrong type: name its key
-                Some(key) if !message.starts_with("unknown field") => {
+                Some(key) if !keyless => {
                     format!("`{key}`: {message}")
                 }
                 _ => message,

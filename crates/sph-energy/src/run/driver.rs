@@ -460,8 +460,9 @@ impl<'c> Driver<'c> {
         let hl = self.case.health;
         for v in violations(&self.state, &ph, &self.setup.scheme.domain, &hl) {
             let (what, action, limit) = (v.check.what(), v.check.action(&hl), v.check.limit(&hl));
+            let place = &v.place;
             let msg = format!(
-                "step {step_no}, t = {}: particle id {} has {what} {:.6e}, beyond {limit}",
+                "step {step_no}, t = {}: particle id {} has {what} {:.6e}, beyond {limit}{place}",
                 self.state.t, self.state.id[v.index], v.value
             );
             match action {
@@ -480,7 +481,7 @@ impl<'c> Driver<'c> {
                         step: step_no,
                         t,
                         reason: format!(
-                            "particle id {} has {what} {:.6e}, beyond {limit}",
+                            "particle id {} has {what} {:.6e}, beyond {limit}{place}",
                             self.prev.id[v.index], v.value
                         ),
                         kept,

@@ -96,11 +96,30 @@ impl Check {
     }
 }
 
-/// A crossed health limit: the check, the worst particle and its value.
+/// A crossed health limit: the check, the worst particle, its value and, for an escape, where
+/// (which side of the box, the particle's coordinate).
 pub(super) struct Violation {
     pub(super) check: Check,
     pub(super) index: usize,
     pub(super) value: f64,
+    pub(super) place: String,
+}
+
+/// Where an escaped particle is: its coordinate beyond side `side` (0 min, 1 max) of `axis`.
+fn escape_place(dom: &Domain, axis: usize, side: usize, x: f64) -> String {
+    let name = ["x", "z"][axis];
+    let (end, edge) = if side == 0 {
+        ("min", dom.lo[axis])
+    } else {
+        ("max", dom.hi[axis])
+    };
+    let what = match dom.sides[axis][side] {
+        crate::boundary::Side::NoSlip => "a no-slip wall",
+        crate::boundary::Side::FreeSlip => "a free-slip wall",
+        _ => "an open side",
+    };
+    let dir = if side == 0 { "below" } else { "above" };
+    format!(": {name} = {x:.6e}, {dir} the {name}_{end} side at {name} = {edge} ({what})")
 }
 
 /// The crossed limits of the case's `[health]` table, the worst particle of each.
@@ -110,22 +129,22 @@ pub(super) fn violations(
     dom: &Domain,
     hl: &HealthSpec,
 ) -> Vec<Violation> {
-    let mut worst: [Option<(usize, f64)>; 3] = [None; 3];
-    let mut note = |c: Check, i: usize, v: f64| {
+    let mut worst: [Option<(usize, f64, usize)>; 3] = [None; 3];
+    let mut note = |c: Check, i: usize, v: f64, where_: usize| {
         let w = &mut worst[c.index()];
-        if w.is_none_or(|(_, x)| v > x) {
-            *w = Some((i, v));
+        if w.is_none_or(|(_, x, _)| v > x) {
+            *w = Some((i, v, where_));
         }
     };
     for i in 0..state.len() {
         let u = state.vel[i];
         let mach = (u[0] * u[0] + u[1] * u[1]).sqrt() / ph.c0;
         if hl.on_mach != Action::Ignore && mach > hl.max_mach {
-            note(Check::Mach, i, mach);
+            note(Check::Mach, i, mach, 0);
         }
         let dev = ((state.rho[i] - ph.rho0) / ph.rho0).abs();
         if hl.on_density != Action::Ignore && dev > hl.max_density_deviation {
-            note(Check::Density, i, dev);
+            note(Check::Density, i, dev, 0);
         }
         if hl.on_escape != Action::Ignore {
             for a in 0..2 {
@@ -133,9 +152,10 @@ pub(super) fn violations(
                     continue;
                 }
                 let x = state.pos[i][a];
-                let out = (dom.lo[a] - x).max(x - dom.hi[a]);
+                let (below, above) = (dom.lo[a] - x, x - dom.hi[a]);
+                let out = below.max(above);
                 if out > 0.0 {
-                    note(Check::Escape, i, out);
+                    note(Check::Escape, i, out, 2 * a + usize::from(above > below));
                 }
             }
         }
@@ -143,10 +163,15 @@ pub(super) fn violations(
     Check::ALL
         .iter()
         .filter_map(|&check| {
-            worst[check.index()].map(|(index, value)| Violation {
+            worst[check.index()].map(|(index, value, w)| Violation {
                 check,
                 index,
                 value,
+                place: if check == Check::Escape {
+                    escape_place(dom, w / 2, w % 2, state.pos[index][w / 2])
+                } else {
+                    String::new()
+                },
             })
         })
         .collect()

@@ -32,6 +32,7 @@ fn axpy(acc: &mut Accumulators, w: f64, p: &Powers) {
     acc.de_visc_wall += w * p.p_visc_wall;
     acc.de_wall += w * p.p_wall;
     acc.de_c += w * p.p_c;
+    acc.de_delta += w * p.p_delta;
 }
 
 /// Courant numbers of the time-step rule (docs/theory.md §4.3).
@@ -247,6 +248,7 @@ impl Rk4 {
                 p_db: acc_sum.de_db,
                 p_visc_wall: acc_sum.de_visc_wall,
                 p_wall: acc_sum.de_wall,
+                p_delta: acc_sum.de_delta,
                 ..Powers::default()
             },
         );

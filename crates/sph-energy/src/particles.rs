@@ -22,6 +22,8 @@ pub struct Accumulators {
     pub de_wall: f64,
     /// ∫ P_C dt: compressible power integrated in time (compare with the state function ΔE_C).
     pub de_c: f64,
+    /// ∫ P_δ dt: the power of the δ-SPH density diffusion (docs/theory.md §0.4), 0 without it.
+    pub de_delta: f64,
 }
 
 /// The particle state advanced in time.

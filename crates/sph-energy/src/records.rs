@@ -66,9 +66,27 @@ pub struct EnergyRow {
     pub p_wall: f64,
     pub max_mach: f64,
     pub max_density_deviation: f64,
+    /// The columns of cases with walls of a chosen model or δ-SPH ([`EXTRAS_COLUMNS`]).
+    pub extras: Option<ExtrasRow>,
     /// The decomposition's columns, where it was evaluated.
     pub decomposition: Option<DecompositionRow>,
 }
+
+/// The columns of `energy.csv` written for a case with a `[walls]` or `[delta_sph]` table (the
+/// paper's cases keep their files as they were).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ExtrasRow {
+    pub de_delta: f64,
+    pub p_delta: f64,
+    pub escaped: usize,
+}
+
+/// The extra columns, in file order after [`ENERGY_COLUMNS`].
+pub const EXTRAS_COLUMNS: &[Column<ExtrasRow>] = columns![ExtrasRow;
+    "dE_delta" => de_delta, "energy", "∫P_δ dt, the δ-SPH density diffusion's work (0 without it)";
+    "P_delta" => p_delta, "power", "P_δ = Σ m (p/ρ²) D^δ at t";
+    "escaped" => escaped as usize, "count", "fluid particles outside the fluid domain (through a wall, inside a solid, out of an open side)";
+];
 
 /// The decomposition's columns of an `energy.csv` row (docs/theory.md §7).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -120,8 +138,11 @@ pub const DECOMPOSITION_COLUMNS: &[Column<DecompositionRow>] = columns![Decompos
 
 impl EnergyRow {
     /// The header of `energy.csv`.
-    pub fn header(decomposition: bool) -> Vec<&'static str> {
+    pub fn header(decomposition: bool, extras: bool) -> Vec<&'static str> {
         let mut h: Vec<&str> = ENERGY_COLUMNS.iter().map(|c| c.name).collect();
+        if extras {
+            h.extend(EXTRAS_COLUMNS.iter().map(|c| c.name));
+        }
         if decomposition {
             h.extend(DECOMPOSITION_COLUMNS.iter().map(|c| c.name));
         }
@@ -131,6 +152,9 @@ impl EnergyRow {
     /// The row's cells in the order of [`EnergyRow::header`].
     pub fn cells(&self) -> Vec<String> {
         let mut v: Vec<String> = ENERGY_COLUMNS.iter().map(|c| c.cell(self)).collect();
+        if let Some(x) = &self.extras {
+            v.extend(EXTRAS_COLUMNS.iter().map(|c| c.cell(x)));
+        }
         if let Some(d) = &self.decomposition {
             v.extend(DECOMPOSITION_COLUMNS.iter().map(|c| c.cell(d)));
         }
@@ -147,12 +171,21 @@ impl EnergyRow {
         }
         let dec: Vec<Option<usize>> = DECOMPOSITION_COLUMNS.iter().map(|c| idx(c.name)).collect();
         let with_dec = dec.iter().all(Option::is_some);
+        let ext: Vec<Option<usize>> = EXTRAS_COLUMNS.iter().map(|c| idx(c.name)).collect();
+        let with_ext = ext.iter().all(Option::is_some);
         Ok(rows
             .iter()
             .map(|r| {
                 let mut row = EnergyRow::default();
                 for (c, k) in ENERGY_COLUMNS.iter().zip(&base) {
                     (c.set)(&mut row, r[k.expect("checked")]);
+                }
+                if with_ext {
+                    let mut x = ExtrasRow::default();
+                    for (c, k) in EXTRAS_COLUMNS.iter().zip(&ext) {
+                        (c.set)(&mut x, r[k.expect("checked")]);
+                    }
+                    row.extras = Some(x);
                 }
                 if with_dec {
                     let mut d = DecompositionRow::default();
@@ -263,6 +296,9 @@ pub fn columns_csv() -> String {
     for c in ENERGY_COLUMNS {
         add("energy.csv", c.name, c.unit, c.meaning);
     }
+    for c in EXTRAS_COLUMNS {
+        add("energy.csv", c.name, c.unit, c.meaning);
+    }
     for c in DECOMPOSITION_COLUMNS {
         add("energy.csv", c.name, c.unit, c.meaning);
     }
@@ -368,7 +404,7 @@ mod tests {
                 }
                 row.decomposition = Some(d);
             }
-            let header = EnergyRow::header(with);
+            let header = EnergyRow::header(with, false);
             assert_eq!(header.len(), row.cells().len());
             let text: String = format!("{}\n{}\n", header.join(","), row.cells().join(","));
             let path = dir.join("energy.csv");

@@ -47,7 +47,7 @@ fn still_tank_stays_still() {
         let mut case = load("still_tank.toml");
         case.particles.dx = dx;
         case.domain.x = [0.0, 1.0];
-        case.particles.block_x = [0.0, 1.0];
+        case.particles.block_x = Some([0.0, 1.0]);
         let h = case.h();
         let (state, setup) = advance(&case, 5.0);
         let ph = setup.scheme.physics;
@@ -207,7 +207,7 @@ fn case_files_start_from_the_flows_they_claim() {
     let gmag = case.fluid.gravity[1].abs();
     let mut checked = 0;
     for (r, rate) in state.pos.iter().zip(&rates) {
-        let inside = r[1] < case.particles.block_z[1] - 2.0 * h
+        let inside = r[1] < case.particles.block_z.unwrap()[1] - 2.0 * h
             && r[1] > dom.lo[1] + 2.0 * h
             && r[0] > dom.lo[0] + 2.0 * h
             && r[0] < dom.hi[0] - 2.0 * h;
@@ -263,8 +263,8 @@ fn a_flow_from_rest_is_normalised_by_the_energy_it_exchanged() {
     case.domain.x = [0.0, 2.0];
     case.domain.z = [0.0, 1.0];
     case.particles.dx = 0.025;
-    case.particles.block_x = [0.0, 0.5];
-    case.particles.block_z = [0.0, 0.5];
+    case.particles.block_x = Some([0.0, 0.5]);
+    case.particles.block_z = Some([0.0, 0.5]);
     case.fluid.c0 = 20.0;
     // (before the front's tip reaches the far wall)
     case.time.t_end = 0.2;

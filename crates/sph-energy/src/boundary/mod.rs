@@ -1,8 +1,15 @@
 //! Domain and boundary conditions (docs/theory.md §3): the box, its periodic axes (minimum
-//! image) and its planar walls. The wall models live in submodules: [`mirror`], mirrored ghost
-//! particles for the walls of the box.
+//! image) and its walls. The wall models live in submodules: [`mirror`], mirrored ghost
+//! particles for the flat walls of the box (the paper's); [`dummy`], fixed wall particles with
+//! extrapolated pressure for walls that the flow hits, the box's and polygonal solids'
+//! ([`geometry`]). A new wall model is a submodule that fills [`mirror::Ghosts`] and a variant
+//! of [`WallModel`].
 
+pub mod dummy;
+pub mod geometry;
 pub mod mirror;
+
+use std::sync::Arc;
 
 pub use crate::particles::{DIM, Vec2};
 use serde::{Deserialize, Serialize};
@@ -104,6 +111,25 @@ impl Domain {
             }
         }
         w
+    }
+}
+
+/// The wall model of a scheme.
+#[derive(Debug, Clone, PartialEq)]
+pub enum WallModel {
+    /// Mirrored ghosts of the box's walls (docs/theory.md §3.2).
+    Mirror(Vec<Wall>),
+    /// Fixed dummy particles (docs/theory.md §3.3), shared between clones of the scheme.
+    Dummy(Arc<dummy::DummyWalls>),
+}
+
+impl WallModel {
+    /// The model's name as in a case file.
+    pub fn name(&self) -> &'static str {
+        match self {
+            WallModel::Mirror(_) => "mirror",
+            WallModel::Dummy(_) => "dummy",
+        }
     }
 }
 

@@ -2,14 +2,19 @@
 //! case's block, rows from the top down, with the initial fields evaluated there, and the
 //! validated [`Setup`] (scheme and initial state) built from them.
 
+use super::WallModelKind;
 use super::formula::Formula;
 use super::{Case, CaseError, Setup, invalid};
 use crate::boundary::Side;
+use crate::boundary::WallModel;
+use crate::boundary::dummy::{DummyWalls, Solid};
+use crate::boundary::geometry::Polygon;
 use crate::integrator::TimeStepControl;
 use crate::kernel::WendlandC2;
 use crate::particles::{Accumulators, State, Vec2};
 use crate::scheme::{Physics, Scheme};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
+use std::sync::Arc;
 
 /// Number of lattice cells of size `dx` in `range`, which must be a whole number.
 pub(super) fn lattice_count(field: &str, range: [f64; 2], dx: f64) -> Result<usize, CaseError> {
@@ -52,8 +57,76 @@ impl Case {
         m
     }
 
-    /// Compile the initial-field formulas and call `f(x, z, u, w, p)` at every lattice point (rows
-    /// from the top down, so that ids run along the surface first); then check the sound speed
+    /// The fluid regions: the `[particles]` block (if given) and the `[[regions]]`, each with
+    /// the field name its errors carry and its initial-field formulas.
+    pub(super) fn fluid_regions(&self) -> Result<Vec<Region<'_>>, CaseError> {
+        let p = &self.particles;
+        let ini = &self.initial;
+        let mut out = Vec::new();
+        match (p.block_x, p.block_z) {
+            (Some(x), Some(z)) => out.push(Region {
+                field: "particles.block".into(),
+                shape: Shape::Rect { x, z },
+                u: ("initial.u".into(), &ini.u),
+                w: ("initial.w".into(), &ini.w),
+                p: ("initial.p".into(), &ini.p),
+            }),
+            (None, None) => {}
+            (Some(_), None) => {
+                return Err(invalid(
+                    "particles.block_z",
+                    "missing",
+                    "block_x is given: give block_z too",
+                ));
+            }
+            (None, Some(_)) => {
+                return Err(invalid(
+                    "particles.block_x",
+                    "missing",
+                    "block_z is given: give block_x too",
+                ));
+            }
+        }
+        for (k, r) in self.regions.iter().enumerate() {
+            let field = format!("regions[{k}]");
+            let shape = match (&r.polygon, r.x, r.z) {
+                (Some(poly), None, None) => Shape::Poly(Polygon::new(poly).map_err(|e| {
+                    invalid(
+                        &format!("{field}.polygon"),
+                        format!("{poly:?}"),
+                        e.to_string(),
+                    )
+                })?),
+                (None, Some(x), Some(z)) => Shape::Rect { x, z },
+                _ => {
+                    return Err(invalid(
+                        &field,
+                        "",
+                        "give either a rectangle (x = [min, max] and z = [min, max]) or a polygon",
+                    ));
+                }
+            };
+            out.push(Region {
+                shape,
+                u: pick(&field, "u", &r.u, &ini.u),
+                w: pick(&field, "w", &r.w, &ini.w),
+                p: pick(&field, "p", &r.p, &ini.p),
+                field,
+            });
+        }
+        if out.is_empty() {
+            return Err(invalid(
+                "particles.block_x",
+                "missing",
+                "no fluid: give particles.block_x and block_z, or [[regions]]",
+            ));
+        }
+        Ok(out)
+    }
+
+    /// Compile the initial-field formulas and call `f(x, z, u, w, p)` at every lattice point of
+    /// every fluid region (rows from the top down, so that ids run along the surface first); a
+    /// point inside a solid or on another region's point is refused; then check the sound speed
     /// against the paper's 1 % density rule with the initial velocities.
     pub(super) fn particle_fields(
         &self,
@@ -62,17 +135,60 @@ impl Case {
         let fl = &self.fluid;
         let p = &self.particles;
         let names = self.formula_names();
-        let fu = Formula::compile("initial.u", &self.initial.u, &names)?;
-        let fw = Formula::compile("initial.w", &self.initial.w, &names)?;
-        let fp = Formula::compile("initial.p", &self.initial.p, &names)?;
-        let nx = lattice_count("particles.block_x", p.block_x, p.dx)?;
-        let nz = lattice_count("particles.block_z", p.block_z, p.dx)?;
+        let regions = self.fluid_regions()?;
+        let solids = self.solid_polygons()?;
+        let d = &self.domain;
+        let dom_lo = [d.x[0], d.z[0]];
         let mut vars = Vec::new();
         let mut u_max = 0.0f64;
-        for j in 0..nz {
-            let z = p.block_z[1] - (j as f64 + 0.5) * p.dx;
-            for i in 0..nx {
-                let x = p.block_x[0] + (i as f64 + 0.5) * p.dx;
+        // region extents, for the hydrostatic pressure range of the sound-speed rule
+        let (mut ext_lo, mut ext_hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        // earlier regions' points by lattice cell, to refuse overlaps (only with several)
+        let mut taken: HashMap<(i64, i64), Vec<Vec2>> = HashMap::new();
+        let several = regions.len() > 1;
+        for reg in &regions {
+            let fu = Formula::compile(&reg.u.0, reg.u.1, &names)?;
+            let fw = Formula::compile(&reg.w.0, reg.w.1, &names)?;
+            let fp = Formula::compile(&reg.p.0, reg.p.1, &names)?;
+            let points = reg.points(p.dx, dom_lo)?;
+            let (lo, hi) = reg.bounds();
+            for a in 0..2 {
+                ext_lo[a] = ext_lo[a].min(lo[a]);
+                ext_hi[a] = ext_hi[a].max(hi[a]);
+            }
+            let mut mine: Vec<((i64, i64), Vec2)> = Vec::new();
+            for [x, z] in points {
+                if let Some((name, _)) = solids.iter().find(|(_, s)| s.contains([x, z])) {
+                    return Err(invalid(
+                        &reg.field,
+                        format!("the fluid point ({x:.6}, {z:.6})"),
+                        format!("lies inside solid `{name}`: fluid and solids must not overlap"),
+                    ));
+                }
+                if several {
+                    let key = ((x / p.dx).floor() as i64, (z / p.dx).floor() as i64);
+                    for dk in -1..=1 {
+                        for dl in -1..=1 {
+                            let near = taken.get(&(key.0 + dk, key.1 + dl));
+                            if let Some(q) = near
+                                .into_iter()
+                                .flatten()
+                                .find(|q| (q[0] - x).hypot(q[1] - z) < 0.5 * p.dx)
+                            {
+                                return Err(invalid(
+                                    &reg.field,
+                                    format!("the fluid point ({x:.6}, {z:.6})"),
+                                    format!(
+                                        "overlaps an earlier region's point ({:.6}, {:.6}): \
+                                         fluid regions must not overlap",
+                                        q[0], q[1]
+                                    ),
+                                ));
+                            }
+                        }
+                    }
+                    mine.push((key, [x, z]));
+                }
                 let u = fu.eval(x, z, &mut vars)?;
                 let w = fw.eval(x, z, &mut vars)?;
                 let pr = fp.eval(x, z, &mut vars)?;
@@ -80,8 +196,8 @@ impl Case {
                 let r = fl.rho0 + pr / (fl.c0 * fl.c0);
                 if r <= 0.0 {
                     return Err(CaseError::FormulaValue {
-                        field: "initial.p".into(),
-                        formula: super::formula::echo(&self.initial.p),
+                        field: reg.p.0.clone(),
+                        formula: super::formula::echo(reg.p.1),
                         x,
                         z,
                         value: format!("p = {pr}, a non-positive density {r}"),
@@ -90,21 +206,23 @@ impl Case {
                 u_max = u_max.max((u * u + w * w).sqrt());
                 f(x, z, u, w, pr);
             }
+            for (key, q) in mine {
+                taken.entry(key).or_default().push(q);
+            }
         }
         if self.health.check_sound_speed {
             // c0 ≥ 10 max(U_max, √(Δp_max/ρ0))   (docs/theory.md §4.1: density variation below 1 % of
             // ρ0, paper §IV), Δp_max = ρ0 |g_a| × the fluid height along each non-periodic axis a.
-            let d = &self.domain;
             let height = [
                 if d.x_min == Side::Periodic {
                     0.0
                 } else {
-                    p.block_x[1] - p.block_x[0]
+                    ext_hi[0] - ext_lo[0]
                 },
                 if d.z_min == Side::Periodic {
                     0.0
                 } else {
-                    p.block_z[1] - p.block_z[0]
+                    ext_hi[1] - ext_lo[1]
                 },
             ];
             let dp = fl.rho0 * (fl.gravity[0].abs() * height[0] + fl.gravity[1].abs() * height[1]);
@@ -161,7 +279,10 @@ impl Case {
             mu: f.rho0 * f.nu,
             gravity: f.gravity,
         };
-        let scheme = Scheme::new(WendlandC2::new(self.h(), 2), physics, self.domain());
+        let kernel = WendlandC2::new(self.h(), 2);
+        let walls = self.wall_model(kernel.support())?;
+        let mut scheme = Scheme::with_walls(kernel, physics, self.domain(), walls);
+        scheme.delta = self.delta_sph.map_or(0.0, |d| d.delta);
         let t = &self.time;
         Ok(Setup {
             scheme,
@@ -174,15 +295,145 @@ impl Case {
         })
     }
 
-    /// Number of fluid particles of the lattice (0 if the block is malformed).
+    /// Number of fluid particles of the lattice, exact for rectangles and estimated from the
+    /// area for polygons (0 for a malformed region).
     pub fn particle_count(&self) -> usize {
-        let p = &self.particles;
-        match (
-            lattice_count("particles.block_x", p.block_x, p.dx),
-            lattice_count("particles.block_z", p.block_z, p.dx),
-        ) {
-            (Ok(nx), Ok(nz)) => nx.saturating_mul(nz),
-            _ => 0,
+        let dx = self.particles.dx;
+        let Ok(regions) = self.fluid_regions() else {
+            return 0;
+        };
+        regions
+            .iter()
+            .map(|r| match &r.shape {
+                Shape::Rect { x, z } => {
+                    match (lattice_count("x", *x, dx), lattice_count("z", *z, dx)) {
+                        (Ok(nx), Ok(nz)) => nx.saturating_mul(nz),
+                        _ => 0,
+                    }
+                }
+                Shape::Poly(poly) => {
+                    let n = poly.signed_area() / (dx * dx);
+                    if n.is_finite() {
+                        n.round() as usize
+                    } else {
+                        usize::MAX
+                    }
+                }
+            })
+            .fold(0usize, |a, b| a.saturating_add(b))
+    }
+
+    /// The wall model of the case: the mirrored ghosts of the box's walls, or dummy particles
+    /// behind the box's walls and inside every solid.
+    pub fn wall_model(&self, support: f64) -> Result<WallModel, CaseError> {
+        let model = self.walls.as_ref().map(|w| w.model).unwrap_or_default();
+        let domain = self.domain();
+        Ok(match model {
+            WallModelKind::Mirror => WallModel::Mirror(domain.walls()),
+            WallModelKind::Dummy => {
+                let dx = self.particles.dx;
+                let layers = self
+                    .walls
+                    .as_ref()
+                    .and_then(|w| w.layers)
+                    .unwrap_or_else(|| DummyWalls::layers_for(support, dx));
+                let mut dw = DummyWalls::for_box(&domain, dx, layers);
+                for ((name, polygon), spec) in self.solid_polygons()?.into_iter().zip(&self.solids)
+                {
+                    let solid = Solid {
+                        name: name.to_string(),
+                        polygon,
+                        no_slip: spec.wall == Side::NoSlip,
+                    };
+                    dw.add_solid(solid, &domain, dx, layers);
+                }
+                WallModel::Dummy(Arc::new(dw))
+            }
+        })
+    }
+
+    /// The solids' names and polygons.
+    pub(super) fn solid_polygons(&self) -> Result<Vec<(&str, Polygon)>, CaseError> {
+        self.solids
+            .iter()
+            .enumerate()
+            .map(|(k, s)| {
+                Polygon::new(&s.polygon)
+                    .map(|p| (s.name.as_str(), p))
+                    .map_err(|e| {
+                        invalid(
+                            &format!("solids[{k}].polygon"),
+                            format!("(solid `{}`)", s.name),
+                            e.to_string(),
+                        )
+                    })
+            })
+            .collect()
+    }
+}
+
+/// The (field, formula) of a region's initial field `name`: its own, else `[initial]`'s.
+fn pick<'a>(field: &str, name: &str, own: &'a Option<String>, dflt: &'a str) -> (String, &'a str) {
+    match own {
+        Some(f) => (format!("{field}.{name}"), f.as_str()),
+        None => (format!("initial.{name}"), dflt),
+    }
+}
+
+/// The shape of a fluid region.
+pub(super) enum Shape {
+    /// [x0, x1] × [z0, z1], a whole number of Δx each way, lattice from its corner.
+    Rect { x: [f64; 2], z: [f64; 2] },
+    /// A polygon filled with the lattice of the box (x = x_min + (i + ½)Δx).
+    Poly(Polygon),
+}
+
+/// A fluid region of a case: its field name, shape and (field, formula) of u, w and p.
+pub(super) struct Region<'a> {
+    pub(super) field: String,
+    pub(super) shape: Shape,
+    pub(super) u: (String, &'a str),
+    pub(super) w: (String, &'a str),
+    pub(super) p: (String, &'a str),
+}
+
+impl Region<'_> {
+    /// The lattice points, rows from the top down.
+    fn points(&self, dx: f64, dom_lo: Vec2) -> Result<Vec<Vec2>, CaseError> {
+        let mut out = Vec::new();
+        match &self.shape {
+            Shape::Rect { x, z } => {
+                let nx = lattice_count(&format!("{}_x", self.field), *x, dx)?;
+                let nz = lattice_count(&format!("{}_z", self.field), *z, dx)?;
+                for j in 0..nz {
+                    let zz = z[1] - (j as f64 + 0.5) * dx;
+                    for i in 0..nx {
+                        out.push([x[0] + (i as f64 + 0.5) * dx, zz]);
+                    }
+                }
+            }
+            Shape::Poly(poly) => {
+                let (lo, hi) = poly.bounds();
+                let first = |a: usize| ((lo[a] - dom_lo[a]) / dx - 0.5).ceil() as i64;
+                let last = |a: usize| ((hi[a] - dom_lo[a]) / dx - 0.5).floor() as i64;
+                for j in (first(1)..=last(1)).rev() {
+                    let zz = dom_lo[1] + (j as f64 + 0.5) * dx;
+                    for i in first(0)..=last(0) {
+                        let q = [dom_lo[0] + (i as f64 + 0.5) * dx, zz];
+                        if poly.contains(q) {
+                            out.push(q);
+                        }
+                    }
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    pub(super) fn bounds(&self) -> (Vec2, Vec2) {
+        match &self.shape {
+            Shape::Rect { x, z } => ([x[0], z[0]], [x[1], z[1]]),
+            Shape::Poly(p) => p.bounds(),
         }
     }
 }

@@ -169,6 +169,12 @@ impl Case {
         }
     }
 
+    /// Whether energy.csv has the extra columns (δ-SPH work, escapes): for cases with a
+    /// `[walls]` or a `[delta_sph]` table.
+    pub fn has_extras(&self) -> bool {
+        self.walls.is_some() || self.delta_sph.is_some()
+    }
+
     /// Smoothing length h = (h/Δx) Δx.
     pub fn h(&self) -> f64 {
         self.particles.h_over_dx * self.particles.dx

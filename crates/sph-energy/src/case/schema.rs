@@ -1,5 +1,6 @@
 //! The case-file schema (TOML): the tables `[domain]`, `[fluid]`, `[particles]`, `[initial]`,
-//! `[time]`, `[health]` and the case apps' own tables. Unknown keys are refused
+//! `[time]`, `[health]`, the geometry (`[walls]`, `[[solids]]`, `[[regions]]`), δ-SPH
+//! (`[delta_sph]`) and the case apps' own tables. Unknown keys are refused
 //! (`deny_unknown_fields`).
 
 use crate::apps::standing_wave::StandingWaveMeta;
@@ -49,10 +50,79 @@ pub struct ParticleSpec {
     /// h/Δx (default 2.8, the paper's value).
     #[serde(default = "default_h_over_dx")]
     pub h_over_dx: f64,
-    /// [x_min, x_max] of the fluid block (a whole number of Δx).
-    pub block_x: [f64; 2],
+    /// [x_min, x_max] of the fluid block (a whole number of Δx); may be left out where
+    /// `[[regions]]` give the fluid.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub block_x: Option<[f64; 2]>,
     /// [z_min, z_max] of the fluid block (a whole number of Δx).
-    pub block_z: [f64; 2],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub block_z: Option<[f64; 2]>,
+}
+
+/// Which wall model the walls use (docs/theory.md §3.2, §3.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WallModelKind {
+    /// Mirrored ghosts of the box's flat walls (the paper's model).
+    #[default]
+    Mirror,
+    /// Fixed dummy particles with extrapolated pressure (Adami et al. 2012): walls that the flow
+    /// hits, solids of any polygonal shape.
+    Dummy,
+}
+
+/// `[walls]`: the wall model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallsSpec {
+    #[serde(default)]
+    pub model: WallModelKind,
+    /// Layers of dummy particles (default: enough to fill the kernel support, ⌈2h/Δx⌉).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub layers: Option<usize>,
+}
+
+/// `[[solids]]`: a solid body (obstacle, sloped bottom, step) bounded by a closed polygon.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolidSpec {
+    pub name: String,
+    /// The wall condition on its boundary: "no-slip" or "free-slip".
+    pub wall: Side,
+    /// Vertices [[x, z], …] in order (either orientation; the polygon is closed).
+    pub polygon: Vec<[f64; 2]>,
+}
+
+/// `[[regions]]`: a fluid region, a rectangle (`x`, `z`) or a polygon, with its own initial
+/// fields where given (else those of `[initial]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RegionSpec {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub z: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub polygon: Option<Vec<[f64; 2]>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub u: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub w: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub p: Option<String>,
+}
+
+fn d_delta() -> f64 {
+    0.1
+}
+
+/// `[delta_sph]`: δ-SPH density diffusion (docs/theory.md §0.4), off unless the table is given.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DeltaSpec {
+    /// δ of D_i = δ h c0 Σ_j ψ_ij·∇W V_j (0.1, Marrone et al. 2011).
+    #[serde(default = "d_delta")]
+    pub delta: f64,
 }
 
 fn zero_formula() -> String {
@@ -179,6 +249,14 @@ pub struct Case {
     pub time: TimeSpec,
     #[serde(default)]
     pub health: HealthSpec,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub walls: Option<WallsSpec>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub solids: Vec<SolidSpec>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub regions: Vec<RegionSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub delta_sph: Option<DeltaSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub standing_wave: Option<StandingWaveMeta>,
 }

@@ -1,10 +1,12 @@
 //! Validation of a case: every field checked for physical meaning before anything runs, each
 //! error naming the field, its value and the allowed range.
 
+use super::WallModelKind;
 use super::formula::{is_reserved, reserved_names};
-use super::lattice::lattice_count;
+use super::lattice::{Shape, lattice_count};
 use super::{Case, CaseError, MAX_PARTICLES, MAX_STEPS, invalid};
 use crate::boundary::Side;
+use crate::boundary::dummy::DummyWalls;
 
 const MAX_ROWS: f64 = 1e7;
 const MAX_SNAPSHOTS: f64 = 1e5;
@@ -56,6 +58,7 @@ impl Case {
             ));
         }
         let d = &self.domain;
+        let regions = self.fluid_regions()?;
         for (axis, name, range, sides) in [
             (0, "x", d.x, [d.x_min, d.x_max]),
             (1, "z", d.z, [d.z_min, d.z_max]),
@@ -74,56 +77,74 @@ impl Case {
                     "a periodic axis must be periodic on both sides",
                 ));
             }
-            let block = if axis == 0 { p.block_x } else { p.block_z };
-            let bfield = if axis == 0 {
-                "particles.block_x"
-            } else {
-                "particles.block_z"
-            };
-            lattice_count(bfield, block, p.dx)?;
             let tol = 1e-9 * (range[1] - range[0]);
-            if sides[0] == Side::Periodic {
-                if (block[0] - range[0]).abs() > tol || (block[1] - range[1]).abs() > tol {
+            if sides[0] == Side::Periodic && range[1] - range[0] < 3.0 * 2.0 * self.h() {
+                return Err(invalid(
+                    &format!("domain.{name}"),
+                    format!("{range:?}"),
+                    format!(
+                        "a periodic length must be at least 3 kernel supports (3 × 2h = {})",
+                        6.0 * self.h()
+                    ),
+                ));
+            }
+            for reg in &regions {
+                let (lo, hi) = reg.bounds();
+                let block = [lo[axis], hi[axis]];
+                let bfield = match reg.shape {
+                    Shape::Rect { .. } if reg.field == "particles.block" => {
+                        format!("particles.block_{name}")
+                    }
+                    Shape::Rect { .. } => format!("{}.{name}", reg.field),
+                    Shape::Poly(_) => format!("{}.polygon", reg.field),
+                };
+                if let Shape::Rect { .. } = reg.shape {
+                    lattice_count(&bfield, block, p.dx)?;
+                }
+                if sides[0] == Side::Periodic
+                    && reg.field == "particles.block"
+                    && ((block[0] - range[0]).abs() > tol || (block[1] - range[1]).abs() > tol)
+                {
                     return Err(invalid(
-                        bfield,
+                        &bfield,
                         format!("{block:?}"),
                         format!(
                             "along the periodic axis {name} the block must fill domain.{name} = {range:?}"
                         ),
                     ));
                 }
-                if range[1] - range[0] < 3.0 * 2.0 * self.h() {
+                if sides[0].is_wall() && block[0] < range[0] - tol {
                     return Err(invalid(
-                        &format!("domain.{name}"),
-                        format!("{range:?}"),
-                        format!(
-                            "a periodic length must be at least 3 kernel supports (3 × 2h = {})",
-                            6.0 * self.h()
-                        ),
+                        &bfield,
+                        format!("{block:?}"),
+                        format!("the fluid block crosses the wall at {name} = {}", range[0]),
+                    ));
+                }
+                if sides[1].is_wall() && block[1] > range[1] + tol {
+                    return Err(invalid(
+                        &bfield,
+                        format!("{block:?}"),
+                        format!("the fluid block crosses the wall at {name} = {}", range[1]),
+                    ));
+                }
+                if block[0] < range[0] - tol || block[1] > range[1] + tol {
+                    return Err(invalid(
+                        &bfield,
+                        format!("{block:?}"),
+                        format!("the fluid block lies outside the box domain.{name} = {range:?}"),
                     ));
                 }
             }
-            if sides[0].is_wall() && block[0] < range[0] - tol {
-                return Err(invalid(
-                    bfield,
-                    format!("{block:?}"),
-                    format!("the fluid block crosses the wall at {name} = {}", range[0]),
-                ));
-            }
-            if sides[1].is_wall() && block[1] > range[1] + tol {
-                return Err(invalid(
-                    bfield,
-                    format!("{block:?}"),
-                    format!("the fluid block crosses the wall at {name} = {}", range[1]),
-                ));
-            }
-            if block[0] < range[0] - tol || block[1] > range[1] + tol {
-                return Err(invalid(
-                    bfield,
-                    format!("{block:?}"),
-                    format!("the fluid block lies outside the box domain.{name} = {range:?}"),
-                ));
-            }
+        }
+        self.validate_geometry()?;
+        if let Some(d) = self.delta_sph
+            && !(d.delta.is_finite() && d.delta > 0.0 && d.delta <= 1.0)
+        {
+            return Err(invalid(
+                "delta_sph.delta",
+                d.delta,
+                "must lie in (0, 1] (0.1 is the usual value)",
+            ));
         }
         let t = &self.time;
         pos("time.t_end", t.t_end)?;
@@ -219,6 +240,84 @@ impl Case {
                     name,
                     format!("is a reserved name ({})", reserved_names()),
                 ));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Case {
+    /// The wall model and the solids: names, polygons, thickness.
+    fn validate_geometry(&self) -> Result<(), CaseError> {
+        let dummy = self.walls.as_ref().map(|w| w.model) == Some(WallModelKind::Dummy);
+        if let Some(l) = self.walls.as_ref().and_then(|w| w.layers) {
+            let need = DummyWalls::layers_for(2.0 * self.h(), self.particles.dx);
+            if !(1..=64).contains(&l) {
+                return Err(invalid("walls.layers", l, "must lie in [1, 64]"));
+            }
+            if l < need {
+                return Err(invalid(
+                    "walls.layers",
+                    l,
+                    format!(
+                        "{l} layers are thinner than the kernel support 2h = {:.4} ({need} layers \
+                         of Δx): the wall would not fill a particle's support",
+                        2.0 * self.h()
+                    ),
+                ));
+            }
+        }
+        let support = 2.0 * self.h();
+        let polys = self.solid_polygons()?;
+        for (k, (s, (name, poly))) in self.solids.iter().zip(&polys).enumerate() {
+            let field = format!("solids[{k}]");
+            if !dummy {
+                return Err(invalid(
+                    &format!("{field}.name"),
+                    name,
+                    "solids need walls.model = \"dummy\" (the mirrored ghosts model only the \
+                     box's flat walls)",
+                ));
+            }
+            if name.trim().is_empty() || name.chars().any(|c| c.is_control() || c == '"') {
+                return Err(invalid(
+                    &format!("{field}.name"),
+                    format!("{name:?}"),
+                    "must be a non-empty name without quotes",
+                ));
+            }
+            if self.solids[..k].iter().any(|o| o.name == *name) {
+                return Err(invalid(&format!("{field}.name"), name, "is used twice"));
+            }
+            if !s.wall.is_wall() {
+                return Err(invalid(
+                    &format!("{field}.wall"),
+                    format!("{:?}", s.wall),
+                    "must be \"no-slip\" or \"free-slip\"",
+                ));
+            }
+            // thinner than the kernel support: fluid on both sides would feel each other through
+            // it, and a particle pushed in could come out on the other side
+            for e in 0..poly.edges() {
+                let (a, b) = poly.edge(e);
+                let n = poly.outward_normal(e);
+                let mid = [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
+                let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+                if len < 2.0 * support {
+                    continue;
+                }
+                let probe = [mid[0] - support * n[0], mid[1] - support * n[1]];
+                if !poly.contains(probe) {
+                    return Err(invalid(
+                        &format!("{field}.polygon"),
+                        format!("(solid `{name}`)"),
+                        format!(
+                            "is thinner than the kernel support 2h = {support:.4} behind its edge \
+                             {e} at ({:.4}, {:.4}): make it at least 2h thick",
+                            mid[0], mid[1]
+                        ),
+                    ));
+                }
             }
         }
         Ok(())

@@ -7,7 +7,7 @@
 use super::free_surface::{Class, SurfaceInfo, classify};
 use super::fused::{CloudSorted, FusedConst, point_sums};
 use super::mls::Gradient;
-use crate::boundary::mirror::{GhostParams, Ghosts, build_ghosts};
+use crate::boundary::mirror::Ghosts;
 use crate::neighbours::{CellList, NeighbourError};
 use crate::particles::{State, Vec2};
 use crate::scheme::Scheme;
@@ -79,21 +79,14 @@ impl Diagnostics {
         let ph = scheme.physics;
         let kernel = scheme.kernel;
         let n = state.len();
-        let p: Vec<f64> = state.rho.iter().map(|&r| ph.pressure(r)).collect();
-        build_ghosts(
-            &scheme.domain.walls(),
-            &GhostParams {
-                support: kernel.support(),
-                rho0: ph.rho0,
-                c0: ph.c0,
-                gravity: ph.gravity,
-            },
+        scheme.wall_ghosts(
             &state.pos,
             &state.vel,
-            &p,
+            &state.rho,
             &state.mass,
+            &mut self.cells,
             &mut self.ghosts,
-        );
+        )?;
         self.pos.clear();
         self.pos.extend_from_slice(&state.pos);
         self.pos.extend_from_slice(&self.ghosts.pos);

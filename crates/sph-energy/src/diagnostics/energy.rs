@@ -68,7 +68,9 @@ pub struct Energies {
     pub de_wall: f64,
     /// ∫P_C dt.
     pub de_c_int: f64,
-    /// (E_K + ΔE_P + ΔE_C - ΔE_{D+B} - ΔE_wall)/E_M0 - 1   (eq. IV.33).
+    /// ∫P_δ dt (δ-SPH, docs/theory.md §0.4).
+    pub de_delta: f64,
+    /// (E_K + ΔE_P + ΔE_C - ΔE_{D+B} - ΔE_wall - ΔE_δ)/E_M0 - 1   (eq. IV.33).
     pub residual: f64,
     /// (E_K + ΔE_P + E_I - ΔE_wall)/E_M0 - 1   (eq. IV.32).
     pub residual_internal: f64,
@@ -132,6 +134,7 @@ impl EnergyOrigin {
             de_visc_wall: a.de_visc_wall,
             de_wall: a.de_wall,
             de_c_int: a.de_c,
+            de_delta: a.de_delta,
             residual: 0.0,
             residual_internal: 0.0,
         };
@@ -139,8 +142,10 @@ impl EnergyOrigin {
         let s = scale.value();
         if s > 0.0 {
             // (IV.33) and (IV.32)
-            e.residual = (e_k + e_p + e_c - a.de_db - a.de_wall - self.e_m0) / s;
-            e.residual_internal = (e_k + e_p + e_i - a.de_wall - self.e_m0) / s;
+            // (the δ-SPH term after the others: subtracting its 0 leaves the paper's sums as they
+            // were, bit for bit)
+            e.residual = (e_k + e_p + e_c - a.de_db - a.de_wall - a.de_delta - self.e_m0) / s;
+            e.residual_internal = (e_k + e_p + e_i - a.de_wall - a.de_delta - self.e_m0) / s;
         }
         e
     }

@@ -171,6 +171,7 @@ mod tests {
                     de_visc_wall: -0.1,
                     de_wall: 1e-9,
                     de_c: 0.25,
+                    de_delta: -3e-3,
                 },
             },
             book,

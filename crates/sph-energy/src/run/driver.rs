@@ -14,7 +14,9 @@ use crate::integrator::Rk4;
 use crate::output::snapshot::write_snapshot;
 use crate::output::{CsvSeries, atomic_write};
 use crate::particles::State;
-use crate::records::{DecompositionRow, DecompositionSummary, EnergyRow, FinalEnergies, Summary};
+use crate::records::{
+    DecompositionRow, DecompositionSummary, EnergyRow, ExtrasRow, FinalEnergies, Summary,
+};
 use crate::scheme::{Powers, Workspace};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
@@ -27,6 +29,7 @@ fn energy_row(
     p: &Powers,
     mon: &super::health::Monitors,
     dec: Option<&Dec>,
+    extras: bool,
 ) -> EnergyRow {
     EnergyRow {
         t: e.t,
@@ -46,6 +49,11 @@ fn energy_row(
         p_wall: p.p_wall,
         max_mach: mon.max_mach,
         max_density_deviation: mon.max_rho_dev,
+        extras: extras.then_some(ExtrasRow {
+            de_delta: e.de_delta,
+            p_delta: p.p_delta,
+            escaped: mon.escaped as usize,
+        }),
         decomposition: dec.map(|(d, de_omega, de_fs_mls)| DecompositionRow {
             p_omega: d.p_omega,
             p_fs_mls: d.p_fs_mls,
@@ -212,8 +220,11 @@ impl<'c> Driver<'c> {
         atomic_write(&columns, crate::records::columns_csv().as_bytes())
             .map_err(io_err(&columns))?;
         let csv_path = dir.join("energy.csv");
-        let csv = CsvSeries::create(&csv_path, &EnergyRow::header(cfg.decomposition))
-            .map_err(io_err(&csv_path))?;
+        let csv = CsvSeries::create(
+            &csv_path,
+            &EnergyRow::header(cfg.decomposition, case.has_extras()),
+        )
+        .map_err(io_err(&csv_path))?;
         let state = setup.state.clone();
         let mut d = Driver::assemble(case.clone(), cfg, setup, state, csv, Book::default(), lock);
         let ph = d.setup.scheme.physics;
@@ -223,7 +234,7 @@ impl<'c> Driver<'c> {
         d.book.last = d.origin.energies(&d.state, &ph, &mut d.book.scale);
         d.book.pending = Some(Pending {
             e: d.book.last,
-            m: monitors(&d.state, &ph),
+            m: monitors(&d.state, &d.setup.scheme),
             d: dec0,
         });
         d.snapshot(0)?;
@@ -278,8 +289,12 @@ impl<'c> Driver<'c> {
             )));
         }
         let csv_path = dir.join("energy.csv");
-        let csv = CsvSeries::resume(&csv_path, &EnergyRow::header(decomposition), book.csv_bytes)
-            .map_err(io_err(&csv_path))?;
+        let csv = CsvSeries::resume(
+            &csv_path,
+            &EnergyRow::header(decomposition, case.has_extras()),
+            book.csv_bytes,
+        )
+        .map_err(io_err(&csv_path))?;
         if snapshots {
             let snap_dir = dir.join("snapshots");
             crate::output::ensure_real_dir(&snap_dir).map_err(io_err(&snap_dir))?;
@@ -458,7 +473,13 @@ impl<'c> Driver<'c> {
         }
         let ph = self.setup.scheme.physics;
         let hl = self.case.health;
-        for v in violations(&self.state, &ph, &self.setup.scheme.domain, &hl) {
+        for v in violations(
+            &self.state,
+            &ph,
+            &self.setup.scheme.domain,
+            self.setup.scheme.walls(),
+            &hl,
+        ) {
             let (what, action, limit) = (v.check.what(), v.check.action(&hl), v.check.limit(&hl));
             let place = &v.place;
             let msg = format!(
@@ -500,13 +521,22 @@ impl<'c> Driver<'c> {
         if let Some(p) = b.pending.take() {
             // the first stage of this step evaluated the powers at the row's time
             self.csv
-                .row(&energy_row(&p.e, &info.powers, &p.m, p.d.as_ref()).cells())
+                .row(
+                    &energy_row(
+                        &p.e,
+                        &info.powers,
+                        &p.m,
+                        p.d.as_ref(),
+                        self.case.has_extras(),
+                    )
+                    .cells(),
+                )
                 .map_err(io_err(&csv_path))?;
         }
         if (self.state.t - target).abs() <= eps_t.max(1e-9 * info.dt) {
             self.state.t = target; // land exactly on the output time
         }
-        let mon = monitors(&self.state, &ph);
+        let mon = monitors(&self.state, &self.setup.scheme);
         let b = &mut self.book;
         b.max_mach = b.max_mach.max(mon.max_mach);
         b.max_rho_dev = b.max_rho_dev.max(mon.max_rho_dev);
@@ -587,7 +617,7 @@ impl<'c> Driver<'c> {
                     source,
                 })?;
             self.csv
-                .row(&energy_row(&p.e, &pw, &p.m, p.d.as_ref()).cells())
+                .row(&energy_row(&p.e, &pw, &p.m, p.d.as_ref(), self.case.has_extras()).cells())
                 .map_err(io_err(&csv_path))?;
         }
         let b = &self.book;

@@ -2,10 +2,10 @@
 //! case's `[health]` table (Mach number, density deviation, particles leaving the box), each
 //! with the action the case sets.
 
-use crate::boundary::Domain;
+use crate::boundary::{Domain, Vec2, WallModel};
 use crate::case::{Action, HealthSpec};
 use crate::particles::State;
-use crate::scheme::Physics;
+use crate::scheme::{Physics, Scheme};
 use serde::{Deserialize, Serialize};
 
 /// The monitored maxima of a state.
@@ -13,15 +13,19 @@ use serde::{Deserialize, Serialize};
 pub(super) struct Monitors {
     pub(super) max_mach: f64,
     pub(super) max_rho_dev: f64,
+    /// Fluid particles outside the fluid domain (beyond a wall or open side, inside a solid).
+    pub(super) escaped: u64,
 }
 
-/// max|u|/c0 and max|ρ - ρ0|/ρ0 of `state`.
-pub(super) fn monitors(state: &State, ph: &Physics) -> Monitors {
+/// max|u|/c0, max|ρ - ρ0|/ρ0 and the escaped particles of `state`.
+pub(super) fn monitors(state: &State, scheme: &Scheme) -> Monitors {
+    let ph = &scheme.physics;
     let mut m = Monitors::default();
     for (u, &r) in state.vel.iter().zip(&state.rho) {
         m.max_mach = m.max_mach.max((u[0] * u[0] + u[1] * u[1]).sqrt() / ph.c0);
         m.max_rho_dev = m.max_rho_dev.max(((r - ph.rho0) / ph.rho0).abs());
     }
+    m.escaped = count_escaped(&state.pos, &scheme.domain, scheme.walls()) as u64;
     m
 }
 
@@ -122,11 +126,57 @@ fn escape_place(dom: &Domain, axis: usize, side: usize, x: f64) -> String {
     format!(": {name} = {x:.6e}, {dir} the {name}_{end} side at {name} = {edge} ({what})")
 }
 
+/// Whether the point `p` is outside the fluid domain, and if so how far and where: beyond side
+/// `2 axis + side` of the box along an axis that is not periodic, or (`4 + k`) inside solid k,
+/// with the depth to its boundary.
+pub fn escape_of(p: Vec2, dom: &Domain, walls: &WallModel) -> Option<(f64, usize)> {
+    let mut worst: Option<(f64, usize)> = None;
+    for a in 0..2 {
+        if dom.periodic(a) {
+            continue;
+        }
+        let (below, above) = (dom.lo[a] - p[a], p[a] - dom.hi[a]);
+        let out = below.max(above);
+        if out > 0.0 && worst.is_none_or(|(w, _)| out > w) {
+            worst = Some((out, 2 * a + usize::from(above > below)));
+        }
+    }
+    if worst.is_none()
+        && let WallModel::Dummy(dw) = walls
+        && let Some(k) = dw.solid_at(p)
+    {
+        worst = Some((dw.solids[k].polygon.distance(p), 4 + k));
+    }
+    worst
+}
+
+/// The number of fluid particles outside the fluid domain (see [`escape_of`]).
+pub fn count_escaped(pos: &[Vec2], dom: &Domain, walls: &WallModel) -> usize {
+    pos.iter()
+        .filter(|&&p| escape_of(p, dom, walls).is_some())
+        .count()
+}
+
+/// Where an escaped particle is, in words (see [`escape_of`]).
+pub fn describe_escape(dom: &Domain, walls: &WallModel, p: Vec2, w: usize) -> String {
+    match (w, walls) {
+        (0..=3, _) => escape_place(dom, w / 2, w % 2, p[w / 2]),
+        (_, WallModel::Dummy(dw)) => format!(
+            ": at (x, z) = ({:.6e}, {:.6e}), inside solid `{}`",
+            p[0],
+            p[1],
+            dw.solids[w - 4].name
+        ),
+        _ => String::new(),
+    }
+}
+
 /// The crossed limits of the case's `[health]` table, the worst particle of each.
 pub(super) fn violations(
     state: &State,
     ph: &Physics,
     dom: &Domain,
+    walls: &WallModel,
     hl: &HealthSpec,
 ) -> Vec<Violation> {
     let mut worst: [Option<(usize, f64, usize)>; 3] = [None; 3];
@@ -146,18 +196,10 @@ pub(super) fn violations(
         if hl.on_density != Action::Ignore && dev > hl.max_density_deviation {
             note(Check::Density, i, dev, 0);
         }
-        if hl.on_escape != Action::Ignore {
-            for a in 0..2 {
-                if dom.periodic(a) {
-                    continue;
-                }
-                let x = state.pos[i][a];
-                let (below, above) = (dom.lo[a] - x, x - dom.hi[a]);
-                let out = below.max(above);
-                if out > 0.0 {
-                    note(Check::Escape, i, out, 2 * a + usize::from(above > below));
-                }
-            }
+        if hl.on_escape != Action::Ignore
+            && let Some((out, w)) = escape_of(state.pos[i], dom, walls)
+        {
+            note(Check::Escape, i, out, w);
         }
     }
     Check::ALL
@@ -168,7 +210,7 @@ pub(super) fn violations(
                 index,
                 value,
                 place: if check == Check::Escape {
-                    escape_place(dom, w / 2, w % 2, state.pos[index][w / 2])
+                    describe_escape(dom, walls, state.pos[index], w)
                 } else {
                     String::new()
                 },

@@ -11,7 +11,7 @@
 mod book;
 pub mod dir;
 mod driver;
-mod health;
+pub mod health;
 
 use crate::case::Case;
 use crate::case::CaseError;

@@ -10,6 +10,7 @@
 //!
 //! The equations of one pair are written once, in [`equations`].
 
+mod delta;
 pub mod equations;
 mod fluid_pairs;
 mod rates;
@@ -18,10 +19,12 @@ mod workspace;
 pub use equations::K_VISC;
 pub use workspace::Workspace;
 
-use crate::boundary::mirror::{GhostParams, build_ghosts};
-use crate::boundary::{Domain, Wall};
+use crate::boundary::dummy::Contact;
+use crate::boundary::mirror::{GhostParams, Ghosts, build_ghosts};
+use crate::boundary::{Domain, WallModel};
 use crate::kernel::WendlandC2;
 use crate::lanes::SimdForm;
+use crate::neighbours::CellList;
 use crate::neighbours::NeighbourError;
 use crate::parallel::SetOnDrop;
 use crate::particles::Vec2;
@@ -64,6 +67,8 @@ pub struct ParticleRates {
     pub p_visc_wall: f64,
     /// m [u·a^{p,ghost} + (p/ρ²)(Dρ/Dt)^{ghost}]: ghost pressure power (P_wall,p, §3.2).
     pub p_wall_p: f64,
+    /// m (p/ρ²) D^δ: the δ-SPH power (P_δ, docs/theory.md §0.4), 0 without it.
+    pub p_delta: f64,
 }
 
 /// Summed powers of one right-hand-side evaluation.
@@ -77,6 +82,8 @@ pub struct Powers {
     pub p_visc_wall: f64,
     /// P_wall,p (docs/theory.md §3.2).
     pub p_wall: f64,
+    /// P_δ, the δ-SPH density diffusion's power (docs/theory.md §0.4).
+    pub p_delta: f64,
     /// Power of gravity Σ m g·u = -dE_P/dt.
     pub p_gravity: f64,
     /// Σ m u·a (= dE_K/dt).
@@ -98,6 +105,7 @@ impl Powers {
         self.p_db += o.p_db;
         self.p_visc_wall += o.p_visc_wall;
         self.p_wall += o.p_wall;
+        self.p_delta += o.p_delta;
         self.p_gravity += o.p_gravity;
         self.dek_dt += o.dek_dt;
         self.dei_dt += o.dei_dt;
@@ -131,20 +139,81 @@ pub struct Scheme {
     pub reduction: Reduction,
     /// The instruction-set form of the vectorised passes (both give bitwise the same results).
     pub simd: SimdForm,
-    walls: Vec<Wall>,
+    /// The δ-SPH coefficient δ (docs/theory.md §0.4); 0: no density diffusion (the paper's).
+    pub delta: f64,
+    walls: WallModel,
+    /// The dummy model's contact repulsion (docs/theory.md §3.3).
+    contact: Option<Contact>,
 }
 
 impl Scheme {
+    /// The scheme with the mirrored ghosts of the box's walls (the paper's).
     pub fn new(kernel: WendlandC2, physics: Physics, domain: Domain) -> Self {
-        let walls = domain.walls();
+        let walls = WallModel::Mirror(domain.walls());
+        Self::with_walls(kernel, physics, domain, walls)
+    }
+
+    /// The scheme with the given wall model.
+    pub fn with_walls(
+        kernel: WendlandC2,
+        physics: Physics,
+        domain: Domain,
+        walls: WallModel,
+    ) -> Self {
+        let contact = match &walls {
+            WallModel::Dummy(dw) => Some(Contact::new(&domain, &dw.solids, dw.dx, physics.c0)),
+            WallModel::Mirror(_) => None,
+        };
         Self {
             kernel,
             physics,
             domain,
             reduction: Reduction::Ordered,
             simd: SimdForm::Auto,
+            delta: 0.0,
             walls,
+            contact,
         }
+    }
+
+    /// The wall model.
+    pub fn walls(&self) -> &WallModel {
+        &self.walls
+    }
+
+    fn ghost_params(&self) -> GhostParams {
+        let ph = self.physics;
+        GhostParams {
+            support: self.kernel.support(),
+            rho0: ph.rho0,
+            c0: ph.c0,
+            gravity: ph.gravity,
+        }
+    }
+
+    /// The wall model's ghosts for a state (particle order), as the right-hand side sees them:
+    /// for the diagnostics, which must see the walls as the scheme does. `cells` is scratch
+    /// storage (the dummy model's fluid neighbour search).
+    pub fn wall_ghosts(
+        &self,
+        pos: &[Vec2],
+        vel: &[Vec2],
+        rho: &[f64],
+        mass: &[f64],
+        cells: &mut CellList,
+        out: &mut Ghosts,
+    ) -> Result<(), NeighbourError> {
+        let p: Vec<f64> = rho.iter().map(|&r| self.physics.pressure(r)).collect();
+        match &self.walls {
+            WallModel::Mirror(walls) => {
+                build_ghosts(walls, &self.ghost_params(), pos, vel, &p, mass, out);
+            }
+            WallModel::Dummy(dw) => {
+                cells.build(pos, &self.domain, self.kernel.support())?;
+                dw.extrapolate(&self.kernel, &self.ghost_params(), cells, vel, &p, rho, out);
+            }
+        }
+        Ok(())
     }
 
     /// Evaluate the rates of all fluid particles (read them with [`Workspace::rate`]) and the
@@ -160,16 +229,49 @@ impl Scheme {
         let ph = self.physics;
         ws.fluid_p.clear();
         ws.fluid_p.extend(rho.iter().map(|&r| ph.pressure(r)));
-        self.build_cells_and_ghosts(ws, pos, vel, mass)?;
+        match &self.walls {
+            WallModel::Mirror(walls) => self.build_cells_and_ghosts(walls, ws, pos, vel, mass)?,
+            WallModel::Dummy(dw) => {
+                // the wall particles' state comes from the fluid: the fluid's cell list first
+                let support = self.kernel.support();
+                ws.fluid_cells.build(pos, &self.domain, support)?;
+                dw.extrapolate(
+                    &self.kernel,
+                    &self.ghost_params(),
+                    &ws.fluid_cells,
+                    vel,
+                    &ws.fluid_p,
+                    rho,
+                    &mut ws.ghosts,
+                );
+                ws.ghost_cells
+                    .build(&ws.ghosts.pos, &self.domain, support)?;
+                ws.ghost.gather(&ws.ghosts, &ws.ghost_cells);
+                ws.ghost.push_only = true;
+            }
+        }
         ws.gather_fluid(pos, vel, rho, mass);
+        ws.delta_drho.clear();
+        if self.delta > 0.0 {
+            // D_i with the coefficient δ h c0 (docs/theory.md §0.4)
+            let coef = self.delta * self.kernel.h * ph.c0;
+            delta::pass(ws, &self.kernel, coef);
+        }
         fluid_pairs::pass(ws, &self.kernel, ph.mu, self.simd.avx2());
-        Ok(rates::pass(ws, &self.kernel, &ph, self.reduction))
+        Ok(rates::pass(
+            ws,
+            &self.kernel,
+            &ph,
+            self.reduction,
+            self.contact.as_ref(),
+        ))
     }
 
     /// The fluid cell list and, at the same time, the ghosts of the wall model, their cell list
     /// and their data in cell order (independent serial work: one thread each).
     fn build_cells_and_ghosts(
         &self,
+        walls: &[crate::boundary::Wall],
         ws: &mut Workspace,
         pos: &[Vec2],
         vel: &[Vec2],
@@ -177,7 +279,7 @@ impl Scheme {
     ) -> Result<(), NeighbourError> {
         let ph = self.physics;
         let support = self.kernel.support();
-        let (walls, domain) = (&self.walls, &self.domain);
+        let domain = &self.domain;
         let (fluid_p, ghosts, ghost_cells, ghost) = (
             &ws.fluid_p,
             &mut ws.ghosts,

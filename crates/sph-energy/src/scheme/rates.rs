@@ -5,6 +5,7 @@
 use super::equations::{self, p_over_rho2};
 use super::workspace::{FluidSorted, GhostSorted, PairSums, Workspace};
 use super::{ParticleRates, Physics, Powers, Reduction};
+use crate::boundary::dummy::Contact;
 use crate::kernel::WendlandC2;
 use crate::neighbours::CellList;
 use crate::parallel;
@@ -21,11 +22,13 @@ pub(super) fn pass(
     kernel: &WendlandC2,
     ph: &Physics,
     reduction: Reduction,
+    contact: Option<&Contact>,
 ) -> Powers {
     let n = ws.fluid_cells.len();
     let fs = &ws.fluid;
     // Ghost pairs (gathered) and the rates of every fluid particle, in cell order.
     let (acc, acc_up, gs, gc) = (&ws.acc, &ws.acc_up, &ws.ghost, &ws.ghost_cells);
+    let delta = &ws.delta_drho;
     let with_ghosts = !gs.x.is_empty();
     // One parallel pass over fixed chunks of the cell order, written in place: the rates of
     // every particle and, for the ordered reduction, each chunk's powers summed in order (then
@@ -40,6 +43,7 @@ pub(super) fn pass(
             p_db: r.p_db_fluid + r.p_visc_wall,
             p_visc_wall: r.p_visc_wall,
             p_wall: r.p_wall_p,
+            p_delta: r.p_delta,
             p_gravity: m * (g[0] * u[0] + g[1] * u[1]),
             dek_dt: m * (u[0] * r.acc[0] + u[1] * r.acc[1]),
             dei_dt: m * r.de,
@@ -75,7 +79,18 @@ pub(super) fn pass(
             for (t, o) in out.iter_mut().enumerate() {
                 let k = c * RATES_CHUNK + t;
                 let fl = acc.at(k, acc_up);
-                *o = finish_rates(k, &fl, fs, gs, gc, with_ghosts, kernel, ph);
+                *o = finish_rates(k, &fl, fs, gs, gc, with_ghosts, kernel, ph, contact);
+                if let Some(&d) = delta.get(k) {
+                    // δ-SPH: D_i joins Dρ/Dt, and with it the compressible power and the heating
+                    // (docs/theory.md §0.4)
+                    let r = &mut o.0;
+                    let (p_i, inv_rho) = (fs.p[k], fs.inv_rho[k]);
+                    let p_rho2 = super::equations::p_over_rho2(p_i, inv_rho);
+                    r.drho += d;
+                    r.de += p_rho2 * d;
+                    r.p_c += fs.mass[k] * p_rho2 * d;
+                    r.p_delta = fs.mass[k] * p_rho2 * d;
+                }
                 ghost_pairs += (o.1 - fl.pairs) as usize;
                 if ordered {
                     sum = sum.add(&term(k, o));
@@ -112,10 +127,14 @@ fn finish_rates(
     with_ghosts: bool,
     kernel: &WendlandC2,
     ph: &Physics,
+    contact: Option<&Contact>,
 ) -> (ParticleRates, u32) {
     let ui = [fs.ux[k], fs.uz[k]];
     let (rho_i, inv_rho_i, p_i, m_i) = (fs.rho[k], fs.inv_rho[k], fs.p[k], fs.mass[k]);
     let mu = ph.mu;
+    // a dummy wall only pushes: a fluid particle in tension is not pulled into it
+    // (docs/theory.md §3.3); the mirrored ghosts keep the paper's p_i
+    let p_wall_i = if gs.push_only { p_i.max(0.0) } else { p_i };
     let mut pairs = fl.pairs;
     let (mut drho_g, mut a_pg, mut a_vg) = (0.0, [0.0; DIM], [0.0; DIM]);
     if with_ghosts {
@@ -137,7 +156,7 @@ fn finish_rates(
                 // viscous velocity (-u at a no-slip wall)
                 let uji_r = equations::uji_dot_rij(ui, [gs.umx[j], gs.umz[j]], rij);
                 drho_g += equations::continuity(rho_i, v_j, f, uji_r);
-                let cp = equations::pressure_factor(coef, p_i, gs.p[j], f);
+                let cp = equations::pressure_factor(coef, p_wall_i, gs.p[j], f);
                 let uvji_r = equations::uji_dot_rij(ui, [gs.uvx[j], gs.uvz[j]], rij);
                 let pi_ij = equations::pi_ij(uvji_r, r2);
                 let cv = equations::viscous_factor(mu, coef, pi_ij, f);
@@ -147,6 +166,12 @@ fn finish_rates(
                 a_vg[1] += cv * rij[1];
             }
         });
+    }
+    if let Some(c) = contact {
+        // the wall's contact repulsion, a normal wall force: its work is part of P_wall,p
+        let a = c.acceleration([fs.x[k], fs.z[k]]);
+        a_pg[0] += a[0];
+        a_pg[1] += a[1];
     }
     // the fluid-fluid sums without their factors ρ_i and 1/ρ_i, the kernel constant c of
     // F = c (1 - r/2h)³ and the ½ of the heating (see `fluid_pairs`)
@@ -176,6 +201,7 @@ fn finish_rates(
             p_db_fluid: -m_i * heat_f,
             p_visc_wall: m_i * u_avg,
             p_wall_p: m_i * (u_apg + p_rho2 * drho_g),
+            p_delta: 0.0,
         },
         pairs,
     )

@@ -31,6 +31,9 @@ pub struct Workspace {
     /// Work of each chunk of the rates pass in the last evaluation (points plus ghost pairs):
     /// the weights that cut the next evaluation's chunks into the threads' runs.
     pub(super) rates_work: Vec<usize>,
+    /// δ-SPH: the renormalised density gradients and D_i in cell order (empty without δ).
+    pub(super) delta_grad: Vec<[f64; 2]>,
+    pub(super) delta_drho: Vec<f64>,
 }
 
 impl Workspace {
@@ -93,6 +96,8 @@ pub(super) struct GhostSorted {
     pub(super) uvz: Vec<f64>,
     pub(super) p: Vec<f64>,
     pub(super) vol: Vec<f64>,
+    /// Whether the wall pairs use max(p_i, 0) (the dummy model, docs/theory.md §3.3).
+    pub(super) push_only: bool,
 }
 
 impl GhostSorted {

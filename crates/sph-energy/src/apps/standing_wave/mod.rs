@@ -158,8 +158,8 @@ impl StandingWave {
             particles: ParticleSpec {
                 dx,
                 h_over_dx: self.h_over_dx,
-                block_x: [0.0, 1.0],
-                block_z: [-depth, 0.0],
+                block_x: Some([0.0, 1.0]),
+                block_z: Some([-depth, 0.0]),
             },
             initial: InitialSpec { u, w, p, constants },
             time: TimeSpec {
@@ -171,6 +171,10 @@ impl StandingWave {
                 courant_force: self.control.courant_force,
             },
             health: HealthSpec::default(),
+            walls: None,
+            solids: Vec::new(),
+            regions: Vec::new(),
+            delta_sph: None,
             standing_wave: Some(StandingWaveMeta {
                 re: self.re,
                 eps: self.eps,

@@ -1,0 +1,455 @@
+//! Fixed dummy wall particles with extrapolated pressure (Adami, Hu & Adams 2012, JCP 231,
+//! "A generalized wall boundary condition for smoothed particle hydrodynamics"; docs/theory.md
+//! §3.3), for walls that the flow hits: the box's walls and polygonal solids.
+//!
+//! The wall particles fill the solid to the depth of the kernel support and never move. At every
+//! right-hand-side evaluation each wall particle w with fluid in reach gets, from its fluid
+//! neighbours f (Shepard sums),
+//!
+//! * the pressure p_w = [Σ_f p_f W_wf + g·Σ_f ρ_f (r_w − r_f) W_wf] / Σ_f W_wf (Adami eq. 27, a
+//!   fixed wall), and ρ_w = ρ0 + p_w/c0²;
+//! * the wall velocity u_w = 0 in the continuity equation and the pressure term;
+//! * in the viscous term 2u_w − ũ_w = −ũ_w at a no-slip wall, ũ_w = Σ_f u_f W_wf / Σ_f W_wf
+//!   (Adami eq. 22), and ũ_w itself at a free-slip wall (no velocity jump, no shear).
+//!
+//! They then enter the rates pass as the mirrored ghosts do ([`super::mirror::Ghosts`]), so the
+//! wall's pressure power P_wall,p and its viscous power P_visc,wall are summed exactly as there
+//! (docs/theory.md §3.2), and the energy budget keeps its closure.
+
+use super::geometry::Polygon;
+use super::mirror::{GhostParams, Ghosts};
+use super::{DIM, Domain, Side, Vec2};
+use crate::kernel::WendlandC2;
+use crate::neighbours::CellList;
+use rayon::prelude::*;
+
+/// A named solid: its polygon and whether its wall is no-slip.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solid {
+    pub name: String,
+    pub polygon: Polygon,
+    pub no_slip: bool,
+}
+
+/// The wall particles (structure of arrays) and the solids they fill.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DummyWalls {
+    pub pos: Vec<Vec2>,
+    /// Nominal volume (area) of each wall particle; its mass is ρ0 times it.
+    pub vol: Vec<f64>,
+    pub no_slip: Vec<bool>,
+    /// Which wall: 0 … 3 the box's x_min, x_max, z_min, z_max sides, 4 + k solid k.
+    pub wall: Vec<u16>,
+    pub solids: Vec<Solid>,
+    /// The lattice spacing the walls were laid out with.
+    pub dx: f64,
+}
+
+/// A contact repulsion from the wall surfaces (docs/theory.md §3.3), the safeguard that keeps
+/// a particle out of a wall where the dummy particles' pressure is too weak to (a thin,
+/// stretching layer at near-zero pressure): a_n = A (δ/d − 1)² along the wall normal for a
+/// distance d < δ = Δx/4 from the surface, A = κ c0²/Δx with κ = 0.01. Particles at rest keep
+/// about Δx/2 from a wall and never feel it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Contact {
+    /// The box's walls: (axis, position, +1 at the minimum / −1 at the maximum).
+    planes: Vec<(usize, f64, f64)>,
+    solids: Vec<Polygon>,
+    range: f64,
+    strength: f64,
+}
+
+/// κ of the contact strength A = κ c0²/Δx.
+pub const CONTACT_KAPPA: f64 = 0.01;
+
+impl Contact {
+    pub fn new(domain: &Domain, solids: &[Solid], dx: f64, c0: f64) -> Self {
+        let planes = domain
+            .walls()
+            .iter()
+            .map(|w| (w.axis, w.position, w.inward))
+            .collect();
+        Contact {
+            planes,
+            solids: solids.iter().map(|s| s.polygon.clone()).collect(),
+            range: 0.25 * dx,
+            strength: CONTACT_KAPPA * c0 * c0 / dx,
+        }
+    }
+
+    /// The repulsion on a fluid particle at `p` (zero beyond δ of every wall).
+    #[inline]
+    pub fn acceleration(&self, p: Vec2) -> Vec2 {
+        let mut a = [0.0; 2];
+        let push = |d: f64| {
+            let q = self.range / d.max(1e-3 * self.range) - 1.0;
+            self.strength * q * q
+        };
+        for &(axis, pos, inward) in &self.planes {
+            let d = (p[axis] - pos) * inward;
+            if d < self.range {
+                a[axis] += inward * push(d);
+            }
+        }
+        for poly in &self.solids {
+            let (lo, hi) = poly.bounds();
+            if p[0] < lo[0] - self.range
+                || p[0] > hi[0] + self.range
+                || p[1] < lo[1] - self.range
+                || p[1] > hi[1] + self.range
+            {
+                continue;
+            }
+            for k in 0..poly.edges() {
+                let (d, s) = poly.edge_distance(k, p);
+                if d >= self.range || poly.contains(p) {
+                    continue;
+                }
+                // away from the nearest point of the edge
+                let (e0, e1) = poly.edge(k);
+                let q = [e0[0] + s * (e1[0] - e0[0]), e0[1] + s * (e1[1] - e0[1])];
+                let n = if d > 0.0 {
+                    [(p[0] - q[0]) / d, (p[1] - q[1]) / d]
+                } else {
+                    poly.outward_normal(k)
+                };
+                let f = push(d);
+                a[0] += f * n[0];
+                a[1] += f * n[1];
+            }
+        }
+        a
+    }
+}
+
+/// The name of wall `w` (see [`DummyWalls::wall`]).
+pub fn wall_name(solids: &[Solid], w: u16) -> String {
+    match w {
+        0..=3 => format!(
+            "the box's {}_{} wall",
+            ["x", "z"][w as usize / 2],
+            ["min", "max"][w as usize % 2]
+        ),
+        _ => format!("solid `{}`", solids[w as usize - 4].name),
+    }
+}
+
+impl DummyWalls {
+    /// Layers of wall particles that fill the kernel support (depth ≥ support − Δx/2).
+    pub fn layers_for(support: f64, dx: f64) -> usize {
+        (support / dx).ceil() as usize
+    }
+
+    /// Wall particles behind the box's wall sides: `layers` rows at depths (k + ½)Δx beyond each
+    /// wall, corners filled, spaced Δ = L/round(L/Δx) along each side.
+    pub fn for_box(domain: &Domain, dx: f64, layers: usize) -> Self {
+        let mut w = DummyWalls {
+            dx,
+            ..DummyWalls::default()
+        };
+        // the coordinates along each axis: inside the box, and beyond each side where it is a
+        // wall (an open or periodic side has none)
+        let mut coords: [Vec<(f64, f64, Option<usize>)>; DIM] = [Vec::new(), Vec::new()];
+        for a in 0..DIM {
+            let l = domain.length(a);
+            let n = (l / dx).round().max(1.0) as usize;
+            let step = l / n as f64;
+            for i in 0..n {
+                coords[a].push((domain.lo[a] + (i as f64 + 0.5) * step, step, None));
+            }
+            for (s, side) in domain.sides[a].iter().enumerate() {
+                if side.is_wall() {
+                    for k in 0..layers {
+                        let d = (k as f64 + 0.5) * dx;
+                        let x = if s == 0 {
+                            domain.lo[a] - d
+                        } else {
+                            domain.hi[a] + d
+                        };
+                        coords[a].push((x, dx, Some(2 * a + s)));
+                    }
+                }
+            }
+        }
+        for &(x, sx, wx) in &coords[0] {
+            for &(z, sz, wz) in &coords[1] {
+                // outside along at least one axis, and only beyond wall sides
+                let Some(side) = wx.or(wz) else { continue };
+                let no_slip = [wx, wz]
+                    .iter()
+                    .flatten()
+                    .all(|&s| domain.sides[s / 2][s % 2] == Side::NoSlip);
+                w.pos.push([x, z]);
+                w.vol.push(sx * sz);
+                w.no_slip.push(no_slip);
+                w.wall.push(side as u16);
+            }
+        }
+        w
+    }
+
+    /// Fill `solid` with wall particles to `layers` depths (k + ½)Δx below its boundary: rows
+    /// parallel to each edge, and arcs around each vertex where the solid wraps round the fluid;
+    /// every particle keeps the edge or vertex it is nearest to, so corners are neither doubled
+    /// nor left open. Particles outside `domain` along a wall axis are dropped (the box's own
+    /// wall particles are there).
+    pub fn add_solid(&mut self, solid: Solid, domain: &Domain, dx: f64, layers: usize) {
+        let k_solid = 4 + self.solids.len() as u16;
+        let poly = &solid.polygon;
+        let n = poly.edges();
+        let tol = 1e-9 * dx;
+        // a particle of edge `own` (usize::MAX: of a vertex arc, as near to its two edges as to
+        // the vertex) at `depth` is kept where no other edge is nearer; on a tie between two
+        // edges (the bisector of a corner) the lower edge keeps it
+        let keep = |q: Vec2, depth: f64, own: usize| -> bool {
+            poly.contains(q)
+                && (0..n).filter(|&j| j != own).all(|j| {
+                    let dj = poly.edge_distance(j, q).0;
+                    dj > depth + tol || (dj >= depth - tol && (own == usize::MAX || j > own))
+                })
+                && (0..DIM).all(|a| {
+                    domain.periodic(a)
+                        || domain.sides[a].iter().all(|s| !s.is_wall())
+                        || (q[a] >= domain.lo[a] && q[a] <= domain.hi[a])
+                })
+        };
+        let mut push = |q: Vec2, vol: f64| {
+            self.pos.push(q);
+            self.vol.push(vol);
+            self.no_slip.push(solid.no_slip);
+            self.wall.push(k_solid);
+        };
+        for e in 0..n {
+            let (a, b) = poly.edge(e);
+            let t = [b[0] - a[0], b[1] - a[1]];
+            let len = t[0].hypot(t[1]);
+            let t = [t[0] / len, t[1] / len];
+            let out = poly.outward_normal(e);
+            let ns = (len / dx).round().max(1.0) as usize;
+            let step = len / ns as f64;
+            for k in 0..layers {
+                let d = (k as f64 + 0.5) * dx;
+                for m in 0..ns {
+                    let s = (m as f64 + 0.5) * step;
+                    let q = [a[0] + s * t[0] - d * out[0], a[1] + s * t[1] - d * out[1]];
+                    if keep(q, d, e) {
+                        push(q, step * dx);
+                    }
+                }
+            }
+        }
+        for v in 0..n {
+            let prev = (v + n - 1) % n;
+            let (a, b) = poly.edge(prev);
+            let (_, c) = poly.edge(v);
+            let (e0, e1) = ([b[0] - a[0], b[1] - a[1]], [c[0] - b[0], c[1] - b[1]]);
+            // a right turn of the counter-clockwise boundary: the solid wraps round the vertex
+            if e0[0] * e1[1] - e0[1] * e1[0] >= 0.0 {
+                continue;
+            }
+            let (n0, n1) = (poly.outward_normal(prev), poly.outward_normal(v));
+            let (i0, i1) = ([-n0[0], -n0[1]], [-n1[0], -n1[1]]);
+            let sweep = (i0[0] * i1[1] - i0[1] * i1[0]).atan2(i0[0] * i1[0] + i0[1] * i1[1]);
+            let th0 = i0[1].atan2(i0[0]);
+            for k in 0..layers {
+                let r = (k as f64 + 0.5) * dx;
+                let na = (sweep.abs() * r / dx).round() as usize;
+                if na == 0 {
+                    continue;
+                }
+                let dth = sweep / na as f64;
+                for m in 0..na {
+                    let th = th0 + (m as f64 + 0.5) * dth;
+                    let q = [b[0] + r * th.cos(), b[1] + r * th.sin()];
+                    if keep(q, r, usize::MAX) {
+                        push(q, r * dth.abs() * dx);
+                    }
+                }
+            }
+        }
+        self.solids.push(solid);
+    }
+
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    /// Whether `p` is outside the fluid domain: inside a solid (its index), else `None`.
+    pub fn solid_at(&self, p: Vec2) -> Option<usize> {
+        self.solids.iter().position(|s| s.polygon.contains(p))
+    }
+
+    /// The wall particles with fluid in reach, as ghosts with their extrapolated pressure and
+    /// velocities (module docs). `cells` is the fluid's cell list; `vel`, `p`, `rho` are in
+    /// particle order.
+    #[allow(clippy::too_many_arguments)]
+    pub fn extrapolate(
+        &self,
+        kernel: &WendlandC2,
+        params: &GhostParams,
+        cells: &CellList,
+        vel: &[Vec2],
+        p: &[f64],
+        rho: &[f64],
+        out: &mut Ghosts,
+    ) {
+        out.clear();
+        if self.is_empty() {
+            return;
+        }
+        let g = params.gravity;
+        // (Shepard sum, p_w, ũ_w) of each wall particle, in parallel; then kept in order
+        let state: Vec<Option<(f64, Vec2)>> = self
+            .pos
+            .par_iter()
+            .with_min_len(256)
+            .map(|&rw| {
+                let (mut sw, mut sp, mut su) = (0.0, 0.0, [0.0; DIM]);
+                cells.for_each_neighbour(rw, |f, d, r2| {
+                    let w = kernel.w_r2(r2);
+                    sw += w;
+                    // d = r_w − r_f (minimum image)
+                    sp += (p[f] + rho[f] * (g[0] * d[0] + g[1] * d[1])) * w;
+                    su[0] += vel[f][0] * w;
+                    su[1] += vel[f][1] * w;
+                });
+                (sw > 0.0).then(|| ((sp / sw).max(0.0), [su[0] / sw, su[1] / sw]))
+            })
+            .collect();
+        for (j, s) in state.into_iter().enumerate() {
+            let Some((pw, ut)) = s else { continue };
+            out.pos.push(self.pos[j]);
+            out.vel_mirror.push([0.0, 0.0]);
+            out.vel_viscous.push(if self.no_slip[j] {
+                [-ut[0], -ut[1]]
+            } else {
+                ut
+            });
+            out.p.push(pw);
+            out.rho.push(crate::scheme::equations::density(
+                params.c0,
+                params.rho0,
+                pw,
+            ));
+            out.mass.push(params.rho0 * self.vol[j]);
+            out.parent.push(j);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::boundary::Side;
+
+    fn min_spacing(p: &[Vec2]) -> f64 {
+        let mut m = f64::INFINITY;
+        for i in 0..p.len() {
+            for j in i + 1..p.len() {
+                m = m.min((p[i][0] - p[j][0]).hypot(p[i][1] - p[j][1]));
+            }
+        }
+        m
+    }
+
+    /// The box's wall particles fill the layers behind each wall and the corners, once.
+    #[test]
+    fn box_walls_fill_layers_and_corners() {
+        let d = Domain {
+            lo: [0.0, 0.0],
+            hi: [1.0, 1.0],
+            sides: [[Side::NoSlip, Side::FreeSlip], [Side::NoSlip, Side::Open]],
+        };
+        let w = DummyWalls::for_box(&d, 0.1, 3);
+        // left and right: 3 × 10 each; bottom: 10 × 3; two bottom corners 3 × 3
+        assert_eq!(w.len(), 30 + 30 + 30 + 18);
+        assert!((min_spacing(&w.pos) - 0.1).abs() < 1e-12);
+        let area: f64 = w.vol.iter().sum();
+        assert!((area - 108.0 * 0.01).abs() < 1e-12);
+        // a corner particle below the free-slip side is not no-slip; the left wall is
+        let k = w.pos.iter().position(|p| p[0] > 1.0 && p[1] < 0.0).unwrap();
+        assert!(!w.no_slip[k]);
+        assert!(w.pos.iter().all(|p| p[1] < 1.0));
+    }
+
+    /// A square obstacle and an L-shaped tank wall: particles at the layer depths, none doubled,
+    /// the wrapped corner filled by arcs, the area of the layers about the polygon's band.
+    #[test]
+    fn solids_fill_their_band_without_doubles() {
+        let d = Domain {
+            lo: [-2.0, -2.0],
+            hi: [2.0, 2.0],
+            sides: [[Side::Open; 2], [Side::Open; 2]],
+        };
+        let dx = 0.05;
+        let mut w = DummyWalls::default();
+        let sq = Polygon::rectangle([0.0, 1.0], [0.0, 1.0]).unwrap();
+        w.add_solid(
+            Solid {
+                name: "box".into(),
+                polygon: sq.clone(),
+                no_slip: true,
+            },
+            &d,
+            dx,
+            4,
+        );
+        assert!(min_spacing(&w.pos) > 0.6 * dx, "{}", min_spacing(&w.pos));
+        for &q in &w.pos {
+            let depth = sq.distance(q);
+            let k = depth / dx - 0.5;
+            assert!(
+                sq.contains(q) && (k - k.round()).abs() < 1e-9 && k < 3.5,
+                "{q:?}"
+            );
+        }
+        // a band 4 Δx deep inside the unit square: 1 − (1 − 0.4)² = 0.64 of area
+        let area: f64 = w.vol.iter().sum();
+        assert!((area - 0.64).abs() < 0.02, "{area}");
+        // an L (floor and left wall of a tank): the inner corner of the fluid is wrapped by arcs
+        let l = Polygon::new(&[
+            [-1.0, -1.0],
+            [1.0, -1.0],
+            [1.0, 0.0],
+            [0.0, 0.0],
+            [0.0, 1.0],
+            [-1.0, 1.0],
+        ])
+        .unwrap();
+        let mut w2 = DummyWalls::default();
+        w2.add_solid(
+            Solid {
+                name: "L".into(),
+                polygon: l.clone(),
+                no_slip: false,
+            },
+            &d,
+            dx,
+            4,
+        );
+        assert!(min_spacing(&w2.pos) > 0.5 * dx, "{}", min_spacing(&w2.pos));
+        // the quarter disc of radius 4Δx round the fluid corner (0, 0) is filled
+        let arcs = w2
+            .pos
+            .iter()
+            .filter(|q| q[0] < 0.0 && q[1] < 0.0 && q[0].hypot(q[1]) < 0.2)
+            .count();
+        let area: f64 = w2
+            .pos
+            .iter()
+            .zip(&w2.vol)
+            .filter(|(q, _)| q[0] < 0.0 && q[1] < 0.0 && q[0].hypot(q[1]) < 0.2)
+            .map(|(_, v)| v)
+            .sum();
+        assert!(arcs > 5, "{arcs}");
+        let quarter = std::f64::consts::PI * 0.2 * 0.2 / 4.0;
+        assert!(
+            (area - quarter).abs() < 0.1 * quarter,
+            "{area} vs {quarter}"
+        );
+    }
+}

@@ -1,0 +1,264 @@
+//! Plane polygons for solids and fluid regions: validation (closed, simple, of positive area),
+//! point location and distances (docs/theory.md §3.3).
+
+use crate::particles::Vec2;
+use thiserror::Error;
+
+/// Why a list of points is not a usable polygon.
+#[derive(Debug, Error, PartialEq)]
+pub enum PolygonError {
+    #[error("has {0} distinct vertices; a polygon needs at least 3")]
+    TooFew(usize),
+    #[error("vertex {0} is not a finite point")]
+    NotFinite(usize),
+    #[error("has zero area (its vertices are on one line)")]
+    Degenerate,
+    #[error("is self-intersecting: edge {0} crosses edge {1} near ({2:.6}, {3:.6})")]
+    SelfIntersecting(usize, usize, f64, f64),
+}
+
+/// A simple closed polygon, vertices counter-clockwise (the last joined to the first).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Polygon {
+    v: Vec<Vec2>,
+}
+
+fn sub(a: Vec2, b: Vec2) -> Vec2 {
+    [a[0] - b[0], a[1] - b[1]]
+}
+
+fn cross(a: Vec2, b: Vec2) -> f64 {
+    a[0] * b[1] - a[1] * b[0]
+}
+
+fn dot(a: Vec2, b: Vec2) -> f64 {
+    a[0] * b[0] + a[1] * b[1]
+}
+
+impl Polygon {
+    /// A polygon from its vertices in either orientation; a repeated closing vertex is dropped.
+    pub fn new(points: &[Vec2]) -> Result<Self, PolygonError> {
+        if let Some(i) = points
+            .iter()
+            .position(|p| !(p[0].is_finite() && p[1].is_finite()))
+        {
+            return Err(PolygonError::NotFinite(i));
+        }
+        let mut v: Vec<Vec2> = Vec::with_capacity(points.len());
+        for &p in points {
+            if v.last() != Some(&p) {
+                v.push(p);
+            }
+        }
+        if v.len() > 1 && v.first() == v.last() {
+            v.pop();
+        }
+        if v.len() < 3 {
+            return Err(PolygonError::TooFew(v.len()));
+        }
+        let mut poly = Polygon { v };
+        poly.check_simple()?;
+        let area = poly.signed_area();
+        let scale = poly.diameter().powi(2);
+        if area.abs() <= 1e-12 * scale {
+            return Err(PolygonError::Degenerate);
+        }
+        if area < 0.0 {
+            poly.v.reverse();
+        }
+        Ok(poly)
+    }
+
+    /// An axis-aligned rectangle [x0, x1] × [z0, z1].
+    pub fn rectangle(x: [f64; 2], z: [f64; 2]) -> Result<Self, PolygonError> {
+        Self::new(&[[x[0], z[0]], [x[1], z[0]], [x[1], z[1]], [x[0], z[1]]])
+    }
+
+    pub fn vertices(&self) -> &[Vec2] {
+        &self.v
+    }
+
+    /// Edge k: from vertex k to vertex k+1 (cyclic).
+    pub fn edge(&self, k: usize) -> (Vec2, Vec2) {
+        (self.v[k], self.v[(k + 1) % self.v.len()])
+    }
+
+    pub fn edges(&self) -> usize {
+        self.v.len()
+    }
+
+    /// Shoelace area, positive for counter-clockwise vertices.
+    pub fn signed_area(&self) -> f64 {
+        (0..self.v.len())
+            .map(|k| {
+                let (a, b) = self.edge(k);
+                cross(a, b)
+            })
+            .sum::<f64>()
+            * 0.5
+    }
+
+    /// Bounding box (lower, upper corner).
+    pub fn bounds(&self) -> (Vec2, Vec2) {
+        let mut lo = [f64::INFINITY; 2];
+        let mut hi = [f64::NEG_INFINITY; 2];
+        for p in &self.v {
+            for a in 0..2 {
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+        }
+        (lo, hi)
+    }
+
+    fn diameter(&self) -> f64 {
+        let (lo, hi) = self.bounds();
+        (hi[0] - lo[0]).hypot(hi[1] - lo[1])
+    }
+
+    /// No two non-adjacent edges meet, and adjacent edges meet only at their common vertex.
+    fn check_simple(&self) -> Result<(), PolygonError> {
+        let n = self.v.len();
+        for i in 0..n {
+            for j in i + 1..n {
+                let adjacent = j == i + 1 || (i == 0 && j == n - 1);
+                let (a, b) = self.edge(i);
+                let (c, d) = self.edge(j);
+                if let Some(p) = segments_meet(a, b, c, d, adjacent) {
+                    return Err(PolygonError::SelfIntersecting(i, j, p[0], p[1]));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether `p` is strictly inside (crossing number; a point on an edge may go either way).
+    pub fn contains(&self, p: Vec2) -> bool {
+        let mut inside = false;
+        let n = self.v.len();
+        let mut j = n - 1;
+        for i in 0..n {
+            let (a, b) = (self.v[i], self.v[j]);
+            if (a[1] > p[1]) != (b[1] > p[1]) {
+                let x = a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0]);
+                if p[0] < x {
+                    inside = !inside;
+                }
+            }
+            j = i;
+        }
+        inside
+    }
+
+    /// Distance from `p` to edge `k` and the edge parameter s ∈ [0, 1] of the nearest point.
+    pub fn edge_distance(&self, k: usize, p: Vec2) -> (f64, f64) {
+        let (a, b) = self.edge(k);
+        let ab = sub(b, a);
+        let s = (dot(sub(p, a), ab) / dot(ab, ab)).clamp(0.0, 1.0);
+        let q = [a[0] + s * ab[0], a[1] + s * ab[1]];
+        (sub(p, q)[0].hypot(sub(p, q)[1]), s)
+    }
+
+    /// Distance from `p` to the boundary.
+    pub fn distance(&self, p: Vec2) -> f64 {
+        (0..self.v.len())
+            .map(|k| self.edge_distance(k, p).0)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The unit normal of edge k pointing out of the polygon (to the right of a counter-clockwise
+    /// edge).
+    pub fn outward_normal(&self, k: usize) -> Vec2 {
+        let (a, b) = self.edge(k);
+        let t = sub(b, a);
+        let l = t[0].hypot(t[1]);
+        [t[1] / l, -t[0] / l]
+    }
+}
+
+/// Where segments ab and cd meet (for adjacent edges, anywhere but their shared vertex b = c or
+/// a = d), if they do.
+fn segments_meet(a: Vec2, b: Vec2, c: Vec2, d: Vec2, adjacent: bool) -> Option<Vec2> {
+    let r = sub(b, a);
+    let s = sub(d, c);
+    let den = cross(r, s);
+    let qp = sub(c, a);
+    let scale = r[0].hypot(r[1]).max(s[0].hypot(s[1]));
+    if den.abs() <= 1e-14 * scale * scale {
+        // parallel: overlapping collinear segments meet
+        if cross(qp, r).abs() > 1e-12 * scale * scale {
+            return None;
+        }
+        let rr = dot(r, r);
+        let (t0, t1) = (dot(qp, r) / rr, dot(sub(d, a), r) / rr);
+        let (lo, hi) = (t0.min(t1), t0.max(t1));
+        let overlap = hi.min(1.0) - lo.max(0.0);
+        // adjacent collinear edges that only touch at the shared vertex are fine
+        return (overlap > 1e-12).then_some(c);
+    }
+    let t = cross(qp, s) / den;
+    let u = cross(qp, r) / den;
+    let eps = 1e-12;
+    if t < -eps || t > 1.0 + eps || u < -eps || u > 1.0 + eps {
+        return None;
+    }
+    if adjacent {
+        // the shared vertex is at t = 1, u = 0 (b = c) or t = 0, u = 1 (a = d)
+        let at_shared = (t > 1.0 - 1e-9 && u < 1e-9) || (t < 1e-9 && u > 1.0 - 1e-9);
+        if at_shared {
+            return None;
+        }
+    }
+    Some([a[0] + t * r[0], a[1] + t * r[1]])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn polygons_are_checked_and_located() {
+        // clockwise input is turned counter-clockwise
+        let sq =
+            Polygon::new(&[[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]]).unwrap();
+        assert_eq!(sq.edges(), 4);
+        assert!((sq.signed_area() - 1.0).abs() < 1e-15);
+        assert!(sq.contains([0.5, 0.5]) && !sq.contains([1.5, 0.5]) && !sq.contains([0.5, -0.1]));
+        assert!((sq.distance([0.5, 0.2]) - 0.2).abs() < 1e-15);
+        assert!((sq.distance([2.0, 2.0]) - 2f64.sqrt()).abs() < 1e-15);
+        // outward normals of a counter-clockwise square
+        let n0 = sq.outward_normal(0);
+        let (a, b) = sq.edge(0);
+        let mid = [
+            (a[0] + b[0]) / 2.0 + 1e-3 * n0[0],
+            (a[1] + b[1]) / 2.0 + 1e-3 * n0[1],
+        ];
+        assert!(!sq.contains(mid));
+        // a bow tie crosses itself; a line has no area; two points are too few
+        let bow = Polygon::new(&[[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]]);
+        assert!(
+            matches!(bow, Err(PolygonError::SelfIntersecting(..))),
+            "{bow:?}"
+        );
+        // (three points on a line fold back on themselves)
+        assert!(Polygon::new(&[[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]]).is_err());
+        assert_eq!(
+            Polygon::new(&[[0.0, 0.0], [1.0, 1.0], [0.0, 0.0]]),
+            Err(PolygonError::TooFew(2))
+        );
+        // a concave L is simple
+        let l = Polygon::new(&[
+            [0.0, 0.0],
+            [2.0, 0.0],
+            [2.0, 1.0],
+            [1.0, 1.0],
+            [1.0, 2.0],
+            [0.0, 2.0],
+        ])
+        .unwrap();
+        assert!(l.contains([0.5, 1.5]) && !l.contains([1.5, 1.5]));
+        // an edge folding back on the previous one is refused
+        let fold = Polygon::new(&[[0.0, 0.0], [2.0, 0.0], [1.0, 0.0], [1.0, 1.0]]);
+        assert!(fold.is_err());
+    }
+}

@@ -1,0 +1,287 @@
+//! Walls that the flow hits: the dummy-particle model with its contact repulsion (docs/theory.md
+//! §3.3), polygonal solids and fluid regions, and δ-SPH (§0.4). References: exact conservation
+//! (the energy budget closes with the wall and δ terms), the fluid domain (no particle ever
+//! inside a wall), hydrostatics (still water over a step or a slope stays still) and the exact
+//! cancellation of δ-SPH's renormalised term on a linear density field.
+
+use sph_energy::case::Case;
+use sph_energy::integrator::Rk4;
+use sph_energy::records::EnergyRow;
+use sph_energy::run::{Quiet, RunConfig, run};
+use sph_energy::scheme::Workspace;
+use std::path::Path;
+
+fn load(name: &str) -> Case {
+    Case::from_file(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../cases")
+            .join(name),
+    )
+    .unwrap()
+}
+
+fn run_rows(case: &Case, tag: &str) -> (sph_energy::records::Summary, Vec<EnergyRow>) {
+    let dir = std::env::temp_dir().join(format!("sph-energy-walls-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let cfg = RunConfig {
+        snapshots: false,
+        decomposition: false,
+        ..RunConfig::new(&dir)
+    };
+    let s = run(case, &cfg, &mut Quiet).unwrap();
+    let rows = EnergyRow::read(&dir.join("energy.csv")).unwrap();
+    let _ = std::fs::remove_dir_all(dir);
+    (s, rows)
+}
+
+/// The dam break of cases/dam_break.toml at H/Δx = 20, no-slip and free-slip, over the whole
+/// run to t √(g/H) = 7 (the front hits the far wall, runs up it and plunges back): no particle
+/// is ever outside the fluid domain (counted at every energy row), and the budget with the wall
+/// and δ-SPH terms closes to the time-integration error of the potential energy released.
+#[test]
+fn dam_break_no_particle_leaves_and_the_budget_closes() {
+    for side in ["no-slip", "free-slip"] {
+        let mut case = load("dam_break.toml");
+        case.particles.dx = 0.05;
+        let s = sph_energy::boundary::Side::NoSlip;
+        let side_v = if side == "no-slip" {
+            s
+        } else {
+            sph_energy::boundary::Side::FreeSlip
+        };
+        case.domain.x_min = side_v;
+        case.domain.x_max = side_v;
+        case.domain.z_min = side_v;
+        case.domain.z_max = side_v;
+        let (summary, rows) = run_rows(&case, side);
+        assert_eq!(rows.last().unwrap().t, 7.0);
+        let escaped = rows
+            .iter()
+            .map(|r| r.extras.unwrap().escaped)
+            .max()
+            .unwrap();
+        assert_eq!(escaped, 0, "{side}: particles outside the fluid domain");
+        // the potential energy released is the scale; the front has hit the wall and the
+        // residual is the RK4 error left by the impacts
+        let released = rows.iter().map(|r| r.e_p.abs()).fold(0.0, f64::max);
+        assert!((summary.energy_scale - released).abs() < 1e-12, "{side}");
+        assert!(released > 0.3, "{side}: {released}");
+        let last = rows.last().unwrap();
+        assert!(last.residual.abs() < 2e-3, "{side}: {}", last.residual);
+        // δ-SPH takes energy out (Antuono et al. 2015), it never puts it in over a run
+        assert!(last.extras.unwrap().de_delta < 0.0, "{side}");
+        eprintln!(
+            "{side}: residual {:.3e}, dE_wall/released {:.3e}, dE_delta/released {:.3e}, dE_DB/released {:.3e}",
+            last.residual,
+            last.de_wall / released,
+            last.extras.unwrap().de_delta / released,
+            last.de_db / released
+        );
+    }
+}
+
+fn still_water(case_text: &str, tag: &str) -> (f64, f64) {
+    let case = Case::from_toml(case_text).unwrap();
+    let (_, rows) = run_rows(&case, tag);
+    let e_k = rows.iter().map(|r| r.e_k).fold(0.0, f64::max);
+    let escaped = rows
+        .iter()
+        .map(|r| r.extras.unwrap().escaped)
+        .max()
+        .unwrap();
+    assert_eq!(escaped, 0, "{tag}");
+    // the potential-energy scale of the column: m g H, m the fluid mass
+    let setup = case.build().unwrap();
+    let m: f64 = setup.state.mass.iter().sum();
+    (e_k, m * 1.0 * 1.0)
+}
+
+const STILL_HEAD: &str = r#"
+name = "still"
+[domain]
+x = [0.0, 2.0]
+z = [0.0, 1.5]
+x_min = "no-slip"
+x_max = "no-slip"
+z_min = "no-slip"
+z_max = "open"
+[walls]
+model = "dummy"
+[fluid]
+rho0 = 1.0
+c0 = 15.0
+nu = 0.01
+gravity = [0.0, -1.0]
+[initial]
+p = "rho0*c0^2*(exp(-g*(z - 1)/c0^2) - 1)"
+[time]
+t_end = 3.0
+energy_interval = 0.05
+[health]
+on_escape = "warn"
+"#;
+
+/// Still water over a step and over a slope (solids inside the tank, polygonal fluid regions)
+/// stays still: the largest kinetic energy over 3 √(H/g) stays below 2e-5 of m g H (the still
+/// tank with mirrored walls reaches about 1e-7 of it; the corners and the slope's wall particles
+/// give the rest), and no particle enters a wall.
+#[test]
+fn still_water_over_a_step_and_a_slope_stays_still() {
+    let step = format!(
+        "{STILL_HEAD}
+[particles]
+dx = 0.05
+[[regions]]
+x = [0.0, 1.0]
+z = [0.0, 1.0]
+[[regions]]
+x = [1.0, 2.0]
+z = [0.4, 1.0]
+[[solids]]
+name = \"step\"
+wall = \"no-slip\"
+polygon = [[1.0, 0.0], [2.0, 0.0], [2.0, 0.4], [1.0, 0.4]]
+"
+    );
+    let slope = format!(
+        "{STILL_HEAD}
+[particles]
+dx = 0.05
+[[regions]]
+polygon = [[0.0, 0.0], [0.6, 0.0], [2.0, 0.7], [2.0, 1.0], [0.0, 1.0]]
+[[solids]]
+name = \"beach\"
+wall = \"free-slip\"
+polygon = [[0.6, 0.0], [2.0, 0.0], [2.0, 0.7]]
+"
+    );
+    for (text, tag) in [(step, "step"), (slope, "slope")] {
+        let (e_k, scale) = still_water(&text, tag);
+        eprintln!("{tag}: max E_K / (m g H) = {:.3e}", e_k / scale);
+        assert!(e_k < 2e-5 * scale, "{tag}: {e_k} of {scale}");
+    }
+}
+
+/// The δ-SPH term is zero for a linear density field wherever a particle has its full support
+/// (the renormalised gradient cancels the first-order term exactly), and not zero for a noisy one.
+#[test]
+fn delta_sph_vanishes_on_a_linear_density_field() {
+    let mut case = load("dam_break.toml");
+    case.particles.dx = 0.05;
+    let mut setup = case.build().unwrap();
+    let st = &mut setup.state;
+    for i in 0..st.len() {
+        st.rho[i] = 1.0 + 2e-3 * st.pos[i][0] - 1e-3 * st.pos[i][1];
+        st.vel[i] = [0.0, 0.0];
+    }
+    let support = 2.0 * case.h();
+    let scheme_d = setup.scheme.clone();
+    let mut scheme_0 = setup.scheme.clone();
+    scheme_0.delta = 0.0;
+    let rates = |s: &sph_energy::scheme::Scheme, rho: &[f64]| {
+        let mut ws = Workspace::default();
+        s.rhs(&mut ws, &st.pos, &st.vel, rho, &st.mass).unwrap();
+        ws.rates_by_particle()
+    };
+    let (rd, r0) = (rates(&scheme_d, &st.rho), rates(&scheme_0, &st.rho));
+    let mut interior = 0;
+    for i in 0..st.len() {
+        let p = st.pos[i];
+        if p[0] > support && p[0] < 2.0 - support && p[1] > support && p[1] < 1.0 - support {
+            interior += 1;
+            let d = rd[i].drho - r0[i].drho;
+            assert!(d.abs() < 1e-11, "particle {i} at {p:?}: D = {d:e}");
+        }
+    }
+    assert!(interior > 50, "{interior}");
+    // a checkerboard of density is smoothed: D opposes the deviation
+    let noisy: Vec<f64> = (0..st.len())
+        .map(|i| 1.0 + if i % 2 == 0 { 1e-3 } else { -1e-3 })
+        .collect();
+    let (rd, r0) = (rates(&scheme_d, &noisy), rates(&scheme_0, &noisy));
+    let work: f64 = (0..st.len())
+        .map(|i| (noisy[i] - 1.0) * (rd[i].drho - r0[i].drho))
+        .sum();
+    assert!(work < 0.0, "{work}");
+}
+
+/// Geometry errors name the field: a self-intersecting polygon, fluid inside a solid, a solid
+/// thinner than the kernel, solids without the dummy model, a region that is neither shape.
+#[test]
+fn geometry_errors_name_the_field() {
+    let base = format!(
+        "{STILL_HEAD}
+[particles]
+dx = 0.05
+block_x = [0.0, 1.0]
+block_z = [0.0, 1.0]
+"
+    );
+    let cases = [
+        (
+            "[[solids]]\nname = \"bow\"\nwall = \"no-slip\"\npolygon = [[1.2, 0.0], [1.8, 0.6], [1.8, 0.0], [1.2, 0.6]]\n",
+            vec!["solids[0].polygon", "self-intersecting"],
+        ),
+        (
+            "[[solids]]\nname = \"rock\"\nwall = \"no-slip\"\npolygon = [[0.2, 0.2], [0.8, 0.2], [0.8, 0.8], [0.2, 0.8]]\n",
+            vec!["particles.block", "inside solid `rock`"],
+        ),
+        (
+            "[[solids]]\nname = \"plate\"\nwall = \"no-slip\"\npolygon = [[1.2, 0.0], [1.9, 0.0], [1.9, 0.1], [1.2, 0.1]]\n",
+            vec!["solids[0].polygon", "thinner than the kernel support"],
+        ),
+        (
+            "[[solids]]\nname = \"rock\"\nwall = \"open\"\npolygon = [[1.2, 0.0], [1.9, 0.0], [1.9, 0.6], [1.2, 0.6]]\n",
+            vec!["solids[0].wall", "no-slip"],
+        ),
+        (
+            "[[regions]]\nx = [1.2, 1.8]\n",
+            vec!["regions[0]", "either a rectangle"],
+        ),
+    ];
+    for (extra, want) in cases {
+        let err = Case::from_toml(&format!("{base}{extra}"))
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        for w in want {
+            assert!(err.contains(w), "{extra}: {err}");
+        }
+    }
+    let mirror = base.replace("model = \"dummy\"", "model = \"mirror\"");
+    let err = Case::from_toml(&format!(
+        "{mirror}[[solids]]\nname = \"rock\"\nwall = \"no-slip\"\npolygon = [[1.2, 0.0], [1.9, 0.0], [1.9, 0.6], [1.2, 0.6]]\n"
+    ))
+    .map(|_| ())
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("walls.model = \"dummy\""), "{err}");
+}
+
+/// The default wall model of the paper's cases is unchanged: a case without `[walls]` gets the
+/// mirrored ghosts, and its RHS equals that of `[walls] model = "mirror"` bit for bit.
+#[test]
+fn the_mirror_model_is_the_default() {
+    let case = load("still_tank.toml");
+    let setup = case.build().unwrap();
+    assert_eq!(setup.scheme.walls().name(), "mirror");
+    let mut explicit = case.clone();
+    explicit.walls = Some(sph_energy::case::WallsSpec {
+        model: sph_energy::case::WallModelKind::Mirror,
+        layers: None,
+    });
+    let s2 = explicit.build().unwrap();
+    let st = &setup.state;
+    let mut a = Workspace::default();
+    let mut b = Workspace::default();
+    let pa = setup
+        .scheme
+        .rhs(&mut a, &st.pos, &st.vel, &st.rho, &st.mass)
+        .unwrap();
+    let pb = s2
+        .scheme
+        .rhs(&mut b, &st.pos, &st.vel, &st.rho, &st.mass)
+        .unwrap();
+    assert_eq!(pa, pb);
+    let _ = Rk4::default();
+}

@@ -10,8 +10,9 @@
 //! Marrone, Colagrossi & Bouscasse 2015, CMAME 289) is a term of the energy budget of its own.
 //! With ∇_iW_ij = F(r) r_ij, the pair term is V_j F [−2(ρ_j − ρ_i) − (⟨∇ρ⟩_i + ⟨∇ρ⟩_j)·r_ij].
 
-use super::workspace::Workspace;
+use super::workspace::{FluidSorted, Workspace};
 use crate::kernel::WendlandC2;
+use crate::neighbours::CellList;
 use rayon::prelude::*;
 
 /// Points per parallel chunk.
@@ -21,7 +22,6 @@ const CHUNK: usize = 256;
 pub(super) fn pass(ws: &mut Workspace, kernel: &WendlandC2, coef: f64) {
     let n = ws.fluid_cells.len();
     let (fs, cells) = (&ws.fluid, &ws.fluid_cells);
-    let support2 = cells.support2();
     ws.delta_grad.resize(n, [0.0; 2]);
     ws.delta_drho.resize(n, 0.0);
     // the renormalised density gradient of every point
@@ -32,23 +32,14 @@ pub(super) fn pass(ws: &mut Workspace, kernel: &WendlandC2, coef: f64) {
             for (t, g) in out.iter_mut().enumerate() {
                 let i = c * CHUNK + t;
                 let (mut m, mut s) = ([0.0; 4], [0.0; 2]);
-                cells.for_each_cell([fs.x[i], fs.z[i]], |range, shift| {
-                    let (px, pz) = (fs.x[i] - shift[0], fs.z[i] - shift[1]);
-                    for j in range {
-                        let r = [px - fs.x[j], pz - fs.z[j]];
-                        let r2 = r[0] * r[0] + r[1] * r[1];
-                        if r2 >= support2 || r2 == 0.0 {
-                            continue;
-                        }
-                        let vf = fs.vol[j] * kernel.grad_factor(r2.sqrt());
-                        // V_j r_ji ⊗ ∇_iW_ij = −V_j F r_ij ⊗ r_ij
-                        m[0] -= vf * r[0] * r[0];
-                        m[1] -= vf * r[0] * r[1];
-                        m[3] -= vf * r[1] * r[1];
-                        let dr = fs.rho[j] - fs.rho[i];
-                        s[0] += dr * vf * r[0];
-                        s[1] += dr * vf * r[1];
-                    }
+                neighbours(fs, cells, kernel, i, |j, r, vf| {
+                    // V_j r_ji ⊗ ∇_iW_ij = −V_j F r_ij ⊗ r_ij
+                    m[0] -= vf * r[0] * r[0];
+                    m[1] -= vf * r[0] * r[1];
+                    m[3] -= vf * r[1] * r[1];
+                    let dr = fs.rho[j] - fs.rho[i];
+                    s[0] += dr * vf * r[0];
+                    s[1] += dr * vf * r[1];
                 });
                 m[2] = m[1];
                 let det = m[0] * m[3] - m[1] * m[2];
@@ -71,21 +62,35 @@ pub(super) fn pass(ws: &mut Workspace, kernel: &WendlandC2, coef: f64) {
             for (t, d) in out.iter_mut().enumerate() {
                 let i = c * CHUNK + t;
                 let mut sum = 0.0;
-                cells.for_each_cell([fs.x[i], fs.z[i]], |range, shift| {
-                    let (px, pz) = (fs.x[i] - shift[0], fs.z[i] - shift[1]);
-                    for j in range {
-                        let r = [px - fs.x[j], pz - fs.z[j]];
-                        let r2 = r[0] * r[0] + r[1] * r[1];
-                        if r2 >= support2 || r2 == 0.0 {
-                            continue;
-                        }
-                        let vf = fs.vol[j] * kernel.grad_factor(r2.sqrt());
-                        let gsum = [grad[i][0] + grad[j][0], grad[i][1] + grad[j][1]];
-                        sum += vf
-                            * (-2.0 * (fs.rho[j] - fs.rho[i]) - (gsum[0] * r[0] + gsum[1] * r[1]));
-                    }
+                neighbours(fs, cells, kernel, i, |j, r, vf| {
+                    let gsum = [grad[i][0] + grad[j][0], grad[i][1] + grad[j][1]];
+                    sum +=
+                        vf * (-2.0 * (fs.rho[j] - fs.rho[i]) - (gsum[0] * r[0] + gsum[1] * r[1]));
                 });
                 *d = coef * sum;
             }
         });
+}
+
+/// `f(j, r_ij, V_j F(r))` for every fluid neighbour j ≠ i of point i (cell order).
+#[inline]
+fn neighbours(
+    fs: &FluidSorted,
+    cells: &CellList,
+    kernel: &WendlandC2,
+    i: usize,
+    mut f: impl FnMut(usize, [f64; 2], f64),
+) {
+    let support2 = cells.support2();
+    cells.for_each_cell([fs.x[i], fs.z[i]], |range, shift| {
+        let (px, pz) = (fs.x[i] - shift[0], fs.z[i] - shift[1]);
+        for j in range {
+            let r = [px - fs.x[j], pz - fs.z[j]];
+            let r2 = r[0] * r[0] + r[1] * r[1];
+            if r2 >= support2 || r2 == 0.0 {
+                continue;
+            }
+            f(j, r, fs.vol[j] * kernel.grad_factor(r2.sqrt()));
+        }
+    });
 }

@@ -5,7 +5,6 @@
 //! cancellation of δ-SPH's renormalised term on a linear density field.
 
 use sph_energy::case::Case;
-use sph_energy::integrator::Rk4;
 use sph_energy::records::EnergyRow;
 use sph_energy::run::{Quiet, RunConfig, run};
 use sph_energy::scheme::Workspace;
@@ -43,9 +42,8 @@ fn dam_break_no_particle_leaves_and_the_budget_closes() {
     for side in ["no-slip", "free-slip"] {
         let mut case = load("dam_break.toml");
         case.particles.dx = 0.05;
-        let s = sph_energy::boundary::Side::NoSlip;
         let side_v = if side == "no-slip" {
-            s
+            sph_energy::boundary::Side::NoSlip
         } else {
             sph_energy::boundary::Side::FreeSlip
         };
@@ -283,5 +281,4 @@ fn the_mirror_model_is_the_default() {
         .rhs(&mut b, &st.pos, &st.vel, &st.rho, &st.mass)
         .unwrap();
     assert_eq!(pa, pb);
-    let _ = Rk4::default();
 }

@@ -3,7 +3,9 @@
 //! were taken at commit 2729f84 with the release binary (kept through the architecture
 //! redesign), then renewed once on purpose when the CSV format changed (counts as integers, −0
 //! as 0) and the residuals of flows started from rest got their energy scale: every value was
-//! checked equal to 2729f84's but the residual columns of still_tank and poiseuille. Any change
+//! checked equal to 2729f84's but the residual columns of still_tank and poiseuille; and again when
+//! the second-order forms of the decomposition (docs/theory.md §7.3) added columns and summary
+//! keys, every old column and key checked byte-identical to 4853535's. Any change
 //! to them is a change of the simulated physics or of the files' format, and must be made on
 //! purpose (and said so).
 //!
@@ -116,45 +118,45 @@ fn goldens() -> Vec<Golden> {
             tag: "sw-Re125-eps0.1-N40",
             args: sw("125", "0.1"),
             sums: [
-                "bec1cb4bb224abce20bd871cbf3f25c82e5c5fd015e5469e5c6120208f42458f",
-                "5ec649f34f13ca82895c2af241e48c72d9f4a1fee757bbe4a8cc2266a14adafe",
-                "86c6355c96ee7c84023291815bd4cbb04067e5c368f2b5836e3670bc635cc075",
+                "2d20168012d3f010645ed01461977872bef1388896a0097d7bd867ecdf749670",
+                "37a181100d5c842d4926528603b2fd50b427b23788ca0174f6273f9855b21f2b",
+                "990dd06be926ef4fa64c0f1a1848c43130b19ecd8cbdc8935c8fb304ed27956a",
             ],
         },
         Golden {
             tag: "sw-Re2000-eps0.4-N40",
             args: sw("2000", "0.4"),
             sums: [
-                "fa35cd2e2308512bf9fcb883a2b4288001b7045c2f043111efec5f8884fb98d0",
-                "efb540e7051fc6a01ba33f6f80df8cb5cf28ceba4729f7165ea070f54326caa9",
-                "4fbc102e4f052e482d7e74a3c2c20bde9500839af0812043f3bddd4ea25f7eef",
+                "6a27189c7e9c6f8141ee7e27f085f9caf1e624f46d1a2bd521704310e02333ed",
+                "7a43798036d98a4e59222a063aea1df997261ecd356b5547846bf55d32a51169",
+                "6ec19ad55c3d84f1f8dca6dc7d720325c31707a5d08d6aebc98a902d062a5bd5",
             ],
         },
         Golden {
             tag: "still_tank",
             args: case("still_tank.toml"),
             sums: [
-                "5972784abf8d2906cdb7a5bb524e780c14b88381c90afce439393e6aa2f5f2f5",
-                "11cb53a4441134c2a48864082745d7aabe36b4d29ef24ac074365f00a4a5992c",
-                "11f3c8b3d9413a9f4c79b5d3bd803fd231c03943492185d9cca4d27034b64663",
+                "67aaa539622a705c08f887e1ef179971bb2bd733a30d8b961b9fd54fd9e682f4",
+                "16b430b6c3e74bd8ac8b3df45d9d169a888dac1b0e33d5d781473304b3dff051",
+                "14a0ab94a172e7b1a9f6d4913b7c0d48fe7de3b77fbb29bc54f85f60fb22978c",
             ],
         },
         Golden {
             tag: "taylor_green",
             args: case("taylor_green.toml"),
             sums: [
-                "5468051fb516125d92c7095b6a3feba9b5a23816fd876e92210d074dceaab5a3",
-                "2507faf972e5b9b537189d4c0e5a6d0b022700556c74da38e681f140a2732e53",
-                "b50affb00119e1d4e0aa19ae338868c6dd030dffffcb4d976329e7db1a73ca48",
+                "be5fd8dd250d763eac46b970906f321bcab816270b0487acde34b6eb968c7b25",
+                "0a628b4fe20b21abc8957c3cb8e93fc7d40635ef7c94dd0b65f6bfade6dd1e58",
+                "69f35e95cff963c978090d5a93ff32a230df8da9a43e668bbe7560112fa76b90",
             ],
         },
         Golden {
             tag: "poiseuille",
             args: case("poiseuille.toml"),
             sums: [
-                "617746c591dc2d71e2767493d3e787f4629dbd434280a13b8c0e7ec21279c7df",
-                "38236f83ddc2075b111ff7302ac4498bc7f626c4a5b125611561869f2ad631e6",
-                "8d264b5775aeb8eac0f7ec951b2ab056f0f5f8cd19a5e6eec425a59b5c5bd8fe",
+                "116f28049974ea140ba80239986ce49e7b33d1998c17a6a6713e35fe9b56a216",
+                "928086d13e703ada01763a42b79df2efb7c46eec3b163553597a1d731b2cb197",
+                "6af1110006d664ad6e05af60fdb0dc258b5552e276b784ebd9a45ccb50f1318e",
             ],
         },
     ]

@@ -168,6 +168,48 @@ fn publish(from: &Path, to: &Path) -> Result<(), ReportError> {
     Ok(())
 }
 
+/// ΔE_FS both ways, the paper's forms and (where the run has them) the second-order forms of
+/// docs/theory.md §7.3, and linear theory.
+fn fs_lines(r: &RunData) -> Vec<Line> {
+    let mut v = vec![
+        line(
+            "direct, MLS (IV.36)",
+            r.normalised(dec!(de_fs_mls)),
+            0,
+            false,
+        ),
+        line(
+            "subtraction (IV.37)",
+            r.normalised(dec!(de_fs_sub)),
+            1,
+            false,
+        ),
+    ];
+    if r.has_q() {
+        v.push(line(
+            "direct, on the surface (Q)",
+            r.normalised(dec!(de_fs_q)),
+            2,
+            false,
+        ));
+        v.push(line(
+            "subtraction, ΔE_D+B − ΔE_ω^Q",
+            r.normalised(dec!(de_fs_sub_q)),
+            3,
+            false,
+        ));
+    }
+    if r.reference.is_some() {
+        v.push(line(
+            "linear theory",
+            r.reference_series(|r| r.de_fs),
+            5,
+            true,
+        ));
+    }
+    v
+}
+
 /// Write every file of the report of `runs` into `out`.
 fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(), ReportError> {
     let io = |p: &Path| {
@@ -183,12 +225,12 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
 
     // table1.csv
     let mut csv = String::from(
-        "Re,eps,resolution,t_f_over_T_lin,Q,paper_Q,E_M_over_E_M0,dE_C_over_E_M0,residual,dE_omega_over_E_M0,enstrophy_share,reference_enstrophy_share,fs_mismatch,wall_seconds\n",
+        "Re,eps,resolution,t_f_over_T_lin,Q,paper_Q,E_M_over_E_M0,dE_C_over_E_M0,residual,dE_omega_over_E_M0,enstrophy_share,reference_enstrophy_share,fs_mismatch,enstrophy_share_q,fs_mismatch_q,wall_seconds\n",
     );
     for r in &rows {
         let _ = writeln!(
             csv,
-            "{},{},{},{:.4},{:e},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:.1}",
+            "{},{},{},{:.4},{:e},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:.1}",
             r.re,
             r.eps,
             r.resolution,
@@ -204,6 +246,8 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
             r.share,
             r.ref_share,
             r.fs_mismatch,
+            r.share_q,
+            r.fs_mismatch_q,
             r.wall_seconds
         );
     }
@@ -248,12 +292,12 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
     }
     let _ = writeln!(
         md,
-        "\nParts (docs/theory.md §5.5: Q = E_M/E_M0 + ΔE_C/E_M0 + residual), the enstrophy share and the free-surface check:\n\n| Re | ε | Q | E_M(t_f)/E_M0 | ΔE_C(t_f)/E_M0 | residual | ΔE_ω/E_M0 | ΔE_ω/ΔE_D+B | linear ΔE_ω/ΔE_D | \\|ΔE_FS^MLS − ΔE_FS^sub\\|/\\|ΔE_FS^sub\\| | wall s |\n|---|---|---|---|---|---|---|---|---|---|---|"
+        "\nParts (docs/theory.md §5.5: Q = E_M/E_M0 + ΔE_C/E_M0 + residual), the enstrophy share and the free-surface check:\n\n| Re | ε | Q | E_M(t_f)/E_M0 | ΔE_C(t_f)/E_M0 | residual | ΔE_ω/E_M0 | ΔE_ω/ΔE_D+B | linear ΔE_ω/ΔE_D | \\|ΔE_FS^MLS − ΔE_FS^sub\\|/\\|ΔE_FS^sub\\| | ΔE_ω^Q/ΔE_D+B | FS mismatch, Q forms | wall s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n\n(Q: the second-order forms of docs/theory.md §7.3, quadratic MLS and the surface integral on the surface; the paper's forms beside them.)"
     );
     for r in &rows {
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.0} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.4} | {:.0} |",
             r.re,
             r.eps,
             fmt(r.q),
@@ -264,6 +308,8 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
             r.share,
             r.ref_share,
             r.fs_mismatch,
+            r.share_q,
+            r.fs_mismatch_q,
             r.wall_seconds
         );
     }
@@ -340,20 +386,7 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
                     ),
                     x_label: "t / T_lin".into(),
                     y_label: "ΔE_FS / E_M0".into(),
-                    lines: vec![
-                        line(
-                            "direct, MLS (IV.36)",
-                            r.normalised(dec!(de_fs_mls)),
-                            0,
-                            false,
-                        ),
-                        line(
-                            "subtraction (IV.37)",
-                            r.normalised(dec!(de_fs_sub)),
-                            1,
-                            true,
-                        ),
-                    ],
+                    lines: fs_lines(r),
                     log10_x: false,
                     x_ticks: None,
                     legend: Legend::LowerLeft,

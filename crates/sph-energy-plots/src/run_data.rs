@@ -151,6 +151,11 @@ impl RunData {
             .collect()
     }
 
+    /// Whether the run has the second-order forms of the decomposition (docs/theory.md §7.3).
+    pub(crate) fn has_q(&self) -> bool {
+        self.last(dec!(de_fs_q)).is_finite()
+    }
+
     pub(crate) fn last(&self, of: Of) -> f64 {
         self.energy.last().map_or(f64::NAN, of)
     }
@@ -163,6 +168,9 @@ impl RunData {
         let de_omega = self.last(dec!(de_omega)) / e0;
         let de_fs_mls = self.last(dec!(de_fs_mls)) / e0;
         let de_fs_sub = self.last(dec!(de_fs_sub)) / e0;
+        let de_omega_q = self.last(dec!(de_omega_q)) / e0;
+        let de_fs_q = self.last(dec!(de_fs_q)) / e0;
+        let de_fs_sub_q = self.last(dec!(de_fs_sub_q)) / e0;
         let ref_last = self.reference.as_ref().and_then(|r| r.last());
         let ref_omega = ref_last.map_or(f64::NAN, |r| r.de_omega);
         let ref_em = ref_last.map_or(f64::NAN, |r| r.e_m);
@@ -178,6 +186,8 @@ impl RunData {
             de_omega,
             share: de_omega / de_db,
             fs_mismatch: (de_fs_mls - de_fs_sub).abs() / de_fs_sub.abs(),
+            share_q: de_omega_q / de_db,
+            fs_mismatch_q: (de_fs_q - de_fs_sub_q).abs() / de_fs_sub_q.abs(),
             ref_de_omega: ref_omega,
             ref_share: ref_omega / (ref_em - 1.0),
             wall_seconds: summary.wall_seconds,
@@ -200,6 +210,9 @@ pub struct TableRow {
     pub de_omega: f64,
     pub share: f64,
     pub fs_mismatch: f64,
+    /// The same two with the second-order forms (docs/theory.md §7.3); NaN for older runs.
+    pub share_q: f64,
+    pub fs_mismatch_q: f64,
     pub ref_de_omega: f64,
     pub ref_share: f64,
     pub wall_seconds: f64,

@@ -223,6 +223,21 @@ pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
                 false,
             ),
         ];
+        if run.has_q() {
+            // the second-order forms (docs/theory.md §7.3)
+            lines.push(line(
+                "ΔE_ω (quadratic MLS)",
+                run.normalised(dec!(de_omega_q)),
+                4,
+                false,
+            ));
+            lines.push(line(
+                "ΔE_FS (on the surface)",
+                run.normalised(dec!(de_fs_q)),
+                5,
+                false,
+            ));
+        }
         if run.reference.is_some() {
             lines.push(line(
                 "ΔE_ω (linear theory)",

@@ -68,7 +68,9 @@ pub fn analyse(dir: &Path) -> Result<Analysis, RunError> {
     };
     let mut ws = Workspace::default();
     let mut diag = Diagnostics::default();
-    let (mut om, mut fs, mut db) = (
+    let (mut om, mut fs, mut om_q, mut fs_q, mut db) = (
+        Trapezoid::default(),
+        Trapezoid::default(),
         Trapezoid::default(),
         Trapezoid::default(),
         Trapezoid::default(),
@@ -101,6 +103,8 @@ pub fn analyse(dir: &Path) -> Result<Analysis, RunError> {
             .map_err(err)?;
         let de_omega = om.push(t, d.p_omega);
         let de_fs = fs.push(t, d.p_fs_mls);
+        let de_fs_q = fs_q.push(t, d.p_fs_q);
+        let de_omega_q = om_q.push(t, d.p_omega_q);
         let de_db_trap = db.push(t, p.p_db);
         let de_db = run_de_db(t).unwrap_or(de_db_trap);
         rows.push(AnalyseRow {
@@ -116,6 +120,11 @@ pub fn analyse(dir: &Path) -> Result<Analysis, RunError> {
             p_b_mls: d.p_bulk,
             n_surface: d.n_surface,
             n_mls_flagged: d.n_mls_flagged,
+            p_omega_q: d.p_omega_q,
+            p_fs_q: d.p_fs_q,
+            de_omega_q,
+            de_fs_q,
+            de_fs_sub_q: fs_by_subtraction(de_db, de_omega_q),
         });
     }
     let names: Vec<&str> = ANALYSE_COLUMNS.iter().map(|c| c.name).collect();

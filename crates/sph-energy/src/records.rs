@@ -100,6 +100,13 @@ pub struct DecompositionRow {
     pub p_b_mls: f64,
     pub n_surface: usize,
     pub n_mls_flagged: usize,
+    pub p_omega_q: f64,
+    pub p_fs_q: f64,
+    pub p_fs_sub_q: f64,
+    pub de_omega_q: f64,
+    pub de_fs_q: f64,
+    pub de_fs_sub_q: f64,
+    pub n_quadratic_flagged: usize,
 }
 
 /// The columns of `energy.csv` without the decomposition, in file order.
@@ -134,6 +141,24 @@ pub const DECOMPOSITION_COLUMNS: &[Column<DecompositionRow>] = columns![Decompos
     "P_B_mls" => p_b_mls, "power", "-2μ Σ ⟨div u⟩² V";
     "n_surface" => n_surface as usize, "count", "free-surface particles found";
     "n_mls_flagged" => n_mls_flagged as usize, "count", "particles with an ill-conditioned MLS matrix";
+    "P_omega_q" => p_omega_q, "power", "P_ω^Q, the vorticity of the quadratic MLS fit (theory §7.3)";
+    "P_FS_q" => p_fs_q, "power", "P_FS^Q, the integral of IV.36 on the surface by the quadratic fit (theory §7.3)";
+    "P_FS_sub_q" => p_fs_sub_q, "power", "P_DB - P_omega_q";
+    "dE_omega_q" => de_omega_q, "energy", "trapezoid integral of P_omega_q over the rows";
+    "dE_FS_q" => de_fs_q, "energy", "trapezoid integral of P_FS_q over the rows";
+    "dE_FS_sub_q" => de_fs_sub_q, "energy", "dE_DB - dE_omega_q";
+    "n_quadratic_flagged" => n_quadratic_flagged as usize, "count", "quadratic fits that failed (first-order value used)";
+];
+
+/// Decomposition columns added after the first release: a file without them still reads (NaN).
+const LATER_DECOMPOSITION_COLUMNS: &[&str] = &[
+    "P_omega_q",
+    "P_FS_q",
+    "P_FS_sub_q",
+    "dE_omega_q",
+    "dE_FS_q",
+    "dE_FS_sub_q",
+    "n_quadratic_flagged",
 ];
 
 impl EnergyRow {
@@ -170,7 +195,10 @@ impl EnergyRow {
             return Err(missing(path, ENERGY_COLUMNS[k].name));
         }
         let dec: Vec<Option<usize>> = DECOMPOSITION_COLUMNS.iter().map(|c| idx(c.name)).collect();
-        let with_dec = dec.iter().all(Option::is_some);
+        let with_dec = DECOMPOSITION_COLUMNS
+            .iter()
+            .zip(&dec)
+            .all(|(c, k)| k.is_some() || LATER_DECOMPOSITION_COLUMNS.contains(&c.name));
         let ext: Vec<Option<usize>> = EXTRAS_COLUMNS.iter().map(|c| idx(c.name)).collect();
         let with_ext = ext.iter().all(Option::is_some);
         Ok(rows
@@ -190,7 +218,7 @@ impl EnergyRow {
                 if with_dec {
                     let mut d = DecompositionRow::default();
                     for (c, k) in DECOMPOSITION_COLUMNS.iter().zip(&dec) {
-                        (c.set)(&mut d, r[k.expect("checked")]);
+                        (c.set)(&mut d, k.map_or(f64::NAN, |k| r[k]));
                     }
                     row.decomposition = Some(d);
                 }
@@ -244,6 +272,11 @@ pub struct AnalyseRow {
     pub p_b_mls: f64,
     pub n_surface: usize,
     pub n_mls_flagged: usize,
+    pub p_omega_q: f64,
+    pub p_fs_q: f64,
+    pub de_omega_q: f64,
+    pub de_fs_q: f64,
+    pub de_fs_sub_q: f64,
 }
 
 /// The columns of `decomposition.csv`, in file order.
@@ -260,6 +293,11 @@ pub const ANALYSE_COLUMNS: &[Column<AnalyseRow>] = columns![AnalyseRow;
     "P_B_mls" => p_b_mls, "power", "-2μ Σ ⟨div u⟩² V";
     "n_surface" => n_surface as usize, "count", "free-surface particles found";
     "n_mls_flagged" => n_mls_flagged as usize, "count", "particles with an ill-conditioned MLS matrix";
+    "P_omega_q" => p_omega_q, "power", "P_ω^Q, quadratic MLS (theory §7.3)";
+    "P_FS_q" => p_fs_q, "power", "P_FS^Q, IV.36 on the surface by the quadratic fit (theory §7.3)";
+    "dE_omega_q" => de_omega_q, "energy", "trapezoid integral of P_omega_q over the snapshots";
+    "dE_FS_q" => de_fs_q, "energy", "trapezoid integral of P_FS_q over the snapshots";
+    "dE_FS_sub_q" => de_fs_sub_q, "energy", "dE_DB - dE_omega_q";
 ];
 
 /// One row of `reference.csv`, the linear viscous reference (energies divided by E_M0).
@@ -360,6 +398,23 @@ pub struct DecompositionSummary {
     pub enstrophy_share: f64,
     /// |dE_FS_mls - dE_FS_sub| / |dE_FS_sub|.
     pub fs_mismatch: f64,
+    /// The second-order forms (theory §7.3); NaN in summaries of older runs.
+    #[serde(rename = "dE_omega_q", default = "nan")]
+    pub de_omega_q: f64,
+    #[serde(rename = "dE_FS_q", default = "nan")]
+    pub de_fs_q: f64,
+    #[serde(rename = "dE_FS_sub_q", default = "nan")]
+    pub de_fs_sub_q: f64,
+    /// dE_omega_q / dE_DB.
+    #[serde(default = "nan")]
+    pub enstrophy_share_q: f64,
+    /// |dE_FS_q - dE_FS_sub_q| / |dE_FS_sub_q|.
+    #[serde(default = "nan")]
+    pub fs_mismatch_q: f64,
+}
+
+fn nan() -> f64 {
+    f64::NAN
 }
 
 /// The energies at the end of a run (raw, not normalised).

@@ -235,7 +235,7 @@ fn mls_is_first_order_at_the_free_surface() {
 #[test]
 fn rotating_disc_free_surface_power() {
     let (radius, omega, mu) = (0.25, 2.0, 0.01);
-    let mut errors = Vec::new();
+    let (mut errors, mut surface) = (Vec::new(), Vec::new());
     for rings in [20usize, 40, 80] {
         let dx = radius / (rings as f64 + 0.5);
         let mut pos = vec![[0.0, 0.0]];
@@ -275,10 +275,19 @@ fn rotating_disc_free_surface_power() {
         );
         let err = (p.p_fs_mls - scale).abs() / scale;
         errors.push(err);
+        surface.push((p.p_fs_q - scale) / scale);
     }
-    eprintln!("rotating disc: relative P_FS^MLS errors {errors:?}");
+    eprintln!("rotating disc: relative P_FS^MLS errors {errors:?}, on the surface {surface:?}");
     assert!(errors[2] < 0.05, "{errors:?}");
     assert!(errors[1] < errors[0] && errors[2] < errors[1], "{errors:?}");
+    // on the surface (docs/theory.md §7.3) with the line element carried out by the curvature:
+    // the paper's sum misses the outer half ring (κδ = Δx/2R, first order); measured 0.24, 0.13,
+    // 0.07 %, against 4.6, 2.6, 1.2 %
+    assert!(surface.iter().all(|e| e.abs() < 0.005), "{surface:?}");
+    assert!(
+        surface[2].abs() < errors[2] / 5.0,
+        "{surface:?} vs {errors:?}"
+    );
 }
 
 /// Small-amplitude standing wave (Re = 125, ε = 0.1, IC-N, H/Δx = 40) over its first half period:
@@ -302,6 +311,7 @@ fn standing_wave_free_surface_term_two_ways() {
         Trapezoid::default(),
         Trapezoid::default(),
     );
+    let (mut om_q, mut fs_q) = (Trapezoid::default(), Trapezoid::default());
     let dt_out = case.time.energy_interval;
     let mut sample = |st: &State, d: &mut Diagnostics| {
         let a = d.evaluate(&setup.scheme, st, Convention::Standard).unwrap();
@@ -312,6 +322,8 @@ fn standing_wave_free_surface_term_two_ways() {
         om.push(st.t, a.p_omega);
         fs.push(st.t, a.p_fs_mls);
         fs_t.push(st.t, b.p_fs_mls);
+        om_q.push(st.t, a.p_omega_q);
+        fs_q.push(st.t, a.p_fs_q);
     };
     sample(&st, &mut d);
     while st.t < case.time.t_end - 1e-12 {
@@ -331,6 +343,18 @@ fn standing_wave_free_surface_term_two_ways() {
         st.acc.de_db, om.integral, fs.integral
     );
     assert!(mismatch < 0.10, "mismatch {mismatch}");
+    // the second-order forms (docs/theory.md §7.3) agree several times better (measured 1.4 %
+    // against 8.3 %)
+    let sub_q = fs_by_subtraction(st.acc.de_db, om_q.integral);
+    let mismatch_q = (fs_q.integral - sub_q).abs() / sub_q.abs();
+    eprintln!(
+        "second-order forms: ΔE_ω^Q = {:e}, ΔE_FS^Q = {:e}: mismatch {mismatch_q:.4}",
+        om_q.integral, fs_q.integral
+    );
+    assert!(
+        mismatch_q < 0.03 && mismatch_q < mismatch / 4.0,
+        "{mismatch_q} vs {mismatch}"
+    );
     assert!(
         transposed > 0.3,
         "the transposed convention passed: {transposed}"
@@ -409,4 +433,57 @@ fn analyse_recomputes_the_decomposition_from_snapshots() {
         .collect();
     assert_eq!(h2, names);
     let _ = std::fs::remove_dir_all(dir);
+}
+
+/// The two terms of the decomposition at t = 0 of the standing wave (Re = 125, ε = 0.1, IC-N)
+/// against linear theory (the exact powers: one-sided derivatives of the reference at t = 0).
+/// The paper's forms converge at first order at the surface (P_FS^MLS) and about second order in
+/// the volume (P_ω^MLS, through its surface layer); the second-order forms of docs/theory.md
+/// §7.3 (quadratic MLS; the surface integral on the surface) converge faster. Measured
+/// (docs/validation/free-surface-term.md): P_FS^MLS +9.6 %, +7.2 %; P_FS^Q +2.5 %, +0.55 %;
+/// P_ω^MLS −32 %, −11 %; P_ω^Q −2.9 %, −0.2 % at H/Δx 50, 100.
+#[test]
+fn second_order_forms_converge_to_linear_theory_at_t0() {
+    use sph_energy::analytic::{Method, Start, reference};
+    let dt = 1e-4;
+    let r = reference(125.0, 2.0 * PI, Start::NormalMode, Method::Laplace, dt, 2).unwrap();
+    let d0 = |v: &[f64]| (-3.0 * v[0] + 4.0 * v[1] - v[2]) / (2.0 * dt);
+    let (exact_fs, exact_om) = (d0(&r.de_fs), d0(&r.de_omega));
+    let mut rows = Vec::new();
+    for n in [50usize, 100] {
+        let setup = StandingWave::new(125.0, 0.1, n)
+            .case()
+            .unwrap()
+            .build()
+            .unwrap();
+        let st = &setup.state;
+        let e0: f64 = (0..st.len())
+            .map(|i| 0.5 * st.mass[i] * (st.vel[i][0].powi(2) + st.vel[i][1].powi(2)))
+            .sum();
+        let mut d = Diagnostics::default();
+        let p = d.evaluate(&setup.scheme, st, Convention::Standard).unwrap();
+        assert_eq!(p.n_quadratic_flagged, 0);
+        let err = |x: f64, exact: f64| x / e0 / exact - 1.0;
+        rows.push([
+            err(p.p_fs_mls, exact_fs),
+            err(p.p_fs_q, exact_fs),
+            err(p.p_omega, exact_om),
+            err(p.p_omega_q, exact_om),
+        ]);
+    }
+    eprintln!("[FS^MLS, FS^Q, ω^MLS, ω^Q] relative errors at H/Δx 50, 100: {rows:?}");
+    let [paper_fs, q_fs, paper_om, q_om] =
+        [0, 1, 2, 3].map(|c| [rows[0][c].abs(), rows[1][c].abs()]);
+    // the paper's surface sum: first order (the error falls by less than 2.5 when Δx halves)
+    assert!(
+        paper_fs[1] > 0.05 && paper_fs[0] / paper_fs[1] < 2.5,
+        "{paper_fs:?}"
+    );
+    // the second-order forms: within 1 % at 100, the surface term's error falling by ≥ 3, the
+    // enstrophy term's at least five times below the paper's form
+    assert!(q_fs[1] < 0.01 && q_fs[0] / q_fs[1] > 3.0, "{q_fs:?}");
+    assert!(
+        q_om[1] < 0.01 && q_om[1] < paper_om[1] / 5.0,
+        "{q_om:?} vs {paper_om:?}"
+    );
 }

@@ -7,7 +7,9 @@
 use super::free_surface::{Class, SurfaceInfo, classify};
 use super::fused::{CloudSorted, FusedConst, point_sums};
 use super::mls::Gradient;
+use super::mls2::quadratic_at;
 use crate::boundary::mirror::Ghosts;
+use crate::kernel::WendlandC2;
 use crate::neighbours::{CellList, NeighbourError};
 use crate::particles::{State, Vec2};
 use crate::scheme::Scheme;
@@ -19,6 +21,12 @@ use rayon::prelude::*;
 pub fn fs_by_subtraction(db: f64, omega: f64) -> f64 {
     db - omega
 }
+
+/// Particles whose detector eigenvalue λ (docs/theory.md §6; 1 for a full support) is below
+/// this take their vorticity from the quadratic fit (§7.3). On a lattice λ = 0.50, 0.59, 0.78,
+/// 0.94, 0.996 on the first five rows below a flat surface; the fifth row's support is cut only
+/// by the kernel's tail (changes P_ω^Q by 5e-5 of itself at H/Δx 100, measured).
+pub const LAMBDA_QUADRATIC: f64 = 0.99;
 
 /// Which product enters the free-surface integrand. `Standard` is (⟨∇u⟩u)_a = Σ_b ∂u_a/∂x_b u_b,
 /// i.e. n·(u·∇)u (docs/theory.md §7); `Transposed` is the wrong one, kept so that a test can show that it
@@ -37,12 +45,21 @@ pub struct DissipationPowers {
     pub p_omega: f64,
     /// P_FS^MLS = 2μ Σ_{k∈FS} [⟨div u⟩_k (u_k·n_k) - n_k·(⟨∇u⟩_k u_k)] ΔS_k, ΔS_k = V_k^{1/d} (IV.36).
     pub p_fs_mls: f64,
+    /// P_ω^Q: the enstrophy term with the vorticity of the quadratic MLS fit (docs/theory.md
+    /// §7.3), second order also where the support is cut by the free surface.
+    pub p_omega_q: f64,
+    /// P_FS^Q: the surface integral of eq. (IV.36) evaluated on the surface itself (docs/theory.md
+    /// §7.3): the quadratic fit at c_k = r_k + δ_k n_k, half the layer of particle k outside it,
+    /// with line elements from the neighbouring surface particles carried out to the surface.
+    pub p_fs_q: f64,
     /// P_B^MLS = -2μ Σ_i ⟨div u⟩_i² V_i (docs/theory.md §0.3), for reporting.
     pub p_bulk: f64,
     /// Free-surface particles found.
     pub n_surface: usize,
     /// Particles whose MLS moment matrix was ill-conditioned (skipped, reported).
     pub n_mls_flagged: usize,
+    /// Quadratic fits that failed (the first-order value used instead).
+    pub n_quadratic_flagged: usize,
 }
 
 /// Per-particle diagnostic fields (for snapshots).
@@ -50,6 +67,95 @@ pub struct DissipationPowers {
 pub struct ParticleFields {
     pub gradient: Vec<Gradient>,
     pub surface: Vec<SurfaceInfo>,
+    /// The vorticity of the quadratic fit (None where it failed).
+    pub vorticity_q: Vec<Option<f64>>,
+}
+
+impl Diagnostics {
+    /// The integrand of eq. (IV.36) times the line element, for surface particle `i`, evaluated
+    /// on the surface (docs/theory.md §7.3). The line element at the particles ΔS_i (half the
+    /// chords to the neighbouring surface particles; V_i^{1/2} where a side has none) gives the
+    /// thickness V_i/ΔS_i of the particle's layer; the surface lies half of it outside,
+    /// c = r_i + δ n_i, δ = ½ V_i/ΔS_i, where the quadratic fit gives u and ∇u; and the line
+    /// element there is ΔS_i (1 + κ_i δ), κ_i = ∇·n. None when the fit fails.
+    fn on_surface(
+        &self,
+        i: usize,
+        state: &State,
+        kernel: &WendlandC2,
+        convention: Convention,
+    ) -> Option<f64> {
+        let (nn, v) = (self.fields.surface[i].normal, state.mass[i] / state.rho[i]);
+        let ds = self.chord(i, state).unwrap_or(v.sqrt());
+        let delta = 0.5 * v / ds;
+        let r = state.pos[i];
+        let c = [r[0] + delta * nn[0], r[1] + delta * nn[1]];
+        let q = quadratic_at(c, &self.sorted, &self.cells, kernel);
+        if !q.ok {
+            return None;
+        }
+        // (bounded: a lone or ragged surface particle can have a meaningless κ)
+        let stretch = (1.0 + self.curvature(i, state, kernel) * delta).clamp(0.5, 1.5);
+        Some(fs_integrand(&q.g, q.u, nn, convention) * ds * stretch)
+    }
+
+    /// The line element of surface particle `i` from its neighbours along the surface: half the
+    /// sum of the chords to the nearest surface particle on either side (along the tangent).
+    fn chord(&self, i: usize, state: &State) -> Option<f64> {
+        let n = state.len();
+        let ni = self.fields.surface[i].normal;
+        let t = [-ni[1], ni[0]];
+        let (mut plus, mut minus) = (f64::INFINITY, f64::INFINITY);
+        self.cells.for_each_neighbour(state.pos[i], |j, rij, r2| {
+            if j == i || j >= n || !self.fields.surface[j].is_surface() {
+                return;
+            }
+            let sj = -(t[0] * rij[0] + t[1] * rij[1]);
+            // only neighbours more along the surface than across it
+            if sj.abs() < 0.5 * r2.sqrt() {
+                return;
+            }
+            if sj > 0.0 {
+                plus = plus.min(r2);
+            } else {
+                minus = minus.min(r2);
+            }
+        });
+        let v = state.mass[i] / state.rho[i];
+        match (plus.is_finite(), minus.is_finite()) {
+            (true, true) => Some(0.5 * (plus.sqrt() + minus.sqrt())),
+            (true, false) => Some(0.5 * (plus.sqrt() + v.sqrt())),
+            (false, true) => Some(0.5 * (minus.sqrt() + v.sqrt())),
+            (false, false) => None,
+        }
+    }
+
+    /// Curvature κ = ∇·n at surface particle `i` from the normals of the surface particles
+    /// within the support: the least-squares slope of t·n_j against the arc coordinate
+    /// s_j = t·(r_j − r_i), t the tangent (n_j·t = κ s_j on a circle of radius 1/κ). Zero where
+    /// fewer than two other surface particles are in reach.
+    fn curvature(&self, i: usize, state: &State, kernel: &WendlandC2) -> f64 {
+        let n = state.len();
+        let ni = self.fields.surface[i].normal;
+        let t = [-ni[1], ni[0]];
+        let (mut num, mut den, mut count) = (0.0, 0.0, 0);
+        self.cells.for_each_neighbour(state.pos[i], |j, rij, r2| {
+            if j == i || j >= n || !self.fields.surface[j].is_surface() {
+                return;
+            }
+            let w = kernel.w(r2.sqrt());
+            let sj = -(t[0] * rij[0] + t[1] * rij[1]);
+            let nj = self.fields.surface[j].normal;
+            num += w * sj * (t[0] * nj[0] + t[1] * nj[1]);
+            den += w * sj * sj;
+            count += 1;
+        });
+        if count < 2 || den <= 0.0 {
+            0.0
+        } else {
+            num / den
+        }
+    }
 }
 
 /// Reusable storage of the diagnostics (independent of the scheme's workspace).
@@ -123,30 +229,35 @@ impl Diagnostics {
                 class: Class::Interior,
             },
         );
+        fields.vorticity_q.resize(n, None);
         const CHUNK: usize = 256;
         fields
             .gradient
             .par_chunks_mut(CHUNK)
             .zip(fields.surface.par_chunks_mut(CHUNK))
+            .zip(fields.vorticity_q.par_chunks_mut(CHUNK))
             .enumerate()
-            .for_each(|(ch, (gs, ss))| {
-                for (t, (g, s)) in gs.iter_mut().zip(ss.iter_mut()).enumerate() {
+            .for_each(|(ch, ((gs, ss), ws))| {
+                for (t, ((g, s), w)) in gs.iter_mut().zip(ss.iter_mut()).zip(ws).enumerate() {
                     let i = ch * CHUNK + t;
                     let k = rank[i];
                     let (mo, s1) = point_sums(k, cs, cells, &c, avx2);
                     *g = mo.gradient(kernel.h);
                     *s = classify(i, state.pos[i], &s1, cells, &kernel);
+                    // the quadratic fit only where the support is cut (λ < 1): in the bulk the
+                    // linear fit is already second order and the fit would cost 3× the pass
+                    *w = if s.lambda < LAMBDA_QUADRATIC {
+                        let q = quadratic_at(state.pos[i], cs, cells, &kernel);
+                        q.ok.then(|| q.g[1][0] - q.g[0][1])
+                    } else {
+                        g.ok.then_some(g.vorticity)
+                    };
                 }
             });
         let mu = ph.mu;
         let mut out = DissipationPowers::default();
-        for (i, (&g, &s)) in self
-            .fields
-            .gradient
-            .iter()
-            .zip(&self.fields.surface)
-            .enumerate()
-        {
+        let f = &self.fields;
+        for (i, (&g, &s)) in f.gradient.iter().zip(&f.surface).enumerate() {
             let v = state.mass[i] / state.rho[i];
             if g.ok {
                 out.p_omega -= mu * g.vorticity * g.vorticity * v;
@@ -154,30 +265,50 @@ impl Diagnostics {
             } else {
                 out.n_mls_flagged += 1;
             }
+            // the second-order enstrophy term (§7.3), the first-order value where the fit failed
+            match f.vorticity_q[i] {
+                Some(w) => out.p_omega_q -= mu * w * w * v,
+                None => {
+                    out.n_quadratic_flagged += 1;
+                    out.p_omega_q -= mu * g.vorticity * g.vorticity * v;
+                }
+            }
             if s.is_surface() {
                 out.n_surface += 1;
                 if g.ok {
-                    let u = state.vel[i];
-                    let nn = s.normal;
-                    let gu = match convention {
-                        Convention::Standard => [
-                            g.g[0][0] * u[0] + g.g[0][1] * u[1],
-                            g.g[1][0] * u[0] + g.g[1][1] * u[1],
-                        ],
-                        Convention::Transposed => [
-                            g.g[0][0] * u[0] + g.g[1][0] * u[1],
-                            g.g[0][1] * u[0] + g.g[1][1] * u[1],
-                        ],
-                    };
-                    let un = u[0] * nn[0] + u[1] * nn[1];
-                    let ngu = nn[0] * gu[0] + nn[1] * gu[1];
+                    let (u, nn, ds) = (state.vel[i], s.normal, v.sqrt());
                     // eq. (IV.36), ΔS_k = V_k^{1/2} in 2D
-                    out.p_fs_mls += 2.0 * mu * (g.div * un - ngu) * v.sqrt();
+                    let first = 2.0 * mu * fs_integrand(&g.g, u, nn, convention) * ds;
+                    out.p_fs_mls += first;
+                    match self.on_surface(i, state, &kernel, convention) {
+                        Some(p) => out.p_fs_q += 2.0 * mu * p,
+                        None => {
+                            out.n_quadratic_flagged += 1;
+                            out.p_fs_q += first;
+                        }
+                    }
                 }
             }
         }
         Ok(out)
     }
+}
+
+/// The free-surface integrand div u (u·n) − n·(∇u)u of eq. (IV.36) for a velocity gradient `g`
+/// (`g[a][b]` = ∂u_a/∂x_b), velocity `u` and outward normal `n`.
+fn fs_integrand(g: &[[f64; 2]; 2], u: Vec2, n: Vec2, convention: Convention) -> f64 {
+    let gu = match convention {
+        Convention::Standard => [
+            g[0][0] * u[0] + g[0][1] * u[1],
+            g[1][0] * u[0] + g[1][1] * u[1],
+        ],
+        Convention::Transposed => [
+            g[0][0] * u[0] + g[1][0] * u[1],
+            g[0][1] * u[0] + g[1][1] * u[1],
+        ],
+    };
+    let div = g[0][0] + g[1][1];
+    div * (u[0] * n[0] + u[1] * n[1]) - (n[0] * gu[0] + n[1] * gu[1])
 }
 
 /// Trapezoid-rule time integral of sampled powers (the stated rule for the MLS terms).

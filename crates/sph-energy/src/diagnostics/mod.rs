@@ -13,4 +13,5 @@ pub mod energy;
 pub mod free_surface;
 mod fused;
 pub mod mls;
+pub mod mls2;
 pub mod probes;

@@ -14,8 +14,15 @@ use crate::particles::State;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// Decomposition sample at an energy row: the powers and their trapezoid integrals ΔE_ω, ΔE_FS.
-pub(super) type Dec = (DissipationPowers, f64, f64);
+/// Decomposition sample at an energy row: the powers and their trapezoid integrals.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub(super) struct Dec {
+    pub(super) p: DissipationPowers,
+    pub(super) de_omega: f64,
+    pub(super) de_fs_mls: f64,
+    pub(super) de_omega_q: f64,
+    pub(super) de_fs_q: f64,
+}
 
 /// An energy row waiting for the powers of the next step's first stage (evaluated at its time).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -30,6 +37,8 @@ pub(super) struct Pending {
 pub(super) struct DecompositionIntegrals {
     pub(super) omega: Trapezoid,
     pub(super) fs_mls: Trapezoid,
+    pub(super) omega_q: Trapezoid,
+    pub(super) fs_q: Trapezoid,
 }
 
 /// Everything of a run besides the particles that a checkpoint holds.

@@ -55,16 +55,23 @@ fn energy_row(
             p_delta: p.p_delta,
             escaped: mon.escaped as usize,
         }),
-        decomposition: dec.map(|(d, de_omega, de_fs_mls)| DecompositionRow {
-            p_omega: d.p_omega,
-            p_fs_mls: d.p_fs_mls,
-            p_fs_sub: fs_by_subtraction(p.p_db, d.p_omega),
-            de_omega: *de_omega,
-            de_fs_mls: *de_fs_mls,
-            de_fs_sub: fs_by_subtraction(e.de_db, *de_omega),
-            p_b_mls: d.p_bulk,
-            n_surface: d.n_surface,
-            n_mls_flagged: d.n_mls_flagged,
+        decomposition: dec.map(|s| DecompositionRow {
+            p_omega: s.p.p_omega,
+            p_fs_mls: s.p.p_fs_mls,
+            p_fs_sub: fs_by_subtraction(p.p_db, s.p.p_omega),
+            de_omega: s.de_omega,
+            de_fs_mls: s.de_fs_mls,
+            de_fs_sub: fs_by_subtraction(e.de_db, s.de_omega),
+            p_b_mls: s.p.p_bulk,
+            n_surface: s.p.n_surface,
+            n_mls_flagged: s.p.n_mls_flagged,
+            p_omega_q: s.p.p_omega_q,
+            p_fs_q: s.p.p_fs_q,
+            p_fs_sub_q: fs_by_subtraction(p.p_db, s.p.p_omega_q),
+            de_omega_q: s.de_omega_q,
+            de_fs_q: s.de_fs_q,
+            de_fs_sub_q: fs_by_subtraction(e.de_db, s.de_omega_q),
+            n_quadratic_flagged: s.p.n_quadratic_flagged,
         }),
     }
 }
@@ -352,9 +359,14 @@ impl<'c> Driver<'c> {
                 source,
             })?;
         self.diag_t = t;
-        let de_omega = self.book.integrals.omega.push(t, d.p_omega);
-        let de_fs = self.book.integrals.fs_mls.push(t, d.p_fs_mls);
-        Ok(Some((d, de_omega, de_fs)))
+        let i = &mut self.book.integrals;
+        Ok(Some(Dec {
+            p: d,
+            de_omega: i.omega.push(t, d.p_omega),
+            de_fs_mls: i.fs_mls.push(t, d.p_fs_mls),
+            de_omega_q: i.omega_q.push(t, d.p_omega_q),
+            de_fs_q: i.fs_q.push(t, d.p_fs_q),
+        }))
     }
 
     fn snapshot(&mut self, k: u64) -> Result<(), RunError> {
@@ -640,14 +652,22 @@ impl<'c> Driver<'c> {
         }
         let b = &self.book;
         let last = b.last;
-        let decomposition = b.last_dec.map(|(_, de_omega, de_fs_mls)| {
-            let de_fs_sub = fs_by_subtraction(last.de_db, de_omega);
+        let decomposition = b.last_dec.map(|s| {
+            let de_fs_sub = fs_by_subtraction(last.de_db, s.de_omega);
             DecompositionSummary {
-                de_omega,
-                de_fs_mls,
+                de_omega: s.de_omega,
+                de_fs_mls: s.de_fs_mls,
                 de_fs_sub,
-                enstrophy_share: de_omega / last.de_db,
-                fs_mismatch: (de_fs_mls - de_fs_sub).abs() / de_fs_sub.abs(),
+                enstrophy_share: s.de_omega / last.de_db,
+                fs_mismatch: (s.de_fs_mls - de_fs_sub).abs() / de_fs_sub.abs(),
+                de_omega_q: s.de_omega_q,
+                de_fs_q: s.de_fs_q,
+                de_fs_sub_q: fs_by_subtraction(last.de_db, s.de_omega_q),
+                enstrophy_share_q: s.de_omega_q / last.de_db,
+                fs_mismatch_q: {
+                    let sub = fs_by_subtraction(last.de_db, s.de_omega_q);
+                    (s.de_fs_q - sub).abs() / sub.abs()
+                },
             }
         });
         let wall = b.wall + self.started.elapsed().as_secs_f64();

@@ -1,0 +1,126 @@
+#!/usr/bin/env python3
+"""Tables and figures of docs/validation/free-surface-term.md.
+
+    python3 docs/validation/free_surface_term.py SPH_ENERGY WORK_DIR [RUNS_DIR]
+
+SPH_ENERGY is the built binary (target/release/sph-energy). WORK_DIR receives the t = 0
+evaluations: the standing wave, Re 125, ε 0.1, IC-N, at H/Δx 50, 100, 200, 400, each run for a
+single step (`--t-end 0.001`), plus the exact reference from `sph-energy analytic`. RUNS_DIR
+(optional) holds finished standing-wave runs named Re125-eps{0.1,0.4}-N{50,100,200,400}. Their
+summaries give the mismatch at t_f. Missing runs are left out. Tables go to standard output
+(markdown), the figure to docs/validation/free-surface-term/. Needs numpy and matplotlib.
+"""
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+RESOLUTIONS = [50, 100, 200, 400]
+
+
+def first_row(path):
+    with open(path) as f:
+        return {k: float(v) for k, v in next(csv.DictReader(f)).items()}
+
+
+def exact_powers(exe, work):
+    """P_FS and P_ω at t = 0 over E_M0 from the linear reference (one-sided 3-point rule)."""
+    ref = work / "reference.csv"
+    subprocess.run(
+        [exe, "analytic", "--re", "125", "--samples-per-period", "20000", "--t-end", "0.01",
+         "--out", str(ref)],
+        check=True, capture_output=True)
+    r = np.loadtxt(ref, delimiter=",", skiprows=1)
+    dt = r[1, 0] - r[0, 0]
+
+    def d0(c):
+        return (-3 * r[0, c] + 4 * r[1, c] - r[2, c]) / (2 * dt)
+
+    return d0(5), d0(4)
+
+
+def t0_errors(exe, work):
+    p_fs, p_om = exact_powers(exe, work)
+    out = {}
+    for n in RESOLUTIONS:
+        d = work / f"t0-N{n}"
+        if not (d / "energy.csv").exists():
+            subprocess.run(
+                [exe, "--threads", "1", "standing-wave", "--re", "125", "--eps", "0.1",
+                 "--resolution", str(n), "--t-end", "0.001", "--no-snapshots", "--out", str(d)],
+                check=True, capture_output=True)
+        row = first_row(d / "energy.csv")
+        e0 = row["E_K"]
+
+        def rel(x, exact):
+            return x / e0 / exact - 1.0
+
+        out[n] = {
+            "FS_mls": rel(row["P_FS_mls"], p_fs),
+            "FS_q": rel(row["P_FS_q"], p_fs),
+            "omega": rel(row["P_omega"], p_om),
+            "omega_q": rel(row["P_omega_q"], p_om),
+            "DB": rel(row["P_DB"], p_fs + p_om),
+            "sub": rel(row["P_DB"] - row["P_omega"], p_fs),
+            "sub_q": rel(row["P_DB"] - row["P_omega_q"], p_fs),
+        }
+    return out
+
+
+def main():
+    exe, work = sys.argv[1], Path(sys.argv[2])
+    runs = Path(sys.argv[3]) if len(sys.argv) > 3 else None
+    work.mkdir(parents=True, exist_ok=True)
+    err = t0_errors(exe, work)
+    print("| H/Δx | P_FS^MLS | P_FS^Q | P_ω^MLS | P_ω^Q | P_D+B^SPH | P_FS^sub | P_FS^sub,Q |")
+    print("|---|---|---|---|---|---|---|---|")
+    for n, e in err.items():
+        cells = " | ".join(f"{100 * e[k]:+.2f} %" for k in
+                           ["FS_mls", "FS_q", "omega", "omega_q", "DB", "sub", "sub_q"])
+        print(f"| {n} | {cells} |")
+    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    ns = np.array(RESOLUTIONS, dtype=float)
+    styles = [("FS_mls", "P_FS^MLS (IV.36)", "C0", "o-"), ("FS_q", "P_FS^Q (on the surface)", "C0", "s--"),
+              ("omega", "P_ω^MLS", "C1", "o-"), ("omega_q", "P_ω^Q (quadratic MLS)", "C1", "s--"),
+              ("DB", "P_D+B^SPH (the scheme)", "C2", "^:")]
+    for key, label, color, style in styles:
+        ax.loglog(ns, [abs(err[n][key]) for n in RESOLUTIONS], style, color=color, label=label)
+    for order, y0 in [(1, 0.1), (2, 0.03)]:
+        ax.loglog(ns, y0 * (ns / 50) ** -order, color="0.6", lw=0.8)
+        ax.text(ns[-1] * 1.03, y0 * (ns[-1] / 50) ** -order, f"order {order}", color="0.4", va="center")
+    ax.set_xlabel("H/Δx")
+    ax.set_ylabel("|relative error| at t = 0 against linear theory")
+    ax.set_title("Standing wave Re 125, ε 0.1: the terms at t = 0")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    (HERE / "free-surface-term").mkdir(exist_ok=True)
+    fig.savefig(HERE / "free-surface-term" / "t0_convergence.png", dpi=120)
+    if runs is None:
+        return
+    print()
+    print("| case | H/Δx | mismatch, paper's forms | mismatch, Q forms | ΔE_ω/ΔE_D+B paper | Q | ΔE_FS^MLS | ΔE_FS^sub | ΔE_FS^Q | ΔE_FS^sub,Q | wall s |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for eps in ["0.1", "0.4"]:
+        for n in RESOLUTIONS:
+            p = runs / f"Re125-eps{eps}-N{n}" / "summary.json"
+            if not p.exists():
+                continue
+            s = json.loads(p.read_text())
+            x, e0 = s["decomposition"], s["E_M0"]
+            print(f"| Re 125, ε {eps} | {n} | {100 * x['fs_mismatch']:.2f} % | {100 * x['fs_mismatch_q']:.2f} % "
+                  f"| {x['enstrophy_share']:.4f} | {x['enstrophy_share_q']:.4f} "
+                  f"| {x['dE_FS_mls'] / e0:.4f} | {x['dE_FS_sub'] / e0:.4f} | {x['dE_FS_q'] / e0:.4f} "
+                  f"| {x['dE_FS_sub_q'] / e0:.4f} | {s['wall_seconds']:.0f} |")
+
+
+if __name__ == "__main__":
+    main()

@@ -70,7 +70,7 @@ def t0_errors(exe, work):
             "omega_q": rel(row["P_omega_q"], p_om),
             "DB": rel(row["P_DB"], p_fs + p_om),
             "sub": rel(row["P_DB"] - row["P_omega"], p_fs),
-            "sub_q": rel(row["P_DB"] - row["P_omega_q"], p_fs),
+            "sub_q": rel(row["P_DB"] - row["P_omega_q"] - row["P_B_q"], p_fs),
         }
     return out
 

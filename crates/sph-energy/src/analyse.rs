@@ -8,7 +8,9 @@
 //! time, else the trapezoid of the snapshot P_DB; dE_FS_sub = dE_DB - dE_omega (eq. IV.37).
 
 use crate::case::Case;
-use crate::diagnostics::dissipation::{Convention, Diagnostics, Trapezoid, fs_by_subtraction};
+use crate::diagnostics::dissipation::{
+    Convention, Diagnostics, Trapezoid, fs_by_subtraction, fs_by_subtraction_q,
+};
 use crate::output::{atomic_write, read_pvd, read_vtu};
 use crate::particles::{Accumulators, State};
 use crate::records::{ANALYSE_COLUMNS, AnalyseRow, EnergyRow};
@@ -68,7 +70,8 @@ pub fn analyse(dir: &Path) -> Result<Analysis, RunError> {
     };
     let mut ws = Workspace::default();
     let mut diag = Diagnostics::default();
-    let (mut om, mut fs, mut om_q, mut fs_q, mut db) = (
+    let (mut om, mut fs, mut om_q, mut fs_q, mut b_q, mut db) = (
+        Trapezoid::default(),
         Trapezoid::default(),
         Trapezoid::default(),
         Trapezoid::default(),
@@ -105,6 +108,7 @@ pub fn analyse(dir: &Path) -> Result<Analysis, RunError> {
         let de_fs = fs.push(t, d.p_fs_mls);
         let de_fs_q = fs_q.push(t, d.p_fs_q);
         let de_omega_q = om_q.push(t, d.p_omega_q);
+        let de_b_q = b_q.push(t, d.p_bulk_q);
         let de_db_trap = db.push(t, p.p_db);
         let de_db = run_de_db(t).unwrap_or(de_db_trap);
         rows.push(AnalyseRow {
@@ -124,7 +128,9 @@ pub fn analyse(dir: &Path) -> Result<Analysis, RunError> {
             p_fs_q: d.p_fs_q,
             de_omega_q,
             de_fs_q,
-            de_fs_sub_q: fs_by_subtraction(de_db, de_omega_q),
+            de_fs_sub_q: fs_by_subtraction_q(de_db, de_omega_q, de_b_q),
+            p_b_q: d.p_bulk_q,
+            de_b_q,
         });
     }
     let names: Vec<&str> = ANALYSE_COLUMNS.iter().map(|c| c.name).collect();

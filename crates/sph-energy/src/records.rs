@@ -107,6 +107,8 @@ pub struct DecompositionRow {
     pub de_fs_q: f64,
     pub de_fs_sub_q: f64,
     pub n_quadratic_flagged: usize,
+    pub p_b_q: f64,
+    pub de_b_q: f64,
 }
 
 /// The columns of `energy.csv` without the decomposition, in file order.
@@ -143,11 +145,13 @@ pub const DECOMPOSITION_COLUMNS: &[Column<DecompositionRow>] = columns![Decompos
     "n_mls_flagged" => n_mls_flagged as usize, "count", "particles with an ill-conditioned MLS matrix";
     "P_omega_q" => p_omega_q, "power", "P_ω^Q, the vorticity of the quadratic MLS fit (theory §7.3)";
     "P_FS_q" => p_fs_q, "power", "P_FS^Q, the integral of IV.36 on the surface by the quadratic fit (theory §7.3)";
-    "P_FS_sub_q" => p_fs_sub_q, "power", "P_DB - P_omega_q";
+    "P_FS_sub_q" => p_fs_sub_q, "power", "P_DB - P_omega_q - P_B_q";
     "dE_omega_q" => de_omega_q, "energy", "trapezoid integral of P_omega_q over the rows";
     "dE_FS_q" => de_fs_q, "energy", "trapezoid integral of P_FS_q over the rows";
-    "dE_FS_sub_q" => de_fs_sub_q, "energy", "dE_DB - dE_omega_q";
+    "dE_FS_sub_q" => de_fs_sub_q, "energy", "dE_DB - dE_omega_q - dE_B_q";
     "n_quadratic_flagged" => n_quadratic_flagged as usize, "count", "quadratic fits that failed (first-order value used)";
+    "P_B_q" => p_b_q, "power", "P_B^Q = -2μ Σ div_q² V, the bulk term of III.22 (theory §7.3)";
+    "dE_B_q" => de_b_q, "energy", "trapezoid integral of P_B_q over the rows";
 ];
 
 /// Decomposition columns added after the first release: a file without them still reads (NaN).
@@ -159,6 +163,8 @@ const LATER_DECOMPOSITION_COLUMNS: &[&str] = &[
     "dE_FS_q",
     "dE_FS_sub_q",
     "n_quadratic_flagged",
+    "P_B_q",
+    "dE_B_q",
 ];
 
 impl EnergyRow {
@@ -277,6 +283,8 @@ pub struct AnalyseRow {
     pub de_omega_q: f64,
     pub de_fs_q: f64,
     pub de_fs_sub_q: f64,
+    pub p_b_q: f64,
+    pub de_b_q: f64,
 }
 
 /// The columns of `decomposition.csv`, in file order.
@@ -297,7 +305,9 @@ pub const ANALYSE_COLUMNS: &[Column<AnalyseRow>] = columns![AnalyseRow;
     "P_FS_q" => p_fs_q, "power", "P_FS^Q, IV.36 on the surface by the quadratic fit (theory §7.3)";
     "dE_omega_q" => de_omega_q, "energy", "trapezoid integral of P_omega_q over the snapshots";
     "dE_FS_q" => de_fs_q, "energy", "trapezoid integral of P_FS_q over the snapshots";
-    "dE_FS_sub_q" => de_fs_sub_q, "energy", "dE_DB - dE_omega_q";
+    "dE_FS_sub_q" => de_fs_sub_q, "energy", "dE_DB - dE_omega_q - dE_B_q";
+    "P_B_q" => p_b_q, "power", "P_B^Q (theory §7.3)";
+    "dE_B_q" => de_b_q, "energy", "trapezoid integral of P_B_q over the snapshots";
 ];
 
 /// One row of `reference.csv`, the linear viscous reference (energies divided by E_M0).
@@ -405,10 +415,12 @@ pub struct DecompositionSummary {
     pub de_fs_q: f64,
     #[serde(rename = "dE_FS_sub_q", default = "nan")]
     pub de_fs_sub_q: f64,
+    #[serde(rename = "dE_B_q", default = "nan")]
+    pub de_b_q: f64,
     /// dE_omega_q / dE_DB.
     #[serde(default = "nan")]
     pub enstrophy_share_q: f64,
-    /// |dE_FS_q - dE_FS_sub_q| / |dE_FS_sub_q|.
+    /// |dE_FS_q - dE_FS_sub_q| / |dE_FS_sub_q| (dE_FS_sub_q = dE_DB - dE_omega_q - dE_B_q).
     #[serde(default = "nan")]
     pub fs_mismatch_q: f64,
 }

@@ -22,6 +22,14 @@ pub fn fs_by_subtraction(db: f64, omega: f64) -> f64 {
     db - omega
 }
 
+/// The free-surface term by subtraction with the second-order forms (docs/theory.md §7.3), the
+/// bulk term of (III.22) kept: P_FS^{sub,Q} = P_{D+B}^SPH − P_ω^Q − P_B^Q (and the same for the
+/// time integrals).
+#[inline]
+pub fn fs_by_subtraction_q(db: f64, omega_q: f64, bulk_q: f64) -> f64 {
+    db - omega_q - bulk_q
+}
+
 /// Particles whose detector eigenvalue λ (docs/theory.md §6; 1 for a full support) is below
 /// this take their vorticity from the quadratic fit (§7.3). On a lattice λ = 0.50, 0.59, 0.78,
 /// 0.94, 0.996 on the first five rows below a flat surface; the fifth row's support is cut only
@@ -54,6 +62,8 @@ pub struct DissipationPowers {
     pub p_fs_q: f64,
     /// P_B^MLS = -2μ Σ_i ⟨div u⟩_i² V_i (docs/theory.md §0.3), for reporting.
     pub p_bulk: f64,
+    /// P_B^Q, the same with the divergence of the second-order forms; it enters P_FS^{sub,Q}.
+    pub p_bulk_q: f64,
     /// Free-surface particles found.
     pub n_surface: usize,
     /// Particles whose MLS moment matrix was ill-conditioned (skipped, reported).
@@ -67,8 +77,12 @@ pub struct DissipationPowers {
 pub struct ParticleFields {
     pub gradient: Vec<Gradient>,
     pub surface: Vec<SurfaceInfo>,
-    /// The vorticity of the quadratic fit (None where it failed).
-    pub vorticity_q: Vec<Option<f64>>,
+    /// Vorticity and divergence of the second-order forms (§7.3; the quadratic fit where the
+    /// support is cut, the linear one elsewhere; None where the fit failed).
+    pub gradient_q: Vec<Option<[f64; 2]>>,
+    /// Each particle's term of P_FS^MLS and of P_FS^Q (zero off the surface).
+    pub p_fs_mls: Vec<f64>,
+    pub p_fs_q: Vec<f64>,
 }
 
 impl Diagnostics {
@@ -101,6 +115,8 @@ impl Diagnostics {
 
     /// The line element of surface particle `i` from its neighbours along the surface: half the
     /// sum of the chords to the nearest surface particle on either side (along the tangent).
+    /// (The chord between the two as the normal instead of the detector's was tried: 2.7 → 3.0 %
+    /// mismatch at ε 0.4, H/Δx 50.)
     fn chord(&self, i: usize, state: &State) -> Option<f64> {
         let n = state.len();
         let ni = self.fields.surface[i].normal;
@@ -229,13 +245,13 @@ impl Diagnostics {
                 class: Class::Interior,
             },
         );
-        fields.vorticity_q.resize(n, None);
+        fields.gradient_q.resize(n, None);
         const CHUNK: usize = 256;
         fields
             .gradient
             .par_chunks_mut(CHUNK)
             .zip(fields.surface.par_chunks_mut(CHUNK))
-            .zip(fields.vorticity_q.par_chunks_mut(CHUNK))
+            .zip(fields.gradient_q.par_chunks_mut(CHUNK))
             .enumerate()
             .for_each(|(ch, ((gs, ss), ws))| {
                 for (t, ((g, s), w)) in gs.iter_mut().zip(ss.iter_mut()).zip(ws).enumerate() {
@@ -248,14 +264,22 @@ impl Diagnostics {
                     // linear fit is already second order and the fit would cost 3× the pass
                     *w = if s.lambda < LAMBDA_QUADRATIC {
                         let q = quadratic_at(state.pos[i], cs, cells, &kernel);
-                        q.ok.then(|| q.g[1][0] - q.g[0][1])
+                        q.ok.then(|| [q.g[1][0] - q.g[0][1], q.g[0][0] + q.g[1][1]])
                     } else {
-                        g.ok.then_some(g.vorticity)
+                        g.ok.then_some([g.vorticity, g.div])
                     };
                 }
             });
         let mu = ph.mu;
         let mut out = DissipationPowers::default();
+        let (mut fs_mls, mut fs_q) = (
+            std::mem::take(&mut self.fields.p_fs_mls),
+            std::mem::take(&mut self.fields.p_fs_q),
+        );
+        fs_mls.clear();
+        fs_mls.resize(n, 0.0);
+        fs_q.clear();
+        fs_q.resize(n, 0.0);
         let f = &self.fields;
         for (i, (&g, &s)) in f.gradient.iter().zip(&f.surface).enumerate() {
             let v = state.mass[i] / state.rho[i];
@@ -266,13 +290,15 @@ impl Diagnostics {
                 out.n_mls_flagged += 1;
             }
             // the second-order enstrophy term (§7.3), the first-order value where the fit failed
-            match f.vorticity_q[i] {
-                Some(w) => out.p_omega_q -= mu * w * w * v,
+            let [w, dv] = match f.gradient_q[i] {
+                Some(wd) => wd,
                 None => {
                     out.n_quadratic_flagged += 1;
-                    out.p_omega_q -= mu * g.vorticity * g.vorticity * v;
+                    [g.vorticity, g.div]
                 }
-            }
+            };
+            out.p_omega_q -= mu * w * w * v;
+            out.p_bulk_q -= 2.0 * mu * dv * dv * v;
             if s.is_surface() {
                 out.n_surface += 1;
                 if g.ok {
@@ -280,16 +306,20 @@ impl Diagnostics {
                     // eq. (IV.36), ΔS_k = V_k^{1/2} in 2D
                     let first = 2.0 * mu * fs_integrand(&g.g, u, nn, convention) * ds;
                     out.p_fs_mls += first;
-                    match self.on_surface(i, state, &kernel, convention) {
-                        Some(p) => out.p_fs_q += 2.0 * mu * p,
+                    fs_mls[i] = first;
+                    fs_q[i] = match self.on_surface(i, state, &kernel, convention) {
+                        Some(p) => 2.0 * mu * p,
                         None => {
                             out.n_quadratic_flagged += 1;
-                            out.p_fs_q += first;
+                            first
                         }
-                    }
+                    };
+                    out.p_fs_q += fs_q[i];
                 }
             }
         }
+        self.fields.p_fs_mls = fs_mls;
+        self.fields.p_fs_q = fs_q;
         Ok(out)
     }
 }

@@ -30,6 +30,7 @@ pub fn write_snapshot(
     ];
     let (vort, div, lambda): (Vec<f64>, Vec<f64>, Vec<f64>);
     let (flag, normal): (Vec<u8>, Vec<Vec2>);
+    let vort_q: Vec<f64>;
     if let Some(f) = diag {
         vort = f.gradient.iter().map(|g| g.vorticity).collect();
         div = f.gradient.iter().map(|g| g.div).collect();
@@ -41,6 +42,13 @@ pub fn write_snapshot(
         fields.push(PointField::Scalar("lambda", &lambda));
         fields.push(PointField::Flag("free_surface", &flag));
         fields.push(PointField::Vector("normal", &normal));
+        vort_q = (f.gradient_q.iter().zip(&f.gradient))
+            .map(|(w, g)| w.map_or(g.vorticity, |w| w[0]))
+            .collect();
+        fields.push(PointField::Scalar("vorticity_q", &vort_q));
+        // each surface particle's share of P_FS^MLS and P_FS^Q (zero elsewhere)
+        fields.push(PointField::Scalar("p_fs_mls", &f.p_fs_mls));
+        fields.push(PointField::Scalar("p_fs_q", &f.p_fs_q));
     }
     let xml = vtu_string(&pos, &fields);
     atomic_write(path, xml.as_bytes())

@@ -9,7 +9,9 @@ use super::{
     CHECKPOINT, CheckpointEvery, LAST_GOOD, Observer, Progress, RunConfig, RunError, io_err,
 };
 use crate::case::{Action, Case, MAX_STEPS, Setup};
-use crate::diagnostics::dissipation::{Convention, Diagnostics, fs_by_subtraction};
+use crate::diagnostics::dissipation::{
+    Convention, Diagnostics, fs_by_subtraction, fs_by_subtraction_q,
+};
 use crate::diagnostics::energy::{Energies, EnergyOrigin, EnergyScale};
 use crate::integrator::Rk4;
 use crate::output::snapshot::write_snapshot;
@@ -67,11 +69,13 @@ fn energy_row(
             n_mls_flagged: s.p.n_mls_flagged,
             p_omega_q: s.p.p_omega_q,
             p_fs_q: s.p.p_fs_q,
-            p_fs_sub_q: fs_by_subtraction(p.p_db, s.p.p_omega_q),
+            p_fs_sub_q: fs_by_subtraction_q(p.p_db, s.p.p_omega_q, s.p.p_bulk_q),
             de_omega_q: s.de_omega_q,
             de_fs_q: s.de_fs_q,
-            de_fs_sub_q: fs_by_subtraction(e.de_db, s.de_omega_q),
+            de_fs_sub_q: fs_by_subtraction_q(e.de_db, s.de_omega_q, s.de_b_q),
             n_quadratic_flagged: s.p.n_quadratic_flagged,
+            p_b_q: s.p.p_bulk_q,
+            de_b_q: s.de_b_q,
         }),
     }
 }
@@ -366,6 +370,7 @@ impl<'c> Driver<'c> {
             de_fs_mls: i.fs_mls.push(t, d.p_fs_mls),
             de_omega_q: i.omega_q.push(t, d.p_omega_q),
             de_fs_q: i.fs_q.push(t, d.p_fs_q),
+            de_b_q: i.bulk_q.push(t, d.p_bulk_q),
         }))
     }
 
@@ -662,10 +667,11 @@ impl<'c> Driver<'c> {
                 fs_mismatch: (s.de_fs_mls - de_fs_sub).abs() / de_fs_sub.abs(),
                 de_omega_q: s.de_omega_q,
                 de_fs_q: s.de_fs_q,
-                de_fs_sub_q: fs_by_subtraction(last.de_db, s.de_omega_q),
+                de_fs_sub_q: fs_by_subtraction_q(last.de_db, s.de_omega_q, s.de_b_q),
+                de_b_q: s.de_b_q,
                 enstrophy_share_q: s.de_omega_q / last.de_db,
                 fs_mismatch_q: {
-                    let sub = fs_by_subtraction(last.de_db, s.de_omega_q);
+                    let sub = fs_by_subtraction_q(last.de_db, s.de_omega_q, s.de_b_q);
                     (s.de_fs_q - sub).abs() / sub.abs()
                 },
             }

@@ -1,0 +1,187 @@
+#!/usr/bin/env python3
+"""Figures and tables of docs/validation/breaking-wave.md (the paper's Figs 8-10).
+
+    python3 docs/validation/breaking_wave.py RUNS_DIR [OUT_DIR]
+
+RUNS_DIR holds standing-wave runs named N{100,200,400,800}-Re2000-eps{0.4,0.1}, as written by
+
+    sph-energy --threads 1 standing-wave --re 2000 --eps 0.4 --resolution 400 --t-end 2.5 \
+        --snapshot-every 0.125 --checkpoint-every 10m --out N400-Re2000-eps0.4
+
+Missing runs are left out. Figures go to OUT_DIR (default docs/validation/breaking-wave/), the
+tables to standard output (markdown). Needs numpy and matplotlib.
+"""
+import base64
+import csv
+import json
+import re
+import struct
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+RESOLUTIONS = [100, 200, 400, 800]
+# the breaking event: overturning at 1.25 T_lin, plunging jet, cavity, collapse by 1.875
+EVENT = (1.25, 2.0)
+FIG8_INSTANTS = [1.25, 1.375, 1.5, 1.625, 1.75, 1.875]
+
+
+def load(d):
+    rows = list(csv.DictReader(open(d / "energy.csv")))
+    cols = {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+    summary = json.loads((d / "summary.json").read_text()) if (d / "summary.json").exists() else None
+    t_lin = 2.0 * np.pi / np.sqrt(2.0 * np.pi * np.tanh(2.0 * np.pi))
+    e0 = cols["E_K"][0] + cols["E_P"][0]
+    return {"c": cols, "s": summary, "tl": t_lin, "e0": e0, "dir": d}
+
+
+def read_vtu(path):
+    s = open(path).read()
+    out = {}
+    for m in re.finditer(r'<DataArray type="(\w+)" Name="(\w+)"(?: NumberOfComponents="(\d+)")? '
+                         r'format="binary">\s*([^<]*)</DataArray>', s):
+        t, name, nc, data = m.groups()
+        raw = base64.b64decode(data.strip())
+        n = struct.unpack("<Q", raw[:8])[0]
+        dt = {"Float64": "<f8", "Int64": "<i8", "UInt64": "<u8", "UInt8": "u1"}[t]
+        a = np.frombuffer(raw[8:8 + n], dtype=dt)
+        nc = int(nc or 1)
+        out[name] = a.reshape(-1, nc) if nc > 1 else a
+    m = re.search(r'<Points>\s*<DataArray type="(\w+)"[^>]*format="binary">\s*([^<]*)</DataArray>', s)
+    raw = base64.b64decode(m.group(2).strip())
+    n = struct.unpack("<Q", raw[:8])[0]
+    out["pos"] = np.frombuffer(raw[8:8 + n], dtype="<f8").reshape(-1, 3)
+    return out
+
+
+def snapshot_at(run, t_over):
+    pvd = (run["dir"] / "snapshots.pvd").read_text()
+    ents = [(float(t), f) for t, f in re.findall(r'timestep="([^"]+)"[^>]*file="([^"]+)"', pvd)]
+    t, f = min(ents, key=lambda e: abs(e[0] / run["tl"] - t_over))
+    return (run["dir"] / f) if abs(t / run["tl"] - t_over) < 0.02 else None
+
+
+def at(run, t_over, col):
+    c = run["c"]
+    return np.interp(t_over * run["tl"], c["t"], c[col]) / run["e0"]
+
+
+def main():
+    runs_dir = Path(sys.argv[1])
+    out = Path(sys.argv[2]) if len(sys.argv) > 2 else HERE / "breaking-wave"
+    out.mkdir(parents=True, exist_ok=True)
+    runs = {}
+    for eps in ["0.4", "0.1"]:
+        for n in RESOLUTIONS:
+            d = runs_dir / f"N{n}-Re2000-eps{eps}"
+            if (d / "energy.csv").exists():
+                runs[(eps, n)] = load(d)
+
+    # Fig 9: E_K(t) and ΔE_ω(t), both forms
+    fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.6))
+    for (eps, n), r in runs.items():
+        c, tl, e0 = r["c"], r["tl"], r["e0"]
+        color = f"C{RESOLUTIONS.index(n)}"
+        style = "-" if eps == "0.4" else ":"
+        a.plot(c["t"] / tl, c["E_K"] / e0, style, color=color, label=f"ε {eps}, H/Δx {n}")
+        b.plot(c["t"] / tl, c["dE_omega_q"] / e0, style, color=color, label=f"ε {eps}, H/Δx {n}, Q")
+        if eps == "0.4":
+            b.plot(c["t"] / tl, c["dE_omega"] / e0, "--", color=color, lw=0.8,
+                   label=f"ε 0.4, H/Δx {n}, paper's MLS")
+    a.set(xlabel="t / T_lin", ylabel="E_K / E_M0", title="Kinetic energy, Re 2000 (paper Fig. 9 left)")
+    b.set(xlabel="t / T_lin", ylabel="ΔE_ω / E_M0", title="Enstrophy dissipation (paper Fig. 9 right)")
+    for ax in (a, b):
+        ax.axvspan(*EVENT, color="0.9")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "fig9_kinetic_enstrophy.png", dpi=110)
+
+    # Fig 10: ΔE_FS four ways, ε 0.4
+    fig, ax = plt.subplots(figsize=(7.5, 4.8))
+    for (eps, n), r in runs.items():
+        if eps != "0.4":
+            continue
+        c, tl, e0 = r["c"], r["tl"], r["e0"]
+        color = f"C{RESOLUTIONS.index(n)}"
+        ax.plot(c["t"] / tl, c["dE_FS_mls"] / e0, "--", color=color, lw=0.8, label=f"{n}: MLS (IV.36)")
+        ax.plot(c["t"] / tl, c["dE_FS_sub"] / e0, ":", color=color, lw=0.8, label=f"{n}: subtraction (IV.37)")
+        ax.plot(c["t"] / tl, c["dE_FS_q"] / e0, "-", color=color, label=f"{n}: on the surface (Q)")
+        ax.plot(c["t"] / tl, c["dE_FS_sub_q"] / e0, "-.", color=color, label=f"{n}: subtraction (Q)")
+    ax.axvspan(*EVENT, color="0.9")
+    ax.set(xlabel="t / T_lin", ylabel="ΔE_FS / E_M0",
+           title="Free-surface dissipation, Re 2000, ε 0.4 (paper Fig. 10)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(out / "fig10_free_surface.png", dpi=110)
+
+    # Fig 8: vorticity at the instants of the breaking event, one row per resolution
+    rows8 = [n for n in RESOLUTIONS if ("0.4", n) in runs]
+    fig, axs = plt.subplots(len(rows8), len(FIG8_INSTANTS), figsize=(3.1 * len(FIG8_INSTANTS), 2.7 * len(rows8)),
+                            squeeze=False)
+    for i, n in enumerate(rows8):
+        r = runs[("0.4", n)]
+        for j, tk in enumerate(FIG8_INSTANTS):
+            ax = axs[i][j]
+            ax.set_xticks([])
+            ax.set_yticks([])
+            p = snapshot_at(r, tk)
+            if p is None:
+                continue
+            d = read_vtu(p)
+            x = (d["pos"][:, 0] + 0.5) % 1.0  # the crest (x = 0, the periodic seam) in the middle
+            ax.scatter(x, d["pos"][:, 1], c=d["vorticity"], s=(300.0 / n) ** 2, cmap="RdBu_r",
+                       vmin=-8, vmax=8, linewidths=0, rasterized=True)
+            ax.set_aspect("equal")
+            ax.set_xlim(0.15, 0.85)
+            ax.set_ylim(-0.25, 0.45)
+            ax.set_title(f"H/Δx {n}, t = {tk} T_lin", fontsize=8)
+    fig.suptitle("Vorticity, Re 2000, ε 0.4 (paper Fig. 8; colour ±8 √(g/H))")
+    fig.tight_layout()
+    fig.savefig(out / "fig8_vorticity.png", dpi=110)
+
+    # the loss in the breaking event and where it goes
+    print(f"Loss over the breaking event, t/T_lin ∈ [{EVENT[0]}, {EVENT[1]}], in units of E_M0 "
+          "(negative: dissipated):\n")
+    print("| ε | H/Δx | ΔE_D+B | ΔE_ω (MLS) | ΔE_ω^Q | ΔE_FS^MLS | ΔE_FS^sub | ΔE_FS^Q | ΔE_FS^sub,Q | E_K at start |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    loss = {}
+    for (eps, n), r in sorted(runs.items(), key=lambda k: (k[0][0], k[0][1]), reverse=True):
+        if r["c"]["t"][-1] / r["tl"] < EVENT[1] - 1e-6:
+            continue
+        cols = ["dE_DB", "dE_omega", "dE_omega_q", "dE_FS_mls", "dE_FS_sub", "dE_FS_q", "dE_FS_sub_q"]
+        v = [at(r, EVENT[1], k) - at(r, EVENT[0], k) for k in cols]
+        loss[(eps, n)] = v
+        print(f"| {eps} | {n} | " + " | ".join(f"{x:+.4f}" for x in v) + f" | {at(r, EVENT[0], 'E_K'):.4f} |")
+    print("\nExcess of ε 0.4 over ε 0.1 in the same window (the breaking event's own loss):\n")
+    print("| H/Δx | ΔE_D+B | ΔE_ω (MLS) | ΔE_ω^Q | ΔE_FS^sub,Q |")
+    print("|---|---|---|---|---|")
+    for n in RESOLUTIONS:
+        if ("0.4", n) in loss and ("0.1", n) in loss:
+            a4, a1 = loss[("0.4", n)], loss[("0.1", n)]
+            print(f"| {n} | {a4[0] - a1[0]:+.4f} | {a4[1] - a1[1]:+.4f} | {a4[2] - a1[2]:+.4f} | {a4[6] - a1[6]:+.4f} |")
+
+    print("\nAt t = 2.5 T_lin:\n")
+    print("| ε | H/Δx | particles | steps | pair interactions | wall s (1 thread) | max residual | ΔE_ω/ΔE_D+B (paper, Q) | FS mismatch (paper, Q) |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for (eps, n), r in sorted(runs.items(), key=lambda k: (k[0][0], k[0][1]), reverse=True):
+        s = r["s"]
+        if s is None:
+            print(f"| {eps} | {n} | (not finished) | | | | | | |")
+            continue
+        x = s["decomposition"]
+        print(f"| {eps} | {n} | {s['particles']} | {s['steps']} | {s['pair_interactions']:.3e} | "
+              f"{s['wall_seconds']:.0f} | {s['max_abs_residual']:.1e} | "
+              f"{x['enstrophy_share']:.3f}, {x['enstrophy_share_q']:.3f} | "
+              f"{100 * x['fs_mismatch']:.1f} %, {100 * x['fs_mismatch_q']:.1f} % |")
+
+
+if __name__ == "__main__":
+    main()

@@ -209,12 +209,15 @@ fn dispatch(cli: Cli) -> Result<()> {
             }
             if let Some(r) = rows.last() {
                 note!(
-                    "[sph-energy] t = {:.4}: dE_omega = {:.4e}, dE_FS_mls = {:.4e}, dE_FS_sub = {:.4e}, dE_DB = {:.4e}",
+                    "[sph-energy] t = {:.4}: dE_omega = {:.4e}, dE_FS_mls = {:.4e}, dE_FS_sub = {:.4e}, dE_DB = {:.4e}; second order: dE_omega_q = {:.4e}, dE_FS_q = {:.4e}, dE_FS_sub_q = {:.4e}",
                     r.t,
                     r.de_omega,
                     r.de_fs_mls,
                     r.de_fs_sub,
-                    r.de_db
+                    r.de_db,
+                    r.de_omega_q,
+                    r.de_fs_q,
+                    r.de_fs_sub_q
                 );
             }
         }

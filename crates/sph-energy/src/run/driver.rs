@@ -5,80 +5,22 @@ use super::book::{Book, Dec, Pending, Saved};
 use super::dir::DirLock;
 use super::gauges::Gauges;
 use super::health::{first_non_finite, monitors, violations};
+use super::rows::{decomposition_summary, energy_row};
 use super::{
     CHECKPOINT, CheckpointEvery, LAST_GOOD, Observer, Progress, RunConfig, RunError, io_err,
 };
 use crate::case::{Action, Case, MAX_STEPS, Setup};
-use crate::diagnostics::dissipation::{
-    Convention, Diagnostics, fs_by_subtraction, fs_by_subtraction_q,
-};
+use crate::diagnostics::dissipation::{Convention, Diagnostics};
 use crate::diagnostics::energy::{Energies, EnergyOrigin, EnergyScale};
 use crate::integrator::Rk4;
 use crate::output::snapshot::write_snapshot;
 use crate::output::{CsvSeries, atomic_write};
 use crate::particles::State;
-use crate::records::{
-    DecompositionRow, DecompositionSummary, EnergyRow, ExtrasRow, FinalEnergies, Summary,
-};
-use crate::scheme::{Powers, Workspace};
+use crate::records::{EnergyRow, FinalEnergies, Summary};
+use crate::scheme::Workspace;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 use std::time::Instant;
-
-/// The energy row of `e` with the powers `p` (evaluated at its time), the monitors and the
-/// decomposition sample.
-fn energy_row(
-    e: &Energies,
-    p: &Powers,
-    mon: &super::health::Monitors,
-    dec: Option<&Dec>,
-    extras: bool,
-) -> EnergyRow {
-    EnergyRow {
-        t: e.t,
-        e_k: e.e_k,
-        e_p: e.e_p,
-        e_c: e.e_c,
-        e_i: e.e_i,
-        de_db: e.de_db,
-        de_wall: e.de_wall,
-        residual: e.residual,
-        e_m: e.e_k + e.e_p,
-        residual_internal: e.residual_internal,
-        de_visc_wall: e.de_visc_wall,
-        de_c_int: e.de_c_int,
-        p_db: p.p_db,
-        p_c: p.p_c,
-        p_wall: p.p_wall,
-        max_mach: mon.max_mach,
-        max_density_deviation: mon.max_rho_dev,
-        extras: extras.then_some(ExtrasRow {
-            de_delta: e.de_delta,
-            p_delta: p.p_delta,
-            escaped: mon.escaped as usize,
-        }),
-        decomposition: dec.map(|s| DecompositionRow {
-            p_omega: s.p.p_omega,
-            p_fs_mls: s.p.p_fs_mls,
-            p_fs_sub: fs_by_subtraction(p.p_db, s.p.p_omega),
-            de_omega: s.de_omega,
-            de_fs_mls: s.de_fs_mls,
-            de_fs_sub: fs_by_subtraction(e.de_db, s.de_omega),
-            p_b_mls: s.p.p_bulk,
-            n_surface: s.p.n_surface,
-            n_mls_flagged: s.p.n_mls_flagged,
-            p_omega_q: s.p.p_omega_q,
-            p_fs_q: s.p.p_fs_q,
-            p_fs_sub_q: fs_by_subtraction_q(p.p_db, s.p.p_omega_q, s.p.p_bulk_q),
-            de_omega_q: s.de_omega_q,
-            de_fs_q: s.de_fs_q,
-            de_fs_sub_q: fs_by_subtraction_q(e.de_db, s.de_omega_q, s.de_b_q),
-            n_quadratic_flagged: s.p.n_quadratic_flagged,
-            p_b_q: s.p.p_bulk_q,
-            de_b_q: s.de_b_q,
-        }),
-    }
-}
 
 /// The keys of `[health]` that differ between `a` and `b`, as `key: old → new`.
 fn health_change(a: &crate::case::HealthSpec, b: &crate::case::HealthSpec) -> String {
@@ -657,25 +599,7 @@ impl<'c> Driver<'c> {
         }
         let b = &self.book;
         let last = b.last;
-        let decomposition = b.last_dec.map(|s| {
-            let de_fs_sub = fs_by_subtraction(last.de_db, s.de_omega);
-            DecompositionSummary {
-                de_omega: s.de_omega,
-                de_fs_mls: s.de_fs_mls,
-                de_fs_sub,
-                enstrophy_share: s.de_omega / last.de_db,
-                fs_mismatch: (s.de_fs_mls - de_fs_sub).abs() / de_fs_sub.abs(),
-                de_omega_q: s.de_omega_q,
-                de_fs_q: s.de_fs_q,
-                de_fs_sub_q: fs_by_subtraction_q(last.de_db, s.de_omega_q, s.de_b_q),
-                de_b_q: s.de_b_q,
-                enstrophy_share_q: s.de_omega_q / last.de_db,
-                fs_mismatch_q: {
-                    let sub = fs_by_subtraction_q(last.de_db, s.de_omega_q, s.de_b_q);
-                    (s.de_fs_q - sub).abs() / sub.abs()
-                },
-            }
-        });
+        let decomposition = b.last_dec.map(|s| decomposition_summary(&last, &s));
         let wall = b.wall + self.started.elapsed().as_secs_f64();
         let n = self.state.len();
         let summary = Summary {

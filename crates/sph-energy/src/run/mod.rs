@@ -13,6 +13,7 @@ pub mod dir;
 mod driver;
 mod gauges;
 pub mod health;
+mod rows;
 
 use crate::case::Case;
 use crate::case::CaseError;

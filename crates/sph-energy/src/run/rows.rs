@@ -1,0 +1,83 @@
+//! The rows a run writes from its books: the energy row of `energy.csv` and the decomposition's
+//! part of `summary.json`.
+
+use super::book::Dec;
+use super::health::Monitors;
+use crate::diagnostics::dissipation::{fs_by_subtraction, fs_by_subtraction_q};
+use crate::diagnostics::energy::Energies;
+use crate::records::{DecompositionRow, DecompositionSummary, EnergyRow, ExtrasRow};
+use crate::scheme::Powers;
+
+/// The energy row of `e` with the powers `p` (evaluated at its time), the monitors and the
+/// decomposition sample.
+pub(super) fn energy_row(
+    e: &Energies,
+    p: &Powers,
+    mon: &Monitors,
+    dec: Option<&Dec>,
+    extras: bool,
+) -> EnergyRow {
+    EnergyRow {
+        t: e.t,
+        e_k: e.e_k,
+        e_p: e.e_p,
+        e_c: e.e_c,
+        e_i: e.e_i,
+        de_db: e.de_db,
+        de_wall: e.de_wall,
+        residual: e.residual,
+        e_m: e.e_k + e.e_p,
+        residual_internal: e.residual_internal,
+        de_visc_wall: e.de_visc_wall,
+        de_c_int: e.de_c_int,
+        p_db: p.p_db,
+        p_c: p.p_c,
+        p_wall: p.p_wall,
+        max_mach: mon.max_mach,
+        max_density_deviation: mon.max_rho_dev,
+        extras: extras.then_some(ExtrasRow {
+            de_delta: e.de_delta,
+            p_delta: p.p_delta,
+            escaped: mon.escaped as usize,
+        }),
+        decomposition: dec.map(|s| DecompositionRow {
+            p_omega: s.p.p_omega,
+            p_fs_mls: s.p.p_fs_mls,
+            p_fs_sub: fs_by_subtraction(p.p_db, s.p.p_omega),
+            de_omega: s.de_omega,
+            de_fs_mls: s.de_fs_mls,
+            de_fs_sub: fs_by_subtraction(e.de_db, s.de_omega),
+            p_b_mls: s.p.p_bulk,
+            n_surface: s.p.n_surface,
+            n_mls_flagged: s.p.n_mls_flagged,
+            p_omega_q: s.p.p_omega_q,
+            p_fs_q: s.p.p_fs_q,
+            p_fs_sub_q: fs_by_subtraction_q(p.p_db, s.p.p_omega_q, s.p.p_bulk_q),
+            de_omega_q: s.de_omega_q,
+            de_fs_q: s.de_fs_q,
+            de_fs_sub_q: fs_by_subtraction_q(e.de_db, s.de_omega_q, s.de_b_q),
+            n_quadratic_flagged: s.p.n_quadratic_flagged,
+            p_b_q: s.p.p_bulk_q,
+            de_b_q: s.de_b_q,
+        }),
+    }
+}
+
+/// The decomposition at the end of a run, from the last energy row's energies and sample.
+pub(super) fn decomposition_summary(last: &Energies, s: &Dec) -> DecompositionSummary {
+    let de_fs_sub = fs_by_subtraction(last.de_db, s.de_omega);
+    let de_fs_sub_q = fs_by_subtraction_q(last.de_db, s.de_omega_q, s.de_b_q);
+    DecompositionSummary {
+        de_omega: s.de_omega,
+        de_fs_mls: s.de_fs_mls,
+        de_fs_sub,
+        enstrophy_share: s.de_omega / last.de_db,
+        fs_mismatch: (s.de_fs_mls - de_fs_sub).abs() / de_fs_sub.abs(),
+        de_omega_q: s.de_omega_q,
+        de_fs_q: s.de_fs_q,
+        de_fs_sub_q,
+        de_b_q: s.de_b_q,
+        enstrophy_share_q: s.de_omega_q / last.de_db,
+        fs_mismatch_q: (s.de_fs_q - de_fs_sub_q).abs() / de_fs_sub_q.abs(),
+    }
+}

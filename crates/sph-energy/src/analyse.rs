@@ -96,6 +96,7 @@ pub fn analyse(dir: &Path) -> Result<Analysis, RunError> {
             id: (0..n as u64).collect(),
             t,
             acc: Accumulators::default(),
+            rig: Default::default(),
         };
         let err = |source| RunError::Neighbours { step: 0, t, source };
         let p = scheme

@@ -1,5 +1,6 @@
 //! Classical fourth-order Runge–Kutta on (r, u, ρ, e) and on the power accumulators (docs/theory.md §4.2), with the time-step rule of docs/theory.md §4.3.
 
+use crate::motion::{RigState, TankSample, rotate};
 use crate::neighbours::NeighbourError;
 use crate::parallel;
 use crate::particles::{Accumulators, State, Vec2};
@@ -33,6 +34,48 @@ fn axpy(acc: &mut Accumulators, w: f64, p: &Powers) {
     acc.de_wall += w * p.p_wall;
     acc.de_c += w * p.p_c;
     acc.de_delta += w * p.p_delta;
+    acc.de_ext += w * p.p_ext;
+    acc.de_tank += w * p.p_tank;
+    acc.de_rig += w * p.p_rig;
+}
+
+/// One evaluation of the right-hand side at time `t` (the structure at `rig`): the scheme's
+/// rates and powers, and for a moving tank its body force added stage by stage (eq. 10.1) with
+/// what the tank feels. With a rig, the structure's acceleration comes from the fluid's force of
+/// this very evaluation (which the body force does not change, eq. 10.3), so the coupling is
+/// explicit within each RK4 stage.
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate(
+    scheme: &Scheme,
+    ws: &mut Workspace,
+    pos: &[Vec2],
+    vel: &[Vec2],
+    rho: &[f64],
+    mass: &[f64],
+    t: f64,
+    rig: RigState,
+) -> Result<(Powers, Option<TankSample>), NeighbourError> {
+    let mut pw = scheme.rhs(ws, pos, vel, rho, mass)?;
+    let Some(tank) = scheme.tank.as_ref() else {
+        return Ok((pw, None));
+    };
+    let k0 = tank.kinematics(t, rig, [0.0; 2]);
+    let kin = match tank.rig() {
+        Some(_) => {
+            let f = rotate(k0.theta, pw.wall_force);
+            tank.kinematics(t, rig, [-f[0], -f[1]])
+        }
+        None => k0,
+    };
+    let frame = tank.frame(&kin, scheme.physics.gravity);
+    if !frame.is_rest() {
+        scheme.apply_frame(ws, &frame, &mut pw);
+    }
+    let p_rig = tank.rig().map_or(0.0, |r| r.power(t, rig));
+    let s = TankSample::new(tank, kin, pw.wall_force, pw.wall_moment, pw.p_ext, p_rig);
+    pw.p_tank = s.p_tank;
+    pw.p_rig = p_rig;
+    Ok((pw, Some(s)))
 }
 
 /// Courant numbers of the time-step rule (docs/theory.md §4.3).
@@ -94,6 +137,8 @@ pub struct StepInfo {
     pub powers: Powers,
     /// Ordered fluid-neighbour pairs summed over the four stages.
     pub pairs: u64,
+    /// What a moving tank felt at the start of the step (first stage).
+    pub tank: Option<TankSample>,
 }
 
 /// RK4 stepper with its stage buffers (reused; no allocation in the step once warmed up).
@@ -155,7 +200,21 @@ impl Rk4 {
         let n = state.len();
         let nu = scheme.physics.mu / scheme.physics.rho0;
         // Stage 1 at t_n.
-        let p1 = scheme.rhs(ws, &state.pos, &state.vel, &state.rho, &state.mass)?;
+        let (t0, rig0) = (state.t, state.rig);
+        let (p1, tank1) = evaluate(
+            scheme,
+            ws,
+            &state.pos,
+            &state.vel,
+            &state.rho,
+            &state.mass,
+            t0,
+            rig0,
+        )?;
+        let rig_accel = |s: &Option<TankSample>| s.map_or(0.0, |s| s.kin.a[0]);
+        // the structure's last stage rates (Ẋ_s, Ẍ_s) and their RK4 sum Σ w_s (Ẋ_s, Ẍ_s)
+        let mut rig_k = [rig0.v, rig_accel(&tank1)];
+        let mut rig_sum = rig_k;
         let dt_rule = ctl.dt(
             scheme.kernel.h,
             scheme.physics.c0,
@@ -216,13 +275,22 @@ impl Rk4 {
                     }
                 },
             );
-            let ps = scheme.rhs(
+            let rig_s = RigState {
+                x: rig0.x + cdt * rig_k[0],
+                v: rig0.v + cdt * rig_k[1],
+            };
+            let (ps, ts) = evaluate(
+                scheme,
                 ws,
                 &self.stage_pos,
                 &self.stage_vel,
                 &self.stage_rho,
                 &state.mass,
+                t0 + cdt,
+                rig_s,
             )?;
+            rig_k = [rig_s.v, rig_accel(&ts)];
+            rig_sum = [rig_sum[0] + w * rig_k[0], rig_sum[1] + w * rig_k[1]];
             axpy(&mut acc_sum, w, &ps);
             pairs += ps.pairs;
             w_prev = w;
@@ -266,14 +334,24 @@ impl Rk4 {
                 p_visc_wall: acc_sum.de_visc_wall,
                 p_wall: acc_sum.de_wall,
                 p_delta: acc_sum.de_delta,
+                p_ext: acc_sum.de_ext,
+                p_tank: acc_sum.de_tank,
+                p_rig: acc_sum.de_rig,
                 ..Powers::default()
             },
         );
+        if scheme.tank.as_ref().is_some_and(|t| t.rig().is_some()) {
+            state.rig = RigState {
+                x: rig0.x + h6 * rig_sum[0],
+                v: rig0.v + h6 * rig_sum[1],
+            };
+        }
         state.t += dt;
         Ok(StepInfo {
             dt,
             powers: p1,
             pairs,
+            tank: tank1,
         })
     }
 }

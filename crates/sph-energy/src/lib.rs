@@ -18,6 +18,7 @@ pub mod diagnostics;
 pub mod integrator;
 pub mod kernel;
 pub mod lanes;
+pub mod motion;
 pub mod neighbours;
 pub mod output;
 pub mod parallel;

@@ -24,6 +24,12 @@ pub struct Accumulators {
     pub de_c: f64,
     /// ∫ P_δ dt: the power of the δ-SPH density diffusion (docs/theory.md §0.4), 0 without it.
     pub de_delta: f64,
+    /// ∫ P_ext dt: the work of a moving tank's body force in the tank frame (eq. 10.2).
+    pub de_ext: f64,
+    /// ∫ P_tank dt: the work the tank does on the fluid in the lab (eq. 10.4).
+    pub de_tank: f64,
+    /// ∫ (F^ext Ẋ − c_s Ẋ²) dt: the work of the rig's external force and damper (eq. 10.7).
+    pub de_rig: f64,
 }
 
 /// The particle state advanced in time.
@@ -40,6 +46,8 @@ pub struct State {
     pub id: Vec<u64>,
     pub t: f64,
     pub acc: Accumulators,
+    /// The structure of a tank on a rig (zero otherwise), advanced with the fluid.
+    pub rig: crate::motion::RigState,
 }
 
 impl State {

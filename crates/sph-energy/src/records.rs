@@ -68,9 +68,59 @@ pub struct EnergyRow {
     pub max_density_deviation: f64,
     /// The columns of cases with walls of a chosen model or δ-SPH ([`EXTRAS_COLUMNS`]).
     pub extras: Option<ExtrasRow>,
+    /// The columns of a case with a `[tank]` table ([`TANK_COLUMNS`]).
+    pub tank: Option<TankRow>,
     /// The decomposition's columns, where it was evaluated.
     pub decomposition: Option<DecompositionRow>,
 }
+
+/// The tank's columns of `energy.csv` (docs/theory.md §10): its motion, what it feels and the
+/// powers of the moving frame.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TankRow {
+    pub x: f64,
+    pub z: f64,
+    pub theta: f64,
+    pub u: f64,
+    pub w: f64,
+    pub omega: f64,
+    pub a_x: f64,
+    pub a_z: f64,
+    pub f_x: f64,
+    pub f_z: f64,
+    pub moment: f64,
+    pub p_ext: f64,
+    pub de_ext: f64,
+    pub p_tank: f64,
+    pub w_tank: f64,
+    pub de_rig: f64,
+    pub w_rig: f64,
+    pub de_m_lab: f64,
+    pub residual_lab: f64,
+}
+
+/// The tank's columns, in file order after the extras.
+pub const TANK_COLUMNS: &[Column<TankRow>] = columns![TankRow;
+    "tank_x" => x, "length", "x_O(t) - x_O(0), the tank's surge (or the rig's sway X)";
+    "tank_z" => z, "length", "z_O(t) - z_O(0), the tank's heave";
+    "tank_theta" => theta, "rad", "roll angle θ, positive from x towards z";
+    "tank_u" => u, "velocity", "dx_O/dt";
+    "tank_w" => w, "velocity", "dz_O/dt";
+    "tank_omega" => omega, "1/time", "dθ/dt";
+    "tank_ax" => a_x, "acceleration", "d²x_O/dt²";
+    "tank_az" => a_z, "acceleration", "d²z_O/dt²";
+    "F_x" => f_x, "force", "the fluid's force on the tank, lab x (10.3)";
+    "F_z" => f_z, "force", "the fluid's force on the tank, lab z (10.3)";
+    "M_O" => moment, "moment", "the fluid's moment on the tank about its reference point O (10.3)";
+    "P_ext" => p_ext, "power", "Σ m u·b, the power of the moving frame's body force (10.2)";
+    "dE_ext" => de_ext, "energy", "∫P_ext dt (enters the residual, IV.33)";
+    "P_tank" => p_tank, "power", "-(F·V_O + M_O Ω), the power the tank gives the fluid in the lab (10.4)";
+    "W_tank" => w_tank, "energy", "∫P_tank dt, the work the tank has done on the fluid";
+    "dE_rig" => de_rig, "energy", "E_s - E_s(0) of the rig's structure (0 without a rig)";
+    "W_rig" => w_rig, "energy", "∫(F_ext X' - c_s X'²) dt on the structure (10.7)";
+    "dE_M_lab" => de_m_lab, "energy", "ΔE_M with lab velocities and positions";
+    "residual_lab" => residual_lab, "1", "the lab-frame closure (10.5, 10.8)/scale";
+];
 
 /// The columns of `energy.csv` written for a case with a `[walls]` or `[delta_sph]` table (the
 /// paper's cases keep their files as they were).
@@ -169,10 +219,13 @@ const LATER_DECOMPOSITION_COLUMNS: &[&str] = &[
 
 impl EnergyRow {
     /// The header of `energy.csv`.
-    pub fn header(decomposition: bool, extras: bool) -> Vec<&'static str> {
+    pub fn header(decomposition: bool, extras: bool, tank: bool) -> Vec<&'static str> {
         let mut h: Vec<&str> = ENERGY_COLUMNS.iter().map(|c| c.name).collect();
         if extras {
             h.extend(EXTRAS_COLUMNS.iter().map(|c| c.name));
+        }
+        if tank {
+            h.extend(TANK_COLUMNS.iter().map(|c| c.name));
         }
         if decomposition {
             h.extend(DECOMPOSITION_COLUMNS.iter().map(|c| c.name));
@@ -185,6 +238,9 @@ impl EnergyRow {
         let mut v: Vec<String> = ENERGY_COLUMNS.iter().map(|c| c.cell(self)).collect();
         if let Some(x) = &self.extras {
             v.extend(EXTRAS_COLUMNS.iter().map(|c| c.cell(x)));
+        }
+        if let Some(x) = &self.tank {
+            v.extend(TANK_COLUMNS.iter().map(|c| c.cell(x)));
         }
         if let Some(d) = &self.decomposition {
             v.extend(DECOMPOSITION_COLUMNS.iter().map(|c| c.cell(d)));
@@ -207,6 +263,8 @@ impl EnergyRow {
             .all(|(c, k)| k.is_some() || LATER_DECOMPOSITION_COLUMNS.contains(&c.name));
         let ext: Vec<Option<usize>> = EXTRAS_COLUMNS.iter().map(|c| idx(c.name)).collect();
         let with_ext = ext.iter().all(Option::is_some);
+        let tnk: Vec<Option<usize>> = TANK_COLUMNS.iter().map(|c| idx(c.name)).collect();
+        let with_tank = tnk.iter().all(Option::is_some);
         Ok(rows
             .iter()
             .map(|r| {
@@ -220,6 +278,13 @@ impl EnergyRow {
                         (c.set)(&mut x, r[k.expect("checked")]);
                     }
                     row.extras = Some(x);
+                }
+                if with_tank {
+                    let mut x = TankRow::default();
+                    for (c, k) in TANK_COLUMNS.iter().zip(&tnk) {
+                        (c.set)(&mut x, r[k.expect("checked")]);
+                    }
+                    row.tank = Some(x);
                 }
                 if with_dec {
                     let mut d = DecompositionRow::default();
@@ -347,6 +412,9 @@ pub fn columns_csv() -> String {
     for c in EXTRAS_COLUMNS {
         add("energy.csv", c.name, c.unit, c.meaning);
     }
+    for c in TANK_COLUMNS {
+        add("energy.csv", c.name, c.unit, c.meaning);
+    }
     for c in DECOMPOSITION_COLUMNS {
         add("energy.csv", c.name, c.unit, c.meaning);
     }
@@ -471,7 +539,7 @@ mod tests {
                 }
                 row.decomposition = Some(d);
             }
-            let header = EnergyRow::header(with, false);
+            let header = EnergyRow::header(with, false, false);
             assert_eq!(header.len(), row.cells().len());
             let text: String = format!("{}\n{}\n", header.join(","), row.cells().join(","));
             let path = dir.join("energy.csv");

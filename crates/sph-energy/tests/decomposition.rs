@@ -28,6 +28,7 @@ fn state(pos: Vec<Vec2>, vel: Vec<Vec2>, dx: f64) -> State {
         id: (0..n as u64).collect(),
         t: 0.0,
         acc: Accumulators::default(),
+        rig: Default::default(),
     }
 }
 

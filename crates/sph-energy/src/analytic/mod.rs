@@ -7,6 +7,7 @@ pub mod chebyshev;
 pub mod laplace;
 pub mod mode;
 pub mod quadrature;
+pub mod sloshing;
 
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};

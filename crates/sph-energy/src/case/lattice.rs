@@ -272,6 +272,18 @@ impl Case {
             mass,
             t: 0.0,
             acc: Accumulators::default(),
+            rig: crate::motion::RigState {
+                x: self
+                    .tank
+                    .as_ref()
+                    .and_then(|t| t.rig.as_ref())
+                    .map_or(0.0, |r| r.x0),
+                v: self
+                    .tank
+                    .as_ref()
+                    .and_then(|t| t.rig.as_ref())
+                    .map_or(0.0, |r| r.v0),
+            },
         };
         let physics = Physics {
             rho0: f.rho0,
@@ -283,6 +295,11 @@ impl Case {
         let walls = self.wall_model(kernel.support())?;
         let mut scheme = Scheme::with_walls(kernel, physics, self.domain(), walls);
         scheme.delta = self.delta_sph.map_or(0.0, |d| d.delta);
+        scheme.tank = self
+            .tank
+            .as_ref()
+            .map(crate::motion::Tank::from_spec)
+            .transpose()?;
         let t = &self.time;
         Ok(Setup {
             scheme,

@@ -175,6 +175,11 @@ impl Case {
         self.walls.is_some() || self.delta_sph.is_some()
     }
 
+    /// Whether energy.csv has the tank's columns (a `[tank]` table).
+    pub fn has_tank(&self) -> bool {
+        self.tank.is_some()
+    }
+
     /// Smoothing length h = (h/Δx) Δx.
     pub fn h(&self) -> f64 {
         self.particles.h_over_dx * self.particles.dx

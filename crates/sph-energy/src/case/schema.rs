@@ -273,4 +273,7 @@ pub struct Case {
     pub probes: Vec<ProbeSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub standing_wave: Option<StandingWaveMeta>,
+    /// `[tank]`: a moving tank (docs/theory.md §10), or a fixed one whose loads are written.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tank: Option<crate::motion::TankSpec>,
 }

@@ -138,6 +138,11 @@ impl Case {
         }
         self.validate_geometry()?;
         self.validate_probes()?;
+        if let Some(tank) = &self.tank {
+            let d = &self.domain;
+            let periodic = [d.x_min, d.x_max, d.z_min, d.z_max].contains(&Side::Periodic);
+            crate::motion::validate(tank, self.time.t_end, periodic)?;
+        }
         if let Some(d) = self.delta_sph
             && !(d.delta.is_finite() && d.delta > 0.0 && d.delta <= 1.0)
         {

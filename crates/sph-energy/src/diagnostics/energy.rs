@@ -1,6 +1,7 @@
 //! Energy bookkeeping (paper eq. IV.26–IV.34; docs/theory.md §5). All energies are accumulated
 //! as differences from t = 0 in f64.
 
+use crate::motion::{RigState, Tank};
 use crate::particles::State;
 use crate::particles::Vec2;
 use crate::scheme::Physics;
@@ -14,6 +15,51 @@ pub struct EnergyOrigin {
     pub e_c0: f64,
     /// E_M0 = E_K0, with E_P(0) := 0 (paper §V).
     pub e_m0: f64,
+    /// A moving tank and its lab-frame energies at t = 0 (see [`EnergyOrigin::with_tank`]).
+    pub tank: Option<(Tank, LabOrigin)>,
+}
+
+/// The lab-frame quantities of a moving tank at t = 0.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LabOrigin {
+    pub e_k: f64,
+    /// Σ m r in the lab.
+    pub moment: Vec2,
+    pub e_rig: f64,
+}
+
+/// The lab-frame budget of a moving tank (docs/theory.md §10.3).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TankEnergies {
+    /// ΔE_M in the lab: the change of Σ ½ m |v|² − Σ m g·r with lab velocities and positions.
+    pub de_m_lab: f64,
+    /// ∫P_tank dt, the work the tank has done on the fluid (eq. 10.4).
+    pub w_tank: f64,
+    /// E_s − E_s(0) of the rig's structure (0 without one).
+    pub de_rig: f64,
+    /// ∫(F^ext Ẋ − c_s Ẋ²) dt on the structure (eq. 10.7).
+    pub w_rig: f64,
+    /// The lab-frame closure divided by the scale (eq. 10.5 or 10.8).
+    pub residual_lab: f64,
+}
+
+/// (Σ ½ m |v_lab|², Σ m r_lab) of the particles of `state` in `tank` at its time.
+fn lab_sums(tank: &Tank, state: &State) -> (f64, Vec2) {
+    let k = tank.kinematics(state.t, state.rig, [0.0; 2]);
+    let (mut e, mut mr) = (0.0, [0.0; 2]);
+    for ((r, u), &m) in state.pos.iter().zip(&state.vel).zip(&state.mass) {
+        let c = tank.carried_velocity(&k, *r);
+        let v = [u[0] + c[0], u[1] + c[1]];
+        e += 0.5 * m * (v[0] * v[0] + v[1] * v[1]);
+        let q = tank.lab_position(&k, *r);
+        mr[0] += m * q[0];
+        mr[1] += m * q[1];
+    }
+    (e, mr)
+}
+
+fn rig_energy(tank: &Tank, s: RigState) -> f64 {
+    tank.rig().map_or(0.0, |r| r.energy(s))
 }
 
 /// The energy that normalises the residuals (docs/theory.md §5.2): the largest of E_M0 and the
@@ -25,6 +71,9 @@ pub struct EnergyScale {
     pub e_m0: f64,
     /// The largest energy exchanged so far.
     pub exchanged: f64,
+    /// The largest energy exchanged in the lab by a moving tank (|ΔE_M,lab|, |W_tank|, the
+    /// structure's energy), which normalises its lab-frame residual.
+    pub lab: f64,
 }
 
 impl EnergyScale {
@@ -32,6 +81,7 @@ impl EnergyScale {
         Self {
             e_m0,
             exchanged: 0.0,
+            lab: 0.0,
         }
     }
 
@@ -42,7 +92,13 @@ impl EnergyScale {
 
     /// Take the exchanges of `e` into account.
     fn update(&mut self, e: &Energies) {
-        for v in [e.e_k, e.e_p.abs(), e.e_c.abs(), e.de_db.abs()] {
+        for v in [
+            e.e_k,
+            e.e_p.abs(),
+            e.e_c.abs(),
+            e.de_db.abs(),
+            e.de_ext.abs(),
+        ] {
             self.exchanged = self.exchanged.max(v);
         }
     }
@@ -70,7 +126,11 @@ pub struct Energies {
     pub de_c_int: f64,
     /// ∫P_δ dt (δ-SPH, docs/theory.md §0.4).
     pub de_delta: f64,
-    /// (E_K + ΔE_P + ΔE_C - ΔE_{D+B} - ΔE_wall - ΔE_δ)/E_M0 - 1   (eq. IV.33).
+    /// ∫P_ext dt, the work of a moving tank's body force (eq. 10.2), 0 for a fixed tank.
+    pub de_ext: f64,
+    /// The lab-frame budget of a moving tank.
+    pub tank: Option<TankEnergies>,
+    /// (E_K + ΔE_P + ΔE_C - ΔE_{D+B} - ΔE_wall - ΔE_δ - ΔE_ext)/E_M0 - 1   (eq. IV.33, 10.2).
     pub residual: f64,
     /// (E_K + ΔE_P + E_I - ΔE_wall)/E_M0 - 1   (eq. IV.32).
     pub residual_internal: f64,
@@ -106,12 +166,60 @@ impl EnergyOrigin {
             pos0: state.pos.clone(),
             e_c0,
             e_m0,
+            tank: None,
         }
+    }
+
+    /// The origin with the lab-frame budget of `tank` (`state` the initial state).
+    pub fn with_tank(mut self, tank: Option<&Tank>, state: &State) -> Self {
+        self.tank = tank.map(|t| {
+            let (e_k, moment) = lab_sums(t, state);
+            let e_rig = rig_energy(t, state.rig);
+            (t.clone(), LabOrigin { e_k, moment, e_rig })
+        });
+        self
     }
 
     /// All energy terms of `state`, its exchanges taken into `scale`, the residuals divided by
     /// the scale (zero while nothing has been exchanged: every term is then zero).
     pub fn energies(&self, state: &State, ph: &Physics, scale: &mut EnergyScale) -> Energies {
+        let mut e = self.frame_energies(state, ph, scale);
+        if let Some((tank, o)) = &self.tank {
+            let g = ph.gravity;
+            let a = state.acc;
+            let (e_k, mr) = lab_sums(tank, state);
+            let de_p = -(g[0] * (mr[0] - o.moment[0]) + g[1] * (mr[1] - o.moment[1]));
+            let de_m_lab = e_k - o.e_k + de_p;
+            let de_rig = rig_energy(tank, state.rig) - o.e_rig;
+            // (10.5) prescribed: the tank's work comes in; (10.8) on a rig: the structure's
+            // energy and the work of its external force and damper
+            let work = if tank.rig().is_some() {
+                a.de_rig - de_rig
+            } else {
+                a.de_tank
+            };
+            for v in [o.e_rig, a.de_tank.abs(), de_m_lab.abs()] {
+                scale.lab = scale.lab.max(v);
+            }
+            let s = scale.value().max(scale.lab);
+            let lost = e.e_c - a.de_db - a.de_wall - a.de_delta;
+            e.tank = Some(TankEnergies {
+                de_m_lab,
+                w_tank: a.de_tank,
+                de_rig,
+                w_rig: a.de_rig,
+                residual_lab: if s > 0.0 {
+                    (de_m_lab + lost - work) / s
+                } else {
+                    0.0
+                },
+            });
+        }
+        e
+    }
+
+    /// The energies of the tank frame (eq. IV.33 with ΔE_ext).
+    fn frame_energies(&self, state: &State, ph: &Physics, scale: &mut EnergyScale) -> Energies {
         let g = ph.gravity;
         let e_k = kinetic_energy(&state.vel, &state.mass);
         let e_p = -state
@@ -135,6 +243,8 @@ impl EnergyOrigin {
             de_wall: a.de_wall,
             de_c_int: a.de_c,
             de_delta: a.de_delta,
+            de_ext: a.de_ext,
+            tank: None,
             residual: 0.0,
             residual_internal: 0.0,
         };
@@ -144,8 +254,11 @@ impl EnergyOrigin {
             // (IV.33) and (IV.32)
             // (the δ-SPH term after the others: subtracting its 0 leaves the paper's sums as they
             // were, bit for bit)
-            e.residual = (e_k + e_p + e_c - a.de_db - a.de_wall - a.de_delta - self.e_m0) / s;
-            e.residual_internal = (e_k + e_p + e_i - a.de_wall - a.de_delta - self.e_m0) / s;
+            // (ΔE_ext last, for the same reason)
+            e.residual =
+                (e_k + e_p + e_c - a.de_db - a.de_wall - a.de_delta - a.de_ext - self.e_m0) / s;
+            e.residual_internal =
+                (e_k + e_p + e_i - a.de_wall - a.de_delta - a.de_ext - self.e_m0) / s;
         }
         e
     }

@@ -186,7 +186,11 @@ mod tests {
                     de_wall: 1e-9,
                     de_c: 0.25,
                     de_delta: -3e-3,
+                    de_ext: 0.5e-3,
+                    de_tank: -2e-3,
+                    de_rig: 1e-5,
                 },
+                rig: crate::motion::RigState { x: 0.1, v: -0.0 },
             },
             book,
         }

@@ -135,7 +135,8 @@ impl<'c> Driver<'c> {
     ) -> Self {
         let mut setup = setup;
         setup.scheme.simd = cfg.simd;
-        let origin = EnergyOrigin::new(&setup.state, &setup.scheme.physics);
+        let origin = EnergyOrigin::new(&setup.state, &setup.scheme.physics)
+            .with_tank(setup.scheme.tank.as_ref(), &setup.state);
         let mut d = Driver {
             case,
             cfg,
@@ -179,7 +180,7 @@ impl<'c> Driver<'c> {
         let csv_path = dir.join("energy.csv");
         let csv = CsvSeries::create(
             &csv_path,
-            &EnergyRow::header(cfg.decomposition, case.has_extras()),
+            &EnergyRow::header(cfg.decomposition, case.has_extras(), case.has_tank()),
         )
         .map_err(io_err(&csv_path))?;
         let gauges = Gauges::open(case, dir, None)?;
@@ -258,7 +259,7 @@ impl<'c> Driver<'c> {
         let csv_path = dir.join("energy.csv");
         let csv = CsvSeries::resume(
             &csv_path,
-            &EnergyRow::header(decomposition, case.has_extras()),
+            &EnergyRow::header(decomposition, case.has_extras(), case.has_tank()),
             book.csv_bytes,
         )
         .map_err(io_err(&csv_path))?;
@@ -503,6 +504,7 @@ impl<'c> Driver<'c> {
                         &p.m,
                         p.d.as_ref(),
                         self.case.has_extras(),
+                        info.tank.as_ref(),
                     )
                     .cells(),
                 )
@@ -584,18 +586,30 @@ impl<'c> Driver<'c> {
         if let Some(p) = self.book.pending.take() {
             // powers at the final time: one diagnostic evaluation (the state is not changed)
             let s = &self.state;
-            let pw = self
-                .setup
-                .scheme
-                .rhs(&mut self.ws, &s.pos, &s.vel, &s.rho, &s.mass)
-                .map_err(|source| RunError::Neighbours {
-                    step: self.book.steps,
-                    t: s.t,
-                    source,
-                })?;
-            self.csv
-                .row(&energy_row(&p.e, &pw, &p.m, p.d.as_ref(), self.case.has_extras()).cells())
-                .map_err(io_err(&csv_path))?;
+            let (pw, tank) = crate::integrator::evaluate(
+                &self.setup.scheme,
+                &mut self.ws,
+                &s.pos,
+                &s.vel,
+                &s.rho,
+                &s.mass,
+                s.t,
+                s.rig,
+            )
+            .map_err(|source| RunError::Neighbours {
+                step: self.book.steps,
+                t: s.t,
+                source,
+            })?;
+            let row = energy_row(
+                &p.e,
+                &pw,
+                &p.m,
+                p.d.as_ref(),
+                self.case.has_extras(),
+                tank.as_ref(),
+            );
+            self.csv.row(&row.cells()).map_err(io_err(&csv_path))?;
         }
         let b = &self.book;
         let last = b.last;

@@ -5,7 +5,8 @@ use super::book::Dec;
 use super::health::Monitors;
 use crate::diagnostics::dissipation::{fs_by_subtraction, fs_by_subtraction_q};
 use crate::diagnostics::energy::Energies;
-use crate::records::{DecompositionRow, DecompositionSummary, EnergyRow, ExtrasRow};
+use crate::motion::TankSample;
+use crate::records::{DecompositionRow, DecompositionSummary, EnergyRow, ExtrasRow, TankRow};
 use crate::scheme::Powers;
 
 /// The energy row of `e` with the powers `p` (evaluated at its time), the monitors and the
@@ -16,6 +17,7 @@ pub(super) fn energy_row(
     mon: &Monitors,
     dec: Option<&Dec>,
     extras: bool,
+    tank: Option<&TankSample>,
 ) -> EnergyRow {
     EnergyRow {
         t: e.t,
@@ -39,6 +41,30 @@ pub(super) fn energy_row(
             de_delta: e.de_delta,
             p_delta: p.p_delta,
             escaped: mon.escaped as usize,
+        }),
+        tank: tank.map(|s| {
+            let (k, te) = (&s.kin, e.tank.unwrap_or_default());
+            TankRow {
+                x: k.x[0],
+                z: k.x[1],
+                theta: k.theta,
+                u: k.v[0],
+                w: k.v[1],
+                omega: k.omega,
+                a_x: k.a[0],
+                a_z: k.a[1],
+                f_x: s.force[0],
+                f_z: s.force[1],
+                moment: s.moment,
+                p_ext: s.p_ext,
+                de_ext: e.de_ext,
+                p_tank: s.p_tank,
+                w_tank: te.w_tank,
+                de_rig: te.de_rig,
+                w_rig: te.w_rig,
+                de_m_lab: te.de_m_lab,
+                residual_lab: te.residual_lab,
+            }
         }),
         decomposition: dec.map(|s| DecompositionRow {
             p_omega: s.p.p_omega,

@@ -10,6 +10,7 @@
 //!
 //! The equations of one pair are written once, in [`equations`].
 
+mod body;
 mod delta;
 pub mod equations;
 mod fluid_pairs;
@@ -24,6 +25,7 @@ use crate::boundary::mirror::{GhostParams, Ghosts, build_ghosts};
 use crate::boundary::{Domain, WallModel};
 use crate::kernel::WendlandC2;
 use crate::lanes::SimdForm;
+use crate::motion::Frame;
 use crate::neighbours::CellList;
 use crate::neighbours::NeighbourError;
 use crate::parallel::SetOnDrop;
@@ -99,6 +101,19 @@ pub struct Powers {
     pub max_approach: f64,
     /// Number of ordered (fluid, neighbour) pairs inside the support, neighbour ≠ self.
     pub pairs: u64,
+    /// Σ m (a − g − b): the walls' force on the fluid, tank axes (the fluid-fluid forces cancel
+    /// pair by pair), eq. (10.3).
+    pub wall_force: Vec2,
+    /// Σ m r × (a − g − b): its moment about the origin.
+    pub wall_moment: f64,
+    /// P_ext = Σ m u·b, the power of the moving tank's body force (eq. 10.2; 0 for a fixed
+    /// tank).
+    pub p_ext: f64,
+    /// P_tank, the power the tank gives the fluid in the lab (eq. 10.4), set by
+    /// [`crate::integrator::evaluate`].
+    pub p_tank: f64,
+    /// The power of a rig's external force and damper on the structure (eq. 10.7).
+    pub p_rig: f64,
 }
 
 impl Powers {
@@ -116,6 +131,12 @@ impl Powers {
         self.max_acc = self.max_acc.max(o.max_acc);
         self.max_approach = self.max_approach.max(o.max_approach);
         self.pairs += o.pairs;
+        self.wall_force[0] += o.wall_force[0];
+        self.wall_force[1] += o.wall_force[1];
+        self.wall_moment += o.wall_moment;
+        self.p_ext += o.p_ext;
+        self.p_tank += o.p_tank;
+        self.p_rig += o.p_rig;
         self
     }
 }
@@ -145,6 +166,9 @@ pub struct Scheme {
     pub simd: SimdForm,
     /// The δ-SPH coefficient δ (docs/theory.md §0.4); 0: no density diffusion (the paper's).
     pub delta: f64,
+    /// A moving tank (docs/theory.md §10): its body force is added by the integrator stage by
+    /// stage through [`Scheme::apply_frame`]; `None` for a fixed box.
+    pub tank: Option<crate::motion::Tank>,
     walls: WallModel,
     /// The dummy model's contact repulsion (docs/theory.md §3.3).
     contact: Option<Contact>,
@@ -175,9 +199,17 @@ impl Scheme {
             reduction: Reduction::Ordered,
             simd: SimdForm::Auto,
             delta: 0.0,
+            tank: None,
             walls,
             contact,
         }
+    }
+
+    /// Add the moving tank's body force of `frame` to the rates of the last evaluation
+    /// (eq. 10.1), its power into `pw.p_ext` and `pw.dek_dt`, and take the accelerations'
+    /// maximum again.
+    pub fn apply_frame(&self, ws: &mut Workspace, frame: &Frame, pw: &mut Powers) {
+        body::pass(ws, frame, pw);
     }
 
     /// The wall model.

@@ -53,6 +53,13 @@ pub(super) fn pass(
             max_acc: r.acc[0] * r.acc[0] + r.acc[1] * r.acc[1],
             max_approach: contact.map_or(0.0, |c| c.approach_rate([fs.x[k], fs.z[k]], u)),
             pairs: *pairs as u64,
+            // before any body force of a moving tank (added by `body::pass`): a − g is what the
+            // pairs and the walls give
+            wall_force: [m * (r.acc[0] - g[0]), m * (r.acc[1] - g[1])],
+            wall_moment: m * (fs.x[k] * (r.acc[1] - g[1]) - fs.z[k] * (r.acc[0] - g[0])),
+            p_ext: 0.0,
+            p_tank: 0.0,
+            p_rig: 0.0,
         }
     };
     let ordered = reduction == Reduction::Ordered;

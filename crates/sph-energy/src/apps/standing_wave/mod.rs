@@ -183,6 +183,7 @@ impl StandingWave {
                 init: self.init,
                 t_lin,
             }),
+            tank: None,
         };
         case.validate()?;
         Ok(case)

@@ -1,0 +1,448 @@
+//! Moving tanks (docs/theory.md §10): the tank's motion (prescribed surge, heave and roll, or
+//! the tank on a sway spring–mass driven by the fluid), the non-inertial body force that the
+//! scheme adds in the tank frame, and what the tank feels (force, moment, the power it gives the
+//! fluid).
+//!
+//! The fluid is solved in the tank frame: the walls, the cell list and the dummy particles stay
+//! where they are, and the motion enters as a body force (eq. 10.1). Moving walls in the lab
+//! frame would move the wall particles, their cells and the contact model every stage, and the
+//! walls' own kinematics would enter the wall model's extrapolation; the frame change is exact
+//! and touches one pass.
+
+mod signal;
+
+pub use signal::{Signal, SignalSpec};
+
+use crate::case::{CaseError, invalid};
+use crate::particles::Vec2;
+use serde::{Deserialize, Serialize};
+
+/// J v: v turned by +90° in the (x, z) plane (x towards z). A rotation rate Ω (positive from x
+/// towards z) acts as Ω × v = Ω J v.
+#[inline]
+pub fn perp(v: Vec2) -> Vec2 {
+    [-v[1], v[0]]
+}
+
+/// R(θ) v: v in tank axes turned into lab axes (the tank turned by θ from x towards z).
+#[inline]
+pub fn rotate(theta: f64, v: Vec2) -> Vec2 {
+    let (s, c) = theta.sin_cos();
+    [c * v[0] - s * v[1], s * v[0] + c * v[1]]
+}
+
+/// The 2D cross product a × b = a_x b_z − a_z b_x (a moment, positive from x towards z).
+#[inline]
+pub fn cross(a: Vec2, b: Vec2) -> f64 {
+    a[0] * b[1] - a[1] * b[0]
+}
+
+fn zero() -> f64 {
+    0.0
+}
+
+/// `[tank.rig]`: the tank on a linear spring–mass in sway (a tuned liquid damper on its
+/// structure): m_s Ẍ + c_s Ẋ + k_s X = F_x^fluid + F^ext(t)   (eq. 10.6).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RigSpec {
+    /// Structure mass m_s (the tank's own mass included, the liquid's not).
+    pub mass: f64,
+    /// Spring stiffness k_s.
+    pub stiffness: f64,
+    /// Structural damping c_s (default 0).
+    #[serde(default = "zero")]
+    pub damping: f64,
+    /// Initial displacement X(0) (default 0).
+    #[serde(default = "zero")]
+    pub x0: f64,
+    /// Initial velocity Ẋ(0) (default 0); the liquid starts with it (at rest in the tank).
+    #[serde(default = "zero")]
+    pub v0: f64,
+    /// External force on the structure F^ext(t) (default none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force: Option<SignalSpec>,
+}
+
+/// `[tank]`: the tank's motion and what it feels. The columns of the tank (force, moment,
+/// powers) join energy.csv whenever the table is given, a fixed tank included.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TankSpec {
+    /// The tank's reference point O in tank coordinates: surge and heave move it, roll turns
+    /// the tank about it, the moment is taken about it (default [0, 0]).
+    #[serde(default)]
+    pub pivot: [f64; 2],
+    /// x_O(t) − x_O(0) in the lab.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub surge: Option<SignalSpec>,
+    /// z_O(t) − z_O(0) in the lab.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heave: Option<SignalSpec>,
+    /// θ(t) in radians, positive from x towards z (anticlockwise with z up).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub roll: Option<SignalSpec>,
+    /// The tank on a sway spring–mass instead of a prescribed motion.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rig: Option<RigSpec>,
+}
+
+/// The structure's state (sway displacement and velocity), advanced by the RK4 stages with the
+/// fluid; zero without a rig.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct RigState {
+    pub x: f64,
+    pub v: f64,
+}
+
+/// The tank's kinematics at one instant, lab frame: the reference point's displacement,
+/// velocity and acceleration, and the roll angle, rate and angular acceleration.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Kinematics {
+    pub x: Vec2,
+    pub v: Vec2,
+    pub a: Vec2,
+    pub theta: f64,
+    pub omega: f64,
+    pub alpha: f64,
+}
+
+/// The runtime rig.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rig {
+    pub mass: f64,
+    pub stiffness: f64,
+    pub damping: f64,
+    pub force: Option<Signal>,
+}
+
+impl Rig {
+    /// F^ext(t).
+    pub fn external(&self, t: f64) -> f64 {
+        self.force.as_ref().map_or(0.0, |f| f.eval(t)[0])
+    }
+
+    /// Ẍ from the fluid's force on the tank F_x (lab axes), eq. (10.6).
+    pub fn acceleration(&self, t: f64, s: RigState, fluid_force_x: f64) -> f64 {
+        (fluid_force_x + self.external(t) - self.stiffness * s.x - self.damping * s.v) / self.mass
+    }
+
+    /// The power of the external force and the damper on the structure, F^ext Ẋ − c_s Ẋ².
+    pub fn power(&self, t: f64, s: RigState) -> f64 {
+        (self.external(t) - self.damping * s.v) * s.v
+    }
+
+    /// E_s = ½ m_s Ẋ² + ½ k_s X².
+    pub fn energy(&self, s: RigState) -> f64 {
+        0.5 * self.mass * s.v * s.v + 0.5 * self.stiffness * s.x * s.x
+    }
+}
+
+/// How the tank moves.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Drive {
+    /// Prescribed surge, heave and roll (each may be absent: a fixed degree of freedom).
+    Prescribed {
+        surge: Option<Signal>,
+        heave: Option<Signal>,
+        roll: Option<Signal>,
+    },
+    /// The tank on a sway spring–mass.
+    Rig(Rig),
+}
+
+/// The tank: its reference point and its drive.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tank {
+    pub pivot: Vec2,
+    pub drive: Drive,
+}
+
+/// The non-inertial frame of one evaluation: what the body force of eq. (10.1) needs, in tank
+/// axes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Frame {
+    pub pivot: Vec2,
+    /// g_T(t) − g: the turn of gravity in tank axes (zero without roll).
+    pub g_turn: Vec2,
+    /// The reference point's acceleration in tank axes.
+    pub a_pivot: Vec2,
+    pub omega: f64,
+    pub alpha: f64,
+}
+
+impl Frame {
+    /// The body force per unit mass beyond the case's gravity g, at r with velocity u in the
+    /// tank frame   (eq. 10.1):
+    /// b = (g_T − g) − a_O − Ω̇ J(r − r_O) + Ω² (r − r_O) − 2Ω J u.
+    #[inline]
+    pub fn body(&self, r: Vec2, u: Vec2) -> Vec2 {
+        let rho = [r[0] - self.pivot[0], r[1] - self.pivot[1]];
+        let (jr, ju) = (perp(rho), perp(u));
+        let w2 = self.omega * self.omega;
+        [
+            self.g_turn[0] - self.a_pivot[0] - self.alpha * jr[0] + w2 * rho[0]
+                - 2.0 * self.omega * ju[0],
+            self.g_turn[1] - self.a_pivot[1] - self.alpha * jr[1] + w2 * rho[1]
+                - 2.0 * self.omega * ju[1],
+        ]
+    }
+
+    /// Whether the frame is inertial and gravity unturned (a fixed tank, or one between
+    /// motions): the body force is then zero and the pass is skipped.
+    pub fn is_rest(&self) -> bool {
+        self.g_turn == [0.0; 2]
+            && self.a_pivot == [0.0; 2]
+            && self.omega == 0.0
+            && self.alpha == 0.0
+    }
+}
+
+impl Tank {
+    /// The tank of `[tank]`.
+    pub fn from_spec(spec: &TankSpec) -> Result<Tank, CaseError> {
+        let sig = |s: &Option<SignalSpec>, f: &str| s.as_ref().map(|s| s.build(f)).transpose();
+        let drive = match &spec.rig {
+            Some(r) => Drive::Rig(Rig {
+                mass: r.mass,
+                stiffness: r.stiffness,
+                damping: r.damping,
+                force: sig(&r.force, "tank.rig.force")?,
+            }),
+            None => Drive::Prescribed {
+                surge: sig(&spec.surge, "tank.surge")?,
+                heave: sig(&spec.heave, "tank.heave")?,
+                roll: sig(&spec.roll, "tank.roll")?,
+            },
+        };
+        Ok(Tank {
+            pivot: spec.pivot,
+            drive,
+        })
+    }
+
+    /// The rig, if the tank is on one.
+    pub fn rig(&self) -> Option<&Rig> {
+        match &self.drive {
+            Drive::Rig(r) => Some(r),
+            Drive::Prescribed { .. } => None,
+        }
+    }
+
+    /// Whether the tank rolls.
+    pub fn rolls(&self) -> bool {
+        matches!(&self.drive, Drive::Prescribed { roll: Some(_), .. })
+    }
+
+    /// The kinematics at t. With a rig, the structure's state `s` and the fluid's force on the
+    /// tank `fluid_force` (lab axes) give the acceleration; prescribed motions ignore both.
+    pub fn kinematics(&self, t: f64, s: RigState, fluid_force: Vec2) -> Kinematics {
+        match &self.drive {
+            Drive::Prescribed { surge, heave, roll } => {
+                let e = |s: &Option<Signal>| s.as_ref().map_or([0.0; 3], |s| s.eval(t));
+                let (x, z, th) = (e(surge), e(heave), e(roll));
+                Kinematics {
+                    x: [x[0], z[0]],
+                    v: [x[1], z[1]],
+                    a: [x[2], z[2]],
+                    theta: th[0],
+                    omega: th[1],
+                    alpha: th[2],
+                }
+            }
+            Drive::Rig(r) => Kinematics {
+                x: [s.x, 0.0],
+                v: [s.v, 0.0],
+                a: [r.acceleration(t, s, fluid_force[0]), 0.0],
+                ..Kinematics::default()
+            },
+        }
+    }
+
+    /// The frame of kinematics `k` for the case's gravity `g` (lab axes).
+    pub fn frame(&self, k: &Kinematics, g: Vec2) -> Frame {
+        let gt = rotate(-k.theta, g);
+        Frame {
+            pivot: self.pivot,
+            g_turn: [gt[0] - g[0], gt[1] - g[1]],
+            a_pivot: rotate(-k.theta, k.a),
+            omega: k.omega,
+            alpha: k.alpha,
+        }
+    }
+
+    /// The velocity in the lab (tank axes) of the tank's point r: R(−θ)V_O + Ω J(r − r_O).
+    #[inline]
+    pub fn carried_velocity(&self, k: &Kinematics, r: Vec2) -> Vec2 {
+        let v = rotate(-k.theta, k.v);
+        let jr = perp([r[0] - self.pivot[0], r[1] - self.pivot[1]]);
+        [v[0] + k.omega * jr[0], v[1] + k.omega * jr[1]]
+    }
+
+    /// The tank's point r in the lab: r_O + x_O(t) + R(θ)(r − r_O).
+    #[inline]
+    pub fn lab_position(&self, k: &Kinematics, r: Vec2) -> Vec2 {
+        let q = rotate(k.theta, [r[0] - self.pivot[0], r[1] - self.pivot[1]]);
+        [self.pivot[0] + k.x[0] + q[0], self.pivot[1] + k.x[1] + q[1]]
+    }
+}
+
+/// What the tank feels at one evaluation, from the scheme's wall force on the fluid.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TankSample {
+    pub kin: Kinematics,
+    /// The fluid's force on the tank, lab axes: −R(θ) Σ m (a − g − b)   (eq. 10.3).
+    pub force: Vec2,
+    /// The fluid's moment on the tank about O: −Σ m (r − r_O) × (a − g − b)   (eq. 10.3).
+    pub moment: f64,
+    /// P_ext = Σ m u·b, the power of the frame's body force in the tank frame (eq. 10.2).
+    pub p_ext: f64,
+    /// P_tank = −(F·V_O + M Ω): the power the tank gives the fluid in the lab (eq. 10.4).
+    pub p_tank: f64,
+    /// The power of the rig's external force and damper (0 without a rig), eq. (10.7).
+    pub p_rig: f64,
+}
+
+impl TankSample {
+    /// The sample from the wall force on the fluid in tank axes `f_wall` = Σ m (a − g − b), its
+    /// moment about the origin `m_wall_origin`, and the body force's power `p_ext`.
+    pub fn new(
+        tank: &Tank,
+        kin: Kinematics,
+        f_wall: Vec2,
+        m_wall_origin: f64,
+        p_ext: f64,
+        p_rig: f64,
+    ) -> TankSample {
+        // about O: Σ (r − r_O) × f = Σ r × f − r_O × Σ f
+        let m_o = m_wall_origin - cross(tank.pivot, f_wall);
+        let f_lab = rotate(kin.theta, f_wall);
+        let force = [-f_lab[0], -f_lab[1]];
+        TankSample {
+            kin,
+            force,
+            moment: -m_o,
+            p_ext,
+            p_tank: -(force[0] * kin.v[0] + force[1] * kin.v[1] - m_o * kin.omega),
+            p_rig,
+        }
+    }
+}
+
+/// Checks of `[tank]` that need the rest of the case (`periodic`: whether a side is periodic).
+pub fn validate(spec: &TankSpec, t_end: f64, periodic: bool) -> Result<(), CaseError> {
+    let p = spec.pivot;
+    if !(p[0].is_finite() && p[1].is_finite()) {
+        return Err(invalid(
+            "tank.pivot",
+            format!("[{}, {}]", p[0], p[1]),
+            "must be finite",
+        ));
+    }
+    for (s, f) in [
+        (&spec.surge, "tank.surge"),
+        (&spec.heave, "tank.heave"),
+        (&spec.roll, "tank.roll"),
+    ] {
+        if let Some(s) = s {
+            s.validate(f, t_end)?;
+        }
+    }
+    if spec.roll.is_some() && periodic {
+        return Err(invalid(
+            "tank.roll",
+            "(given)",
+            "a rolling tank must be closed: no side of [domain] may be periodic",
+        ));
+    }
+    if let Some(r) = &spec.rig {
+        if spec.surge.is_some() || spec.heave.is_some() || spec.roll.is_some() {
+            return Err(invalid(
+                "tank.rig",
+                "(given)",
+                "a tank on a rig moves with it: give either [tank.rig] or surge/heave/roll",
+            ));
+        }
+        let pos = |v: f64, f: &str| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(f, v, "must be a positive number"))
+            }
+        };
+        pos(r.mass, "tank.rig.mass")?;
+        pos(r.stiffness, "tank.rig.stiffness")?;
+        if !(r.damping.is_finite() && r.damping >= 0.0) {
+            return Err(invalid("tank.rig.damping", r.damping, "must be ≥ 0"));
+        }
+        for (v, f) in [(r.x0, "tank.rig.x0"), (r.v0, "tank.rig.v0")] {
+            if !v.is_finite() {
+                return Err(invalid(f, v, "must be finite"));
+            }
+        }
+        if let Some(s) = &r.force {
+            s.validate("tank.rig.force", t_end)?;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn body_force_is_the_lab_acceleration_of_a_particle_fixed_in_the_tank() {
+        // a particle at rest in a rolling, surging tank moves in the lab as the tank's point;
+        // its lab acceleration, by finite differences of lab_position, is g − (g_T + b) turned
+        // into the lab: b must be minus the frame's acceleration at that point
+        let tank = Tank {
+            pivot: [0.3, 0.1],
+            drive: Drive::Prescribed {
+                surge: Some(Signal::harmonic(0.2, 1.3, 0.4, 0.0)),
+                heave: Some(Signal::harmonic(0.1, 0.7, -0.2, 0.0)),
+                roll: Some(Signal::harmonic(0.3, 2.1, 0.9, 0.0)),
+            },
+        };
+        let g = [0.0, -9.81];
+        let r = [0.8, -0.4];
+        let t = 0.37;
+        let h = 1e-4;
+        let at = |t: f64| tank.lab_position(&tank.kinematics(t, RigState::default(), [0.0; 2]), r);
+        let (a, b, c) = (at(t - h), at(t), at(t + h));
+        let acc_lab = [
+            (a[0] - 2.0 * b[0] + c[0]) / (h * h),
+            (a[1] - 2.0 * b[1] + c[1]) / (h * h),
+        ];
+        let k = tank.kinematics(t, RigState::default(), [0.0; 2]);
+        let f = tank.frame(&k, g);
+        let bf = f.body(r, [0.0; 2]);
+        // in tank axes the particle does not accelerate: a_rel = g + b + (the lab force per
+        // unit mass that holds it) = 0, and the holding force is acc_lab − g (lab axes)
+        let hold = rotate(-k.theta, [acc_lab[0] - g[0], acc_lab[1] - g[1]]);
+        for d in 0..2 {
+            let sum = g[d] + bf[d] + hold[d];
+            assert!(sum.abs() < 1e-5, "component {d}: {sum}");
+        }
+        // the carried velocity is the lab velocity (tank axes) of that point
+        let v_lab = [(c[0] - a[0]) / (2.0 * h), (c[1] - a[1]) / (2.0 * h)];
+        let v = rotate(k.theta, tank.carried_velocity(&k, r));
+        for d in 0..2 {
+            assert!((v[d] - v_lab[d]).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn coriolis_force_does_no_work() {
+        let f = Frame {
+            pivot: [0.0; 2],
+            g_turn: [0.0; 2],
+            a_pivot: [0.0; 2],
+            omega: 1.7,
+            alpha: 0.0,
+        };
+        let (r, u) = ([0.0; 2], [0.3, -1.1]);
+        let b = f.body(r, u);
+        assert!((b[0] * u[0] + b[1] * u[1]).abs() < 1e-15);
+    }
+}

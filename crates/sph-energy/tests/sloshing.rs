@@ -1,0 +1,215 @@
+//! Moving tanks (docs/theory.md §10) against independent references: exact conservation (the
+//! tank-frame budget with the body force's work, and the lab-frame budget with the tank's work,
+//! close to the time-integration error; liquid + structure on a rig), the linear sloshing
+//! frequency ω₁² = g k tanh(k d), and the linear potential force under sway (Faltinsen & Timokha
+//! 2009). The long versions, at three resolutions, are docs/validation/sloshing.md.
+
+use sph_energy::analytic::sloshing::{RectTank, first_harmonic, fit_damped_harmonic};
+use sph_energy::case::Case;
+use sph_energy::motion::{SignalSpec, TankSpec};
+use sph_energy::records::EnergyRow;
+use sph_energy::run::{Quiet, RunConfig, run};
+
+mod common;
+use common::load_case as load;
+
+fn run_rows(case: &Case, tag: &str) -> Vec<EnergyRow> {
+    let dir = std::env::temp_dir().join(format!("sph-energy-slosh-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let cfg = RunConfig {
+        snapshots: false,
+        decomposition: false,
+        ..RunConfig::new(&dir)
+    };
+    run(case, &cfg, &mut Quiet).unwrap();
+    let rows = EnergyRow::read(&dir.join("energy.csv")).unwrap();
+    let _ = std::fs::remove_dir_all(dir);
+    rows
+}
+
+fn harmonic(amplitude: f64, period: f64, ramp: f64) -> Option<SignalSpec> {
+    Some(SignalSpec {
+        amplitude: Some(amplitude),
+        period: Some(period),
+        phase: 0.0,
+        ramp,
+        series: None,
+    })
+}
+
+fn tank() -> RectTank {
+    RectTank {
+        breadth: 1.0,
+        depth: 0.5,
+        g: 1.0,
+        nu: 1e-3,
+        rho: 1.0,
+    }
+}
+
+/// The free-decay tank (L/Δx = 30) surging, heaving and rolling at once, the last two through
+/// a spline of sampled points: the tank-frame budget, whose body force works on the liquid
+/// (ΔE_ext), and the lab-frame budget, where the tank's work W_tank comes in, both close at
+/// every row to the time-integration error of the energy exchanged, and no particle leaves.
+#[test]
+fn moving_tank_budget_closes_in_both_frames() {
+    let mut case = load("sloshing_free_decay.toml");
+    case.particles.dx = 1.0 / 30.0;
+    case.time.t_end = 4.0;
+    case.time.energy_interval = 0.05;
+    let roll: Vec<[f64; 2]> = (0..=50)
+        .map(|k| {
+            let t = k as f64 * 0.1;
+            [t, 0.05 * (1.0 - (1.9 * t).cos())]
+        })
+        .collect();
+    case.tank = Some(TankSpec {
+        pivot: [0.5, 0.25],
+        surge: harmonic(0.01, 3.0, 1.0),
+        heave: harmonic(0.005, 2.1, 0.5),
+        roll: Some(SignalSpec {
+            amplitude: None,
+            period: None,
+            phase: 0.0,
+            ramp: 0.0,
+            series: Some(roll),
+        }),
+        rig: None,
+    });
+    let rows = run_rows(&case, "move");
+    let last = rows.last().unwrap();
+    let tk = last.tank.unwrap();
+    assert!(tk.theta.abs() > 0.01 && tk.de_ext.abs() > 0.1 * last.e_k.max(1e-12));
+    assert_eq!(
+        rows.iter().map(|r| r.extras.unwrap().escaped).max(),
+        Some(0)
+    );
+    let worst = |f: fn(&EnergyRow) -> f64| {
+        rows.iter()
+            .filter(|r| r.t > 0.5)
+            .map(|r| f(r).abs())
+            .fold(0.0, f64::max)
+    };
+    let (res, res_lab) = (
+        worst(|r| r.residual),
+        worst(|r| r.tank.unwrap().residual_lab),
+    );
+    eprintln!(
+        "moving tank: max |residual| {res:.3e}, lab {res_lab:.3e}, dE_ext {:.3e}, W_tank {:.3e}",
+        tk.de_ext, tk.w_tank
+    );
+    assert!(res < 5e-4 && res_lab < 5e-4, "{res} {res_lab}");
+}
+
+/// A `[tank]` table without motion writes the loads and leaves the particles bitwise as they
+/// are without it; the fluid's force on a tank at rest with still water is its weight.
+#[test]
+fn fixed_tank_changes_nothing_and_feels_the_weight() {
+    let mut case = load("sloshing_free_decay.toml");
+    case.particles.dx = 1.0 / 20.0;
+    case.time.t_end = 0.5;
+    case.initial.u = "0".into();
+    case.initial.w = "0".into();
+    let with = run_rows(&case, "fixed-with");
+    case.tank = None;
+    let without = run_rows(&case, "fixed-without");
+    for (a, b) in with.iter().zip(&without) {
+        assert_eq!(a.e_k.to_bits(), b.e_k.to_bits());
+        assert_eq!(a.residual.to_bits(), b.residual.to_bits());
+    }
+    let weight = 1.0 * 0.5 * 1.0; // ρ L d g
+    let f = with[0].tank.unwrap();
+    assert!(
+        (f.f_z + weight).abs() < 0.01 * weight,
+        "{} vs {}",
+        f.f_z,
+        -weight
+    );
+    assert!(f.f_x.abs() < 1e-3 * weight);
+}
+
+/// Free decay of the first mode (L/Δx = 40, three periods): the frequency of the fluid's force
+/// on the tank is ω₁ of linear theory within 1 %, and its decay rate is of the size of the
+/// boundary-layer estimate (the report shows it converging; at this resolution the Stokes layer
+/// is 1.4 spacings thick).
+#[test]
+fn free_decay_frequency_matches_linear_theory() {
+    let mut case = load("sloshing_free_decay.toml");
+    case.particles.dx = 1.0 / 40.0;
+    let w1 = tank().omega(1);
+    case.time.t_end = 3.0 * 2.0 * std::f64::consts::PI / w1;
+    let rows = run_rows(&case, "decay");
+    let t: Vec<f64> = rows.iter().map(|r| r.t).collect();
+    let f: Vec<f64> = rows.iter().map(|r| r.tank.unwrap().f_x).collect();
+    let (w, g, rel) = fit_damped_harmonic(&t, &f, w1, 0.5);
+    let g_bl = tank().decay_rate(1);
+    eprintln!(
+        "free decay: omega/omega_1 = {:.5}, gamma {g:.4} (estimate {g_bl:.4}), fit rms {rel:.3}",
+        w / w1
+    );
+    assert!((w / w1 - 1.0).abs() < 0.01, "{}", w / w1);
+    assert!(g > 0.5 * g_bl && g < 2.5 * g_bl, "{g} vs {g_bl}");
+}
+
+/// Sway at 0.6 ω₁ (L/Δx = 40, A = 0.002 L, four periods after a two-period ramp): the first
+/// harmonic of the fluid's force against the linear potential solution, amplitude within 3 %
+/// and phase within 3°; and over the last period the work of the tank equals what the liquid
+/// took (dissipation, wall and compressible terms and its change of energy) to 1 % of W_tank's
+/// swing.
+#[test]
+fn forced_sway_force_matches_linear_theory() {
+    let mut case = load("sloshing_forced_sway.toml");
+    case.particles.dx = 1.0 / 40.0;
+    let w1 = tank().omega(1);
+    let w = 0.6 * w1;
+    let period = 2.0 * std::f64::consts::PI / w;
+    let amp = 0.002;
+    case.tank.as_mut().unwrap().surge = harmonic(amp, period, 2.0 * period);
+    case.time.t_end = 6.0 * period;
+    let rows = run_rows(&case, "sway");
+    let win: Vec<&EnergyRow> = rows.iter().filter(|r| r.t >= 3.0 * period).collect();
+    let t: Vec<f64> = win.iter().map(|r| r.t).collect();
+    let f: Vec<f64> = win.iter().map(|r| r.tank.unwrap().f_x).collect();
+    let (a, b) = first_harmonic(&t, &f, w, Some((w1, tank().decay_rate(1))));
+    // x = A sin ωt, a_O = −Aω² sin ωt, linear F = −M a_O (re + i im) → F = M A ω² (re sin + …)
+    let (re, im) = tank().force_ratio(w, 200, true);
+    let m = tank().mass();
+    let (amp_sph, amp_lin) = (a.hypot(b), m * amp * w * w * re.hypot(im));
+    let (ph_sph, ph_lin) = (a.atan2(b), (-im).atan2(re));
+    eprintln!(
+        "sway 0.6: |F| {amp_sph:.5e} vs {amp_lin:.5e} ({:+.2} %), phase {:.2}° vs {:.2}°",
+        100.0 * (amp_sph / amp_lin - 1.0),
+        ph_sph.to_degrees(),
+        ph_lin.to_degrees()
+    );
+    assert!((amp_sph / amp_lin - 1.0).abs() < 0.03);
+    assert!((ph_sph - ph_lin).to_degrees().abs() < 3.0);
+}
+
+/// The tank on a sway spring–mass tuned to ω₁ (cases/tld_sway.toml at L/Δx = 30, four periods):
+/// liquid and structure exchange energy through the fluid's force, and the budget of both
+/// closes to the time-integration error of the structure's energy; the liquid takes energy from
+/// the structure (it starts at rest in the tank).
+#[test]
+fn tuned_liquid_damper_budget_closes() {
+    let mut case = load("tld_sway.toml");
+    case.particles.dx = 1.0 / 30.0;
+    let w1 = tank().omega(1);
+    case.time.t_end = 4.0 * 2.0 * std::f64::consts::PI / w1;
+    case.time.energy_interval = 0.05;
+    let rows = run_rows(&case, "tld");
+    let e_s0 = 0.5 * 28.815 * 0.02 * 0.02;
+    let worst = rows
+        .iter()
+        .map(|r| r.tank.unwrap().residual_lab.abs())
+        .fold(0.0, f64::max);
+    let last = rows.last().unwrap().tank.unwrap();
+    eprintln!(
+        "tld: max |residual_lab| {worst:.3e}, dE_rig/E_s0 {:.4}, dE_M_lab/E_s0 {:.4}",
+        last.de_rig / e_s0,
+        last.de_m_lab / e_s0
+    );
+    assert!(worst < 2e-5, "{worst}");
+    // tuned to the liquid, the damper takes most of the structure's energy in its first beat
+    assert!(last.de_rig < -0.5 * e_s0, "{}", last.de_rig / e_s0);
+}

@@ -169,13 +169,13 @@ def main():
     mass = RHO * L * depth
     print("\n### Forced sway, A = 0.002 L\n")
     print("| ω/ω₁ | L/Δx | |F|/(MAω²) SPH | linear (damped) | linear (potential) | phase SPH | phase linear (damped) "
-          "| W_in per cycle / dissipated | max |residual_lab| | particles | steps | wall s |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "| W per cycle SPH / linear (damped) | W per cycle / dissipated | max |residual_lab| | particles | steps | wall s |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     pts = {}
     for name in sorted((k for k in runs if k.startswith("fs-")),
-                       key=lambda k: (float(k.split("-w")[1].split("-")[0]), int(k.split("L")[-1]))):
+                       key=lambda k: (float(k.split("-w")[1].split("-")[0]), k)):
         r = runs[name]
-        ratio, n = float(name.split("-w")[1].split("-")[0]), int(name.split("L")[-1])
+        ratio, n = float(name.split("-w")[1].split("-")[0]), int(name.split("L")[1].split("-")[0])
         c = r["c"]
         w = ratio * w1
         period = 2 * np.pi / w
@@ -191,9 +191,13 @@ def main():
         w_in = c["W_tank"][i1] - c["W_tank"][i0]
         lost = -((c["dE_DB"][i1] - c["dE_DB"][i0]) + (c["dE_wall"][i1] - c["dE_wall"][i0])
                  + (c["dE_delta"][i1] - c["dE_delta"][i0]))
-        pts.setdefault(n, []).append((ratio, abs(f_sph), np.degrees(np.angle(f_sph))))
-        print(f"| {ratio} | {n} | {abs(f_sph):.4f} | {abs(f_lin):.4f} | {abs(f_pot):.4f} | "
-              f"{np.degrees(np.angle(f_sph)):+.1f}° | {np.degrees(np.angle(f_lin)):+.1f}° | {w_in / lost:.3f} | "
+        long = name.endswith("-long")
+        if not long:
+            pts.setdefault(n, []).append((ratio, abs(f_sph), np.degrees(np.angle(f_sph))))
+        periods = round(c["t"][-1] / period)
+        print(f"| {ratio} | {n} ({periods} T) | {abs(f_sph):.4f} | {abs(f_lin):.4f} | {abs(f_pot):.4f} | "
+              f"{np.degrees(np.angle(f_sph)):+.1f}° | {np.degrees(np.angle(f_lin)):+.1f}° | "
+              f"{w_in / (-np.pi * mass * amp ** 2 * w * w * f_lin.imag):.3f} | {w_in / lost:.3f} | "
               f"{np.max(np.abs(c['residual_lab'][c['t'] > period])):.1e} | {cost(r)} |")
     if pts:
         fig, axs = plt.subplots(1, 2, figsize=(11, 3.6))

@@ -34,7 +34,7 @@ def read(name):
 def runs():
     out = {}
     fd = read("sloshing_free_decay.toml")
-    for depth, ns in ((0.5, (50, 100, 200)), (0.25, (40, 100, 200))):
+    for depth, ns in ((0.5, (50, 100, 200)), (0.25, (40, 60, 100))):
         w1 = omega1(depth)
         t1 = 2 * math.pi / w1
         for n in ns:
@@ -45,8 +45,8 @@ def runs():
     fs = read("sloshing_forced_sway.toml")
     w1 = omega1(0.5)
     t1 = 2 * math.pi / w1
-    for r, ns in ((0.6, (50, 100)), (0.9, (50, 100)), (1.0, (50, 100)), (1.1, (50, 100)),
-                  (1.4, (50, 100, 200))):
+    for r, ns in ((0.6, (30, 50, 100)), (0.9, (30, 50)), (1.0, (30, 50, 100)), (1.1, (30, 50)),
+                  (1.4, (30, 50, 100))):
         tp = t1 / r
         for n in ns:
             name = f"fs-w{r}-L{n}"
@@ -57,8 +57,14 @@ def runs():
     for n in (50, 100, 200):
         name = f"br-L{n}"
         out[name] = (edit(br, name=f'"{name}"', dx=1.0 / n), "")
+    # at resonance, long enough to reach the periodic state (the input per cycle = the loss)
+    for n in (50,):
+        name = f"fs-w1.0-L{n}-long"
+        out[name] = (edit(fs, name=f'"{name}"', dx=1.0 / n, period=round(t1, 6),
+                          ramp=round(2 * t1, 6), t_end=round(24 * t1, 4), snapshot_interval=0),
+                     "--no-decomposition")
     tld = read("tld_sway.toml")
-    for n in (50, 100):
+    for n in (30, 50, 100):
         name = f"tld-L{n}"
         out[name] = (edit(tld, name=f'"{name}"', dx=1.0 / n, snapshot_interval=0),
                      "--no-decomposition")

@@ -189,6 +189,30 @@ fn bad_case_files_give_messages_with_field_range_and_position() {
             &["string values must be quoted"],
             "nu = 0.01 extra",
         ),
+        (
+            "snapshot_interval = 1.0",
+            "snapshot_interval = 1.0\n\n[tank.surge]\namplitude = 0.01\nperiod = -1.0",
+            &["tank.surge.period", "-1", "positive"],
+            "period = -1.0",
+        ),
+        (
+            "snapshot_interval = 1.0",
+            "snapshot_interval = 1.0\n\n[tank.surge]\namplitude = 0.01",
+            &["tank.surge", "`amplitude` and `period`, or `series`"],
+            "[tank.surge]",
+        ),
+        (
+            "snapshot_interval = 1.0",
+            "snapshot_interval = 1.0\n\n[tank.heave]\nseries = [[0.0, 0.0], [0.5, 0.1]]",
+            &["tank.heave.series", "from t ≤ 0 to t ≥ t_end"],
+            "series =",
+        ),
+        (
+            "snapshot_interval = 1.0",
+            "snapshot_interval = 1.0\n\n[tank.surge]\namplitude = 0.01\nperiod = 1.0\n\n[tank.rig]\nmass = 1.0\nstiffness = 1.0",
+            &["tank.rig", "either [tank.rig] or surge/heave/roll"],
+            "[tank.rig]",
+        ),
     ];
     for &(from, to, fragments, key) in table {
         assert!(good.contains(from), "{from}");

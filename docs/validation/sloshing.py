@@ -169,8 +169,8 @@ def main():
     mass = RHO * L * depth
     print("\n### Forced sway, A = 0.002 L\n")
     print("| ω/ω₁ | L/Δx | |F|/(MAω²) SPH | linear (damped) | linear (potential) | phase SPH | phase linear (damped) "
-          "| W per cycle SPH / linear (damped) | W per cycle / dissipated | max |residual_lab| | particles | steps | wall s |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "| W per cycle SPH / linear (damped) | c_eq/(Mω₁) SPH | linear | W per cycle / dissipated | max |residual_lab| | particles | steps | wall s |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     pts = {}
     for name in sorted((k for k in runs if k.startswith("fs-")),
                        key=lambda k: (float(k.split("-w")[1].split("-")[0]), k)):
@@ -197,7 +197,8 @@ def main():
         periods = round(c["t"][-1] / period)
         print(f"| {ratio} | {n} ({periods} T) | {abs(f_sph):.4f} | {abs(f_lin):.4f} | {abs(f_pot):.4f} | "
               f"{np.degrees(np.angle(f_sph)):+.1f}° | {np.degrees(np.angle(f_lin)):+.1f}° | "
-              f"{w_in / (-np.pi * mass * amp ** 2 * w * w * f_lin.imag):.3f} | {w_in / lost:.3f} | "
+              f"{w_in / (-np.pi * mass * amp ** 2 * w * w * f_lin.imag):.3f} | "
+              f"{w_in / (np.pi * w * amp ** 2) / (mass * w1):.4f} | {-w * f_lin.imag / w1:.4f} | {w_in / lost:.3f} | "
               f"{np.max(np.abs(c['residual_lab'][c['t'] > period])):.1e} | {cost(r)} |")
     if pts:
         fig, axs = plt.subplots(1, 2, figsize=(11, 3.6))

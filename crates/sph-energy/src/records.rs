@@ -461,6 +461,50 @@ pub struct Summary {
     /// Health warnings (the first of each kind, see `[health]`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
+    /// A moving tank's figures (absent without `[tank]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tank: Option<TankSummary>,
+}
+
+/// What a moving tank did over a run (docs/theory.md §10), from the rows of energy.csv.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+pub struct TankSummary {
+    /// ∫P_tank dt, the work the tank did on the liquid.
+    #[serde(rename = "W_tank")]
+    pub w_tank: f64,
+    /// ∫P_ext dt, the work of the tank frame's body force.
+    #[serde(rename = "dE_ext")]
+    pub de_ext: f64,
+    /// The structure's energy change and the work of its external force and damper (rig).
+    #[serde(rename = "dE_rig")]
+    pub de_rig: f64,
+    #[serde(rename = "W_rig")]
+    pub w_rig: f64,
+    /// max |residual_lab| over the rows, the lab-frame closure (eq. 10.5, 10.8).
+    pub max_abs_residual_lab: f64,
+    /// The last whole period of a harmonic drive, where there is one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub last_cycle: Option<CycleSummary>,
+}
+
+/// One period of a harmonic drive: the energy the tank put in and what the liquid dissipated,
+/// and the equivalent linear damper.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+pub struct CycleSummary {
+    /// The driven degree of freedom: "surge", "heave" or "roll".
+    pub dof: String,
+    pub t_start: f64,
+    pub t_end: f64,
+    /// W_tank(t_end) − W_tank(t_start): the energy the tank put in over the period.
+    pub work_in: f64,
+    /// −Δ(dE_DB + dE_wall + dE_delta): the energy the liquid dissipated (the wall and δ-SPH
+    /// terms with it) over the period.
+    pub dissipated: f64,
+    /// ΔE_M,lab + ΔE_C over the period (0 in a periodic state).
+    pub stored: f64,
+    /// c_eq = work_in/(π ω A²): the linear damper (force per velocity, or moment per angular
+    /// velocity for roll) that takes the same energy per cycle at the drive's amplitude A.
+    pub c_eq: f64,
 }
 
 /// Final values of the decomposition.

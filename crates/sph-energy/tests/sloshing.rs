@@ -213,3 +213,43 @@ fn tuned_liquid_damper_budget_closes() {
     // tuned to the liquid, the damper takes most of the structure's energy in its first beat
     assert!(last.de_rig < -0.5 * e_s0, "{}", last.de_rig / e_s0);
 }
+
+/// Sway at resonance with a large amplitude (cases/sloshing_breaking.toml at L/Δx = 50, three
+/// periods): bores cross the tank, jets run up the walls and fall back; no particle is ever
+/// outside the tank, and both budgets close to the time-integration error of the impacts.
+#[test]
+fn breaking_at_resonance_holds_and_closes() {
+    let mut case = load("sloshing_breaking.toml");
+    case.particles.dx = 1.0 / 50.0;
+    let w1 = RectTank {
+        depth: 0.2,
+        ..tank()
+    }
+    .omega(1);
+    case.time.t_end = 3.0 * 2.0 * std::f64::consts::PI / w1;
+    let rows = run_rows(&case, "breaking");
+    assert_eq!(
+        rows.iter().map(|r| r.extras.unwrap().escaped).max(),
+        Some(0)
+    );
+    let last = rows.last().unwrap();
+    let tk = last.tank.unwrap();
+    // the motion has put in more than the liquid's potential energy at rest above the floor
+    // (ρ g L d²/2 = 0.02)
+    assert!(tk.w_tank > 0.01, "{}", tk.w_tank);
+    let worst = |f: fn(&EnergyRow) -> f64| {
+        rows.iter()
+            .filter(|r| r.t > 2.0)
+            .map(|r| f(r).abs())
+            .fold(0.0, f64::max)
+    };
+    let (res, res_lab) = (
+        worst(|r| r.residual),
+        worst(|r| r.tank.unwrap().residual_lab),
+    );
+    eprintln!(
+        "breaking: W_tank {:.4e}, dE_DB {:.4e}, max |residual| {res:.2e}, lab {res_lab:.2e}",
+        tk.w_tank, last.de_db
+    );
+    assert!(res < 5e-3 && res_lab < 5e-3, "{res} {res_lab}");
+}

@@ -611,6 +611,13 @@ impl<'c> Driver<'c> {
             );
             self.csv.row(&row.cells()).map_err(io_err(&csv_path))?;
         }
+        let tank = match &self.case.tank {
+            Some(spec) => {
+                let rows = EnergyRow::read(&csv_path).map_err(io_err(&csv_path))?;
+                super::rows::tank_summary(spec, &rows)
+            }
+            None => None,
+        };
         let b = &self.book;
         let last = b.last;
         let decomposition = b.last_dec.map(|s| decomposition_summary(&last, &s));
@@ -644,6 +651,7 @@ impl<'c> Driver<'c> {
             final_energies: FinalEnergies::from(&last),
             decomposition,
             warnings: b.warnings.clone(),
+            tank,
         };
         let sum_path = self.dir().join("summary.json");
         atomic_write(

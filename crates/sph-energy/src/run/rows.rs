@@ -6,7 +6,11 @@ use super::health::Monitors;
 use crate::diagnostics::dissipation::{fs_by_subtraction, fs_by_subtraction_q};
 use crate::diagnostics::energy::Energies;
 use crate::motion::TankSample;
-use crate::records::{DecompositionRow, DecompositionSummary, EnergyRow, ExtrasRow, TankRow};
+use crate::motion::TankSpec;
+use crate::records::{
+    CycleSummary, DecompositionRow, DecompositionSummary, EnergyRow, ExtrasRow, TankRow,
+    TankSummary,
+};
 use crate::scheme::Powers;
 
 /// The energy row of `e` with the powers `p` (evaluated at its time), the monitors and the
@@ -106,4 +110,55 @@ pub(super) fn decomposition_summary(last: &Energies, s: &Dec) -> DecompositionSu
         enstrophy_share_q: s.de_omega_q / last.de_db,
         fs_mismatch_q: (s.de_fs_q - de_fs_sub_q).abs() / de_fs_sub_q.abs(),
     }
+}
+
+/// The tank's part of summary.json from the rows of energy.csv: the totals, the worst lab-frame
+/// closure, and for a harmonic drive its last whole period (the energy put in per cycle, what
+/// the liquid dissipated, the equivalent damper c_eq = W/(π ω A²)).
+pub(super) fn tank_summary(spec: &TankSpec, rows: &[EnergyRow]) -> Option<TankSummary> {
+    let last = rows.last()?;
+    let tk = last.tank?;
+    let max_abs_residual_lab = rows
+        .iter()
+        .filter_map(|r| r.tank.map(|t| t.residual_lab.abs()))
+        .fold(0.0, f64::max);
+    let harmonic = [
+        ("surge", &spec.surge),
+        ("heave", &spec.heave),
+        ("roll", &spec.roll),
+    ]
+    .into_iter()
+    .find_map(|(dof, s)| {
+        let s = s.as_ref()?;
+        Some((dof, s.amplitude?, s.period?))
+    });
+    let last_cycle = harmonic.and_then(|(dof, amp, period)| {
+        let t_start = last.t - period;
+        if t_start < 0.0 {
+            return None;
+        }
+        // the row at (or just after) one period before the end
+        let first = rows.iter().find(|r| r.t >= t_start - 1e-9 * period)?;
+        let (a, b) = (first.tank?, tk);
+        let lost = |r: &EnergyRow| r.de_db + r.de_wall + r.extras.map_or(0.0, |x| x.de_delta);
+        let work_in = b.w_tank - a.w_tank;
+        let omega = 2.0 * std::f64::consts::PI / period;
+        Some(CycleSummary {
+            dof: dof.to_string(),
+            t_start: first.t,
+            t_end: last.t,
+            work_in,
+            dissipated: -(lost(last) - lost(first)),
+            stored: (b.de_m_lab - a.de_m_lab) + (last.e_c - first.e_c),
+            c_eq: work_in / (std::f64::consts::PI * omega * amp * amp),
+        })
+    });
+    Some(TankSummary {
+        w_tank: tk.w_tank,
+        de_ext: tk.de_ext,
+        de_rig: tk.de_rig,
+        w_rig: tk.w_rig,
+        max_abs_residual_lab,
+        last_cycle,
+    })
 }

@@ -46,12 +46,14 @@ def decay_rate(n, d):
     return 2 * NU * k * k + diss / (2 * RHO * G * L / 4)
 
 
-def force_ratio(w, d, damped=True, modes=200):
+def force_ratio(w, d, damped=True, modes=200, gamma1=None):
     r = 1.0 + 0j
     for j in range(modes):
         n = 2 * j + 1
         wn, kn = omega_n(n, d), k_n(n)
         g = decay_rate(n, d) if damped else 0.0
+        if n == 1 and gamma1 is not None:
+            g = gamma1
         c = 8 * L * np.tanh(kn * d) * w * w / (d * (n * np.pi) ** 3)
         r += c / (wn * wn - w * w + 2j * g * w)
     return r
@@ -163,14 +165,23 @@ def main():
     fig.tight_layout()
     fig.savefig(out / "free_decay.png", dpi=110)
 
+    # the first mode's decay rate measured in the free decay at each resolution (depth 0.5)
+    gamma_sph = {}
+    for name in runs:
+        if name.startswith("fd-d0.5-"):
+            c = runs[name]["c"]
+            w1_ = omega_n(1, 0.5)
+            m = c["t"] <= 5 * 2 * np.pi / w1_ + 1e-9
+            gamma_sph[int(name.split("L")[-1])] = fit_damped(c["t"][m], c["F_x"][m], w1_)[1]
+
     # 2. forced sway: first harmonic of the force against the linear solution; energy per cycle
     depth = 0.5
     w1, g1 = omega_n(1, depth), decay_rate(1, depth)
     mass = RHO * L * depth
     print("\n### Forced sway, A = 0.002 L\n")
-    print("| ω/ω₁ | L/Δx | |F|/(MAω²) SPH | linear (damped) | linear (potential) | phase SPH | phase linear (damped) "
+    print("| ω/ω₁ | L/Δx | |F|/(MAω²) SPH | linear (damped) | linear (γ₁ of the SPH free decay) | linear (potential) | phase SPH | phase linear (damped) "
           "| W per cycle SPH / linear (damped) | c_eq/(Mω₁) SPH | linear | W per cycle / dissipated | max |residual_lab| | particles | steps | wall s |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     pts = {}
     for name in sorted((k for k in runs if k.startswith("fs-")),
                        key=lambda k: (float(k.split("-w")[1].split("-")[0]), k)):
@@ -185,6 +196,8 @@ def main():
         # F = M A ω² (re sin + im cos) for a_O = −Aω² sin ωt; phase of F relative to −M a_O
         f_sph = (b + 1j * a) / (mass * amp * w * w)
         f_lin, f_pot = force_ratio(w, depth), force_ratio(w, depth, damped=False)
+        g_n = gamma_sph.get(n, gamma_sph.get(min(gamma_sph, key=lambda k: abs(k - n)), None)) if gamma_sph else None
+        f_own = force_ratio(w, depth, gamma1=g_n) if g_n is not None else np.nan
         # last whole period: the work put in and the energy the liquid took out of the motion
         t_end = c["t"][-1]
         i0, i1 = np.searchsorted(c["t"], t_end - period - 1e-9), len(c["t"]) - 1
@@ -195,7 +208,7 @@ def main():
         if not long:
             pts.setdefault(n, []).append((ratio, abs(f_sph), np.degrees(np.angle(f_sph))))
         periods = round(c["t"][-1] / period)
-        print(f"| {ratio} | {n} ({periods} T) | {abs(f_sph):.4f} | {abs(f_lin):.4f} | {abs(f_pot):.4f} | "
+        print(f"| {ratio} | {n} ({periods} T) | {abs(f_sph):.4f} | {abs(f_lin):.4f} | {abs(f_own):.4f} | {abs(f_pot):.4f} | "
               f"{np.degrees(np.angle(f_sph)):+.1f}° | {np.degrees(np.angle(f_lin)):+.1f}° | "
               f"{w_in / (-np.pi * mass * amp ** 2 * w * w * f_lin.imag):.3f} | "
               f"{w_in / (np.pi * w * amp ** 2) / (mass * w1):.4f} | {-w * f_lin.imag / w1:.4f} | {w_in / lost:.3f} | "
@@ -207,6 +220,12 @@ def main():
         pot = np.array([force_ratio(w, depth, damped=False) for w in ws])
         axs[0].semilogy(ws / w1, np.abs(lin), "k-", lw=1, label="linear, modes damped (eq. 10.10, 10.11)")
         axs[0].semilogy(ws / w1, np.abs(pot), "k:", lw=0.8, label="linear potential")
+        if gamma_sph:
+            gf = gamma_sph[max(gamma_sph)]
+            own = np.array([force_ratio(w, depth, gamma1=gf) for w in ws])
+            axs[0].semilogy(ws / w1, np.abs(own), "k--", lw=0.8,
+                            label=f"linear, γ₁ of the SPH free decay (L/Δx {max(gamma_sph)})")
+            axs[1].plot(ws / w1, np.degrees(np.angle(own)), "k--", lw=0.8)
         axs[1].plot(ws / w1, np.degrees(np.angle(lin)), "k-", lw=1)
         for n, p in sorted(pts.items()):
             p = np.array(p)
@@ -225,20 +244,27 @@ def main():
     # 3. breaking at resonance: where the energy the tank puts in goes
     brs = sorted((k for k in runs if k.startswith("br-")), key=lambda k: int(k.split("L")[-1]))
     if brs:
-        print("\n### Breaking at resonance, A = 0.015 L, ω = ω₁, six periods\n")
-        print("| L/Δx | W_tank | ΔE_M,lab | −ΔE_D+B | of which wall viscous | −ΔE_ω^Q | −ΔE_FS^sub,Q | −ΔE_FS^Q | −ΔE_δ | −ΔE_wall,p "
-              "| escaped | max |residual| | max |residual_lab| | particles | steps | wall s |")
-        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+        print("\n### Breaking at resonance, depth 0.2 L, A = 0.05 L, ω = ω₁\n")
+        print("Energies at t = 3 T₁ and 6 T₁ (ρ g L³ per unit width; dissipated terms as positive losses):\n")
+        print("| L/Δx | t/T₁ | W_tank | ΔE_M,lab | −ΔE_D+B | −ΔE_visc,wall (walls) | −ΔE_ω^Q (enstrophy) | −ΔE_FS^sub,Q (free surface) "
+              "| −ΔE_FS^Q | −ΔE_δ | −ΔE_wall,p | escaped | max abs residual | max abs residual_lab | particles | steps | wall s |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+        w1b = omega_n(1, 0.2)
         fig, axs = plt.subplots(1, len(brs), figsize=(4.2 * len(brs), 3.6), squeeze=False)
         for j, name in enumerate(brs):
             r, n = runs[name], int(name.split("L")[-1])
             c = r["c"]
-            t = c["t"] * w1 / (2 * np.pi)
+            t = c["t"] * w1b / (2 * np.pi)
             esc = int(np.max(c["escaped"]))
-            print(f"| {n} | {c['W_tank'][-1]:.4e} | {c['dE_M_lab'][-1]:.4e} | {-c['dE_DB'][-1]:.4e} | "
-                  f"{-c['dE_visc_wall'][-1]:.4e} | {-c['dE_omega_q'][-1]:.4e} | {-c['dE_FS_sub_q'][-1]:.4e} | "
-                  f"{-c['dE_FS_q'][-1]:.4e} | {-c['dE_delta'][-1]:.4e} | {-c['dE_wall'][-1]:.4e} | {esc} | "
-                  f"{r['s']['max_abs_residual']:.1e} | {np.max(np.abs(c['residual_lab'])):.1e} | {cost(r)} |")
+            for tk in (3.0, 6.0):
+                if t[-1] < tk - 1e-6:
+                    continue
+                v = {k: np.interp(tk, t, c[k]) for k in ["W_tank", "dE_M_lab", "dE_DB", "dE_visc_wall", "dE_omega_q",
+                                                        "dE_FS_sub_q", "dE_FS_q", "dE_delta", "dE_wall"]}
+                print(f"| {n} | {tk:.0f} | {v['W_tank']:.4e} | {v['dE_M_lab']:.4e} | {-v['dE_DB']:.4e} | "
+                      f"{-v['dE_visc_wall']:.4e} | {-v['dE_omega_q']:.4e} | {-v['dE_FS_sub_q']:.4e} | "
+                      f"{-v['dE_FS_q']:.4e} | {-v['dE_delta']:.4e} | {-v['dE_wall']:.4e} | {esc} | "
+                      f"{r['s']['max_abs_residual']:.1e} | {np.max(np.abs(c['residual_lab'])):.1e} | {cost(r)} |")
             ax = axs[0][j]
             ax.plot(t, c["W_tank"], "k-", lw=1.2, label="W_tank (put in)")
             ax.plot(t, c["dE_M_lab"], "k:", lw=1, label="ΔE_M,lab")
@@ -248,12 +274,12 @@ def main():
             ax.plot(t, -c["dE_visc_wall"], lw=1, label="−ΔE_visc,wall (walls)")
             ax.plot(t, -c["dE_delta"], lw=0.8, label="−ΔE_δ")
             ax.set_title(f"L/Δx {n}")
-            ax.set_xlabel("t ω₁/2π")
+            ax.set_xlabel("t/T₁")
             ax.grid(alpha=0.3)
             if j == 0:
                 ax.set_ylabel("energy (ρ g L³ per unit width)")
                 ax.legend(fontsize=6)
-        fig.suptitle("Sway at resonance, A = 0.015 L: the work of the tank and where it goes")
+        fig.suptitle("Sway at resonance, depth 0.2 L, A = 0.05 L: the work of the tank and where it goes")
         fig.tight_layout()
         fig.savefig(out / "breaking_budget.png", dpi=110)
         # vorticity snapshots of the finest run with snapshots
@@ -263,20 +289,20 @@ def main():
             n = int(fine[-1].split("L")[-1])
             pvd = (r["dir"] / "snapshots.pvd").read_text()
             ents = [(float(t), f) for t, f in re.findall(r'timestep="([^"]+)"[^>]*file="([^"]+)"', pvd)]
-            want = [3.0, 3.25, 3.5, 4.0, 4.5, 5.0]
+            want = [2.5, 2.6, 2.7, 2.8, 2.9, 3.0]
             fig, axs = plt.subplots(2, 3, figsize=(12, 5.6))
             for ax, tw in zip(axs.flat, want):
-                tt, f = min(ents, key=lambda e: abs(e[0] * w1 / (2 * np.pi) - tw))
+                tt, f = min(ents, key=lambda e: abs(e[0] * w1b / (2 * np.pi) - tw))
                 d = read_vtu(r["dir"] / f)
                 ax.scatter(d["pos"][:, 0], d["pos"][:, 1], c=d["vorticity"], s=(120.0 / n) ** 2,
-                           cmap="RdBu_r", vmin=-3, vmax=3, linewidths=0, rasterized=True)
+                           cmap="RdBu_r", vmin=-5, vmax=5, linewidths=0, rasterized=True)
                 ax.set_aspect("equal")
                 ax.set_xlim(0, 1)
-                ax.set_ylim(0, 1)
+                ax.set_ylim(0, 0.75)
                 ax.set_xticks([])
                 ax.set_yticks([])
-                ax.set_title(f"t ω₁/2π = {tt * w1 / (2 * np.pi):.2f}", fontsize=9)
-            fig.suptitle(f"Vorticity (tank frame, colour ±3 √(g/L)), L/Δx {n}")
+                ax.set_title(f"t/T₁ = {tt * w1b / (2 * np.pi):.2f}", fontsize=9)
+            fig.suptitle(f"Vorticity (tank frame, colour ±5 √(g/L)), L/Δx {n}")
             fig.tight_layout()
             fig.savefig(out / "breaking_vorticity.png", dpi=110)
 

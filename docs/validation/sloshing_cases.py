@@ -56,11 +56,7 @@ def runs():
     br = read("sloshing_breaking.toml")
     for n in (50, 100, 200):
         name = f"br-L{n}"
-        text = edit(br, name=f'"{name}"', dx=1.0 / n)
-        if n == 200:
-            # three periods: the first breaking impacts (six would take ≈ 75 min on one thread)
-            text = edit(text, t_end=14.2508)
-        out[name] = (text, "")
+        out[name] = (edit(br, name=f'"{name}"', dx=1.0 / n), "")
     # at resonance, long enough to reach the periodic state (the input per cycle = the loss)
     for n in (50,):
         name = f"fs-w1.0-L{n}-long"

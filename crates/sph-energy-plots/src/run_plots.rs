@@ -151,6 +151,23 @@ pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
             true,
         ));
     }
+    let with_tank = run.energy.iter().any(|r| r.tank.is_some());
+    if with_tank {
+        // a moving tank: the work of its body force (a term of the closure) and, in the lab,
+        // the work the tank did on the liquid (docs/theory.md §10)
+        budget.push(line(
+            "ΔE_ext (body force)",
+            run.normalised(|r| r.tank.map_or(0.0, |t| t.de_ext)),
+            6,
+            false,
+        ));
+        budget.push(line(
+            "W_tank (lab)",
+            run.normalised(|r| r.tank.map_or(0.0, |t| t.w_tank)),
+            6,
+            true,
+        ));
+    }
     if run.reference.is_some() {
         budget.push(line(
             "E_K (linear theory)",
@@ -183,26 +200,36 @@ pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
             y_label: format!("residual (per {})", energy_scale_name(&run)),
             lines: vec![
                 line(
-                    if with_delta {
-                        "E_K + ΔE_P + ΔE_C − ΔE_D+B − ΔE_wall − ΔE_δ − E_M0 (IV.33)"
-                    } else {
-                        "E_K + ΔE_P + ΔE_C − ΔE_D+B − ΔE_wall − E_M0 (IV.33)"
-                    },
+                    format!(
+                        "E_K + ΔE_P + ΔE_C − ΔE_D+B − ΔE_wall{}{} − E_M0 (IV.33)",
+                        if with_delta { " − ΔE_δ" } else { "" },
+                        if with_tank { " − ΔE_ext" } else { "" }
+                    ),
                     run.scaled(|r| r.residual, 1.0),
                     0,
                     false,
                 ),
                 line(
-                    if with_delta {
-                        "E_K + ΔE_P + E_I − ΔE_wall − ΔE_δ − E_M0 (IV.32)"
-                    } else {
-                        "E_K + ΔE_P + E_I − ΔE_wall − E_M0 (IV.32)"
-                    },
+                    format!(
+                        "E_K + ΔE_P + E_I − ΔE_wall{}{} − E_M0 (IV.32)",
+                        if with_delta { " − ΔE_δ" } else { "" },
+                        if with_tank { " − ΔE_ext" } else { "" }
+                    ),
                     run.scaled(|r| r.residual_internal, 1.0),
                     1,
                     false,
                 ),
-            ],
+            ]
+            .into_iter()
+            .chain(with_tank.then(|| {
+                line(
+                    "lab frame, with W_tank (10.5, 10.8)",
+                    run.scaled(|r| r.tank.map_or(0.0, |t| t.residual_lab), 1.0),
+                    2,
+                    true,
+                )
+            }))
+            .collect(),
             ..LinePlot::default()
         },
     )?);

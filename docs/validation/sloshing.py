@@ -136,28 +136,33 @@ def main():
 
     # 1. free decay: frequency and decay rate of the fluid's force on the tank
     print("### Free decay\n")
-    print("| depth | L/Δx | ω/ω₁ − 1 | γ | γ (eq. 10.11) | γ/γ_BL | max |residual| | particles | steps | wall s |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| ν | depth | L/Δx | ω/ω₁ − 1 | Stokes-layer shift −(γ_BL − 2νk²)/ω₁ | γ | γ (eq. 10.11) | γ/γ_BL | max |residual| | particles | steps | wall s |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     fig, axs = plt.subplots(1, 2, figsize=(11, 3.6))
-    for j, depth in enumerate([0.5, 0.25]):
+    global NU
+    for (prefix, nu), (j, depth) in [((p, v), jd) for p, v in (("fd", 1e-3), ("fdn", 1e-4))
+                                     for jd in enumerate([0.5, 0.25])]:
+        NU = nu
         w1, g_bl = omega_n(1, depth), decay_rate(1, depth)
-        for name in sorted((k for k in runs if k.startswith(f"fd-d{depth}-")),
+        shift = -(g_bl - 2 * nu * k_n(1) ** 2) / w1
+        for name in sorted((k for k in runs if k.startswith(f"{prefix}-d{depth}-")),
                            key=lambda k: int(k.split("L")[-1])):
             r, n = runs[name], int(name.split("L")[-1])
             c = r["c"]
             t1 = 5 * 2 * np.pi / w1
             m = c["t"] <= t1 + 1e-9
             w, g = fit_damped(c["t"][m], c["F_x"][m], w1)
-            print(f"| {depth} | {n} | {100 * (w / w1 - 1):+.3f} % | {g:.4f} | {g_bl:.4f} | {g / g_bl:.2f} "
+            print(f"| {nu:g} | {depth} | {n} | {100 * (w / w1 - 1):+.3f} % | {100 * shift:+.2f} % | {g:.4f} | {g_bl:.4f} | {g / g_bl:.2f} "
                   f"| {r['s']['max_abs_residual']:.1e} | {cost(r)} |")
-            axs[j].plot(c["t"][m] * w1 / (2 * np.pi), c["F_x"][m], lw=0.8, label=f"L/Δx {n}")
-        if any(k.startswith(f"fd-d{depth}-") for k in runs):
+            if prefix == "fd":
+                axs[j].plot(c["t"][m] * w1 / (2 * np.pi), c["F_x"][m], lw=0.8, label=f"L/Δx {n}")
+        if prefix == "fd" and any(k.startswith(f"fd-d{depth}-") for k in runs):
             tt = np.linspace(0, 5, 400)
             ref = next(runs[k]["c"] for k in sorted(runs) if k.startswith(f"fd-d{depth}-"))
             a0 = np.max(np.abs(ref["F_x"][ref["t"] * w1 / (2 * np.pi) < 1]))
             axs[j].plot(tt, a0 * np.exp(-g_bl * tt * 2 * np.pi / w1), "k--", lw=0.8,
                         label="envelope, eq. 10.11")
-            axs[j].set_title(f"Free decay, depth {depth} L (ω₁ = {w1:.4f})")
+            axs[j].set_title(f"Free decay, depth {depth} L, ν = 1e-3 (ω₁ = {w1:.4f})")
             axs[j].set_xlabel("t ω₁/2π")
             axs[j].set_ylabel("F_x on the tank")
             axs[j].legend(fontsize=7)
@@ -165,6 +170,7 @@ def main():
     fig.tight_layout()
     fig.savefig(out / "free_decay.png", dpi=110)
 
+    NU = 1e-3
     # the first mode's decay rate measured in the free decay at each resolution (depth 0.5)
     gamma_sph = {}
     for name in runs:
@@ -184,7 +190,8 @@ def main():
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     pts = {}
     for name in sorted((k for k in runs if k.startswith("fs-")),
-                       key=lambda k: (float(k.split("-w")[1].split("-")[0]), k)):
+                       key=lambda k: (float(k.split("-w")[1].split("-")[0]),
+                                      int(k.split("L")[1].split("-")[0]), k)):
         r = runs[name]
         ratio, n = float(name.split("-w")[1].split("-")[0]), int(name.split("L")[1].split("-")[0])
         c = r["c"]

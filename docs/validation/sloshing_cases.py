@@ -42,11 +42,20 @@ def runs():
             out[name] = (edit(fd, name=f'"{name}"', dx=1.0 / n, block_z=f"[0.0, {depth}]",
                               depth=depth, om=w1, t_end=round(5 * t1, 4),
                               snapshot_interval=0), "--no-decomposition")
+    # the same at ν = 1e-4: the Stokes layers' share of the frequency shift a tenth as large
+    for depth, ns in ((0.5, (50, 100)), (0.25, (40, 100, 200))):
+        w1 = omega1(depth)
+        t1 = 2 * math.pi / w1
+        for n in ns:
+            name = f"fdn-d{depth}-L{n}"
+            out[name] = (edit(fd, name=f'"{name}"', nu=1e-4, dx=1.0 / n, block_z=f"[0.0, {depth}]",
+                              depth=depth, om=w1, t_end=round(5 * t1, 4),
+                              snapshot_interval=0), "--no-decomposition")
     fs = read("sloshing_forced_sway.toml")
     w1 = omega1(0.5)
     t1 = 2 * math.pi / w1
-    for r, ns in ((0.6, (30, 50, 100)), (0.9, (30, 50)), (1.0, (30, 50, 100)), (1.1, (30, 50)),
-                  (1.4, (30, 50, 100))):
+    for r, ns in ((0.6, (30, 50, 100)), (0.9, (30, 50, 100)), (1.0, (30, 50, 100)),
+                  (1.1, (30, 50, 100)), (1.4, (30, 50, 100))):
         tp = t1 / r
         for n in ns:
             name = f"fs-w{r}-L{n}"

@@ -136,7 +136,7 @@ def main():
 
     # 1. free decay: frequency and decay rate of the fluid's force on the tank
     print("### Free decay\n")
-    print("| ν | depth | L/Δx | ω/ω₁ − 1 | Stokes-layer shift −(γ_BL − 2νk²)/ω₁ | γ | γ (eq. 10.11) | γ/γ_BL | max |residual| | particles | steps | wall s |")
+    print("| ν | depth | L/Δx | ω/ω₁ − 1 | Stokes-layer shift −(γ_BL − 2νk²)/ω₁ | γ | γ (eq. 10.11) | γ/γ_BL | max abs residual | particles | steps | wall s |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     fig, axs = plt.subplots(1, 2, figsize=(11, 3.6))
     global NU
@@ -185,8 +185,8 @@ def main():
     w1, g1 = omega_n(1, depth), decay_rate(1, depth)
     mass = RHO * L * depth
     print("\n### Forced sway, A = 0.002 L\n")
-    print("| ω/ω₁ | L/Δx | |F|/(MAω²) SPH | linear (damped) | linear (γ₁ of the SPH free decay) | linear (potential) | phase SPH | phase linear (damped) "
-          "| W per cycle SPH / linear (damped) | c_eq/(Mω₁) SPH | linear | W per cycle / dissipated | max |residual_lab| | particles | steps | wall s |")
+    print("| ω/ω₁ | L/Δx | F/(MAω²) SPH (amplitude) | linear (damped) | linear (γ₁ of the SPH free decay) | linear (potential) | phase SPH | phase linear (damped) "
+          "| W per cycle SPH / linear (damped) | c_eq/(Mω₁) SPH | linear | W per cycle / dissipated | max abs residual_lab | particles | steps | wall s |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     pts = {}
     for name in sorted((k for k in runs if k.startswith("fs-")),
@@ -253,9 +253,9 @@ def main():
     if brs:
         print("\n### Breaking at resonance, depth 0.2 L, A = 0.05 L, ω = ω₁\n")
         print("Energies at t = 3 T₁ and 6 T₁ (ρ g L³ per unit width; dissipated terms as positive losses):\n")
-        print("| L/Δx | t/T₁ | W_tank | ΔE_M,lab | −ΔE_D+B | −ΔE_visc,wall (walls) | −ΔE_ω^Q (enstrophy) | −ΔE_FS^sub,Q (free surface) "
-              "| −ΔE_FS^Q | −ΔE_δ | −ΔE_wall,p | escaped | max abs residual | max abs residual_lab | particles | steps | wall s |")
-        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+        print("| L/Δx | t/T₁ | W_tank | ΔE_M,lab | −ΔE_D+B | −ΔE_visc,wall (walls) | −ΔE_ω (enstrophy) | −ΔE_FS^sub (free surface) "
+              "| −ΔE_FS^MLS | −ΔE_ω^Q | −ΔE_FS^sub,Q | −ΔE_δ | −ΔE_wall,p | escaped | max abs residual | max abs residual_lab | particles | steps | wall s |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
         w1b = omega_n(1, 0.2)
         fig, axs = plt.subplots(1, len(brs), figsize=(4.2 * len(brs), 3.6), squeeze=False)
         for j, name in enumerate(brs):
@@ -266,20 +266,21 @@ def main():
             for tk in (3.0, 6.0):
                 if t[-1] < tk - 1e-6:
                     continue
-                v = {k: np.interp(tk, t, c[k]) for k in ["W_tank", "dE_M_lab", "dE_DB", "dE_visc_wall", "dE_omega_q",
-                                                        "dE_FS_sub_q", "dE_FS_q", "dE_delta", "dE_wall"]}
-                print(f"| {n} | {tk:.0f} | {v['W_tank']:.4e} | {v['dE_M_lab']:.4e} | {-v['dE_DB']:.4e} | "
-                      f"{-v['dE_visc_wall']:.4e} | {-v['dE_omega_q']:.4e} | {-v['dE_FS_sub_q']:.4e} | "
-                      f"{-v['dE_FS_q']:.4e} | {-v['dE_delta']:.4e} | {-v['dE_wall']:.4e} | {esc} | "
+                v = {k: np.interp(tk, t, c[k]) for k in ["W_tank", "dE_M_lab", "dE_DB", "dE_visc_wall", "dE_omega",
+                                                        "dE_FS_sub", "dE_FS_mls", "dE_omega_q", "dE_FS_sub_q",
+                                                        "dE_delta", "dE_wall"]}
+                print(f"| {n} | {tk:.0f} | {v['W_tank']:.4f} | {v['dE_M_lab']:.4f} | {-v['dE_DB']:.4f} | "
+                      f"{-v['dE_visc_wall']:.4f} | {-v['dE_omega']:.4f} | {-v['dE_FS_sub']:.4f} | {-v['dE_FS_mls']:.4f} | "
+                      f"{-v['dE_omega_q']:.4f} | {-v['dE_FS_sub_q']:.4f} | {-v['dE_delta']:.4f} | {-v['dE_wall']:.4f} | {esc} | "
                       f"{r['s']['max_abs_residual']:.1e} | {np.max(np.abs(c['residual_lab'])):.1e} | {cost(r)} |")
             ax = axs[0][j]
             ax.plot(t, c["W_tank"], "k-", lw=1.2, label="W_tank (put in)")
             ax.plot(t, c["dE_M_lab"], "k:", lw=1, label="ΔE_M,lab")
             ax.plot(t, -c["dE_DB"], lw=1.2, label="−ΔE_D+B")
-            ax.plot(t, -c["dE_omega_q"], lw=1, label="−ΔE_ω^Q (enstrophy)")
-            ax.plot(t, -c["dE_FS_sub_q"], lw=1, label="−ΔE_FS^sub,Q (free surface)")
+            ax.plot(t, -c["dE_omega"], lw=1, label="−ΔE_ω (enstrophy, IV.35)")
+            ax.plot(t, -c["dE_FS_sub"], lw=1, label="−ΔE_FS^sub (free surface, IV.37)")
             ax.plot(t, -c["dE_visc_wall"], lw=1, label="−ΔE_visc,wall (walls)")
-            ax.plot(t, -c["dE_delta"], lw=0.8, label="−ΔE_δ")
+            ax.plot(t, -(c["dE_delta"] + c["dE_wall"]), lw=0.8, label="−(ΔE_δ + ΔE_wall,p)")
             ax.set_title(f"L/Δx {n}")
             ax.set_xlabel("t/T₁")
             ax.grid(alpha=0.3)
@@ -317,7 +318,7 @@ def main():
     tlds = sorted((k for k in runs if k.startswith("tld-")), key=lambda k: int(k.split("L")[-1]))
     if tlds:
         print("\n### Tuned liquid damper (m_s = 10, k_s = m_s ω₁², X(0) = 0.02)\n")
-        print("| L/Δx | E_s/E_s0 at 5 T₁ | at 10 T₁ | −ΔE_D+B/E_s0 at 10 T₁ | ζ_eq (first 5 T₁) | max |residual_lab| | particles | steps | wall s |")
+        print("| L/Δx | E_s/E_s0 at 5 T₁ | at 10 T₁ | −ΔE_D+B/E_s0 at 10 T₁ | ζ_eq (first 5 T₁) | max abs residual_lab | particles | steps | wall s |")
         print("|---|---|---|---|---|---|---|---|---|")
         fig, axs = plt.subplots(1, 2, figsize=(11, 3.6))
         ms, ks, x0 = 10.0, 10.0 * w1 * w1, 0.02

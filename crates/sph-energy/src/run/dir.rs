@@ -48,16 +48,28 @@ pub fn lock(dir: &Path) -> Result<DirLock, RunError> {
         .write(true)
         .open(&path)
         .map_err(io_err(&path))?;
-    match file.try_lock() {
-        Ok(()) => Ok(DirLock { _file: file }),
-        Err(TryLockError::WouldBlock) => Err(RunError::Locked {
-            dir: dir.display().to_string(),
-        }),
-        Err(TryLockError::Error(source)) => Err(RunError::Io {
-            path: path.display().to_string(),
-            source,
-        }),
+    // A lock can be held for an instant by a process that has just been forked from one holding
+    // it (until its exec closes the descriptor): try a few times over 0.2 s before refusing.
+    for attempt in 0.. {
+        match file.try_lock() {
+            Ok(()) => return Ok(DirLock { _file: file }),
+            Err(TryLockError::WouldBlock) if attempt < 10 => {
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+            Err(TryLockError::WouldBlock) => {
+                return Err(RunError::Locked {
+                    dir: dir.display().to_string(),
+                });
+            }
+            Err(TryLockError::Error(source)) => {
+                return Err(RunError::Io {
+                    path: path.display().to_string(),
+                    source,
+                });
+            }
+        }
     }
+    unreachable!("the loop returns")
 }
 
 /// What of an earlier run `dir` holds (names of the run's files and folders present).

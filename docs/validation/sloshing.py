@@ -10,11 +10,9 @@ Runs are named fd-d{depth}-L{n} (free decay), fs-w{omega/omega_1}-L{n} (forced s
 damper), n = L/dx. Missing runs are left out. Figures go to OUT_DIR (default
 docs/validation/sloshing/), the tables to standard output (markdown). Needs numpy, matplotlib.
 """
-import base64
 import csv
 import json
 import re
-import struct
 import sys
 from pathlib import Path
 
@@ -23,6 +21,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from breaking_wave import read_vtu  # noqa: E402  (the one VTU reader of these scripts)
 
 HERE = Path(__file__).resolve().parent
 L, G, NU, RHO = 1.0, 1.0, 1e-3, 1.0
@@ -101,25 +102,6 @@ def load(d):
 def case_value(case, key):
     m = re.search(rf"^{key} = (.+)$", case, re.M)
     return float(m.group(1)) if m else None
-
-
-def read_vtu(path):
-    s = open(path).read()
-    out = {}
-    for m in re.finditer(r'<DataArray type="(\w+)" Name="(\w+)"(?: NumberOfComponents="(\d+)")? '
-                         r'format="binary">\s*([^<]*)</DataArray>', s):
-        t, name, nc, data = m.groups()
-        raw = base64.b64decode(data.strip())
-        n = struct.unpack("<Q", raw[:8])[0]
-        dt = {"Float64": "<f8", "Int64": "<i8", "UInt64": "<u8", "UInt8": "u1"}[t]
-        a = np.frombuffer(raw[8:8 + n], dtype=dt)
-        nc = int(nc or 1)
-        out[name] = a.reshape(-1, nc) if nc > 1 else a
-    m = re.search(r'<Points>\s*<DataArray type="(\w+)"[^>]*format="binary">\s*([^<]*)</DataArray>', s)
-    raw = base64.b64decode(m.group(2).strip())
-    n = struct.unpack("<Q", raw[:8])[0]
-    out["pos"] = np.frombuffer(raw[8:8 + n], dtype="<f8").reshape(-1, 3)
-    return out
 
 
 def cost(r):

@@ -27,6 +27,19 @@ fn run_rows(case: &Case, tag: &str) -> Vec<EnergyRow> {
     rows
 }
 
+/// The largest |residual| and |residual_lab| over the rows after t0 (the first rows compare the
+/// start's transient with the little exchanged by then).
+fn worst_residuals(rows: &[EnergyRow], t0: f64) -> (f64, f64) {
+    rows.iter()
+        .filter(|r| r.t > t0)
+        .fold((0.0, 0.0), |(a, b), r| {
+            (
+                f64::max(a, r.residual.abs()),
+                f64::max(b, r.tank.unwrap().residual_lab.abs()),
+            )
+        })
+}
+
 fn harmonic(amplitude: f64, period: f64, ramp: f64) -> Option<SignalSpec> {
     Some(SignalSpec {
         amplitude: Some(amplitude),
@@ -84,16 +97,7 @@ fn moving_tank_budget_closes_in_both_frames() {
         rows.iter().map(|r| r.extras.unwrap().escaped).max(),
         Some(0)
     );
-    let worst = |f: fn(&EnergyRow) -> f64| {
-        rows.iter()
-            .filter(|r| r.t > 0.5)
-            .map(|r| f(r).abs())
-            .fold(0.0, f64::max)
-    };
-    let (res, res_lab) = (
-        worst(|r| r.residual),
-        worst(|r| r.tank.unwrap().residual_lab),
-    );
+    let (res, res_lab) = worst_residuals(&rows, 0.5);
     eprintln!(
         "moving tank: max |residual| {res:.3e}, lab {res_lab:.3e}, dE_ext {:.3e}, W_tank {:.3e}",
         tk.de_ext, tk.w_tank
@@ -237,16 +241,7 @@ fn breaking_at_resonance_holds_and_closes() {
     // the motion has put in more than the liquid's potential energy at rest above the floor
     // (ρ g L d²/2 = 0.02)
     assert!(tk.w_tank > 0.01, "{}", tk.w_tank);
-    let worst = |f: fn(&EnergyRow) -> f64| {
-        rows.iter()
-            .filter(|r| r.t > 2.0)
-            .map(|r| f(r).abs())
-            .fold(0.0, f64::max)
-    };
-    let (res, res_lab) = (
-        worst(|r| r.residual),
-        worst(|r| r.tank.unwrap().residual_lab),
-    );
+    let (res, res_lab) = worst_residuals(&rows, 2.0);
     eprintln!(
         "breaking: W_tank {:.4e}, dE_DB {:.4e}, max |residual| {res:.2e}, lab {res_lab:.2e}",
         tk.w_tank, last.de_db

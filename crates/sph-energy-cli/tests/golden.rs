@@ -5,7 +5,10 @@
 //! as 0) and the residuals of flows started from rest got their energy scale: every value was
 //! checked equal to 2729f84's but the residual columns of still_tank and poiseuille; and again when
 //! the second-order forms of the decomposition (docs/theory.md §7.3) added columns and summary
-//! keys, every old column and key checked byte-identical to 4853535's. Any change
+//! keys, every old column and key checked byte-identical to 4853535's; and when the fluid pair
+//! pass changed the grouping of its sums (aligned lanes, targets two by two), every column
+//! checked equal to 7ecfa8e's within 2e-9 of its largest value (the rounding of a different
+//! summation order; poiseuille's P_wall, zero to 1e-21, excepted). Any change
 //! to them is a change of the simulated physics or of the files' format, and must be made on
 //! purpose (and said so).
 //!
@@ -118,45 +121,45 @@ fn goldens() -> Vec<Golden> {
             tag: "sw-Re125-eps0.1-N40",
             args: sw("125", "0.1"),
             sums: [
-                "21fba3cdb1f0c2cf6c80481f7a5938a2f1964e20d3c8b56728704241ad85e752",
-                "4d3263e8f0bca2d8711b3ffff910514d1a4efc8eeda838028b4e885b8441a143",
-                "2422ff223164dd0739c778d704530abfb02e4c38f967e5887033bb017886501c",
+                "350ea864e04a83462d78c86d7adf200b43e316208499a07b5a03d6f1ea11b294",
+                "68e48232fee82fc1263444e3ee558f93d444b788b25886dd33a2dd2524aef8a5",
+                "722fe22d828dc8f2f66d12f4ab1e87d529912117f022447e8f449f5a2b44d7e4",
             ],
         },
         Golden {
             tag: "sw-Re2000-eps0.4-N40",
             args: sw("2000", "0.4"),
             sums: [
-                "531383ffdc7b204579a23b5964e8c68e9f46df3fbf067dfc75f9e1ae32032782",
-                "c7e515360feeea34b039965a11f51b1241c7c469feace58cc7f24b0332955c1c",
-                "44469c60cc06651b3675f425abdfc8f94628feb19f3ae2f0246a814492d07b39",
+                "9462739564941629d7a3535de83fb1f007cc6bcdaed282cfce7e606a4dd52846",
+                "7fe5bf4b6ecc9397ec8219d21aa4b4bc5a562eb07799a57ef27453331bf33ed6",
+                "c344e566cf7fb5792a13cd4a51611203b3dec19672feed2a1740ae5188f6698d",
             ],
         },
         Golden {
             tag: "still_tank",
             args: case("still_tank.toml"),
             sums: [
-                "312c3c167db9cd9c213e8608aca90db7be4189ad9bc63b052de4b0b277d61073",
-                "9eb273daad2a1f6b4404f0d20c81f6a4c5ea8f0a8e895b4888e9dd6558fbdfca",
-                "b7cd343d373ba5cf218638fc0d317c556f16246d7e6ed0a0a2c3c70617cc167e",
+                "08fab28666f9cac7305c2e0b6e7f4aa237fc818d4d704249e5c6bc2646c63dde",
+                "558d245cfaca69d5dcab707a87b1b06234ddacd298d70505dda1daf33aed3a84",
+                "6c5574714ce70d6649edf620a7d3106f84b7f212bde149356983a3434c62b43b",
             ],
         },
         Golden {
             tag: "taylor_green",
             args: case("taylor_green.toml"),
             sums: [
-                "0ce657d4c7b1283156547536fa37fe07677e489ca96883d680b9501ae2e543ba",
-                "558863590fa73332796fe64ae524e0ce31a9f6f08d5438aad8a2da2d261624c6",
-                "a586f8c1e325f7487d9bf997d9a652d8f1c2ecfe60ea588d345dc544cbd3f544",
+                "2e451089ae8e5ca4e146a15bc4a463a73826354ac9642b73a508b7bfbc06473f",
+                "4ed05900dc893ea98e56f69fc71ba58f47a4dfd492814cae70411238bdb6371b",
+                "f0886f41f54652ab4d8f79de79e6e8eb2fcb1012b92b84af3cafdc9f8391063c",
             ],
         },
         Golden {
             tag: "poiseuille",
             args: case("poiseuille.toml"),
             sums: [
-                "f4b5e947fdc6e4bea9ac0a407955aa03781b37be235345c89891f9ad6daeef1b",
-                "659e7cf9d0a074a8aec1d8bcf9901cfe5ededdeda7be548f81fe344d12207226",
-                "64d415ed58080ae5215a0b4c04d78b201f945203fd08f1cce519d59cb32d0de1",
+                "e3f1cf2701b4a72de97f4dd8a59806a5aefa1c5c710344ecef79333d63dd660b",
+                "2dbc82b6f116004649e8593755f4f8d8740f7b4d2079439568c81aae2818b642",
+                "bb8f6ddbd72a90ca3d7215711ad0e9eed1c45cbe7f1fe400a91e9db4f57d432b",
             ],
         },
     ]

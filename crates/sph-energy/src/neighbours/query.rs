@@ -238,13 +238,18 @@ impl<'a> UpperSweep<'a> {
         self.cells.cell_start[self.row * nx]..self.cells.cell_start[(self.row + 1) * nx]
     }
 
-    /// Call `f(range, shift)` (like [`CellList::for_each_cell`]) for the half stencil of point
-    /// `k` of the row; the points must be visited in order.
+    /// Call `f(range, shift)` (like [`CellList::for_each_cell`]) for the half stencils of the
+    /// points `k` and, with `two`, `k + 1` of the row (groups must be visited in order): ranges
+    /// holding, for each of them, every point of its half stencil. The own row starts after
+    /// `k`, so `k + 1` meets itself there (at zero distance, which the pair terms skip) and
+    /// never `k`: each pair still comes once.
     #[inline]
-    pub fn visit(&mut self, k: usize, mut f: impl FnMut(std::ops::Range<usize>, Vec2)) {
+    pub fn visit(&mut self, k: usize, two: bool, mut f: impl FnMut(std::ops::Range<usize>, Vec2)) {
         let cl = self.cells;
         let xs = &cl.sorted_pos;
-        let p = xs[k];
+        let (pa, pb) = (xs[k], xs[if two { k + 1 } else { k }]);
+        // the group's reach: from the lower and the higher of its x, and from its higher z
+        let (xa, xb, ztop) = (pa[0].min(pb[0]), pa[0].max(pb[0]), pa[1].max(pb[1]));
         let (s, s2, margin) = (cl.support, cl.support2, self.margin);
         let periodic = cl.periodic[0];
         let l = cl.period[0];
@@ -256,14 +261,14 @@ impl<'a> UpperSweep<'a> {
             let reach = if d == 0 {
                 s
             } else {
-                // distance from the point up to the row's lower edge
-                let gap = (edge - p[1] - margin).max(0.0);
+                // distance from the group up to the row's lower edge
+                let gap = (edge - ztop - margin).max(0.0);
                 if gap >= s {
                     break;
                 }
                 (s2 - gap * gap).max(0.0).sqrt()
             } + margin;
-            let (x0, x1) = (p[0] - reach, p[0] + reach);
+            let (x0, x1) = (xa - reach, xb + reach);
             // x of virtual index v
             let xv = |v: isize| {
                 let q = (v >= m) as isize - (v < 0) as isize;

@@ -77,21 +77,27 @@ fn upper_sweep_visits_each_pair_once() {
         let mut candidates = 0usize;
         for row in 0..cl.rows() {
             let mut sweep = UpperSweep::new(&cl, row);
-            for k in sweep.points() {
-                let p = cl.sorted_positions()[k];
-                sweep.visit(k, |range, shift| {
-                    candidates += range.len();
-                    for j in range {
-                        let q = cl.sorted_positions()[j];
-                        let d = [p[0] - shift[0] - q[0], p[1] - shift[1] - q[1]];
-                        let r2 = d[0] * d[0] + d[1] * d[1];
-                        if r2 < support * support {
-                            let (a, b) = (cl.order()[k], cl.order()[j]);
-                            let key = (a.min(b), a.max(b));
-                            *seen.entry(key).or_insert(0) += 1;
-                            let m =
-                                domain.min_image([pos[a][0] - pos[b][0], pos[a][1] - pos[b][1]]);
-                            assert!((m[0] * m[0] + m[1] * m[1] - r2).abs() < 1e-14);
+            let points = sweep.points();
+            for k in points.clone().step_by(2) {
+                let two = k + 1 < points.end;
+                let group = if two { k..k + 2 } else { k..k + 1 };
+                sweep.visit(k, two, |range, shift| {
+                    candidates += range.len() * group.len();
+                    for t in group.clone() {
+                        let p = cl.sorted_positions()[t];
+                        for j in range.clone() {
+                            let q = cl.sorted_positions()[j];
+                            let d = [p[0] - shift[0] - q[0], p[1] - shift[1] - q[1]];
+                            let r2 = d[0] * d[0] + d[1] * d[1];
+                            // zero distance: the second point of a group meeting itself
+                            if r2 < support * support && r2 > 0.0 {
+                                let (a, b) = (cl.order()[t], cl.order()[j]);
+                                let key = (a.min(b), a.max(b));
+                                *seen.entry(key).or_insert(0) += 1;
+                                let m = domain
+                                    .min_image([pos[a][0] - pos[b][0], pos[a][1] - pos[b][1]]);
+                                assert!((m[0] * m[0] + m[1] * m[1] - r2).abs() < 1e-14);
+                            }
                         }
                     }
                 });
@@ -111,8 +117,8 @@ fn upper_sweep_visits_each_pair_once() {
         // the 7 × 3.5 half stencil would hold 1.73)
         let per_pair = candidates as f64 / want as f64;
         assert!(
-            (1.0..1.35).contains(&per_pair),
-            "{per_pair} candidates per pair"
+            (1.0..1.45).contains(&per_pair),
+            "{per_pair} candidates per pair, per point of a group"
         );
     }
 }

@@ -11,6 +11,7 @@ use super::equations::K_VISC;
 use super::workspace::{AccMut, Dest, FluidSorted, Workspace};
 use crate::kernel::WendlandC2;
 use crate::lanes::{F64x4, M64x4, lane_sum, load};
+const ONE: F64x4 = F64x4::ONE;
 use crate::neighbours::{CELLS_PER_SUPPORT, CellList, UpperSweep};
 use crate::parallel;
 
@@ -97,34 +98,44 @@ macro_rules! fluid_pairs_form {
         ) {
             let splat = F64x4::splat;
             let c = PairConst::new(kernel, cells.support2(), mu);
+            let target = |k: usize, shift: [f64; 2]| Target {
+                x: splat(fs.x[k] - shift[0]),
+                z: splat(fs.z[k] - shift[1]),
+                ux: splat(fs.ux[k]),
+                uz: splat(fs.uz[k]),
+                p: splat(fs.p[k]),
+                vol: splat(fs.vol[k]),
+            };
             for row in rows {
                 let mut sweep = UpperSweep::new(cells, row);
-                for k in sweep.points() {
-                    let (xk, zk) = (fs.x[k], fs.z[k]);
-                    let mut lanes = Lanes::new();
-                    sweep.visit(k, |range, shift| {
-                        let me = Target {
-                            x: splat(xk - shift[0]),
-                            z: splat(zk - shift[1]),
-                            ux: splat(fs.ux[k]),
-                            uz: splat(fs.uz[k]),
-                            p: splat(fs.p[k]),
-                            vol: splat(fs.vol[k]),
-                        };
+                let points = sweep.points();
+                // the points two by two: each window of neighbours is loaded and its sums
+                // stored once for both (a lone last point pairs with a masked copy of itself)
+                for k in points.clone().step_by(2) {
+                    let two = k + 1 < points.end;
+                    let kb = if two { k + 1 } else { k };
+                    let on_b = if two { c.all } else { c.none };
+                    let (mut la, mut lb) = (Lanes::new(), Lanes::new());
+                    sweep.visit(k, two, |range, shift| {
+                        let (a, b) = (target(k, shift), target(kb, shift));
                         let (acc, base) = if range.start >= dest.up_base {
                             (&mut dest.up, dest.up_base)
                         } else {
                             (&mut dest.own, dest.own_base)
                         };
-                        strip(&me, range, fs, base, acc, &c, &mut lanes);
+                        strip(&[&a, &b], on_b, range, fs, base, acc, &c, [&mut la, &mut lb]);
                     });
-                    let (acc, o) = (&mut dest.own, k - dest.own_base);
-                    acc.drho[o] += lane_sum(lanes.drho);
-                    acc.ax[o] += lane_sum(lanes.ax);
-                    acc.az[o] += lane_sum(lanes.az);
-                    acc.heat[o] += lane_sum(lanes.heat);
-                    // both orders of each pair, counted at the target (only the total is used)
-                    acc.pairs[o] += 2 * lanes.n;
+                    let acc = &mut dest.own;
+                    for (kk, lanes) in [(k, &la), (kb, &lb)].into_iter().take(1 + two as usize) {
+                        let o = kk - dest.own_base;
+                        acc.drho[o] += lane_sum(lanes.drho);
+                        acc.ax[o] += lane_sum(lanes.ax);
+                        acc.az[o] += lane_sum(lanes.az);
+                        acc.heat[o] += lane_sum(lanes.heat);
+                        // both orders of each pair, counted at the target (only the total is
+                        // used)
+                        acc.pairs[o] += 2 * lane_sum(lanes.n) as u32;
+                    }
                 }
             }
         }
@@ -141,10 +152,13 @@ macro_rules! fluid_pairs_form {
 /// acceleration and the heating), without c and without the ½ of the heating: the rates pass
 /// applies them once.
 ///
-/// The neighbours of a target come as a few contiguous ranges of the cell order (the rows of its
-/// half stencil trimmed to the support, [`UpperSweep`]); each range is
-/// evaluated [`LANES`] points at a time with contiguous loads and stores, candidates outside the
-/// support masked to exact zeros (they add ±0 to every sum).
+/// The targets go two by two along each cell row, and the neighbours of the two come as a few
+/// contiguous ranges of the cell order (the rows of their half stencils trimmed to the support,
+/// [`UpperSweep`]); each range is evaluated [`LANES`] points at a time against both targets,
+/// with contiguous loads and one store of the points' sums per window, candidates outside the
+/// support masked to exact zeros (they add ±0 to every sum). A point's sums are grouped by the
+/// rows, the pairs of targets and the lanes alone, so they are bitwise the same for any number
+/// of threads and either instruction set.
 fn fluid_pairs(
     rows: std::ops::Range<usize>,
     dest: &mut Dest,
@@ -193,21 +207,28 @@ struct PairConst {
     neg_mu_k: F64x4,
     zero: F64x4,
     one: F64x4,
-    /// lane index (0, 1, 2, 3)
-    lane: F64x4,
+    /// `from[i]`: the lanes ≥ i; `below[i]`: the lanes < i; `all`, `none`: every lane, none
+    from: [M64x4; LANES],
+    below: [M64x4; LANES + 1],
+    all: M64x4,
+    none: M64x4,
 }
 
 impl PairConst {
     fn new(kernel: &WendlandC2, support2: f64, mu: f64) -> Self {
         let splat = F64x4::splat;
         let (_, inv_h) = kernel.grad_constants();
+        let lane = F64x4::new([0.0, 1.0, 2.0, 3.0]);
         PairConst {
             support2: splat(support2),
             half_inv_h: splat(0.5 * inv_h),
             neg_mu_k: splat(-(mu * K_VISC)),
             zero: F64x4::ZERO,
             one: F64x4::ONE,
-            lane: F64x4::new([0.0, 1.0, 2.0, 3.0]),
+            from: std::array::from_fn(|i| lane.simd_ge(splat(i as f64))),
+            below: std::array::from_fn(|i| lane.simd_lt(splat(i as f64))),
+            all: lane.simd_lt(splat(LANES as f64)),
+            none: lane.simd_lt(F64x4::ZERO),
         }
     }
 }
@@ -228,7 +249,8 @@ struct Lanes {
     ax: F64x4,
     az: F64x4,
     heat: F64x4,
-    n: u32,
+    /// pairs inside the support, per lane (exact in f64)
+    n: F64x4,
 }
 
 impl Lanes {
@@ -239,61 +261,61 @@ impl Lanes {
             ax: z,
             az: z,
             heat: z,
-            n: 0,
+            n: z,
         }
     }
 }
 
 /// The pairs of the target `me` (at its periodic image) with the points `range`, in windows of
-/// [`LANES`] contiguous points (formulas in [`fluid_pairs`]). A range that is not a multiple of
-/// [`LANES`] long ends with a window shifted back to end at `range.end`, whose lanes already
-/// evaluated are masked (they add exact zeros); a range too close to the start of `acc` for that
-/// is loaded point by point.
+/// [`LANES`] points aligned to multiples of [`LANES`] in the cell order (formulas in
+/// [`fluid_pairs`]): point j is always in lane j mod [`LANES`], lanes outside the range are
+/// masked (they add exact zeros). Aligned windows make the next target's window at the same
+/// points load exactly what this one stored, which the store buffer forwards (an overlapping,
+/// shifted window waits for the store to retire: docs/performance.md). A window that would
+/// leave `acc` or the arrays is loaded point by point.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn strip(
-    me: &Target,
+    me: &[&Target; 2],
+    on_b: M64x4,
     range: std::ops::Range<usize>,
     fs: &FluidSorted,
     base: usize,
     acc: &mut AccMut,
     c: &PairConst,
-    lanes: &mut Lanes,
+    lanes: [&mut Lanes; 2],
 ) {
     let (start, end) = (range.start, range.end);
-    if end < base + LANES {
-        let mut w = start;
+    let [l0, l1] = lanes;
+    let a0 = start - start % LANES;
+    let a1 = end.div_ceil(LANES) * LANES;
+    if a0 < base || a1 - base > acc.drho.len() || a1 > fs.x.len() {
+        let mut w = a0;
         while w < end {
-            let stop = end.min(w + LANES);
-            let valid = c.lane.simd_lt(F64x4::splat((stop - w) as f64));
-            strip_edge(me, w..stop, fs, base, acc, c, lanes, valid);
-            w = stop;
+            let r = start.max(w)..end.min(w + LANES);
+            strip_edge(me, on_b, w, r, fs, base, acc, c, [&mut *l0, &mut *l1]);
+            w += LANES;
         }
         return;
     }
-    // The arrays from s0 = min(start, end - LANES) to end, sliced once: the windows inside need
-    // no further bounds checks (w + LANES <= len is evident to the compiler).
-    let s0 = start.min(end - LANES);
-    let len = end - s0;
-    let (x, z, ux, uz) = (
-        &fs.x[s0..end],
-        &fs.z[s0..end],
-        &fs.ux[s0..end],
-        &fs.uz[s0..end],
-    );
-    let (p, vol) = (&fs.p[s0..end], &fs.vol[s0..end]);
-    let o = s0 - base;
+    // the arrays from a0 to a1, sliced once: the windows inside need no further bounds checks
+    let len = a1 - a0;
+    let (x, z, ux, uz) = (&fs.x[a0..a1], &fs.z[a0..a1], &fs.ux[a0..a1], &fs.uz[a0..a1]);
+    let (p, vol) = (&fs.p[a0..a1], &fs.vol[a0..a1]);
+    let o = a0 - base;
     let (adrho, aax, aaz, aheat) = (
         &mut acc.drho[o..o + len],
         &mut acc.ax[o..o + len],
         &mut acc.az[o..o + len],
         &mut acc.heat[o..o + len],
     );
-    let mut j = start - s0;
-    while j < len {
-        // the window [w, w + LANES); lanes below `j` were done by the previous window
-        let w = j.min(len - LANES);
-        let valid = c.lane.simd_ge(F64x4::splat((j - w) as f64));
+    let last = c.below[end - (a1 - LANES)];
+    let mut valid = c.from[start - a0];
+    let mut w = 0;
+    while w < len {
+        if w + LANES == len {
+            valid = valid & last;
+        }
         let [d, ax, az, h] = window(
             me,
             // element by element: an array `map` here is left as an out-of-line call with a
@@ -307,8 +329,9 @@ fn strip(
                 load(vol, w),
             ],
             valid,
+            on_b,
             c,
-            lanes,
+            [&mut *l0, &mut *l1],
         );
         let upd = |v: &mut [f64], d: F64x4| {
             let cur = load(v, w) + d;
@@ -322,28 +345,31 @@ fn strip(
         sub(aax, ax);
         sub(aaz, az);
         upd(aheat, h);
-        j = w + LANES;
+        w += LANES;
+        valid = c.all;
     }
 }
 
-/// The last window of a range whose full window would leave `acc`: the points are loaded one by
-/// one (the lanes beyond the range repeat its first point, masked by `valid`).
+/// The aligned window at `w` whose points `range` (inside [w, w + LANES)) would leave `acc` or
+/// the arrays as a whole window: loaded point by point (the lanes outside `range` repeat its
+/// first point, masked), lane l still holding point w + l.
 #[allow(clippy::too_many_arguments)]
 #[cold]
 fn strip_edge(
-    me: &Target,
+    me: &[&Target; 2],
+    on_b: M64x4,
+    w: usize,
     range: std::ops::Range<usize>,
     fs: &FluidSorted,
     base: usize,
     acc: &mut AccMut,
     c: &PairConst,
-    lanes: &mut Lanes,
-    valid: M64x4,
+    lanes: [&mut Lanes; 2],
 ) {
-    let (w, end) = (range.start, range.end);
+    let (a, b) = (range.start, range.end);
     let pick = |v: &[f64]| {
         F64x4::new(std::array::from_fn(|l| {
-            v[if w + l < end { w + l } else { w }]
+            v[if (a..b).contains(&(w + l)) { w + l } else { a }]
         }))
     };
     let points = [
@@ -354,9 +380,10 @@ fn strip_edge(
         pick(&fs.p),
         pick(&fs.vol),
     ];
-    let [d, ax, az, h] = window(me, points, valid, c, lanes).map(|v| v.to_array());
-    for l in 0..end - w {
-        let o = w + l - base;
+    let valid = c.from[a - w] & c.below[b - w];
+    let [d, ax, az, h] = window(me, points, valid, on_b, c, lanes).map(|v| v.to_array());
+    for k in a..b {
+        let (l, o) = (k - w, k - base);
         acc.drho[o] -= d[l];
         acc.ax[o] -= ax[l];
         acc.az[o] -= az[l];
@@ -364,20 +391,32 @@ fn strip_edge(
     }
 }
 
-/// The pairs of the target `me` with the points (x, z, u_x, u_z, p, V) of one window: the
-/// target's side added to `lanes`, the points' side returned as the increments
-/// (V_i F u_ji·r_ij, V_i B r_ij, ½-less heating) to subtract, subtract, subtract and add.
+/// The pairs of the targets `me` with the points (x, z, u_x, u_z, p, V) of one window (the
+/// second target's lanes also masked by `on_b`): each target's side added to its `lanes`, the
+/// points' side returned as the increments (Σ over the targets of V_i F u_ji·r_ij, V_i B r_ij
+/// and the ½-less heating) to subtract, subtract, subtract and add.
 #[inline(always)]
 fn window(
-    me: &Target,
+    me: &[&Target; 2],
     [x, z, ux, uz, p, vol]: [F64x4; 6],
     valid: M64x4,
+    on_b: M64x4,
     c: &PairConst,
-    lanes: &mut Lanes,
+    lanes: [&mut Lanes; 2],
 ) -> [F64x4; 4] {
-    let t = pair_terms(me, [x, z, ux, uz, p], valid, c);
-    lanes.add(vol, &t);
-    [me.vol * t.fu, me.vol * t.brx, me.vol * t.brz, me.vol * t.hv]
+    let [la, lb] = lanes;
+    let ga = geometry(me[0], [x, z, ux, uz], valid, c);
+    let gb = geometry(me[1], [x, z, ux, uz], valid & on_b, c);
+    let (ta, tb) = (terms(me[0], &ga, p, c), terms(me[1], &gb, p, c));
+    la.add(vol, &ta);
+    lb.add(vol, &tb);
+    let (va, vb) = (me[0].vol, me[1].vol);
+    [
+        va * ta.fu + vb * tb.fu,
+        va * ta.brx + vb * tb.brx,
+        va * ta.brz + vb * tb.brz,
+        va * ta.hv + vb * tb.hv,
+    ]
 }
 
 impl Lanes {
@@ -388,7 +427,7 @@ impl Lanes {
         self.ax += vol * t.brx;
         self.az += vol * t.brz;
         self.heat += vol * t.hv;
-        self.n += t.count;
+        self.n += t.inside.select(ONE, F64x4::ZERO);
     }
 }
 
@@ -402,31 +441,63 @@ struct Terms {
     brz: F64x4,
     /// ½ μ π_ij F u_ji·r_ij
     hv: F64x4,
-    /// lanes inside the support
-    count: u32,
+    /// the lanes inside the support
+    inside: M64x4,
+}
+
+/// The pair terms in one call (what the tests compare with the scalar equations).
+#[cfg(test)]
+fn pair_terms(me: &Target, [x, z, ux, uz, p]: [F64x4; 5], valid: M64x4, c: &PairConst) -> Terms {
+    terms(me, &geometry(me, [x, z, ux, uz], valid, c), p, c)
+}
+
+/// The first half of the pair terms: the separation and everything that needs the divider
+/// unit (the square root and the division), so that a window's long-latency operations can be
+/// issued ahead of the arithmetic that waits on them (docs/performance.md).
+struct Geometry {
+    rx: F64x4,
+    rz: F64x4,
+    inside: M64x4,
+    /// |r_ij| (s in masked lanes)
+    r: F64x4,
+    uji_r: F64x4,
+    /// μ π_ij
+    mpi: F64x4,
 }
 
 #[inline(always)]
-fn pair_terms(me: &Target, [x, z, ux, uz, p]: [F64x4; 5], valid: M64x4, c: &PairConst) -> Terms {
+fn geometry(me: &Target, [x, z, ux, uz]: [F64x4; 4], valid: M64x4, c: &PairConst) -> Geometry {
     let (rx, rz) = (me.x - x, me.z - z);
     let r2 = rx * rx + rz * rz;
     let inside = r2.simd_lt(c.support2) & r2.simd_gt(c.zero) & valid;
     // a masked lane is evaluated at r = s (finite) and its factor set to zero
     let r2 = inside.select(r2, c.support2);
-    // ∇_iW_ij = F(r) r_ij, F = c (1 - r/2h)³   (docs/theory.md §1; c applied by the rates pass)
-    let t = c.one - r2.sqrt() * c.half_inv_h;
-    let f = inside.select(t * t * t, c.zero);
     let uji_r = (ux - me.ux) * rx + (uz - me.uz) * rz;
-    let fu = f * uji_r;
-    // μ π_ij, π_ij = K u_ji·r_ji/|r_ji|² = -K u_ji·r_ij/r²   (eq. IV.25)
-    let mpi = c.neg_mu_k * uji_r / r2;
-    let b = (mpi - (me.p + p)) * f;
+    Geometry {
+        rx,
+        rz,
+        inside,
+        r: r2.sqrt(),
+        uji_r,
+        // μ π_ij, π_ij = K u_ji·r_ji/|r_ji|² = -K u_ji·r_ij/r²   (eq. IV.25)
+        mpi: c.neg_mu_k * uji_r / r2,
+    }
+}
+
+/// The second half of the pair terms, from the [`geometry`] and the neighbours' pressures.
+#[inline(always)]
+fn terms(me: &Target, g: &Geometry, p: F64x4, c: &PairConst) -> Terms {
+    // ∇_iW_ij = F(r) r_ij, F = c (1 - r/2h)³   (docs/theory.md §1; c applied by the rates pass)
+    let t = c.one - g.r * c.half_inv_h;
+    let f = g.inside.select(t * t * t, c.zero);
+    let fu = f * g.uji_r;
+    let b = (g.mpi - (me.p + p)) * f;
     Terms {
         fu,
-        brx: b * rx,
-        brz: b * rz,
-        hv: mpi * fu,
-        count: inside.count(),
+        brx: b * g.rx,
+        brz: b * g.rz,
+        hv: g.mpi * fu,
+        inside: g.inside,
     }
 }
 
@@ -445,7 +516,7 @@ mod tests {
         let mu = 0.013;
         let c = PairConst::new(&kernel, kernel.support2(), mu);
         let (cc, _) = kernel.grad_constants();
-        let all = c.lane.simd_lt(F64x4::splat(4.0));
+        let all = c.all;
         let mut s = 17u64;
         let side = |s: &mut u64| PairSide {
             r: [0.3 * lcg(s), 0.3 * lcg(s)],
@@ -519,7 +590,7 @@ mod tests {
                     close(heat, e.heat, e.heat.abs());
                 }
             }
-            assert_eq!(t.count, counted);
+            assert_eq!(t.inside.count(), counted);
         }
         assert!(inside > 1000 && outside > 1000, "{inside} {outside}");
     }

@@ -6,9 +6,10 @@
 //! checked equal to 2729f84's but the residual columns of still_tank and poiseuille; and again when
 //! the second-order forms of the decomposition (docs/theory.md §7.3) added columns and summary
 //! keys, every old column and key checked byte-identical to 4853535's; and when the fluid pair
-//! pass changed the grouping of its sums (aligned lanes, targets two by two), every column
-//! checked equal to 7ecfa8e's within 2e-9 of its largest value (the rounding of a different
-//! summation order; poiseuille's P_wall, zero to 1e-21, excepted). Any change
+//! pass changed the grouping of its sums (aligned lanes, targets two by two, terms weighted by
+//! V_i V_j), every column checked equal to 7ecfa8e's within 7e-9 of its largest value (the
+//! rounding of a different summation order; poiseuille's P_wall, zero to 1e-21, excepted).
+//! Any change
 //! to them is a change of the simulated physics or of the files' format, and must be made on
 //! purpose (and said so).
 //!
@@ -121,45 +122,45 @@ fn goldens() -> Vec<Golden> {
             tag: "sw-Re125-eps0.1-N40",
             args: sw("125", "0.1"),
             sums: [
-                "350ea864e04a83462d78c86d7adf200b43e316208499a07b5a03d6f1ea11b294",
-                "68e48232fee82fc1263444e3ee558f93d444b788b25886dd33a2dd2524aef8a5",
-                "722fe22d828dc8f2f66d12f4ab1e87d529912117f022447e8f449f5a2b44d7e4",
+                "211f1e31f0b70655dc609e4073d37c143c6bea9a2706a72d45b6bf30ccbf557c",
+                "7877668a8ec3a5b034e2a709cfa92553f6a6d3fa4fcfcb598cb6668a6ca4d540",
+                "75596f2f48dd759f3c5878df03f7dcbdc6ca16963cdb8f1b260453f799fdd637",
             ],
         },
         Golden {
             tag: "sw-Re2000-eps0.4-N40",
             args: sw("2000", "0.4"),
             sums: [
-                "9462739564941629d7a3535de83fb1f007cc6bcdaed282cfce7e606a4dd52846",
-                "7fe5bf4b6ecc9397ec8219d21aa4b4bc5a562eb07799a57ef27453331bf33ed6",
-                "c344e566cf7fb5792a13cd4a51611203b3dec19672feed2a1740ae5188f6698d",
+                "7426640eaa688ffb8bcf6afe1769e478b3bd266d50875c51394e3cf376e01831",
+                "110318edbd673171dd4b2ffde76371db8eeb00f17b9b75de12d55feec221c58c",
+                "70ee8dd53ddd9526e7cb715e4ad538bf600187043f32282caa323bca75c696bd",
             ],
         },
         Golden {
             tag: "still_tank",
             args: case("still_tank.toml"),
             sums: [
-                "08fab28666f9cac7305c2e0b6e7f4aa237fc818d4d704249e5c6bc2646c63dde",
-                "558d245cfaca69d5dcab707a87b1b06234ddacd298d70505dda1daf33aed3a84",
-                "6c5574714ce70d6649edf620a7d3106f84b7f212bde149356983a3434c62b43b",
+                "ec5316e206d966ce2004eab3acb075fc4aeac206edc6c8579ad90606b17cf902",
+                "73f3d41aafa1e58b37fe2664e2c439ed0c2652ddb9bb9212ad2f20c37398d734",
+                "e427296721671add52ff914b595658fe69a6a5d71a488cfc571fe63823b4b38c",
             ],
         },
         Golden {
             tag: "taylor_green",
             args: case("taylor_green.toml"),
             sums: [
-                "2e451089ae8e5ca4e146a15bc4a463a73826354ac9642b73a508b7bfbc06473f",
-                "4ed05900dc893ea98e56f69fc71ba58f47a4dfd492814cae70411238bdb6371b",
-                "f0886f41f54652ab4d8f79de79e6e8eb2fcb1012b92b84af3cafdc9f8391063c",
+                "de1d0b2b6741a1e5d291dd94d3f068fbb661fca82061f70de3357d50b721e52c",
+                "5e130fc80f0c69231aaab15d3d5a2935cf9d06a3482d12355d81dce77ff23dc2",
+                "f2df42cafb4e2a8d5221e1e11d3d69c539906cfb57ea2dbf03d712068883b22c",
             ],
         },
         Golden {
             tag: "poiseuille",
             args: case("poiseuille.toml"),
             sums: [
-                "e3f1cf2701b4a72de97f4dd8a59806a5aefa1c5c710344ecef79333d63dd660b",
-                "2dbc82b6f116004649e8593755f4f8d8740f7b4d2079439568c81aae2818b642",
-                "bb8f6ddbd72a90ca3d7215711ad0e9eed1c45cbe7f1fe400a91e9db4f57d432b",
+                "d407cf83ef939dfabc72358b30b4dd2308e160ec135e46a81bd081035333519f",
+                "0e169020d22ff6b7d5ea4f09a0df6c2b37349c59453203a1c86f364572dd8481",
+                "ffeb1dd70421582a32660ea57d260452ed938a044f64261362cd3f8decd70f44",
             ],
         },
     ]

@@ -46,6 +46,17 @@ impl F64x4 {
         lanes!(|l: usize| self.0[l].sqrt())
     }
 
+    /// The larger of each pair of lanes, `o` where `self` is not greater (NaN included): the
+    /// one-instruction maximum of x86 (`f64::max` adds a NaN fix-up).
+    #[inline(always)]
+    pub fn max_or(self, o: Self) -> Self {
+        lanes!(|l: usize| if self.0[l] > o.0[l] {
+            self.0[l]
+        } else {
+            o.0[l]
+        })
+    }
+
     #[inline(always)]
     pub fn simd_lt(self, o: Self) -> M64x4 {
         M64x4(std::array::from_fn(|l| {
@@ -75,6 +86,12 @@ impl M64x4 {
         lanes!(|l: usize| f64::from_bits(
             (t.0[l].to_bits() & self.0[l]) | (f.0[l].to_bits() & !self.0[l])
         ))
+    }
+
+    /// `v` in the lanes of the mask, +0 elsewhere (one AND).
+    #[inline(always)]
+    pub fn keep(self, v: F64x4) -> F64x4 {
+        lanes!(|l: usize| f64::from_bits(v.0[l].to_bits() & self.0[l]))
     }
 
     /// Number of lanes set.
@@ -211,10 +228,18 @@ mod tests {
             same(a * b, &|x, y| x * y);
             same(a / b, &|x, y| x / y);
             same(a.sqrt(), &|x, _| x.sqrt());
+            same(a.max_or(b), &|x, y| if x > y { x } else { y });
             let lt = a.simd_lt(b);
             let inside = lt & a.simd_gt(F64x4::ZERO) & b.simd_ge(F64x4::splat(-1.0));
             same(inside.select(a, b), &|x, y| {
                 if x < y && x > 0.0 && y >= -1.0 { x } else { y }
+            });
+            same(inside.keep(a), &|x, y| {
+                if x < y && x > 0.0 && y >= -1.0 {
+                    x
+                } else {
+                    0.0
+                }
             });
             let expect = (0..4)
                 .filter(|&l| a.0[l] < b.0[l] && a.0[l] > 0.0 && b.0[l] >= -1.0)

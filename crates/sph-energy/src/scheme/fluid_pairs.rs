@@ -148,9 +148,11 @@ macro_rules! fluid_pairs_form {
 ///   Dρ_i/Dt += -ρ_i V_j F u_ji·r_ij,   Dρ_j/Dt += -ρ_j V_i F u_ji·r_ij          (continuity)
 ///   Du_i/Dt += (V_j/ρ_i) c B r_ij,      Du_j/Dt -= (V_i/ρ_j) c B r_ij           (pressure, viscous)
 ///   heat_i  += ½ (V_j/ρ_i) c μ π_ij t³ u_ji·r_ij, heat_j likewise with V_i/ρ_j (heating)
-/// and the sums are kept without each particle's own factor (ρ_i in Dρ_i/Dt, 1/ρ_i in the
-/// acceleration and the heating), without c and without the ½ of the heating: the rates pass
-/// applies them once.
+/// and the sums are kept as sums of terms symmetric in the pair, each weighted by V_i V_j: a
+/// particle's sums are its rates times m_i/ρ_i² (continuity) or m_i (acceleration, heating),
+/// without c and without the ½ of the heating, which the rates pass applies once. So a pair
+/// adds the same number to both particles' sums (the force m_i Du_i/Dt that j exerts on i is
+/// exactly minus that of i on j), and a pair costs no multiplication by the partner's volume.
 ///
 /// The targets go two by two along each cell row, and the neighbours of the two come as a few
 /// contiguous ranges of the cell order (the rows of their half stencils trimmed to the support,
@@ -201,6 +203,8 @@ pub(crate) const LANES: usize = 4;
 /// Constants of the pair terms.
 struct PairConst {
     support2: F64x4,
+    /// 1e-12 s²: the least r² at which a lane is evaluated
+    r2_floor: F64x4,
     /// 1/(2h)
     half_inv_h: F64x4,
     /// -μ K
@@ -221,6 +225,7 @@ impl PairConst {
         let lane = F64x4::new([0.0, 1.0, 2.0, 3.0]);
         PairConst {
             support2: splat(support2),
+            r2_floor: splat(1e-12 * support2),
             half_inv_h: splat(0.5 * inv_h),
             neg_mu_k: splat(-(mu * K_VISC)),
             zero: F64x4::ZERO,
@@ -393,8 +398,8 @@ fn strip_edge(
 
 /// The pairs of the targets `me` with the points (x, z, u_x, u_z, p, V) of one window (the
 /// second target's lanes also masked by `on_b`): each target's side added to its `lanes`, the
-/// points' side returned as the increments (Σ over the targets of V_i F u_ji·r_ij, V_i B r_ij
-/// and the ½-less heating) to subtract, subtract, subtract and add.
+/// points' side returned as the increments (the sums over the two targets of the terms, which
+/// are the same for both particles of a pair) to subtract, subtract, subtract and add.
 #[inline(always)]
 fn window(
     me: &[&Target; 2],
@@ -407,32 +412,31 @@ fn window(
     let [la, lb] = lanes;
     let ga = geometry(me[0], [x, z, ux, uz], valid, c);
     let gb = geometry(me[1], [x, z, ux, uz], valid & on_b, c);
-    let (ta, tb) = (terms(me[0], &ga, p, c), terms(me[1], &gb, p, c));
-    la.add(vol, &ta);
-    lb.add(vol, &tb);
-    let (va, vb) = (me[0].vol, me[1].vol);
+    let (ta, tb) = (terms(me[0], &ga, p, vol, c), terms(me[1], &gb, p, vol, c));
+    la.add(&ta);
+    lb.add(&tb);
     [
-        va * ta.fu + vb * tb.fu,
-        va * ta.brx + vb * tb.brx,
-        va * ta.brz + vb * tb.brz,
-        va * ta.hv + vb * tb.hv,
+        ta.fu + tb.fu,
+        ta.brx + tb.brx,
+        ta.brz + tb.brz,
+        ta.hv + tb.hv,
     ]
 }
 
 impl Lanes {
-    /// The target's side of the pair terms `t` with neighbour volumes `vol`.
+    /// The target's side of the pair terms `t`.
     #[inline(always)]
-    fn add(&mut self, vol: F64x4, t: &Terms) {
-        self.drho -= vol * t.fu;
-        self.ax += vol * t.brx;
-        self.az += vol * t.brz;
-        self.heat += vol * t.hv;
-        self.n += t.inside.select(ONE, F64x4::ZERO);
+    fn add(&mut self, t: &Terms) {
+        self.drho -= t.fu;
+        self.ax += t.brx;
+        self.az += t.brz;
+        self.heat += t.hv;
+        self.n += t.inside.keep(ONE);
     }
 }
 
-/// The terms of pairs (formulas in [`fluid_pairs`]); exact zeros in the lanes outside the
-/// support, at zero distance or not `valid`.
+/// The terms of pairs (formulas in [`fluid_pairs`]), each weighted by V_i V_j; exact zeros in
+/// the lanes outside the support, at zero distance or not `valid`.
 struct Terms {
     /// F u_ji·r_ij
     fu: F64x4,
@@ -447,8 +451,13 @@ struct Terms {
 
 /// The pair terms in one call (what the tests compare with the scalar equations).
 #[cfg(test)]
-fn pair_terms(me: &Target, [x, z, ux, uz, p]: [F64x4; 5], valid: M64x4, c: &PairConst) -> Terms {
-    terms(me, &geometry(me, [x, z, ux, uz], valid, c), p, c)
+fn pair_terms(
+    me: &Target,
+    [x, z, ux, uz, p, vol]: [F64x4; 6],
+    valid: M64x4,
+    c: &PairConst,
+) -> Terms {
+    terms(me, &geometry(me, [x, z, ux, uz], valid, c), p, vol, c)
 }
 
 /// The first half of the pair terms: the separation and everything that needs the divider
@@ -470,8 +479,9 @@ fn geometry(me: &Target, [x, z, ux, uz]: [F64x4; 4], valid: M64x4, c: &PairConst
     let (rx, rz) = (me.x - x, me.z - z);
     let r2 = rx * rx + rz * rz;
     let inside = r2.simd_lt(c.support2) & r2.simd_gt(c.zero) & valid;
-    // a masked lane is evaluated at r = s (finite) and its factor set to zero
-    let r2 = inside.select(r2, c.support2);
+    // every lane is evaluated at r² ≥ 1e-12 s² (finite terms; a pair inside the support is
+    // farther apart than that), and a masked lane's factor set to zero
+    let r2 = r2.max_or(c.r2_floor);
     let uji_r = (ux - me.ux) * rx + (uz - me.uz) * rz;
     Geometry {
         rx,
@@ -484,12 +494,14 @@ fn geometry(me: &Target, [x, z, ux, uz]: [F64x4; 4], valid: M64x4, c: &PairConst
     }
 }
 
-/// The second half of the pair terms, from the [`geometry`] and the neighbours' pressures.
+/// The second half of the pair terms, from the [`geometry`] and the neighbours' pressures and
+/// volumes.
 #[inline(always)]
-fn terms(me: &Target, g: &Geometry, p: F64x4, c: &PairConst) -> Terms {
-    // ∇_iW_ij = F(r) r_ij, F = c (1 - r/2h)³   (docs/theory.md §1; c applied by the rates pass)
+fn terms(me: &Target, g: &Geometry, p: F64x4, vol: F64x4, c: &PairConst) -> Terms {
+    // ∇_iW_ij = F(r) r_ij, F = c (1 - r/2h)³   (docs/theory.md §1; c applied by the rates pass),
+    // weighted by V_i V_j
     let t = c.one - g.r * c.half_inv_h;
-    let f = g.inside.select(t * t * t, c.zero);
+    let f = g.inside.keep(t * t * t) * (me.vol * vol);
     let fu = f * g.uji_r;
     let b = (g.mpi - (me.p + p)) * f;
     Terms {
@@ -548,6 +560,7 @@ mod tests {
                 lane(&|j| j.u[0]),
                 lane(&|j| j.u[1]),
                 lane(&|j| j.p),
+                lane(&|j| j.m / j.rho),
             ];
             let t = pair_terms(&me, pts, all, &c);
             let (fu, brx, brz, hv) = (
@@ -575,13 +588,10 @@ mod tests {
                 };
                 for (me_s, other, sign) in [(&i, j, 1.0), (j, &i, -1.0)] {
                     let e = pair_rates(me_s, other, f, mu);
-                    let v_other = other.m / other.rho;
-                    let drho = me_s.rho * (cc * (-v_other * fu[l]));
-                    let acc = [
-                        sign * (cc * v_other * brx[l]) / me_s.rho,
-                        sign * (cc * v_other * brz[l]) / me_s.rho,
-                    ];
-                    let heat = (0.5 * cc * v_other * hv[l]) / me_s.rho;
+                    // the rates pass's factors: ρ_i²/m_i, 1/m_i
+                    let drho = me_s.rho * me_s.rho / me_s.m * (cc * -fu[l]);
+                    let acc = [sign * (cc * brx[l]) / me_s.m, sign * (cc * brz[l]) / me_s.m];
+                    let heat = (0.5 * cc * hv[l]) / me_s.m;
                     close(drho, e.drho, e.drho.abs());
                     for d in 0..2 {
                         let want = e.acc_p[d] + e.acc_v[d];

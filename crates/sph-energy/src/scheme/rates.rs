@@ -181,13 +181,14 @@ fn finish_rates(
         a_pg[0] += a[0];
         a_pg[1] += a[1];
     }
-    // the fluid-fluid sums without their factors ρ_i and 1/ρ_i, the kernel constant c of
-    // F = c (1 - r/2h)³ and the ½ of the heating (see `fluid_pairs`)
+    // the fluid-fluid sums, weighted by V_i V_j, without the kernel constant c of
+    // F = c (1 - r/2h)³ and the ½ of the heating (see `fluid_pairs`): ×ρ_i²/m_i and ×1/m_i
     let c = kernel.grad_constants().0;
+    let inv_m = 1.0 / m_i;
     let (drho_f, a_f, heat_f) = (
-        rho_i * (c * fl.drho),
-        [inv_rho_i * (c * fl.a[0]), inv_rho_i * (c * fl.a[1])],
-        inv_rho_i * (0.5 * c * fl.heat),
+        rho_i * rho_i * inv_m * (c * fl.drho),
+        [inv_m * (c * fl.a[0]), inv_m * (c * fl.a[1])],
+        inv_m * (0.5 * c * fl.heat),
     );
     let drho = drho_f + drho_g;
     let acc = [

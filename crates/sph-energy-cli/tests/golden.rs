@@ -8,8 +8,9 @@
 //! keys, every old column and key checked byte-identical to 4853535's; and when the fluid pair
 //! pass changed the grouping of its sums (aligned lanes, targets two by two, terms weighted by
 //! V_i V_j), every column checked equal to 7ecfa8e's within 7e-9 of its largest value (the
-//! rounding of a different summation order; poiseuille's P_wall, zero to 1e-21, excepted).
-//! Any change
+//! rounding of a different summation order; poiseuille's P_wall, zero to 1e-21, excepted);
+//! and when the quadratic fit refused spray (at least 12 points, cond ≤ 1e6), which changed
+//! only P_FS_q, dE_FS_q and n_quadratic_flagged of the Re 2000, ε 0.4 run. Any change
 //! to them is a change of the simulated physics or of the files' format, and must be made on
 //! purpose (and said so).
 //!
@@ -131,9 +132,9 @@ fn goldens() -> Vec<Golden> {
             tag: "sw-Re2000-eps0.4-N40",
             args: sw("2000", "0.4"),
             sums: [
-                "7426640eaa688ffb8bcf6afe1769e478b3bd266d50875c51394e3cf376e01831",
+                "4249312aaf1831e93f318b21f8a643c0d4f2851aaf1fdca3bd9da4111072f619",
                 "110318edbd673171dd4b2ffde76371db8eeb00f17b9b75de12d55feec221c58c",
-                "70ee8dd53ddd9526e7cb715e4ad538bf600187043f32282caa323bca75c696bd",
+                "13afc2097de8fadc9eb5c71d88dc428f32872defc8aca52c528ef5afab728981",
             ],
         },
         Golden {

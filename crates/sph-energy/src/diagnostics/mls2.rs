@@ -14,9 +14,17 @@ use crate::neighbours::CellList;
 use crate::particles::Vec2;
 
 /// Guard on cond(M) of the 6×6 moment matrix (Frobenius estimate). On a flat, lattice surface
-/// the estimate is ~1e4 at a point half a spacing above the top row (measured); above the guard
+/// the estimate is ~1e4 at a point half a spacing above the top row (measured), ~1e3 above a jet
+/// three rows thick, 1e17 above one two rows thick (tested), whose points lie on two lines
+/// across which the fit's curvature is undetermined: in spray the fit's gradient is noise (at a
+/// sloshing impact it put P_FS of the second-order form at 100–6000 × P_D+B). Above the guard
 /// the fit is reported as failed and the caller falls back to the first-order value.
-pub const MAX_CONDITION_QUADRATIC: f64 = 1e9;
+pub const MAX_CONDITION_QUADRATIC: f64 = 1e6;
+
+/// Fewest points in the support for a quadratic fit: six unknowns, twice as many points (a drop
+/// of a few particles has no quadratic field to fit). A free-surface point of a resolved flow
+/// has ≈ 45 (half a support of h/Δx = 2.8).
+pub const MIN_POINTS_QUADRATIC: usize = 12;
 
 /// Quadratic fit of the velocity at one point.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -80,6 +88,7 @@ pub(super) fn quadratic_at(
     let cw = cells.wrapped(c);
     let mut m = [[0.0f64; 6]; 6];
     let mut s = [[0.0f64; 6]; 2];
+    let mut points = 0;
     cells.for_each_cell(c, |range, shift| {
         let (px, pz) = (cw[0] - shift[0], cw[1] - shift[1]);
         for k in range {
@@ -88,6 +97,7 @@ pub(super) fn quadratic_at(
             if r2 >= s2 {
                 continue;
             }
+            points += 1;
             let w = kernel.w(r2.sqrt()) * cloud.vol[k];
             let (xi, ze) = (dx * inv_h, dz * inv_h);
             let p = [1.0, xi, ze, xi * xi, xi * ze, ze * ze];
@@ -105,6 +115,12 @@ pub(super) fn quadratic_at(
         for b in 0..a {
             m[a][b] = m[b][a];
         }
+    }
+    if points < MIN_POINTS_QUADRATIC {
+        return QuadraticFit {
+            condition: f64::INFINITY,
+            ..QuadraticFit::default()
+        };
     }
     let Some(inv) = inverse6(&m) else {
         return QuadraticFit {
@@ -218,5 +234,51 @@ mod tests {
         // h halves: a second-order gradient error falls by about 4
         let ratio = cubic_errors[0] / cubic_errors[1];
         assert!(ratio > 3.0, "{cubic_errors:?}");
+    }
+
+    /// Spray has no quadratic fit: a jet one or two particles thick (too few points; points on
+    /// two lines, across which a quadratic is undetermined) and a drop of seven particles are
+    /// refused, while three rows, and a block of five, are fitted (a linear field exactly).
+    #[test]
+    fn quadratic_fit_refuses_jets_and_drops() {
+        let dx = 0.01;
+        let kernel = WendlandC2::new(2.8 * dx, 2);
+        let dom = Domain {
+            lo: [-1.0, -1.0],
+            hi: [1.0, 1.0],
+            sides: [[Side::Open; 2]; 2],
+        };
+        let fit = |pos: &[Vec2], c: Vec2| {
+            let mut cells = CellList::default();
+            cells.build(pos, &dom, kernel.support()).unwrap();
+            let mut cloud = CloudSorted::default();
+            for (k, &j) in cells.order().iter().enumerate() {
+                let p = pos[j];
+                cloud.push(cells.sorted_positions()[k], [0.5 + 2.0 * p[0], -p[1]], dx * dx);
+            }
+            quadratic_at(c, &cloud, &cells, &kernel)
+        };
+        let rows = |n: usize| -> Vec<Vec2> {
+            (0..n)
+                .flat_map(|r| (0..40).map(move |i| [(i as f64 - 20.0) * dx, -(r as f64) * dx]))
+                .collect()
+        };
+        // one row: 11 points in the support, too few; two rows: 22 points, but a quadratic
+        // across the jet through two values is undetermined (refused by the condition)
+        assert!(!fit(&rows(1), [0.0, 0.5 * dx]).ok);
+        let jet = fit(&rows(2), [0.0, 0.5 * dx]);
+        assert!(!jet.ok && jet.condition > MAX_CONDITION_QUADRATIC, "{jet:?}");
+        let three = fit(&rows(3), [0.0, 0.5 * dx]);
+        assert!(three.ok && three.condition < 1e4, "{three:?}");
+        let drop: Vec<Vec2> = (0..7)
+            .map(|i| {
+                let a = i as f64 * std::f64::consts::TAU / 7.0;
+                [dx * a.cos(), dx * a.sin()]
+            })
+            .collect();
+        assert!(!fit(&drop, [0.0, 0.0]).ok);
+        let block = fit(&rows(5), [0.0, 0.5 * dx]);
+        assert!(block.ok, "{block:?}");
+        assert!((block.g[0][0] - 2.0).abs() < 1e-8 && (block.g[1][1] + 1.0).abs() < 1e-8);
     }
 }

@@ -254,7 +254,11 @@ mod tests {
             let mut cloud = CloudSorted::default();
             for (k, &j) in cells.order().iter().enumerate() {
                 let p = pos[j];
-                cloud.push(cells.sorted_positions()[k], [0.5 + 2.0 * p[0], -p[1]], dx * dx);
+                cloud.push(
+                    cells.sorted_positions()[k],
+                    [0.5 + 2.0 * p[0], -p[1]],
+                    dx * dx,
+                );
             }
             quadratic_at(c, &cloud, &cells, &kernel)
         };
@@ -267,7 +271,10 @@ mod tests {
         // across the jet through two values is undetermined (refused by the condition)
         assert!(!fit(&rows(1), [0.0, 0.5 * dx]).ok);
         let jet = fit(&rows(2), [0.0, 0.5 * dx]);
-        assert!(!jet.ok && jet.condition > MAX_CONDITION_QUADRATIC, "{jet:?}");
+        assert!(
+            !jet.ok && jet.condition > MAX_CONDITION_QUADRATIC,
+            "{jet:?}"
+        );
         let three = fit(&rows(3), [0.0, 0.5 * dx]);
         assert!(three.ok && three.condition < 1e4, "{three:?}");
         let drop: Vec<Vec2> = (0..7)

@@ -182,10 +182,12 @@ impl CellList {
 /// trimmed to the points with |x_j - x_k| < sqrt(s² - Δz²) (s the support, Δz the distance from
 /// the point up to the row's lower edge). Rows are sorted by x, so each trimmed row is one
 /// contiguous range (split where a periodic x wraps); the sweep keeps each row's range and moves
-/// it along as the points advance, a few steps per point, no search. The ranges hold ≈ 1.2
-/// candidates per pair inside the support for uniform points (whole cells of the 7 × 3.5 half
-/// stencil: 1.73). Every unordered pair of listed points closer than the support is visited
-/// exactly once when every row is swept (tested).
+/// it along as the points advance, a few steps per point, no search. The points are visited one
+/// or two at a time ([`UpperSweep::visit`]: the union of two consecutive points' stencils); the
+/// ranges hold ≈ 1.2 candidates per pair inside the support for one point of uniform points,
+/// ≈ 1.35 per point for two (whole cells of the 7 × 3.5 half stencil: 1.73). Every unordered pair
+/// of listed points closer than the support is visited exactly once when every row is swept
+/// (tested, with the zero-distance self pair of a group's second point skipped).
 pub struct UpperSweep<'a> {
     cells: &'a CellList,
     row: usize,

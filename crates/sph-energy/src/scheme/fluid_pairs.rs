@@ -116,14 +116,22 @@ macro_rules! fluid_pairs_form {
                     let kb = if two { k + 1 } else { k };
                     let on_b = if two { c.all } else { c.none };
                     let (mut la, mut lb) = (Lanes::new(), Lanes::new());
+                    // the targets once per pair of points; again only for a periodic image
+                    let (ta, tb) = (target(k, [0.0; 2]), target(kb, [0.0; 2]));
                     sweep.visit(k, two, |range, shift| {
-                        let (a, b) = (target(k, shift), target(kb, shift));
+                        let image;
+                        let (a, b) = if shift == [0.0; 2] {
+                            (&ta, &tb)
+                        } else {
+                            image = (target(k, shift), target(kb, shift));
+                            (&image.0, &image.1)
+                        };
                         let (acc, base) = if range.start >= dest.up_base {
                             (&mut dest.up, dest.up_base)
                         } else {
                             (&mut dest.own, dest.own_base)
                         };
-                        strip(&[&a, &b], on_b, range, fs, base, acc, &c, [&mut la, &mut lb]);
+                        strip(&[a, b], on_b, range, fs, base, acc, &c, [&mut la, &mut lb]);
                     });
                     let acc = &mut dest.own;
                     for (kk, lanes) in [(k, &la), (kb, &lb)].into_iter().take(1 + two as usize) {

@@ -113,8 +113,9 @@ fn upper_sweep_visits_each_pair_once() {
             }
         }
         assert_eq!(seen.len(), want);
-        // the trimmed rows hold ≈ 1.2 candidates per pair for uniform points (whole cells of
-        // the 7 × 3.5 half stencil would hold 1.73)
+        // the union of two points' trimmed rows holds ≈ 1.35 candidates per pair and point of
+        // the group for uniform points (one point's, ≈ 1.2; whole cells of the 7 × 3.5 half
+        // stencil would hold 1.73)
         let per_pair = candidates as f64 / want as f64;
         assert!(
             (1.0..1.45).contains(&per_pair),

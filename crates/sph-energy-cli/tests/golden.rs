@@ -10,7 +10,10 @@
 //! V_i V_j), every column checked equal to 7ecfa8e's within 7e-9 of its largest value (the
 //! rounding of a different summation order; poiseuille's P_wall, zero to 1e-21, excepted);
 //! and when the quadratic fit refused spray (at least 12 points, cond ≤ 1e6), which changed
-//! only P_FS_q, dE_FS_q and n_quadratic_flagged of the Re 2000, ε 0.4 run. Any change
+//! only P_FS_q, dE_FS_q and n_quadratic_flagged of the Re 2000, ε 0.4 run; and when the bulk
+//! term took the scheme's bulk viscosity (−3μ∫(div u)², docs/theory.md §0.3) and P_DB_q,
+//! dE_DB_q and three summary keys were added: every other column checked byte-identical, the
+//! bulk columns exactly 3/2 of their old values (to 1e-14). Any change
 //! to them is a change of the simulated physics or of the files' format, and must be made on
 //! purpose (and said so).
 //!
@@ -123,45 +126,45 @@ fn goldens() -> Vec<Golden> {
             tag: "sw-Re125-eps0.1-N40",
             args: sw("125", "0.1"),
             sums: [
-                "211f1e31f0b70655dc609e4073d37c143c6bea9a2706a72d45b6bf30ccbf557c",
-                "7877668a8ec3a5b034e2a709cfa92553f6a6d3fa4fcfcb598cb6668a6ca4d540",
-                "75596f2f48dd759f3c5878df03f7dcbdc6ca16963cdb8f1b260453f799fdd637",
+                "d36c08ed3f09748d23da89369618390c496f975c542edd78564482e7b45e7532",
+                "9691379bbd28a5562ff0c2ac9a97c055e8f29e3b94a4518baee6c455e9115ba1",
+                "aefe95dd1b7c49aa0bbfbcf79739f66033ac7744894766333aaa9a04fabf0564",
             ],
         },
         Golden {
             tag: "sw-Re2000-eps0.4-N40",
             args: sw("2000", "0.4"),
             sums: [
-                "4249312aaf1831e93f318b21f8a643c0d4f2851aaf1fdca3bd9da4111072f619",
-                "110318edbd673171dd4b2ffde76371db8eeb00f17b9b75de12d55feec221c58c",
-                "13afc2097de8fadc9eb5c71d88dc428f32872defc8aca52c528ef5afab728981",
+                "bdc34faa80cd8d728a49fbb22a488d18e0388b2f81eefcbe31d1a42173f8d701",
+                "ebd80dbfd859cb37b99d5930de54cc5f4eb9db45633ddb76d9e423c27dae6e1b",
+                "7933a08907d16985bcc2005d41ae60d270842eee5122a8e11e1313a20a9c1062",
             ],
         },
         Golden {
             tag: "still_tank",
             args: case("still_tank.toml"),
             sums: [
-                "ec5316e206d966ce2004eab3acb075fc4aeac206edc6c8579ad90606b17cf902",
-                "73f3d41aafa1e58b37fe2664e2c439ed0c2652ddb9bb9212ad2f20c37398d734",
-                "e427296721671add52ff914b595658fe69a6a5d71a488cfc571fe63823b4b38c",
+                "278c32219571513cea5d88c4313de18785d75734c58398b03e6db34a9a9baa78",
+                "7379006c615c423f84a30742d72bfc5d2a61c66024f79c98722179340b869076",
+                "ed23486064479dc17ca9d58a815dd58f815924591f68b172cb8d8861ebe230ac",
             ],
         },
         Golden {
             tag: "taylor_green",
             args: case("taylor_green.toml"),
             sums: [
-                "de1d0b2b6741a1e5d291dd94d3f068fbb661fca82061f70de3357d50b721e52c",
-                "5e130fc80f0c69231aaab15d3d5a2935cf9d06a3482d12355d81dce77ff23dc2",
-                "f2df42cafb4e2a8d5221e1e11d3d69c539906cfb57ea2dbf03d712068883b22c",
+                "7163545af1f9c03ecb1c98ea89334037a9bf0d8371fbc3652cec5738cecbadec",
+                "057dc68d8e190715cc45118ce8e329c7da12c6c956ccf3c4c11df3cc8c1f9542",
+                "ff372f52e110ab71083a4a7472fae68e2a0ccaa62340f600fb7e6780912967cb",
             ],
         },
         Golden {
             tag: "poiseuille",
             args: case("poiseuille.toml"),
             sums: [
-                "d407cf83ef939dfabc72358b30b4dd2308e160ec135e46a81bd081035333519f",
-                "0e169020d22ff6b7d5ea4f09a0df6c2b37349c59453203a1c86f364572dd8481",
-                "ffeb1dd70421582a32660ea57d260452ed938a044f64261362cd3f8decd70f44",
+                "4e77579d1b23cb4857095908ea9db9b7c8a7f34cff0f2513d218d9f28cf824ad",
+                "c460f01c669895466ed0e1a97abefd92405c52930322717246c8e6eacaa7c162",
+                "91cc1d03cc6adf633f377d76933b7e99369d41a6091c1ad32045d6fa52674a30",
             ],
         },
     ]

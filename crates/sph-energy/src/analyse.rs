@@ -70,6 +70,7 @@ pub fn analyse(dir: &Path) -> Result<Analysis, RunError> {
     };
     let mut ws = Workspace::default();
     let mut diag = Diagnostics::default();
+    let mut db_q = Trapezoid::default();
     let (mut om, mut fs, mut om_q, mut fs_q, mut b_q, mut db) = (
         Trapezoid::default(),
         Trapezoid::default(),
@@ -110,6 +111,7 @@ pub fn analyse(dir: &Path) -> Result<Analysis, RunError> {
         let de_fs_q = fs_q.push(t, d.p_fs_q);
         let de_omega_q = om_q.push(t, d.p_omega_q);
         let de_b_q = b_q.push(t, d.p_bulk_q);
+        let de_db_q = db_q.push(t, d.p_db_q);
         let de_db_trap = db.push(t, p.p_db);
         let de_db = run_de_db(t).unwrap_or(de_db_trap);
         rows.push(AnalyseRow {
@@ -132,6 +134,8 @@ pub fn analyse(dir: &Path) -> Result<Analysis, RunError> {
             de_fs_sub_q: fs_by_subtraction_q(de_db, de_omega_q, de_b_q),
             p_b_q: d.p_bulk_q,
             de_b_q,
+            p_db_q: d.p_db_q,
+            de_db_q,
         });
     }
     let names: Vec<&str> = ANALYSE_COLUMNS.iter().map(|c| c.name).collect();

@@ -159,6 +159,8 @@ pub struct DecompositionRow {
     pub n_quadratic_flagged: usize,
     pub p_b_q: f64,
     pub de_b_q: f64,
+    pub p_db_q: f64,
+    pub de_db_q: f64,
 }
 
 /// The columns of `energy.csv` without the decomposition, in file order.
@@ -190,7 +192,7 @@ pub const DECOMPOSITION_COLUMNS: &[Column<DecompositionRow>] = columns![Decompos
     "dE_omega" => de_omega, "energy", "trapezoid integral of P_omega over the rows";
     "dE_FS_mls" => de_fs_mls, "energy", "trapezoid integral of P_FS_mls over the rows";
     "dE_FS_sub" => de_fs_sub, "energy", "dE_DB - dE_omega (IV.37)";
-    "P_B_mls" => p_b_mls, "power", "-2μ Σ ⟨div u⟩² V";
+    "P_B_mls" => p_b_mls, "power", "-3μ Σ ⟨div u⟩² V (theory §0.3)";
     "n_surface" => n_surface as usize, "count", "free-surface particles found";
     "n_mls_flagged" => n_mls_flagged as usize, "count", "particles with an ill-conditioned MLS matrix";
     "P_omega_q" => p_omega_q, "power", "P_ω^Q, the vorticity of the quadratic MLS fit (theory §7.3)";
@@ -200,8 +202,10 @@ pub const DECOMPOSITION_COLUMNS: &[Column<DecompositionRow>] = columns![Decompos
     "dE_FS_q" => de_fs_q, "energy", "trapezoid integral of P_FS_q over the rows";
     "dE_FS_sub_q" => de_fs_sub_q, "energy", "dE_DB - dE_omega_q - dE_B_q";
     "n_quadratic_flagged" => n_quadratic_flagged as usize, "count", "quadratic fits that failed (first-order value used)";
-    "P_B_q" => p_b_q, "power", "P_B^Q = -2μ Σ div_q² V, the bulk term of III.22 (theory §7.3)";
+    "P_B_q" => p_b_q, "power", "P_B^Q = -3μ Σ div_q² V, the bulk term with λ = μ (theory §0.3)";
     "dE_B_q" => de_b_q, "energy", "trapezoid integral of P_B_q over the rows";
+    "P_DB_q" => p_db_q, "power", "-2μ Σ D:D V - λ Σ div² V by the second-order gradient: the continuum P_DB (theory §7.4)";
+    "dE_DB_q" => de_db_q, "energy", "trapezoid integral of P_DB_q over the rows";
 ];
 
 /// Decomposition columns added after the first release: a file without them still reads (NaN).
@@ -215,6 +219,8 @@ const LATER_DECOMPOSITION_COLUMNS: &[&str] = &[
     "n_quadratic_flagged",
     "P_B_q",
     "dE_B_q",
+    "P_DB_q",
+    "dE_DB_q",
 ];
 
 impl EnergyRow {
@@ -350,6 +356,8 @@ pub struct AnalyseRow {
     pub de_fs_sub_q: f64,
     pub p_b_q: f64,
     pub de_b_q: f64,
+    pub p_db_q: f64,
+    pub de_db_q: f64,
 }
 
 /// The columns of `decomposition.csv`, in file order.
@@ -363,7 +371,7 @@ pub const ANALYSE_COLUMNS: &[Column<AnalyseRow>] = columns![AnalyseRow;
     "dE_FS_mls" => de_fs_mls, "energy", "trapezoid integral of P_FS_mls over the snapshots";
     "dE_FS_sub" => de_fs_sub, "energy", "dE_DB - dE_omega (IV.37)";
     "dE_DB" => de_db, "energy", "the run's own ∫P_DB dt where energy.csv has the time, else the trapezoid";
-    "P_B_mls" => p_b_mls, "power", "-2μ Σ ⟨div u⟩² V";
+    "P_B_mls" => p_b_mls, "power", "-3μ Σ ⟨div u⟩² V (theory §0.3)";
     "n_surface" => n_surface as usize, "count", "free-surface particles found";
     "n_mls_flagged" => n_mls_flagged as usize, "count", "particles with an ill-conditioned MLS matrix";
     "P_omega_q" => p_omega_q, "power", "P_ω^Q, quadratic MLS (theory §7.3)";
@@ -373,6 +381,8 @@ pub const ANALYSE_COLUMNS: &[Column<AnalyseRow>] = columns![AnalyseRow;
     "dE_FS_sub_q" => de_fs_sub_q, "energy", "dE_DB - dE_omega_q - dE_B_q";
     "P_B_q" => p_b_q, "power", "P_B^Q (theory §7.3)";
     "dE_B_q" => de_b_q, "energy", "trapezoid integral of P_B_q over the snapshots";
+    "P_DB_q" => p_db_q, "power", "the continuum P_DB by the second-order gradient (theory §7.4)";
+    "dE_DB_q" => de_db_q, "energy", "trapezoid integral of P_DB_q over the snapshots";
 ];
 
 /// One row of `reference.csv`, the linear viscous reference (energies divided by E_M0).
@@ -535,6 +545,18 @@ pub struct DecompositionSummary {
     /// |dE_FS_q - dE_FS_sub_q| / |dE_FS_sub_q| (dE_FS_sub_q = dE_DB - dE_omega_q - dE_B_q).
     #[serde(default = "nan")]
     pub fs_mismatch_q: f64,
+    /// ∫P_DB_q dt, the continuum dissipation of the particles' field (theory §7.4).
+    #[serde(rename = "dE_DB_q", default = "nan")]
+    pub de_db_q: f64,
+    /// (|dE_DB| - |dE_DB_q|) / |dE_DB_q|: how much more the scheme dissipates than the continuum
+    /// dissipation of its own field (the particle-scale motion the fit does not see), the part of
+    /// fs_mismatch_q that no surface integral can remove.
+    #[serde(default = "nan")]
+    pub dissipation_excess_q: f64,
+    /// |dE_FS_q - (dE_DB_q - dE_omega_q - dE_B_q)| / |dE_DB_q - dE_omega_q - dE_B_q|: the surface
+    /// integral against its volume form, the quadrature error of the surface term alone.
+    #[serde(default = "nan")]
+    pub fs_closure_q: f64,
 }
 
 fn nan() -> f64 {

@@ -6,7 +6,7 @@
 use sph_energy::apps::standing_wave::StandingWave;
 use sph_energy::boundary::{Domain, Side};
 use sph_energy::diagnostics::dissipation::{
-    Convention, Diagnostics, Trapezoid, fs_by_subtraction, fs_by_subtraction_q,
+    Convention, Diagnostics, Trapezoid, fs_by_subtraction, fs_by_subtraction_q, fs_closure,
 };
 use sph_energy::integrator::Rk4;
 use sph_energy::kernel::WendlandC2;
@@ -276,6 +276,8 @@ fn rotating_disc_free_surface_power() {
             "P_ω = {:e}",
             p.p_omega
         );
+        // a rigid rotation has no strain: the continuum dissipation of the field vanishes
+        assert!(p.p_db_q.abs() < 1e-9 * scale, "P_DB^Q = {:e}", p.p_db_q);
         let err = (p.p_fs_mls - scale).abs() / scale;
         errors.push(err);
         surface.push((p.p_fs_q - scale) / scale);
@@ -284,9 +286,9 @@ fn rotating_disc_free_surface_power() {
     assert!(errors[2] < 0.05, "{errors:?}");
     assert!(errors[1] < errors[0] && errors[2] < errors[1], "{errors:?}");
     // on the surface (docs/theory.md §7.3) with the line element carried out by the curvature:
-    // the paper's sum misses the outer half ring (κδ = Δx/2R, first order); measured 0.24, 0.13,
-    // 0.07 %, against 4.6, 2.6, 1.2 %
-    assert!(surface.iter().all(|e| e.abs() < 0.005), "{surface:?}");
+    // the paper's sum misses the outer half ring (κδ = Δx/2R, first order); measured 4e-6, 6e-5,
+    // 2e-6, against 4.6, 2.6, 1.2 %
+    assert!(surface.iter().all(|e| e.abs() < 1e-3), "{surface:?}");
     assert!(
         surface[2].abs() < errors[2] / 5.0,
         "{surface:?} vs {errors:?}"
@@ -314,7 +316,8 @@ fn standing_wave_free_surface_term_two_ways() {
         Trapezoid::default(),
         Trapezoid::default(),
     );
-    let (mut om_q, mut fs_q, mut b_q) = (
+    let (mut om_q, mut fs_q, mut b_q, mut db_q) = (
+        Trapezoid::default(),
         Trapezoid::default(),
         Trapezoid::default(),
         Trapezoid::default(),
@@ -332,6 +335,7 @@ fn standing_wave_free_surface_term_two_ways() {
         om_q.push(st.t, a.p_omega_q);
         fs_q.push(st.t, a.p_fs_q);
         b_q.push(st.t, a.p_bulk_q);
+        db_q.push(st.t, a.p_db_q);
     };
     sample(&st, &mut d);
     while st.t < case.time.t_end - 1e-12 {
@@ -351,16 +355,19 @@ fn standing_wave_free_surface_term_two_ways() {
         st.acc.de_db, om.integral, fs.integral
     );
     assert!(mismatch < 0.10, "mismatch {mismatch}");
-    // the second-order forms (docs/theory.md §7.3, the bulk term kept) agree better: measured
-    // 3.3 % against 8.3 % here; to t_f at H/Δx 100, 0.14 % against 1.31 %
+    // the second-order forms (docs/theory.md §7.3, the bulk term −3μ∫(div u)² kept) agree
+    // better: measured 4.3 % against 8.3 % here (3.3 % with the bulk term lacking the scheme's
+    // λ = μ, a closure that the potential-flow test above refutes)
     let sub_q = fs_by_subtraction_q(st.acc.de_db, om_q.integral, b_q.integral);
     let mismatch_q = (fs_q.integral - sub_q).abs() / sub_q.abs();
+    let closure = fs_closure(fs_q.integral, db_q.integral, om_q.integral, b_q.integral);
+    let excess = (db_q.integral - st.acc.de_db) / db_q.integral.abs();
     eprintln!(
-        "second-order forms: ΔE_ω^Q = {:e}, ΔE_FS^Q = {:e}: mismatch {mismatch_q:.4}",
-        om_q.integral, fs_q.integral
+        "second-order forms: ΔE_ω^Q = {:e}, ΔE_FS^Q = {:e}: mismatch {mismatch_q:.4}; ΔE_DB^Q = {:e}, excess {excess:.4}, closure {closure:.4}",
+        om_q.integral, fs_q.integral, db_q.integral
     );
     assert!(
-        mismatch_q < 0.05 && mismatch_q < mismatch / 2.0,
+        mismatch_q < 0.05 && mismatch_q < 0.6 * mismatch,
         "{mismatch_q} vs {mismatch}"
     );
     assert!(
@@ -494,4 +501,116 @@ fn second_order_forms_converge_to_linear_theory_at_t0() {
         q_om[1] < 0.01 && q_om[1] < paper_om[1] / 5.0,
         "{q_om:?} vs {paper_om:?}"
     );
+}
+
+/// The Monaghan–Cleary operator carries a bulk viscosity λ = μ (paper eq. IV.29), so the bulk
+/// term that closes the decomposition is −(2μ + λ)∫(div u)² = −3μ∫(div u)² (docs/theory.md §0.3).
+/// On the potential flow u = ∇φ, φ = A exp(−r²/s²), there is no vorticity and no surface (the
+/// field is 1e-11 of its peak at the block's edge), and −2μ∫D:D = −2μ∫(∇²φ)² for a decaying
+/// field, so P_{D+B}^SPH → −3μ∫(∇²φ)² = −12π μ A²/s² (with λ = 0 it would be −8π μ A²/s²), and the
+/// second-order forms close it: P_ω^Q + P_B^Q + P_FS^Q → P_{D+B}^SPH.
+#[test]
+fn monaghan_cleary_bulk_viscosity_closes_with_the_bulk_term() {
+    let (amp, s, mu) = (1e-3, 0.1, 0.01);
+    let exact = -12.0 * PI * mu * amp * amp / (s * s);
+    let mut rows = Vec::new();
+    for per_s in [10usize, 20] {
+        let dx = s / per_s as f64;
+        let half = (0.5 / dx).round() as i64;
+        let mut pos = Vec::new();
+        for k in -half..half {
+            for i in -half..half {
+                pos.push([(i as f64 + 0.5) * dx, (k as f64 + 0.5) * dx]);
+            }
+        }
+        let vel: Vec<Vec2> = pos
+            .iter()
+            .map(|p| {
+                let phi = amp * (-(p[0] * p[0] + p[1] * p[1]) / (s * s)).exp();
+                [-2.0 * p[0] / (s * s) * phi, -2.0 * p[1] / (s * s) * phi]
+            })
+            .collect();
+        let st = state(pos, vel, dx);
+        let dom = Domain {
+            lo: [-1.0, -1.0],
+            hi: [1.0, 1.0],
+            sides: [[Side::Open; 2]; 2],
+        };
+        let scheme = Scheme::new(WendlandC2::new(2.8 * dx, 2), physics(mu, [0.0; 2]), dom);
+        let mut ws = Workspace::default();
+        let pw = scheme
+            .rhs(&mut ws, &st.pos, &st.vel, &st.rho, &st.mass)
+            .unwrap();
+        let mut d = Diagnostics::default();
+        let p = d.evaluate(&scheme, &st, Convention::Standard).unwrap();
+        rows.push([
+            pw.p_db / exact - 1.0,
+            p.p_bulk_q / exact - 1.0,
+            p.p_omega_q / exact,
+            p.p_fs_q / exact,
+            (p.p_omega_q + p.p_bulk_q + p.p_fs_q) / pw.p_db - 1.0,
+            p.p_db_q / exact - 1.0,
+        ]);
+    }
+    eprintln!(
+        "[P_DB, P_B^Q, P_ω^Q, P_FS^Q, closure, P_DB^Q] relative to −12πμA²/s² at s/Δx 10, 20: {rows:?}"
+    );
+    // measured: P_DB −3.6 %, −0.96 % (second order); with λ = 0 it would tend to −33 %
+    let db = [rows[0][0].abs(), rows[1][0].abs()];
+    assert!(db[1] < 0.015 && db[0] / db[1] > 3.0, "P_DB: {db:?}");
+    for r in &rows {
+        // nothing rotates, nothing reaches the edge of the block
+        assert!(r[2].abs() < 1e-9 && r[3].abs() < 1e-9, "{r:?}");
+    }
+    // the bulk term and the closure: the MLS divergence converges at second order in the bulk
+    let (bulk, closure) = (
+        [rows[0][1].abs(), rows[1][1].abs()],
+        [rows[0][4].abs(), rows[1][4].abs()],
+    );
+    assert!(bulk[1] < 0.05 && bulk[0] / bulk[1] > 3.0, "P_B^Q: {bulk:?}");
+    assert!(
+        closure[1] < 0.05 && closure[0] / closure[1] > 3.0,
+        "closure: {closure:?}"
+    );
+    // the continuum dissipation of the particles' field (theory §7.4) converges to the same
+    assert!(
+        rows[1][5].abs() < 0.05 && rows[0][5].abs() / rows[1][5].abs() > 3.0,
+        "{rows:?}"
+    );
+}
+
+/// The split of the mismatch (docs/theory.md §7.4) on the standing wave (Re 125, ε 0.4, IC-N, to
+/// half a period): the surface sum ΔE_FS^Q against its volume form on the same field converges
+/// at about second order, the scheme's excess dissipation over the continuum one of its own field
+/// at about first order. Measured here 12.1 → 3.8 % and 8.2 → 3.5 % (H/Δx 40 → 80), while the
+/// mismatch, where the two partly cancel, goes 1.4 → 2.1 %; to t_f at H/Δx 50, 100, 200 the
+/// runs give 9.2, 2.5, 0.49 % and 6.4, 2.9, 1.3 % (docs/validation/free-surface-term.md).
+#[test]
+fn surface_term_converges_to_its_volume_form_and_the_scheme_excess_at_first_order() {
+    let mut found = Vec::new();
+    for n in [40usize, 80] {
+        let mut sw = StandingWave::new(125.0, 0.4, n);
+        sw.t_end_over_t_lin = Some(0.5);
+        let case = sw.case().unwrap();
+        let dir = std::env::temp_dir().join(format!("sph-energy-split-{}-{n}", std::process::id()));
+        let s = run(
+            &case,
+            &RunConfig {
+                out_dir: dir.clone(),
+                snapshots: false,
+                ..RunConfig::new(&dir)
+            },
+            &mut Quiet,
+        )
+        .unwrap();
+        let _ = std::fs::remove_dir_all(dir);
+        let d = s.decomposition.unwrap();
+        let excess = (d.de_db_q - s.final_energies.de_db) / d.de_db_q.abs();
+        assert!((excess - d.dissipation_excess_q).abs() < 1e-12);
+        found.push([d.fs_closure_q, excess, d.fs_mismatch_q]);
+    }
+    eprintln!("[surface vs volume, excess, mismatch] at H/Δx 40, 80: {found:?}");
+    let [(c0, c1), (e0, e1)] = [0, 1].map(|k| (found[0][k].abs(), found[1][k].abs()));
+    assert!(c0 / c1 > 2.8, "surface vs volume {c0} → {c1}");
+    assert!(e0 / e1 > 1.6 && e1 > 0.0, "excess {e0} → {e1}");
 }

@@ -30,11 +30,37 @@ pub fn fs_by_subtraction_q(db: f64, omega_q: f64, bulk_q: f64) -> f64 {
     db - omega_q - bulk_q
 }
 
+/// The surface integral P_FS^Q (or its time integral) against its volume form, P_{D+B}^Q −
+/// P_ω^Q − P_B^Q (docs/theory.md §7.4): |fs_q − volume| / |volume|. Both are evaluated on the
+/// same field, so this measures the quadrature of the surface term alone, not the scheme.
+pub fn fs_closure(fs_q: f64, db_q: f64, omega_q: f64, bulk_q: f64) -> f64 {
+    let volume = fs_by_subtraction_q(db_q, omega_q, bulk_q);
+    (fs_q - volume).abs() / volume.abs()
+}
+
 /// Particles whose detector eigenvalue λ (docs/theory.md §6; 1 for a full support) is below
 /// this take their vorticity from the quadratic fit (§7.3). On a lattice λ = 0.50, 0.59, 0.78,
 /// 0.94, 0.996 on the first five rows below a flat surface; the fifth row's support is cut only
 /// by the kernel's tail (changes P_ω^Q by 5e-5 of itself at H/Δx 100, measured).
 pub const LAMBDA_QUADRATIC: f64 = 0.99;
+
+/// The bulk viscosity of the Monaghan–Cleary operator in units of μ: its continuum limit is
+/// μ∇²u + 2μ∇(div u), i.e. λ = μ (paper eq. IV.29; docs/theory.md §2).
+pub const LAMBDA_OVER_MU: f64 = 1.0;
+
+/// The bulk term of the decomposition, in units of μ: P_B = −(2μ + λ)∫(div u)² dV. The 2μ comes
+/// from the identity 2D:D = ω² + 2(div u)² + 2∇·[(u·∇)u − u div u] (docs/theory.md §0.3), the λ
+/// from the scheme's own bulk viscosity, which P_{D+B}^SPH contains: P_{D+B}^SPH → P_ω + P_FS −
+/// 3μ∫(div u)² (tested on a potential flow).
+pub const BULK_COEFFICIENT: f64 = 2.0 + LAMBDA_OVER_MU;
+
+/// D:D of a 2D velocity gradient (`g[a][b]` = ∂u_a/∂x_b): the integrand of P_D = −2μ∫D:D dV
+/// (paper eq. III.15).
+#[inline]
+pub fn strain_rate_squared(g: &[[f64; 2]; 2]) -> f64 {
+    let shear = 0.5 * (g[0][1] + g[1][0]);
+    g[0][0] * g[0][0] + g[1][1] * g[1][1] + 2.0 * shear * shear
+}
 
 /// Which product enters the free-surface integrand. `Standard` is (⟨∇u⟩u)_a = Σ_b ∂u_a/∂x_b u_b,
 /// i.e. n·(u·∇)u (docs/theory.md §7); `Transposed` is the wrong one, kept so that a test can show that it
@@ -60,10 +86,15 @@ pub struct DissipationPowers {
     /// §7.3): the quadratic fit at c_k = r_k + δ_k n_k, half the layer of particle k outside it,
     /// with line elements from the neighbouring surface particles carried out to the surface.
     pub p_fs_q: f64,
-    /// P_B^MLS = -2μ Σ_i ⟨div u⟩_i² V_i (docs/theory.md §0.3), for reporting.
+    /// P_B^MLS = -3μ Σ_i ⟨div u⟩_i² V_i ([`BULK_COEFFICIENT`], docs/theory.md §0.3), for reporting.
     pub p_bulk: f64,
     /// P_B^Q, the same with the divergence of the second-order forms; it enters P_FS^{sub,Q}.
     pub p_bulk_q: f64,
+    /// P_{D+B}^Q = −2μ Σ_i (D:D)_{Q,i} V_i − λ Σ_i ⟨div u⟩_{Q,i}² V_i: the continuum limit of the
+    /// scheme's dissipation (eq. IV.29) evaluated on the particles' field with the gradients of
+    /// the second-order forms (docs/theory.md §7.4). P_{D+B}^Q − P_{D+B}^SPH is the scheme's
+    /// error; P_{D+B}^Q − P_ω^Q − P_B^Q is the volume form of P_FS^Q.
+    pub p_db_q: f64,
     /// Free-surface particles found.
     pub n_surface: usize,
     /// Particles whose MLS moment matrix was ill-conditioned (skipped, reported).
@@ -77,9 +108,9 @@ pub struct DissipationPowers {
 pub struct ParticleFields {
     pub gradient: Vec<Gradient>,
     pub surface: Vec<SurfaceInfo>,
-    /// Vorticity and divergence of the second-order forms (§7.3; the quadratic fit where the
-    /// support is cut, the linear one elsewhere; None where the fit failed).
-    pub gradient_q: Vec<Option<[f64; 2]>>,
+    /// Vorticity, divergence and D:D of the second-order forms (§7.3; the quadratic fit where
+    /// the support is cut, the linear one elsewhere; None where the fit failed).
+    pub gradient_q: Vec<Option<[f64; 3]>>,
     /// Each particle's term of P_FS^MLS and of P_FS^Q (zero off the surface).
     pub p_fs_mls: Vec<f64>,
     pub p_fs_q: Vec<f64>,
@@ -264,9 +295,12 @@ impl Diagnostics {
                     // linear fit is already second order and the fit would cost 3× the pass
                     *w = if s.lambda < LAMBDA_QUADRATIC {
                         let q = quadratic_at(state.pos[i], cs, cells, &kernel);
-                        q.ok.then(|| [q.g[1][0] - q.g[0][1], q.g[0][0] + q.g[1][1]])
+                        q.ok.then(|| {
+                            let (w, dv) = (q.g[1][0] - q.g[0][1], q.g[0][0] + q.g[1][1]);
+                            [w, dv, strain_rate_squared(&q.g)]
+                        })
                     } else {
-                        g.ok.then_some([g.vorticity, g.div])
+                        g.ok.then_some([g.vorticity, g.div, strain_rate_squared(&g.g)])
                     };
                 }
             });
@@ -285,20 +319,21 @@ impl Diagnostics {
             let v = state.mass[i] / state.rho[i];
             if g.ok {
                 out.p_omega -= mu * g.vorticity * g.vorticity * v;
-                out.p_bulk -= 2.0 * mu * g.div * g.div * v;
+                out.p_bulk -= BULK_COEFFICIENT * mu * g.div * g.div * v;
             } else {
                 out.n_mls_flagged += 1;
             }
             // the second-order enstrophy term (§7.3), the first-order value where the fit failed
-            let [w, dv] = match f.gradient_q[i] {
+            let [w, dv, dd] = match f.gradient_q[i] {
                 Some(wd) => wd,
                 None => {
                     out.n_quadratic_flagged += 1;
-                    [g.vorticity, g.div]
+                    [g.vorticity, g.div, strain_rate_squared(&g.g)]
                 }
             };
             out.p_omega_q -= mu * w * w * v;
-            out.p_bulk_q -= 2.0 * mu * dv * dv * v;
+            out.p_bulk_q -= BULK_COEFFICIENT * mu * dv * dv * v;
+            out.p_db_q -= (2.0 * dd + LAMBDA_OVER_MU * dv * dv) * mu * v;
             if s.is_surface() {
                 out.n_surface += 1;
                 if g.ok {

@@ -23,6 +23,7 @@ pub(super) struct Dec {
     pub(super) de_omega_q: f64,
     pub(super) de_fs_q: f64,
     pub(super) de_b_q: f64,
+    pub(super) de_db_q: f64,
 }
 
 /// An energy row waiting for the powers of the next step's first stage (evaluated at its time).
@@ -41,6 +42,7 @@ pub(super) struct DecompositionIntegrals {
     pub(super) omega_q: Trapezoid,
     pub(super) fs_q: Trapezoid,
     pub(super) bulk_q: Trapezoid,
+    pub(super) db_q: Trapezoid,
 }
 
 /// Everything of a run besides the particles that a checkpoint holds.

@@ -314,6 +314,7 @@ impl<'c> Driver<'c> {
             de_omega_q: i.omega_q.push(t, d.p_omega_q),
             de_fs_q: i.fs_q.push(t, d.p_fs_q),
             de_b_q: i.bulk_q.push(t, d.p_bulk_q),
+            de_db_q: i.db_q.push(t, d.p_db_q),
         }))
     }
 

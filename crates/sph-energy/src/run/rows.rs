@@ -3,7 +3,7 @@
 
 use super::book::Dec;
 use super::health::Monitors;
-use crate::diagnostics::dissipation::{fs_by_subtraction, fs_by_subtraction_q};
+use crate::diagnostics::dissipation::{fs_by_subtraction, fs_by_subtraction_q, fs_closure};
 use crate::diagnostics::energy::Energies;
 use crate::motion::TankSample;
 use crate::motion::TankSpec;
@@ -89,6 +89,8 @@ pub(super) fn energy_row(
             n_quadratic_flagged: s.p.n_quadratic_flagged,
             p_b_q: s.p.p_bulk_q,
             de_b_q: s.de_b_q,
+            p_db_q: s.p.p_db_q,
+            de_db_q: s.de_db_q,
         }),
     }
 }
@@ -109,6 +111,9 @@ pub(super) fn decomposition_summary(last: &Energies, s: &Dec) -> DecompositionSu
         de_b_q: s.de_b_q,
         enstrophy_share_q: s.de_omega_q / last.de_db,
         fs_mismatch_q: (s.de_fs_q - de_fs_sub_q).abs() / de_fs_sub_q.abs(),
+        de_db_q: s.de_db_q,
+        dissipation_excess_q: (s.de_db_q - last.de_db) / s.de_db_q.abs(),
+        fs_closure_q: fs_closure(s.de_fs_q, s.de_db_q, s.de_omega_q, s.de_b_q),
     }
 }
 

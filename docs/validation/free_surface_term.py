@@ -109,17 +109,88 @@ def main():
     print()
     print("| case | H/Δx | mismatch, paper's forms | mismatch, Q forms | ΔE_ω/ΔE_D+B paper | Q | ΔE_FS^MLS | ΔE_FS^sub | ΔE_FS^Q | ΔE_FS^sub,Q | wall s |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
+    found = {}
     for eps in ["0.1", "0.4"]:
         for n in RESOLUTIONS:
             p = runs / f"Re125-eps{eps}-N{n}" / "summary.json"
             if not p.exists():
                 continue
             s = json.loads(p.read_text())
+            found[(eps, n)] = s
             x, e0 = s["decomposition"], s["E_M0"]
             print(f"| Re 125, ε {eps} | {n} | {100 * x['fs_mismatch']:.2f} % | {100 * x['fs_mismatch_q']:.2f} % "
                   f"| {x['enstrophy_share']:.4f} | {x['enstrophy_share_q']:.4f} "
                   f"| {x['dE_FS_mls'] / e0:.4f} | {x['dE_FS_sub'] / e0:.4f} | {x['dE_FS_q'] / e0:.4f} "
                   f"| {x['dE_FS_sub_q'] / e0:.4f} | {s['wall_seconds']:.0f} |")
+    # the split of the mismatch (docs/theory.md §7.4): the scheme's excess dissipation over the
+    # continuum one of its own field, and the surface sum against its volume form
+    print()
+    print("| case | H/Δx | ΔE_D+B | ΔE_D+B^Q | excess of the scheme | ΔE_FS^Q | volume form | surface vs volume | mismatch, Q forms |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for (eps, n), s in found.items():
+        x, e0, db = s["decomposition"], s["E_M0"], s["final_energies"]["dE_DB"]
+        if "dE_DB_q" not in x:
+            continue
+        dbq = x["dE_DB_q"]
+        volume = dbq - x["dE_omega_q"] - x["dE_B_q"]
+        print(f"| Re 125, ε {eps} | {n} | {db / e0:.4f} | {dbq / e0:.4f} | {100 * (dbq - db) / abs(dbq):+.2f} % "
+              f"| {x['dE_FS_q'] / e0:.4f} | {volume / e0:.4f} | {100 * (x['dE_FS_q'] - volume) / abs(volume):+.2f} % "
+              f"| {100 * x['fs_mismatch_q']:.2f} % |")
+    split_figure(found)
+    # where over the run the Q-forms' difference builds up, ε 0.4 (energies over E_M0)
+    fractions = [0.12, 0.24, 0.48, 0.72, 0.96, 2.4]
+    print()
+    print("| H/Δx | " + " | ".join(f"{f} T_lin" for f in fractions) + " |")
+    print("|---|" + "---|" * len(fractions))
+    for n in RESOLUTIONS:
+        path = runs / f"Re125-eps0.4-N{n}" / "energy.csv"
+        if not path.exists():
+            continue
+        with open(path) as f:
+            rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
+        if ("0.4", n) not in found:
+            continue
+        e0 = found[("0.4", n)]["E_M0"]
+        t_lin = rows[-1]["t"] / 2.4
+        cells = []
+        for fr in fractions:
+            r = min(rows, key=lambda r: abs(r["t"] - fr * t_lin))
+            cells.append(f"{(r['dE_FS_q'] - r['dE_FS_sub_q']) / e0:+.4f}")
+        print(f"| {n} | " + " | ".join(cells) + " |")
+
+def split_figure(found):
+    """The mismatch of the Q forms and its two parts against H/Δx (docs/theory.md §7.4)."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), sharey=True)
+    for ax, eps in zip(axes, ["0.1", "0.4"]):
+        rows = sorted((n, s) for (e, n), s in found.items() if e == eps and "dE_DB_q" in s["decomposition"])
+        if not rows:
+            continue
+        ns = np.array([n for n, _ in rows], dtype=float)
+        parts = {"mismatch, Q forms": [], "excess of the scheme": [], "surface vs volume": []}
+        for _, s in rows:
+            x, db = s["decomposition"], s["final_energies"]["dE_DB"]
+            volume = x["dE_DB_q"] - x["dE_omega_q"] - x["dE_B_q"]
+            parts["mismatch, Q forms"].append(x["fs_mismatch_q"])
+            parts["excess of the scheme"].append(abs(x["dE_DB_q"] - db) / abs(x["dE_DB_q"]))
+            parts["surface vs volume"].append(abs(x["dE_FS_q"] - volume) / abs(volume))
+        for (label, v), style in zip(parts.items(), ["ko-", "C3s--", "C0^--"]):
+            ax.loglog(ns, 100 * np.array(v), style, label=label)
+        for order, y0 in [(1, 4.0), (2, 6.0)]:
+            ax.loglog(ns, y0 * (ns / ns[0]) ** -order, color="0.6", lw=0.8)
+            ax.text(ns[-1] * 1.04, y0 * (ns[-1] / ns[0]) ** -order, f"order {order}", color="0.4", va="center",
+                    fontsize=8)
+        for level in [0.5, 0.2]:
+            ax.axhline(level, color="C2", lw=0.8, ls=":")
+            ax.text(ns[0], level * 1.05, f"{level} %", color="C2", fontsize=8, va="bottom")
+        ax.set_xticks(ns, [f"{n:.0f}" for n in ns])
+        ax.minorticks_off()
+        ax.set_title(f"Re 125, ε {eps}: at t_f = 2.4 T_lin")
+        ax.set_xlabel("H/Δx")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel("per cent")
+    axes[1].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(HERE / "free-surface-term" / "mismatch_split.png", dpi=120)
 
 
 if __name__ == "__main__":

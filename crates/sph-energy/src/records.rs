@@ -549,7 +549,7 @@ pub struct DecompositionSummary {
     #[serde(rename = "dE_DB_q", default = "nan")]
     pub de_db_q: f64,
     /// (|dE_DB| - |dE_DB_q|) / |dE_DB_q|: how much more the scheme dissipates than the continuum
-    /// dissipation of its own field (the particle-scale motion the fit does not see), the part of
+    /// dissipation of its own field (the SPH viscous operator's own error), the part of
     /// fs_mismatch_q that no surface integral can remove.
     #[serde(default = "nan")]
     pub dissipation_excess_q: f64,

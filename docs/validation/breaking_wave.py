@@ -29,6 +29,8 @@ HERE = Path(__file__).resolve().parent
 RESOLUTIONS = [100, 200, 400, 800]
 # the breaking event: overturning at 1.25 T_lin, plunging jet, cavity, collapse by 1.875
 EVENT = (1.25, 2.0)
+# the cavities close and collapse
+COLLAPSE = (1.60, 1.72)
 FIG8_INSTANTS = [1.25, 1.375, 1.5, 1.625, 1.75, 1.875]
 
 
@@ -167,6 +169,33 @@ def main():
         if ("0.4", n) in loss and ("0.1", n) in loss:
             a4, a1 = loss[("0.4", n)], loss[("0.1", n)]
             print(f"| {n} | {a4[0] - a1[0]:+.4f} | {a4[1] - a1[1]:+.4f} | {a4[2] - a1[2]:+.4f} | {a4[6] - a1[6]:+.4f} |")
+
+    print("\nThe scheme's dissipation against the continuum dissipation of its own field "
+          "(docs/theory.md §7.4), in the event window and over the whole run, in E_M0:\n")
+    print("| ε | H/Δx | event ΔE_D+B | event ΔE_D+B^Q | event excess | 2.5 T_lin ΔE_D+B | ΔE_D+B^Q | excess "
+          "| ΔE_FS^Q | volume form | surface vs volume |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for (eps, n), r in sorted(runs.items(), key=lambda k: (k[0][0], k[0][1]), reverse=True):
+        if "dE_DB_q" not in r["c"] or r["c"]["t"][-1] / r["tl"] < 2.5 - 1e-6:
+            continue
+        ev = [at(r, EVENT[1], k) - at(r, EVENT[0], k) for k in ["dE_DB", "dE_DB_q"]]
+        end = {k: at(r, 2.5, k) for k in ["dE_DB", "dE_DB_q", "dE_omega_q", "dE_B_q", "dE_FS_q"]}
+        volume = end["dE_DB_q"] - end["dE_omega_q"] - end["dE_B_q"]
+        print(f"| {eps} | {n} | {ev[0]:+.4f} | {ev[1]:+.4f} | {100 * (ev[1] - ev[0]) / abs(ev[1]):+.1f} % "
+              f"| {end['dE_DB']:+.4f} | {end['dE_DB_q']:+.4f} "
+              f"| {100 * (end['dE_DB_q'] - end['dE_DB']) / abs(end['dE_DB_q']):+.1f} % "
+              f"| {end['dE_FS_q']:+.4f} | {volume:+.4f} | {100 * (end['dE_FS_q'] - volume) / abs(volume):+.1f} % |")
+
+    print(f"\nThe cavity collapse, t/T_lin ∈ [{COLLAPSE[0]}, {COLLAPSE[1]}], ε 0.4, in E_M0:\n")
+    print("| H/Δx | ΔE_D+B | ΔE_D+B^Q | ΔE_ω (MLS) | ΔE_ω^Q | ΔE_FS^Q | ΔE_FS^sub,Q |")
+    print("|---|---|---|---|---|---|---|")
+    for n in RESOLUTIONS:
+        r = runs.get(("0.4", n))
+        if r is None or "dE_DB_q" not in r["c"] or r["c"]["t"][-1] / r["tl"] < COLLAPSE[1]:
+            continue
+        cols = ["dE_DB", "dE_DB_q", "dE_omega", "dE_omega_q", "dE_FS_q", "dE_FS_sub_q"]
+        v = [at(r, COLLAPSE[1], k) - at(r, COLLAPSE[0], k) for k in cols]
+        print(f"| {n} | " + " | ".join(f"{x:+.4f}" for x in v) + " |")
 
     print("\nAt t = 2.5 T_lin:\n")
     print("| ε | H/Δx | particles | steps | pair interactions | wall s (1 thread) | max residual | ΔE_ω/ΔE_D+B (paper, Q) | FS mismatch (paper, Q) |")

@@ -69,6 +69,7 @@ def t0_errors(exe, work):
             "omega": rel(row["P_omega"], p_om),
             "omega_q": rel(row["P_omega_q"], p_om),
             "DB": rel(row["P_DB"], p_fs + p_om),
+            "DB_q": rel(row["P_DB_q"], p_fs + p_om) if "P_DB_q" in row else float("nan"),
             "sub": rel(row["P_DB"] - row["P_omega"], p_fs),
             "sub_q": rel(row["P_DB"] - row["P_omega_q"] - row["P_B_q"], p_fs),
         }
@@ -80,11 +81,11 @@ def main():
     runs = Path(sys.argv[3]) if len(sys.argv) > 3 else None
     work.mkdir(parents=True, exist_ok=True)
     err = t0_errors(exe, work)
-    print("| H/Δx | P_FS^MLS | P_FS^Q | P_ω^MLS | P_ω^Q | P_D+B^SPH | P_FS^sub | P_FS^sub,Q |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| H/Δx | P_FS^MLS | P_FS^Q | P_ω^MLS | P_ω^Q | P_D+B^SPH | P_D+B^Q | P_FS^sub | P_FS^sub,Q |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for n, e in err.items():
         cells = " | ".join(f"{100 * e[k]:+.2f} %" for k in
-                           ["FS_mls", "FS_q", "omega", "omega_q", "DB", "sub", "sub_q"])
+                           ["FS_mls", "FS_q", "omega", "omega_q", "DB", "DB_q", "sub", "sub_q"])
         print(f"| {n} | {cells} |")
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
     ns = np.array(RESOLUTIONS, dtype=float)

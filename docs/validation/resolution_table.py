@@ -8,7 +8,8 @@ Each RUN_DIR is either a sweep directory (holding Re{Re}-eps{ε}/ runs, as writt
 `sph-energy sweep`) or a single standing-wave run. The runs are grouped by (Re, ε), and each
 group gets one row per resolution found. Columns, all at the run's t_f: the enstrophy share
 ΔE_ω/ΔE_D+B (paper's MLS and the second-order Q form) against linear theory's; the free-surface
-mismatch both ways; and (E_M + ΔE_C)/E_M0 against linear theory's E_M/E_M0. Markdown goes to
+mismatch both ways, and the Q mismatch's two parts (docs/theory.md §7.4: the scheme's excess
+dissipation over the continuum one of its field, the surface sum against its volume form); and (E_M + ΔE_C)/E_M0 against linear theory's E_M/E_M0. Markdown goes to
 standard output.
 """
 import csv
@@ -50,7 +51,17 @@ def main():
             ref = last_row(d / "reference.csv")
             e0 = s["E_M0"]
             x = s["decomposition"]
+            # the split of the Q mismatch (docs/theory.md §7.4), where the run has ΔE_D+B^Q
+            nan = float("nan")
+            excess, surface = nan, nan
+            if "dE_DB_q" in x:
+                db, dbq = s["final_energies"]["dE_DB"], x["dE_DB_q"]
+                volume = dbq - x["dE_omega_q"] - x["dE_B_q"]
+                excess = (dbq - db) / abs(dbq)
+                surface = (x["dE_FS_q"] - volume) / abs(volume)
             table[(re_, eps, n)] = {
+                "excess": excess,
+                "surface": surface,
                 "share": x["enstrophy_share"],
                 "share_q": x.get("enstrophy_share_q", float("nan")),
                 "ref_share": ref["dE_omega"] / (ref["dE_omega"] + ref["dE_FS"]),
@@ -60,12 +71,14 @@ def main():
                 "ref_em": ref["E_M"],
                 "wall": s["wall_seconds"],
             }
-    print("| Re | ε | H/Δx | ΔE_ω/ΔE_D+B paper | Q | linear | FS mismatch paper | Q | (E_M+ΔE_C)/E_M0 | linear E_M/E_M0 | wall s |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| Re | ε | H/Δx | ΔE_ω/ΔE_D+B paper | Q | linear | FS mismatch paper | Q "
+          "| excess of the scheme | surface vs volume | (E_M+ΔE_C)/E_M0 | linear E_M/E_M0 | wall s |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for (re_, eps, n), r in sorted(table.items()):
         print(f"| {re_:g} | {eps:g} | {n} | {r['share']:.4f} | {r['share_q']:.4f} | {r['ref_share']:.4f} "
-              f"| {100 * r['mism']:.2f} % | {100 * r['mism_q']:.2f} % | {r['em_ec']:.4f} | {r['ref_em']:.4f} "
-              f"| {r['wall']:.0f} |")
+              f"| {100 * r['mism']:.2f} % | {100 * r['mism_q']:.2f} % "
+              f"| {100 * r['excess']:+.2f} % | {100 * r['surface']:+.2f} % "
+              f"| {r['em_ec']:.4f} | {r['ref_em']:.4f} | {r['wall']:.0f} |")
 
 
 if __name__ == "__main__":

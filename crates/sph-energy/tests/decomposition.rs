@@ -6,7 +6,8 @@
 use sph_energy::apps::standing_wave::StandingWave;
 use sph_energy::boundary::{Domain, Side};
 use sph_energy::diagnostics::dissipation::{
-    Convention, Diagnostics, Trapezoid, fs_by_subtraction, fs_by_subtraction_q, fs_closure,
+    Convention, Diagnostics, DissipationPowers, Trapezoid, fs_by_subtraction, fs_by_subtraction_q,
+    fs_closure,
 };
 use sph_energy::integrator::Rk4;
 use sph_energy::kernel::WendlandC2;
@@ -14,7 +15,7 @@ use sph_energy::output::read_csv;
 use sph_energy::particles::Vec2;
 use sph_energy::particles::{Accumulators, State};
 use sph_energy::run::{Quiet, RunConfig, run};
-use sph_energy::scheme::{Physics, Scheme, Workspace};
+use sph_energy::scheme::{Physics, Powers, Scheme, Workspace};
 use std::f64::consts::PI;
 
 fn state(pos: Vec<Vec2>, vel: Vec<Vec2>, dx: f64) -> State {
@@ -51,6 +52,25 @@ fn lattice(nx: usize, nz: usize, dx: f64) -> Vec<Vec2> {
         }
     }
     p
+}
+
+/// The scheme's powers and the diagnostics' powers of `st` in an open box [-1, 1]² (h = 2.8 Δx,
+/// no gravity), for clouds well inside it.
+fn open_box_powers(st: &State, dx: f64, mu: f64) -> (Powers, DissipationPowers) {
+    let dom = Domain {
+        lo: [-1.0, -1.0],
+        hi: [1.0, 1.0],
+        sides: [[Side::Open; 2]; 2],
+    };
+    let scheme = Scheme::new(WendlandC2::new(2.8 * dx, 2), physics(mu, [0.0; 2]), dom);
+    let mut ws = Workspace::default();
+    let pw = scheme
+        .rhs(&mut ws, &st.pos, &st.vel, &st.rho, &st.mass)
+        .unwrap();
+    let p = Diagnostics::default()
+        .evaluate(&scheme, st, Convention::Standard)
+        .unwrap();
+    (pw, p)
 }
 
 fn tank_domain(depth: f64) -> Domain {
@@ -257,20 +277,9 @@ fn rotating_disc_free_surface_power() {
         let mut st = state(pos, vel, 1.0);
         let vol = area / n as f64;
         st.mass = vec![vol; n];
-        let dom = Domain {
-            lo: [-1.0, -1.0],
-            hi: [1.0, 1.0],
-            sides: [[Side::Open; 2]; 2],
-        };
-        let scheme = Scheme::new(WendlandC2::new(2.8 * dx, 2), physics(mu, [0.0; 2]), dom);
-        let mut ws = Workspace::default();
-        let pw = scheme
-            .rhs(&mut ws, &st.pos, &st.vel, &st.rho, &st.mass)
-            .unwrap();
+        let (pw, p) = open_box_powers(&st, dx, mu);
         let scale = 4.0 * mu * omega * omega * area;
         assert!(pw.p_db.abs() < 1e-12 * scale, "P_DB = {:e}", pw.p_db);
-        let mut d = Diagnostics::default();
-        let p = d.evaluate(&scheme, &st, Convention::Standard).unwrap();
         assert!(
             (p.p_omega + scale).abs() < 1e-9 * scale,
             "P_ω = {:e}",
@@ -531,18 +540,7 @@ fn monaghan_cleary_bulk_viscosity_closes_with_the_bulk_term() {
             })
             .collect();
         let st = state(pos, vel, dx);
-        let dom = Domain {
-            lo: [-1.0, -1.0],
-            hi: [1.0, 1.0],
-            sides: [[Side::Open; 2]; 2],
-        };
-        let scheme = Scheme::new(WendlandC2::new(2.8 * dx, 2), physics(mu, [0.0; 2]), dom);
-        let mut ws = Workspace::default();
-        let pw = scheme
-            .rhs(&mut ws, &st.pos, &st.vel, &st.rho, &st.mass)
-            .unwrap();
-        let mut d = Diagnostics::default();
-        let p = d.evaluate(&scheme, &st, Convention::Standard).unwrap();
+        let (pw, p) = open_box_powers(&st, dx, mu);
         rows.push([
             pw.p_db / exact - 1.0,
             p.p_bulk_q / exact - 1.0,

@@ -609,6 +609,6 @@ fn surface_term_converges_to_its_volume_form_and_the_scheme_excess_at_first_orde
     }
     eprintln!("[surface vs volume, excess, mismatch] at H/Δx 40, 80: {found:?}");
     let [(c0, c1), (e0, e1)] = [0, 1].map(|k| (found[0][k].abs(), found[1][k].abs()));
-    assert!(c0 / c1 > 2.8, "surface vs volume {c0} → {c1}");
+    assert!(c0 / c1 > 3.0, "surface vs volume {c0} → {c1}");
     assert!(e0 / e1 > 1.6 && e1 > 0.0, "excess {e0} → {e1}");
 }

@@ -338,6 +338,8 @@ fn standing_wave_free_surface_term_two_ways() {
             .evaluate(&setup.scheme, st, Convention::Transposed)
             .unwrap();
         assert_eq!(a.n_surface, 40, "one particle per column at t = {}", st.t);
+        // the snapshot field p_db_q is the per-particle split of P_DB^Q, summed in the same order
+        assert_eq!(d.fields.p_db_q.iter().sum::<f64>(), a.p_db_q);
         om.push(st.t, a.p_omega);
         fs.push(st.t, a.p_fs_mls);
         fs_t.push(st.t, b.p_fs_mls);

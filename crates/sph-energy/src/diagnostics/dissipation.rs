@@ -114,6 +114,8 @@ pub struct ParticleFields {
     /// Each particle's term of P_FS^MLS and of P_FS^Q (zero off the surface).
     pub p_fs_mls: Vec<f64>,
     pub p_fs_q: Vec<f64>,
+    /// Each particle's term of P_{D+B}^Q (§7.4): where the resolved field dissipates.
+    pub p_db_q: Vec<f64>,
 }
 
 impl Diagnostics {
@@ -306,10 +308,13 @@ impl Diagnostics {
             });
         let mu = ph.mu;
         let mut out = DissipationPowers::default();
-        let (mut fs_mls, mut fs_q) = (
+        let (mut fs_mls, mut fs_q, mut db_q) = (
             std::mem::take(&mut self.fields.p_fs_mls),
             std::mem::take(&mut self.fields.p_fs_q),
+            std::mem::take(&mut self.fields.p_db_q),
         );
+        db_q.clear();
+        db_q.resize(n, 0.0);
         fs_mls.clear();
         fs_mls.resize(n, 0.0);
         fs_q.clear();
@@ -333,7 +338,8 @@ impl Diagnostics {
             };
             out.p_omega_q -= mu * w * w * v;
             out.p_bulk_q -= BULK_COEFFICIENT * mu * dv * dv * v;
-            out.p_db_q -= (2.0 * dd + LAMBDA_OVER_MU * dv * dv) * mu * v;
+            db_q[i] = -(2.0 * dd + LAMBDA_OVER_MU * dv * dv) * mu * v;
+            out.p_db_q += db_q[i];
             if s.is_surface() {
                 out.n_surface += 1;
                 if g.ok {
@@ -355,6 +361,7 @@ impl Diagnostics {
         }
         self.fields.p_fs_mls = fs_mls;
         self.fields.p_fs_q = fs_q;
+        self.fields.p_db_q = db_q;
         Ok(out)
     }
 }

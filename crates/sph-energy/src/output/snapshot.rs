@@ -49,6 +49,8 @@ pub fn write_snapshot(
         // each surface particle's share of P_FS^MLS and P_FS^Q (zero elsewhere)
         fields.push(PointField::Scalar("p_fs_mls", &f.p_fs_mls));
         fields.push(PointField::Scalar("p_fs_q", &f.p_fs_q));
+        // each particle's share of the continuum dissipation P_DB^Q of the resolved field
+        fields.push(PointField::Scalar("p_db_q", &f.p_db_q));
     }
     let xml = vtu_string(&pos, &fields);
     atomic_write(path, xml.as_bytes())

@@ -365,9 +365,12 @@ fn a_file_size_limit_stops_the_run_with_a_message() {
     let dir = tmp("fsize");
     let out = dir.join("run");
     let bin = env!("CARGO_BIN_EXE_sph-energy");
+    // 300 blocks (150 KB where sh counts 512-byte blocks, 300 KB where it counts 1024): above a
+    // snapshot (105 KB at H/Δx 20), below the energy.csv of this run (≈ 450 KB by t = 6), so
+    // the limit strikes in the middle of energy.csv
     let cmd = format!(
-        "ulimit -f 200; exec '{bin}' --threads 1 standing-wave --re 250 --eps 0.1 --resolution 20 \
-         --t-end 3 --out '{}'",
+        "ulimit -f 300; exec '{bin}' --threads 1 standing-wave --re 250 --eps 0.1 --resolution 20 \
+         --t-end 6 --out '{}'",
         out.display()
     );
     let o = Command::new("sh").arg("-c").arg(&cmd).output().unwrap();

@@ -452,6 +452,22 @@ fn analyse_recomputes_the_decomposition_from_snapshots() {
         assert_eq!(a.de_omega, e[c("dE_omega")]);
         assert_eq!(a.de_fs_sub, e[c("dE_FS_sub")]);
     }
+    // the snapshots' per-particle shares of P_DB (the scheme) and P_DB^Q (the resolved field)
+    // add up to the rows' powers (summed in another order: to rounding)
+    let pvd = sph_energy::output::read_pvd(&dir.join("snapshots.pvd")).unwrap();
+    assert_eq!(pvd.len(), energy.len());
+    for ((_, file), e) in pvd.iter().zip(&energy) {
+        let v = sph_energy::output::read_vtu(&dir.join(file)).unwrap();
+        let sum = |n: &str| v.get(n).unwrap().1.iter().sum::<f64>();
+        for (field, col) in [("p_db", "P_DB"), ("p_db_q", "P_DB_q")] {
+            let want = e[c(col)];
+            assert!(
+                (sum(field) - want).abs() <= 1e-12 * want.abs(),
+                "{file}: Σ {field} = {:e}, {col} = {want:e}",
+                sum(field)
+            );
+        }
+    }
     let (h2, _) = read_csv(&dir.join("decomposition.csv")).unwrap();
     let names: Vec<&str> = sph_energy::records::ANALYSE_COLUMNS
         .iter()

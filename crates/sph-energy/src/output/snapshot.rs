@@ -10,13 +10,14 @@ use crate::scheme::Physics;
 use std::path::Path;
 
 /// Write one VTU snapshot of `state` to `path` (atomically), with the decomposition's fields
-/// (vorticity, div u, λ, the free-surface flag and normal) when `diag` holds them.
+/// (vorticity, div u, λ, the free-surface flag and normal) when `diag` holds them, and each
+/// particle's share of the scheme's P_{D+B} when its slice is not empty.
 pub fn write_snapshot(
     path: &Path,
     domain: &Domain,
     physics: &Physics,
     state: &State,
-    diag: Option<&ParticleFields>,
+    diag: Option<(&ParticleFields, &[f64])>,
 ) -> std::io::Result<()> {
     let pos: Vec<Vec2> = state.pos.iter().map(|&p| domain.wrap(p)).collect();
     let p: Vec<f64> = state.rho.iter().map(|&r| physics.pressure(r)).collect();
@@ -31,7 +32,7 @@ pub fn write_snapshot(
     let (vort, div, lambda): (Vec<f64>, Vec<f64>, Vec<f64>);
     let (flag, normal): (Vec<u8>, Vec<Vec2>);
     let vort_q: Vec<f64>;
-    if let Some(f) = diag {
+    if let Some((f, p_db)) = diag {
         vort = f.gradient.iter().map(|g| g.vorticity).collect();
         div = f.gradient.iter().map(|g| g.div).collect();
         lambda = f.surface.iter().map(|s| s.lambda).collect();
@@ -51,6 +52,9 @@ pub fn write_snapshot(
         fields.push(PointField::Scalar("p_fs_q", &f.p_fs_q));
         // each particle's share of the continuum dissipation P_DB^Q of the resolved field
         fields.push(PointField::Scalar("p_db_q", &f.p_db_q));
+        if p_db.len() == state.len() {
+            fields.push(PointField::Scalar("p_db", p_db));
+        }
     }
     let xml = vtu_string(&pos, &fields);
     atomic_write(path, xml.as_bytes())

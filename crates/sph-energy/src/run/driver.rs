@@ -71,6 +71,9 @@ pub(super) struct Driver<'c> {
     prev: State,
     origin: EnergyOrigin,
     ws: Workspace,
+    /// The scheme's storage for the snapshots' per-particle dissipation (kept apart from the
+    /// stepping one, so that a snapshot leaves the steps untouched).
+    snap_ws: Workspace,
     rk: Rk4,
     diag: Diagnostics,
     /// Time of the state the diagnostics hold.
@@ -145,6 +148,7 @@ impl<'c> Driver<'c> {
             setup,
             origin,
             ws: Workspace::default(),
+            snap_ws: Workspace::default(),
             rk: Rk4::new(cfg.keep_awake),
             diag: Diagnostics::default(),
             diag_t: f64::NAN,
@@ -335,16 +339,33 @@ impl<'c> Driver<'c> {
         }
         let name = format!("snap_{k:06}.vtu");
         let path = self.dir().join("snapshots").join(&name);
-        let diag = self.cfg.decomposition.then_some(&self.diag);
         let s = &self.setup.scheme;
-        write_snapshot(
-            &path,
-            &s.domain,
-            &s.physics,
-            &self.state,
-            diag.map(|d| &d.fields),
-        )
-        .map_err(io_err(&path))?;
+        // each particle's share of the scheme's P_{D+B} (IV.28 and the wall term, §3.2), beside
+        // the diagnostics' continuum p_db_q
+        let p_db: Option<Vec<f64>> = if self.cfg.decomposition {
+            let st = &self.state;
+            s.rhs(&mut self.snap_ws, &st.pos, &st.vel, &st.rho, &st.mass)
+                .map_err(|source| RunError::Neighbours {
+                    step: self.book.steps,
+                    t: st.t,
+                    source,
+                })?;
+            Some(
+                (0..st.len())
+                    .map(|i| {
+                        let r = self.snap_ws.rate(i);
+                        r.p_db_fluid + r.p_visc_wall
+                    })
+                    .collect(),
+            )
+        } else {
+            None
+        };
+        let diag = self
+            .cfg
+            .decomposition
+            .then(|| (&self.diag.fields, p_db.as_deref().unwrap_or(&[])));
+        write_snapshot(&path, &s.domain, &s.physics, &self.state, diag).map_err(io_err(&path))?;
         self.book
             .pvd
             .push(self.state.t, format!("snapshots/{name}"));
@@ -371,7 +392,7 @@ impl<'c> Driver<'c> {
                 &s.domain,
                 &s.physics,
                 &self.state,
-                diag_ok.then_some(&self.diag.fields),
+                diag_ok.then_some((&self.diag.fields, &[][..])),
             )
         });
         match written {

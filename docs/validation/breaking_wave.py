@@ -10,6 +10,11 @@ RUNS_DIR holds standing-wave runs named N{100,200,400,800}-Re2000-eps{0.4,0.1}, 
 
 Missing runs are left out. Figures go to OUT_DIR (default docs/validation/breaking-wave/), the
 tables to standard output (markdown). Needs numpy and matplotlib.
+
+    python3 docs/validation/breaking_wave.py --excess RUN_DIR [OUT_DIR]
+
+draws only the map of where the scheme dissipates beyond its resolved field (excess.png) from
+one run's snapshots (their fields p_db and p_db_q).
 """
 import base64
 import csv
@@ -74,7 +79,83 @@ def at(run, t_over, col):
     return np.interp(t_over * run["tl"], c["t"], c[col]) / run["e0"]
 
 
+EXCESS_INSTANTS = [1.375, 1.5, 1.625, 1.75]
+
+
+def excess_figure(run_dir, out):
+    """Per particle, the scheme's dissipation -p_db/V (its share of P_D+B, wall term included),
+    the continuum dissipation of the resolved field -p_db_q/V = 2μ D:D + λ (div u)² (second-order
+    gradients, docs/theory.md §7.4) and their difference, at the instants of the breaking event;
+    and, at every snapshot, the share of the difference carried by the particles whose kernel
+    support the surface cuts (λ < 0.99)."""
+    r = load(run_dir)
+    m = re.search(r"-N(\d+)$", r["s"]["name"]) if r["s"] else None
+    n = int(m.group(1)) if m else None
+    # power in E_M0 per T_lin (per unit area in the maps)
+    unit = r["e0"] / r["tl"]
+    print("| t/T_lin | −P_D+B | −P_D+B^Q | excess | particles with λ < 0.99 | their share of the excess "
+          "| their share of −P_D+B |")
+    print("|---|---|---|---|---|---|---|")
+    pvd = (r["dir"] / "snapshots.pvd").read_text()
+    for t, f in re.findall(r'timestep="([^"]+)"[^>]*file="([^"]+)"', pvd):
+        d = read_vtu(r["dir"] / f)
+        ex = d["p_db_q"] - d["p_db"]
+        cut = d["lambda"] < 0.99
+        print(f"| {float(t) / r['tl']:.3f} | {-d['p_db'].sum() / unit:.3f} | {-d['p_db_q'].sum() / unit:.3f} "
+              f"| {ex.sum() / unit:+.3f} | {100 * cut.mean():.1f} % | {100 * ex[cut].sum() / ex.sum():.0f} % "
+              f"| {100 * d['p_db'][cut].sum() / d['p_db'].sum():.0f} % |")
+    snaps = [(tk, snapshot_at(r, tk)) for tk in EXCESS_INSTANTS]
+    snaps = [(tk, p) for tk, p in snaps if p is not None]
+    if not snaps:
+        sys.exit(f"{run_dir}: no snapshot at t/T_lin in {EXCESS_INSTANTS}")
+    fig, axs = plt.subplots(3, len(snaps), figsize=(3.2 * len(snaps), 8.0), squeeze=False)
+    labels = ["scheme: −p_db / V", "resolved field: 2μ D:D + λ (div u)²", "excess: scheme − resolved"]
+    for j, (tk, p) in enumerate(snaps):
+        d = read_vtu(p)
+        vol = d["mass"] / d["density"]
+        size = (320.0 / np.sqrt(len(vol))) ** 2
+        scheme = -d["p_db"] / vol / unit
+        resolved = -d["p_db_q"] / vol / unit
+        x = (d["pos"][:, 0] + 0.5) % 1.0
+        z = d["pos"][:, 1]
+        tot_s = -d["p_db"].sum() / unit
+        tot_r = -d["p_db_q"].sum() / unit
+        log = matplotlib.colors.LogNorm(1e-2, 1e2)
+        panels = [
+            (scheme, f"{tot_s:.3f}", "magma_r", log),
+            (resolved, f"{tot_r:.3f}", "magma_r", log),
+            (scheme - resolved, f"{tot_s - tot_r:+.3f}", "RdBu_r",
+             matplotlib.colors.SymLogNorm(1e-1, vmin=-1e2, vmax=1e2)),
+        ]
+        for i, (v, total, cmap, norm) in enumerate(panels):
+            ax = axs[i][j]
+            order = np.argsort(np.abs(v))  # the strongest on top
+            im = ax.scatter(x[order], z[order], c=v[order], s=size, cmap=cmap, norm=norm,
+                            linewidths=0, rasterized=True)
+            ax.set_aspect("equal")
+            ax.set_xlim(0.15, 0.85)
+            ax.set_ylim(-0.2, 0.45)
+            ax.set_xticks([])
+            ax.set_yticks([])
+            ax.text(0.03, 0.04, f"total {total} E_M0/T_lin", transform=ax.transAxes, fontsize=7.5)
+            if i == 0:
+                ax.set_title(f"t = {tk} T_lin", fontsize=9)
+            if j == 0:
+                ax.set_ylabel(labels[i], fontsize=8)
+            if j == len(snaps) - 1:
+                fig.colorbar(im, ax=axs[i].tolist(), shrink=0.9, pad=0.01, label="E_M0 / (T_lin H²)")
+    res = f"H/Δx {n}, " if n else ""
+    fig.suptitle(f"Dissipation per unit area in the breaking event (Re 2000, ε 0.4, {res}second-order "
+                 "gradients)", fontsize=10)
+    fig.savefig(out / "excess.png", dpi=110, bbox_inches="tight")
+    print(f"\nwrote {out / 'excess.png'}")
+
+
 def main():
+    if sys.argv[1:2] == ["--excess"]:
+        out = Path(sys.argv[3]) if len(sys.argv) > 3 else HERE / "breaking-wave"
+        out.mkdir(parents=True, exist_ok=True)
+        return excess_figure(Path(sys.argv[2]), out)
     runs_dir = Path(sys.argv[1])
     out = Path(sys.argv[2]) if len(sys.argv) > 2 else HERE / "breaking-wave"
     out.mkdir(parents=True, exist_ok=True)

@@ -86,28 +86,44 @@ def excess_figure(run_dir, out):
     """Per particle, the scheme's dissipation -p_db/V (its share of P_D+B, wall term included),
     the continuum dissipation of the resolved field -p_db_q/V = 2μ D:D + λ (div u)² (second-order
     gradients, docs/theory.md §7.4) and their difference, at the instants of the breaking event;
-    and, at every snapshot, the share of the difference carried by the particles whose kernel
-    support the surface cuts (λ < 0.99)."""
+    and, at every snapshot, the difference summed over the surface layer (the particles whose
+    kernel support the surface cuts, λ < 0.99), the bottom layer and the interior."""
     r = load(run_dir)
     m = re.search(r"-N(\d+)$", r["s"]["name"]) if r["s"] else None
     n = int(m.group(1)) if m else None
     # power in E_M0 per T_lin (per unit area in the maps)
     unit = r["e0"] / r["tl"]
-    print("| t/T_lin | −P_D+B | −P_D+B^Q | excess | particles with λ < 0.99 | their share of the excess "
-          "| their share of −P_D+B |")
-    print("|---|---|---|---|---|---|---|")
+    # the regions: the surface layer (kernel support cut, λ < 0.99), the bottom layer (within one
+    # support 2h = 5.6 Δx of the lowest particle, outside the surface layer), the interior
+    support = 5.6 / n if n else None
+    print("| t/T_lin | −P_D+B | −P_D+B^Q | excess | surface layer (λ < 0.99) | its share of the particles "
+          "| bottom layer | interior |")
+    print("|---|---|---|---|---|---|---|---|")
     pvd = (r["dir"] / "snapshots.pvd").read_text()
+    series = []
     for t, f in re.findall(r'timestep="([^"]+)"[^>]*file="([^"]+)"', pvd):
         d = read_vtu(r["dir"] / f)
-        ex = d["p_db_q"] - d["p_db"]
-        cut = d["lambda"] < 0.99
-        print(f"| {float(t) / r['tl']:.3f} | {-d['p_db'].sum() / unit:.3f} | {-d['p_db_q'].sum() / unit:.3f} "
-              f"| {ex.sum() / unit:+.3f} | {100 * cut.mean():.1f} % | {100 * ex[cut].sum() / ex.sum():.0f} % "
-              f"| {100 * d['p_db'][cut].sum() / d['p_db'].sum():.0f} % |")
+        ex = (d["p_db_q"] - d["p_db"]) / unit
+        z = d["pos"][:, 1]
+        surf = d["lambda"] < 0.99
+        bottom = ~surf & (z < z.min() + support) if support else np.zeros_like(surf)
+        inner = ~surf & ~bottom
+        row = [float(t) / r["tl"], -d["p_db"].sum() / unit, -d["p_db_q"].sum() / unit, ex.sum(),
+               ex[surf].sum(), ex[bottom].sum(), ex[inner].sum()]
+        series.append(row)
+        print(f"| {row[0]:.3f} | {row[1]:.3f} | {row[2]:.3f} | {row[3]:+.3f} | {row[4]:+.3f} "
+              f"| {100 * surf.mean():.1f} % | {row[5]:+.3f} | {row[6]:+.3f} |")
+    a = np.array(series)
+    if len(a) > 1:
+        # trapezoids over the snapshots: the excess dissipated in each region, in E_M0
+        e = [np.sum(0.5 * (a[1:, k] + a[:-1, k]) * np.diff(a[:, 0])) for k in (3, 4, 5, 6)]
+        print(f"\nExcess over the run (trapezoids over the snapshots), in E_M0: {e[0]:+.4f}; surface layer "
+              f"{e[1]:+.4f}, bottom layer {e[2]:+.4f}, interior {e[3]:+.4f}")
     snaps = [(tk, snapshot_at(r, tk)) for tk in EXCESS_INSTANTS]
     snaps = [(tk, p) for tk, p in snaps if p is not None]
     if not snaps:
-        sys.exit(f"{run_dir}: no snapshot at t/T_lin in {EXCESS_INSTANTS}")
+        print(f"\n{run_dir}: no snapshot at t/T_lin in {EXCESS_INSTANTS}: the table only")
+        return
     fig, axs = plt.subplots(3, len(snaps), figsize=(3.2 * len(snaps), 8.0), squeeze=False)
     labels = ["scheme: −p_db / V", "resolved field: 2μ D:D + λ (div u)²", "excess: scheme − resolved"]
     for j, (tk, p) in enumerate(snaps):

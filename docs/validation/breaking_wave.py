@@ -111,8 +111,8 @@ def excess_figure(run_dir, out):
         row = [float(t) / r["tl"], -d["p_db"].sum() / unit, -d["p_db_q"].sum() / unit, ex.sum(),
                ex[surf].sum(), ex[bottom].sum(), ex[inner].sum()]
         series.append(row)
-        print(f"| {row[0]:.3f} | {row[1]:.3f} | {row[2]:.3f} | {row[3]:+.3f} | {row[4]:+.3f} "
-              f"| {100 * surf.mean():.1f} % | {row[5]:+.3f} | {row[6]:+.3f} |")
+        print(f"| {row[0]:.3f} | {row[1]:.4g} | {row[2]:.4g} | {row[3]:+.4g} | {row[4]:+.4g} "
+              f"| {100 * surf.mean():.1f} % | {row[5]:+.4g} | {row[6]:+.4g} |")
     a = np.array(series)
     if len(a) > 1:
         # trapezoids over the snapshots: the excess dissipated in each region, in E_M0

@@ -101,8 +101,13 @@ def excess_figure(run_dir, out):
     print("|---|---|---|---|---|---|---|---|")
     pvd = (r["dir"] / "snapshots.pvd").read_text()
     series = []
+    # the snapshots at the figure's instants, kept from this pass for the maps below
+    wanted = {snapshot_at(r, tk) for tk in EXCESS_INSTANTS} - {None}
+    kept = {}
     for t, f in re.findall(r'timestep="([^"]+)"[^>]*file="([^"]+)"', pvd):
         d = read_vtu(r["dir"] / f)
+        if r["dir"] / f in wanted:
+            kept[r["dir"] / f] = d
         ex = (d["p_db_q"] - d["p_db"]) / unit
         z = d["pos"][:, 1]
         surf = d["lambda"] < 0.99
@@ -127,7 +132,7 @@ def excess_figure(run_dir, out):
     fig, axs = plt.subplots(3, len(snaps), figsize=(3.2 * len(snaps), 8.0), squeeze=False)
     labels = ["scheme: −p_db / V", "resolved field: 2μ D:D + λ (div u)²", "excess: scheme − resolved"]
     for j, (tk, p) in enumerate(snaps):
-        d = read_vtu(p)
+        d = kept[p]
         vol = d["mass"] / d["density"]
         size = (320.0 / np.sqrt(len(vol))) ** 2
         scheme = -d["p_db"] / vol / unit

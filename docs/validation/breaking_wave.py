@@ -89,7 +89,7 @@ def excess_figure(run_dir, out):
     and, at every snapshot, the difference summed over the surface layer (the particles whose
     kernel support the surface cuts, λ < 0.99), the bottom layer and the interior."""
     r = load(run_dir)
-    m = re.search(r"-N(\d+)$", r["s"]["name"]) if r["s"] else None
+    m = re.search(r"-N(\d+)$", r["s"]["name"] if r["s"] else run_dir.name)
     n = int(m.group(1)) if m else None
     # power in E_M0 per T_lin (per unit area in the maps)
     unit = r["e0"] / r["tl"]
@@ -102,7 +102,9 @@ def excess_figure(run_dir, out):
     pvd = (r["dir"] / "snapshots.pvd").read_text()
     series = []
     # the snapshots at the figure's instants, kept from this pass for the maps below
-    wanted = {snapshot_at(r, tk) for tk in EXCESS_INSTANTS} - {None}
+    snaps = [(tk, snapshot_at(r, tk)) for tk in EXCESS_INSTANTS]
+    snaps = [(tk, p) for tk, p in snaps if p is not None]
+    wanted = {p for _, p in snaps}
     kept = {}
     for t, f in re.findall(r'timestep="([^"]+)"[^>]*file="([^"]+)"', pvd):
         d = read_vtu(r["dir"] / f)
@@ -124,8 +126,6 @@ def excess_figure(run_dir, out):
         e = [np.sum(0.5 * (a[1:, k] + a[:-1, k]) * np.diff(a[:, 0])) for k in (3, 4, 5, 6)]
         print(f"\nExcess over the run (trapezoids over the snapshots), in E_M0: {e[0]:+.4f}; surface layer "
               f"{e[1]:+.4f}, bottom layer {e[2]:+.4f}, interior {e[3]:+.4f}")
-    snaps = [(tk, snapshot_at(r, tk)) for tk in EXCESS_INSTANTS]
-    snaps = [(tk, p) for tk, p in snaps if p is not None]
     if not snaps:
         print(f"\n{run_dir}: no snapshot at t/T_lin in {EXCESS_INSTANTS}: the table only")
         return
@@ -165,9 +165,8 @@ def excess_figure(run_dir, out):
                 ax.set_ylabel(labels[i], fontsize=8)
             if j == len(snaps) - 1:
                 fig.colorbar(im, ax=axs[i].tolist(), shrink=0.9, pad=0.01, label="E_M0 / (T_lin H²)")
-    res = f"H/Δx {n}, " if n else ""
-    fig.suptitle(f"Dissipation per unit area in the breaking event (Re 2000, ε 0.4, {res}second-order "
-                 "gradients)", fontsize=10)
+    name = r["s"]["name"] if r["s"] else run_dir.name
+    fig.suptitle(f"Dissipation per unit area, {name} (second-order gradients)", fontsize=10)
     fig.savefig(out / "excess.png", dpi=110, bbox_inches="tight")
     print(f"\nwrote {out / 'excess.png'}")
 

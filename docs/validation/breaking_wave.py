@@ -8,8 +8,16 @@ RUNS_DIR holds standing-wave runs named N{100,200,400,800}-Re2000-eps{0.4,0.1}, 
     sph-energy --threads 1 standing-wave --re 2000 --eps 0.4 --resolution 400 --t-end 2.5 \
         --snapshot-every 0.125 --checkpoint-every 10m --out N400-Re2000-eps0.4
 
-Missing runs are left out. Figures go to OUT_DIR (default docs/validation/breaking-wave/), the
-tables to standard output (markdown). Needs numpy and matplotlib.
+A run missing from RUNS_DIR is taken from the energy series kept in the repository
+(docs/validation/breaking-wave/data/, written by --keep), without its snapshots; one in neither is
+left out. Figures go to OUT_DIR (default docs/validation/breaking-wave/): Figs 9 and 10 whole, and
+Fig. 8 one file per resolution whose run has its snapshots in RUNS_DIR. The tables go to standard
+output (markdown). Needs numpy and matplotlib.
+
+    python3 docs/validation/breaking_wave.py --keep RUNS_DIR
+
+copies each run's energy series (the columns these figures and tables use) and summary.json into
+docs/validation/breaking-wave/data/, so that Figs 9 and 10 can be redrawn without the runs.
 
     python3 docs/validation/breaking_wave.py --excess RUN_DIR [OUT_DIR]
 
@@ -37,12 +45,16 @@ EVENT = (1.25, 2.0)
 # the cavities close and collapse
 COLLAPSE = (1.60, 1.72)
 FIG8_INSTANTS = [1.25, 1.375, 1.5, 1.625, 1.75, 1.875]
+DATA = HERE / "breaking-wave" / "data"
+# the energy columns the figures and tables read (docs/theory.md §7 names them)
+KEPT = ["t", "E_K", "E_P", "residual", "dE_DB", "dE_DB_q", "dE_omega", "dE_omega_q", "dE_B_q",
+        "dE_FS_mls", "dE_FS_sub", "dE_FS_q", "dE_FS_sub_q"]
 
 
-def load(d):
-    rows = list(csv.DictReader(open(d / "energy.csv")))
+def load(d, energy="energy.csv", summary="summary.json"):
+    rows = list(csv.DictReader(open(d / energy)))
     cols = {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
-    summary = json.loads((d / "summary.json").read_text()) if (d / "summary.json").exists() else None
+    summary = json.loads((d / summary).read_text()) if (d / summary).exists() else None
     t_lin = 2.0 * np.pi / np.sqrt(2.0 * np.pi * np.tanh(2.0 * np.pi))
     e0 = cols["E_K"][0] + cols["E_P"][0]
     return {"c": cols, "s": summary, "tl": t_lin, "e0": e0, "dir": d}
@@ -67,7 +79,34 @@ def read_vtu(path):
     return out
 
 
+def load_kept(name):
+    """A run from the kept energy series: no snapshots (its "dir" is None)."""
+    r = load(DATA, f"{name}.csv", f"{name}.summary.json")
+    r["dir"] = None
+    return r
+
+
+def keep(runs_dir):
+    DATA.mkdir(parents=True, exist_ok=True)
+    for eps in ["0.4", "0.1"]:
+        for n in RESOLUTIONS:
+            name = f"N{n}-Re2000-eps{eps}"
+            d = runs_dir / name
+            if not (d / "summary.json").exists():
+                continue
+            rows = list(csv.DictReader(open(d / "energy.csv")))
+            with open(DATA / f"{name}.csv", "w", newline="") as f:
+                w = csv.writer(f)
+                w.writerow(KEPT)
+                for r in rows:
+                    w.writerow([f"{float(r[k]):.9g}" for k in KEPT])
+            (DATA / f"{name}.summary.json").write_text((d / "summary.json").read_text())
+            print(f"kept {name}: {len(rows)} rows")
+
+
 def snapshot_at(run, t_over):
+    if run["dir"] is None:
+        return None
     pvd = (run["dir"] / "snapshots.pvd").read_text()
     ents = [(float(t), f) for t, f in re.findall(r'timestep="([^"]+)"[^>]*file="([^"]+)"', pvd)]
     t, f = min(ents, key=lambda e: abs(e[0] / run["tl"] - t_over))
@@ -176,6 +215,8 @@ def main():
         out = Path(sys.argv[3]) if len(sys.argv) > 3 else HERE / "breaking-wave"
         out.mkdir(parents=True, exist_ok=True)
         return excess_figure(Path(sys.argv[2]), out)
+    if sys.argv[1:2] == ["--keep"]:
+        return keep(Path(sys.argv[2]))
     runs_dir = Path(sys.argv[1])
     out = Path(sys.argv[2]) if len(sys.argv) > 2 else HERE / "breaking-wave"
     out.mkdir(parents=True, exist_ok=True)
@@ -185,6 +226,8 @@ def main():
             d = runs_dir / f"N{n}-Re2000-eps{eps}"
             if (d / "energy.csv").exists():
                 runs[(eps, n)] = load(d)
+            elif (DATA / f"N{n}-Re2000-eps{eps}.csv").exists():
+                runs[(eps, n)] = load_kept(f"N{n}-Re2000-eps{eps}")
 
     # Fig 9: E_K(t) and ΔE_ω(t), both forms
     fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.6))
@@ -225,14 +268,14 @@ def main():
     fig.tight_layout()
     fig.savefig(out / "fig10_free_surface.png", dpi=110)
 
-    # Fig 8: vorticity at the instants of the breaking event, one row per resolution
-    rows8 = [n for n in RESOLUTIONS if ("0.4", n) in runs]
-    fig, axs = plt.subplots(len(rows8), len(FIG8_INSTANTS), figsize=(3.1 * len(FIG8_INSTANTS), 2.7 * len(rows8)),
-                            squeeze=False)
-    for i, n in enumerate(rows8):
-        r = runs[("0.4", n)]
+    # Fig 8: vorticity at the instants of the breaking event, one file per resolution
+    for n in RESOLUTIONS:
+        r = runs.get(("0.4", n))
+        if r is None or all(snapshot_at(r, tk) is None for tk in FIG8_INSTANTS):
+            continue
+        fig, axs = plt.subplots(1, len(FIG8_INSTANTS), figsize=(3.1 * len(FIG8_INSTANTS), 3.0), squeeze=False)
         for j, tk in enumerate(FIG8_INSTANTS):
-            ax = axs[i][j]
+            ax = axs[0][j]
             ax.set_xticks([])
             ax.set_yticks([])
             p = snapshot_at(r, tk)
@@ -245,10 +288,11 @@ def main():
             ax.set_aspect("equal")
             ax.set_xlim(0.15, 0.85)
             ax.set_ylim(-0.25, 0.45)
-            ax.set_title(f"H/Δx {n}, t = {tk} T_lin", fontsize=8)
-    fig.suptitle("Vorticity, Re 2000, ε 0.4 (paper Fig. 8; colour ±8 √(g/H))")
-    fig.tight_layout()
-    fig.savefig(out / "fig8_vorticity.png", dpi=110)
+            ax.set_title(f"t = {tk} T_lin", fontsize=8)
+        fig.suptitle(f"Vorticity, Re 2000, ε 0.4, H/Δx {n} (paper Fig. 8; colour ±8 √(g/H))", fontsize=10)
+        fig.tight_layout()
+        fig.savefig(out / f"fig8_vorticity_N{n}.png", dpi=110)
+        plt.close(fig)
 
     # the loss in the breaking event and where it goes
     print(f"Loss over the breaking event, t/T_lin ∈ [{EVENT[0]}, {EVENT[1]}], in units of E_M0 "
@@ -299,7 +343,7 @@ def main():
         print(f"| {n} | " + " | ".join(f"{x:+.4f}" for x in v) + " |")
 
     print("\nAt t = 2.5 T_lin:\n")
-    print("| ε | H/Δx | particles | steps | pair interactions | wall s (1 thread) | max residual | ΔE_ω/ΔE_D+B (paper, Q) | FS mismatch (paper, Q) |")
+    print("| ε | H/Δx | particles | steps | pair interactions | wall s (threads) | max residual | ΔE_ω/ΔE_D+B (paper, Q) | FS mismatch (paper, Q) |")
     print("|---|---|---|---|---|---|---|---|---|")
     for (eps, n), r in sorted(runs.items(), key=lambda k: (k[0][0], k[0][1]), reverse=True):
         s = r["s"]
@@ -308,7 +352,7 @@ def main():
             continue
         x = s["decomposition"]
         print(f"| {eps} | {n} | {s['particles']} | {s['steps']} | {s['pair_interactions']:.3e} | "
-              f"{s['wall_seconds']:.0f} | {s['max_abs_residual']:.1e} | "
+              f"{s['wall_seconds']:.0f} ({s['threads']}) | {s['max_abs_residual']:.1e} | "
               f"{x['enstrophy_share']:.3f}, {x['enstrophy_share_q']:.3f} | "
               f"{100 * x['fs_mismatch']:.1f} %, {100 * x['fs_mismatch_q']:.1f} % |")
 

@@ -43,7 +43,7 @@ RESOLUTIONS = [100, 200, 400, 800]
 # the breaking event: overturning at 1.25 T_lin, plunging jet, cavity, collapse by 1.875
 EVENT = (1.25, 2.0)
 # the cavities close and collapse
-COLLAPSE = (1.60, 1.72)
+COLLAPSE = (1.60, 1.80)
 FIG8_INSTANTS = [1.25, 1.375, 1.5, 1.625, 1.75, 1.875]
 DATA = HERE / "breaking-wave" / "data"
 # the energy columns the figures and tables read (docs/theory.md §7 names them)

@@ -118,6 +118,7 @@ pub struct Powers {
 
 impl Powers {
     /// Sums of the powers and counts, maxima of the speeds.
+    #[inline(always)]
     fn add(mut self, o: &Powers) -> Powers {
         self.p_c += o.p_c;
         self.p_db += o.p_db;

@@ -36,32 +36,7 @@ pub(super) fn pass(
     // cut into the threads' runs by the work each did in the last evaluation (points + ghost
     // pairs; on the first, points).
     let g = ph.gravity;
-    let term = |k: usize, (r, pairs): &(ParticleRates, u32)| {
-        let (u, m) = ([fs.ux[k], fs.uz[k]], fs.mass[k]);
-        Powers {
-            p_c: r.p_c,
-            p_db: r.p_db_fluid + r.p_visc_wall,
-            p_visc_wall: r.p_visc_wall,
-            p_wall: r.p_wall_p,
-            p_delta: r.p_delta,
-            p_gravity: m * (g[0] * u[0] + g[1] * u[1]),
-            dek_dt: m * (u[0] * r.acc[0] + u[1] * r.acc[1]),
-            dei_dt: m * r.de,
-            // squared here, the square root of the maxima taken once below (the same value:
-            // √ is monotone)
-            max_speed: u[0] * u[0] + u[1] * u[1],
-            max_acc: r.acc[0] * r.acc[0] + r.acc[1] * r.acc[1],
-            max_approach: contact.map_or(0.0, |c| c.approach_rate([fs.x[k], fs.z[k]], u)),
-            pairs: *pairs as u64,
-            // before any body force of a moving tank (added by `body::pass`): a − g is what the
-            // pairs and the walls give
-            wall_force: [m * (r.acc[0] - g[0]), m * (r.acc[1] - g[1])],
-            wall_moment: m * (fs.x[k] * (r.acc[1] - g[1]) - fs.z[k] * (r.acc[0] - g[0])),
-            p_ext: 0.0,
-            p_tank: 0.0,
-            p_rig: 0.0,
-        }
-    };
+    let term = |k: usize, o: &(ParticleRates, u32)| particle_powers(k, o, fs, g, contact);
     let ordered = reduction == Reduction::Ordered;
     ws.sorted_rates.resize(n, Default::default());
     ws.partials
@@ -119,6 +94,42 @@ pub(super) fn pass(
     pw.max_speed = pw.max_speed.sqrt();
     pw.max_acc = pw.max_acc.sqrt();
     pw
+}
+
+/// The terms of one particle in the summed [`Powers`] (inlined: returned through the stack, its
+/// fields were stored one by one and read back in pairs, a stalled store forward per field).
+#[inline(always)]
+fn particle_powers(
+    k: usize,
+    (r, pairs): &(ParticleRates, u32),
+    fs: &FluidSorted,
+    g: [f64; DIM],
+    contact: Option<&Contact>,
+) -> Powers {
+    let (u, m) = ([fs.ux[k], fs.uz[k]], fs.mass[k]);
+    Powers {
+        p_c: r.p_c,
+        p_db: r.p_db_fluid + r.p_visc_wall,
+        p_visc_wall: r.p_visc_wall,
+        p_wall: r.p_wall_p,
+        p_delta: r.p_delta,
+        p_gravity: m * (g[0] * u[0] + g[1] * u[1]),
+        dek_dt: m * (u[0] * r.acc[0] + u[1] * r.acc[1]),
+        dei_dt: m * r.de,
+        // squared here, the square root of the maxima taken once below (the same value:
+        // √ is monotone)
+        max_speed: u[0] * u[0] + u[1] * u[1],
+        max_acc: r.acc[0] * r.acc[0] + r.acc[1] * r.acc[1],
+        max_approach: contact.map_or(0.0, |c| c.approach_rate([fs.x[k], fs.z[k]], u)),
+        pairs: *pairs as u64,
+        // before any body force of a moving tank (added by `body::pass`): a − g is what the
+        // pairs and the walls give
+        wall_force: [m * (r.acc[0] - g[0]), m * (r.acc[1] - g[1])],
+        wall_moment: m * (fs.x[k] * (r.acc[1] - g[1]) - fs.z[k] * (r.acc[0] - g[0])),
+        p_ext: 0.0,
+        p_tank: 0.0,
+        p_rig: 0.0,
+    }
 }
 
 /// The ghost-pair sums (the equations of [`super::equations`], with the ghost velocities of the

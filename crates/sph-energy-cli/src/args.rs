@@ -176,6 +176,12 @@ pub struct SweepArgs {
     /// Run only the run with this index (for job arrays: SLURM --array, GNU parallel).
     #[arg(long)]
     pub only: Option<usize>,
+    /// Runs at once, the threads (--threads) shared evenly among them, the longest runs first.
+    /// The runs share nothing, so each gives bitwise what it gives alone; a run of a few
+    /// thousand particles scales poorly over many threads, so on many cores several runs at
+    /// once finish the matrix sooner (docs/performance.md).
+    #[arg(long, default_value_t = 1)]
+    pub jobs: usize,
     #[command(flatten)]
     pub ckpt: CheckpointArgs,
 }

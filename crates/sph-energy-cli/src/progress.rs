@@ -1,7 +1,7 @@
 //! Progress of a run on the terminal: a bar with ETA on a terminal, plain log lines every 10 %
 //! (or 30 s) otherwise.
 
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use sph_energy::run::{Observer, Progress};
 use std::io::IsTerminal;
 use std::time::Instant;
@@ -9,28 +9,41 @@ use std::time::Instant;
 /// Progress as a bar on a terminal, as plain log lines otherwise.
 pub struct CliProgress {
     pub bar: Option<ProgressBar>,
+    /// Put before every line and bar: which run it is (runs of a sweep side by side).
+    tag: String,
     last_log: Instant,
     next_fraction: f64,
 }
 
 impl CliProgress {
     pub fn new(t_end: f64) -> Self {
+        Self::tagged(t_end, String::new(), None)
+    }
+
+    /// Progress of one of several runs at once: `tag` names it in every line, and on a terminal
+    /// its bar is one line of `multi`.
+    pub fn tagged(t_end: f64, tag: String, multi: Option<&MultiProgress>) -> Self {
+        let _ = t_end;
         let bar = if std::io::stderr().is_terminal() {
             let b = ProgressBar::new(1000);
             b.set_style(
                 ProgressStyle::with_template(
-                    "{elapsed_precise} [{bar:40}] {percent:>3}% ETA {eta} {msg}",
+                    "{prefix}{elapsed_precise} [{bar:40}] {percent:>3}% ETA {eta} {msg}",
                 )
                 .expect("valid template")
                 .progress_chars("=> "),
             );
-            let _ = t_end;
-            Some(b)
+            b.set_prefix(tag.clone());
+            Some(match multi {
+                Some(m) => m.add(b),
+                None => b,
+            })
         } else {
             None
         };
         Self {
             bar,
+            tag,
             last_log: Instant::now(),
             next_fraction: 0.1,
         }
@@ -39,7 +52,7 @@ impl CliProgress {
 
 impl Observer for CliProgress {
     fn warn(&mut self, message: &str) {
-        let line = format!("[sph-energy] warning: {message}");
+        let line = format!("[sph-energy] {}warning: {message}", self.tag);
         match &self.bar {
             Some(b) => b.println(line),
             None => note!("{line}"),
@@ -62,7 +75,8 @@ impl Observer for CliProgress {
                 0.0
             };
             note!(
-                "[sph-energy] t = {:.4}/{:.4} ({:.0} %), step {}, dt = {:.3e}, {:.1} steps/s, residual {:.2e}, ETA {:.0} s",
+                "[sph-energy] {}t = {:.4}/{:.4} ({:.0} %), step {}, dt = {:.3e}, {:.1} steps/s, residual {:.2e}, ETA {:.0} s",
+                self.tag,
                 p.t,
                 p.t_end,
                 100.0 * frac,

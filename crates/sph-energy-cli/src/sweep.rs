@@ -3,15 +3,18 @@
 use crate::args::SweepArgs;
 use crate::progress::CliProgress;
 use crate::runs::{interrupt_flag, keep_awake, simd_form};
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
+use indicatif::MultiProgress;
+use sph_energy::apps::standing_wave::sweep::{RunSpec, RunState, execute, state};
 use sph_energy::run::RunConfig;
+use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 pub fn sweep(a: SweepArgs) -> Result<()> {
-    use sph_energy::apps::standing_wave::sweep::{
-        Matrix, RunState, execute, runs, state, write_matrix,
-    };
+    use sph_energy::apps::standing_wave::sweep::{Matrix, runs, write_matrix};
     let matrix = match &a.matrix {
         Some(f) => {
             let text = std::fs::read_to_string(f)
@@ -69,13 +72,17 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         }
         None => specs.clone(),
     };
+    let threads = rayon::current_num_threads();
+    if a.jobs == 0 {
+        bail!("--jobs must be at least 1");
+    }
+    if a.jobs > threads {
+        bail!(
+            "--jobs {}: more runs at once than the {threads} threads (--threads) to run them on",
+            a.jobs
+        );
+    }
     write_matrix(&matrix, &root).with_context(|| format!("writing {}", root.display()))?;
-    // cost model for the ETA: simulated time (the time step is the same rule for every run)
-    let total: f64 = selected
-        .iter()
-        .filter(|s| state(s) != RunState::Completed)
-        .map(|s| s.case.time.t_end)
-        .sum();
     let template = RunConfig {
         checkpoint_every: a.ckpt.checkpoint_every,
         interrupt: Some(interrupt_flag()?),
@@ -83,45 +90,159 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         keep_awake: keep_awake(),
         ..RunConfig::new(&root)
     };
-    let start = Instant::now();
-    let mut done = 0.0;
-    for (k, s) in selected.iter().enumerate() {
-        let tag = format!(
-            "[{}/{}] Re = {}, ε = {}",
-            k + 1,
-            selected.len(),
-            s.re,
-            s.eps
-        );
-        if state(s) == RunState::Completed {
-            note!("[sph-energy] {tag}: completed, skipped");
-            continue;
-        }
-        note!("[sph-energy] {tag}: running → {}", s.dir.display());
-        let mut obs = CliProgress::new(s.case.time.t_end);
-        let summary =
-            execute(s, &template, &mut obs).with_context(|| format!("run {}", s.dir.display()))?;
-        if let Some(b) = &obs.bar {
-            b.finish_and_clear();
-        }
-        done += s.case.time.t_end;
-        let elapsed = start.elapsed().as_secs_f64();
-        let eta = if done > 0.0 {
-            elapsed * (total - done) / done
-        } else {
-            0.0
-        };
-        if let Some(sm) = summary {
+    let n = selected.len();
+    let mut pending = Vec::new();
+    for (k, s) in selected.into_iter().enumerate() {
+        if state(&s) == RunState::Completed {
             note!(
-                "[sph-energy] {tag}: done in {:.1} s, max |residual| {:.2e}; sweep {:.0} % of the work, elapsed {:.0} s, ETA {:.0} s",
-                sm.wall_seconds,
-                sm.max_abs_residual,
-                100.0 * done / total.max(1e-300),
-                elapsed,
-                eta
+                "[sph-energy] {}: completed, skipped",
+                tag(k, n, &s.re, &s.eps)
             );
+        } else {
+            pending.push((k, s));
         }
+    }
+    // cost model for the ETA: simulated time (the time step is the same rule for every run)
+    let total: f64 = pending.iter().map(|(_, s)| s.case.time.t_end).sum();
+    let ledger = Ledger {
+        start: Instant::now(),
+        total,
+        done: Mutex::new(0.0),
+        multi: (a.jobs > 1 && std::io::stderr().is_terminal()).then(MultiProgress::new),
+        tagged: a.jobs > 1,
+    };
+    if a.jobs == 1 {
+        for (k, s) in &pending {
+            run_one(*k, n, s, &template, &ledger)?;
+        }
+    } else {
+        // the longest runs first, so that the last to finish are short ones
+        pending.sort_by(|x, y| y.1.case.time.t_end.total_cmp(&x.1.case.time.t_end));
+        // fewer runs than jobs: the threads shared among the runs there are
+        let jobs = a.jobs.min(pending.len()).max(1);
+        run_at_once(pending, n, jobs, threads / jobs, &template, &ledger)?;
     }
     say!("{}", root.display());
     Ok(())
+}
+
+/// How far the sweep has got, shared by the runs going on at once.
+struct Ledger {
+    start: Instant,
+    /// simulated time of every run to do, and of those done
+    total: f64,
+    done: Mutex<f64>,
+    /// the runs' bars, one line each (several runs at once, on a terminal)
+    multi: Option<MultiProgress>,
+    /// several runs at once: each progress line names its run
+    tagged: bool,
+}
+
+impl Ledger {
+    fn log(&self, line: &str) {
+        match &self.multi {
+            Some(m) => {
+                let _ = m.println(line);
+            }
+            None => note!("{line}"),
+        }
+    }
+}
+
+fn tag(k: usize, n: usize, re: &f64, eps: &f64) -> String {
+    format!("[{}/{}] Re = {}, ε = {}", k + 1, n, re, eps)
+}
+
+/// Run `s` (number `k` of `n`) on the current thread pool, with its progress and a line when it
+/// is done.
+fn run_one(k: usize, n: usize, s: &RunSpec, template: &RunConfig, ledger: &Ledger) -> Result<()> {
+    let tag = tag(k, n, &s.re, &s.eps);
+    ledger.log(&format!(
+        "[sph-energy] {tag}: running → {} (threads: {})",
+        s.dir.display(),
+        rayon::current_num_threads()
+    ));
+    let mut obs = if ledger.tagged {
+        CliProgress::tagged(s.case.time.t_end, format!("{tag}: "), ledger.multi.as_ref())
+    } else {
+        CliProgress::new(s.case.time.t_end)
+    };
+    let summary =
+        execute(s, template, &mut obs).with_context(|| format!("run {}", s.dir.display()))?;
+    if let Some(b) = &obs.bar {
+        b.finish_and_clear();
+    }
+    let done = {
+        let mut d = ledger.done.lock().expect("sweep ledger");
+        *d += s.case.time.t_end;
+        *d
+    };
+    let elapsed = ledger.start.elapsed().as_secs_f64();
+    let eta = elapsed * (ledger.total - done) / done.max(1e-300);
+    if let Some(sm) = summary {
+        ledger.log(&format!(
+            "[sph-energy] {tag}: done in {:.1} s, max |residual| {:.2e}; sweep {:.0} % of the work, elapsed {:.0} s, ETA {:.0} s",
+            sm.wall_seconds,
+            sm.max_abs_residual,
+            100.0 * done / ledger.total.max(1e-300),
+            elapsed,
+            eta
+        ));
+    }
+    Ok(())
+}
+
+/// The runs `pending` (numbered of `n`), `jobs` at a time, each on a pool of its own of `per`
+/// threads: the runs share nothing, so a run's results are bitwise those it has alone (they do
+/// not depend on the thread count). After a failed run no other starts; the ones going on
+/// finish, and the first error is returned.
+fn run_at_once(
+    pending: Vec<(usize, RunSpec)>,
+    n: usize,
+    jobs: usize,
+    per: usize,
+    template: &RunConfig,
+    ledger: &Ledger,
+) -> Result<()> {
+    let queue = Mutex::new(pending.into_iter());
+    let failed = AtomicBool::new(false);
+    let job = || -> Result<()> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(per)
+            .build()
+            .context("setting up a run's thread pool")?;
+        while !failed.load(Ordering::Relaxed) {
+            let Some((k, s)) = queue.lock().expect("sweep queue").next() else {
+                break;
+            };
+            if let Err(e) = pool.install(|| run_one(k, n, &s, template, ledger)) {
+                failed.store(true, Ordering::Relaxed);
+                return Err(e);
+            }
+        }
+        Ok(())
+    };
+    let results: Vec<Result<()>> = std::thread::scope(|sc| {
+        let handles: Vec<_> = (0..jobs).map(|_| sc.spawn(job)).collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err(anyhow!("a run of the sweep panicked")))
+            })
+            .collect()
+    });
+    let mut errors = results.into_iter().filter_map(Result::err);
+    match errors.next() {
+        Some(first) => {
+            for e in errors {
+                ledger.log(&format!(
+                    "[sph-energy] also failed: {}",
+                    crate::describe(&e)
+                ));
+            }
+            Err(first)
+        }
+        None => Ok(()),
+    }
 }

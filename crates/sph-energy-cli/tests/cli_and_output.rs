@@ -480,3 +480,63 @@ fn any_run_is_plotted() {
     assert!(!plain.join("plots/decomposition.png").exists());
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// `sweep --jobs 2` (two runs at once, one thread each, the longest first) writes, run by run,
+/// byte for byte the energy series and summaries of the same matrix run one after the other on
+/// one thread; more jobs than threads is refused before anything is written.
+#[test]
+fn sweep_jobs_reproduce_the_runs_one_after_the_other() {
+    let d = tmp("sweep-jobs");
+    let sweep = |threads: &str, jobs: &str, out: &str| {
+        let o = bin()
+            .args(["--threads", threads, "sweep", "--resolution", "20"])
+            .args(["--re", "125,1000", "--eps", "0.1,0.4", "--t-end", "0.15"])
+            .args(["--jobs", jobs, "--out"])
+            .arg(d.join(out))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    sweep("1", "1", "one");
+    let log = sweep("2", "2", "two");
+    // every progress line of runs going on at once names its run
+    assert!(
+        log.lines()
+            .filter(|l| l.contains(" t = "))
+            .all(|l| l.contains("Re = ")),
+        "{log}"
+    );
+    let mut compared = 0;
+    for e in std::fs::read_dir(d.join("one")).unwrap() {
+        let name = e.unwrap().file_name();
+        if !name.to_string_lossy().starts_with("Re") {
+            continue;
+        }
+        for f in ["energy.csv", "columns.csv"] {
+            let a = std::fs::read(d.join("one").join(&name).join(f)).unwrap();
+            let b = std::fs::read(d.join("two").join(&name).join(f)).unwrap();
+            assert!(a == b, "{name:?}/{f} differs between --jobs 1 and --jobs 2");
+            compared += 1;
+        }
+    }
+    assert_eq!(compared, 8);
+    let o = bin()
+        .args([
+            "--threads",
+            "2",
+            "sweep",
+            "--resolution",
+            "20",
+            "--jobs",
+            "3",
+        ])
+        .arg("--out")
+        .arg(d.join("three"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--jobs 3"));
+    assert!(!d.join("three").exists());
+    let _ = std::fs::remove_dir_all(&d);
+}

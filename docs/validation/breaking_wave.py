@@ -23,6 +23,12 @@ docs/validation/breaking-wave/data/, so that Figs 9 and 10 can be redrawn withou
 
 draws only the map of where the scheme dissipates beyond its resolved field (excess.png) from
 one run's snapshots (their fields p_db and p_db_q).
+
+    python3 docs/validation/breaking_wave.py --c0 RUNS_DIR [--keep]
+
+prints the table of the speed-of-sound study (runs N{200,400}-Re2000-eps0.4-c0_{10,15,20} in
+RUNS_DIR, each `--resolution N --c0 C --t-end 2.5`; a run missing there is taken from its kept
+series), draws c0_study.png, and with --keep copies the runs' series into the kept data.
 """
 import base64
 import csv
@@ -86,6 +92,19 @@ def load_kept(name):
     return r
 
 
+def write_kept(d, name, columns):
+    """The run `d`'s energy series (`columns`, 9 digits) and summary.json into the kept data."""
+    DATA.mkdir(parents=True, exist_ok=True)
+    rows = list(csv.DictReader(open(d / "energy.csv")))
+    with open(DATA / f"{name}.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(columns)
+        for r in rows:
+            w.writerow([f"{float(r[k]):.9g}" for k in columns])
+    (DATA / f"{name}.summary.json").write_text((d / "summary.json").read_text())
+    print(f"kept {name}: {len(rows)} rows")
+
+
 def keep(runs_dir):
     DATA.mkdir(parents=True, exist_ok=True)
     for eps in ["0.4", "0.1"]:
@@ -94,14 +113,7 @@ def keep(runs_dir):
             d = runs_dir / name
             if not (d / "summary.json").exists():
                 continue
-            rows = list(csv.DictReader(open(d / "energy.csv")))
-            with open(DATA / f"{name}.csv", "w", newline="") as f:
-                w = csv.writer(f)
-                w.writerow(KEPT)
-                for r in rows:
-                    w.writerow([f"{float(r[k]):.9g}" for k in KEPT])
-            (DATA / f"{name}.summary.json").write_text((d / "summary.json").read_text())
-            print(f"kept {name}: {len(rows)} rows")
+            write_kept(d, name, KEPT)
 
 
 def snapshot_at(run, t_over):
@@ -210,6 +222,62 @@ def excess_figure(run_dir, out):
     print(f"\nwrote {out / 'excess.png'}")
 
 
+C0S = [10, 15, 20]
+# the c0 study also keeps the compressibility columns
+KEPT_C0 = KEPT + ["max_mach", "max_density_deviation"]
+
+
+def c0_study(runs_dir, keep_runs):
+    """The breaking event at H/Δx 200 and 400 with the speed of sound c0 = 10, 15, 20 √(gH): how
+    much of the collapse's loss is the liquid's compressibility. A c0 10 run missing from RUNS_DIR
+    and from the kept c0 series is the kept standard run (c0 10 is the default)."""
+    runs = {}
+    for n in [200, 400]:
+        for c0 in C0S:
+            name = f"N{n}-Re2000-eps0.4-c0_{c0}"
+            d = runs_dir / name
+            if (d / "summary.json").exists():
+                if keep_runs:
+                    write_kept(d, name, KEPT_C0)
+                runs[(n, c0)] = load(d)
+            elif (DATA / f"{name}.csv").exists():
+                runs[(n, c0)] = load_kept(name)
+            elif c0 == 10 and (DATA / f"N{n}-Re2000-eps0.4.csv").exists():
+                runs[(n, c0)] = load_kept(f"N{n}-Re2000-eps0.4")
+    print(f"The breaking wave by speed of sound; the cavity collapse, t/T_lin ∈ "
+          f"[{COLLAPSE[0]}, {COLLAPSE[1]}], and the event, [{EVENT[0]}, {EVENT[1]}], in E_M0 "
+          "(max Mach and density deviation over every step):\n")
+    print("| H/Δx | c0 [√(gH)] | steps | wall s (threads) | max Mach | max density deviation | collapse ΔE_D+B | ΔE_D+B^Q "
+          "| ΔE_ω^Q | ΔE_FS^Q | excess | event ΔE_D+B | 2.5 T_lin ΔE_D+B | max residual |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for (n, c0), r in sorted(runs.items()):
+        s = r["s"]
+        v = [at(r, COLLAPSE[1], k) - at(r, COLLAPSE[0], k) for k in ["dE_DB", "dE_DB_q", "dE_omega_q", "dE_FS_q"]]
+        ev = at(r, EVENT[1], "dE_DB") - at(r, EVENT[0], "dE_DB")
+        print(f"| {n} | {c0} | {s['steps']} | {s['wall_seconds']:.0f} ({s['threads']}) | {s['max_mach']:.3f} | "
+              f"{100 * s['max_density_deviation']:.1f} % | " + " | ".join(f"{x:+.4f}" for x in v)
+              + f" | {v[0] - v[1]:+.4f} | {ev:+.4f} | {at(r, 2.5, 'dE_DB'):+.4f} | {s['max_abs_residual']:.1e} |")
+    fig, axs = plt.subplots(1, 3, figsize=(15, 4.4))
+    for (n, c0), r in sorted(runs.items()):
+        c, tl, e0 = r["c"], r["tl"], r["e0"]
+        color, style = f"C{C0S.index(c0)}", "-" if n == 400 else ":"
+        label = f"H/Δx {n}, c0 = {c0} √(gH)"
+        axs[0].plot(c["t"] / tl, c["E_K"] / e0, style, color=color, label=label)
+        axs[1].plot(c["t"] / tl, (c["dE_DB"] - c["dE_DB_q"]) / e0, style, color=color, label=label)
+        if "max_mach" in c:
+            axs[2].plot(c["t"] / tl, c["max_mach"], style, color=color, label=label)
+    axs[0].set(xlabel="t / T_lin", ylabel="E_K / E_M0", title="Kinetic energy, Re 2000, ε 0.4")
+    axs[1].set(xlabel="t / T_lin", ylabel="(ΔE_D+B − ΔE_D+B^Q) / E_M0",
+               title="The scheme's loss beyond its resolved field")
+    axs[2].set(xlabel="t / T_lin", ylabel="max |u| / c0", title="Largest Mach number (output rows)")
+    for ax in axs:
+        ax.axvspan(*COLLAPSE, color="0.9")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(HERE / "breaking-wave" / "c0_study.png", dpi=110)
+
+
 def main():
     if sys.argv[1:2] == ["--excess"]:
         out = Path(sys.argv[3]) if len(sys.argv) > 3 else HERE / "breaking-wave"
@@ -217,6 +285,8 @@ def main():
         return excess_figure(Path(sys.argv[2]), out)
     if sys.argv[1:2] == ["--keep"]:
         return keep(Path(sys.argv[2]))
+    if sys.argv[1:2] == ["--c0"]:
+        return c0_study(Path(sys.argv[2]), "--keep" in sys.argv[3:])
     runs_dir = Path(sys.argv[1])
     out = Path(sys.argv[2]) if len(sys.argv) > 2 else HERE / "breaking-wave"
     out.mkdir(parents=True, exist_ok=True)

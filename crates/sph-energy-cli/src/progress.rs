@@ -16,14 +16,13 @@ pub struct CliProgress {
 }
 
 impl CliProgress {
-    pub fn new(t_end: f64) -> Self {
-        Self::tagged(t_end, String::new(), None)
+    pub fn new() -> Self {
+        Self::tagged(String::new(), None)
     }
 
     /// Progress of one of several runs at once: `tag` names it in every line, and on a terminal
     /// its bar is one line of `multi`.
-    pub fn tagged(t_end: f64, tag: String, multi: Option<&MultiProgress>) -> Self {
-        let _ = t_end;
+    pub fn tagged(tag: String, multi: Option<&MultiProgress>) -> Self {
         let bar = if std::io::stderr().is_terminal() {
             let b = ProgressBar::new(1000);
             b.set_style(

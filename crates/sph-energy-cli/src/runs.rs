@@ -84,7 +84,7 @@ pub fn execute(case: &Case, out: &OutArgs) -> Result<Summary> {
         dir.display(),
         rayon::current_num_threads()
     );
-    let mut obs = CliProgress::new(case.time.t_end);
+    let mut obs = CliProgress::new();
     let cfg = RunConfig {
         snapshots: !out.no_snapshots,
         decomposition: !out.no_decomposition,
@@ -133,7 +133,7 @@ pub fn resume_run(dir: &std::path::Path, ckpt: &CheckpointArgs) -> Result<Summar
         keep_awake: keep_awake(),
         ..RunConfig::new(dir)
     };
-    let mut obs = CliProgress::new(case.time.t_end);
+    let mut obs = CliProgress::new();
     let result = resume(dir, &cfg, &mut obs);
     if let Some(b) = &obs.bar {
         b.finish_and_clear();

@@ -163,9 +163,9 @@ fn run_one(k: usize, n: usize, s: &RunSpec, template: &RunConfig, ledger: &Ledge
         rayon::current_num_threads()
     ));
     let mut obs = if ledger.tagged {
-        CliProgress::tagged(s.case.time.t_end, format!("{tag}: "), ledger.multi.as_ref())
+        CliProgress::tagged(format!("{tag}: "), ledger.multi.as_ref())
     } else {
-        CliProgress::new(s.case.time.t_end)
+        CliProgress::new()
     };
     let summary =
         execute(s, template, &mut obs).with_context(|| format!("run {}", s.dir.display()))?;

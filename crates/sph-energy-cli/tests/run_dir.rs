@@ -91,6 +91,8 @@ fn an_earlier_run_is_refused_unless_forced() {
     std::fs::write(out.join("notes.txt"), "mine").unwrap();
     std::fs::write(out.join("snapshots/snap_000099.vtu"), "stale").unwrap();
     std::fs::write(out.join("checkpoint.bin"), "stale").unwrap();
+    // an earlier run's gauges (this case has none, so the new run writes no probes.csv)
+    std::fs::write(out.join("probes.csv"), "t,old_p\n0,1\n").unwrap();
     let again = run(&SHORT, &out);
     let err = String::from_utf8_lossy(&again.stderr);
     assert_eq!(again.status.code(), Some(1), "{err}");
@@ -106,6 +108,7 @@ fn an_earlier_run_is_refused_unless_forced() {
         "snapshots/snap_000099.vtu",
         "checkpoint.bin",
         "decomposition.csv",
+        "probes.csv",
     ] {
         assert!(!out.join(stale).exists(), "{stale} survived --force");
     }
@@ -134,4 +137,75 @@ fn case_names_are_plain_file_names() {
             "{name}: {msg}"
         );
     }
+}
+
+/// Round 3, item 4: `resume` of a completed run is refused and leaves its files as they are
+/// (it would cut energy.csv back to the checkpoint under a summary that says completed).
+#[test]
+fn a_completed_run_is_not_resumed() {
+    let dir = tmp("resume-done");
+    let out = dir.join("run");
+    let mut args: Vec<&str> = SHORT.to_vec();
+    args.extend(["--checkpoint-every", "0.05"]);
+    let o = run(&args, &out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join("checkpoint.bin").is_file());
+    let before = std::fs::read(out.join("energy.csv")).unwrap();
+    let r = bin().arg("resume").arg(&out).output().unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert!(err.contains("holds a completed run"), "{err}");
+    assert_eq!(std::fs::read(out.join("energy.csv")).unwrap(), before);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Round 3, item 3: a sweep never removes a run directory that another process is writing
+/// (the restart from scratch takes the run's lock first), a second matrix is refused in a
+/// directory that records another, and a matrix with a repeated entry is refused.
+#[test]
+fn sweeps_never_remove_what_another_writes() {
+    use sph_energy::apps::standing_wave::sweep::{
+        Matrix, RunState, execute, runs, state, write_matrix,
+    };
+    use sph_energy::run::{Quiet, RunConfig};
+    let root = tmp("sweep-lock");
+    let mut m = Matrix::paper(20);
+    m.re = vec![125.0];
+    m.eps = vec![0.1];
+    m.t_end = Some(0.05);
+    write_matrix(&m, &root).unwrap();
+    write_matrix(&m, &root).unwrap(); // the same matrix again: fine
+    let spec = runs(&m, &root).unwrap().remove(0);
+    // an incomplete run another process holds: its lock taken, its files in place
+    std::fs::create_dir_all(spec.dir.join("snapshots")).unwrap();
+    std::fs::write(spec.dir.join("case.toml"), "being written").unwrap();
+    std::fs::write(spec.dir.join("snapshots/snap_000000.vtu"), "theirs").unwrap();
+    assert_eq!(state(&spec), RunState::Incomplete);
+    let held = sph_energy::run::dir::lock(&spec.dir).unwrap();
+    let err = execute(&spec, &RunConfig::new(&root), &mut Quiet).unwrap_err();
+    assert!(err.to_string().contains("in use by another"), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(spec.dir.join("snapshots/snap_000000.vtu")).unwrap(),
+        "theirs"
+    );
+    drop(held);
+    // once free, the stale run is replaced by a completed one
+    execute(&spec, &RunConfig::new(&root), &mut Quiet)
+        .unwrap()
+        .unwrap();
+    assert_eq!(state(&spec), RunState::Completed);
+    // another matrix into the same directory
+    let mut other = m.clone();
+    other.eps = vec![0.2];
+    let msg = write_matrix(&other, &root).unwrap_err().to_string();
+    assert!(msg.contains("records another matrix"), "{msg}");
+    let recorded: Matrix =
+        toml::from_str(&std::fs::read_to_string(root.join("sweep.toml")).unwrap()).unwrap();
+    assert_eq!(recorded, m);
+    // a repeated entry
+    let mut dup = m.clone();
+    dup.re = vec![125.0, 250.0, 125.0];
+    let msg = runs(&dup, &root).unwrap_err().to_string();
+    assert!(msg.contains("repeats an earlier one"), "{msg}");
+    let _ = std::fs::remove_dir_all(root);
 }

@@ -55,7 +55,9 @@ pub fn evaluate(
     t: f64,
     rig: RigState,
 ) -> Result<(Powers, Option<TankSample>), NeighbourError> {
-    let mut pw = scheme.rhs(ws, pos, vel, rho, mass)?;
+    // the walls feel the frame's apparent gravity (docs/theory.md §10.1); a rig's from its
+    // last evaluated acceleration `rig.a` (§10.4)
+    let mut pw = scheme.rhs_in_frame(ws, pos, vel, rho, mass, scheme.wall_frame(t, rig))?;
     let Some(tank) = scheme.tank.as_ref() else {
         return Ok((pw, None));
     };
@@ -278,6 +280,7 @@ impl Rk4 {
             let rig_s = RigState {
                 x: rig0.x + cdt * rig_k[0],
                 v: rig0.v + cdt * rig_k[1],
+                a: rig_k[1],
             };
             let (ps, ts) = evaluate(
                 scheme,
@@ -344,6 +347,7 @@ impl Rk4 {
             state.rig = RigState {
                 x: rig0.x + h6 * rig_sum[0],
                 v: rig0.v + h6 * rig_sum[1],
+                a: rig_k[1],
             };
         }
         state.t += dt;

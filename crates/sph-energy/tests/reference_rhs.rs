@@ -32,7 +32,7 @@ fn plain(
             support: k.support(),
             rho0: ph.rho0,
             c0: ph.c0,
-            gravity: ph.gravity,
+            gravity: sph_energy::motion::ApparentGravity::fixed(ph.gravity),
         },
         pos,
         vel,

@@ -248,3 +248,116 @@ fn breaking_at_resonance_holds_and_closes() {
     );
     assert!(res < 5e-3 && res_lab < 5e-3, "{res} {res_lab}");
 }
+
+/// The still tank of the equivalence test below: water 1 deep in a box 1 wide, under gravity
+/// `g_z`, started hydrostatic under `g_start` (the apparent gravity), in a tank that heaves with
+/// `heave`.
+fn heave_case(walls: &str, g_z: f64, g_start: f64, heave: &str) -> Case {
+    Case::from_toml(&format!(
+        r#"
+name = "heave-{walls}"
+[domain]
+x = [0.0, 1.0]
+z = [0.0, 1.6]
+x_min = "no-slip"
+x_max = "no-slip"
+z_min = "no-slip"
+z_max = "open"
+[walls]
+model = "{walls}"
+[fluid]
+rho0 = 1.0
+c0 = 15.0
+nu = 0.01
+gravity = [0.0, {g_z}]
+[particles]
+dx = 0.05
+block_x = [0.0, 1.0]
+block_z = [0.0, 1.0]
+[initial]
+p = "rho0*c0^2*(exp({g_start}*(1 - z)/c0^2) - 1)"
+[time]
+t_end = 1.0
+energy_interval = 0.1
+{heave}
+"#,
+        g_start = -g_start,
+    ))
+    .unwrap()
+}
+
+/// A tank heaving with upward acceleration a is, in its own frame, a fixed tank under gravity
+/// g − a (docs/theory.md §10.1): the frame change is exact only if the walls' hydrostatic
+/// extrapolations (mirrored ghosts, dummy particles: Adami 2012 eq. 27's g − a_w) and the gauges
+/// use the apparent gravity. Both wall models, a = g: the particles, the densities and a bottom
+/// gauge agree with the fixed tank under 2g to the spline's and rounding's error, and the gauge
+/// reads the hydrostatic ρ|g − a|d. (With the case's g in the walls, the mirrored floor leaked at
+/// t = 0.55 and the dummy run drifted 0.36 Δx from the fixed one.)
+#[test]
+fn heaving_tank_is_a_fixed_tank_under_its_apparent_gravity() {
+    use sph_energy::diagnostics::probes::{Probe, read};
+    use sph_energy::integrator::Rk4;
+    use sph_energy::neighbours::CellList;
+    use sph_energy::scheme::Workspace;
+    // z_O = t²/2 (a = 1 = g), as knots every 0.05 from t = −2 to 3: the natural spline's end
+    // conditions are 40 knots away from the run
+    let knots: Vec<String> = (-40..=60)
+        .map(|k| {
+            let t = k as f64 * 0.05;
+            format!("[{t}, {}]", 0.5 * t * t)
+        })
+        .collect();
+    let heave = format!("[tank]\nheave = {{ series = [{}] }}", knots.join(", "));
+    let t_end = 0.7;
+    for walls in ["mirror", "dummy"] {
+        let advance = |case: &Case| {
+            let setup = case.build().unwrap();
+            let mut st = setup.state.clone();
+            let (mut ws, mut rk) = (Workspace::default(), Rk4::default());
+            while st.t < t_end - 1e-12 {
+                let left = t_end - st.t;
+                rk.step(&setup.scheme, &mut ws, &mut st, &setup.control, left)
+                    .unwrap();
+            }
+            let mut cells = CellList::default();
+            cells
+                .build(&st.pos, &setup.scheme.domain, setup.scheme.kernel.support())
+                .unwrap();
+            let ph = setup.scheme.physics;
+            let gauge = read(
+                &[Probe::point("bottom", [0.5, 0.1])],
+                &st,
+                |r| ph.pressure(r),
+                setup.scheme.apparent_gravity(st.t, st.rig),
+                &setup.scheme.kernel,
+                &cells,
+            )[0]
+            .p;
+            (st, gauge)
+        };
+        let (fixed, p_fixed) = advance(&heave_case(walls, -2.0, -2.0, ""));
+        let (moving, p_moving) = advance(&heave_case(walls, -1.0, -2.0, &heave));
+        let dx = 0.05;
+        let (mut dpos, mut drho) = (0.0_f64, 0.0_f64);
+        for i in 0..fixed.len() {
+            for d in 0..2 {
+                dpos = dpos.max((fixed.pos[i][d] - moving.pos[i][d]).abs() / dx);
+            }
+            drho = drho.max((fixed.rho[i] - moving.rho[i]).abs());
+        }
+        assert!(
+            dpos < 1e-6 && drho < 1e-8,
+            "{walls}: positions differ by {dpos:.3e} Δx, densities by {drho:.3e}"
+        );
+        assert!(
+            (p_fixed - p_moving).abs() < 1e-7,
+            "{walls}: {p_fixed} vs {p_moving}"
+        );
+        // hydrostatic ρ|g − a|(1 − z) at z = 0.1 is 1.8; the gauge's kernel sum near the floor
+        // reads it to a few per cent
+        assert!(
+            (p_moving / 1.8 - 1.0).abs() < 0.03,
+            "{walls}: gauge {p_moving} vs 1.8"
+        );
+    }
+}

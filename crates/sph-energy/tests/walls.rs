@@ -419,3 +419,47 @@ at = [1.0, 1.3]
     assert!((u - (0.1 + 0.2 * 0.61)).abs() < 1e-4 && (w + 0.3 * 1.03).abs() < 1e-4);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A polygonal region's particles are the lattice points inside it, however many its area
+/// suggests: the ids, the snapshots and a checkpoint cover exactly them. (The issue's region
+/// holds 100 points where its area says 96; the thin triangle holds fewer than its area says.
+/// Sized by the area, the first ran past the id array, the second wrote surplus ids.)
+#[test]
+fn polygon_regions_get_one_id_per_lattice_point() {
+    use sph_energy::run::{CheckpointEvery, RunConfig, run};
+    for (tag, poly, points) in [
+        ("quad", "[[0.52, 0], [1, 0], [1, 0.5], [0.52, 0.5]]", 100),
+        ("wedge", "[[0.0, 0.0], [1.0, 0.0], [1.0, 0.52]]", 0),
+    ] {
+        let text = format!(
+            "{STILL_HEAD}
+[particles]
+dx = 0.05
+[[regions]]
+polygon = {poly}
+"
+        )
+        .replace("t_end = 3.0", "t_end = 0.1");
+        let case = Case::from_toml(&text).unwrap();
+        let s = case.build().unwrap().state;
+        let n = s.pos.len();
+        if points > 0 {
+            assert_eq!(n, points, "{tag}");
+        }
+        assert_eq!(s.id, (0..n as u64).collect::<Vec<_>>(), "{tag}");
+        assert_eq!((s.mass.len(), s.e.len()), (n, n), "{tag}");
+        // a run with snapshots and checkpoints
+        let dir =
+            std::env::temp_dir().join(format!("sph-energy-poly-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let cfg = RunConfig {
+            checkpoint_every: Some(CheckpointEvery::Simulated(0.05)),
+            ..RunConfig::new(&dir)
+        };
+        let summary = run(&case, &cfg, &mut sph_energy::run::Quiet).unwrap();
+        assert_eq!(summary.particles, n, "{tag}");
+        let vtu = std::fs::read_to_string(dir.join("snapshots/snap_000000.vtu")).unwrap();
+        assert!(vtu.contains(&format!("NumberOfPoints=\"{n}\"")), "{tag}");
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}

@@ -6,8 +6,9 @@
 //! right-hand-side evaluation each wall particle w with fluid in reach gets, from its fluid
 //! neighbours f (Shepard sums),
 //!
-//! * the pressure p_w = [Σ_f p_f W_wf + g·Σ_f ρ_f (r_w − r_f) W_wf] / Σ_f W_wf (Adami eq. 27, a
-//!   fixed wall), and ρ_w = ρ0 + p_w/c0²;
+//! * the pressure p_w = [Σ_f p_f W_wf + g·Σ_f ρ_f (r_w − r_f) W_wf] / Σ_f W_wf (Adami eq. 27,
+//!   with g − a_w the apparent gravity of the tank frame at r_w, docs/theory.md §10.1), and
+//!   ρ_w = ρ0 + p_w/c0²;
 //! * the wall velocity u_w = 0 in the continuity equation and the pressure term;
 //! * in the viscous term 2u_w − ũ_w = −ũ_w at a no-slip wall, ũ_w = Σ_f u_f W_wf / Σ_f W_wf
 //!   (Adami eq. 22), and ũ_w itself at a free-slip wall (no velocity jump, no shear).
@@ -348,13 +349,15 @@ impl DummyWalls {
         if self.is_empty() {
             return;
         }
-        let g = params.gravity;
+        let gravity = params.gravity;
         // (Shepard sum, p_w, ũ_w) of each wall particle, in parallel; then kept in order
         let state: Vec<Option<(f64, Vec2)>> = self
             .pos
             .par_iter()
             .with_min_len(256)
             .map(|&rw| {
+                // the apparent gravity at the wall particle (Adami eq. 27's g − a_w, §10.1)
+                let g = gravity.at(rw);
                 let (mut sw, mut sp, mut su) = (0.0, 0.0, [0.0; DIM]);
                 cells.for_each_neighbour(rw, |f, d, r2| {
                     let w = kernel.w_r2(r2);

@@ -5,9 +5,11 @@
 //! A ghost carries two velocities: the free-slip mirror, used in the continuity equation and the
 //! pressure term, and the viscous-term velocity, which is the antisymmetric value -u for a no-slip
 //! wall (u_g = 2 u_wall - u_i with u_wall = 0) and the mirror for a free-slip wall. Ghost pressures
-//! get the hydrostatic correction p_g = p_i + ρ0 g·(r_g - r_i).
+//! get the hydrostatic correction p_g = p_i + ρ0 g·(r_g - r_i), with g the apparent gravity of the
+//! tank frame at the wall point (docs/theory.md §10.1).
 
 use super::Wall;
+use crate::motion::ApparentGravity;
 use crate::particles::Vec2;
 
 /// Ghost particles of one right-hand-side evaluation (structure of arrays).
@@ -45,13 +47,15 @@ impl Ghosts {
     }
 }
 
-/// Inputs of the ghost construction that do not change during a run.
+/// Inputs of the ghost construction: the kernel support and the state equation's constants,
+/// which do not change during a run, and the gravity the fluid feels at the walls, which does in
+/// a moving tank.
 #[derive(Debug, Clone, Copy)]
 pub struct GhostParams {
     pub support: f64,
     pub rho0: f64,
     pub c0: f64,
-    pub gravity: Vec2,
+    pub gravity: ApparentGravity,
 }
 
 /// Mirror every fluid particle closer than the kernel support to a wall (docs/theory.md §3.2), including the
@@ -122,8 +126,11 @@ fn push_ghost(
             uv[a] = -uv[a];
         }
     }
-    // Hydrostatic correction p_g = p_i + ρ0 g·(r_g - r_i)  (docs/theory.md §3.2)
-    let g = params.gravity;
+    // Hydrostatic correction p_g = p_i + ρ0 g·(r_g - r_i)  (docs/theory.md §3.2), g at the
+    // wall point between the two (§10.1)
+    let g = params
+        .gravity
+        .at([0.5 * (rg[0] + pos[i][0]), 0.5 * (rg[1] + pos[i][1])]);
     let pg = p[i] + params.rho0 * (g[0] * (rg[0] - pos[i][0]) + g[1] * (rg[1] - pos[i][1]));
     out.pos.push(rg);
     out.vel_mirror.push(um);
@@ -157,7 +164,7 @@ mod tests {
             support: 0.2,
             rho0: 1.0,
             c0: 10.0,
-            gravity: [0.0, -1.0],
+            gravity: ApparentGravity::fixed([0.0, -1.0]),
         };
         // near the bottom-left corner: two single mirrors and one corner mirror
         let pos = vec![[0.05, -0.95], [1.0, -0.5]];

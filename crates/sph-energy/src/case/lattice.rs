@@ -263,6 +263,8 @@ impl Case {
             rho.push(r);
             mass.push(r * vol);
         })?;
+        // the lattice points actually placed (a polygon's count is only estimated beforehand)
+        let n = pos.len();
         let state = State {
             id: (0..n as u64).collect(),
             e: vec![0.0; n],
@@ -283,6 +285,7 @@ impl Case {
                     .as_ref()
                     .and_then(|t| t.rig.as_ref())
                     .map_or(0.0, |r| r.v0),
+                a: 0.0,
             },
         };
         let physics = Physics {
@@ -300,6 +303,12 @@ impl Case {
             .as_ref()
             .map(crate::motion::Tank::from_spec)
             .transpose()?;
+        let mut state = state;
+        if let Some(rig) = scheme.tank.as_ref().and_then(|t| t.rig()) {
+            // the walls' first apparent gravity: the structure's Ẍ(0) with the liquid at rest,
+            // whose hydrostatic force on the tank has no sway part
+            state.rig.a = rig.acceleration(0.0, state.rig, 0.0);
+        }
         let t = &self.time;
         Ok(Setup {
             scheme,
@@ -313,7 +322,8 @@ impl Case {
     }
 
     /// Number of fluid particles of the lattice, exact for rectangles and estimated from the
-    /// area for polygons (0 for a malformed region).
+    /// area for polygons (0 for a malformed region): for the size checks before anything is
+    /// built, never for sizing the particle arrays.
     pub fn particle_count(&self) -> usize {
         let dx = self.particles.dx;
         let Ok(regions) = self.fluid_regions() else {

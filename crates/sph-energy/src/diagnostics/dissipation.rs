@@ -239,6 +239,7 @@ impl Diagnostics {
             &state.vel,
             &state.rho,
             &state.mass,
+            scheme.wall_frame(state.t, state.rig),
             &mut self.cells,
             &mut self.ghosts,
         )?;

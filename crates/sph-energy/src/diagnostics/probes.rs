@@ -12,6 +12,7 @@
 //! not a number) where the fluid fills less than `DRY_FILL` of its support: Σ_j V_j W < 0.1.
 
 use crate::kernel::WendlandC2;
+use crate::motion::ApparentGravity;
 use crate::neighbours::CellList;
 use crate::particles::{State, Vec2};
 
@@ -98,10 +99,12 @@ fn read_point(
     at: Vec2,
     state: &State,
     pressure: impl Fn(f64) -> f64,
-    gravity: Vec2,
+    gravity: ApparentGravity,
     kernel: &WendlandC2,
     cells: &CellList,
 ) -> Reading {
+    // the apparent gravity of the tank frame at the gauge (docs/theory.md §10.1)
+    let gravity = gravity.at(at);
     let (mut sw, mut sp, mut su) = (0.0, 0.0, [0.0; 2]);
     cells.for_each_neighbour(at, |j, d, r2| {
         // d = r_g − r_j (minimum image)
@@ -131,7 +134,7 @@ pub fn read(
     probes: &[Probe],
     state: &State,
     pressure: impl Fn(f64) -> f64 + Copy,
-    gravity: Vec2,
+    gravity: ApparentGravity,
     kernel: &WendlandC2,
     cells: &CellList,
 ) -> Vec<Reading> {

@@ -93,6 +93,9 @@ pub struct TankSpec {
 pub struct RigState {
     pub x: f64,
     pub v: f64,
+    /// Ẍ of the last evaluation (the previous RK4 stage): the acceleration the wall model's
+    /// apparent gravity uses, since the fluid force of the same stage depends on it (§10.4).
+    pub a: f64,
 }
 
 /// The tank's kinematics at one instant, lab frame: the reference point's displacement,
@@ -169,6 +172,34 @@ pub struct Frame {
     pub a_pivot: Vec2,
     pub omega: f64,
     pub alpha: f64,
+}
+
+/// The apparent gravity of the tank frame at a point at rest in the tank, g + b(r, 0) (eq. 10.1):
+/// what the walls' hydrostatic extrapolations and the gauges use (docs/theory.md §10.1). Without
+/// a frame (a fixed tank, or one at rest) it is the case's g, bit for bit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ApparentGravity {
+    pub g: Vec2,
+    pub frame: Option<Frame>,
+}
+
+impl ApparentGravity {
+    /// The case's gravity alone (a fixed box).
+    pub fn fixed(g: Vec2) -> Self {
+        Self { g, frame: None }
+    }
+
+    /// g + b(r, 0) at the tank point r.
+    #[inline]
+    pub fn at(&self, r: Vec2) -> Vec2 {
+        match &self.frame {
+            None => self.g,
+            Some(f) => {
+                let b = f.body(r, [0.0; 2]);
+                [self.g[0] + b[0], self.g[1] + b[1]]
+            }
+        }
+    }
 }
 
 impl Frame {
@@ -254,6 +285,21 @@ impl Tank {
                 x: [s.x, 0.0],
                 v: [s.v, 0.0],
                 a: [r.acceleration(t, s, fluid_force[0]), 0.0],
+                ..Kinematics::default()
+            },
+        }
+    }
+
+    /// The kinematics the wall model and the gauges see at t: a prescribed motion's own; for a
+    /// rig, the structure's state with its last evaluated acceleration `s.a` (the fluid force
+    /// of the present evaluation depends on the walls, so it cannot enter them).
+    pub fn wall_kinematics(&self, t: f64, s: RigState) -> Kinematics {
+        match &self.drive {
+            Drive::Prescribed { .. } => self.kinematics(t, s, [0.0; 2]),
+            Drive::Rig(_) => Kinematics {
+                x: [s.x, 0.0],
+                v: [s.v, 0.0],
+                a: [s.a, 0.0],
                 ..Kinematics::default()
             },
         }

@@ -192,7 +192,11 @@ mod tests {
                     de_tank: -2e-3,
                     de_rig: 1e-5,
                 },
-                rig: crate::motion::RigState { x: 0.1, v: -0.0 },
+                rig: crate::motion::RigState {
+                    x: 0.1,
+                    v: -0.0,
+                    a: 0.25,
+                },
             },
             book,
         }

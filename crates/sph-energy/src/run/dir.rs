@@ -19,6 +19,7 @@ pub const RUN_FILES: &[&str] = &[
     "snapshots.pvd",
     CHECKPOINT,
     "decomposition.csv",
+    "probes.csv",
 ];
 
 /// The folders a run (or its post-processing) writes.

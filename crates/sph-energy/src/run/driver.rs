@@ -216,6 +216,16 @@ impl<'c> Driver<'c> {
     /// Continue the run of `dir` from its checkpoint.
     pub(super) fn resume(dir: &Path, cfg: &'c RunConfig) -> Result<Self, RunError> {
         let lock = super::dir::lock(dir)?;
+        let sum_path = dir.join("summary.json");
+        if sum_path.exists() {
+            // its energy.csv and summary are final: continuing would cut them back to the
+            // checkpoint and leave a summary that no longer describes them
+            return Err(RunError::Resume(format!(
+                "{} holds a completed run ({}): there is nothing to resume",
+                dir.display(),
+                sum_path.display()
+            )));
+        }
         let ck_path = dir.join(CHECKPOINT);
         let Saved {
             case_text,
@@ -344,12 +354,19 @@ impl<'c> Driver<'c> {
         // the diagnostics' continuum p_db_q
         let p_db: Option<Vec<f64>> = if self.cfg.decomposition {
             let st = &self.state;
-            s.rhs(&mut self.snap_ws, &st.pos, &st.vel, &st.rho, &st.mass)
-                .map_err(|source| RunError::Neighbours {
-                    step: self.book.steps,
-                    t: st.t,
-                    source,
-                })?;
+            s.rhs_in_frame(
+                &mut self.snap_ws,
+                &st.pos,
+                &st.vel,
+                &st.rho,
+                &st.mass,
+                s.wall_frame(st.t, st.rig),
+            )
+            .map_err(|source| RunError::Neighbours {
+                step: self.book.steps,
+                t: st.t,
+                source,
+            })?;
             Some(
                 (0..st.len())
                     .map(|i| {

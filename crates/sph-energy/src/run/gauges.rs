@@ -76,7 +76,7 @@ impl Gauges {
             &self.probes,
             state,
             |rho| ph.pressure(rho),
-            ph.gravity,
+            scheme.apparent_gravity(t, state.rig),
             &scheme.kernel,
             &self.cells,
         );

@@ -25,7 +25,7 @@ use crate::boundary::mirror::{GhostParams, Ghosts, build_ghosts};
 use crate::boundary::{Domain, WallModel};
 use crate::kernel::WendlandC2;
 use crate::lanes::SimdForm;
-use crate::motion::Frame;
+use crate::motion::{ApparentGravity, Frame, RigState};
 use crate::neighbours::CellList;
 use crate::neighbours::NeighbourError;
 use crate::parallel::SetOnDrop;
@@ -218,43 +218,74 @@ impl Scheme {
         &self.walls
     }
 
-    fn ghost_params(&self) -> GhostParams {
+    fn ghost_params(&self, frame: Option<Frame>) -> GhostParams {
         let ph = self.physics;
         GhostParams {
             support: self.kernel.support(),
             rho0: ph.rho0,
             c0: ph.c0,
-            gravity: ph.gravity,
+            gravity: ApparentGravity {
+                g: ph.gravity,
+                frame,
+            },
+        }
+    }
+
+    /// The tank frame the walls and the gauges see at time t with the structure at `rig`
+    /// (docs/theory.md §10.1): `None` for a fixed box or a tank at rest, so that those paths are
+    /// bitwise those of a fixed box.
+    pub fn wall_frame(&self, t: f64, rig: RigState) -> Option<Frame> {
+        let tank = self.tank.as_ref()?;
+        let f = tank.frame(&tank.wall_kinematics(t, rig), self.physics.gravity);
+        (!f.is_rest()).then_some(f)
+    }
+
+    /// The gravity the walls and the gauges see at time t (the case's g plus the tank frame's
+    /// body force at a point at rest in the tank).
+    pub fn apparent_gravity(&self, t: f64, rig: RigState) -> ApparentGravity {
+        ApparentGravity {
+            g: self.physics.gravity,
+            frame: self.wall_frame(t, rig),
         }
     }
 
     /// The wall model's ghosts for a state (particle order), as the right-hand side sees them:
     /// for the diagnostics, which must see the walls as the scheme does. `cells` is scratch
     /// storage (the dummy model's fluid neighbour search).
+    #[allow(clippy::too_many_arguments)]
     pub fn wall_ghosts(
         &self,
         pos: &[Vec2],
         vel: &[Vec2],
         rho: &[f64],
         mass: &[f64],
+        frame: Option<Frame>,
         cells: &mut CellList,
         out: &mut Ghosts,
     ) -> Result<(), NeighbourError> {
         let p: Vec<f64> = rho.iter().map(|&r| self.physics.pressure(r)).collect();
         match &self.walls {
             WallModel::Mirror(walls) => {
-                build_ghosts(walls, &self.ghost_params(), pos, vel, &p, mass, out);
+                build_ghosts(walls, &self.ghost_params(frame), pos, vel, &p, mass, out);
             }
             WallModel::Dummy(dw) => {
                 cells.build(pos, &self.domain, self.kernel.support())?;
-                dw.extrapolate(&self.kernel, &self.ghost_params(), cells, vel, &p, rho, out);
+                dw.extrapolate(
+                    &self.kernel,
+                    &self.ghost_params(frame),
+                    cells,
+                    vel,
+                    &p,
+                    rho,
+                    out,
+                );
             }
         }
         Ok(())
     }
 
     /// Evaluate the rates of all fluid particles (read them with [`Workspace::rate`]) and the
-    /// summed powers.
+    /// summed powers, in a fixed box.
     pub fn rhs(
         &self,
         ws: &mut Workspace,
@@ -263,18 +294,36 @@ impl Scheme {
         rho: &[f64],
         mass: &[f64],
     ) -> Result<Powers, NeighbourError> {
+        self.rhs_in_frame(ws, pos, vel, rho, mass, None)
+    }
+
+    /// [`Scheme::rhs`] with the walls in the tank frame `frame` ([`Scheme::wall_frame`]): the
+    /// wall model extrapolates with the frame's apparent gravity. The frame's body force on the
+    /// fluid itself is added afterwards ([`Scheme::apply_frame`]).
+    pub fn rhs_in_frame(
+        &self,
+        ws: &mut Workspace,
+        pos: &[Vec2],
+        vel: &[Vec2],
+        rho: &[f64],
+        mass: &[f64],
+        frame: Option<Frame>,
+    ) -> Result<Powers, NeighbourError> {
         let ph = self.physics;
+        let params = self.ghost_params(frame);
         ws.fluid_p.clear();
         ws.fluid_p.extend(rho.iter().map(|&r| ph.pressure(r)));
         match &self.walls {
-            WallModel::Mirror(walls) => self.build_cells_and_ghosts(walls, ws, pos, vel, mass)?,
+            WallModel::Mirror(walls) => {
+                self.build_cells_and_ghosts(walls, &params, ws, pos, vel, mass)?
+            }
             WallModel::Dummy(dw) => {
                 // the wall particles' state comes from the fluid: the fluid's cell list first
                 let support = self.kernel.support();
                 ws.fluid_cells.build(pos, &self.domain, support)?;
                 dw.extrapolate(
                     &self.kernel,
-                    &self.ghost_params(),
+                    &params,
                     &ws.fluid_cells,
                     vel,
                     &ws.fluid_p,
@@ -309,12 +358,12 @@ impl Scheme {
     fn build_cells_and_ghosts(
         &self,
         walls: &[crate::boundary::Wall],
+        params: &GhostParams,
         ws: &mut Workspace,
         pos: &[Vec2],
         vel: &[Vec2],
         mass: &[f64],
     ) -> Result<(), NeighbourError> {
-        let ph = self.physics;
         let support = self.kernel.support();
         let domain = &self.domain;
         let (fluid_p, ghosts, ghost_cells, ghost) = (
@@ -335,20 +384,7 @@ impl Scheme {
                 ws.fluid_cells.build(pos, domain, support)
             },
             || -> Result<(), NeighbourError> {
-                build_ghosts(
-                    walls,
-                    &GhostParams {
-                        support,
-                        rho0: ph.rho0,
-                        c0: ph.c0,
-                        gravity: ph.gravity,
-                    },
-                    pos,
-                    vel,
-                    fluid_p,
-                    mass,
-                    ghosts,
-                );
+                build_ghosts(walls, params, pos, vel, fluid_p, mass, ghosts);
                 ghost_cells.build(&ghosts.pos, domain, support)?;
                 ghost.gather(ghosts, ghost_cells);
                 // (when this closure runs on the caller after the fluid build, the flag is set)

@@ -93,6 +93,18 @@ pub fn runs(m: &Matrix, root: &Path) -> Result<Vec<RunSpec>, CaseError> {
             why: "the matrix is empty".into(),
         });
     }
+    for (key, v) in [("re", &m.re), ("eps", &m.eps)] {
+        if let Some((k, x)) = v.iter().enumerate().find(|(k, x)| v[..*k].contains(x)) {
+            // two entries would be two runs of one directory
+            return Err(CaseError::Invalid {
+                field: key.into(),
+                value: format!("{v:?}"),
+                why: format!(
+                    "entry {k} ({x}) repeats an earlier one: every run needs its own directory"
+                ),
+            });
+        }
+    }
     let mut out = Vec::new();
     for &re in &m.re {
         for &eps in &m.eps {
@@ -154,8 +166,10 @@ pub fn execute(
             return crate::run::resume(&spec.dir, &cfg, obs).map(Some);
         }
         RunState::Changed | RunState::Incomplete => {
-            // restart from scratch: stale outputs must not mix with the new run's
-            let _ = std::fs::remove_dir_all(&spec.dir);
+            // restart from scratch: the earlier run's files are removed under the directory's
+            // lock (`--force`), so a run that another process is writing there is left alone
+            let cfg = RunConfig { force: true, ..cfg };
+            return run(&spec.case, &cfg, obs).map(Some);
         }
     }
     run(&spec.case, &cfg, obs).map(Some)
@@ -169,11 +183,53 @@ fn resumable(spec: &RunSpec, cfg: &RunConfig) -> bool {
             .is_ok_and(|(_, _, s, d)| s == cfg.snapshots && d == cfg.decomposition)
 }
 
-/// Write the matrix as `root/sweep.toml`.
-pub fn write_matrix(m: &Matrix, root: &Path) -> std::io::Result<()> {
-    std::fs::create_dir_all(root)?;
+/// Why a matrix cannot be recorded in a sweep directory.
+#[derive(Debug, thiserror::Error)]
+pub enum MatrixError {
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error(
+        "{path} records another matrix ({recorded}); a sweep directory holds one matrix: give \
+         this one another --out, or remove that directory"
+    )]
+    Other { path: String, recorded: String },
+    #[error(transparent)]
+    Locked(#[from] RunError),
+}
+
+/// Write the matrix as `root/sweep.toml`, or check that it is the one recorded there (several
+/// processes may run one matrix, `--only`); a different matrix is refused, so that the report
+/// never mixes two. The read and the write are done under the root's lock.
+pub fn write_matrix(m: &Matrix, root: &Path) -> Result<(), MatrixError> {
+    let io = |path: &Path| {
+        let path = path.display().to_string();
+        move |source| MatrixError::Io { path, source }
+    };
+    std::fs::create_dir_all(root).map_err(io(root))?;
+    let _lock = crate::run::dir::lock(root)?;
+    let path = root.join("sweep.toml");
+    if let Ok(text) = std::fs::read_to_string(&path) {
+        match toml::from_str::<Matrix>(&text) {
+            Ok(old) if old == *m => return Ok(()),
+            Ok(old) => {
+                return Err(MatrixError::Other {
+                    path: path.display().to_string(),
+                    recorded: format!(
+                        "re {:?}, eps {:?}, resolution {}",
+                        old.re, old.eps, old.resolution
+                    ),
+                });
+            }
+            // an unreadable record (an older format, a partial file) is replaced
+            Err(_) => {}
+        }
+    }
     crate::output::atomic_write(
-        &root.join("sweep.toml"),
+        &path,
         toml::to_string(m).expect("matrix serialises").as_bytes(),
     )
+    .map_err(io(&path))
 }

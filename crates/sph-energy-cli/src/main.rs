@@ -233,6 +233,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                 courant_acoustic: a.courant_acoustic,
                 courant_viscous: a.courant_viscous,
                 courant_force: a.courant_force,
+                ..TimeStepControl::default()
             };
             let case = sw.case()?;
             runs::fits(&case)?;

@@ -281,8 +281,10 @@ fn escaping_particles_stop_or_warn_as_configured() {
     let warn_text = base + "\n[health]\non_escape = \"warn\"\n";
     let warn = Case::from_toml(&warn_text).unwrap();
     let s = run(&warn, &RunConfig::new(dir.join("warn")), &mut Quiet).unwrap();
-    assert_eq!(s.warnings.len(), 1, "{:?}", s.warnings);
+    // one escape warning; the escaped particles' budget (residual 1.4e-2) warns once too
+    assert_eq!(s.warnings.len(), 2, "{:?}", s.warnings);
     assert!(s.warnings[0].contains("outside the box"));
+    assert!(s.warnings[1].contains("beyond health.max_residual"));
     // Hardening item 14: the stopped run continues once its [health] table says "warn" (and
     // only that table may change); the change is recorded in the summary, and the result is
     // that of the run started with "warn"
@@ -512,6 +514,8 @@ fn wall_clock_checkpoints_follow_the_run() {
     assert_eq!(step, full.steps - 1);
     assert!(t < case.time.t_end && !snapshots && decomposition);
     let csv = std::fs::read(dir.join("energy.csv")).unwrap();
+    // as if the run had died before its summary (a completed run is not resumed)
+    std::fs::remove_file(dir.join("summary.json")).unwrap();
     let again = resume(&dir, &cfg, &mut Quiet).unwrap();
     assert_eq!(without_timings(again), without_timings(full));
     assert_eq!(std::fs::read(dir.join("energy.csv")).unwrap(), csv);

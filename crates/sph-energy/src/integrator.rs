@@ -89,7 +89,14 @@ pub struct TimeStepControl {
     pub courant_viscous: f64,
     /// C_f in Δt ≤ C_f √(h/max|a|); default 0.25.
     pub courant_force: f64,
+    /// The longest step that resolves a moving tank's motion (`Tank::max_dt`), infinite
+    /// without one.
+    pub max_dt: f64,
 }
+
+/// Steps per shortest period of a tank's motion (docs/theory.md §4.3): RK4's phase error of an
+/// oscillator is (ωΔt)⁵/120 a step, 3e-7 a period at 50 steps.
+pub const MOTION_STEPS: f64 = 50.0;
 
 /// C_w in Δt ≤ C_w d/v_n for a particle closing on a dummy wall (docs/theory.md §4.3): a step
 /// carries it at most a quarter of its distance to the wall.
@@ -101,13 +108,15 @@ impl Default for TimeStepControl {
             courant_acoustic: 1.5,
             courant_viscous: 0.125,
             courant_force: 0.25,
+            max_dt: f64::INFINITY,
         }
     }
 }
 
 impl TimeStepControl {
-    /// Δt = min(C_a h/(c0 + max|u|), C_ν h²/ν, C_f √(h/max|a|), C_w / max(v_n/d))
-    /// (docs/theory.md §4.3; the last only with dummy walls, `max_approach` = max v_n/d).
+    /// Δt = min(C_a h/(c0 + max|u|), C_ν h²/ν, C_f √(h/max|a|), C_w / max(v_n/d), max_dt)
+    /// (docs/theory.md §4.3; C_w only with dummy walls, `max_approach` = max v_n/d; max_dt
+    /// that of a moving tank's motion).
     pub fn dt(
         &self,
         h: f64,
@@ -127,7 +136,7 @@ impl TimeStepControl {
         if max_acc > 0.0 {
             dt = dt.min(self.courant_force * (h / max_acc).sqrt());
         }
-        dt
+        dt.min(self.max_dt)
     }
 }
 

@@ -361,3 +361,57 @@ fn heaving_tank_is_a_fixed_tank_under_its_apparent_gravity() {
         );
     }
 }
+
+/// The time step resolves the tank's motion (docs/theory.md §4.3, Δt ≤ T/50): a stiff rig
+/// (m_s = 1, k_s = 1e4, T = 0.063) and a fast surge (period 0.05) keep both budgets closed,
+/// where the acoustic step alone (Δt ≈ 0.04 T) left residuals of 0.50 and 0.59.
+#[test]
+fn the_time_step_resolves_a_stiff_rig_and_a_fast_drive() {
+    let mut stiff = load("tld_sway.toml");
+    stiff.particles.dx = 1.0 / 20.0;
+    stiff.time.t_end = 0.3;
+    stiff.time.energy_interval = 0.01;
+    let rig = stiff.tank.as_mut().unwrap().rig.as_mut().unwrap();
+    (rig.mass, rig.stiffness, rig.x0) = (1.0, 1e4, 1e-4);
+    let mut fast = load("sloshing_forced_sway.toml");
+    fast.particles.dx = 1.0 / 20.0;
+    fast.time.t_end = 0.3;
+    fast.time.energy_interval = 0.01;
+    fast.tank.as_mut().unwrap().surge = harmonic(1e-4, 0.05, 0.0);
+    for (case, tag) in [(stiff, "stiff-rig"), (fast, "fast-surge")] {
+        let rows = run_rows(&case, tag);
+        let (res, res_lab) = worst_residuals(&rows, 0.0);
+        eprintln!("{tag}: max |residual| {res:.3e}, |residual_lab| {res_lab:.3e}");
+        assert!(res < 1e-3 && res_lab < 1e-3, "{tag}: {res} {res_lab}");
+    }
+}
+
+/// A series gives the motion point by point: a ramp or a phase beside it, which it would
+/// ignore, is refused naming the key.
+#[test]
+fn a_series_with_a_ramp_or_phase_is_refused() {
+    for (key, value) in [("ramp", 1.0), ("phase", 0.5)] {
+        let mut case = load("sloshing_forced_sway.toml");
+        let mut s = SignalSpec {
+            amplitude: None,
+            period: None,
+            phase: 0.0,
+            ramp: 0.0,
+            series: Some(vec![[-1.0, 0.0], [100.0, 0.0]]),
+        };
+        if key == "ramp" {
+            s.ramp = value;
+        } else {
+            s.phase = value;
+        }
+        case.tank = Some(TankSpec {
+            pivot: [0.0, 0.0],
+            surge: Some(s),
+            heave: None,
+            roll: None,
+            rig: None,
+        });
+        let msg = case.build().err().expect("refused").to_string();
+        assert!(msg.contains(&format!("tank.surge.{key}")), "{msg}");
+    }
+}

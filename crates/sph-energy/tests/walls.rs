@@ -463,3 +463,50 @@ polygon = {poly}
         let _ = std::fs::remove_dir_all(dir);
     }
 }
+
+/// Round 3, item 6: a dam break against a wedge with dummy walls and no δ-SPH (H/Δx = 20): the
+/// walls' pressure work puts energy into the flow, E_K + ΔE_P + ΔE_C climbs above its start
+/// (recomputed here from energy.csv), and the run says so in a warning that names the wall term.
+/// With δ-SPH (which takes it out) the flow stays below its start and no such warning is given.
+#[test]
+fn energy_created_by_the_walls_is_flagged() {
+    let base = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/dam_break.toml"),
+    )
+    .unwrap();
+    let head = base.split("[[probes]]").next().unwrap();
+    let wedge = "\n[[solids]]\nname = \"wedge\"\nwall = \"no-slip\"\n\
+                 polygon = [[3.5, 0.0], [5.366, 0.0], [5.366, 1.2]]\n";
+    let coarse = format!("{head}{wedge}")
+        .replacen("dx = 0.025", "dx = 0.05", 1)
+        .replacen("t_end = 7.0", "t_end = 2.6", 1);
+    for delta in [false, true] {
+        let text = if delta {
+            coarse.clone()
+        } else {
+            coarse.replacen("[delta_sph]\ndelta = 0.1", "", 1)
+        };
+        let case = Case::from_toml(&text).unwrap();
+        let tag = if delta { "wedge-delta" } else { "wedge" };
+        let (summary, rows) = run_rows(&case, tag);
+        let scale = summary.energy_scale;
+        let gain = rows
+            .iter()
+            .map(|r| (r.e_k + r.e_p + r.e_c - summary.e_m0) / scale)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let warned: Vec<_> = summary
+            .warnings
+            .iter()
+            .filter(|w| w.contains("energy gain"))
+            .collect();
+        eprintln!("{tag}: max gain {gain:.4} of the scale; {warned:?}");
+        if delta {
+            assert!(gain < 0.01, "{tag}: {gain}");
+            assert!(warned.is_empty(), "{tag}: {warned:?}");
+        } else {
+            assert!(gain > 0.05, "{tag}: {gain}");
+            assert_eq!(warned.len(), 1, "{tag}: {:?}", summary.warnings);
+            assert!(warned[0].contains("ΔE_wall +"), "{}", warned[0]);
+        }
+    }
+}

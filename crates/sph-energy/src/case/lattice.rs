@@ -309,6 +309,10 @@ impl Case {
             // whose hydrostatic force on the tank has no sway part
             state.rig.a = rig.acceleration(0.0, state.rig, 0.0);
         }
+        let max_dt = scheme
+            .tank
+            .as_ref()
+            .map_or(f64::INFINITY, crate::motion::Tank::max_dt);
         let t = &self.time;
         Ok(Setup {
             scheme,
@@ -317,6 +321,7 @@ impl Case {
                 courant_acoustic: t.courant_acoustic,
                 courant_viscous: t.courant_viscous,
                 courant_force: t.courant_force,
+                max_dt,
             },
         })
     }

@@ -201,6 +201,9 @@ fn d_max_mach() -> f64 {
 fn d_max_rho_dev() -> f64 {
     0.05
 }
+fn d_budget() -> f64 {
+    0.01
+}
 fn d_warn() -> Action {
     Action::Warn
 }
@@ -232,6 +235,19 @@ pub struct HealthSpec {
     /// Check c0 against the 1 % density rule before running.
     #[serde(default = "d_true")]
     pub check_sound_speed: bool,
+    /// Limit of the energy the flow has gained, (E_K + ΔE_P + ΔE_C − ΔE_ext − E_M0)/scale, at an
+    /// energy row: what the flow holds beyond its start and the work put in; the dissipation
+    /// cannot make it positive, so a gain is the wall model's or δ-SPH's (default 1 %).
+    #[serde(default = "d_budget")]
+    pub max_energy_gain: f64,
+    #[serde(default = "d_warn")]
+    pub on_energy_gain: Action,
+    /// Limit of |residual| (the budget's closure, eq. IV.33) at an energy row: beyond it the time
+    /// step does not resolve the flow or the motion (default 1 %).
+    #[serde(default = "d_budget")]
+    pub max_residual: f64,
+    #[serde(default = "d_warn")]
+    pub on_residual: Action,
 }
 
 impl Default for HealthSpec {
@@ -243,6 +259,10 @@ impl Default for HealthSpec {
             on_density: Action::Warn,
             on_escape: Action::Stop,
             check_sound_speed: true,
+            max_energy_gain: d_budget(),
+            on_energy_gain: Action::Warn,
+            max_residual: d_budget(),
+            on_residual: Action::Warn,
         }
     }
 }

@@ -194,6 +194,13 @@ impl Case {
             dt_bound = t.courant_viscous * h * h / f.nu;
             limit = "viscous limit C_ν h²/ν";
         }
+        if let Some(tank) = &self.tank {
+            let motion = crate::motion::Tank::from_spec(tank)?.max_dt();
+            if motion < dt_bound {
+                dt_bound = motion;
+                limit = "the tank motion's limit (docs/theory.md §4.3)";
+            }
+        }
         if t.t_end / dt_bound > MAX_STEPS {
             return Err(invalid(
                 "time.t_end",
@@ -232,12 +239,14 @@ impl Case {
                 "must be a positive number",
             ));
         }
-        if !(hl.max_density_deviation.is_finite() && hl.max_density_deviation > 0.0) {
-            return Err(invalid(
-                "health.max_density_deviation",
-                hl.max_density_deviation,
-                "must be a positive number",
-            ));
+        for (field, v) in [
+            ("health.max_density_deviation", hl.max_density_deviation),
+            ("health.max_energy_gain", hl.max_energy_gain),
+            ("health.max_residual", hl.max_residual),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(invalid(field, v, "must be a positive number"));
+            }
         }
         for name in self.initial.constants.keys() {
             if is_reserved(name) {

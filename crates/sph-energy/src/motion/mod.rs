@@ -260,6 +260,19 @@ impl Tank {
         }
     }
 
+    /// The longest time step that resolves the tank's motion: each prescribed signal's
+    /// ([`Signal::max_dt`]), or a fiftieth of the rig's natural period 2π√(m_s/k_s) and its
+    /// external force's; infinite for a fixed tank (docs/theory.md §4.3).
+    pub fn max_dt(&self) -> f64 {
+        let sig = |s: &Option<Signal>| s.as_ref().map_or(f64::INFINITY, Signal::max_dt);
+        match &self.drive {
+            Drive::Prescribed { surge, heave, roll } => sig(surge).min(sig(heave)).min(sig(roll)),
+            Drive::Rig(r) => (2.0 * std::f64::consts::PI * (r.mass / r.stiffness).sqrt()
+                / crate::integrator::MOTION_STEPS)
+                .min(sig(&r.force)),
+        }
+    }
+
     /// Whether the tank rolls.
     pub fn rolls(&self) -> bool {
         matches!(&self.drive, Drive::Prescribed { roll: Some(_), .. })

@@ -101,6 +101,20 @@ pub enum Signal {
 }
 
 impl Signal {
+    /// The longest time step that resolves the signal (docs/theory.md §4.3): a fiftieth of a
+    /// harmonic's period (`integrator::MOTION_STEPS`), a series' shortest knot interval (its
+    /// third derivative jumps at the knots, so a step never spans one whole interval).
+    pub fn max_dt(&self) -> f64 {
+        match self {
+            Signal::Harmonic { omega, .. } => 2.0 * PI / omega / crate::integrator::MOTION_STEPS,
+            Signal::Series(sp) => {
+                sp.t.windows(2)
+                    .map(|w| w[1] - w[0])
+                    .fold(f64::INFINITY, f64::min)
+            }
+        }
+    }
+
     /// A ramped harmonic A r(t) sin(ω t + φ).
     pub fn harmonic(amplitude: f64, omega: f64, phase: f64, ramp: f64) -> Signal {
         Signal::Harmonic {
@@ -190,6 +204,17 @@ impl SignalSpec {
         }
         if let Some(pts) = &self.series {
             let f = format!("{field}.series");
+            // a series is the motion itself: a ramp or a phase would be silently ignored
+            for (k, v) in [("ramp", self.ramp), ("phase", self.phase)] {
+                if v != 0.0 {
+                    return Err(invalid(
+                        &format!("{field}.{k}"),
+                        v,
+                        "applies to a harmonic (amplitude, period) only; a series gives the \
+                         motion point by point (ramp or shift it there)",
+                    ));
+                }
+            }
             if pts.len() < 2 {
                 return Err(invalid(&f, pts.len(), "needs at least two points [t, s]"));
             }

@@ -75,7 +75,7 @@ pub(super) struct Book {
     pub(super) wall: f64,
     pub(super) warnings: Vec<String>,
     /// Whether each health check has warned (see `health::Check`).
-    pub(super) warned: [bool; 3],
+    pub(super) warned: [bool; super::health::CHECKS],
 }
 
 impl Default for Book {
@@ -102,7 +102,7 @@ impl Default for Book {
             probe_bytes: 0,
             wall: 0.0,
             warnings: Vec::new(),
-            warned: [false; 3],
+            warned: [false; super::health::CHECKS],
         }
     }
 }

@@ -4,7 +4,7 @@
 use super::book::{Book, Dec, Pending, Saved};
 use super::dir::DirLock;
 use super::gauges::Gauges;
-use super::health::{first_non_finite, monitors, violations};
+use super::health::{budget_violations, first_non_finite, monitors, settling_time, violations};
 use super::rows::{decomposition_summary, energy_row};
 use super::{
     CHECKPOINT, CheckpointEvery, LAST_GOOD, Observer, Progress, RunConfig, RunError, io_err,
@@ -70,6 +70,8 @@ pub(super) struct Driver<'c> {
     /// The state before the current step (the last good state if the step goes bad).
     prev: State,
     origin: EnergyOrigin,
+    /// When the budget checks start (`health::settling_time`).
+    budget_from: f64,
     ws: Workspace,
     /// The scheme's storage for the snapshots' per-particle dissipation (kept apart from the
     /// stepping one, so that a snapshot leaves the steps untouched).
@@ -140,7 +142,9 @@ impl<'c> Driver<'c> {
         setup.scheme.simd = cfg.simd;
         let origin = EnergyOrigin::new(&setup.state, &setup.scheme.physics)
             .with_tank(setup.scheme.tank.as_ref(), &setup.state);
+        let budget_from = settling_time(&setup.state, &setup.scheme.physics);
         let mut d = Driver {
+            budget_from,
             case,
             cfg,
             prev: state.clone(),
@@ -558,6 +562,35 @@ impl<'c> Driver<'c> {
         b.max_rho_dev = b.max_rho_dev.max(mon.max_rho_dev);
         if self.state.t >= self.energy_time(self.book.k_e) - eps_t {
             let e = self.origin.energies(&self.state, &ph, &mut self.book.scale);
+            let checked = self.state.t >= self.budget_from;
+            for (check, value, why) in budget_violations(&e, self.book.scale.value(), &hl)
+                .into_iter()
+                .filter(|_| checked)
+            {
+                let (what, limit) = (check.what(), check.limit(&hl));
+                let reason = format!("{what} {value:.4e}, beyond {limit}{why}");
+                match check.action(&hl) {
+                    Action::Ignore => {}
+                    Action::Warn => {
+                        if !self.book.warned[check.index()] {
+                            self.book.warned[check.index()] = true;
+                            let msg = format!("step {step_no}, t = {}: {reason}", self.state.t);
+                            obs.warn(&format!("{msg} (warned once per kind)"));
+                            self.book.warnings.push(msg);
+                        }
+                    }
+                    Action::Stop => {
+                        let t = self.state.t;
+                        let kept = self.keep_last_good();
+                        return Err(RunError::Stopped {
+                            step: step_no,
+                            t,
+                            reason,
+                            kept,
+                        });
+                    }
+                }
+            }
             let d = self.sample()?;
             let b = &mut self.book;
             b.max_res = b.max_res.max(e.residual.abs());

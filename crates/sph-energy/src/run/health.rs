@@ -59,9 +59,17 @@ pub(super) enum Check {
     Mach,
     Density,
     Escape,
+    /// The flow's energy above its start and the work put in (at energy rows).
+    EnergyGain,
+    /// The budget's closure (at energy rows).
+    Residual,
 }
 
+/// The number of checks (the size of per-check tables).
+pub(super) const CHECKS: usize = 5;
+
 impl Check {
+    /// The checks of single particles, after every step.
     pub(super) const ALL: [Check; 3] = [Check::Mach, Check::Density, Check::Escape];
 
     /// Index into per-check tables.
@@ -75,6 +83,8 @@ impl Check {
             Check::Mach => "Mach number",
             Check::Density => "density deviation |ρ-ρ0|/ρ0",
             Check::Escape => "position outside the box",
+            Check::EnergyGain => "energy gain (E_K + ΔE_P + ΔE_C − ΔE_ext − E_M0)/scale",
+            Check::Residual => "budget residual |residual|",
         }
     }
 
@@ -84,6 +94,8 @@ impl Check {
             Check::Mach => hl.on_mach,
             Check::Density => hl.on_density,
             Check::Escape => hl.on_escape,
+            Check::EnergyGain => hl.on_energy_gain,
+            Check::Residual => hl.on_residual,
         }
     }
 
@@ -96,8 +108,79 @@ impl Check {
                 hl.max_density_deviation
             ),
             Check::Escape => "the box (set health.on_escape)".to_string(),
+            Check::EnergyGain => format!("health.max_energy_gain = {}", hl.max_energy_gain),
+            Check::Residual => format!("health.max_residual = {}", hl.max_residual),
         }
     }
+}
+
+/// When the budget checks start: after ten acoustic crossings of the fluid's extent along gravity
+/// (its largest extent without gravity), 10 L/c0. Before, the start's acoustic transient is
+/// measured against the little energy exchanged by then, and its ratios say nothing; the gain and
+/// the residual are cumulative, so what happened then still shows after.
+pub(super) fn settling_time(state: &State, ph: &Physics) -> f64 {
+    let g = ph.gravity;
+    let gn = g[0].hypot(g[1]);
+    let extent = |d: [f64; 2]| {
+        let (lo, hi) = state
+            .pos
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                let s = p[0] * d[0] + p[1] * d[1];
+                (a.min(s), b.max(s))
+            });
+        if hi >= lo { hi - lo } else { 0.0 }
+    };
+    let l = if gn > 0.0 {
+        extent([g[0] / gn, g[1] / gn])
+    } else {
+        extent([1.0, 0.0]).max(extent([0.0, 1.0]))
+    };
+    10.0 * l / ph.c0
+}
+
+/// The budget's checks at an energy row: (check, value, what explains it). The energy gain is
+/// the residual plus ΔE_{D+B} + ΔE_wall + ΔE_δ (eq. IV.33); ΔE_{D+B} ≤ 0, so a gain comes from
+/// the wall model's pressure work, δ-SPH or the time-step error, each named.
+pub(super) fn budget_violations(
+    e: &crate::diagnostics::energy::Energies,
+    scale: f64,
+    hl: &HealthSpec,
+) -> Vec<(Check, f64, String)> {
+    let mut out = Vec::new();
+    if !(scale > 0.0) {
+        return out;
+    }
+    let gain = e.residual + (e.de_db + e.de_wall + e.de_delta) / scale;
+    if hl.on_energy_gain != Action::Ignore && gain > hl.max_energy_gain {
+        out.push((
+            Check::EnergyGain,
+            gain,
+            format!(
+                ": the flow holds more than its start and the work put in; of the scale {scale:.6e}: \
+                 ΔE_wall {:+.4} (the wall model's pressure work), ΔE_δ {:+.4}, ΔE_D+B {:+.4}, \
+                 residual {:+.4}",
+                e.de_wall / scale,
+                e.de_delta / scale,
+                e.de_db / scale,
+                e.residual
+            ),
+        ));
+    }
+    let residual = e
+        .residual
+        .abs()
+        .max(e.tank.map_or(0.0, |t| t.residual_lab.abs()));
+    if hl.on_residual != Action::Ignore && residual > hl.max_residual {
+        out.push((
+            Check::Residual,
+            residual,
+            ": the time step does not resolve the flow or the tank's motion (lower \
+             time.courant_acoustic, or look for a stiff rig or a fast drive)"
+                .to_string(),
+        ));
+    }
+    out
 }
 
 /// A crossed health limit: the check, the worst particle, its value and, for an escape, where

@@ -13,7 +13,10 @@
 //! only P_FS_q, dE_FS_q and n_quadratic_flagged of the Re 2000, ε 0.4 run; and when the bulk
 //! term took the scheme's bulk viscosity (−3μ∫(div u)², docs/theory.md §0.3) and P_DB_q,
 //! dE_DB_q and three summary keys were added: every other column checked byte-identical, the
-//! bulk columns exactly 3/2 of their old values (to 1e-14). Any change
+//! bulk columns exactly 3/2 of their old values (to 1e-14); and when the files themselves were
+//! stored beside the checksums (so that a failure names the value that moved) and the summary's
+//! final energies gained dE_delta and dE_ext: every summary without those two lines checked
+//! against its earlier checksum, the CSVs unchanged. Any change
 //! to them is a change of the simulated physics or of the files' format, and must be made on
 //! purpose (and said so).
 //!
@@ -69,9 +72,9 @@ fn run(args: &[&str], threads: usize) {
     );
 }
 
-/// Run one golden case on `threads` threads into a fresh directory and return the checksums of
+/// Run one golden case on `threads` threads into a fresh directory and return its
 /// (energy.csv, decomposition.csv, summary.json less timings).
-fn checksums(tag: &str, threads: usize, args: &[&str]) -> [String; 3] {
+fn outputs(tag: &str, threads: usize, args: &[&str]) -> [Vec<u8>; 3] {
     let dir = std::env::temp_dir().join(format!(
         "sph-energy-golden-{}-{tag}-{threads}",
         std::process::id()
@@ -84,19 +87,50 @@ fn checksums(tag: &str, threads: usize, args: &[&str]) -> [String; 3] {
     run(&["analyse", d], threads);
     let read = |f: &str| std::fs::read(dir.join(f)).unwrap_or_else(|e| panic!("{tag}: {f}: {e}"));
     let summary = String::from_utf8(read("summary.json")).unwrap();
-    let sums = [
-        sha256(&read("energy.csv")),
-        sha256(&read("decomposition.csv")),
-        sha256(summary_less_timings(&summary).as_bytes()),
+    let out = [
+        read("energy.csv"),
+        read("decomposition.csv"),
+        summary_less_timings(&summary).into_bytes(),
     ];
     let _ = std::fs::remove_dir_all(&dir);
-    sums
+    out
+}
+
+/// Where two CSV files first differ: the row, the column and both values.
+fn csv_difference(got: &str, want: &str) -> String {
+    let (g, w): (Vec<&str>, Vec<&str>) = (got.lines().collect(), want.lines().collect());
+    if g.first() != w.first() {
+        return format!("header: {:?} (recorded {:?})", g.first(), w.first());
+    }
+    let header: Vec<&str> = w[0].split(',').collect();
+    for (k, (a, b)) in g.iter().zip(&w).enumerate().skip(1) {
+        for (c, (x, y)) in a.split(',').zip(b.split(',')).enumerate() {
+            if x != y {
+                let name = header.get(c).copied().unwrap_or("?");
+                return format!("row {k}, column {name}: {x} (recorded {y})");
+            }
+        }
+    }
+    format!("{} rows (recorded {})", g.len(), w.len())
+}
+
+/// Where two summaries first differ: the line.
+fn text_difference(got: &str, want: &str) -> String {
+    for (a, b) in got.lines().zip(want.lines()) {
+        if a != b {
+            return format!("{} (recorded {})", a.trim(), b.trim());
+        }
+    }
+    format!(
+        "{} lines (recorded {})",
+        got.lines().count(),
+        want.lines().count()
+    )
 }
 
 struct Golden {
     tag: &'static str,
     args: Vec<String>,
-    sums: [&'static str; 3],
 }
 
 fn goldens() -> Vec<Golden> {
@@ -125,69 +159,74 @@ fn goldens() -> Vec<Golden> {
         Golden {
             tag: "sw-Re125-eps0.1-N40",
             args: sw("125", "0.1"),
-            sums: [
-                "d36c08ed3f09748d23da89369618390c496f975c542edd78564482e7b45e7532",
-                "9691379bbd28a5562ff0c2ac9a97c055e8f29e3b94a4518baee6c455e9115ba1",
-                "aefe95dd1b7c49aa0bbfbcf79739f66033ac7744894766333aaa9a04fabf0564",
-            ],
         },
         Golden {
             tag: "sw-Re2000-eps0.4-N40",
             args: sw("2000", "0.4"),
-            sums: [
-                "bdc34faa80cd8d728a49fbb22a488d18e0388b2f81eefcbe31d1a42173f8d701",
-                "ebd80dbfd859cb37b99d5930de54cc5f4eb9db45633ddb76d9e423c27dae6e1b",
-                "7933a08907d16985bcc2005d41ae60d270842eee5122a8e11e1313a20a9c1062",
-            ],
         },
         Golden {
             tag: "still_tank",
             args: case("still_tank.toml"),
-            sums: [
-                "278c32219571513cea5d88c4313de18785d75734c58398b03e6db34a9a9baa78",
-                "7379006c615c423f84a30742d72bfc5d2a61c66024f79c98722179340b869076",
-                "ed23486064479dc17ca9d58a815dd58f815924591f68b172cb8d8861ebe230ac",
-            ],
         },
         Golden {
             tag: "taylor_green",
             args: case("taylor_green.toml"),
-            sums: [
-                "7163545af1f9c03ecb1c98ea89334037a9bf0d8371fbc3652cec5738cecbadec",
-                "057dc68d8e190715cc45118ce8e329c7da12c6c956ccf3c4c11df3cc8c1f9542",
-                "ff372f52e110ab71083a4a7472fae68e2a0ccaa62340f600fb7e6780912967cb",
-            ],
         },
         Golden {
             tag: "poiseuille",
             args: case("poiseuille.toml"),
-            sums: [
-                "4e77579d1b23cb4857095908ea9db9b7c8a7f34cff0f2513d218d9f28cf824ad",
-                "c460f01c669895466ed0e1a97abefd92405c52930322717246c8e6eacaa7c162",
-                "91cc1d03cc6adf633f377d76933b7e99369d41a6091c1ad32045d6fa52674a30",
-            ],
         },
     ]
 }
 
-/// Every golden run gives the recorded files, on one thread and on two.
+/// Every golden run gives the recorded files (`tests/golden/expected/TAG/`, with their
+/// checksums in `tests/golden/expected/SHA256SUMS`), byte for byte, on one thread and on two;
+/// a difference names the file, the row and the column that moved. `SPH_ENERGY_BLESS=1` writes
+/// the files anew from this build (a change made on purpose, to be said in the commit).
 #[test]
 fn outputs_are_byte_identical_to_the_recorded_ones() {
     let names = ["energy.csv", "decomposition.csv", "summary.json"];
+    let bless = std::env::var_os("SPH_ENERGY_BLESS").is_some();
+    let expected = fixture("expected");
     let mut wrong = Vec::new();
+    let mut sums = String::new();
     for g in goldens() {
         let args: Vec<&str> = g.args.iter().map(String::as_str).collect();
+        let dir = expected.join(g.tag);
         for threads in [1, 2] {
-            let got = checksums(g.tag, threads, &args);
+            let got = outputs(g.tag, threads, &args);
             for k in 0..3 {
-                if got[k] != g.sums[k] {
-                    wrong.push(format!(
-                        "{} ({threads} threads) {}: {} (recorded {})",
-                        g.tag, names[k], got[k], g.sums[k]
-                    ));
+                let path = dir.join(names[k]);
+                if bless && threads == 1 {
+                    std::fs::create_dir_all(&dir).unwrap();
+                    std::fs::write(&path, &got[k]).unwrap();
+                }
+                if threads == 1 {
+                    sums.push_str(&format!("{}  {}/{}\n", sha256(&got[k]), g.tag, names[k]));
+                }
+                let want = std::fs::read(&path).unwrap_or_else(|e| {
+                    panic!("{}: {e} (SPH_ENERGY_BLESS=1 writes it)", path.display())
+                });
+                if got[k] != want {
+                    let (a, b) = (
+                        String::from_utf8_lossy(&got[k]),
+                        String::from_utf8_lossy(&want),
+                    );
+                    let at = if k < 2 {
+                        csv_difference(&a, &b)
+                    } else {
+                        text_difference(&a, &b)
+                    };
+                    wrong.push(format!("{} ({threads} threads) {}: {at}", g.tag, names[k]));
                 }
             }
         }
     }
+    let sums_path = expected.join("SHA256SUMS");
+    if bless {
+        std::fs::write(&sums_path, &sums).unwrap();
+    }
     assert!(wrong.is_empty(), "changed outputs:\n{}", wrong.join("\n"));
+    // the stored files are the ones the checksums name (nobody edited them by hand)
+    assert_eq!(std::fs::read_to_string(&sums_path).unwrap(), sums);
 }

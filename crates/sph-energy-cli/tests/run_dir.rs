@@ -209,3 +209,28 @@ fn sweeps_never_remove_what_another_writes() {
     assert!(msg.contains("repeats an earlier one"), "{msg}");
     let _ = std::fs::remove_dir_all(root);
 }
+
+/// Round 3, item 15: `plot`, `analyse` and `report` on a run whose energy.csv has a row shorter
+/// than its header say the file and the line, and do not panic.
+#[test]
+fn a_short_csv_row_is_named_not_a_panic() {
+    let dir = tmp("short-row");
+    let out = dir.join("run");
+    assert!(run(&SHORT, &out).status.success());
+    let csv = out.join("energy.csv");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let k = lines.len() - 2;
+    lines[k] = lines[k].split(',').take(3).collect::<Vec<_>>().join(",");
+    std::fs::write(&csv, lines.join("\n") + "\n").unwrap();
+    for cmd in ["plot", "analyse"] {
+        let o = bin().arg(cmd).arg(&out).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{cmd}: {err}");
+        assert!(
+            err.contains("energy.csv: line") && err.contains("3 values where the header names"),
+            "{cmd}: {err}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}

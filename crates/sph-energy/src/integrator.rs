@@ -94,6 +94,12 @@ pub struct TimeStepControl {
     pub max_dt: f64,
 }
 
+/// C_δ in Δt ≤ C_δ h/(δ c0), the explicit limit of δ-SPH's density diffusion (coefficient δ h c0,
+/// docs/theory.md §0.4 and §4.3): a still tank with dummy walls blew up for δ·C_a ≥ 0.5 and held
+/// at 0.45 and below (δ = 0.3–1, C_a = 0.5–1.5); 0.4 keeps a margin. It binds only above
+/// δ = C_δ/C_a = 0.27 at the default C_a.
+pub const COURANT_DELTA: f64 = 0.4;
+
 /// Steps per shortest period of a tank's motion (docs/theory.md §4.3): RK4's phase error of an
 /// oscillator is (ωΔt)⁵/120 a step, 3e-7 a period at 50 steps.
 pub const MOTION_STEPS: f64 = 50.0;

@@ -492,7 +492,8 @@ pub struct TankSummary {
     pub w_rig: f64,
     /// max |residual_lab| over the rows, the lab-frame closure (eq. 10.5, 10.8).
     pub max_abs_residual_lab: f64,
-    /// The last whole period of a harmonic drive, where there is one.
+    /// The last whole period of a harmonic drive, where the run lasts one and its energy rows
+    /// resolve it (at least 20 a period; its start interpolated between rows).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub last_cycle: Option<CycleSummary>,
 }
@@ -513,54 +514,76 @@ pub struct CycleSummary {
     /// ΔE_M,lab + ΔE_C over the period (0 in a periodic state).
     pub stored: f64,
     /// c_eq = work_in/(π ω A²): the linear damper (force per velocity, or moment per angular
-    /// velocity for roll) that takes the same energy per cycle at the drive's amplitude A.
+    /// velocity for roll) that takes the same energy per cycle at the drive's amplitude A
+    /// (`null` for a zero amplitude).
+    #[serde(with = "nullable")]
     pub c_eq: f64,
 }
 
 /// Final values of the decomposition.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Default)]
 pub struct DecompositionSummary {
-    #[serde(rename = "dE_omega")]
+    #[serde(rename = "dE_omega", with = "nullable")]
     pub de_omega: f64,
-    #[serde(rename = "dE_FS_mls")]
+    #[serde(rename = "dE_FS_mls", with = "nullable")]
     pub de_fs_mls: f64,
-    #[serde(rename = "dE_FS_sub")]
+    #[serde(rename = "dE_FS_sub", with = "nullable")]
     pub de_fs_sub: f64,
     /// dE_omega / dE_DB.
+    #[serde(default = "nan", with = "nullable")]
     pub enstrophy_share: f64,
     /// |dE_FS_mls - dE_FS_sub| / |dE_FS_sub|.
+    #[serde(default = "nan", with = "nullable")]
     pub fs_mismatch: f64,
     /// The second-order forms (theory §7.3); NaN in summaries of older runs.
-    #[serde(rename = "dE_omega_q", default = "nan")]
+    #[serde(rename = "dE_omega_q", default = "nan", with = "nullable")]
     pub de_omega_q: f64,
-    #[serde(rename = "dE_FS_q", default = "nan")]
+    #[serde(rename = "dE_FS_q", default = "nan", with = "nullable")]
     pub de_fs_q: f64,
-    #[serde(rename = "dE_FS_sub_q", default = "nan")]
+    #[serde(rename = "dE_FS_sub_q", default = "nan", with = "nullable")]
     pub de_fs_sub_q: f64,
-    #[serde(rename = "dE_B_q", default = "nan")]
+    #[serde(rename = "dE_B_q", default = "nan", with = "nullable")]
     pub de_b_q: f64,
     /// dE_omega_q / dE_DB.
-    #[serde(default = "nan")]
+    #[serde(default = "nan", with = "nullable")]
     pub enstrophy_share_q: f64,
     /// |dE_FS_q - dE_FS_sub_q| / |dE_FS_sub_q| (dE_FS_sub_q = dE_DB - dE_omega_q - dE_B_q).
-    #[serde(default = "nan")]
+    #[serde(default = "nan", with = "nullable")]
     pub fs_mismatch_q: f64,
     /// ∫P_DB_q dt, the continuum dissipation of the particles' field (theory §7.4).
-    #[serde(rename = "dE_DB_q", default = "nan")]
+    #[serde(rename = "dE_DB_q", default = "nan", with = "nullable")]
     pub de_db_q: f64,
     /// (|dE_DB| - |dE_DB_q|) / |dE_DB_q|: how much more the scheme dissipates than the continuum
     /// dissipation of its own field (the SPH viscous operator's own error), the part of
     /// fs_mismatch_q that no surface integral can remove.
-    #[serde(default = "nan")]
+    #[serde(default = "nan", with = "nullable")]
     pub dissipation_excess_q: f64,
     /// |dE_FS_q - (dE_DB_q - dE_omega_q - dE_B_q)| / |dE_DB_q - dE_omega_q - dE_B_q|: the surface
     /// integral against its volume form, the quadrature error of the surface term alone.
-    #[serde(default = "nan")]
+    #[serde(default = "nan", with = "nullable")]
     pub fs_closure_q: f64,
 }
 
 fn nan() -> f64 {
     f64::NAN
+}
+
+/// A ratio that may be undefined (0/0: no dissipation to share, no amplitude to divide by):
+/// written as JSON `null`, read back as NaN, so a summary always reads back.
+pub mod nullable {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_finite() {
+            s.serialize_f64(*v)
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
 }
 
 /// The energies at the end of a run (raw, not normalised).
@@ -579,6 +602,13 @@ pub struct FinalEnergies {
     pub de_db: f64,
     #[serde(rename = "dE_wall")]
     pub de_wall: f64,
+    /// ∫P_δ dt (δ-SPH; 0 without it): with dE_ext, what closes the budget from these values,
+    /// E_K + E_P + E_C − dE_DB − dE_wall − dE_delta − dE_ext = E_M0 (+ residual × scale).
+    #[serde(rename = "dE_delta", default)]
+    pub de_delta: f64,
+    /// ∫P_ext dt, a moving tank's body-force work (0 for a fixed box).
+    #[serde(rename = "dE_ext", default)]
+    pub de_ext: f64,
     pub residual: f64,
     pub residual_internal: f64,
 }

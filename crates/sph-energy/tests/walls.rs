@@ -272,6 +272,15 @@ block_z = [0.0, 1.0]
             vec!["solids[0].wall", "no-slip"],
         ),
         (
+            // overlaps the block by 0.024 with no lattice point inside: the points at x = 0.975
+            // would sit 0.001 from its wall
+            "[[solids]]\nname = \"sill\"\nwall = \"no-slip\"\npolygon = [[0.976, 0.0], [1.9, 0.0], [1.9, 0.6], [0.976, 0.6]]\n",
+            vec![
+                "particles.block",
+                "from solid `sill`, less than half a spacing",
+            ],
+        ),
+        (
             "[[regions]]\nx = [1.2, 1.8]\n",
             vec!["regions[0]", "either a rectangle"],
         ),
@@ -508,5 +517,28 @@ fn energy_created_by_the_walls_is_flagged() {
             assert_eq!(warned.len(), 1, "{tag}: {:?}", summary.warnings);
             assert!(warned[0].contains("ΔE_wall +"), "{}", warned[0]);
         }
+    }
+}
+
+/// Round 3, item 11: δ-SPH's diffusion has its own explicit limit, Δt ≤ C_δ h/(δ c0)
+/// (docs/theory.md §4.3): with it a still tank holds still for any δ in (0, 1], where δ ≥ 0.4
+/// blew it up within 12–43 steps at the default Courant number.
+#[test]
+fn still_water_holds_for_any_delta() {
+    for delta in [0.5, 1.0] {
+        let text = format!(
+            "{STILL_HEAD}
+[particles]
+dx = 0.05
+block_x = [0.0, 2.0]
+block_z = [0.0, 1.0]
+[delta_sph]
+delta = {delta}
+"
+        )
+        .replacen("t_end = 3.0", "t_end = 1.5", 1);
+        let (e_k, scale) = still_water(&text, &format!("delta-{delta}"));
+        eprintln!("δ = {delta}: max E_K / (m g H) = {:.3e}", e_k / scale);
+        assert!(e_k < 2e-5 * scale, "δ = {delta}: {e_k} of {scale}");
     }
 }

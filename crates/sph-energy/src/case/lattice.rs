@@ -165,6 +165,28 @@ impl Case {
                         format!("lies inside solid `{name}`: fluid and solids must not overlap"),
                     ));
                 }
+                // nearer than Δx/2 to a solid's surface, a particle starts on top of its wall
+                // particles (a block that overlaps a solid by less than one spacing)
+                let near = 0.5 * p.dx * (1.0 - 1e-9);
+                if let Some((name, d)) = solids
+                    .iter()
+                    .filter(|(_, s)| {
+                        let (lo, hi) = s.bounds();
+                        x > lo[0] - near && x < hi[0] + near && z > lo[1] - near && z < hi[1] + near
+                    })
+                    .map(|(n, s)| (n, s.distance([x, z])))
+                    .find(|(_, d)| *d < near)
+                {
+                    return Err(invalid(
+                        &reg.field,
+                        format!("the fluid point ({x:.6}, {z:.6})"),
+                        format!(
+                            "lies {d:.3e} from solid `{name}`, less than half a spacing \
+                             (Δx/2 = {}): fluid and solids must not overlap",
+                            0.5 * p.dx
+                        ),
+                    ));
+                }
                 if several {
                     let key = ((x / p.dx).floor() as i64, (z / p.dx).floor() as i64);
                     for dk in -1..=1 {
@@ -309,10 +331,7 @@ impl Case {
             // whose hydrostatic force on the tank has no sway part
             state.rig.a = rig.acceleration(0.0, state.rig, 0.0);
         }
-        let max_dt = scheme
-            .tank
-            .as_ref()
-            .map_or(f64::INFINITY, crate::motion::Tank::max_dt);
+        let max_dt = self.fixed_max_dt(scheme.tank.as_ref());
         let t = &self.time;
         Ok(Setup {
             scheme,
@@ -324,6 +343,16 @@ impl Case {
                 max_dt,
             },
         })
+    }
+
+    /// The time step's fixed limits (docs/theory.md §4.3): a moving tank's motion
+    /// (`Tank::max_dt`) and δ-SPH's diffusion, C_δ h/(δ c0).
+    pub(super) fn fixed_max_dt(&self, tank: Option<&crate::motion::Tank>) -> f64 {
+        let motion = tank.map_or(f64::INFINITY, crate::motion::Tank::max_dt);
+        let delta = self.delta_sph.map_or(f64::INFINITY, |d| {
+            crate::integrator::COURANT_DELTA * self.h() / (d.delta * self.fluid.c0)
+        });
+        motion.min(delta)
     }
 
     /// Number of fluid particles of the lattice, exact for rectangles and estimated from the

@@ -194,12 +194,15 @@ impl Case {
             dt_bound = t.courant_viscous * h * h / f.nu;
             limit = "viscous limit C_ν h²/ν";
         }
-        if let Some(tank) = &self.tank {
-            let motion = crate::motion::Tank::from_spec(tank)?.max_dt();
-            if motion < dt_bound {
-                dt_bound = motion;
-                limit = "the tank motion's limit (docs/theory.md §4.3)";
-            }
+        let tank = self
+            .tank
+            .as_ref()
+            .map(crate::motion::Tank::from_spec)
+            .transpose()?;
+        let fixed = self.fixed_max_dt(tank.as_ref());
+        if fixed < dt_bound {
+            dt_bound = fixed;
+            limit = "the tank motion's or δ-SPH's limit (docs/theory.md §4.3)";
         }
         if t.t_end / dt_bound > MAX_STEPS {
             return Err(invalid(

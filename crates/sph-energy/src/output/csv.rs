@@ -101,13 +101,26 @@ pub fn read_csv(path: &Path) -> io::Result<(Vec<String>, Vec<Vec<f64>>)> {
         if line.trim().is_empty() {
             continue;
         }
-        let row: Result<Vec<f64>, _> = line.split(',').map(|s| s.trim().parse::<f64>()).collect();
-        rows.push(row.map_err(|e| {
+        let bad = |why: String| {
             io::Error::new(
                 io::ErrorKind::InvalidData,
-                format!("{}: line {}: {e}", path.display(), k + 2),
+                format!("{}: line {}: {why}", path.display(), k + 2),
             )
-        })?);
+        };
+        let row: Vec<f64> = line
+            .split(',')
+            .map(|s| s.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|e| bad(e.to_string()))?;
+        // every reader indexes a row by the header's columns
+        if row.len() != header.len() {
+            return Err(bad(format!(
+                "{} values where the header names {} columns (a cut or damaged file?)",
+                row.len(),
+                header.len()
+            )));
+        }
+        rows.push(row);
     }
     Ok((header, rows))
 }

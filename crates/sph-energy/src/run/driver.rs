@@ -54,6 +54,8 @@ impl From<&Energies> for FinalEnergies {
             e_c: e.e_c,
             e_i: e.e_i,
             de_db: e.de_db,
+            de_delta: e.de_delta,
+            de_ext: e.de_ext,
             de_wall: e.de_wall,
             residual: e.residual,
             residual_internal: e.residual_internal,

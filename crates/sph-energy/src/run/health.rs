@@ -148,7 +148,7 @@ pub(super) fn budget_violations(
     hl: &HealthSpec,
 ) -> Vec<(Check, f64, String)> {
     let mut out = Vec::new();
-    if !(scale > 0.0) {
+    if scale.is_nan() || scale <= 0.0 {
         return out;
     }
     let gain = e.residual + (e.de_db + e.de_wall + e.de_delta) / scale;

@@ -117,6 +117,10 @@ pub(super) fn decomposition_summary(last: &Energies, s: &Dec) -> DecompositionSu
     }
 }
 
+/// Energy rows per drive period that `last_cycle` needs (docs/robustness.md): with fewer the
+/// period is not resolved and the cycle is not reported.
+pub const CYCLE_ROWS: f64 = 20.0;
+
 /// The tank's part of summary.json from the rows of energy.csv: the totals, the worst lab-frame
 /// closure, and for a harmonic drive its last whole period (the energy put in per cycle, what
 /// the liquid dissipated, the equivalent damper c_eq = W/(π ω A²)).
@@ -139,22 +143,33 @@ pub(super) fn tank_summary(spec: &TankSpec, rows: &[EnergyRow]) -> Option<TankSu
     });
     let last_cycle = harmonic.and_then(|(dof, amp, period)| {
         let t_start = last.t - period;
-        if t_start < 0.0 {
+        // a whole period needs rows that resolve it (at least CYCLE_ROWS to the period): the
+        // window's start is then interpolated between the two rows about it
+        let dt_rows = rows.windows(2).map(|w| w[1].t - w[0].t).fold(0.0, f64::max);
+        if t_start < 0.0 || !(dt_rows > 0.0 && dt_rows * CYCLE_ROWS <= period * (1.0 + 1e-9)) {
             return None;
         }
-        // the row at (or just after) one period before the end
-        let first = rows.iter().find(|r| r.t >= t_start - 1e-9 * period)?;
-        let (a, b) = (first.tank?, tk);
+        let k = rows.iter().rposition(|r| r.t <= t_start + 1e-9 * period)?;
+        let (r0, r1) = (&rows[k], rows.get(k + 1).unwrap_or(&rows[k]));
+        let w = if r1.t > r0.t {
+            ((t_start - r0.t) / (r1.t - r0.t)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        // a cumulative quantity at t_start, linear between the rows (second order in dt_rows)
+        let at = |f: &dyn Fn(&EnergyRow) -> f64| f(r0) + w * (f(r1) - f(r0));
         let lost = |r: &EnergyRow| r.de_db + r.de_wall + r.extras.map_or(0.0, |x| x.de_delta);
-        let work_in = b.w_tank - a.w_tank;
+        let w_tank = |r: &EnergyRow| r.tank.map_or(0.0, |t| t.w_tank);
+        let m_lab = |r: &EnergyRow| r.tank.map_or(0.0, |t| t.de_m_lab);
+        let work_in = tk.w_tank - at(&w_tank);
         let omega = 2.0 * std::f64::consts::PI / period;
         Some(CycleSummary {
             dof: dof.to_string(),
-            t_start: first.t,
+            t_start,
             t_end: last.t,
             work_in,
-            dissipated: -(lost(last) - lost(first)),
-            stored: (b.de_m_lab - a.de_m_lab) + (last.e_c - first.e_c),
+            dissipated: -(lost(last) - at(&lost)),
+            stored: (tk.de_m_lab - at(&m_lab)) + (last.e_c - at(&|r: &EnergyRow| r.e_c)),
             c_eq: work_in / (std::f64::consts::PI * omega * amp * amp),
         })
     });

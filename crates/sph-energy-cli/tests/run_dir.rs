@@ -234,3 +234,40 @@ fn a_short_csv_row_is_named_not_a_panic() {
     }
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// Round 3, item 9: an undefined ratio (ν = 0: no dissipation to share) is `null` in
+/// summary.json and the run still reads back: `plot` and `analyse` work on it.
+#[test]
+fn an_undefined_ratio_reads_back() {
+    let dir = tmp("nan-ratio");
+    let case = dir.join("inviscid.toml");
+    let text = still_tank()
+        .replacen("nu = 0.01", "nu = 0.0", 1)
+        .replacen("dx = 0.025", "dx = 0.1", 1)
+        .replacen("t_end = 5.0", "t_end = 0.2", 1)
+        .replacen("snapshot_interval = 1.0", "snapshot_interval = 0.1", 1);
+    assert!(text.contains("nu = 0.0"));
+    std::fs::write(&case, text).unwrap();
+    let out = dir.join("run");
+    let o = bin()
+        .arg("run")
+        .arg(&case)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(summary.contains("\"enstrophy_share\": null"), "{summary}");
+    let s: sph_energy::records::Summary = serde_json::from_str(&summary).unwrap();
+    assert!(s.decomposition.unwrap().enstrophy_share.is_nan());
+    for cmd in ["plot", "analyse"] {
+        let o = bin().arg(cmd).arg(&out).output().unwrap();
+        assert!(
+            o.status.success(),
+            "{cmd}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -60,7 +60,13 @@ pub fn analyse(dir: &Path) -> Result<Analysis, RunError> {
     let pvd_path = dir.join("snapshots.pvd");
     let entries = read_pvd(&pvd_path).map_err(read_err(&pvd_path))?;
     // the run's own ΔE_DB at its energy rows, if present
-    let energy = EnergyRow::read(&dir.join("energy.csv")).ok();
+    // (a damaged file is an error, not a silent fallback to the snapshots' quadrature)
+    let energy_path = dir.join("energy.csv");
+    let energy = match EnergyRow::read(&energy_path) {
+        Ok(rows) => Some(rows),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+        Err(e) => return Err(read_err(&energy_path)(e)),
+    };
     let run_de_db = |t: f64| -> Option<f64> {
         energy
             .as_ref()?

@@ -82,7 +82,7 @@ impl Check {
         match self {
             Check::Mach => "Mach number",
             Check::Density => "density deviation |ρ-ρ0|/ρ0",
-            Check::Escape => "position outside the box",
+            Check::Escape => "position outside the box by",
             Check::EnergyGain => "energy gain (E_K + ΔE_P + ΔE_C − ΔE_ext − E_M0)/scale",
             Check::Residual => "budget residual |residual|",
         }
@@ -107,7 +107,7 @@ impl Check {
                 "health.max_density_deviation = {}",
                 hl.max_density_deviation
             ),
-            Check::Escape => "the box (set health.on_escape)".to_string(),
+            Check::Escape => "its edge (health.on_escape)".to_string(),
             Check::EnergyGain => format!("health.max_energy_gain = {}", hl.max_energy_gain),
             Check::Residual => format!("health.max_residual = {}", hl.max_residual),
         }
@@ -293,7 +293,19 @@ pub(super) fn violations(
                 index,
                 value,
                 place: if check == Check::Escape {
-                    describe_escape(dom, walls, state.pos[index], w)
+                    let mut place = describe_escape(dom, walls, state.pos[index], w);
+                    let through_wall = w < 4
+                        && matches!(
+                            dom.sides[w / 2][w % 2],
+                            crate::boundary::Side::NoSlip | crate::boundary::Side::FreeSlip
+                        );
+                    if through_wall && matches!(walls, WallModel::Mirror(_)) {
+                        place.push_str(
+                            "; mirrored walls hold only the paper's flat-wall flows: for a flow \
+                             that hits a wall, set [walls] model = \"dummy\"",
+                        );
+                    }
+                    place
                 } else {
                     String::new()
                 },

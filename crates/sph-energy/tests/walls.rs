@@ -277,7 +277,7 @@ block_z = [0.0, 1.0]
             "[[solids]]\nname = \"sill\"\nwall = \"no-slip\"\npolygon = [[0.976, 0.0], [1.9, 0.0], [1.9, 0.6], [0.976, 0.6]]\n",
             vec![
                 "particles.block",
-                "from solid `sill`, less than half a spacing",
+                "from solid `sill`, less than a tenth of a spacing",
             ],
         ),
         (

@@ -165,9 +165,10 @@ impl Case {
                         format!("lies inside solid `{name}`: fluid and solids must not overlap"),
                     ));
                 }
-                // nearer than Δx/2 to a solid's surface, a particle starts on top of its wall
-                // particles (a block that overlaps a solid by less than one spacing)
-                let near = 0.5 * p.dx * (1.0 - 1e-9);
+                // a block that overlaps a solid by less than one spacing puts particles on its
+                // wall (0.001 from it: Mach 0.25 in the first step). A lattice along a slope
+                // comes as near as 0.22 Δx and holds still (test), so the floor is Δx/10.
+                let near = 0.1 * p.dx;
                 if let Some((name, d)) = solids
                     .iter()
                     .filter(|(_, s)| {
@@ -181,9 +182,9 @@ impl Case {
                         &reg.field,
                         format!("the fluid point ({x:.6}, {z:.6})"),
                         format!(
-                            "lies {d:.3e} from solid `{name}`, less than half a spacing \
-                             (Δx/2 = {}): fluid and solids must not overlap",
-                            0.5 * p.dx
+                            "lies {d:.3e} from solid `{name}`, less than a tenth of a spacing \
+                             (Δx/10 = {}): fluid and solids must not overlap",
+                            0.1 * p.dx
                         ),
                     ));
                 }

@@ -288,7 +288,7 @@ impl Case {
         })?;
         // the lattice points actually placed (a polygon's count is only estimated beforehand)
         let n = pos.len();
-        let state = State {
+        let mut state = State {
             id: (0..n as u64).collect(),
             e: vec![0.0; n],
             pos,
@@ -326,7 +326,6 @@ impl Case {
             .as_ref()
             .map(crate::motion::Tank::from_spec)
             .transpose()?;
-        let mut state = state;
         if let Some(rig) = scheme.tank.as_ref().and_then(|t| t.rig()) {
             // the walls' first apparent gravity: the structure's Ẍ(0) with the liquid at rest,
             // whose hydrostatic force on the tank has no sway part

@@ -4,12 +4,14 @@
 use super::book::{Book, Dec, Pending, Saved};
 use super::dir::DirLock;
 use super::gauges::Gauges;
-use super::health::{budget_violations, first_non_finite, monitors, settling_time, violations};
+use super::health::{
+    Check, budget_violations, first_non_finite, monitors, settling_time, violations,
+};
 use super::rows::{decomposition_summary, energy_row};
 use super::{
     CHECKPOINT, CheckpointEvery, LAST_GOOD, Observer, Progress, RunConfig, RunError, io_err,
 };
-use crate::case::{Action, Case, MAX_STEPS, Setup};
+use crate::case::{Action, Case, HealthSpec, MAX_STEPS, Setup};
 use crate::diagnostics::dissipation::{Convention, Diagnostics};
 use crate::diagnostics::energy::{Energies, EnergyOrigin, EnergyScale};
 use crate::integrator::Rk4;
@@ -396,6 +398,40 @@ impl<'c> Driver<'c> {
         self.book.pvd.write(&pvd_path).map_err(io_err(&pvd_path))
     }
 
+    /// What a crossed `[health]` limit does, as the case sets it: nothing, a warning (once per
+    /// kind, recorded in the summary), or the end of the run with the last good state kept.
+    fn act_on(
+        &mut self,
+        check: Check,
+        hl: &HealthSpec,
+        step: u64,
+        reason: String,
+        obs: &mut dyn Observer,
+    ) -> Result<(), RunError> {
+        match check.action(hl) {
+            Action::Ignore => Ok(()),
+            Action::Warn => {
+                if !self.book.warned[check.index()] {
+                    self.book.warned[check.index()] = true;
+                    let msg = format!("step {step}, t = {}: {reason}", self.state.t);
+                    obs.warn(&format!("{msg} (warned once per kind)"));
+                    self.book.warnings.push(msg);
+                }
+                Ok(())
+            }
+            Action::Stop => {
+                let t = self.state.t;
+                let kept = self.keep_last_good();
+                Err(RunError::Stopped {
+                    step,
+                    t,
+                    reason,
+                    kept,
+                })
+            }
+        }
+    }
+
     /// The step went bad: go back to the last good state, keep it as a snapshot and a
     /// checkpoint, and describe where they are.
     fn keep_last_good(&mut self) -> String {
@@ -501,35 +537,13 @@ impl<'c> Driver<'c> {
             self.setup.scheme.walls(),
             &hl,
         ) {
-            let (what, action, limit) = (v.check.what(), v.check.action(&hl), v.check.limit(&hl));
+            let (what, limit) = (v.check.what(), v.check.limit(&hl));
             let place = &v.place;
-            let msg = format!(
-                "step {step_no}, t = {}: particle id {} has {what} {:.6e}, beyond {limit}{place}",
-                self.state.t, self.state.id[v.index], v.value
+            let reason = format!(
+                "particle id {} has {what} {:.6e}, beyond {limit}{place}",
+                self.state.id[v.index], v.value
             );
-            match action {
-                Action::Ignore => {}
-                Action::Warn => {
-                    if !self.book.warned[v.check.index()] {
-                        self.book.warned[v.check.index()] = true;
-                        obs.warn(&format!("{msg} (warned once per kind)"));
-                        self.book.warnings.push(msg);
-                    }
-                }
-                Action::Stop => {
-                    let t = self.state.t;
-                    let kept = self.keep_last_good();
-                    return Err(RunError::Stopped {
-                        step: step_no,
-                        t,
-                        reason: format!(
-                            "particle id {} has {what} {:.6e}, beyond {limit}{place}",
-                            self.prev.id[v.index], v.value
-                        ),
-                        kept,
-                    });
-                }
-            }
+            self.act_on(v.check, &hl, step_no, reason, obs)?;
         }
         // the step is good: book it
         let b = &mut self.book;
@@ -564,33 +578,11 @@ impl<'c> Driver<'c> {
         b.max_rho_dev = b.max_rho_dev.max(mon.max_rho_dev);
         if self.state.t >= self.energy_time(self.book.k_e) - eps_t {
             let e = self.origin.energies(&self.state, &ph, &mut self.book.scale);
-            let checked = self.state.t >= self.budget_from;
-            for (check, value, why) in budget_violations(&e, self.book.scale.value(), &hl)
-                .into_iter()
-                .filter(|_| checked)
-            {
-                let (what, limit) = (check.what(), check.limit(&hl));
-                let reason = format!("{what} {value:.4e}, beyond {limit}{why}");
-                match check.action(&hl) {
-                    Action::Ignore => {}
-                    Action::Warn => {
-                        if !self.book.warned[check.index()] {
-                            self.book.warned[check.index()] = true;
-                            let msg = format!("step {step_no}, t = {}: {reason}", self.state.t);
-                            obs.warn(&format!("{msg} (warned once per kind)"));
-                            self.book.warnings.push(msg);
-                        }
-                    }
-                    Action::Stop => {
-                        let t = self.state.t;
-                        let kept = self.keep_last_good();
-                        return Err(RunError::Stopped {
-                            step: step_no,
-                            t,
-                            reason,
-                            kept,
-                        });
-                    }
+            if self.state.t >= self.budget_from {
+                for (check, value, why) in budget_violations(&e, self.book.scale.value(), &hl) {
+                    let (what, limit) = (check.what(), check.limit(&hl));
+                    let reason = format!("{what} {value:.4e}, beyond {limit}{why}");
+                    self.act_on(check, &hl, step_no, reason, obs)?;
                 }
             }
             let d = self.sample()?;

@@ -178,8 +178,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                 dt,
                 steps,
             )?;
-            series
-                .write_csv(&a.out)
+            sph_energy::records::write_reference(&series, &a.out)
                 .with_context(|| format!("writing {}", a.out.display()))?;
             let n = series.len() - 1;
             note!(
@@ -220,13 +219,13 @@ fn dispatch(cli: Cli) -> Result<()> {
                 note!(
                     "[sph-energy] t = {:.4}: dE_omega = {:.4e}, dE_FS_mls = {:.4e}, dE_FS_sub = {:.4e}, dE_DB = {:.4e}; second order: dE_omega_q = {:.4e}, dE_FS_q = {:.4e}, dE_FS_sub_q = {:.4e}",
                     r.t,
-                    r.de_omega,
-                    r.de_fs_mls,
-                    r.de_fs_sub,
+                    r.dec.de_omega,
+                    r.dec.de_fs_mls,
+                    r.dec.de_fs_sub,
                     r.de_db,
-                    r.de_omega_q,
-                    r.de_fs_q,
-                    r.de_fs_sub_q
+                    r.dec.de_omega_q,
+                    r.dec.de_fs_q,
+                    r.dec.de_fs_sub_q
                 );
             }
         }

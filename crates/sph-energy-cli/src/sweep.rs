@@ -6,9 +6,10 @@ use crate::progress::CliProgress;
 use crate::runs::{interrupt_flag, keep_awake, simd_form};
 use anyhow::{Context, Result, anyhow, bail};
 use indicatif::MultiProgress;
-use sph_energy::apps::standing_wave::sweep::{RunState, execute_in, state, state_of};
 use sph_energy::case::Case;
 use sph_energy::run::RunConfig;
+use sph_energy::study::matrix::state;
+use sph_energy::study::{RunState, execute_in, state_of};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::Mutex;
@@ -26,7 +27,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     if a.case.is_some() {
         return study(a);
     }
-    use sph_energy::apps::standing_wave::sweep::{Matrix, runs, write_matrix};
+    use sph_energy::study::matrix::{Matrix, runs, write_matrix};
     let matrix = match &a.matrix {
         Some(f) => {
             let text = std::fs::read_to_string(f)

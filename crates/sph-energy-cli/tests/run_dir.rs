@@ -164,10 +164,9 @@ fn a_completed_run_is_not_resumed() {
 /// directory that records another, and a matrix with a repeated entry is refused.
 #[test]
 fn sweeps_never_remove_what_another_writes() {
-    use sph_energy::apps::standing_wave::sweep::{
-        Matrix, RunState, execute, runs, state, write_matrix,
-    };
     use sph_energy::run::{Quiet, RunConfig};
+    use sph_energy::study::RunState;
+    use sph_energy::study::matrix::{Matrix, execute, runs, state, write_matrix};
     let root = tmp("sweep-lock");
     let mut m = Matrix::paper(20);
     m.re = vec![125.0];

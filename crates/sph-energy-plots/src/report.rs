@@ -37,7 +37,8 @@ fn collect_runs(
     dir: &Path,
     allow_missing: bool,
 ) -> Result<(Vec<RunData>, Vec<String>), ReportError> {
-    use sph_energy::apps::standing_wave::sweep::{Matrix, RunState, runs, state};
+    use sph_energy::study::RunState;
+    use sph_energy::study::matrix::{Matrix, runs, state};
     let mut warnings = Vec::new();
     let mut found = Vec::new();
     let matrix_path = dir.join("sweep.toml");
@@ -234,12 +235,36 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
     let mut epss: Vec<f64> = rows.iter().map(|r| r.eps).collect();
     epss.sort_by(f64::total_cmp);
     epss.dedup();
+    let p = out.join("table1.csv");
+    atomic_write(&p, table_csv(&rows).as_bytes()).map_err(io(&p))?;
+    let md = table_md(&rows, &res, &epss);
+    let p = out.join("table1.md");
+    atomic_write(&p, md.as_bytes()).map_err(io(&p))?;
+    let mut figures = re_figures(runs, &res, out)?;
+    figures.push(fig11(&rows, &res, &epss, out)?);
+    for r in runs {
+        let prefix = format!("Re{}_eps{}_", r.wave().re, r.wave().eps);
+        for f in particle_plots(r, out, &prefix)? {
+            figures.push((
+                format!("vorticity, Re = {}, ε = {}", r.wave().re, r.wave().eps),
+                f,
+            ));
+        }
+    }
+    let (rmd, html) = documents(runs, &rows, warnings, &md, &figures);
+    let p = out.join("report.md");
+    atomic_write(&p, rmd.as_bytes()).map_err(io(&p))?;
+    let p = out.join("report.html");
+    atomic_write(&p, html.as_bytes()).map_err(io(&p))?;
+    Ok(())
+}
 
-    // table1.csv
+/// table1.csv: one row per run.
+fn table_csv(rows: &[TableRow]) -> String {
     let mut csv = String::from(
         "Re,eps,resolution,t_f_over_T_lin,Q,paper_Q,E_M_over_E_M0,dE_C_over_E_M0,residual,dE_omega_over_E_M0,enstrophy_share,reference_enstrophy_share,fs_mismatch,enstrophy_share_q,fs_mismatch_q,wall_seconds\n",
     );
-    for r in &rows {
+    for r in rows {
         let _ = writeln!(
             csv,
             "{},{},{},{:.4},{:e},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:.1}",
@@ -263,10 +288,11 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
             r.wall_seconds
         );
     }
-    let p = out.join("table1.csv");
-    atomic_write(&p, csv.as_bytes()).map_err(io(&p))?;
+    csv
+}
 
-    // table1.md
+/// table1.md: Table I (Re × ε, the paper's values beside) and the parts of each run's Q.
+fn table_md(rows: &[TableRow], res: &[f64], epss: &[f64]) -> String {
     let mut md = String::new();
     let _ = writeln!(
         md,
@@ -274,22 +300,22 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
         rows[0].resolution
     );
     let _ = write!(md, "| Re | t_f/T_lin |");
-    for e in &epss {
+    for e in epss {
         let _ = write!(md, " ε = {e} |");
     }
     let _ = write!(md, "\n|---|---|");
-    for _ in &epss {
+    for _ in epss {
         md.push_str("---|");
     }
     md.push('\n');
-    for re in &res {
+    for re in res {
         let tf = rows
             .iter()
             .find(|r| r.re == *re)
             .map(|r| r.t_f)
             .unwrap_or(f64::NAN);
         let _ = write!(md, "| {re} | {tf:.1} |");
-        for e in &epss {
+        for e in epss {
             match rows.iter().find(|r| r.re == *re && r.eps == *e) {
                 Some(r) => {
                     let paper = paper_table1(*re, *e)
@@ -306,7 +332,7 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
         md,
         "\nParts (docs/theory.md §5.5: Q = E_M/E_M0 + ΔE_C/E_M0 + residual), the enstrophy share and the free-surface check (Q: the second-order forms of docs/theory.md §7.3, quadratic MLS and the surface integral on the surface, beside the paper's forms):\n\n| Re | ε | Q | E_M(t_f)/E_M0 | ΔE_C(t_f)/E_M0 | residual | ΔE_ω/E_M0 | ΔE_ω/ΔE_D+B | linear ΔE_ω/ΔE_D | \\|ΔE_FS^MLS − ΔE_FS^sub\\|/\\|ΔE_FS^sub\\| | ΔE_ω^Q/ΔE_D+B | FS mismatch, Q forms | wall s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
-    for r in &rows {
+    for r in rows {
         let _ = writeln!(
             md,
             "| {} | {} | {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.4} | {:.0} |",
@@ -325,12 +351,18 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
             r.wall_seconds
         );
     }
-    let p = out.join("table1.md");
-    atomic_write(&p, md.as_bytes()).map_err(io(&p))?;
+    md
+}
 
-    // figures
+/// The figures of each Re: E_K(t) and ΔE_ω(t) of its runs against linear theory, and ΔE_FS both
+/// ways for each run.
+fn re_figures(
+    runs: &[RunData],
+    res: &[f64],
+    out: &Path,
+) -> Result<Vec<(String, PathBuf)>, ReportError> {
     let mut figures: Vec<(String, PathBuf)> = Vec::new();
-    for re in &res {
+    for re in res {
         let group: Vec<&RunData> = runs.iter().filter(|r| r.wave().re == *re).collect();
         let mut ek = Vec::new();
         let mut om = Vec::new();
@@ -410,7 +442,16 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
             ));
         }
     }
-    // Fig. 11: final ΔE_ω over Re for each ε, linear theory dashed
+    Ok(figures)
+}
+
+/// Fig. 11: the final ΔE_ω over Re for each ε, linear theory dashed.
+fn fig11(
+    rows: &[TableRow],
+    res: &[f64],
+    epss: &[f64],
+    out: &Path,
+) -> Result<(String, PathBuf), ReportError> {
     let mut lines = Vec::new();
     for (c, e) in epss.iter().enumerate() {
         let pts: Vec<(f64, f64)> = rows
@@ -427,7 +468,7 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
         });
     }
     let mut reference: Vec<(f64, f64)> = Vec::new();
-    for re in &res {
+    for re in res {
         if let Some(r) = rows.iter().find(|r| r.re == *re) {
             reference.push((re.log10(), r.ref_de_omega));
         }
@@ -447,22 +488,21 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
             y_label: "ΔE_ω(t_f) / E_M0".into(),
             lines,
             log10_x: true,
-            x_ticks: Some(res.clone()),
+            x_ticks: Some(res.to_vec()),
             note: None,
         },
     )?;
-    figures.push(("ΔE_ω(t_f) over Re and ε (Fig. 11)".into(), f));
-    for r in runs {
-        let prefix = format!("Re{}_eps{}_", r.wave().re, r.wave().eps);
-        for f in particle_plots(r, out, &prefix)? {
-            figures.push((
-                format!("vorticity, Re = {}, ε = {}", r.wave().re, r.wave().eps),
-                f,
-            ));
-        }
-    }
+    Ok(("ΔE_ω(t_f) over Re and ε (Fig. 11)".into(), f))
+}
 
-    // report.md and report.html
+/// report.md and report.html: the parameters, any warnings, the tables and the figures.
+fn documents(
+    runs: &[RunData],
+    rows: &[TableRow],
+    warnings: &[String],
+    md: &str,
+    figures: &[(String, PathBuf)],
+) -> (String, String) {
     let c = &runs[0].case;
     let start = match runs[0].wave().init {
         sph_energy::analytic::InitKind::NormalMode => "the damped normal mode (IC-N)",
@@ -488,7 +528,7 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
     let mut html = format!(
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>sph-energy report</title><style>body{{font-family:sans-serif;max-width:1000px;margin:auto}} table{{border-collapse:collapse}} td,th{{border:1px solid #999;padding:3px 6px;text-align:right;white-space:nowrap}} img{{max-width:100%}}</style></head><body>\n<h1>Energy decomposition of the viscous standing wave</h1>\n<p>Reproduction of Colagrossi, Bouscasse &amp; Souto-Iglesias §V with sph-energy.</p>\n<p>{params}.</p>\n<table><tr><th>Re</th><th>ε</th><th>t_f/T_lin</th><th>Q</th><th>paper Q</th><th>E_M/E_M0</th><th>ΔE_C/E_M0</th><th>residual</th><th>ΔE_ω/E_M0</th><th>ΔE_ω/ΔE_D+B</th><th>linear share</th><th>FS mismatch</th><th>share, Q</th><th>FS mismatch, Q</th></tr>\n"
     );
-    for r in &rows {
+    for r in rows {
         let _ = writeln!(
             html,
             "<tr><td>{}</td><td>{}</td><td>{:.1}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td><td>{:.4}</td></tr>",
@@ -509,7 +549,7 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
         );
     }
     html.push_str("</table>\n");
-    for (caption, f) in &figures {
+    for (caption, f) in figures {
         let name = f.file_name().expect("file").to_string_lossy();
         let _ = writeln!(rmd, "### {caption}\n\n![{caption}]({name})\n");
         let _ = writeln!(
@@ -518,9 +558,5 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
         );
     }
     html.push_str("</body></html>\n");
-    let p = out.join("report.md");
-    atomic_write(&p, rmd.as_bytes()).map_err(io(&p))?;
-    let p = out.join("report.html");
-    atomic_write(&p, html.as_bytes()).map_err(io(&p))?;
-    Ok(())
+    (rmd, html)
 }

@@ -3,7 +3,7 @@
 //! it was evaluated, particle pictures of a field at the snapshot times; linear theory dashed
 //! where the case has one (the standing wave).
 
-use crate::plots::{LinePlot, ScatterPlot, scatter_plot, with_suffix};
+use crate::plots::{Line, LinePlot, ScatterPlot, scatter_plot, with_suffix};
 use crate::run_data::{ReportError, RunData, dec, input, line, plot};
 use sph_energy::output::{read_pvd, read_vtu};
 use std::path::{Path, PathBuf};
@@ -199,15 +199,58 @@ pub fn plot_run_with(dir: &Path, opts: PlotOptions) -> Result<Vec<PathBuf>, Repo
         sph_energy::text::sig(e_value, 4),
         run.unit("energy")
     ));
+    let with_delta = run.energy.iter().any(|r| r.extras.is_some());
+    let with_tank = run.energy.iter().any(|r| r.tank.is_some());
+    let budget = budget_lines(&run, with_delta, with_tank);
+    let mut files = vec![plot(
+        &out.join("energy"),
+        &LinePlot {
+            title: format!("Energy budget, {title}"),
+            x_label: t_label.into(),
+            y_label: format!("E / {e_name}"),
+            lines: budget,
+            note: e_note.clone(),
+            ..LinePlot::default()
+        },
+    )?];
+    files.push(plot(
+        &out.join("residual"),
+        &LinePlot {
+            title: format!("Energy residual, {title}"),
+            x_label: t_label.into(),
+            y_label: format!("residual (per {})", energy_scale_name(&run)),
+            lines: residual_lines(&run, with_delta, with_tank),
+            ..LinePlot::default()
+        },
+    )?);
+    if run.energy.iter().any(|r| r.decomposition.is_some()) {
+        files.push(plot(
+            &out.join("decomposition"),
+            &LinePlot {
+                title: format!("Dissipation, {title}"),
+                x_label: t_label.into(),
+                y_label: format!("ΔE / {e_name}"),
+                lines: decomposition_lines(&run, with_delta),
+                note: e_note.clone(),
+                ..LinePlot::default()
+            },
+        )?);
+    }
+    files.extend(gauge_plot(&run, &out, &title, opts.gauge_filter)?);
+    files.extend(structure_plots(&run, &out, &title)?);
+    files.extend(particle_plots(&run, &out, "")?);
+    Ok(files)
+}
+
+/// The curves of energy.png: the budget's terms, each its own colour; the references dashed in
+/// the colour of what they model.
+fn budget_lines(run: &RunData, with_delta: bool, with_tank: bool) -> Vec<Line> {
     let em_ec: Vec<(f64, f64)> = run
         .normalised(|r| r.e_m)
         .iter()
         .zip(run.normalised(|r| r.e_c))
         .map(|(a, b)| (a.0, a.1 + b.1))
         .collect();
-    let with_delta = run.energy.iter().any(|r| r.extras.is_some());
-    let with_tank = run.energy.iter().any(|r| r.tank.is_some());
-    // every curve its own colour; the references dashed in the colour of what they model
     let mut budget = vec![
         line("E_K", run.normalised(|r| r.e_k), 0, false),
         line("ΔE_P", run.normalised(|r| r.e_p), 1, false),
@@ -254,17 +297,12 @@ pub fn plot_run_with(dir: &Path, opts: PlotOptions) -> Result<Vec<PathBuf>, Repo
             true,
         ));
     }
-    let mut files = vec![plot(
-        &out.join("energy"),
-        &LinePlot {
-            title: format!("Energy budget, {title}"),
-            x_label: t_label.into(),
-            y_label: format!("E / {e_name}"),
-            lines: budget,
-            note: e_note.clone(),
-            ..LinePlot::default()
-        },
-    )?];
+    budget
+}
+
+/// The curves of residual.png: the two closures of the frame (IV.33, IV.32), with the terms the
+/// case has, and the lab frame's of a moving tank.
+fn residual_lines(run: &RunData, with_delta: bool, with_tank: bool) -> Vec<Line> {
     let minus = |with: bool, term: &str| {
         if with {
             format!(" − {term}")
@@ -272,118 +310,98 @@ pub fn plot_run_with(dir: &Path, opts: PlotOptions) -> Result<Vec<PathBuf>, Repo
             String::new()
         }
     };
-    files.push(plot(
-        &out.join("residual"),
-        &LinePlot {
-            title: format!("Energy residual, {title}"),
-            x_label: t_label.into(),
-            y_label: format!("residual (per {})", energy_scale_name(&run)),
-            lines: vec![
-                line(
-                    format!(
-                        "E_K + ΔE_P + ΔE_C − ΔE_D+B − ΔE_wall{}{} − E_M0 (IV.33)",
-                        minus(with_delta, "ΔE_δ"),
-                        minus(with_tank, "ΔE_ext")
-                    ),
-                    run.scaled(|r| r.residual, 1.0),
-                    0,
-                    false,
-                ),
-                line(
-                    format!(
-                        "E_K + ΔE_P + E_I − ΔE_wall{}{} − E_M0 (IV.32)",
-                        minus(with_delta, "ΔE_δ"),
-                        minus(with_tank, "ΔE_ext")
-                    ),
-                    run.scaled(|r| r.residual_internal, 1.0),
-                    1,
-                    false,
-                ),
-            ]
-            .into_iter()
-            .chain(with_tank.then(|| {
-                line(
-                    "lab frame, with W_tank (10.5, 10.8)",
-                    run.scaled(|r| r.tank.map_or(0.0, |t| t.residual_lab), 1.0),
-                    2,
-                    false,
-                )
-            }))
-            .collect(),
-            ..LinePlot::default()
-        },
-    )?);
-    if run.energy.iter().any(|r| r.decomposition.is_some()) {
-        let mut lines = vec![
-            line("ΔE_D+B (SPH)", run.normalised(|r| r.de_db), 0, false),
-            line("ΔE_ω (MLS)", run.normalised(dec!(de_omega)), 1, false),
-            line(
-                "ΔE_FS (MLS, IV.36)",
-                run.normalised(dec!(de_fs_mls)),
-                2,
-                false,
+    vec![
+        line(
+            format!(
+                "E_K + ΔE_P + ΔE_C − ΔE_D+B − ΔE_wall{}{} − E_M0 (IV.33)",
+                minus(with_delta, "ΔE_δ"),
+                minus(with_tank, "ΔE_ext")
             ),
-            line(
-                "ΔE_FS (subtraction, IV.37)",
-                run.normalised(dec!(de_fs_sub)),
-                3,
-                false,
+            run.scaled(|r| r.residual, 1.0),
+            0,
+            false,
+        ),
+        line(
+            format!(
+                "E_K + ΔE_P + E_I − ΔE_wall{}{} − E_M0 (IV.32)",
+                minus(with_delta, "ΔE_δ"),
+                minus(with_tank, "ΔE_ext")
             ),
-        ];
-        if run.has_q() {
-            // the second-order forms (docs/theory.md §7.3)
-            lines.push(line(
-                "ΔE_ω (quadratic MLS)",
-                run.normalised(dec!(de_omega_q)),
-                4,
-                false,
-            ));
-            lines.push(line(
-                "ΔE_FS (on the surface)",
-                run.normalised(dec!(de_fs_q)),
-                5,
-                false,
-            ));
-        }
-        // the numerical terms beside the physical ones: the wall pressure work and δ-SPH
+            run.scaled(|r| r.residual_internal, 1.0),
+            1,
+            false,
+        ),
+    ]
+    .into_iter()
+    .chain(with_tank.then(|| {
+        line(
+            "lab frame, with W_tank (10.5, 10.8)",
+            run.scaled(|r| r.tank.map_or(0.0, |t| t.residual_lab), 1.0),
+            2,
+            false,
+        )
+    }))
+    .collect()
+}
+
+/// The curves of decomposition.png: ΔE_D+B and its two parts both ways, the second-order forms,
+/// the numerical terms beside them (the wall pressure work, δ-SPH) and linear theory.
+fn decomposition_lines(run: &RunData, with_delta: bool) -> Vec<Line> {
+    let mut lines = vec![
+        line("ΔE_D+B (SPH)", run.normalised(|r| r.de_db), 0, false),
+        line("ΔE_ω (MLS)", run.normalised(dec!(de_omega)), 1, false),
+        line(
+            "ΔE_FS (MLS, IV.36)",
+            run.normalised(dec!(de_fs_mls)),
+            2,
+            false,
+        ),
+        line(
+            "ΔE_FS (subtraction, IV.37)",
+            run.normalised(dec!(de_fs_sub)),
+            3,
+            false,
+        ),
+    ];
+    if run.has_q() {
+        // the second-order forms (docs/theory.md §7.3)
         lines.push(line(
-            "ΔE_wall (wall pressure work)",
-            run.normalised(|r| r.de_wall),
-            8,
+            "ΔE_ω (quadratic MLS)",
+            run.normalised(dec!(de_omega_q)),
+            4,
             false,
         ));
-        if with_delta {
-            lines.push(line(
-                "ΔE_δ (density diffusion)",
-                run.normalised(|r| r.extras.map_or(0.0, |x| x.de_delta)),
-                6,
-                false,
-            ));
-        }
-        if run.reference.is_some() {
-            lines.push(line(
-                "ΔE_ω (linear theory)",
-                run.reference_series(|r| r.de_omega),
-                1,
-                true,
-            ));
-        }
-        files.push(plot(
-            &out.join("decomposition"),
-            &LinePlot {
-                title: format!("Dissipation, {title}"),
-                x_label: t_label.into(),
-                y_label: format!("ΔE / {e_name}"),
-                lines,
-                note: e_note.clone(),
-                ..LinePlot::default()
-            },
-        )?);
+        lines.push(line(
+            "ΔE_FS (on the surface)",
+            run.normalised(dec!(de_fs_q)),
+            5,
+            false,
+        ));
     }
-    files.extend(gauge_plot(&run, &out, &title, opts.gauge_filter)?);
-    files.extend(structure_plots(&run, &out, &title)?);
-    files.extend(particle_plots(&run, &out, "")?);
-    Ok(files)
+    // the numerical terms beside the physical ones: the wall pressure work and δ-SPH
+    lines.push(line(
+        "ΔE_wall (wall pressure work)",
+        run.normalised(|r| r.de_wall),
+        8,
+        false,
+    ));
+    if with_delta {
+        lines.push(line(
+            "ΔE_δ (density diffusion)",
+            run.normalised(|r| r.extras.map_or(0.0, |x| x.de_delta)),
+            6,
+            false,
+        ));
+    }
+    if run.reference.is_some() {
+        lines.push(line(
+            "ΔE_ω (linear theory)",
+            run.reference_series(|r| r.de_omega),
+            1,
+            true,
+        ));
+    }
+    lines
 }
 
 /// The centred moving average of `pts` (sorted in t) over a window of width `w`.

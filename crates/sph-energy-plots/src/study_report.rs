@@ -8,8 +8,8 @@
 use crate::plots::LinePlot;
 use crate::run_data::{ReportError, RunData, input, line, plot};
 use sph_energy::analytic::sloshing::first_harmonic;
-use sph_energy::apps::standing_wave::sweep::RunState;
 use sph_energy::output::atomic_write;
+use sph_energy::study::RunState;
 use sph_energy::study::{Study, state};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

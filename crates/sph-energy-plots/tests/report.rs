@@ -1,7 +1,8 @@
 //! Sweep resume logic and the report of a tiny matrix.
 
-use sph_energy::apps::standing_wave::sweep::{Matrix, RunState, execute, runs, state};
 use sph_energy::run::{Quiet, RunConfig};
+use sph_energy::study::RunState;
+use sph_energy::study::matrix::{Matrix, execute, runs, state};
 use std::path::PathBuf;
 
 fn no_snapshots() -> RunConfig {
@@ -35,7 +36,7 @@ fn completed_runs_are_skipped_and_changed_ones_rerun() {
         assert!(execute(s, &no_snapshots(), &mut Quiet).unwrap().is_some());
         assert_eq!(state(s), RunState::Completed);
     }
-    let stamp = |s: &sph_energy::apps::standing_wave::sweep::RunSpec| {
+    let stamp = |s: &sph_energy::study::matrix::RunSpec| {
         std::fs::metadata(s.dir.join("summary.json"))
             .unwrap()
             .modified()
@@ -174,7 +175,7 @@ fn report_of_a_tiny_matrix_writes_every_file() {
 /// `allow_missing` and named in the report.
 #[test]
 fn a_report_names_the_runs_it_lacks() {
-    use sph_energy::apps::standing_wave::sweep::write_matrix;
+    use sph_energy::study::matrix::write_matrix;
     let (m, dir) = tiny("report-missing");
     write_matrix(&m, &dir).unwrap();
     for s in runs(&m, &dir).unwrap() {

@@ -8,12 +8,12 @@
 //! time, else the trapezoid of the snapshot P_DB; dE_FS_sub = dE_DB - dE_omega (eq. IV.37).
 
 use crate::case::Case;
-use crate::diagnostics::dissipation::{
-    Convention, Diagnostics, Trapezoid, fs_by_subtraction, fs_by_subtraction_q,
-};
+use crate::diagnostics::Diagnostics;
+use crate::diagnostics::dissipation::{Convention, DecompositionIntegrals, Trapezoid};
+use crate::ledger::Budget;
 use crate::output::{atomic_write, read_pvd, read_vtu};
-use crate::particles::{Accumulators, State};
-use crate::records::{ANALYSE_COLUMNS, AnalyseRow, EnergyRow};
+use crate::particles::State;
+use crate::records::{ANALYSE_COLUMNS, AnalyseRow, DecompositionRow, EnergyRow};
 use crate::run::RunError;
 use crate::scheme::Workspace;
 use std::fmt::Write as _;
@@ -76,15 +76,9 @@ pub fn analyse(dir: &Path) -> Result<Analysis, RunError> {
     };
     let mut ws = Workspace::default();
     let mut diag = Diagnostics::default();
-    let mut db_q = Trapezoid::default();
-    let (mut om, mut fs, mut om_q, mut fs_q, mut b_q, mut db) = (
-        Trapezoid::default(),
-        Trapezoid::default(),
-        Trapezoid::default(),
-        Trapezoid::default(),
-        Trapezoid::default(),
-        Trapezoid::default(),
-    );
+    let mut integrals = DecompositionIntegrals::default();
+    // the snapshots' own quadrature of P_DB, where energy.csv does not have the time
+    let mut db = Trapezoid::default();
     let mut rows = Vec::new();
     for (t, file) in entries {
         let path = dir.join(&file);
@@ -102,7 +96,7 @@ pub fn analyse(dir: &Path) -> Result<Analysis, RunError> {
             mass,
             id: (0..n as u64).collect(),
             t,
-            acc: Accumulators::default(),
+            acc: Budget::default(),
             rig: Default::default(),
         };
         let err = |source| RunError::Neighbours { step: 0, t, source };
@@ -112,36 +106,15 @@ pub fn analyse(dir: &Path) -> Result<Analysis, RunError> {
         let d = diag
             .evaluate(scheme, &state, Convention::Standard)
             .map_err(err)?;
-        let de_omega = om.push(t, d.p_omega);
-        let de_fs = fs.push(t, d.p_fs_mls);
-        let de_fs_q = fs_q.push(t, d.p_fs_q);
-        let de_omega_q = om_q.push(t, d.p_omega_q);
-        let de_b_q = b_q.push(t, d.p_bulk_q);
-        let de_db_q = db_q.push(t, d.p_db_q);
-        let de_db_trap = db.push(t, p.p_db);
-        let de_db = run_de_db(t).unwrap_or(de_db_trap);
+        let sample = integrals.push(t, d);
+        let p_db = p.budget.db;
+        let trapezoid = db.push(t, p_db);
+        let de_db = run_de_db(t).unwrap_or(trapezoid);
         rows.push(AnalyseRow {
             t,
-            p_db: p.p_db,
-            p_omega: d.p_omega,
-            p_fs_mls: d.p_fs_mls,
-            p_fs_sub: fs_by_subtraction(p.p_db, d.p_omega),
-            de_omega,
-            de_fs_mls: de_fs,
-            de_fs_sub: fs_by_subtraction(de_db, de_omega),
+            p_db,
             de_db,
-            p_b_mls: d.p_bulk,
-            n_surface: d.n_surface,
-            n_mls_flagged: d.n_mls_flagged,
-            p_omega_q: d.p_omega_q,
-            p_fs_q: d.p_fs_q,
-            de_omega_q,
-            de_fs_q,
-            de_fs_sub_q: fs_by_subtraction_q(de_db, de_omega_q, de_b_q),
-            p_b_q: d.p_bulk_q,
-            de_b_q,
-            p_db_q: d.p_db_q,
-            de_db_q,
+            dec: DecompositionRow::new(p_db, de_db, &sample),
         });
     }
     let names: Vec<&str> = ANALYSE_COLUMNS.iter().map(|c| c.name).collect();

@@ -2,6 +2,7 @@
 //! advanced in time (positions, velocities, densities, internal energies, masses, ids) with the
 //! time integrals of the powers that close the energy budget.
 
+pub use crate::ledger::Budget;
 use serde::{Deserialize, Serialize};
 
 /// Spatial dimension of the solver.
@@ -10,26 +11,15 @@ pub const DIM: usize = 2;
 /// A 2D vector (x, z).
 pub type Vec2 = [f64; DIM];
 
-/// Time integrals of the powers, ΔE_X = ∫ P_X dt (paper eq. IV.34), advanced inside the RK4 stages
-/// with weights (1, 2, 2, 1)/6 (docs/theory.md §5.1).
+/// The structure's state (sway displacement and velocity), advanced by the RK4 stages with the
+/// fluid; zero without a rig (docs/theory.md §10.4).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct Accumulators {
-    /// ΔE_{D+B} = ∫ P_{D+B} dt (≤ 0), wall viscous part included.
-    pub de_db: f64,
-    /// ∫ P_visc,wall dt (≤ 0), the wall part of `de_db`.
-    pub de_visc_wall: f64,
-    /// ∫ P_wall,p dt: ghost pressure work (docs/theory.md §3.2).
-    pub de_wall: f64,
-    /// ∫ P_C dt: compressible power integrated in time (compare with the state function ΔE_C).
-    pub de_c: f64,
-    /// ∫ P_δ dt: the power of the δ-SPH density diffusion (docs/theory.md §0.4), 0 without it.
-    pub de_delta: f64,
-    /// ∫ P_ext dt: the work of a moving tank's body force in the tank frame (eq. 10.2).
-    pub de_ext: f64,
-    /// ∫ P_tank dt: the work the tank does on the fluid in the lab (eq. 10.4).
-    pub de_tank: f64,
-    /// ∫ (F^ext Ẋ − c_s Ẋ²) dt: the work of the rig's external force and damper (eq. 10.7).
-    pub de_rig: f64,
+pub struct RigState {
+    pub x: f64,
+    pub v: f64,
+    /// Ẍ of the last evaluation (the previous RK4 stage): the acceleration the wall model's
+    /// apparent gravity uses, since the fluid force of the same stage depends on it (§10.4).
+    pub a: f64,
 }
 
 /// The particle state advanced in time.
@@ -45,9 +35,11 @@ pub struct State {
     /// Particle ids (lattice order at t = 0).
     pub id: Vec<u64>,
     pub t: f64,
-    pub acc: Accumulators,
+    /// ΔE_X = ∫ P_X dt of the ledger's terms (paper eq. IV.34), advanced inside the RK4 stages
+    /// with weights (1, 2, 2, 1)/6 (docs/theory.md §5.1).
+    pub acc: Budget,
     /// The structure of a tank on a rig (zero otherwise), advanced with the fluid.
-    pub rig: crate::motion::RigState,
+    pub rig: RigState,
 }
 
 impl State {

@@ -4,16 +4,17 @@
 #![allow(clippy::needless_range_loop)]
 
 use sph_energy::apps::standing_wave::StandingWave;
-use sph_energy::boundary::{Domain, Side};
+use sph_energy::diagnostics::Diagnostics;
 use sph_energy::diagnostics::dissipation::{
-    Convention, Diagnostics, DissipationPowers, Trapezoid, fs_by_subtraction, fs_by_subtraction_q,
-    fs_closure,
+    Convention, DissipationPowers, Trapezoid, fs_by_subtraction, fs_by_subtraction_q, fs_closure,
 };
+use sph_energy::domain::{Domain, Side};
 use sph_energy::integrator::Rk4;
 use sph_energy::kernel::WendlandC2;
+use sph_energy::ledger::Budget;
 use sph_energy::output::read_csv;
+use sph_energy::particles::State;
 use sph_energy::particles::Vec2;
-use sph_energy::particles::{Accumulators, State};
 use sph_energy::run::{Quiet, RunConfig, run};
 use sph_energy::scheme::{Physics, Powers, Scheme, Workspace};
 use std::f64::consts::PI;
@@ -28,7 +29,7 @@ fn state(pos: Vec<Vec2>, vel: Vec<Vec2>, dx: f64) -> State {
         mass: vec![dx * dx; n],
         id: (0..n as u64).collect(),
         t: 0.0,
-        acc: Accumulators::default(),
+        acc: Budget::default(),
         rig: Default::default(),
     }
 }
@@ -279,7 +280,11 @@ fn rotating_disc_free_surface_power() {
         st.mass = vec![vol; n];
         let (pw, p) = open_box_powers(&st, dx, mu);
         let scale = 4.0 * mu * omega * omega * area;
-        assert!(pw.p_db.abs() < 1e-12 * scale, "P_DB = {:e}", pw.p_db);
+        assert!(
+            pw.budget.db.abs() < 1e-12 * scale,
+            "P_DB = {:e}",
+            pw.budget.db
+        );
         assert!(
             (p.p_omega + scale).abs() < 1e-9 * scale,
             "P_ω = {:e}",
@@ -358,21 +363,21 @@ fn standing_wave_free_surface_term_two_ways() {
             sample(&st, &mut d);
         }
     }
-    let sub = fs_by_subtraction(st.acc.de_db, om.integral);
+    let sub = fs_by_subtraction(st.acc.db, om.integral);
     let mismatch = (fs.integral - sub).abs() / sub.abs();
     let transposed = (fs_t.integral - sub).abs() / sub.abs();
     eprintln!(
         "ΔE_DB = {:e}, ΔE_ω = {:e}, ΔE_FS^MLS = {:e}, ΔE_FS^sub = {sub:e}: mismatch {mismatch:.4}, transposed {transposed:.4}",
-        st.acc.de_db, om.integral, fs.integral
+        st.acc.db, om.integral, fs.integral
     );
     assert!(mismatch < 0.10, "mismatch {mismatch}");
     // the second-order forms (docs/theory.md §7.3, the bulk term −3μ∫(div u)² kept) agree
     // better: measured 4.3 % against 8.3 % here (3.3 % with the bulk term lacking the scheme's
     // λ = μ, a closure that the potential-flow test above refutes)
-    let sub_q = fs_by_subtraction_q(st.acc.de_db, om_q.integral, b_q.integral);
+    let sub_q = fs_by_subtraction_q(st.acc.db, om_q.integral, b_q.integral);
     let mismatch_q = (fs_q.integral - sub_q).abs() / sub_q.abs();
     let closure = fs_closure(fs_q.integral, db_q.integral, om_q.integral, b_q.integral);
-    let excess = (db_q.integral - st.acc.de_db) / db_q.integral.abs();
+    let excess = (db_q.integral - st.acc.db) / db_q.integral.abs();
     eprintln!(
         "second-order forms: ΔE_ω^Q = {:e}, ΔE_FS^Q = {:e}: mismatch {mismatch_q:.4}; ΔE_DB^Q = {:e}, excess {excess:.4}, closure {closure:.4}",
         om_q.integral, fs_q.integral, db_q.integral
@@ -386,9 +391,9 @@ fn standing_wave_free_surface_term_two_ways() {
         "the transposed convention passed: {transposed}"
     );
     // the enstrophy share against linear theory's over the same half period: the scheme
-    // dissipates more than the continuum at the surface (docs/validation/free-surface-term.md),
+    // dissipates more than the continuum at the surface (docs/validation/free-surface-term/README.md),
     // so its share is lower, measured 0.284 against 0.396 (0.72 of it) at H/Δx = 40
-    let share = om.integral / st.acc.de_db;
+    let share = om.integral / st.acc.db;
     let steps = 500;
     let lin = sph_energy::analytic::reference(
         125.0,
@@ -461,10 +466,10 @@ fn analyse_recomputes_the_decomposition_from_snapshots() {
     for (a, e) in rows.iter().zip(&energy) {
         assert_eq!(a.t, e[c("t")]);
         assert_eq!(a.p_db, e[c("P_DB")]);
-        assert_eq!(a.p_omega, e[c("P_omega")]);
-        assert_eq!(a.p_fs_mls, e[c("P_FS_mls")]);
-        assert_eq!(a.de_omega, e[c("dE_omega")]);
-        assert_eq!(a.de_fs_sub, e[c("dE_FS_sub")]);
+        assert_eq!(a.dec.p_omega, e[c("P_omega")]);
+        assert_eq!(a.dec.p_fs_mls, e[c("P_FS_mls")]);
+        assert_eq!(a.dec.de_omega, e[c("dE_omega")]);
+        assert_eq!(a.dec.de_fs_sub, e[c("dE_FS_sub")]);
     }
     // the snapshots' per-particle shares of P_DB (the scheme) and P_DB^Q (the resolved field)
     // add up to the rows' powers (summed in another order: to rounding)
@@ -496,7 +501,7 @@ fn analyse_recomputes_the_decomposition_from_snapshots() {
 /// The paper's forms converge at first order at the surface (P_FS^MLS) and about second order in
 /// the volume (P_ω^MLS, through its surface layer); the second-order forms of docs/theory.md
 /// §7.3 (quadratic MLS; the surface integral on the surface) converge faster. Measured
-/// (docs/validation/free-surface-term.md): P_FS^MLS +9.6 %, +7.2 %; P_FS^Q +2.5 %, +0.55 %;
+/// (docs/validation/free-surface-term/README.md): P_FS^MLS +9.6 %, +7.2 %; P_FS^Q +2.5 %, +0.55 %;
 /// P_ω^MLS −32 %, −11 %; P_ω^Q −2.9 %, −0.2 % at H/Δx 50, 100.
 #[test]
 fn second_order_forms_converge_to_linear_theory_at_t0() {
@@ -574,11 +579,11 @@ fn monaghan_cleary_bulk_viscosity_closes_with_the_bulk_term() {
         let st = state(pos, vel, dx);
         let (pw, p) = open_box_powers(&st, dx, mu);
         rows.push([
-            pw.p_db / exact - 1.0,
+            pw.budget.db / exact - 1.0,
             p.p_bulk_q / exact - 1.0,
             p.p_omega_q / exact,
             p.p_fs_q / exact,
-            (p.p_omega_q + p.p_bulk_q + p.p_fs_q) / pw.p_db - 1.0,
+            (p.p_omega_q + p.p_bulk_q + p.p_fs_q) / pw.budget.db - 1.0,
             p.p_db_q / exact - 1.0,
         ]);
     }
@@ -614,7 +619,7 @@ fn monaghan_cleary_bulk_viscosity_closes_with_the_bulk_term() {
 /// at about second order, the scheme's excess dissipation over the continuum one of its own field
 /// at about first order. Measured here 12.1 → 3.8 % and 8.2 → 3.5 % (H/Δx 40 → 80), while the
 /// mismatch, where the two partly cancel, goes 1.4 → 2.1 %; to t_f at H/Δx 50, 100, 200 the
-/// runs give 9.2, 2.5, 0.49 % and 6.4, 2.9, 1.3 % (docs/validation/free-surface-term.md).
+/// runs give 9.2, 2.5, 0.49 % and 6.4, 2.9, 1.3 % (docs/validation/free-surface-term/README.md).
 #[test]
 fn surface_term_converges_to_its_volume_form_and_the_scheme_excess_at_first_order() {
     let mut found = Vec::new();
@@ -635,7 +640,7 @@ fn surface_term_converges_to_its_volume_form_and_the_scheme_excess_at_first_orde
         .unwrap();
         let _ = std::fs::remove_dir_all(dir);
         let d = s.decomposition.unwrap();
-        let excess = (d.de_db_q - s.final_energies.de_db) / d.de_db_q.abs();
+        let excess = (d.de_db_q - s.final_energies.budget.db) / d.de_db_q.abs();
         assert!((excess - d.dissipation_excess_q).abs() < 1e-12);
         found.push([d.fs_closure_q, excess, d.fs_mismatch_q]);
     }

@@ -1,5 +1,5 @@
-//! Small versions of the dam-break validation (docs/validation/dam-break.md) against the
-//! experiments' data kept in docs/validation/data: the collapsing column's front against Martin
+//! Small versions of the dam-break validation (docs/validation/dam-break/README.md) against the
+//! experiments' data kept in docs/validation/dam-break/data: the collapsing column's front against Martin
 //! & Moyce (1952) and the far-wall pressure at P1 against Buchner (2002), at the coarsest
 //! resolution that shows them, with the deviations measured there as the bounds.
 
@@ -12,10 +12,10 @@ use std::path::Path;
 mod common;
 use common::load_case as load;
 
-/// The (x, y) rows of a data file of docs/validation/data (`#` comments, one header line).
+/// The (x, y) rows of a data file of docs/validation/dam-break/data (`#` comments, one header line).
 fn data(name: &str) -> Vec<(f64, f64)> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../docs/validation/data")
+        .join("../../docs/validation/dam-break/data")
         .join(name);
     std::fs::read_to_string(path)
         .unwrap()
@@ -106,7 +106,7 @@ fn the_column_front_follows_martin_and_moyce() {
 /// Buchner's gauge P1 after his measured rise (t √(g/H) = 2.49; the computed one rises at 2.60 at
 /// H/Δx = 40, 3.2 here) and before 3.3, and the run-up plateau's mean pressure over 4.5–5.5 is
 /// his within 15 % (0.47–0.48 against 0.53 at H/Δx = 40–160; the impact itself is not resolved,
-/// docs/validation/dam-break.md).
+/// docs/validation/dam-break/README.md).
 #[test]
 fn the_far_wall_pressure_follows_buchner() {
     let mut case = load("dam_break.toml");
@@ -116,7 +116,7 @@ fn the_far_wall_pressure_follows_buchner() {
         &mut case.domain.x_max,
         &mut case.domain.z_min,
     ] {
-        *s = sph_energy::boundary::Side::FreeSlip;
+        *s = sph_energy::domain::Side::FreeSlip;
     }
     case.time.t_end = 6.5;
     let dir = std::env::temp_dir().join(format!("sph-energy-buchner-{}", std::process::id()));

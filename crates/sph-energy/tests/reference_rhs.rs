@@ -4,8 +4,9 @@
 
 #![allow(clippy::needless_range_loop)]
 
-use sph_energy::boundary::mirror::{GhostParams, Ghosts, build_ghosts};
-use sph_energy::boundary::{Domain, Side};
+use sph_energy::boundary::mirror::build_ghosts;
+use sph_energy::boundary::{GhostParams, Ghosts};
+use sph_energy::domain::{Domain, Side};
 use sph_energy::kernel::WendlandC2;
 use sph_energy::particles::Vec2;
 use sph_energy::scheme::{Physics, Scheme, Workspace};

@@ -3,7 +3,7 @@
 
 #![allow(clippy::needless_range_loop)]
 
-use sph_energy::boundary::{Domain, Side};
+use sph_energy::domain::{Domain, Side};
 use sph_energy::kernel::WendlandC2;
 use sph_energy::particles::Vec2;
 use sph_energy::scheme::{Physics, Scheme, Workspace};
@@ -61,17 +61,20 @@ fn check_energy_identity(s: &Scheme, c: &Cloud) {
     let mut ws = Workspace::default();
     let p = s.rhs(&mut ws, &c.pos, &c.vel, &c.rho, &c.mass).unwrap();
     // Σ m u·a + Σ m g w + Σ m ė - P_wall,p = 0   (docs/theory.md §5.2; Σ m g w = -Σ m g·u)
-    let sum = p.dek_dt - p.p_gravity + p.dei_dt - p.p_wall;
-    let scale = p.dek_dt.abs() + p.p_gravity.abs() + p.dei_dt.abs() + p.p_wall.abs();
+    let sum = p.dek_dt - p.p_gravity + p.dei_dt - p.budget.wall;
+    let scale = p.dek_dt.abs() + p.p_gravity.abs() + p.dei_dt.abs() + p.budget.wall.abs();
     assert!(
         sum.abs() <= 1e-13 * scale,
         "energy identity: {sum:e} against terms of size {scale:e}"
     );
     // dE_I/dt = P_C - P_{D+B}   (eq. IV.31)
-    assert!((p.dei_dt - (p.p_c - p.p_db)).abs() <= 1e-13 * (p.p_c.abs() + p.p_db.abs()));
+    assert!(
+        (p.dei_dt - (p.budget.c - p.budget.db)).abs()
+            <= 1e-13 * (p.budget.c.abs() + p.budget.db.abs())
+    );
     // the fluid-fluid viscous term is dissipative pair by pair (docs/theory.md §0.2); the ghost part is
     // not sign-definite per particle for arbitrary velocity fields, so it is not asserted
-    assert!(p.p_db - p.p_visc_wall < 0.0);
+    assert!(p.budget.db - p.budget.visc_wall < 0.0);
     for r in &ws.rates_by_particle() {
         assert!(r.p_db_fluid <= 0.0);
     }
@@ -176,15 +179,15 @@ fn energy_identity_with_dummy_walls_delta_and_a_moving_tank() {
         p.dek_dt,
         -p.p_gravity,
         de_c,
-        -p.p_db,
-        -p.p_wall,
-        -p.p_delta,
-        -p.p_ext,
+        -p.budget.db,
+        -p.budget.wall,
+        -p.budget.delta,
+        -p.budget.ext,
     ];
     let sum: f64 = terms.iter().sum();
     let scale: f64 = terms.iter().map(|t| t.abs()).sum();
     assert!(
-        p.p_delta != 0.0 && p.p_ext != 0.0 && p.p_wall != 0.0,
+        p.budget.delta != 0.0 && p.budget.ext != 0.0 && p.budget.wall != 0.0,
         "{p:?}"
     );
     assert!(
@@ -288,9 +291,9 @@ energy_interval = 0.1
         pa.dek_dt,
         -pa.p_gravity,
         de_c,
-        -pa.p_db,
-        -pa.p_wall,
-        -pa.p_delta,
+        -pa.budget.db,
+        -pa.budget.wall,
+        -pa.budget.delta,
     ];
     let sum: f64 = terms.iter().sum();
     let scale: f64 = terms.iter().map(|t| t.abs()).sum();

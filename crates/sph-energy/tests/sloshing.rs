@@ -2,11 +2,11 @@
 //! tank-frame budget with the body force's work, and the lab-frame budget with the tank's work,
 //! close to the time-integration error; liquid + structure on a rig), the linear sloshing
 //! frequency ω₁² = g k tanh(k d), and the linear potential force under sway (Faltinsen & Timokha
-//! 2009). The long versions, at three resolutions, are docs/validation/sloshing.md.
+//! 2009). The long versions, at three resolutions, are docs/validation/sloshing/README.md.
 
 use sph_energy::analytic::sloshing::{RectTank, first_harmonic, fit_damped_harmonic};
 use sph_energy::case::Case;
-use sph_energy::motion::{SignalSpec, TankSpec};
+use sph_energy::case::{SignalSpec, TankSpec};
 use sph_energy::records::EnergyRow;
 use sph_energy::run::{Quiet, RunConfig, run};
 

@@ -78,7 +78,7 @@ fn energy_residual_falls_with_the_courant_number() {
         }
         last = Some((r32, r33));
         // the ghost pressure work is part of the budget: docs/theory.md §3.2 measured -2.6e-3 E_M0 here
-        let wall = s.final_energies.de_wall / s.e_m0;
+        let wall = s.final_energies.budget.wall / s.e_m0;
         assert!((-4e-3..-1.5e-3).contains(&wall), "dE_wall/E_M0 = {wall}");
         let _ = std::fs::remove_dir_all(dir);
     }

@@ -36,9 +36,9 @@ fn dam_break_no_particle_leaves_and_the_budget_closes() {
         let mut case = load("dam_break.toml");
         case.particles.dx = 1.0 / 30.0;
         let side_v = if side == "no-slip" {
-            sph_energy::boundary::Side::NoSlip
+            sph_energy::domain::Side::NoSlip
         } else {
-            sph_energy::boundary::Side::FreeSlip
+            sph_energy::domain::Side::FreeSlip
         };
         case.domain.x_min = side_v;
         case.domain.x_max = side_v;
@@ -77,7 +77,7 @@ fn dam_break_no_particle_leaves_and_the_budget_closes() {
 /// or a solid, and the budget with the wall and δ-SPH terms closes at every row after the
 /// release to 2e-3 of the potential energy released (the time-integration error). Later the
 /// obstacle case's plunging jets hit the floor at up to 20 ρ0 g H and the residual grows to
-/// 4e-3 at H/Δx = 30 (docs/validation/dam-break.md).
+/// 4e-3 at H/Δx = 30 (docs/validation/dam-break/README.md).
 #[test]
 fn obstacle_and_beach_hold_and_the_budget_closes() {
     for (name, dx, t_end) in [

@@ -66,28 +66,6 @@ impl Series {
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
     }
-
-    /// Write as CSV with columns `t, E_K, E_P, E_M, dE_omega, dE_FS` (atomically).
-    pub fn write_csv(&self, path: &std::path::Path) -> std::io::Result<()> {
-        use crate::records::{REFERENCE_COLUMNS, ReferenceRow};
-        let names: Vec<&str> = REFERENCE_COLUMNS.iter().map(|c| c.name).collect();
-        let mut s = names.join(",");
-        s.push('\n');
-        for i in 0..self.len() {
-            let row = ReferenceRow {
-                t: self.t[i],
-                e_k: self.e_k[i],
-                e_p: self.e_p[i],
-                e_m: self.e_m[i],
-                de_omega: self.de_omega[i],
-                de_fs: self.de_fs[i],
-            };
-            let cells: Vec<String> = REFERENCE_COLUMNS.iter().map(|c| c.cell(&row)).collect();
-            s.push_str(&cells.join(","));
-            s.push('\n');
-        }
-        crate::output::atomic_write(path, s.as_bytes())
-    }
 }
 
 /// Default Chebyshev resolution of method 2.

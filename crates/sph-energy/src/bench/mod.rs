@@ -9,7 +9,8 @@ pub use scaling::ScalingReport;
 
 use crate::apps::standing_wave::StandingWave;
 use crate::case::{Case, CaseError, Setup};
-use crate::diagnostics::dissipation::{Convention, Diagnostics};
+use crate::diagnostics::Diagnostics;
+use crate::diagnostics::dissipation::Convention;
 use crate::integrator::Rk4;
 use crate::lanes::SimdForm;
 use crate::neighbours::NeighbourError;
@@ -335,8 +336,8 @@ fn time_diagnostics(
 
 /// The dam break with each wall model (see [`WallsReport`]).
 fn time_walls(cfg: &BenchConfig) -> Result<WallsReport, BenchError> {
-    use crate::boundary::Side;
     use crate::case::{WallModelKind, WallsSpec};
+    use crate::domain::Side;
     let mut base = Case::from_toml(DAM_BREAK)?;
     base.particles.dx = 1.0 / cfg.resolution as f64;
     base.probes.clear();

@@ -8,58 +8,8 @@
 //! get the hydrostatic correction p_g = p_i + ρ0 g·(r_g - r_i), with g the apparent gravity of the
 //! tank frame at the wall point (docs/theory.md §10.1).
 
-use super::Wall;
-use crate::motion::ApparentGravity;
+use super::{GhostParams, Ghosts, Wall};
 use crate::particles::Vec2;
-
-/// Ghost particles of one right-hand-side evaluation (structure of arrays).
-#[derive(Debug, Default, Clone)]
-pub struct Ghosts {
-    pub pos: Vec<Vec2>,
-    /// Free-slip mirror velocity (continuity and pressure terms).
-    pub vel_mirror: Vec<Vec2>,
-    /// Velocity seen by the viscous term (no-slip: -u; free-slip: mirror).
-    pub vel_viscous: Vec<Vec2>,
-    pub rho: Vec<f64>,
-    pub p: Vec<f64>,
-    pub mass: Vec<f64>,
-    /// Index of the fluid particle each ghost mirrors.
-    pub parent: Vec<usize>,
-    /// With plates: each ghost's face tag ([`super::dummy::DummyWalls::face`]); empty else.
-    pub face: Vec<u32>,
-}
-
-impl Ghosts {
-    pub fn clear(&mut self) {
-        self.pos.clear();
-        self.vel_mirror.clear();
-        self.vel_viscous.clear();
-        self.rho.clear();
-        self.p.clear();
-        self.mass.clear();
-        self.parent.clear();
-        self.face.clear();
-    }
-
-    pub fn len(&self) -> usize {
-        self.pos.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.pos.is_empty()
-    }
-}
-
-/// Inputs of the ghost construction: the kernel support and the state equation's constants,
-/// which do not change during a run, and the gravity the fluid feels at the walls, which does in
-/// a moving tank.
-#[derive(Debug, Clone, Copy)]
-pub struct GhostParams {
-    pub support: f64,
-    pub rho0: f64,
-    pub c0: f64,
-    pub gravity: ApparentGravity,
-}
 
 /// Mirror every fluid particle closer than the kernel support to a wall (docs/theory.md §3.2), including the
 /// doubly-mirrored corner ghosts where two walls of different axes are both within reach.
@@ -139,8 +89,8 @@ fn push_ghost(
     out.vel_mirror.push(um);
     out.vel_viscous.push(uv);
     out.p.push(pg);
-    // linear state equation ρ = ρ0 + p/c0²  (paper II.2)
-    out.rho.push(params.rho0 + pg / (params.c0 * params.c0));
+    out.rho
+        .push(crate::physics::density(params.c0, params.rho0, pg));
     out.mass.push(mass[i]);
     out.parent.push(i);
 }
@@ -148,7 +98,8 @@ fn push_ghost(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::boundary::{Domain, Side};
+    use crate::domain::{Domain, Side};
+    use crate::motion::ApparentGravity;
 
     fn tank() -> Domain {
         Domain {

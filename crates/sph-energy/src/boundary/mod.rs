@@ -1,117 +1,66 @@
-//! Domain and boundary conditions (docs/theory.md §3): the box, its periodic axes (minimum
-//! image) and its walls. The wall models live in submodules: [`mirror`], mirrored ghost
+//! The wall models (docs/theory.md §3) of the box and its solids, over the geometry of
+//! [`crate::domain`]. The models live in submodules: [`mirror`], mirrored ghost
 //! particles for the flat walls of the box (the paper's); [`dummy`], fixed wall particles with
 //! extrapolated pressure for walls that the flow hits, the box's and polygonal solids'
-//! ([`geometry`]). A new wall model is a submodule that fills [`mirror::Ghosts`] and a variant
+//! ([`crate::domain::geometry`]). A new wall model is a submodule that fills [`Ghosts`] and a variant
 //! of [`WallModel`].
 
 pub mod dummy;
-pub mod geometry;
 pub mod mirror;
 
 use std::sync::Arc;
 
+use crate::domain::Wall;
+use crate::motion::ApparentGravity;
 pub use crate::particles::{DIM, Vec2};
-use serde::{Deserialize, Serialize};
 
-/// What bounds the domain on one side of one axis.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Side {
-    /// Periodic axis (both sides of the axis must say so).
-    Periodic,
-    /// No boundary (free surface or open space).
-    Open,
-    /// Fixed no-slip wall (u = 0).
-    NoSlip,
-    /// Fixed free-slip wall (u·n = 0, no shear).
-    FreeSlip,
+/// Ghost particles of one right-hand-side evaluation (structure of arrays).
+#[derive(Debug, Default, Clone)]
+pub struct Ghosts {
+    pub pos: Vec<Vec2>,
+    /// Free-slip mirror velocity (continuity and pressure terms).
+    pub vel_mirror: Vec<Vec2>,
+    /// Velocity seen by the viscous term (no-slip: -u; free-slip: mirror).
+    pub vel_viscous: Vec<Vec2>,
+    pub rho: Vec<f64>,
+    pub p: Vec<f64>,
+    pub mass: Vec<f64>,
+    /// Index of the fluid particle each ghost mirrors.
+    pub parent: Vec<usize>,
+    /// With plates: each ghost's face tag ([`super::dummy::DummyWalls::face`]); empty else.
+    pub face: Vec<u32>,
 }
 
-impl Side {
-    /// Whether the side is a wall that generates ghosts.
-    pub fn is_wall(self) -> bool {
-        matches!(self, Side::NoSlip | Side::FreeSlip)
+impl Ghosts {
+    pub fn clear(&mut self) {
+        self.pos.clear();
+        self.vel_mirror.clear();
+        self.vel_viscous.clear();
+        self.rho.clear();
+        self.p.clear();
+        self.mass.clear();
+        self.parent.clear();
+        self.face.clear();
+    }
+
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
     }
 }
 
-/// One planar wall: `axis` = 0 (x) or 1 (z), at coordinate `position`, fluid on the side of
-/// `inward` (+1 for a wall at the minimum, -1 for a wall at the maximum).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Wall {
-    pub axis: usize,
-    pub position: f64,
-    pub inward: f64,
-    pub no_slip: bool,
-}
-
-/// The rectangular box [lo, hi] and what bounds each of its sides.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Domain {
-    pub lo: Vec2,
-    pub hi: Vec2,
-    /// `sides[axis][0]` at `lo[axis]`, `sides[axis][1]` at `hi[axis]`.
-    pub sides: [[Side; 2]; DIM],
-}
-
-impl Domain {
-    /// Whether `axis` is periodic.
-    #[inline]
-    pub fn periodic(&self, axis: usize) -> bool {
-        self.sides[axis][0] == Side::Periodic
-    }
-
-    /// Length of the box along `axis`.
-    #[inline]
-    pub fn length(&self, axis: usize) -> f64 {
-        self.hi[axis] - self.lo[axis]
-    }
-
-    /// Minimum-image form of a separation vector (docs/theory.md §3.1).
-    #[inline]
-    pub fn min_image(&self, mut d: Vec2) -> Vec2 {
-        for (a, da) in d.iter_mut().enumerate() {
-            if self.periodic(a) {
-                let l = self.length(a);
-                *da -= l * (*da / l).round();
-            }
-        }
-        d
-    }
-
-    /// A position wrapped into [lo, hi) along the periodic axes.
-    #[inline]
-    pub fn wrap(&self, mut p: Vec2) -> Vec2 {
-        for (a, pa) in p.iter_mut().enumerate() {
-            // (a point inside the box is returned as it is, without the libm floor)
-            if self.periodic(a) && !(*pa >= self.lo[a] && *pa < self.hi[a]) {
-                let l = self.length(a);
-                *pa -= l * ((*pa - self.lo[a]) / l).floor();
-                if *pa >= self.hi[a] {
-                    *pa = self.lo[a];
-                }
-            }
-        }
-        p
-    }
-
-    /// The walls of the box.
-    pub fn walls(&self) -> Vec<Wall> {
-        let mut w = Vec::new();
-        for axis in 0..DIM {
-            for (s, side) in self.sides[axis].iter().enumerate() {
-                if side.is_wall() {
-                    w.push(Wall {
-                        axis,
-                        position: if s == 0 { self.lo[axis] } else { self.hi[axis] },
-                        inward: if s == 0 { 1.0 } else { -1.0 },
-                        no_slip: *side == Side::NoSlip,
-                    });
-                }
-            }
-        }
-        w
-    }
+/// Inputs of the ghost construction: the kernel support and the state equation's constants,
+/// which do not change during a run, and the gravity the fluid feels at the walls, which does in
+/// a moving tank.
+#[derive(Debug, Clone, Copy)]
+pub struct GhostParams {
+    pub support: f64,
+    pub rho0: f64,
+    pub c0: f64,
+    pub gravity: ApparentGravity,
 }
 
 /// The wall model of a scheme.
@@ -130,25 +79,5 @@ impl WallModel {
             WallModel::Mirror(_) => "mirror",
             WallModel::Dummy(_) => "dummy",
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn min_image_and_wrap() {
-        let d = Domain {
-            lo: [0.0, -1.0],
-            hi: [1.0, 0.0],
-            sides: [[Side::Periodic; 2], [Side::NoSlip, Side::Open]],
-        };
-        let m = d.min_image([0.9, 0.3]);
-        assert!((m[0] + 0.1).abs() < 1e-15 && m[1] == 0.3);
-        let w = d.wrap([-0.25, -0.5]);
-        assert!((w[0] - 0.75).abs() < 1e-15);
-        let w = d.wrap([2.25, -0.5]);
-        assert!((w[0] - 0.25).abs() < 1e-15);
     }
 }

@@ -1,20 +1,12 @@
-//! The lattice builder: fluid particles at the cell centres of a square lattice filling the
-//! case's block, rows from the top down, with the initial fields evaluated there, and the
-//! validated [`Setup`] (scheme and initial state) built from them.
+//! The lattice of the fluid: particles at the cell centres of a square lattice filling the
+//! case's regions, rows from the top down, with the initial fields evaluated there.
 
-use super::WallModelKind;
 use super::formula::Formula;
-use super::{Case, CaseError, Setup, invalid};
-use crate::boundary::Side;
-use crate::boundary::WallModel;
-use crate::boundary::dummy::{DummyWalls, Solid};
-use crate::boundary::geometry::Polygon;
-use crate::integrator::TimeStepControl;
-use crate::kernel::WendlandC2;
-use crate::particles::{Accumulators, State, Vec2};
-use crate::scheme::{Physics, Scheme};
+use super::{Case, CaseError, invalid};
+use crate::domain::Side;
+use crate::domain::geometry::Polygon;
+use crate::particles::Vec2;
 use std::collections::{BTreeMap, HashMap};
-use std::sync::Arc;
 
 /// Number of lattice cells of size `dx` in `range`, which must be a whole number.
 pub(super) fn lattice_count(field: &str, range: [f64; 2], dx: f64) -> Result<usize, CaseError> {
@@ -193,7 +185,7 @@ impl Case {
                     ));
                 }
                 if let Some(pl) = self.plates.iter().find(|pl| {
-                    crate::boundary::geometry::Plate::new(pl.from, pl.to).distance([x, z]) < near
+                    crate::domain::geometry::Plate::new(pl.from, pl.to).distance([x, z]) < near
                 }) {
                     return Err(invalid(
                         &reg.field,
@@ -232,8 +224,7 @@ impl Case {
                 let u = fu.eval(x, z, &mut vars)?;
                 let w = fw.eval(x, z, &mut vars)?;
                 let pr = fp.eval(x, z, &mut vars)?;
-                // ρ = ρ0 + p/c0²   (paper II.2)
-                let r = fl.rho0 + pr / (fl.c0 * fl.c0);
+                let r = crate::physics::density(fl.c0, fl.rho0, pr);
                 if r <= 0.0 {
                     return Err(CaseError::FormulaValue {
                         field: reg.p.0.clone(),
@@ -282,273 +273,6 @@ impl Case {
             }
         }
         Ok(())
-    }
-
-    /// Validate and build the scheme and the initial particles.
-    pub fn build(&self) -> Result<Setup, CaseError> {
-        self.validate()?;
-        let f = &self.fluid;
-        let p = &self.particles;
-        let n = self.particle_count();
-        let mut pos: Vec<Vec2> = Vec::with_capacity(n);
-        let mut vel: Vec<Vec2> = Vec::with_capacity(n);
-        let mut rho = Vec::with_capacity(n);
-        let mut mass = Vec::with_capacity(n);
-        let vol = p.dx * p.dx;
-        self.particle_fields(|x, z, u, w, pr| {
-            // ρ = ρ0 + p/c0² (paper II.2); m = ρ Δx² (docs/theory.md §8)
-            let r = f.rho0 + pr / (f.c0 * f.c0);
-            pos.push([x, z]);
-            vel.push([u, w]);
-            rho.push(r);
-            mass.push(r * vol);
-        })?;
-        // the lattice points actually placed (a polygon's count is only estimated beforehand)
-        let n = pos.len();
-        let mut state = State {
-            id: (0..n as u64).collect(),
-            e: vec![0.0; n],
-            pos,
-            vel,
-            rho,
-            mass,
-            t: 0.0,
-            acc: Accumulators::default(),
-            rig: crate::motion::RigState {
-                x: self
-                    .tank
-                    .as_ref()
-                    .and_then(|t| t.rig.as_ref())
-                    .map_or(0.0, |r| r.x0),
-                v: self
-                    .tank
-                    .as_ref()
-                    .and_then(|t| t.rig.as_ref())
-                    .map_or(0.0, |r| r.v0),
-                a: 0.0,
-            },
-        };
-        let physics = Physics {
-            rho0: f.rho0,
-            c0: f.c0,
-            mu: f.rho0 * f.nu,
-            gravity: f.gravity,
-        };
-        let kernel = WendlandC2::new(self.h(), 2);
-        let walls = self.wall_model(kernel.support())?;
-        let mut scheme = Scheme::with_walls(kernel, physics, self.domain(), walls);
-        scheme.delta = self.delta_sph.map_or(0.0, |d| d.delta);
-        scheme.tank = self
-            .tank
-            .as_ref()
-            .map(crate::motion::Tank::from_spec)
-            .transpose()?;
-        if let Some(rig) = scheme.tank.as_ref().and_then(|t| t.rig()) {
-            // the walls' first apparent gravity: the structure's Ẍ(0) with the liquid at rest,
-            // whose hydrostatic force on the tank has no sway part
-            state.rig.a = rig.acceleration(0.0, state.rig, 0.0);
-        }
-        let max_dt = self.fixed_max_dt(scheme.tank.as_ref());
-        let t = &self.time;
-        Ok(Setup {
-            scheme,
-            state,
-            control: TimeStepControl {
-                courant_acoustic: t.courant_acoustic,
-                courant_viscous: t.courant_viscous,
-                courant_force: t.courant_force,
-                max_dt,
-            },
-        })
-    }
-
-    /// The time step's fixed limits (docs/theory.md §4.3): a moving tank's motion
-    /// (`Tank::max_dt`) and δ-SPH's diffusion, C_δ h/(δ c0).
-    pub(super) fn fixed_max_dt(&self, tank: Option<&crate::motion::Tank>) -> f64 {
-        let motion = tank.map_or(f64::INFINITY, crate::motion::Tank::max_dt);
-        let delta = self.delta_sph.map_or(f64::INFINITY, |d| {
-            crate::integrator::COURANT_DELTA * self.h() / (d.delta * self.fluid.c0)
-        });
-        motion.min(delta)
-    }
-
-    /// Number of fluid particles of the lattice, exact for rectangles and estimated from the
-    /// area for polygons (0 for a malformed region): for the size checks before anything is
-    /// built, never for sizing the particle arrays.
-    pub fn particle_count(&self) -> usize {
-        let dx = self.particles.dx;
-        let Ok(regions) = self.fluid_regions() else {
-            return 0;
-        };
-        regions
-            .iter()
-            .map(|r| match &r.shape {
-                Shape::Rect { x, z } => {
-                    match (lattice_count("x", *x, dx), lattice_count("z", *z, dx)) {
-                        (Ok(nx), Ok(nz)) => nx.saturating_mul(nz),
-                        _ => 0,
-                    }
-                }
-                Shape::Poly(poly) => {
-                    let n = poly.signed_area() / (dx * dx);
-                    if n.is_finite() {
-                        n.round() as usize
-                    } else {
-                        usize::MAX
-                    }
-                }
-            })
-            .fold(0usize, |a, b| a.saturating_add(b))
-    }
-
-    /// Dummy wall particles the case will lay out (an estimate from the walls' lengths, 0 with
-    /// mirrored walls): a wide box with few fluid particles has most of its memory in them.
-    pub fn wall_particle_estimate(&self) -> usize {
-        let Some(w) = self
-            .walls
-            .as_ref()
-            .filter(|w| w.model == WallModelKind::Dummy)
-        else {
-            return 0;
-        };
-        let dx = self.particles.dx;
-        let layers =
-            w.layers
-                .unwrap_or_else(|| DummyWalls::layers_for(2.0 * self.h(), dx)) as f64;
-        let d = self.domain();
-        let walls = |a: usize| d.sides[a].iter().filter(|s| s.is_wall()).count() as f64;
-        // the box: rows behind each wall side, and a square of layers at each corner between
-        // two wall sides (DummyWalls::for_box)
-        let mut n = walls(1) * walls(0) * layers * layers;
-        for a in 0..2 {
-            n += walls(a) * layers * (d.length(1 - a) / dx).round();
-        }
-        // a solid: its rim to the layers' depth, or the whole of it where it is thinner
-        for s in &self.solids {
-            let Ok(poly) = Polygon::new(&s.polygon) else {
-                continue;
-            };
-            let perimeter: f64 = (0..poly.edges())
-                .map(|k| {
-                    let (p, q) = poly.edge(k);
-                    (q[0] - p[0]).hypot(q[1] - p[1])
-                })
-                .sum();
-            n += (layers * perimeter / dx).min(poly.signed_area() / (dx * dx));
-        }
-        if n.is_finite() {
-            n as usize
-        } else {
-            usize::MAX
-        }
-    }
-
-    /// "a run of N particles (and M wall particles)", for the memory check's message.
-    pub fn size_phrase(&self) -> String {
-        let (n, w) = (self.particle_count(), self.wall_particle_estimate());
-        if w == 0 {
-            format!("a run of {n} particles")
-        } else {
-            format!("a run of {n} particles and about {w} wall particles")
-        }
-    }
-
-    /// Memory a run of the case needs: its fluid and its wall particles
-    /// ([`crate::resources::run_bytes`]).
-    pub fn run_bytes(&self) -> u64 {
-        crate::resources::run_bytes(self.particle_count())
-            .saturating_add(crate::resources::wall_bytes(self.wall_particle_estimate()))
-    }
-
-    /// The wall model of the case: the mirrored ghosts of the box's walls, or dummy particles
-    /// behind the box's walls and inside every solid.
-    pub fn wall_model(&self, support: f64) -> Result<WallModel, CaseError> {
-        let model = self.walls.as_ref().map(|w| w.model).unwrap_or_default();
-        let domain = self.domain();
-        Ok(match model {
-            WallModelKind::Mirror => WallModel::Mirror(domain.walls()),
-            WallModelKind::Dummy => {
-                let dx = self.particles.dx;
-                let layers = self
-                    .walls
-                    .as_ref()
-                    .and_then(|w| w.layers)
-                    .unwrap_or_else(|| DummyWalls::layers_for(support, dx));
-                let mut dw = DummyWalls::for_box(&domain, dx, layers);
-                for ((name, polygon), spec) in self.solid_polygons()?.into_iter().zip(&self.solids)
-                {
-                    let solid = Solid {
-                        name: name.to_string(),
-                        polygon,
-                        no_slip: spec.wall == Side::NoSlip,
-                    };
-                    dw.add_solid(solid, &domain, dx, layers);
-                }
-                for p in &self.plates {
-                    dw.add_plate(
-                        crate::boundary::dummy::PlateWall {
-                            name: p.name.clone(),
-                            plate: crate::boundary::geometry::Plate::new(p.from, p.to),
-                            no_slip: p.wall == Side::NoSlip,
-                        },
-                        &domain,
-                        dx,
-                        layers,
-                    );
-                }
-                WallModel::Dummy(Arc::new(dw))
-            }
-        })
-    }
-
-    /// What the set-up did to the outlines: one line per solid or region polygon whose vertices
-    /// were thinned to [`OUTLINE_TOLERANCE`] (for the run's log).
-    pub fn outline_notes(&self) -> Vec<String> {
-        let dx = self.particles.dx;
-        let named =
-            self.solids
-                .iter()
-                .map(|s| (format!("solid `{}`", s.name), &s.polygon))
-                .chain(
-                    self.regions.iter().enumerate().filter_map(|(k, r)| {
-                        r.polygon.as_ref().map(|p| (format!("regions[{k}]"), p))
-                    }),
-                );
-        named
-            .filter_map(|(what, pts)| {
-                let poly = Polygon::new(pts).ok()?;
-                let kept = poly.simplified(OUTLINE_TOLERANCE * dx).edges();
-                (kept < poly.edges()).then(|| {
-                    format!(
-                        "{what}: {} vertices thinned to {kept} (outline kept to within Δx/{:.0})",
-                        poly.edges(),
-                        1.0 / OUTLINE_TOLERANCE
-                    )
-                })
-            })
-            .collect()
-    }
-
-    /// The solids' names and polygons.
-    pub(super) fn solid_polygons(&self) -> Result<Vec<(&str, Polygon)>, CaseError> {
-        self.solids
-            .iter()
-            .enumerate()
-            .map(|(k, s)| {
-                Polygon::new(&s.polygon)
-                    .map(|p| {
-                        let p = p.simplified(OUTLINE_TOLERANCE * self.particles.dx);
-                        (s.name.as_str(), p)
-                    })
-                    .map_err(|e| {
-                        invalid(
-                            &format!("solids[{k}].polygon"),
-                            format!("(solid `{}`)", s.name),
-                            e.to_string(),
-                        )
-                    })
-            })
-            .collect()
     }
 }
 

@@ -4,16 +4,20 @@
 //! formulas of x, z and named constants. Density follows from the state equation ρ = ρ0 + p/c0²
 //! and mass is m = ρ Δx².
 
+mod build;
 mod formula;
 mod lattice;
 mod locate;
 mod schema;
+mod size;
+mod tank;
 mod validate;
 
 pub use locate::closest;
 pub use schema::*;
+pub use tank::{RigSpec, SignalSpec, TankSpec};
 
-use crate::boundary::Domain;
+use crate::domain::Domain;
 use crate::integrator::TimeStepControl;
 use crate::particles::State;
 use crate::scheme::Scheme;

@@ -3,8 +3,8 @@
 //! (`[delta_sph]`), the gauges (`[[probes]]`) and the case apps' own tables. Unknown keys are refused
 //! (`deny_unknown_fields`).
 
-use crate::apps::standing_wave::StandingWaveMeta;
-use crate::boundary::Side;
+use crate::analytic::InitKind;
+use crate::domain::Side;
 use crate::integrator::TimeStepControl;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -310,5 +310,20 @@ pub struct Case {
     pub standing_wave: Option<StandingWaveMeta>,
     /// `[tank]`: a moving tank (docs/theory.md §10), or a fixed one whose loads are written.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tank: Option<crate::motion::TankSpec>,
+    pub tank: Option<crate::case::TankSpec>,
+}
+
+/// `[standing_wave]`: the paper's parameters of a standing-wave case (metadata for the reference
+/// solution and the reports; the physics is fully given by the other tables). The table is the
+/// case's, its meaning the app's (`apps::standing_wave`), which writes and reads it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StandingWaveMeta {
+    pub re: f64,
+    pub eps: f64,
+    /// H/Δx.
+    pub resolution: usize,
+    pub init: InitKind,
+    /// T_lin = 2π/√(gk tanh kH).
+    pub t_lin: f64,
 }

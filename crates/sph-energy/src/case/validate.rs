@@ -5,22 +5,35 @@ use super::WallModelKind;
 use super::formula::{is_reserved, reserved_names};
 use super::lattice::{Shape, lattice_count};
 use super::{Case, CaseError, MAX_PARTICLES, MAX_STEPS, invalid};
-use crate::boundary::Side;
 use crate::boundary::dummy::DummyWalls;
+use crate::domain::Side;
 
 const MAX_ROWS: f64 = 1e7;
 const MAX_SNAPSHOTS: f64 = 1e5;
 
+/// A positive finite number, or the error naming `field`.
+fn positive(field: &str, v: f64) -> Result<(), CaseError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(field, v, "must be a positive finite number"))
+    }
+}
+
 impl Case {
     /// Check every field for physical meaning.
     pub fn validate(&self) -> Result<(), CaseError> {
-        let pos = |field: &str, v: f64| -> Result<(), CaseError> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(invalid(field, v, "must be a positive finite number"))
-            }
-        };
+        self.validate_fluid()?;
+        self.validate_domain()?;
+        self.validate_geometry()?;
+        self.validate_probes()?;
+        self.validate_tank()?;
+        self.validate_time()?;
+        self.validate_health()
+    }
+
+    /// The name, `[fluid]` and `[particles]`.
+    fn validate_fluid(&self) -> Result<(), CaseError> {
         if self.name.trim().is_empty()
             || self.name == "."
             || self.name == ".."
@@ -36,8 +49,8 @@ impl Case {
             ));
         }
         let f = &self.fluid;
-        pos("fluid.rho0", f.rho0)?;
-        pos("fluid.c0", f.c0)?;
+        positive("fluid.rho0", f.rho0)?;
+        positive("fluid.c0", f.c0)?;
         if !(f.nu.is_finite() && f.nu >= 0.0) {
             return Err(invalid("fluid.nu", f.nu, "must be ≥ 0 and finite"));
         }
@@ -49,7 +62,7 @@ impl Case {
             ));
         }
         let p = &self.particles;
-        pos("particles.dx", p.dx)?;
+        positive("particles.dx", p.dx)?;
         if !(p.h_over_dx.is_finite() && (1.0..=5.0).contains(&p.h_over_dx)) {
             return Err(invalid(
                 "particles.h_over_dx",
@@ -57,6 +70,12 @@ impl Case {
                 "must lie in [1, 5] (the paper uses 2.8)",
             ));
         }
+        Ok(())
+    }
+
+    /// `[domain]`: each axis's range and sides, and the fluid regions inside the box.
+    fn validate_domain(&self) -> Result<(), CaseError> {
+        let p = &self.particles;
         let d = &self.domain;
         let regions = self.fluid_regions()?;
         for (axis, name, range, sides) in [
@@ -136,12 +155,15 @@ impl Case {
                 }
             }
         }
-        self.validate_geometry()?;
-        self.validate_probes()?;
+        Ok(())
+    }
+
+    /// `[tank]` against the rest of the case, and `[delta_sph]`.
+    fn validate_tank(&self) -> Result<(), CaseError> {
         if let Some(tank) = &self.tank {
             let d = &self.domain;
             let periodic = [d.x_min, d.x_max, d.z_min, d.z_max].contains(&Side::Periodic);
-            crate::motion::validate(tank, self.time.t_end, periodic)?;
+            tank.validate(self.time.t_end, periodic)?;
         }
         if let Some(d) = self.delta_sph
             && !(d.delta.is_finite() && d.delta > 0.0 && d.delta <= 1.0)
@@ -152,9 +174,15 @@ impl Case {
                 "must lie in (0, 1] (0.1 is the usual value)",
             ));
         }
+        Ok(())
+    }
+
+    /// `[time]`, and the size of the run it asks for: particles, steps, rows and snapshots.
+    fn validate_time(&self) -> Result<(), CaseError> {
+        let (p, f) = (&self.particles, &self.fluid);
         let t = &self.time;
-        pos("time.t_end", t.t_end)?;
-        pos("time.energy_interval", t.energy_interval)?;
+        positive("time.t_end", t.t_end)?;
+        positive("time.energy_interval", t.energy_interval)?;
         if !(t.snapshot_interval.is_finite() && t.snapshot_interval >= 0.0) {
             return Err(invalid(
                 "time.snapshot_interval",
@@ -187,23 +215,10 @@ impl Case {
         }
         // time-step floor: the rule of docs/theory.md §4.3 without the velocity and force limits is an
         // upper bound of Δt; refuse cases that would need more than MAX_STEPS steps.
-        let h = self.h();
-        let mut dt_bound = t.courant_acoustic * h / f.c0;
-        let mut limit = "acoustic limit C_a h/c0";
-        if f.nu > 0.0 && t.courant_viscous * h * h / f.nu < dt_bound {
-            dt_bound = t.courant_viscous * h * h / f.nu;
-            limit = "viscous limit C_ν h²/ν";
-        }
-        let tank = self
-            .tank
-            .as_ref()
-            .map(crate::motion::Tank::from_spec)
-            .transpose()?;
-        let fixed = self.fixed_max_dt(tank.as_ref());
-        if fixed < dt_bound {
-            dt_bound = fixed;
-            limit = "the tank motion's or δ-SPH's limit (docs/theory.md §4.3)";
-        }
+        let tank = self.tank.as_ref().map(super::TankSpec::build).transpose()?;
+        let (dt_bound, limit) = self
+            .time_step_control(tank.as_ref())
+            .longest(self.h(), f.c0, f.nu);
         if t.t_end / dt_bound > MAX_STEPS {
             return Err(invalid(
                 "time.t_end",
@@ -234,6 +249,11 @@ impl Case {
                 ),
             ));
         }
+        Ok(())
+    }
+
+    /// `[health]` and the names of `[initial.constants]`.
+    fn validate_health(&self) -> Result<(), CaseError> {
         let hl = &self.health;
         if !(hl.max_mach.is_finite() && hl.max_mach > 0.0) {
             return Err(invalid(
@@ -355,7 +375,7 @@ impl Case {
                     || (q[1] - d.z[0] < near && d.z_min.is_wall())
                     || (d.z[1] - q[1] < near && d.z_max.is_wall())
                     || self.solids.iter().any(|s| {
-                        crate::boundary::geometry::Polygon::new(&s.polygon)
+                        crate::domain::geometry::Polygon::new(&s.polygon)
                             .is_ok_and(|p| p.contains(q) || p.distance(q) < near)
                     })
             };

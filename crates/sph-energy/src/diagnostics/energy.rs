@@ -1,7 +1,9 @@
 //! Energy bookkeeping (paper eq. IV.26–IV.34; docs/theory.md §5). All energies are accumulated
 //! as differences from t = 0 in f64.
 
-use crate::motion::{RigState, Tank};
+use crate::ledger::Budget;
+use crate::motion::Tank;
+use crate::particles::RigState;
 use crate::particles::State;
 use crate::particles::Vec2;
 use crate::scheme::Physics;
@@ -96,8 +98,8 @@ impl EnergyScale {
             e.e_k,
             e.e_p.abs(),
             e.e_c.abs(),
-            e.de_db.abs(),
-            e.de_ext.abs(),
+            e.budget.db.abs(),
+            e.budget.ext.abs(),
         ] {
             self.exchanged = self.exchanged.max(v);
         }
@@ -116,23 +118,15 @@ pub struct Energies {
     pub e_c: f64,
     /// E_I = Σ m e.
     pub e_i: f64,
-    /// ΔE_{D+B} = ∫P_{D+B} dt ≤ 0 (eq. IV.34; docs/theory.md §0.2).
-    pub de_db: f64,
-    /// ∫P_visc,wall dt ≤ 0 (part of de_db).
-    pub de_visc_wall: f64,
-    /// ∫P_wall,p dt.
-    pub de_wall: f64,
-    /// ∫P_C dt.
-    pub de_c_int: f64,
-    /// ∫P_δ dt (δ-SPH, docs/theory.md §0.4).
-    pub de_delta: f64,
-    /// ∫P_ext dt, the work of a moving tank's body force (eq. 10.2), 0 for a fixed tank.
-    pub de_ext: f64,
+    /// ΔE_X = ∫P_X dt of the ledger's terms ([`crate::ledger`]; eq. IV.34).
+    pub budget: Budget,
     /// The lab-frame budget of a moving tank.
     pub tank: Option<TankEnergies>,
-    /// (E_K + ΔE_P + ΔE_C - ΔE_{D+B} - ΔE_wall - ΔE_δ - ΔE_ext)/E_M0 - 1   (eq. IV.33, 10.2).
+    /// (E_K + ΔE_P + ΔE_C − Σ ΔE_X − E_M0)/scale over the ledger's mechanical terms
+    /// (ΔE_{D+B}, ΔE_wall, ΔE_δ, ΔE_ext; eq. IV.33, 10.2).
     pub residual: f64,
-    /// (E_K + ΔE_P + E_I - ΔE_wall)/E_M0 - 1   (eq. IV.32).
+    /// (E_K + ΔE_P + E_I − Σ ΔE_X − E_M0)/scale over its internal ones (ΔE_wall, ΔE_δ,
+    /// ΔE_ext; eq. IV.32).
     pub residual_internal: f64,
 }
 
@@ -194,20 +188,21 @@ impl EnergyOrigin {
             // (10.5) prescribed: the tank's work comes in; (10.8) on a rig: the structure's
             // energy and the work of its external force and damper
             let work = if tank.rig().is_some() {
-                a.de_rig - de_rig
+                a.rig - de_rig
             } else {
-                a.de_tank
+                a.tank
             };
-            for v in [o.e_rig, a.de_tank.abs(), de_m_lab.abs()] {
+            for v in [o.e_rig, a.tank.abs(), de_m_lab.abs()] {
                 scale.lab = scale.lab.max(v);
             }
             let s = scale.value().max(scale.lab);
-            let lost = e.e_c - a.de_db - a.de_wall - a.de_delta;
+            // ΔE_C less what the liquid lost (ΔE_{D+B}, ΔE_wall, ΔE_δ)
+            let lost = a.less(e.e_c, |t| t.loss);
             e.tank = Some(TankEnergies {
                 de_m_lab,
-                w_tank: a.de_tank,
+                w_tank: a.tank,
                 de_rig,
-                w_rig: a.de_rig,
+                w_rig: a.rig,
                 residual_lab: if s > 0.0 {
                     (de_m_lab + lost - work) / s
                 } else {
@@ -238,12 +233,7 @@ impl EnergyOrigin {
             e_p,
             e_c,
             e_i,
-            de_db: a.de_db,
-            de_visc_wall: a.de_visc_wall,
-            de_wall: a.de_wall,
-            de_c_int: a.de_c,
-            de_delta: a.de_delta,
-            de_ext: a.de_ext,
+            budget: a,
             tank: None,
             residual: 0.0,
             residual_internal: 0.0,
@@ -251,14 +241,10 @@ impl EnergyOrigin {
         scale.update(&e);
         let s = scale.value();
         if s > 0.0 {
-            // (IV.33) and (IV.32)
-            // (the δ-SPH term after the others: subtracting its 0 leaves the paper's sums as they
-            // were, bit for bit)
-            // (ΔE_ext last, for the same reason)
-            e.residual =
-                (e_k + e_p + e_c - a.de_db - a.de_wall - a.de_delta - a.de_ext - self.e_m0) / s;
-            e.residual_internal =
-                (e_k + e_p + e_i - a.de_wall - a.de_delta - a.de_ext - self.e_m0) / s;
+            // (IV.33) and (IV.32), the terms in the ledger's order (the δ-SPH and the frame's
+            // terms after the paper's: subtracting their zeros leaves its sums as they were)
+            e.residual = (a.less(e_k + e_p + e_c, |t| t.mechanical) - self.e_m0) / s;
+            e.residual_internal = (a.less(e_k + e_p + e_i, |t| t.internal) - self.e_m0) / s;
         }
         e
     }

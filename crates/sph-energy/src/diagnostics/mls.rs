@@ -138,7 +138,7 @@ impl Moments {
 }
 
 /// MLS velocity gradient at point `i` of `cloud` (eq. IV.35, docs/theory.md §7), point by point: the plain
-/// form of the fused, vectorised pass of [`crate::diagnostics::dissipation::Diagnostics`].
+/// form of the fused, vectorised pass of [`crate::diagnostics::Diagnostics`].
 pub fn gradient_at(i: usize, cloud: &Cloud, kernel: &WendlandC2) -> Gradient {
     let inv_h = 1.0 / kernel.h;
     let mut mo = Moments::default();
@@ -151,7 +151,7 @@ pub fn gradient_at(i: usize, cloud: &Cloud, kernel: &WendlandC2) -> Gradient {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::boundary::{Domain, Side};
+    use crate::domain::{Domain, Side};
     use crate::test_util::lcg;
 
     /// Linear fields are differentiated to round-off on random particles, also in a half disc

@@ -5,13 +5,16 @@
 //! - [`mls`]: first-order MLS velocity gradients (eq. IV.35);
 //! - [`free_surface`]: the free-surface detector of Marrone et al. (2010);
 //! - [`dissipation`]: the decomposition of the dissipation into the enstrophy and free-surface
-//!   terms (eq. IV.36–IV.37), evaluated through the vectorised pass of `fused`;
+//!   terms (eq. IV.36–IV.37), evaluated by [`Diagnostics`] (`pass`) through the vectorised sums of `mls_sums`;
 //! - [`probes`]: pressure and velocity gauges (`[[probes]]`, probes.csv).
 
 pub mod dissipation;
 pub mod energy;
 pub mod free_surface;
-mod fused;
 pub mod mls;
-pub mod mls2;
+pub mod mls_quadratic;
+mod mls_sums;
+mod pass;
 pub mod probes;
+
+pub use pass::Diagnostics;

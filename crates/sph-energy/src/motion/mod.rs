@@ -11,11 +11,13 @@
 
 mod signal;
 
-pub use signal::{Signal, SignalSpec};
+pub use signal::{Signal, Spline};
 
-use crate::case::{CaseError, invalid};
-use crate::particles::Vec2;
-use serde::{Deserialize, Serialize};
+use crate::particles::{RigState, Vec2};
+
+/// Steps per shortest period of a tank's motion (docs/theory.md §4.3): RK4's phase error of an
+/// oscillator is (ωΔt)⁵/120 a step, 3e-7 a period at 50 steps.
+pub const MOTION_STEPS: f64 = 50.0;
 
 /// J v: v turned by +90° in the (x, z) plane (x towards z). A rotation rate Ω (positive from x
 /// towards z) acts as Ω × v = Ω J v.
@@ -35,84 +37,6 @@ pub fn rotate(theta: f64, v: Vec2) -> Vec2 {
 #[inline]
 pub fn cross(a: Vec2, b: Vec2) -> f64 {
     a[0] * b[1] - a[1] * b[0]
-}
-
-fn zero() -> f64 {
-    0.0
-}
-
-/// `[tank.rig]`: the tank on a linear spring–mass in sway (a tuned liquid damper on its
-/// structure): m_s Ẍ + c_s Ẋ + k_s X = F_x^fluid + F^ext(t)   (eq. 10.6).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RigSpec {
-    /// Structure mass m_s (the tank's own mass included, the liquid's not).
-    pub mass: f64,
-    /// Spring stiffness k_s.
-    pub stiffness: f64,
-    /// Structural damping c_s (default 0).
-    #[serde(default = "zero")]
-    pub damping: f64,
-    /// Initial displacement X(0) (default 0).
-    #[serde(default = "zero")]
-    pub x0: f64,
-    /// Initial velocity Ẋ(0) (default 0); the liquid starts with it (at rest in the tank).
-    #[serde(default = "zero")]
-    pub v0: f64,
-    /// External force on the structure F^ext(t) (default none).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub force: Option<SignalSpec>,
-}
-
-/// `[tank]`: the tank's motion and what it feels. The columns of the tank (force, moment,
-/// powers) join energy.csv whenever the table is given, a fixed tank included.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TankSpec {
-    /// The tank's reference point O in tank coordinates: surge and heave move it, roll turns
-    /// the tank about it, the moment is taken about it (default [0, 0]).
-    #[serde(default)]
-    pub pivot: [f64; 2],
-    /// x_O(t) − x_O(0) in the lab.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub surge: Option<SignalSpec>,
-    /// z_O(t) − z_O(0) in the lab.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub heave: Option<SignalSpec>,
-    /// θ(t) in radians, positive from x towards z (anticlockwise with z up).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub roll: Option<SignalSpec>,
-    /// The tank on a sway spring–mass instead of a prescribed motion.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rig: Option<RigSpec>,
-}
-
-impl TankSpec {
-    /// The first harmonic prescribed motion (surge, heave, roll in that order): its degree of
-    /// freedom, amplitude and period.
-    pub fn harmonic_drive(&self) -> Option<(&'static str, f64, f64)> {
-        [
-            ("surge", &self.surge),
-            ("heave", &self.heave),
-            ("roll", &self.roll),
-        ]
-        .into_iter()
-        .find_map(|(dof, s)| {
-            let s = s.as_ref()?;
-            Some((dof, s.amplitude?, s.period?))
-        })
-    }
-}
-
-/// The structure's state (sway displacement and velocity), advanced by the RK4 stages with the
-/// fluid; zero without a rig.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct RigState {
-    pub x: f64,
-    pub v: f64,
-    /// Ẍ of the last evaluation (the previous RK4 stage): the acceleration the wall model's
-    /// apparent gravity uses, since the fluid force of the same stage depends on it (§10.4).
-    pub a: f64,
 }
 
 /// The tank's kinematics at one instant, lab frame: the reference point's displacement,
@@ -247,28 +171,6 @@ impl Frame {
 }
 
 impl Tank {
-    /// The tank of `[tank]`.
-    pub fn from_spec(spec: &TankSpec) -> Result<Tank, CaseError> {
-        let sig = |s: &Option<SignalSpec>, f: &str| s.as_ref().map(|s| s.build(f)).transpose();
-        let drive = match &spec.rig {
-            Some(r) => Drive::Rig(Rig {
-                mass: r.mass,
-                stiffness: r.stiffness,
-                damping: r.damping,
-                force: sig(&r.force, "tank.rig.force")?,
-            }),
-            None => Drive::Prescribed {
-                surge: sig(&spec.surge, "tank.surge")?,
-                heave: sig(&spec.heave, "tank.heave")?,
-                roll: sig(&spec.roll, "tank.roll")?,
-            },
-        };
-        Ok(Tank {
-            pivot: spec.pivot,
-            drive,
-        })
-    }
-
     /// What of the tank's motion is not finite at t (its table and values), if anything: a
     /// formula or a series that leaves its range, or a structure that has blown up.
     pub fn not_finite(&self, t: f64, s: RigState) -> Option<String> {
@@ -333,7 +235,7 @@ impl Tank {
         match &self.drive {
             Drive::Prescribed { surge, heave, roll } => sig(surge).min(sig(heave)).min(sig(roll)),
             Drive::Rig(r) => (2.0 * std::f64::consts::PI * (r.mass / r.stiffness).sqrt()
-                / crate::integrator::MOTION_STEPS)
+                / MOTION_STEPS)
                 .min(sig(&r.force)),
         }
     }
@@ -451,64 +353,6 @@ impl TankSample {
             p_rig,
         }
     }
-}
-
-/// Checks of `[tank]` that need the rest of the case (`periodic`: whether a side is periodic).
-pub fn validate(spec: &TankSpec, t_end: f64, periodic: bool) -> Result<(), CaseError> {
-    let p = spec.pivot;
-    if !(p[0].is_finite() && p[1].is_finite()) {
-        return Err(invalid(
-            "tank.pivot",
-            format!("[{}, {}]", p[0], p[1]),
-            "must be finite",
-        ));
-    }
-    for (s, f) in [
-        (&spec.surge, "tank.surge"),
-        (&spec.heave, "tank.heave"),
-        (&spec.roll, "tank.roll"),
-    ] {
-        if let Some(s) = s {
-            s.validate(f, t_end)?;
-        }
-    }
-    if spec.roll.is_some() && periodic {
-        return Err(invalid(
-            "tank.roll",
-            "(given)",
-            "a rolling tank must be closed: no side of [domain] may be periodic",
-        ));
-    }
-    if let Some(r) = &spec.rig {
-        if spec.surge.is_some() || spec.heave.is_some() || spec.roll.is_some() {
-            return Err(invalid(
-                "tank.rig",
-                "(given)",
-                "a tank on a rig moves with it: give either [tank.rig] or surge/heave/roll",
-            ));
-        }
-        let pos = |v: f64, f: &str| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(invalid(f, v, "must be a positive number"))
-            }
-        };
-        pos(r.mass, "tank.rig.mass")?;
-        pos(r.stiffness, "tank.rig.stiffness")?;
-        if !(r.damping.is_finite() && r.damping >= 0.0) {
-            return Err(invalid("tank.rig.damping", r.damping, "must be ≥ 0"));
-        }
-        for (v, f) in [(r.x0, "tank.rig.x0"), (r.v0, "tank.rig.v0")] {
-            if !v.is_finite() {
-                return Err(invalid(f, v, "must be finite"));
-            }
-        }
-        if let Some(s) = &r.force {
-            s.validate("tank.rig.force", t_end)?;
-        }
-    }
-    Ok(())
 }
 
 #[cfg(test)]

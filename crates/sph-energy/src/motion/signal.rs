@@ -2,36 +2,7 @@
 //! smooth ramp, or a time series through a natural cubic spline (continuous to the second
 //! derivative, so the body force it gives has no jumps).
 
-use crate::case::{CaseError, invalid};
-use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
-
-fn zero() -> f64 {
-    0.0
-}
-
-/// A prescribed signal: `amplitude` and `period` (with `phase`, `ramp`), or `series`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SignalSpec {
-    /// s(t) = A r(t) sin(2π t/T + φ).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub amplitude: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub period: Option<f64>,
-    /// φ in radians (default 0).
-    #[serde(default = "zero")]
-    pub phase: f64,
-    /// Ramp time T_r: r = τ − sin(2πτ)/2π, τ = t/T_r, for t < T_r, 1 after (default 0: no
-    /// ramp); position, velocity and acceleration are continuous.
-    #[serde(default = "zero")]
-    pub ramp: f64,
-    /// [[t, s], …] with t increasing, from t ≤ 0 to t ≥ t_end (instead of a harmonic), through
-    /// a natural cubic spline: its slope at the first point is the tank's velocity there (start
-    /// the series with two equal values to start from near rest).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub series: Option<Vec<[f64; 2]>>,
-}
 
 /// A natural cubic spline: knots, values and second derivatives.
 #[derive(Debug, Clone, PartialEq)]
@@ -106,7 +77,7 @@ impl Signal {
     /// third derivative jumps at the knots, so a step never spans one whole interval).
     pub fn max_dt(&self) -> f64 {
         match self {
-            Signal::Harmonic { omega, .. } => 2.0 * PI / omega / crate::integrator::MOTION_STEPS,
+            Signal::Harmonic { omega, .. } => 2.0 * PI / omega / super::MOTION_STEPS,
             Signal::Series(sp) => {
                 sp.t.windows(2)
                     .map(|w| w[1] - w[0])
@@ -157,96 +128,6 @@ impl Signal {
             }
             Signal::Series(sp) => sp.eval(t),
         }
-    }
-}
-
-impl SignalSpec {
-    /// The signal (after [`SignalSpec::validate`]).
-    pub fn build(&self, field: &str) -> Result<Signal, CaseError> {
-        match (&self.series, self.amplitude, self.period) {
-            (Some(pts), None, None) => Ok(Signal::Series(Spline::new(pts))),
-            (None, Some(a), Some(p)) => {
-                Ok(Signal::harmonic(a, 2.0 * PI / p, self.phase, self.ramp))
-            }
-            _ => Err(invalid(
-                field,
-                "(given)",
-                "give either `amplitude` and `period`, or `series`",
-            )),
-        }
-    }
-
-    /// The signal's fields: finite, a positive period, a series ordered over [0, t_end].
-    pub fn validate(&self, field: &str, t_end: f64) -> Result<(), CaseError> {
-        self.build(field)?;
-        let finite = |v: f64, k: &str| {
-            if v.is_finite() {
-                Ok(())
-            } else {
-                Err(invalid(&format!("{field}.{k}"), v, "must be finite"))
-            }
-        };
-        finite(self.phase, "phase")?;
-        if !(self.ramp.is_finite() && self.ramp >= 0.0) {
-            return Err(invalid(&format!("{field}.ramp"), self.ramp, "must be ≥ 0"));
-        }
-        if let Some(a) = self.amplitude {
-            finite(a, "amplitude")?;
-        }
-        if let Some(p) = self.period
-            && !(p.is_finite() && p > 0.0)
-        {
-            return Err(invalid(
-                &format!("{field}.period"),
-                p,
-                "must be a positive number",
-            ));
-        }
-        if let Some(pts) = &self.series {
-            let f = format!("{field}.series");
-            // a series is the motion itself: a ramp or a phase would be silently ignored
-            for (k, v) in [("ramp", self.ramp), ("phase", self.phase)] {
-                if v != 0.0 {
-                    return Err(invalid(
-                        &format!("{field}.{k}"),
-                        v,
-                        "applies to a harmonic (amplitude, period) only; a series gives the \
-                         motion point by point (ramp or shift it there)",
-                    ));
-                }
-            }
-            if pts.len() < 2 {
-                return Err(invalid(&f, pts.len(), "needs at least two points [t, s]"));
-            }
-            for (k, p) in pts.iter().enumerate() {
-                if !(p[0].is_finite() && p[1].is_finite()) {
-                    return Err(invalid(
-                        &format!("{f}[{k}]"),
-                        format!("[{}, {}]", p[0], p[1]),
-                        "must be finite",
-                    ));
-                }
-                if k > 0 && p[0] <= pts[k - 1][0] {
-                    return Err(invalid(
-                        &format!("{f}[{k}]"),
-                        p[0],
-                        format!(
-                            "times must increase (the point before has t = {})",
-                            pts[k - 1][0]
-                        ),
-                    ));
-                }
-            }
-            let (t0, t1) = (pts[0][0], pts[pts.len() - 1][0]);
-            if t0 > 0.0 || t1 < t_end {
-                return Err(invalid(
-                    &f,
-                    format!("t from {t0} to {t1}"),
-                    format!("must cover the run, from t ≤ 0 to t ≥ t_end = {t_end}"),
-                ));
-            }
-        }
-        Ok(())
     }
 }
 

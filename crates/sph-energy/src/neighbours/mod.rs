@@ -13,7 +13,7 @@ mod tests;
 
 pub use query::{UpperSweep, brute_force_neighbours};
 
-use crate::boundary::Domain;
+use crate::domain::Domain;
 use crate::parallel;
 use crate::particles::{DIM, Vec2};
 use thiserror::Error;
@@ -163,6 +163,21 @@ impl CellList {
     ) -> Result<(), NeighbourError> {
         self.support2 = support * support;
         self.support = support;
+        let (lo, hi) = self.bounds(pos)?;
+        self.size_grid(pos.len(), domain, support, lo, hi)?;
+        self.bin(pos, domain);
+        let nrows = self.ncell[1];
+        let parts = parallel::threads();
+        if parts == 1 || pos.len() < SPLIT_SCATTER_MIN || nrows < 2 * parts {
+            self.scatter_serial();
+        } else {
+            self.scatter_parallel(parts);
+        }
+        Ok(())
+    }
+
+    /// The bounding box of `pos`, or the first point that is not finite.
+    fn bounds(&mut self, pos: &[Vec2]) -> Result<([f64; DIM], [f64; DIM]), NeighbourError> {
         // finite check and bounding box, in chunks run on the threads (see `parallel`; min and
         // max are exact, and the first bad index is the smallest: the same for any thread count)
         let ch = parallel::chunk_len(pos.len());
@@ -219,6 +234,19 @@ impl CellList {
                 z: pos[i][1],
             });
         }
+        Ok((lo, hi))
+    }
+
+    /// The cells along each axis: the box's on a periodic axis, the points' span elsewhere.
+    fn size_grid(
+        &mut self,
+        n_points: usize,
+        domain: &Domain,
+        support: f64,
+        lo: [f64; DIM],
+        hi: [f64; DIM],
+    ) -> Result<(), NeighbourError> {
+        let empty = n_points == 0;
         for a in 0..DIM {
             self.periodic[a] = domain.periodic(a);
             if self.periodic[a] {
@@ -236,7 +264,7 @@ impl CellList {
                 self.ncell[a] = n;
                 self.cell_size[a] = l / n as f64;
             } else {
-                let span = if pos.is_empty() { 0.0 } else { hi[a] - lo[a] };
+                let span = if empty { 0.0 } else { hi[a] - lo[a] };
                 let cell = support / CELLS_PER_SUPPORT as f64;
                 let n = (span / cell).floor() as usize + 1;
                 if n > MAX_CELLS_PER_AXIS {
@@ -246,21 +274,20 @@ impl CellList {
                         cells: n,
                     });
                 }
-                self.origin[a] = if pos.is_empty() { 0.0 } else { lo[a] };
+                self.origin[a] = if empty { 0.0 } else { lo[a] };
                 self.period[a] = 0.0;
                 self.ncell[a] = n;
                 self.cell_size[a] = cell;
             }
         }
         self.inv_cell = [1.0 / self.cell_size[0], 1.0 / self.cell_size[1]];
-        let ncells = self.ncell[0] * self.ncell[1];
         // Far more cells than points along the axes sized by the points' span means particles
         // have escaped; a periodic axis has the box's cells whatever the points (even none).
         let open_cells: usize = (0..DIM)
             .filter(|&a| !self.periodic[a])
             .map(|a| self.ncell[a])
             .product();
-        if open_cells > 64 * pos.len() + 4096 {
+        if open_cells > 64 * n_points + 4096 {
             let a = (0..DIM)
                 .filter(|&a| !self.periodic[a])
                 .max_by_key(|&a| self.ncell[a])
@@ -271,7 +298,15 @@ impl CellList {
                 cells: self.ncell[a],
             });
         }
+        Ok(())
+    }
+
+    /// Each point's wrapped position and cell (in input order, in chunks run on the threads),
+    /// and the cells' starts by counting.
+    fn bin(&mut self, pos: &[Vec2], domain: &Domain) {
         let n = pos.len();
+        let ncells = self.ncell[0] * self.ncell[1];
+        let ch = parallel::chunk_len(n);
         self.cell_start.clear();
         self.cell_start.resize(ncells + 1, 0);
         self.cell_of.resize(n, 0);
@@ -307,33 +342,39 @@ impl CellList {
         self.fill.extend_from_slice(&self.cell_start[..ncells]);
         self.rank.clear();
         self.rank.resize(n, 0);
+    }
+
+    /// The cell order in one pass: each cell keeps the input order, then each cell row is
+    /// sorted by x.
+    fn scatter_serial(&mut self) {
         let (ncx, nrows) = (self.ncell[0], self.ncell[1]);
-        let parts = parallel::threads();
-        if parts == 1 || n < SPLIT_SCATTER_MIN || nrows < 2 * parts {
-            for (i, &c) in self.cell_of.iter().enumerate() {
-                let k = self.fill[c];
-                self.order[k] = i;
-                self.sorted_pos[k] = self.wrapped_input[i];
-                self.fill[c] += 1;
-            }
-            // Within each cell, sort by x (stable insertion sort: a cell holds a few points).
-            // Cells of a row are in column order and the column is monotone in x, so every cell
-            // row is then sorted by x: the points of a row within an x interval are one
-            // contiguous range, which [`UpperSweep`] trims to the part of the row inside the
-            // support.
-            sort_rows(
-                &self.cell_start,
-                ncx,
-                0..nrows,
-                0,
-                &mut self.sorted_pos,
-                &mut self.order,
-            );
-            for (k, &i) in self.order.iter().enumerate() {
-                self.rank[i] = k;
-            }
-            return Ok(());
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            let k = self.fill[c];
+            self.order[k] = i;
+            self.sorted_pos[k] = self.wrapped_input[i];
+            self.fill[c] += 1;
         }
+        // Within each cell, sort by x (stable insertion sort: a cell holds a few points).
+        // Cells of a row are in column order and the column is monotone in x, so every cell
+        // row is then sorted by x: the points of a row within an x interval are one
+        // contiguous range, which [`UpperSweep`] trims to the part of the row inside the
+        // support.
+        sort_rows(
+            &self.cell_start,
+            ncx,
+            0..nrows,
+            0,
+            &mut self.sorted_pos,
+            &mut self.order,
+        );
+        for (k, &i) in self.order.iter().enumerate() {
+            self.rank[i] = k;
+        }
+    }
+
+    /// The same as [`CellList::scatter_serial`] in parallel, the same result.
+    fn scatter_parallel(&mut self, parts: usize) {
+        let (ncx, nrows, n) = (self.ncell[0], self.ncell[1], self.order.len());
         // The same in parallel, the same result: one part of the cell rows per thread (cut by
         // points), each scanning all points in input order for those of its cells (so each
         // cell keeps the input order, as above) into its own part of the cell order, then
@@ -400,7 +441,6 @@ impl CellList {
                 }
             },
         );
-        Ok(())
     }
 
     /// The cell (column, row) of a point of the box.

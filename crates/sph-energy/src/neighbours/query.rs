@@ -2,7 +2,7 @@
 //! point, and the half-stencil sweep of a row that visits every pair once.
 
 use super::{CELLS_PER_SUPPORT, CellList};
-use crate::boundary::Domain;
+use crate::domain::Domain;
 use crate::particles::{DIM, Vec2};
 
 impl CellList {

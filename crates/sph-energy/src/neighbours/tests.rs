@@ -2,7 +2,7 @@
 //! and walls, the sweep visiting each pair once, points off the grid, the parallel build.
 
 use super::*;
-use crate::boundary::Side;
+use crate::domain::Side;
 use crate::test_util::lcg;
 
 fn check(domain: &Domain, pos: &[Vec2], support: f64) {

@@ -3,8 +3,8 @@
 
 use super::atomic::atomic_write;
 use super::vtu::{PointField, vtu_string};
-use crate::boundary::Domain;
 use crate::diagnostics::dissipation::ParticleFields;
+use crate::domain::Domain;
 use crate::particles::{State, Vec2};
 use crate::scheme::Physics;
 use std::path::Path;

@@ -6,7 +6,7 @@
 
 use super::RunError;
 use super::health::Monitors;
-use crate::diagnostics::dissipation::{DissipationPowers, Trapezoid};
+use crate::diagnostics::dissipation::{Dec, DecompositionIntegrals};
 use crate::diagnostics::energy::{Energies, EnergyScale};
 use crate::output::Collection;
 use crate::output::checkpoint::{self, CheckpointError};
@@ -14,35 +14,12 @@ use crate::particles::State;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// Decomposition sample at an energy row: the powers and their trapezoid integrals.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub(super) struct Dec {
-    pub(super) p: DissipationPowers,
-    pub(super) de_omega: f64,
-    pub(super) de_fs_mls: f64,
-    pub(super) de_omega_q: f64,
-    pub(super) de_fs_q: f64,
-    pub(super) de_b_q: f64,
-    pub(super) de_db_q: f64,
-}
-
 /// An energy row waiting for the powers of the next step's first stage (evaluated at its time).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub(super) struct Pending {
     pub(super) e: Energies,
     pub(super) m: Monitors,
     pub(super) d: Option<Dec>,
-}
-
-/// Running integrals of the decomposition.
-#[derive(Debug, Default, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub(super) struct DecompositionIntegrals {
-    pub(super) omega: Trapezoid,
-    pub(super) fs_mls: Trapezoid,
-    pub(super) omega_q: Trapezoid,
-    pub(super) fs_q: Trapezoid,
-    pub(super) bulk_q: Trapezoid,
-    pub(super) db_q: Trapezoid,
 }
 
 /// Everything of a run besides the particles that a checkpoint holds.
@@ -160,7 +137,6 @@ impl Saved {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::particles::Accumulators;
 
     fn sample() -> Saved {
         let mut book = Book {
@@ -182,17 +158,17 @@ mod tests {
                 mass: vec![1e-4, 1e-4],
                 id: vec![7, 3],
                 t: 0.123456789,
-                acc: Accumulators {
-                    de_db: -0.5,
-                    de_visc_wall: -0.1,
-                    de_wall: 1e-9,
-                    de_c: 0.25,
-                    de_delta: -3e-3,
-                    de_ext: 0.5e-3,
-                    de_tank: -2e-3,
-                    de_rig: 1e-5,
+                acc: crate::ledger::Budget {
+                    db: -0.5,
+                    visc_wall: -0.1,
+                    wall: 1e-9,
+                    c: 0.25,
+                    delta: -3e-3,
+                    ext: 0.5e-3,
+                    tank: -2e-3,
+                    rig: 1e-5,
                 },
-                rig: crate::motion::RigState {
+                rig: crate::particles::RigState {
                     x: 0.1,
                     v: -0.0,
                     a: 0.25,

@@ -2,9 +2,11 @@
 //! case's `[health]` table (Mach number, density deviation, particles leaving the box), each
 //! with the action the case sets.
 
-use crate::boundary::{Domain, Vec2, WallModel};
+use crate::boundary::WallModel;
 use crate::case::{Action, HealthSpec};
+use crate::domain::Domain;
 use crate::particles::State;
+use crate::particles::Vec2;
 use crate::scheme::{Physics, Scheme};
 use serde::{Deserialize, Serialize};
 
@@ -154,7 +156,9 @@ pub(super) fn budget_violations(
     if scale.is_nan() || scale <= 0.0 {
         return out;
     }
-    let gain = e.residual + (e.de_db + e.de_wall + e.de_delta) / scale;
+    let b = &e.budget;
+    // the residual with the losses added back: E_K + ΔE_P + ΔE_C − ΔE_ext − E_M0, over the scale
+    let gain = e.residual - b.less(0.0, |t| t.loss) / scale;
     if hl.on_energy_gain != Action::Ignore && gain > hl.max_energy_gain {
         out.push((
             Check::EnergyGain,
@@ -163,9 +167,9 @@ pub(super) fn budget_violations(
                 ": the flow holds more than its start and the work put in; of the scale {scale:.6e}: \
                  ΔE_wall {:+.4} (the wall model's pressure work), ΔE_δ {:+.4}, ΔE_D+B {:+.4}, \
                  residual {:+.4}",
-                e.de_wall / scale,
-                e.de_delta / scale,
-                e.de_db / scale,
+                b.wall / scale,
+                b.delta / scale,
+                b.db / scale,
                 e.residual
             ),
         ));
@@ -204,8 +208,8 @@ fn escape_place(dom: &Domain, axis: usize, side: usize, x: f64) -> String {
         ("max", dom.hi[axis])
     };
     let what = match dom.sides[axis][side] {
-        crate::boundary::Side::NoSlip => "a no-slip wall",
-        crate::boundary::Side::FreeSlip => "a free-slip wall",
+        crate::domain::Side::NoSlip => "a no-slip wall",
+        crate::domain::Side::FreeSlip => "a free-slip wall",
         _ => "an open side",
     };
     let dir = if side == 0 { "below" } else { "above" };
@@ -331,7 +335,7 @@ pub(super) fn violations(
                     let through_wall = w < 4
                         && matches!(
                             dom.sides[w / 2][w % 2],
-                            crate::boundary::Side::NoSlip | crate::boundary::Side::FreeSlip
+                            crate::domain::Side::NoSlip | crate::domain::Side::FreeSlip
                         );
                     if through_wall && matches!(walls, WallModel::Mirror(_)) {
                         place.push_str(

@@ -1,12 +1,12 @@
 //! The rows a run writes from its books: the energy row of `energy.csv` and the decomposition's
 //! part of `summary.json`.
 
-use super::book::Dec;
 use super::health::Monitors;
+use crate::case::TankSpec;
+use crate::diagnostics::dissipation::Dec;
 use crate::diagnostics::dissipation::{fs_by_subtraction, fs_by_subtraction_q, fs_closure};
 use crate::diagnostics::energy::Energies;
 use crate::motion::TankSample;
-use crate::motion::TankSpec;
 use crate::records::{
     CycleSummary, DecompositionRow, DecompositionSummary, EnergyRow, ExtrasRow, TankRow,
     TankSummary,
@@ -29,22 +29,23 @@ pub(super) fn energy_row(
         e_p: e.e_p,
         e_c: e.e_c,
         e_i: e.e_i,
-        de_db: e.de_db,
-        de_wall: e.de_wall,
+        de_db: e.budget.db,
+        de_wall: e.budget.wall,
         residual: e.residual,
         e_m: e.e_k + e.e_p,
         residual_internal: e.residual_internal,
-        de_visc_wall: e.de_visc_wall,
-        de_c_int: e.de_c_int,
-        p_db: p.p_db,
-        p_c: p.p_c,
-        p_wall: p.p_wall,
+        de_visc_wall: e.budget.visc_wall,
+        de_c_int: e.budget.c,
+        p_db: p.budget.db,
+        p_c: p.budget.c,
+        p_wall: p.budget.wall,
         max_mach: mon.max_mach,
         max_density_deviation: mon.max_rho_dev,
         extras: extras.then_some(ExtrasRow {
-            de_delta: e.de_delta,
-            p_delta: p.p_delta,
+            de_delta: e.budget.delta,
+            p_delta: p.budget.delta,
             escaped: mon.escaped as usize,
+            p_visc_wall: p.budget.visc_wall,
         }),
         tank: tank.map(|s| {
             let (k, te) = (&s.kin, e.tank.unwrap_or_default());
@@ -61,58 +62,39 @@ pub(super) fn energy_row(
                 f_z: s.force[1],
                 moment: s.moment,
                 p_ext: s.p_ext,
-                de_ext: e.de_ext,
+                de_ext: e.budget.ext,
                 p_tank: s.p_tank,
                 w_tank: te.w_tank,
                 de_rig: te.de_rig,
                 w_rig: te.w_rig,
                 de_m_lab: te.de_m_lab,
                 residual_lab: te.residual_lab,
+                p_rig: s.p_rig,
             }
         }),
-        decomposition: dec.map(|s| DecompositionRow {
-            p_omega: s.p.p_omega,
-            p_fs_mls: s.p.p_fs_mls,
-            p_fs_sub: fs_by_subtraction(p.p_db, s.p.p_omega),
-            de_omega: s.de_omega,
-            de_fs_mls: s.de_fs_mls,
-            de_fs_sub: fs_by_subtraction(e.de_db, s.de_omega),
-            p_b_mls: s.p.p_bulk,
-            n_surface: s.p.n_surface,
-            n_mls_flagged: s.p.n_mls_flagged,
-            p_omega_q: s.p.p_omega_q,
-            p_fs_q: s.p.p_fs_q,
-            p_fs_sub_q: fs_by_subtraction_q(p.p_db, s.p.p_omega_q, s.p.p_bulk_q),
-            de_omega_q: s.de_omega_q,
-            de_fs_q: s.de_fs_q,
-            de_fs_sub_q: fs_by_subtraction_q(e.de_db, s.de_omega_q, s.de_b_q),
-            n_quadratic_flagged: s.p.n_quadratic_flagged,
-            p_b_q: s.p.p_bulk_q,
-            de_b_q: s.de_b_q,
-            p_db_q: s.p.p_db_q,
-            de_db_q: s.de_db_q,
-        }),
+        decomposition: dec.map(|s| DecompositionRow::new(p.budget.db, e.budget.db, s)),
     }
 }
 
 /// The decomposition at the end of a run, from the last energy row's energies and sample.
 pub(super) fn decomposition_summary(last: &Energies, s: &Dec) -> DecompositionSummary {
-    let de_fs_sub = fs_by_subtraction(last.de_db, s.de_omega);
-    let de_fs_sub_q = fs_by_subtraction_q(last.de_db, s.de_omega_q, s.de_b_q);
+    let de_db = last.budget.db;
+    let de_fs_sub = fs_by_subtraction(de_db, s.de_omega);
+    let de_fs_sub_q = fs_by_subtraction_q(de_db, s.de_omega_q, s.de_b_q);
     DecompositionSummary {
         de_omega: s.de_omega,
         de_fs_mls: s.de_fs_mls,
         de_fs_sub,
-        enstrophy_share: s.de_omega / last.de_db,
+        enstrophy_share: s.de_omega / de_db,
         fs_mismatch: (s.de_fs_mls - de_fs_sub).abs() / de_fs_sub.abs(),
         de_omega_q: s.de_omega_q,
         de_fs_q: s.de_fs_q,
         de_fs_sub_q,
         de_b_q: s.de_b_q,
-        enstrophy_share_q: s.de_omega_q / last.de_db,
+        enstrophy_share_q: s.de_omega_q / de_db,
         fs_mismatch_q: (s.de_fs_q - de_fs_sub_q).abs() / de_fs_sub_q.abs(),
         de_db_q: s.de_db_q,
-        dissipation_excess_q: (s.de_db_q - last.de_db) / s.de_db_q.abs(),
+        dissipation_excess_q: (s.de_db_q - de_db) / s.de_db_q.abs(),
         fs_closure_q: fs_closure(s.de_fs_q, s.de_db_q, s.de_omega_q, s.de_b_q),
     }
 }
@@ -149,7 +131,8 @@ pub(super) fn tank_summary(spec: &TankSpec, rows: &[EnergyRow]) -> Option<TankSu
         };
         // a cumulative quantity at t_start, linear between the rows (second order in dt_rows)
         let at = |f: &dyn Fn(&EnergyRow) -> f64| f(r0) + w * (f(r1) - f(r0));
-        let lost = |r: &EnergyRow| r.de_db + r.de_wall + r.extras.map_or(0.0, |x| x.de_delta);
+        // what the liquid lost: −Σ of the ledger's losses (ΔE_{D+B}, ΔE_wall, ΔE_δ)
+        let lost = |r: &EnergyRow| -r.budget().less(0.0, |t| t.loss);
         let w_tank = |r: &EnergyRow| r.tank.map_or(0.0, |t| t.w_tank);
         let m_lab = |r: &EnergyRow| r.tank.map_or(0.0, |t| t.de_m_lab);
         let work_in = tk.w_tank - at(&w_tank);

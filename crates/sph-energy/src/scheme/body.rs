@@ -33,7 +33,7 @@ pub(super) fn pass(ws: &mut Workspace, frame: &Frame, pw: &mut Powers) {
     let (p_ext, amax) = parts
         .iter()
         .fold((0.0, 0.0f64), |(p, a), &(q, b)| (p + q, a.max(b)));
-    pw.p_ext += p_ext;
+    pw.budget.ext += p_ext;
     pw.dek_dt += p_ext;
     pw.max_acc = amax.sqrt();
 }

@@ -8,10 +8,12 @@
 //!
 //! added to Dρ_i/Dt over the fluid neighbours. Its power Σ m_i (p_i/ρ_i²) D_i (P_δ, Antuono,
 //! Marrone, Colagrossi & Bouscasse 2015, CMAME 289) is a term of the energy budget of its own.
-//! With ∇_iW_ij = F(r) r_ij, the pair term is V_j F [−2(ρ_j − ρ_i) − (⟨∇ρ⟩_i + ⟨∇ρ⟩_j)·r_ij].
+//! With ∇_iW_ij = F(r) r_ij, the pair term is V_j F [−2(ρ_j − ρ_i) − (⟨∇ρ⟩_i + ⟨∇ρ⟩_j)·r_ij]
+//! ([`equations::delta_pair`]).
 
+use super::equations;
 use super::workspace::{FluidSorted, Workspace};
-use crate::boundary::geometry::Occluders;
+use crate::domain::geometry::Occluders;
 use crate::kernel::WendlandC2;
 use crate::neighbours::CellList;
 use rayon::prelude::*;
@@ -64,9 +66,7 @@ pub(super) fn pass(ws: &mut Workspace, kernel: &WendlandC2, coef: f64, occ: Opti
                 let i = c * CHUNK + t;
                 let mut sum = 0.0;
                 neighbours(fs, cells, kernel, occ, i, |j, r, vf| {
-                    let gsum = [grad[i][0] + grad[j][0], grad[i][1] + grad[j][1]];
-                    sum +=
-                        vf * (-2.0 * (fs.rho[j] - fs.rho[i]) - (gsum[0] * r[0] + gsum[1] * r[1]));
+                    sum += equations::delta_pair(vf, fs.rho[i], fs.rho[j], grad[i], grad[j], r);
                 });
                 *d = coef * sum;
             }

@@ -23,17 +23,7 @@ use crate::particles::DIM;
 /// Monaghan–Cleary constant K = 2(n + 2) in n = 2 dimensions   (paper eq. IV.25).
 pub const K_VISC: f64 = 2.0 * (DIM as f64 + 2.0);
 
-/// Linear state equation p = c0² (ρ - ρ0)   (paper eq. II.2).
-#[inline(always)]
-pub fn pressure(c0: f64, rho0: f64, rho: f64) -> f64 {
-    c0 * c0 * (rho - rho0)
-}
-
-/// Density from pressure, ρ = ρ0 + p/c0² (the inverse of [`pressure`], paper eq. II.2).
-#[inline(always)]
-pub fn density(c0: f64, rho0: f64, p: f64) -> f64 {
-    rho0 + p / (c0 * c0)
-}
+pub use crate::physics::{density, pressure};
 
 /// u_ji·r_ij = (u_j - u_i)·(r_i - r_j).
 #[inline(always)]
@@ -120,6 +110,21 @@ pub fn pair_rates(i: &PairSide, j: &PairSide, f: f64, mu: f64) -> PairRates {
         acc_v: [cv * rij[0], cv * rij[1]],
         heat: viscous_heating(mu, v_over_rho_i, pi, f, uji_r),
     }
+}
+
+/// δ-SPH, the term of j in D_i/(δ h c0): V_j F [−2(ρ_j − ρ_i) − (⟨∇ρ⟩_i + ⟨∇ρ⟩_j)·r_ij], with
+/// `vf` = V_j F (Antuono et al. 2010 with ∇_iW_ij = F r_ij; docs/theory.md §0.4).
+#[inline(always)]
+pub fn delta_pair(
+    vf: f64,
+    rho_i: f64,
+    rho_j: f64,
+    grad_i: [f64; 2],
+    grad_j: [f64; 2],
+    rij: [f64; 2],
+) -> f64 {
+    let gsum = [grad_i[0] + grad_j[0], grad_i[1] + grad_j[1]];
+    vf * (-2.0 * (rho_j - rho_i) - (gsum[0] * rij[0] + gsum[1] * rij[1]))
 }
 
 #[cfg(test)]

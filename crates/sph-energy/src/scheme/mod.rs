@@ -20,16 +20,20 @@ mod workspace;
 pub use equations::K_VISC;
 pub use workspace::Workspace;
 
+use crate::boundary::WallModel;
 use crate::boundary::dummy::Contact;
-use crate::boundary::geometry::Occluders;
-use crate::boundary::mirror::{GhostParams, Ghosts, build_ghosts};
-use crate::boundary::{Domain, WallModel};
+use crate::boundary::mirror::build_ghosts;
+use crate::boundary::{GhostParams, Ghosts};
+use crate::domain::Domain;
+use crate::domain::geometry::Occluders;
 use crate::kernel::WendlandC2;
 use crate::lanes::SimdForm;
-use crate::motion::{ApparentGravity, Frame, RigState};
+use crate::ledger::Budget;
+use crate::motion::{ApparentGravity, Frame};
 use crate::neighbours::CellList;
 use crate::neighbours::NeighbourError;
 use crate::parallel::SetOnDrop;
+use crate::particles::RigState;
 use crate::particles::Vec2;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -46,6 +50,22 @@ pub struct Physics {
 }
 
 impl Physics {
+    /// The constants of a fluid of kinematic viscosity ν (the scheme uses μ = ρ0 ν, eq. IV.24).
+    pub fn new(rho0: f64, c0: f64, nu: f64, gravity: Vec2) -> Self {
+        Self {
+            rho0,
+            c0,
+            mu: rho0 * nu,
+            gravity,
+        }
+    }
+
+    /// The kinematic viscosity ν = μ/ρ0 (the time step's viscous limit, docs/theory.md §4.3).
+    #[inline]
+    pub fn nu(&self) -> f64 {
+        self.mu / self.rho0
+    }
+
     /// Linear state equation p = c0² (ρ - ρ0)   (paper eq. II.2).
     #[inline]
     pub fn pressure(&self, rho: f64) -> f64 {
@@ -77,16 +97,11 @@ pub struct ParticleRates {
 /// Summed powers of one right-hand-side evaluation.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Powers {
-    /// P_C^SPH = Σ m (p/ρ²) Dρ/Dt   (eq. IV.28, corrected).
-    pub p_c: f64,
-    /// P_{D+B}^SPH including the wall viscous part (docs/theory.md §5.1), ≤ 0.
-    pub p_db: f64,
-    /// The wall part of P_{D+B} (P_visc,wall), ≤ 0.
-    pub p_visc_wall: f64,
-    /// P_wall,p (docs/theory.md §3.2).
-    pub p_wall: f64,
-    /// P_δ, the δ-SPH density diffusion's power (docs/theory.md §0.4).
-    pub p_delta: f64,
+    /// The powers of the ledger's terms ([`crate::ledger`]): P_{D+B} (wall viscous part
+    /// included, ≤ 0), P_visc,wall, P_wall,p, P_C (eq. IV.28), P_δ, and for a moving tank P_ext
+    /// (eq. 10.2, by `body::pass`), P_tank (eq. 10.4) and P_rig (eq. 10.7, both set by
+    /// [`crate::integrator::evaluate`]).
+    pub budget: Budget,
     /// Power of gravity Σ m g·u = -dE_P/dt.
     pub p_gravity: f64,
     /// Σ m u·a (= dE_K/dt).
@@ -107,25 +122,13 @@ pub struct Powers {
     pub wall_force: Vec2,
     /// Σ m r × (a − g − b): its moment about the origin.
     pub wall_moment: f64,
-    /// P_ext = Σ m u·b, the power of the moving tank's body force (eq. 10.2; 0 for a fixed
-    /// tank).
-    pub p_ext: f64,
-    /// P_tank, the power the tank gives the fluid in the lab (eq. 10.4), set by
-    /// [`crate::integrator::evaluate`].
-    pub p_tank: f64,
-    /// The power of a rig's external force and damper on the structure (eq. 10.7).
-    pub p_rig: f64,
 }
 
 impl Powers {
     /// Sums of the powers and counts, maxima of the speeds.
     #[inline(always)]
     fn add(mut self, o: &Powers) -> Powers {
-        self.p_c += o.p_c;
-        self.p_db += o.p_db;
-        self.p_visc_wall += o.p_visc_wall;
-        self.p_wall += o.p_wall;
-        self.p_delta += o.p_delta;
+        self.budget.add(&o.budget);
         self.p_gravity += o.p_gravity;
         self.dek_dt += o.dek_dt;
         self.dei_dt += o.dei_dt;
@@ -136,9 +139,6 @@ impl Powers {
         self.wall_force[0] += o.wall_force[0];
         self.wall_force[1] += o.wall_force[1];
         self.wall_moment += o.wall_moment;
-        self.p_ext += o.p_ext;
-        self.p_tank += o.p_tank;
-        self.p_rig += o.p_rig;
         self
     }
 }
@@ -220,7 +220,7 @@ impl Scheme {
     }
 
     /// Add the moving tank's body force of `frame` to the rates of the last evaluation
-    /// (eq. 10.1), its power into `pw.p_ext` and `pw.dek_dt`, and take the accelerations'
+    /// (eq. 10.1), its power into `pw.budget.ext` and `pw.dek_dt`, and take the accelerations'
     /// maximum again.
     pub fn apply_frame(&self, ws: &mut Workspace, frame: &Frame, pw: &mut Powers) {
         body::pass(ws, frame, pw);
@@ -374,7 +374,7 @@ impl Scheme {
     /// and their data in cell order (independent serial work: one thread each).
     fn build_cells_and_ghosts(
         &self,
-        walls: &[crate::boundary::Wall],
+        walls: &[crate::domain::Wall],
         params: &GhostParams,
         ws: &mut Workspace,
         pos: &[Vec2],

@@ -6,8 +6,9 @@ use super::equations::{self, p_over_rho2};
 use super::workspace::{FluidSorted, GhostSorted, PairSums, Workspace};
 use super::{ParticleRates, Physics, Powers, Reduction};
 use crate::boundary::dummy::Contact;
-use crate::boundary::geometry::Occluders;
+use crate::domain::geometry::Occluders;
 use crate::kernel::WendlandC2;
+use crate::ledger::Budget;
 use crate::neighbours::CellList;
 use crate::parallel;
 use crate::particles::DIM;
@@ -110,11 +111,14 @@ fn particle_powers(
 ) -> Powers {
     let (u, m) = ([fs.ux[k], fs.uz[k]], fs.mass[k]);
     Powers {
-        p_c: r.p_c,
-        p_db: r.p_db_fluid + r.p_visc_wall,
-        p_visc_wall: r.p_visc_wall,
-        p_wall: r.p_wall_p,
-        p_delta: r.p_delta,
+        budget: Budget {
+            c: r.p_c,
+            db: r.p_db_fluid + r.p_visc_wall,
+            visc_wall: r.p_visc_wall,
+            wall: r.p_wall_p,
+            delta: r.p_delta,
+            ..Budget::default()
+        },
         p_gravity: m * (g[0] * u[0] + g[1] * u[1]),
         dek_dt: m * (u[0] * r.acc[0] + u[1] * r.acc[1]),
         dei_dt: m * r.de,
@@ -128,9 +132,6 @@ fn particle_powers(
         // pairs and the walls give
         wall_force: [m * (r.acc[0] - g[0]), m * (r.acc[1] - g[1])],
         wall_moment: m * (fs.x[k] * (r.acc[1] - g[1]) - fs.z[k] * (r.acc[0] - g[0])),
-        p_ext: 0.0,
-        p_tank: 0.0,
-        p_rig: 0.0,
     }
 }
 

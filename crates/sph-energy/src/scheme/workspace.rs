@@ -4,7 +4,7 @@
 //! points), no per-particle storage.
 
 use super::ParticleRates;
-use crate::boundary::mirror::Ghosts;
+use crate::boundary::Ghosts;
 use crate::neighbours::CellList;
 use crate::parallel;
 use crate::particles::Vec2;

@@ -2,34 +2,19 @@
 //! (IC-N and IC-I, docs/theory.md §8–§9), its linear reference series (`reference.csv`), the
 //! paper's final times t_f and its Table I.
 
-pub mod sweep;
-
 use super::{AppError, CaseApp};
 use crate::analytic::{self, DampedMode, InitKind, Method, RootError, reference};
-use crate::boundary::Side;
 use crate::case::{
     Case, CaseError, DomainSpec, FluidSpec, HealthSpec, InitialSpec, ParticleSpec, TimeSpec,
     invalid,
 };
+use crate::domain::Side;
 use crate::integrator::TimeStepControl;
-use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
 use std::path::Path;
 
-/// `[standing_wave]`: the paper's parameters of a standing-wave case (metadata for the reference
-/// solution and the reports; the physics is fully given by the other tables).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct StandingWaveMeta {
-    pub re: f64,
-    pub eps: f64,
-    /// H/Δx.
-    pub resolution: usize,
-    pub init: InitKind,
-    /// T_lin = 2π/√(gk tanh kH).
-    pub t_lin: f64,
-}
+pub use crate::case::StandingWaveMeta;
 
 /// Parameters of the paper's viscous standing wave (§V) in units H = g = ρ0 = 1.
 #[derive(Debug, Clone, PartialEq)]
@@ -245,7 +230,7 @@ pub fn write_reference(case: &Case, meta: &StandingWaveMeta, path: &Path) -> Res
     };
     let kh = 2.0 * PI;
     let series = reference(meta.re, kh, meta.init, method, dt, steps)?;
-    series.write_csv(path).map_err(|source| AppError::Io {
+    crate::records::write_reference(&series, path).map_err(|source| AppError::Io {
         path: path.display().to_string(),
         source,
     })

@@ -23,7 +23,7 @@ mod runs;
 mod sweep;
 
 use anyhow::{Context, Result, bail};
-use args::{Cli, Command};
+use args::{AnalyticArgs, Cli, Command, StandingWaveArgs};
 use clap::Parser;
 use sph_energy::analytic::{InitKind, Method};
 use sph_energy::apps::standing_wave::StandingWave;
@@ -136,142 +136,148 @@ fn dispatch(cli: Cli) -> Result<()> {
                 say!("{}", f.display());
             }
         }
-        Command::Analytic(a) => {
-            if !(a.re.is_finite() && a.re > 0.0) {
-                bail!("--re = {}: must be a positive number", a.re);
-            }
-            if !(a.kh.is_finite() && a.kh > 0.0) {
-                bail!("--kh = {}: must be a positive number", a.kh);
-            }
-            if !(a.samples_per_period.is_finite() && a.samples_per_period >= 1.0) {
-                bail!(
-                    "--samples-per-period = {}: must be at least 1",
-                    a.samples_per_period
-                );
-            }
-            let tl = sph_energy::analytic::t_lin(1.0, a.kh, 1.0);
-            let tf = match a.t_end {
-                Some(t) if t.is_finite() && t > 0.0 => t,
-                Some(t) => bail!("--t-end = {t}: must be a positive number of T_lin"),
-                None => sph_energy::apps::standing_wave::default_t_final_over_t_lin(a.re, a.kh)?,
-            };
-            let samples = (tf * a.samples_per_period).round().max(1.0);
-            if samples.is_nan() || samples > MAX_ANALYTIC_SAMPLES {
-                bail!(
-                    "--t-end {tf:e} T_lin × --samples-per-period {:e} = {samples:e} samples: at most \
-                     {MAX_ANALYTIC_SAMPLES:e}",
-                    a.samples_per_period
-                );
-            }
-            let steps = samples as usize;
-            let dt = tf * tl / steps as f64;
-            let start = Instant::now();
-            if let Some(parent) = a.out.parent().filter(|p| !p.as_os_str().is_empty()) {
-                std::fs::create_dir_all(parent)
-                    .with_context(|| format!("creating {}", parent.display()))?;
-            }
-            let series = sph_energy::analytic::reference(
-                a.re,
-                a.kh,
-                a.init.into(),
-                a.method.into(),
-                dt,
-                steps,
-            )?;
-            sph_energy::records::write_reference(&series, &a.out)
-                .with_context(|| format!("writing {}", a.out.display()))?;
-            let n = series.len() - 1;
-            note!(
-                "[sph-energy] {:?} {:?} Re = {}: {} samples to t = {:.4} ({} T_lin) in {:.2} s; E_M(t_f) = {:.6e}, dE_omega(t_f) = {:.6e}, dE_FS(t_f) = {:.6e} → {}",
-                Method::from(a.method),
-                InitKind::from(a.init),
-                a.re,
-                n + 1,
-                series.t[n],
-                tf,
-                start.elapsed().as_secs_f64(),
-                series.e_m[n],
-                series.de_omega[n],
-                series.de_fs[n],
-                a.out.display()
-            );
-        }
+        Command::Analytic(a) => analytic(a)?,
         Command::Resume { dir, ckpt } => {
             runs::resume_run(&dir, &ckpt)?;
         }
-        Command::Analyse { dir } => {
-            let a = sph_energy::analyse::analyse(&dir)
-                .with_context(|| format!("analyse {}", dir.display()))?;
-            let rows = &a.rows;
-            note!(
-                "[sph-energy] {} snapshots analysed → {}",
-                rows.len(),
-                dir.join("decomposition.csv").display()
-            );
-            if !a.completed {
-                note!(
-                    "[sph-energy] note: the run did not finish (no completed summary.json): the \
-                     analysis ends at its last snapshot, t = {}",
-                    rows.last().map_or(0.0, |r| r.t)
-                );
-            }
-            if let Some(r) = rows.last() {
-                note!(
-                    "[sph-energy] t = {:.4}: dE_omega = {:.4e}, dE_FS_mls = {:.4e}, dE_FS_sub = {:.4e}, dE_DB = {:.4e}; second order: dE_omega_q = {:.4e}, dE_FS_q = {:.4e}, dE_FS_sub_q = {:.4e}",
-                    r.t,
-                    r.dec.de_omega,
-                    r.dec.de_fs_mls,
-                    r.dec.de_fs_sub,
-                    r.de_db,
-                    r.dec.de_omega_q,
-                    r.dec.de_fs_q,
-                    r.dec.de_fs_sub_q
-                );
-            }
-        }
-        Command::StandingWave(a) => {
-            let mut sw = StandingWave::new(a.re, a.eps, a.resolution);
-            sw.init = a.init.into();
-            sw.t_end_over_t_lin = a.t_end;
-            sw.c0 = a.c0;
-            sw.h_over_dx = a.h_over_dx;
-            sw.energy_per_t_lin = a.energy_per_period;
-            sw.snapshot_every_t_lin = a.snapshot_every;
-            sw.control = TimeStepControl {
-                courant_acoustic: a.courant_acoustic,
-                courant_viscous: a.courant_viscous,
-                courant_force: a.courant_force,
-                ..TimeStepControl::default()
-            };
-            let case = sw.case()?;
-            runs::fits(&case)?;
-            // the case is the command's: its errors name the flags that set it
-            case.build().map_err(|e| {
-                e.renamed(
-                    &[
-                        ("fluid.c0", "--c0"),
-                        ("particles.h_over_dx", "--h-over-dx"),
-                        ("time.courant_acoustic", "--courant-acoustic"),
-                        ("time.courant_viscous", "--courant-viscous"),
-                        ("time.courant_force", "--courant-force"),
-                    ],
-                    &[(
-                        "set `health.check_sound_speed = false` to run anyway",
-                        "raise --c0, or write the case with --write-case FILE, set \
-                         `health.check_sound_speed = false` there and `sph-energy run FILE`",
-                    )],
-                )
-            })?;
-            if let Some(path) = &a.write_case {
-                sph_energy::output::atomic_write(path, case.to_toml().as_bytes())
-                    .with_context(|| format!("writing {}", path.display()))?;
-                note!("[sph-energy] wrote {}", path.display());
-                if !a.run {
-                    return Ok(());
-                }
-            }
-            runs::execute(&case, &a.out)?;
+        Command::Analyse { dir } => analyse(&dir)?,
+        Command::StandingWave(a) => standing_wave(a)?,
+    }
+    Ok(())
+}
+
+/// `analytic`: the linear reference series of the standing wave.
+fn analytic(a: AnalyticArgs) -> Result<()> {
+    if !(a.re.is_finite() && a.re > 0.0) {
+        bail!("--re = {}: must be a positive number", a.re);
+    }
+    if !(a.kh.is_finite() && a.kh > 0.0) {
+        bail!("--kh = {}: must be a positive number", a.kh);
+    }
+    if !(a.samples_per_period.is_finite() && a.samples_per_period >= 1.0) {
+        bail!(
+            "--samples-per-period = {}: must be at least 1",
+            a.samples_per_period
+        );
+    }
+    let tl = sph_energy::analytic::t_lin(1.0, a.kh, 1.0);
+    let tf = match a.t_end {
+        Some(t) if t.is_finite() && t > 0.0 => t,
+        Some(t) => bail!("--t-end = {t}: must be a positive number of T_lin"),
+        None => sph_energy::apps::standing_wave::default_t_final_over_t_lin(a.re, a.kh)?,
+    };
+    let samples = (tf * a.samples_per_period).round().max(1.0);
+    if samples.is_nan() || samples > MAX_ANALYTIC_SAMPLES {
+        bail!(
+            "--t-end {tf:e} T_lin × --samples-per-period {:e} = {samples:e} samples: at most \
+                 {MAX_ANALYTIC_SAMPLES:e}",
+            a.samples_per_period
+        );
+    }
+    let steps = samples as usize;
+    let dt = tf * tl / steps as f64;
+    let start = Instant::now();
+    if let Some(parent) = a.out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)
+            .with_context(|| format!("creating {}", parent.display()))?;
+    }
+    let series =
+        sph_energy::analytic::reference(a.re, a.kh, a.init.into(), a.method.into(), dt, steps)?;
+    sph_energy::records::write_reference(&series, &a.out)
+        .with_context(|| format!("writing {}", a.out.display()))?;
+    let n = series.len() - 1;
+    note!(
+        "[sph-energy] {:?} {:?} Re = {}: {} samples to t = {:.4} ({} T_lin) in {:.2} s; E_M(t_f) = {:.6e}, dE_omega(t_f) = {:.6e}, dE_FS(t_f) = {:.6e} → {}",
+        Method::from(a.method),
+        InitKind::from(a.init),
+        a.re,
+        n + 1,
+        series.t[n],
+        tf,
+        start.elapsed().as_secs_f64(),
+        series.e_m[n],
+        series.de_omega[n],
+        series.de_fs[n],
+        a.out.display()
+    );
+    Ok(())
+}
+
+/// `analyse`: the decomposition of a run from its snapshots.
+fn analyse(dir: &std::path::Path) -> Result<()> {
+    let a =
+        sph_energy::analyse::analyse(dir).with_context(|| format!("analyse {}", dir.display()))?;
+    let rows = &a.rows;
+    note!(
+        "[sph-energy] {} snapshots analysed → {}",
+        rows.len(),
+        dir.join("decomposition.csv").display()
+    );
+    if !a.completed {
+        note!(
+            "[sph-energy] note: the run did not finish (no completed summary.json): the \
+                 analysis ends at its last snapshot, t = {}",
+            rows.last().map_or(0.0, |r| r.t)
+        );
+    }
+    if let Some(r) = rows.last() {
+        note!(
+            "[sph-energy] t = {:.4}: dE_omega = {:.4e}, dE_FS_mls = {:.4e}, dE_FS_sub = {:.4e}, dE_DB = {:.4e}; second order: dE_omega_q = {:.4e}, dE_FS_q = {:.4e}, dE_FS_sub_q = {:.4e}",
+            r.t,
+            r.dec.de_omega,
+            r.dec.de_fs_mls,
+            r.dec.de_fs_sub,
+            r.de_db,
+            r.dec.de_omega_q,
+            r.dec.de_fs_q,
+            r.dec.de_fs_sub_q
+        );
+    }
+    Ok(())
+}
+
+/// `standing-wave`: the paper's case from its parameters, written and/or run.
+fn standing_wave(a: StandingWaveArgs) -> Result<()> {
+    let mut sw = StandingWave::new(a.re, a.eps, a.resolution);
+    sw.init = a.init.into();
+    sw.t_end_over_t_lin = a.t_end;
+    sw.c0 = a.c0;
+    sw.h_over_dx = a.h_over_dx;
+    sw.energy_per_t_lin = a.energy_per_period;
+    sw.snapshot_every_t_lin = a.snapshot_every;
+    sw.control = TimeStepControl {
+        courant_acoustic: a.courant_acoustic,
+        courant_viscous: a.courant_viscous,
+        courant_force: a.courant_force,
+        ..TimeStepControl::default()
+    };
+    let case = sw.case()?;
+    runs::fits(&case)?;
+    // the case is the command's: its errors name the flags that set it
+    case.build().map_err(|e| {
+        e.renamed(
+            &[
+                ("fluid.c0", "--c0"),
+                ("particles.h_over_dx", "--h-over-dx"),
+                ("time.courant_acoustic", "--courant-acoustic"),
+                ("time.courant_viscous", "--courant-viscous"),
+                ("time.courant_force", "--courant-force"),
+            ],
+            &[(
+                "set `health.check_sound_speed = false` to run anyway",
+                "raise --c0, or write the case with --write-case FILE, set \
+                     `health.check_sound_speed = false` there and `sph-energy run FILE`",
+            )],
+        )
+    })?;
+    if let Some(path) = &a.write_case {
+        sph_energy::output::atomic_write(path, case.to_toml().as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+        note!("[sph-energy] wrote {}", path.display());
+        if !a.run {
+            return Ok(());
         }
     }
+    runs::execute(&case, &a.out)?;
     Ok(())
 }

@@ -10,7 +10,7 @@ use crate::run_data::{ReportError, RunData, input, line, plot};
 use sph_energy::analytic::sloshing::first_harmonic;
 use sph_energy::output::atomic_write;
 use sph_energy::study::RunState;
-use sph_energy::study::{Study, state};
+use sph_energy::study::{Study, StudyRun, state};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -149,11 +149,69 @@ pub(crate) fn write_study_report(
 ) -> Result<(Vec<PathBuf>, Vec<String>), ReportError> {
     let study_path = dir.join(sph_energy::study::STUDY_FILE);
     let runs = study.runs(dir).map_err(|e| input(&study_path, e))?;
+    let (rows, first, warnings) = completed_runs(dir, &runs, allow_missing)?;
+    let keys: Vec<&str> = study.vary.iter().map(|v| v.key.as_str()).collect();
+    let e_unit = first.unit("energy");
+    let mut files = Vec::new();
+    // response.csv: one row per run
+    let mut csv = format!(
+        "{},omega,c_eq,work_in,dissipated,force_amplitude,force_phase_deg,dE_DB,dE_wall,dE_delta,max_abs_residual\n",
+        keys.join(",")
+    );
+    for r in &rows {
+        let vals: Vec<String> = r.values.iter().map(|v| v.to_string()).collect();
+        let _ = writeln!(
+            csv,
+            "{},{}",
+            vals.join(","),
+            r.numbers().map(cell).join(",")
+        );
+    }
+    let p = out.join("response.csv");
+    atomic_write(&p, csv.as_bytes()).map_err(|e| input(&p, e))?;
+    files.push(p);
+    let figures = figures(&rows, &first, &keys, out)?;
+    let md = response_md(&rows, &keys);
+    let p = out.join("response.md");
+    atomic_write(&p, md.as_bytes()).map_err(|e| input(&p, e))?;
+    files.push(p);
+    let mut report = format!(
+        "# Study of {}\n\nVaried: {}. Energies in {e_unit}; the response of a driven tank is that of its last whole drive period (summary.json's last_cycle).\n\n{md}\n",
+        first.case.name,
+        study
+            .vary
+            .iter()
+            .map(|v| format!("`{}` = {:?}", v.key, v.values))
+            .collect::<Vec<_>>()
+            .join(", "),
+    );
+    for w in &warnings {
+        let _ = writeln!(report, "> {w}\n");
+    }
+    for (caption, f) in &figures {
+        let name = f.file_name().unwrap().to_string_lossy();
+        let _ = writeln!(report, "## {caption}\n\n![{caption}]({name})\n");
+        files.push(f.clone());
+        files.push(crate::plots::with_suffix(&f.with_extension(""), "svg"));
+    }
+    let p = out.join("report.md");
+    atomic_write(&p, report.as_bytes()).map_err(|e| input(&p, e))?;
+    files.push(p);
+    Ok((files, warnings))
+}
+
+/// The responses of the study's completed runs, the first run's data and the warnings; missing
+/// runs are an error unless `allow_missing` (and one run at least is there).
+fn completed_runs(
+    dir: &Path,
+    runs: &[StudyRun],
+    allow_missing: bool,
+) -> Result<(Vec<Response>, RunData, Vec<String>), ReportError> {
     let mut warnings = Vec::new();
     let mut missing = Vec::new();
     let mut rows = Vec::new();
     let mut first: Option<RunData> = None;
-    for r in &runs {
+    for r in runs {
         if state(r) == RunState::Completed {
             let data = RunData::load(&r.dir)?;
             rows.push(response(&data, r.values.clone()));
@@ -179,27 +237,18 @@ pub(crate) fn write_study_report(
         }
         warnings.push(msg);
     }
-    let first = first.expect("at least one run");
-    let keys: Vec<&str> = study.vary.iter().map(|v| v.key.as_str()).collect();
+    Ok((rows, first.expect("at least one run"), warnings))
+}
+
+/// The study's figures: c_eq(ω) and the force's first harmonic for a driven tank, and the
+/// budget's terms at the end of each run.
+fn figures(
+    rows: &[Response],
+    first: &RunData,
+    keys: &[&str],
+    out: &Path,
+) -> Result<Vec<(&'static str, PathBuf)>, ReportError> {
     let e_unit = first.unit("energy");
-    let mut files = Vec::new();
-    // response.csv: one row per run
-    let mut csv = format!(
-        "{},omega,c_eq,work_in,dissipated,force_amplitude,force_phase_deg,dE_DB,dE_wall,dE_delta,max_abs_residual\n",
-        keys.join(",")
-    );
-    for r in &rows {
-        let vals: Vec<String> = r.values.iter().map(|v| v.to_string()).collect();
-        let _ = writeln!(
-            csv,
-            "{},{}",
-            vals.join(","),
-            r.numbers().map(cell).join(",")
-        );
-    }
-    let p = out.join("response.csv");
-    atomic_write(&p, csv.as_bytes()).map_err(|e| input(&p, e))?;
-    files.push(p);
     let driven = rows.iter().any(|r| r.c_eq.is_finite());
     // the figures: against ω for a driven tank, else against the first varied value
     let x_of = |r: &Response| if driven { r.omega } else { r.values[0] };
@@ -242,7 +291,7 @@ pub(crate) fn write_study_report(
             1,
             false,
         ))];
-        if let Some(reference) = linear_force(&first, &sorted) {
+        if let Some(reference) = linear_force(first, &sorted) {
             lines.push(reference);
         }
         figures.push((
@@ -286,13 +335,17 @@ pub(crate) fn write_study_report(
             },
         )?,
     ));
-    // response.md and report.md
+    Ok(figures)
+}
+
+/// response.md: one row per run.
+fn response_md(rows: &[Response], keys: &[&str]) -> String {
     let mut md = format!(
         "| {} | ω | c_eq | W per cycle | dissipated | force amplitude | phase (°) | ΔE_D+B | ΔE_wall | ΔE_δ | max residual |\n|{}\n",
         keys.join(" | "),
         "---|".repeat(keys.len() + 10)
     );
-    for r in &rows {
+    for r in rows {
         let vals: Vec<String> = r.values.iter().map(|v| v.to_string()).collect();
         let cells = r.numbers().map(|v| {
             if v.is_finite() {
@@ -303,30 +356,5 @@ pub(crate) fn write_study_report(
         });
         let _ = writeln!(md, "| {} | {} |", vals.join(" | "), cells.join(" | "));
     }
-    let p = out.join("response.md");
-    atomic_write(&p, md.as_bytes()).map_err(|e| input(&p, e))?;
-    files.push(p);
-    let mut report = format!(
-        "# Study of {}\n\nVaried: {}. Energies in {e_unit}; the response of a driven tank is that of its last whole drive period (summary.json's last_cycle).\n\n{md}\n",
-        first.case.name,
-        study
-            .vary
-            .iter()
-            .map(|v| format!("`{}` = {:?}", v.key, v.values))
-            .collect::<Vec<_>>()
-            .join(", "),
-    );
-    for w in &warnings {
-        let _ = writeln!(report, "> {w}\n");
-    }
-    for (caption, f) in &figures {
-        let name = f.file_name().unwrap().to_string_lossy();
-        let _ = writeln!(report, "## {caption}\n\n![{caption}]({name})\n");
-        files.push(f.clone());
-        files.push(crate::plots::with_suffix(&f.with_extension(""), "svg"));
-    }
-    let p = out.join("report.md");
-    atomic_write(&p, report.as_bytes()).map_err(|e| input(&p, e))?;
-    files.push(p);
-    Ok((files, warnings))
+    md
 }

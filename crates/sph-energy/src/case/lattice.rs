@@ -154,49 +154,7 @@ impl Case {
             }
             let mut mine: Vec<((i64, i64), Vec2)> = Vec::new();
             for [x, z] in points {
-                if let Some((name, _)) = solids.iter().find(|(_, s)| s.contains([x, z])) {
-                    return Err(invalid(
-                        &reg.field,
-                        format!("the fluid point {}", crate::text::point([x, z])),
-                        format!("lies inside solid `{name}`: fluid and solids must not overlap"),
-                    ));
-                }
-                // a block that overlaps a solid by less than one spacing puts particles on its
-                // wall (0.001 from it: Mach 0.25 in the first step). A lattice along a slope
-                // comes as near as 0.22 Δx and holds still (test), so the floor is Δx/10.
-                let near = 0.1 * p.dx;
-                if let Some((name, d)) = solids
-                    .iter()
-                    .filter(|(_, s)| {
-                        let (lo, hi) = s.bounds();
-                        x > lo[0] - near && x < hi[0] + near && z > lo[1] - near && z < hi[1] + near
-                    })
-                    .map(|(n, s)| (n, s.distance([x, z])))
-                    .find(|(_, d)| *d < near)
-                {
-                    return Err(invalid(
-                        &reg.field,
-                        format!("the fluid point {}", crate::text::point([x, z])),
-                        format!(
-                            "lies {d:.3e} from solid `{name}`, less than a tenth of a spacing \
-                             (Δx/10 = {}): fluid and solids must not overlap",
-                            0.1 * p.dx
-                        ),
-                    ));
-                }
-                if let Some(pl) = self.plates.iter().find(|pl| {
-                    crate::domain::geometry::Plate::new(pl.from, pl.to).distance([x, z]) < near
-                }) {
-                    return Err(invalid(
-                        &reg.field,
-                        format!("the fluid point {}", crate::text::point([x, z])),
-                        format!(
-                            "lies less than a tenth of a spacing from plate `{}`: place plates \
-                             between the lattice's rows or columns",
-                            pl.name
-                        ),
-                    ));
-                }
+                self.check_point(&reg.field, [x, z], &solids)?;
                 if several {
                     let key = ((x / p.dx).floor() as i64, (z / p.dx).floor() as i64);
                     for dk in -1..=1 {
@@ -242,35 +200,100 @@ impl Case {
             }
         }
         if self.health.check_sound_speed {
-            // c0 ≥ 10 max(U_max, √(Δp_max/ρ0))   (docs/theory.md §4.1: density variation below 1 % of
-            // ρ0, paper §IV), Δp_max = ρ0 |g_a| × the fluid height along each non-periodic axis a.
-            let height = [
-                if d.x_min == Side::Periodic {
-                    0.0
-                } else {
-                    ext_hi[0] - ext_lo[0]
-                },
-                if d.z_min == Side::Periodic {
-                    0.0
-                } else {
-                    ext_hi[1] - ext_lo[1]
-                },
-            ];
-            let dp = fl.rho0 * (fl.gravity[0].abs() * height[0] + fl.gravity[1].abs() * height[1]);
-            let u_static = (dp / fl.rho0).sqrt();
-            let c_min = 10.0 * u_max.max(u_static);
-            if fl.c0 < c_min * (1.0 - 1e-9) {
-                return Err(invalid(
-                    "fluid.c0",
-                    fl.c0,
-                    format!(
-                        "too small for the 1 % density rule (docs/theory.md §4.1): c0 must be at least \
-                         10 max(U_max, √(Δp_max/ρ0)) = {c_min:.6} (U_max = {u_max:.6} from the \
-                         initial velocity, √(Δp_max/ρ0) = {u_static:.6} from gravity over the fluid \
-                         height); set `health.check_sound_speed = false` to run anyway"
-                    ),
-                ));
-            }
+            self.check_sound_speed(u_max, ext_lo, ext_hi)?;
+        }
+        Ok(())
+    }
+
+    /// A fluid point of `field` at `[x, z]`: not inside a solid, nor within Δx/10 of one or of
+    /// a plate.
+    fn check_point(
+        &self,
+        field: &str,
+        [x, z]: Vec2,
+        solids: &[(&str, Polygon)],
+    ) -> Result<(), CaseError> {
+        let p = &self.particles;
+        if let Some((name, _)) = solids.iter().find(|(_, s)| s.contains([x, z])) {
+            return Err(invalid(
+                field,
+                format!("the fluid point {}", crate::text::point([x, z])),
+                format!("lies inside solid `{name}`: fluid and solids must not overlap"),
+            ));
+        }
+        // a block that overlaps a solid by less than one spacing puts particles on its
+        // wall (0.001 from it: Mach 0.25 in the first step). A lattice along a slope
+        // comes as near as 0.22 Δx and holds still (test), so the floor is Δx/10.
+        let near = 0.1 * p.dx;
+        if let Some((name, d)) = solids
+            .iter()
+            .filter(|(_, s)| {
+                let (lo, hi) = s.bounds();
+                x > lo[0] - near && x < hi[0] + near && z > lo[1] - near && z < hi[1] + near
+            })
+            .map(|(n, s)| (n, s.distance([x, z])))
+            .find(|(_, d)| *d < near)
+        {
+            return Err(invalid(
+                field,
+                format!("the fluid point {}", crate::text::point([x, z])),
+                format!(
+                    "lies {d:.3e} from solid `{name}`, less than a tenth of a spacing \
+                     (Δx/10 = {}): fluid and solids must not overlap",
+                    0.1 * p.dx
+                ),
+            ));
+        }
+        if let Some(pl) = self
+            .plates
+            .iter()
+            .find(|pl| crate::domain::geometry::Plate::new(pl.from, pl.to).distance([x, z]) < near)
+        {
+            return Err(invalid(
+                field,
+                format!("the fluid point {}", crate::text::point([x, z])),
+                format!(
+                    "lies less than a tenth of a spacing from plate `{}`: place plates \
+                     between the lattice's rows or columns",
+                    pl.name
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The sound speed against the 1 % density rule, from the fastest initial velocity `u_max`
+    /// and the fluid's extent [`lo`, `hi`].
+    fn check_sound_speed(&self, u_max: f64, ext_lo: Vec2, ext_hi: Vec2) -> Result<(), CaseError> {
+        let (fl, d) = (&self.fluid, &self.domain);
+        // c0 ≥ 10 max(U_max, √(Δp_max/ρ0))   (docs/theory.md §4.1: density variation below 1 % of
+        // ρ0, paper §IV), Δp_max = ρ0 |g_a| × the fluid height along each non-periodic axis a.
+        let height = [
+            if d.x_min == Side::Periodic {
+                0.0
+            } else {
+                ext_hi[0] - ext_lo[0]
+            },
+            if d.z_min == Side::Periodic {
+                0.0
+            } else {
+                ext_hi[1] - ext_lo[1]
+            },
+        ];
+        let dp = fl.rho0 * (fl.gravity[0].abs() * height[0] + fl.gravity[1].abs() * height[1]);
+        let u_static = (dp / fl.rho0).sqrt();
+        let c_min = 10.0 * u_max.max(u_static);
+        if fl.c0 < c_min * (1.0 - 1e-9) {
+            return Err(invalid(
+                "fluid.c0",
+                fl.c0,
+                format!(
+                    "too small for the 1 % density rule (docs/theory.md §4.1): c0 must be at least \
+                     10 max(U_max, √(Δp_max/ρ0)) = {c_min:.6} (U_max = {u_max:.6} from the \
+                     initial velocity, √(Δp_max/ρ0) = {u_static:.6} from gravity over the fluid \
+                     height); set `health.check_sound_speed = false` to run anyway"
+                ),
+            ));
         }
         Ok(())
     }

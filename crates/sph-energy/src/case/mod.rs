@@ -12,6 +12,7 @@ mod schema;
 mod size;
 mod tank;
 mod validate;
+mod validate_geometry;
 
 pub use locate::closest;
 pub use schema::*;

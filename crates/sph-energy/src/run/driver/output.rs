@@ -4,7 +4,7 @@
 use super::Driver;
 use crate::boundary::WallModel;
 use crate::case::Setup;
-use crate::diagnostics::dissipation::{Convention, Dec};
+use crate::diagnostics::dissipation::{Convention, Dec, DissipationPowers};
 use crate::output::snapshot::write_snapshot;
 use crate::particles::State;
 use crate::run::book::Saved;
@@ -54,10 +54,8 @@ impl Driver<'_> {
         Ok(path)
     }
 
-    pub(super) fn sample(&mut self) -> Result<Option<Dec>, RunError> {
-        if !self.cfg.decomposition {
-            return Ok(None);
-        }
+    /// The diagnostics of the current state (their fields kept for a snapshot at this time).
+    fn diagnose(&mut self) -> Result<DissipationPowers, RunError> {
         let (steps, t) = (self.book.steps, self.state.t);
         let d = self
             .diag
@@ -68,7 +66,16 @@ impl Driver<'_> {
                 source,
             })?;
         self.diag_t = t;
-        Ok(Some(self.book.integrals.push(t, d)))
+        Ok(d)
+    }
+
+    /// The decomposition's sample at an energy row (None without the decomposition).
+    pub(super) fn sample(&mut self) -> Result<Option<Dec>, RunError> {
+        if !self.cfg.decomposition {
+            return Ok(None);
+        }
+        let d = self.diagnose()?;
+        Ok(Some(self.book.integrals.push(self.state.t, d)))
     }
 
     pub(super) fn snapshot(&mut self, k: u64) -> Result<(), RunError> {
@@ -76,15 +83,7 @@ impl Driver<'_> {
             return Ok(());
         }
         if self.cfg.decomposition && self.diag_t != self.state.t {
-            let (steps, t) = (self.book.steps, self.state.t);
-            self.diag
-                .evaluate(&self.setup.scheme, &self.state, Convention::Standard)
-                .map_err(|source| RunError::Neighbours {
-                    step: steps,
-                    t,
-                    source,
-                })?;
-            self.diag_t = t;
+            self.diagnose()?;
         }
         let name = format!("snap_{k:06}.vtu");
         let path = self.dir().join("snapshots").join(&name);

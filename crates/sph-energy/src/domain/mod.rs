@@ -4,7 +4,7 @@
 
 pub mod geometry;
 
-use crate::particles::{DIM, Vec2};
+use crate::particles::DIM;
 use serde::{Deserialize, Serialize};
 
 /// What bounds the domain on one side of one axis.
@@ -38,16 +38,17 @@ pub struct Wall {
     pub no_slip: bool,
 }
 
-/// The rectangular box [lo, hi] and what bounds each of its sides.
+/// The rectangular box [lo, hi] and what bounds each of its sides, in `D` dimensions (the
+/// solver's [`DIM`] by default; the box's geometry is written once for any `D`).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Domain {
-    pub lo: Vec2,
-    pub hi: Vec2,
+pub struct Domain<const D: usize = DIM> {
+    pub lo: [f64; D],
+    pub hi: [f64; D],
     /// `sides[axis][0]` at `lo[axis]`, `sides[axis][1]` at `hi[axis]`.
-    pub sides: [[Side; 2]; DIM],
+    pub sides: [[Side; 2]; D],
 }
 
-impl Domain {
+impl<const D: usize> Domain<D> {
     /// Whether `axis` is periodic.
     #[inline]
     pub fn periodic(&self, axis: usize) -> bool {
@@ -62,7 +63,7 @@ impl Domain {
 
     /// Minimum-image form of a separation vector (docs/theory.md §3.1).
     #[inline]
-    pub fn min_image(&self, mut d: Vec2) -> Vec2 {
+    pub fn min_image(&self, mut d: [f64; D]) -> [f64; D] {
         for (a, da) in d.iter_mut().enumerate() {
             if self.periodic(a) {
                 let l = self.length(a);
@@ -74,7 +75,7 @@ impl Domain {
 
     /// A position wrapped into [lo, hi) along the periodic axes.
     #[inline]
-    pub fn wrap(&self, mut p: Vec2) -> Vec2 {
+    pub fn wrap(&self, mut p: [f64; D]) -> [f64; D] {
         for (a, pa) in p.iter_mut().enumerate() {
             // (a point inside the box is returned as it is, without the libm floor)
             if self.periodic(a) && !(*pa >= self.lo[a] && *pa < self.hi[a]) {
@@ -91,7 +92,7 @@ impl Domain {
     /// The walls of the box.
     pub fn walls(&self) -> Vec<Wall> {
         let mut w = Vec::new();
-        for axis in 0..DIM {
+        for axis in 0..D {
             for (s, side) in self.sides[axis].iter().enumerate() {
                 if side.is_wall() {
                     w.push(Wall {
@@ -124,5 +125,31 @@ mod tests {
         assert!((w[0] - 0.75).abs() < 1e-15);
         let w = d.wrap([2.25, -0.5]);
         assert!((w[0] - 0.25).abs() < 1e-15);
+    }
+
+    /// The same box code in three dimensions: a channel periodic in x and y, walled in z.
+    #[test]
+    fn the_box_is_written_once_for_any_dimension() {
+        let d = Domain::<3> {
+            lo: [0.0, 0.0, 0.0],
+            hi: [2.0, 1.0, 0.5],
+            sides: [
+                [Side::Periodic; 2],
+                [Side::Periodic; 2],
+                [Side::NoSlip, Side::FreeSlip],
+            ],
+        };
+        assert_eq!(d.min_image([1.5, -0.75, 0.4]), [-0.5, 0.25, 0.4]);
+        assert_eq!(d.wrap([-0.5, 1.25, 0.3]), [1.5, 0.25, 0.3]);
+        let w = d.walls();
+        assert_eq!(w.len(), 2);
+        assert_eq!(
+            (w[0].axis, w[0].position, w[0].inward, w[0].no_slip),
+            (2, 0.0, 1.0, true)
+        );
+        assert_eq!(
+            (w[1].axis, w[1].position, w[1].inward, w[1].no_slip),
+            (2, 0.5, -1.0, false)
+        );
     }
 }

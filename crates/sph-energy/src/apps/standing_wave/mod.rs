@@ -55,19 +55,7 @@ impl StandingWave {
     /// The case (docs/theory.md §8): L = H = 1, periodic in x, no-slip bottom at z = -1, flat surface at
     /// z = 0, compressible hydrostatic pressure plus the dynamic pressure of the chosen start.
     pub fn case(&self) -> Result<Case, CaseError> {
-        if !(self.re.is_finite() && self.re > 0.0) {
-            return Err(invalid("--re", self.re, "must be a positive number"));
-        }
-        if !(self.eps.is_finite() && self.eps > 0.0 && self.eps <= 1.0) {
-            return Err(invalid("--eps", self.eps, "must lie in (0, 1] (ε = 2A/L)"));
-        }
-        if self.resolution < 20 {
-            return Err(invalid(
-                "--resolution",
-                self.resolution,
-                "H/Δx must be at least 20 (a periodic length of 3 kernel supports)",
-            ));
-        }
+        self.check()?;
         let (depth, g, rho0): (f64, f64, f64) = (1.0, 1.0, 1.0);
         let k = 2.0 * PI; // kH = 2π, L = H
         let nu = depth * (g * depth).sqrt() / self.re; // Re = H√(gH)/ν   (paper §V)
@@ -86,33 +74,7 @@ impl StandingWave {
         constants.insert("A".to_string(), amp);
         constants.insert("k".to_string(), k);
         constants.insert("H".to_string(), depth);
-        // compressible hydrostatic state of the linear state equation (docs/theory.md §8.1)
-        let hydro = "rho0*c0^2*(exp(-g*z/c0^2) - 1)";
-        let (u, w, p) = match self.init {
-            InitKind::NormalMode => {
-                constants.insert("omega_d".into(), mode.omega_d);
-                constants.insert("gamma".into(), mode.gamma);
-                constants.insert("m_r".into(), mode.m_r);
-                constants.insert("m_i".into(), mode.m_i);
-                // IC-N, docs/theory.md §9.3 (ζ = z)
-                (
-                    "A*(-omega_d*exp(k*z) + 2*nu*k*exp(m_r*z)*(m_r*sin(m_i*z) + m_i*cos(m_i*z)))*sin(k*x)".to_string(),
-                    "A*(omega_d*exp(k*z) - 2*nu*k^2*exp(m_r*z)*sin(m_i*z))*cos(k*x)".to_string(),
-                    format!("{hydro} + rho0*A*(2*omega_d/k)*(gamma - nu*k^2)*exp(k*z)*cos(k*x)"),
-                )
-            }
-            InitKind::Irrotational => {
-                constants.insert("omega0".into(), (g * k * (k * depth).tanh()).sqrt());
-                // IC-I, docs/theory.md §9.3 (y = z + H)
-                (
-                    "-A*omega0*cosh(k*(z + H))/sinh(k*H)*sin(k*x)".to_string(),
-                    "A*omega0*sinh(k*(z + H))/sinh(k*H)*cos(k*x)".to_string(),
-                    format!(
-                        "{hydro} + 2*mu*A*omega0*k*cosh(k*(z + H))/(cosh(k*H)*tanh(k*H))*cos(k*x)"
-                    ),
-                )
-            }
-        };
+        let (u, w, p) = self.initial_fields(&mode, k, depth, g, &mut constants);
         let init_name = match self.init {
             InitKind::NormalMode => "",
             InitKind::Irrotational => "-irrotational",
@@ -173,6 +135,63 @@ impl StandingWave {
         };
         case.validate()?;
         Ok(case)
+    }
+
+    /// The parameters' ranges (errors name the command's flags).
+    fn check(&self) -> Result<(), CaseError> {
+        if !(self.re.is_finite() && self.re > 0.0) {
+            return Err(invalid("--re", self.re, "must be a positive number"));
+        }
+        if !(self.eps.is_finite() && self.eps > 0.0 && self.eps <= 1.0) {
+            return Err(invalid("--eps", self.eps, "must lie in (0, 1] (ε = 2A/L)"));
+        }
+        if self.resolution < 20 {
+            return Err(invalid(
+                "--resolution",
+                self.resolution,
+                "H/Δx must be at least 20 (a periodic length of 3 kernel supports)",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The initial (u, w, p) formulas of the chosen start, IC-N or IC-I (docs/theory.md §9.3),
+    /// on the compressible hydrostatic state; the constants they use go into `constants`.
+    fn initial_fields(
+        &self,
+        mode: &DampedMode,
+        k: f64,
+        depth: f64,
+        g: f64,
+        constants: &mut BTreeMap<String, f64>,
+    ) -> (String, String, String) {
+        // compressible hydrostatic state of the linear state equation (docs/theory.md §8.1)
+        let hydro = "rho0*c0^2*(exp(-g*z/c0^2) - 1)";
+        match self.init {
+            InitKind::NormalMode => {
+                constants.insert("omega_d".into(), mode.omega_d);
+                constants.insert("gamma".into(), mode.gamma);
+                constants.insert("m_r".into(), mode.m_r);
+                constants.insert("m_i".into(), mode.m_i);
+                // IC-N, docs/theory.md §9.3 (ζ = z)
+                (
+                    "A*(-omega_d*exp(k*z) + 2*nu*k*exp(m_r*z)*(m_r*sin(m_i*z) + m_i*cos(m_i*z)))*sin(k*x)".to_string(),
+                    "A*(omega_d*exp(k*z) - 2*nu*k^2*exp(m_r*z)*sin(m_i*z))*cos(k*x)".to_string(),
+                    format!("{hydro} + rho0*A*(2*omega_d/k)*(gamma - nu*k^2)*exp(k*z)*cos(k*x)"),
+                )
+            }
+            InitKind::Irrotational => {
+                constants.insert("omega0".into(), (g * k * (k * depth).tanh()).sqrt());
+                // IC-I, docs/theory.md §9.3 (y = z + H)
+                (
+                    "-A*omega0*cosh(k*(z + H))/sinh(k*H)*sin(k*x)".to_string(),
+                    "A*omega0*sinh(k*(z + H))/sinh(k*H)*cos(k*x)".to_string(),
+                    format!(
+                        "{hydro} + 2*mu*A*omega0*k*cosh(k*(z + H))/(cosh(k*H)*tanh(k*H))*cos(k*x)"
+                    ),
+                )
+            }
+        }
     }
 }
 

@@ -130,15 +130,7 @@ fn draw_scatter<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, p: &ScatterPlo
         .disable_mesh()
         .draw()
         .map_err(err)?;
-    let vmax = if p.vmax > 0.0 { p.vmax } else { 1.0 };
-    let colour = |v: f64| {
-        if p.symmetric {
-            diverging(v / vmax)
-        } else {
-            sequential(v / vmax)
-        }
-    };
-    let vmin = if p.symmetric { -vmax } else { 0.0 };
+    let colour = |v: f64| colour_of(p, v);
     // grey background so that particles with ω ≈ 0 (white) stay visible
     chart
         .plotting_area()
@@ -171,8 +163,35 @@ fn draw_scatter<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, p: &ScatterPlo
             )))
             .map_err(err)?;
     }
-    // colour bar, its ticks as far apart as their labels need
-    let mut cb = ChartBuilder::on(&bar)
+    draw_colour_bar(&bar, p)?;
+    root.present().map_err(err)
+}
+
+/// The colour range of a scatter plot: ±vmax, or [0, vmax].
+fn colour_range(p: &ScatterPlot) -> (f64, f64) {
+    let vmax = if p.vmax > 0.0 { p.vmax } else { 1.0 };
+    (if p.symmetric { -vmax } else { 0.0 }, vmax)
+}
+
+/// The colour of the value `v` on the plot's scale.
+fn colour_of(p: &ScatterPlot, v: f64) -> RGBColor {
+    let vmax = colour_range(p).1;
+    if p.symmetric {
+        diverging(v / vmax)
+    } else {
+        sequential(v / vmax)
+    }
+}
+
+/// The colour bar, its ticks as far apart as their labels need.
+fn draw_colour_bar<DB: DrawingBackend>(
+    bar: &DrawingArea<DB, Shift>,
+    p: &ScatterPlot,
+) -> PlotResult {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let (vmin, vmax) = colour_range(p);
+    let colour = |v: f64| colour_of(p, v);
+    let mut cb = ChartBuilder::on(bar)
         .margin_top(60)
         .margin_bottom(60)
         .margin_right(10)
@@ -198,7 +217,7 @@ fn draw_scatter<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, p: &ScatterPlo
         Rectangle::new([(0.0, a), (1.0, b)], colour(0.5 * (a + b)).filled())
     }))
     .map_err(err)?;
-    root.present().map_err(err)
+    Ok(())
 }
 
 /// Write `stem.png` and `stem.svg` of a particle scatter plot.

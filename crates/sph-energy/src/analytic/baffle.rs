@@ -27,6 +27,13 @@ impl BaffledTank {
     /// ω of the first sloshing mode on an `nx` × `nz` grid (the baffle moved to the nearest
     /// grid line).
     pub fn omega1(&self, nx: usize, nz: usize) -> f64 {
+        let mesh = self.mesh(nx, nz);
+        let (k, m) = mesh.assemble();
+        (self.g * smallest_sloshing_eigenvalue(&k, &m, &mesh.surface)).sqrt()
+    }
+
+    /// The grid's node numbers, the baffle's cut doubling the nodes on it below its top.
+    fn mesh(&self, nx: usize, nz: usize) -> Mesh {
         let (hx, hz) = (self.breadth / nx as f64, self.depth / nz as f64);
         let ib = (self.x_b / hx).round() as usize;
         // nodes j < jb on the line i = ib are cut (the tip node jb joins the two sides)
@@ -61,6 +68,53 @@ impl BaffledTank {
                 }
             }
         }
+        Mesh {
+            nx,
+            nz,
+            hx,
+            hz,
+            ib,
+            id,
+            n,
+            surface,
+        }
+    }
+
+    /// [`BaffledTank::omega1`] extrapolated from the grids of `nz` and 2 `nz` cells over the
+    /// depth (square cells): ω² converges as h², so (4 ω²_{h/2} − ω²_h)/3.
+    pub fn omega1_extrapolated(&self, nz: usize) -> f64 {
+        let nx = |nz: usize| ((self.breadth / self.depth) * nz as f64).round() as usize;
+        let (w1, w2) = (self.omega1(nx(nz), nz), self.omega1(nx(2 * nz), 2 * nz));
+        ((4.0 * w2 * w2 - w1 * w1) / 3.0).sqrt()
+    }
+}
+
+/// The finite-element grid of a [`BaffledTank`]: `id[k]` the numbers of node k = j (nx + 1) + i
+/// as the elements on its left and right see it (two where the baffle cuts).
+struct Mesh {
+    nx: usize,
+    nz: usize,
+    hx: f64,
+    hz: f64,
+    ib: usize,
+    id: Vec<[usize; 2]>,
+    n: usize,
+    surface: Vec<usize>,
+}
+
+impl Mesh {
+    /// The stiffness K of the Laplacian and the mass M of the surface's linear elements.
+    fn assemble(&self) -> (DMatrix<f64>, DMatrix<f64>) {
+        let Mesh {
+            nx,
+            nz,
+            hx,
+            hz,
+            ib,
+            ref id,
+            n,
+            ..
+        } = *self;
         // the node of (i, j) as the element with lower-left corner at column ie sees it
         let node =
             |i: usize, j: usize, ie: usize| id[j * (nx + 1) + i][usize::from(i == ib && ie == ib)];
@@ -102,49 +156,47 @@ impl BaffledTank {
             m[(p, q)] += hx / 6.0;
             m[(q, p)] += hx / 6.0;
         }
-        // the Schur complement onto the surface nodes
-        let inner: Vec<usize> = (0..n).filter(|v| !surface.contains(v)).collect();
-        let pick = |mat: &DMatrix<f64>, rows: &[usize], cols: &[usize]| {
-            DMatrix::from_fn(rows.len(), cols.len(), |r, c| mat[(rows[r], cols[c])])
-        };
-        let kii = pick(&k, &inner, &inner);
-        let kis = pick(&k, &inner, &surface);
-        let kss = pick(&k, &surface, &surface);
-        let chol = kii
-            .cholesky()
-            .expect("the interior stiffness is positive definite");
-        let s = &kss - kis.transpose() * chol.solve(&kis);
-        let mss = pick(&m, &surface, &surface);
-        // S v = λ M v as the symmetric L⁻¹ S L⁻ᵀ, M = L Lᵀ
-        let l = mss
-            .cholesky()
-            .expect("the surface mass is positive definite")
-            .l();
-        let li = l.clone().try_inverse().expect("invertible");
-        let a_sym = &li * s * li.transpose();
-        let a_sym = (&a_sym + a_sym.transpose()) * 0.5;
-        let mut lambda: Vec<f64> = SymmetricEigen::new(a_sym)
-            .eigenvalues
-            .iter()
-            .copied()
-            .collect();
-        lambda.sort_by(f64::total_cmp);
-        let top = lambda.last().copied().unwrap_or(1.0).abs();
-        // the constants (one per compartment) have λ = 0
-        let first = lambda
-            .into_iter()
-            .find(|&v| v > 1e-9 * top)
-            .expect("a sloshing mode");
-        (self.g * first).sqrt()
+        (k, m)
     }
+}
 
-    /// [`BaffledTank::omega1`] extrapolated from the grids of `nz` and 2 `nz` cells over the
-    /// depth (square cells): ω² converges as h², so (4 ω²_{h/2} − ω²_h)/3.
-    pub fn omega1_extrapolated(&self, nz: usize) -> f64 {
-        let nx = |nz: usize| ((self.breadth / self.depth) * nz as f64).round() as usize;
-        let (w1, w2) = (self.omega1(nx(nz), nz), self.omega1(nx(2 * nz), 2 * nz));
-        ((4.0 * w2 * w2 - w1 * w1) / 3.0).sqrt()
-    }
+/// The smallest non-zero λ of K φ = λ M φ: the interior eliminated (the Schur complement onto
+/// the surface nodes), S v = λ M v solved as a symmetric problem; λ = 0 are the constants (one
+/// per compartment).
+fn smallest_sloshing_eigenvalue(k: &DMatrix<f64>, m: &DMatrix<f64>, surface: &[usize]) -> f64 {
+    let n = k.nrows();
+    let inner: Vec<usize> = (0..n).filter(|v| !surface.contains(v)).collect();
+    let pick = |mat: &DMatrix<f64>, rows: &[usize], cols: &[usize]| {
+        DMatrix::from_fn(rows.len(), cols.len(), |r, c| mat[(rows[r], cols[c])])
+    };
+    let kii = pick(k, &inner, &inner);
+    let kis = pick(k, &inner, surface);
+    let kss = pick(k, surface, surface);
+    let chol = kii
+        .cholesky()
+        .expect("the interior stiffness is positive definite");
+    let s = &kss - kis.transpose() * chol.solve(&kis);
+    let mss = pick(m, surface, surface);
+    // S v = λ M v as the symmetric L⁻¹ S L⁻ᵀ, M = L Lᵀ
+    let l = mss
+        .cholesky()
+        .expect("the surface mass is positive definite")
+        .l();
+    let li = l.clone().try_inverse().expect("invertible");
+    let a_sym = &li * s * li.transpose();
+    let a_sym = (&a_sym + a_sym.transpose()) * 0.5;
+    let mut lambda: Vec<f64> = SymmetricEigen::new(a_sym)
+        .eigenvalues
+        .iter()
+        .copied()
+        .collect();
+    lambda.sort_by(f64::total_cmp);
+    let top = lambda.last().copied().unwrap_or(1.0).abs();
+    // the constants (one per compartment) have λ = 0
+    lambda
+        .into_iter()
+        .find(|&v| v > 1e-9 * top)
+        .expect("a sloshing mode")
 }
 
 #[cfg(test)]

@@ -5,6 +5,7 @@ use super::WallModelKind;
 use super::{Case, CaseError, invalid};
 use crate::boundary::dummy::DummyWalls;
 use crate::domain::Side;
+use crate::domain::geometry::Polygon;
 
 impl Case {
     /// The wall model and the solids: names, polygons, thickness.
@@ -91,46 +92,52 @@ impl Case {
                     ),
                 ));
             }
-            // a free end under water is not modelled (the fluid passing round it sees the
-            // plate's particles appear and vanish, and still water stirs: docs/theory.md §3.4),
-            // so a plate runs from wall to wall or out of the water
-            let regions = self.fluid_regions()?;
-            let rests = |q: [f64; 2]| {
-                let near = 0.5 * self.particles.dx;
-                (q[0] - d.x[0] < near && d.x_min.is_wall())
-                    || (d.x[1] - q[0] < near && d.x_max.is_wall())
-                    || (q[1] - d.z[0] < near && d.z_min.is_wall())
-                    || (d.z[1] - q[1] < near && d.z_max.is_wall())
-                    || self.solids.iter().any(|s| {
-                        crate::domain::geometry::Polygon::new(&s.polygon)
-                            .is_ok_and(|p| p.contains(q) || p.distance(q) < near)
-                    })
-            };
-            for (key, q) in [("from", pl.from), ("to", pl.to)] {
-                if !rests(q)
-                    && let Some(r) = regions
-                        .iter()
-                        .find(|r| r.holds(q, -0.5 * self.particles.dx))
-                {
-                    return Err(invalid(
-                        &format!("{field}.{key}"),
-                        format!("[{}, {}]", q[0], q[1]),
-                        format!(
-                            "is a free end of plate `{}` inside the fluid of {}: a plate's end \
-                             under water is not modelled (the flow round it is stirred by the \
-                             plate's wall particles appearing at its end); let the plate run \
-                             from a wall or solid to another, or out of the water",
-                            pl.name, r.field
-                        ),
-                    ));
-                }
-            }
+            self.check_plate_ends(&field, pl)?;
             if d.x_min == Side::Periodic || d.z_min == Side::Periodic {
                 return Err(invalid(
                     &field,
                     format!("(plate `{}`)", pl.name),
                     "plates need a box without periodic sides (a pair across a periodic seam is \
                      not tested against them)",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// A plate's ends: each rests on a wall or a solid, or lies out of the fluid. A free end
+    /// under water is not modelled (the fluid passing round it sees the plate's particles
+    /// appear and vanish, and still water stirs: docs/theory.md §3.4).
+    fn check_plate_ends(&self, field: &str, pl: &super::PlateSpec) -> Result<(), CaseError> {
+        let d = &self.domain;
+        let regions = self.fluid_regions()?;
+        let rests = |q: [f64; 2]| {
+            let near = 0.5 * self.particles.dx;
+            (q[0] - d.x[0] < near && d.x_min.is_wall())
+                || (d.x[1] - q[0] < near && d.x_max.is_wall())
+                || (q[1] - d.z[0] < near && d.z_min.is_wall())
+                || (d.z[1] - q[1] < near && d.z_max.is_wall())
+                || self.solids.iter().any(|s| {
+                    crate::domain::geometry::Polygon::new(&s.polygon)
+                        .is_ok_and(|p| p.contains(q) || p.distance(q) < near)
+                })
+        };
+        for (key, q) in [("from", pl.from), ("to", pl.to)] {
+            if !rests(q)
+                && let Some(r) = regions
+                    .iter()
+                    .find(|r| r.holds(q, -0.5 * self.particles.dx))
+            {
+                return Err(invalid(
+                    &format!("{field}.{key}"),
+                    format!("[{}, {}]", q[0], q[1]),
+                    format!(
+                        "is a free end of plate `{}` inside the fluid of {}: a plate's end \
+                     under water is not modelled (the flow round it is stirred by the \
+                     plate's wall particles appearing at its end); let the plate run \
+                     from a wall or solid to another, or out of the water",
+                        pl.name, r.field
+                    ),
                 ));
             }
         }
@@ -209,37 +216,6 @@ impl Case {
         let d = &self.domain;
         let polys = self.solid_polygons()?;
         let tol = 1e-9 * (d.x[1] - d.x[0]).max(d.z[1] - d.z[0]);
-        let check_point = |field: &str, q: [f64; 2]| -> Result<(), CaseError> {
-            let shown = format!("[{}, {}]", q[0], q[1]);
-            if !(q[0].is_finite() && q[1].is_finite()) {
-                return Err(invalid(field, shown, "must be finite"));
-            }
-            if q[0] < d.x[0] - tol
-                || q[0] > d.x[1] + tol
-                || q[1] < d.z[0] - tol
-                || q[1] > d.z[1] + tol
-            {
-                return Err(invalid(
-                    field,
-                    shown,
-                    format!(
-                        "lies outside the domain x ∈ [{}, {}], z ∈ [{}, {}] (a gauge on a wall \
-                         lies on its surface)",
-                        d.x[0], d.x[1], d.z[0], d.z[1]
-                    ),
-                ));
-            }
-            for (name, poly) in &polys {
-                if poly.contains(q) && poly.distance(q) > tol {
-                    return Err(invalid(
-                        field,
-                        shown,
-                        format!("lies inside solid `{name}` (a gauge on it lies on its surface)"),
-                    ));
-                }
-            }
-            Ok(())
-        };
         for (k, p) in self.probes.iter().enumerate() {
             let field = format!("probes[{k}]");
             let plain = !p.name.is_empty()
@@ -258,41 +234,11 @@ impl Case {
                 return Err(invalid(&format!("{field}.name"), &p.name, "is used twice"));
             }
             match (p.at, p.segment) {
-                (Some(q), None) => check_point(&format!("{field}.at"), q)?,
+                (Some(q), None) => {
+                    self.check_probe_point(&format!("{field}.at"), q, &polys, tol)?
+                }
                 (None, Some([a, b])) => {
-                    check_point(&format!("{field}.segment"), a)?;
-                    check_point(&format!("{field}.segment"), b)?;
-                    let len = (b[0] - a[0]).hypot(b[1] - a[1]);
-                    if len <= tol {
-                        return Err(invalid(
-                            &format!("{field}.segment"),
-                            format!("{:?}", [a, b]),
-                            "has zero length (use `at` for a point gauge)",
-                        ));
-                    }
-                    if let Some((name, _)) = polys.iter().find(|(_, s)| s.crossed_by(a, b, tol)) {
-                        return Err(invalid(
-                            &format!("{field}.segment"),
-                            format!("{:?}", [a, b]),
-                            format!(
-                                "passes through solid `{name}` (a gauge reads the fluid: split \
-                                 it into segments on the solid's surface)"
-                            ),
-                        ));
-                    }
-                    let points = (len / (self.particles.dx / SEGMENT_SAMPLES_PER_DX)).ceil();
-                    if points > MAX_SEGMENT_POINTS as f64 {
-                        return Err(invalid(
-                            &format!("{field}.segment"),
-                            format!("{:?}", [a, b]),
-                            format!(
-                                "is {:.0} Δx long: {points:.0} sampling points, more than the \
-                                 {MAX_SEGMENT_POINTS} a gauge may have (a transducer is a few Δx \
-                                 wide; split a long wall into several gauges)",
-                                len / self.particles.dx
-                            ),
-                        ));
-                    }
+                    self.check_probe_segment(&field, [a, b], &polys, tol)?;
                 }
                 _ => {
                     return Err(invalid(
@@ -303,6 +249,88 @@ impl Case {
                     ));
                 }
             }
+        }
+        Ok(())
+    }
+
+    /// A gauge's point: finite, in the box, not inside a solid (on its surface is allowed).
+    fn check_probe_point(
+        &self,
+        field: &str,
+        q: [f64; 2],
+        polys: &[(&str, Polygon)],
+        tol: f64,
+    ) -> Result<(), CaseError> {
+        let d = &self.domain;
+        let shown = format!("[{}, {}]", q[0], q[1]);
+        if !(q[0].is_finite() && q[1].is_finite()) {
+            return Err(invalid(field, shown, "must be finite"));
+        }
+        if q[0] < d.x[0] - tol || q[0] > d.x[1] + tol || q[1] < d.z[0] - tol || q[1] > d.z[1] + tol
+        {
+            return Err(invalid(
+                field,
+                shown,
+                format!(
+                    "lies outside the domain x ∈ [{}, {}], z ∈ [{}, {}] (a gauge on a wall \
+                     lies on its surface)",
+                    d.x[0], d.x[1], d.z[0], d.z[1]
+                ),
+            ));
+        }
+        for (name, poly) in polys {
+            if poly.contains(q) && poly.distance(q) > tol {
+                return Err(invalid(
+                    field,
+                    shown,
+                    format!("lies inside solid `{name}` (a gauge on it lies on its surface)"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// A segment gauge: its ends as points, a length, not through a solid, a sample count the
+    /// memory estimate covers.
+    fn check_probe_segment(
+        &self,
+        field: &str,
+        [a, b]: [[f64; 2]; 2],
+        polys: &[(&str, Polygon)],
+        tol: f64,
+    ) -> Result<(), CaseError> {
+        self.check_probe_point(&format!("{field}.segment"), a, polys, tol)?;
+        self.check_probe_point(&format!("{field}.segment"), b, polys, tol)?;
+        let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+        if len <= tol {
+            return Err(invalid(
+                &format!("{field}.segment"),
+                format!("{:?}", [a, b]),
+                "has zero length (use `at` for a point gauge)",
+            ));
+        }
+        if let Some((name, _)) = polys.iter().find(|(_, s)| s.crossed_by(a, b, tol)) {
+            return Err(invalid(
+                &format!("{field}.segment"),
+                format!("{:?}", [a, b]),
+                format!(
+                    "passes through solid `{name}` (a gauge reads the fluid: split \
+                     it into segments on the solid's surface)"
+                ),
+            ));
+        }
+        let points = (len / (self.particles.dx / SEGMENT_SAMPLES_PER_DX)).ceil();
+        if points > MAX_SEGMENT_POINTS as f64 {
+            return Err(invalid(
+                &format!("{field}.segment"),
+                format!("{:?}", [a, b]),
+                format!(
+                    "is {:.0} Δx long: {points:.0} sampling points, more than the \
+                     {MAX_SEGMENT_POINTS} a gauge may have (a transducer is a few Δx \
+                     wide; split a long wall into several gauges)",
+                    len / self.particles.dx
+                ),
+            ));
         }
         Ok(())
     }

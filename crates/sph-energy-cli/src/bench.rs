@@ -68,36 +68,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         );
     }
     if let Some(d) = &r.scaling {
-        say!(
-            "scaling: parallel efficiency on {} threads, {} rounds of the same {} steps on 1 and {} threads: median {:.1} % (range {:.1}–{:.1} %, of the summed times {:.1} %); states bitwise equal: {}",
-            d.threads,
-            d.rounds,
-            r.steps,
-            d.threads,
-            100.0 * d.efficiency_median,
-            100.0 * d.efficiency_min,
-            100.0 * d.efficiency_max,
-            100.0 * d.efficiency_of_totals,
-            d.bitwise_equal
-        );
-        say!(
-            "scaling: the machine's own efficiency in the same rounds (private floating-point work per thread): median {:.1} % (range {:.1}–{:.1} %); the steps' efficiency relative to it: median {:.1} % (range {:.1}–{:.1} %)",
-            100.0 * d.machine_efficiency_median,
-            100.0 * d.machine_efficiency_min,
-            100.0 * d.machine_efficiency_max,
-            100.0 * d.relative_efficiency_median,
-            100.0 * d.relative_efficiency_min,
-            100.0 * d.relative_efficiency_max,
-        );
-        say!(
-            "scaling: the same one-thread steps run at once on every thread, each on its own copy (the machine's capacity for this work): efficiency median {:.1} % (range {:.1}–{:.1} %); the steps' efficiency relative to it: median {:.1} % (range {:.1}–{:.1} %)",
-            100.0 * d.workload_efficiency_median,
-            100.0 * d.workload_efficiency_min,
-            100.0 * d.workload_efficiency_max,
-            100.0 * d.efficiency_relative_to_workload_median,
-            100.0 * d.efficiency_relative_to_workload_min,
-            100.0 * d.efficiency_relative_to_workload_max,
-        );
+        say_scaling(d, r.steps);
     }
     if let Some(d) = &r.determinism {
         say!(
@@ -109,4 +80,38 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The parallel efficiency's three lines (`--scaling`).
+fn say_scaling(d: &sph_energy::bench::ScalingReport, steps: usize) {
+    say!(
+        "scaling: parallel efficiency on {} threads, {} rounds of the same {} steps on 1 and {} threads: median {:.1} % (range {:.1}–{:.1} %, of the summed times {:.1} %); states bitwise equal: {}",
+        d.threads,
+        d.rounds,
+        steps,
+        d.threads,
+        100.0 * d.efficiency_median,
+        100.0 * d.efficiency_min,
+        100.0 * d.efficiency_max,
+        100.0 * d.efficiency_of_totals,
+        d.bitwise_equal
+    );
+    say!(
+        "scaling: the machine's own efficiency in the same rounds (private floating-point work per thread): median {:.1} % (range {:.1}–{:.1} %); the steps' efficiency relative to it: median {:.1} % (range {:.1}–{:.1} %)",
+        100.0 * d.machine_efficiency_median,
+        100.0 * d.machine_efficiency_min,
+        100.0 * d.machine_efficiency_max,
+        100.0 * d.relative_efficiency_median,
+        100.0 * d.relative_efficiency_min,
+        100.0 * d.relative_efficiency_max,
+    );
+    say!(
+        "scaling: the same one-thread steps run at once on every thread, each on its own copy (the machine's capacity for this work): efficiency median {:.1} % (range {:.1}–{:.1} %); the steps' efficiency relative to it: median {:.1} % (range {:.1}–{:.1} %)",
+        100.0 * d.workload_efficiency_median,
+        100.0 * d.workload_efficiency_min,
+        100.0 * d.workload_efficiency_max,
+        100.0 * d.efficiency_relative_to_workload_median,
+        100.0 * d.efficiency_relative_to_workload_min,
+        100.0 * d.efficiency_relative_to_workload_max,
+    );
 }

@@ -27,28 +27,8 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     if a.case.is_some() {
         return study(a);
     }
-    use sph_energy::study::matrix::{Matrix, runs, write_matrix};
-    let matrix = match &a.matrix {
-        Some(f) => {
-            let text = std::fs::read_to_string(f)
-                .with_context(|| format!("reading matrix file {}", f.display()))?;
-            toml::from_str::<Matrix>(&text)
-                .with_context(|| format!("matrix file {}", f.display()))?
-        }
-        None => {
-            let mut m = Matrix::paper(a.resolution);
-            if let Some(re) = a.re.clone() {
-                m.re = re;
-            }
-            if let Some(eps) = a.eps.clone() {
-                m.eps = eps;
-            }
-            m.init = a.init.into();
-            m.t_end = a.t_end;
-            m.snapshot_every = a.snapshot_every;
-            m
-        }
-    };
+    use sph_energy::study::matrix::{runs, write_matrix};
+    let matrix = matrix_of(&a)?;
     let root = a
         .out
         .clone()
@@ -69,21 +49,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         None => e.into(),
     })?;
     if a.list {
-        say!("index\tRe\teps\tresolution\tt_end [T_lin]\tt_end [√(H/g)]\tstate\tdir");
-        for s in &specs {
-            let t_lin = s.case.standing_wave.as_ref().map_or(1.0, |m| m.t_lin);
-            say!(
-                "{}\t{}\t{}\t{}\t{:.4}\t{:.4}\t{:?}\t{}",
-                s.index,
-                s.re,
-                s.eps,
-                matrix.resolution,
-                s.case.time.t_end / t_lin,
-                s.case.time.t_end,
-                state(s),
-                s.dir.display()
-            );
-        }
+        list(&specs, &matrix);
         return Ok(());
     }
     let selected: Vec<_> = match a.only {
@@ -114,6 +80,52 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     run_jobs(jobs, &a)?;
     say!("{}", root.display());
     Ok(())
+}
+
+/// The matrix of `sweep`: from `--matrix FILE`, or the paper's at `--resolution` with the flags'
+/// changes.
+fn matrix_of(a: &SweepArgs) -> Result<sph_energy::study::matrix::Matrix> {
+    use sph_energy::study::matrix::Matrix;
+    Ok(match &a.matrix {
+        Some(f) => {
+            let text = std::fs::read_to_string(f)
+                .with_context(|| format!("reading matrix file {}", f.display()))?;
+            toml::from_str::<Matrix>(&text)
+                .with_context(|| format!("matrix file {}", f.display()))?
+        }
+        None => {
+            let mut m = Matrix::paper(a.resolution);
+            if let Some(re) = a.re.clone() {
+                m.re = re;
+            }
+            if let Some(eps) = a.eps.clone() {
+                m.eps = eps;
+            }
+            m.init = a.init.into();
+            m.t_end = a.t_end;
+            m.snapshot_every = a.snapshot_every;
+            m
+        }
+    })
+}
+
+/// `sweep --list`: one line per run of the matrix, with its state.
+fn list(specs: &[sph_energy::study::matrix::RunSpec], matrix: &sph_energy::study::matrix::Matrix) {
+    say!("index\tRe\teps\tresolution\tt_end [T_lin]\tt_end [√(H/g)]\tstate\tdir");
+    for s in specs {
+        let t_lin = s.case.standing_wave.as_ref().map_or(1.0, |m| m.t_lin);
+        say!(
+            "{}\t{}\t{}\t{}\t{:.4}\t{:.4}\t{:?}\t{}",
+            s.index,
+            s.re,
+            s.eps,
+            matrix.resolution,
+            s.case.time.t_end / t_lin,
+            s.case.time.t_end,
+            state(s),
+            s.dir.display()
+        );
+    }
 }
 
 /// A study of any case: `--case FILE --vary KEY=V1,V2,…` (several `--vary` vary together).

@@ -73,7 +73,6 @@ impl Case {
 
     /// `[domain]`: each axis's range and sides, and the fluid regions inside the box.
     fn validate_domain(&self) -> Result<(), CaseError> {
-        let p = &self.particles;
         let d = &self.domain;
         let regions = self.fluid_regions()?;
         for (axis, name, range, sides) in [
@@ -94,7 +93,6 @@ impl Case {
                     "a periodic axis must be periodic on both sides",
                 ));
             }
-            let tol = 1e-9 * (range[1] - range[0]);
             if sides[0] == Side::Periodic && range[1] - range[0] < 3.0 * 2.0 * self.h() {
                 return Err(invalid(
                     &format!("domain.{name}"),
@@ -106,52 +104,68 @@ impl Case {
                 ));
             }
             for reg in &regions {
-                let (lo, hi) = reg.bounds();
-                let block = [lo[axis], hi[axis]];
-                let bfield = match reg.shape {
-                    Shape::Rect { .. } if reg.field == "particles.block" => {
-                        format!("particles.block_{name}")
-                    }
-                    Shape::Rect { .. } => format!("{}.{name}", reg.field),
-                    Shape::Poly(_) => format!("{}.polygon", reg.field),
-                };
-                if let Shape::Rect { .. } = reg.shape {
-                    lattice_count(&bfield, block, p.dx)?;
-                }
-                if sides[0] == Side::Periodic
-                    && reg.field == "particles.block"
-                    && ((block[0] - range[0]).abs() > tol || (block[1] - range[1]).abs() > tol)
-                {
-                    return Err(invalid(
-                        &bfield,
-                        format!("{block:?}"),
-                        format!(
-                            "along the periodic axis {name} the block must fill domain.{name} = {range:?}"
-                        ),
-                    ));
-                }
-                if sides[0].is_wall() && block[0] < range[0] - tol {
-                    return Err(invalid(
-                        &bfield,
-                        format!("{block:?}"),
-                        format!("the fluid block crosses the wall at {name} = {}", range[0]),
-                    ));
-                }
-                if sides[1].is_wall() && block[1] > range[1] + tol {
-                    return Err(invalid(
-                        &bfield,
-                        format!("{block:?}"),
-                        format!("the fluid block crosses the wall at {name} = {}", range[1]),
-                    ));
-                }
-                if block[0] < range[0] - tol || block[1] > range[1] + tol {
-                    return Err(invalid(
-                        &bfield,
-                        format!("{block:?}"),
-                        format!("the fluid block lies outside the box domain.{name} = {range:?}"),
-                    ));
-                }
+                self.check_region_on_axis(reg, axis, name, range, sides)?;
             }
+        }
+        Ok(())
+    }
+
+    /// A fluid region along one axis of the box: a whole number of spacings, inside the box,
+    /// not across a wall, filling a periodic axis.
+    fn check_region_on_axis(
+        &self,
+        reg: &super::lattice::Region<'_>,
+        axis: usize,
+        name: &str,
+        range: [f64; 2],
+        sides: [Side; 2],
+    ) -> Result<(), CaseError> {
+        let p = &self.particles;
+        let tol = 1e-9 * (range[1] - range[0]);
+        let (lo, hi) = reg.bounds();
+        let block = [lo[axis], hi[axis]];
+        let bfield = match reg.shape {
+            Shape::Rect { .. } if reg.field == "particles.block" => {
+                format!("particles.block_{name}")
+            }
+            Shape::Rect { .. } => format!("{}.{name}", reg.field),
+            Shape::Poly(_) => format!("{}.polygon", reg.field),
+        };
+        if let Shape::Rect { .. } = reg.shape {
+            lattice_count(&bfield, block, p.dx)?;
+        }
+        if sides[0] == Side::Periodic
+            && reg.field == "particles.block"
+            && ((block[0] - range[0]).abs() > tol || (block[1] - range[1]).abs() > tol)
+        {
+            return Err(invalid(
+                &bfield,
+                format!("{block:?}"),
+                format!(
+                    "along the periodic axis {name} the block must fill domain.{name} = {range:?}"
+                ),
+            ));
+        }
+        if sides[0].is_wall() && block[0] < range[0] - tol {
+            return Err(invalid(
+                &bfield,
+                format!("{block:?}"),
+                format!("the fluid block crosses the wall at {name} = {}", range[0]),
+            ));
+        }
+        if sides[1].is_wall() && block[1] > range[1] + tol {
+            return Err(invalid(
+                &bfield,
+                format!("{block:?}"),
+                format!("the fluid block crosses the wall at {name} = {}", range[1]),
+            ));
+        }
+        if block[0] < range[0] - tol || block[1] > range[1] + tol {
+            return Err(invalid(
+                &bfield,
+                format!("{block:?}"),
+                format!("the fluid block lies outside the box domain.{name} = {range:?}"),
+            ));
         }
         Ok(())
     }

@@ -311,34 +311,7 @@ impl<'c> Driver<'c> {
     /// The last row and summary.json.
     pub(super) fn finish(mut self) -> Result<Summary, RunError> {
         let csv_path = self.dir().join("energy.csv");
-        if let Some(p) = self.book.pending.take() {
-            // powers at the final time: one diagnostic evaluation (the state is not changed)
-            let s = &self.state;
-            let (pw, tank) = crate::integrator::evaluate(
-                &self.setup.scheme,
-                &mut self.ws,
-                &s.pos,
-                &s.vel,
-                &s.rho,
-                &s.mass,
-                s.t,
-                s.rig,
-            )
-            .map_err(|source| RunError::Neighbours {
-                step: self.book.steps,
-                t: s.t,
-                source,
-            })?;
-            let row = energy_row(
-                &p.e,
-                &pw,
-                &p.m,
-                p.d.as_ref(),
-                self.case.has_extras(),
-                tank.as_ref(),
-            );
-            self.csv.row(&row.cells()).map_err(io_err(&csv_path))?;
-        }
+        self.write_pending_row(&csv_path)?;
         let tank = match &self.case.tank {
             Some(spec) => {
                 let rows = EnergyRow::read(&csv_path).map_err(io_err(&csv_path))?;
@@ -390,5 +363,38 @@ impl<'c> Driver<'c> {
         )
         .map_err(io_err(&sum_path))?;
         Ok(summary)
+    }
+
+    /// The energy row still held, with the powers at the final time (one diagnostic
+    /// evaluation: the state is not changed).
+    fn write_pending_row(&mut self, csv_path: &Path) -> Result<(), RunError> {
+        if let Some(p) = self.book.pending.take() {
+            let s = &self.state;
+            let (pw, tank) = crate::integrator::evaluate(
+                &self.setup.scheme,
+                &mut self.ws,
+                &s.pos,
+                &s.vel,
+                &s.rho,
+                &s.mass,
+                s.t,
+                s.rig,
+            )
+            .map_err(|source| RunError::Neighbours {
+                step: self.book.steps,
+                t: s.t,
+                source,
+            })?;
+            let row = energy_row(
+                &p.e,
+                &pw,
+                &p.m,
+                p.d.as_ref(),
+                self.case.has_extras(),
+                tank.as_ref(),
+            );
+            self.csv.row(&row.cells()).map_err(io_err(csv_path))?;
+        }
+        Ok(())
     }
 }

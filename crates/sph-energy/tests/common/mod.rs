@@ -26,3 +26,30 @@ pub fn load_case(name: &str) -> sph_energy::case::Case {
     )
     .unwrap()
 }
+
+/// The head of a still-water case with dummy walls (a tank 2 × 1.5, water at rest to z = 1): a
+/// test adds its solids and regions.
+pub const STILL_HEAD: &str = r#"
+name = "still"
+[domain]
+x = [0.0, 2.0]
+z = [0.0, 1.5]
+x_min = "no-slip"
+x_max = "no-slip"
+z_min = "no-slip"
+z_max = "open"
+[walls]
+model = "dummy"
+[fluid]
+rho0 = 1.0
+c0 = 15.0
+nu = 0.01
+gravity = [0.0, -1.0]
+[initial]
+p = "rho0*c0^2*(exp(-g*(z - 1)/c0^2) - 1)"
+[time]
+t_end = 3.0
+energy_interval = 0.05
+[health]
+on_escape = "warn"
+"#;

@@ -29,3 +29,11 @@ pub fn line_of(text: &str, needle: &str) -> usize {
         .map(|i| i + 1)
         .unwrap_or_else(|| panic!("{needle} not in the case"))
 }
+
+/// Summary fields that are wall-clock measurements (they differ between any two runs).
+pub fn without_timings(mut s: sph_energy::records::Summary) -> sph_energy::records::Summary {
+    s.wall_seconds = 0.0;
+    s.particle_steps_per_second = 0.0;
+    s.pair_interactions_per_second = 0.0;
+    s
+}

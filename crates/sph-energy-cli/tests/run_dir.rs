@@ -4,23 +4,9 @@
 
 mod common;
 
-use common::{bin, still_tank, tmp};
+use common::{WAVE_3_TLIN, bin, still_tank, tmp};
 use sph_energy::case::Case;
 use std::path::Path;
-
-/// A standing wave of a few seconds.
-const WAVE: [&str; 10] = [
-    "standing-wave",
-    "--re",
-    "250",
-    "--eps",
-    "0.1",
-    "--resolution",
-    "30",
-    "--t-end",
-    "3",
-    "--no-snapshots",
-];
 
 /// A short standing wave (a fraction of a second).
 const SHORT: [&str; 9] = [
@@ -46,7 +32,7 @@ fn a_second_writer_is_refused() {
     let dir = tmp("lock");
     let out = dir.join("run");
     let mut first = bin()
-        .args(WAVE)
+        .args(WAVE_3_TLIN)
         .arg("--out")
         .arg(&out)
         .stderr(std::process::Stdio::null())

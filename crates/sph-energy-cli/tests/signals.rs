@@ -4,26 +4,12 @@
 
 mod common;
 
-use common::{bin, tmp, without_timings};
+use common::{WAVE_3_TLIN, bin, tmp, without_timings};
 use sph_energy::apps::standing_wave::StandingWave;
 use sph_energy::output::checkpoint;
 use sph_energy::run::{CHECKPOINT, CheckpointEvery, Quiet, RunConfig, resume, run};
 use std::path::Path;
 use std::process::Command;
-
-/// A standing-wave run of a few seconds (H/Δx = 30, 3 T_lin, no snapshots).
-const WAVE_3_TLIN: [&str; 10] = [
-    "standing-wave",
-    "--re",
-    "250",
-    "--eps",
-    "0.1",
-    "--resolution",
-    "30",
-    "--t-end",
-    "3",
-    "--no-snapshots",
-];
 
 /// Start the binary with `args` writing into `out`, wait until energy.csv has `rows` lines, send
 /// `signal` (`-INT`, `-TERM`) and return what the process printed and its status.

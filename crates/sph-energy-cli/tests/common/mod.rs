@@ -37,3 +37,17 @@ pub fn without_timings(mut s: sph_energy::records::Summary) -> sph_energy::recor
     s.pair_interactions_per_second = 0.0;
     s
 }
+
+/// A standing-wave run of a few seconds (H/Δx = 30, 3 T_lin, no snapshots).
+pub const WAVE_3_TLIN: [&str; 10] = [
+    "standing-wave",
+    "--re",
+    "250",
+    "--eps",
+    "0.1",
+    "--resolution",
+    "30",
+    "--t-end",
+    "3",
+    "--no-snapshots",
+];

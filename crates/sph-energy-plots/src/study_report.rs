@@ -248,7 +248,6 @@ fn figures(
     keys: &[&str],
     out: &Path,
 ) -> Result<Vec<(&'static str, PathBuf)>, ReportError> {
-    let e_unit = first.unit("energy");
     let driven = rows.iter().any(|r| r.c_eq.is_finite());
     // the figures: against ω for a driven tank, else against the first varied value
     let x_of = |r: &Response| if driven { r.omega } else { r.values[0] };
@@ -259,83 +258,108 @@ fn figures(
     };
     let mut sorted: Vec<&Response> = rows.iter().collect();
     sorted.sort_by(|a, b| x_of(a).total_cmp(&x_of(b)));
-    let series = |f: fn(&Response) -> f64| -> Vec<(f64, f64)> {
-        sorted.iter().map(|r| (x_of(r), f(r))).collect()
-    };
-    let marked = |mut l: crate::plots::Line| {
-        l.markers = true;
-        l
+    let axis = Abscissa {
+        xs: sorted.iter().map(|r| x_of(r)).collect(),
+        sorted,
+        label: x_label,
     };
     let mut figures = Vec::new();
     if driven {
-        figures.push((
-            "The equivalent damper of the last drive period",
-            plot(
-                &out.join("c_eq"),
-                &LinePlot {
-                    title: format!("Equivalent damping, {}", first.case.name),
-                    x_label: x_label.clone(),
-                    y_label: "c_eq = W/(π ω A²)".into(),
-                    lines: vec![marked(line("c_eq", series(|r| r.c_eq), 0, false))],
-                    note: Some(format!(
-                        "Work per cycle W in {e_unit} over each run's last drive period (a \
-                         steady state only where the run is long enough); A the drive's amplitude"
-                    )),
-                    ..LinePlot::default()
-                },
-            )?,
-        ));
-        let mut lines = vec![marked(line(
-            "first harmonic at ω",
-            series(|r| r.force_amplitude),
-            1,
-            false,
-        ))];
-        if let Some(reference) = linear_force(first, &sorted) {
-            lines.push(reference);
-        }
-        figures.push((
-            "The first harmonic of the fluid's force on the tank",
-            plot(
-                &out.join("force"),
-                &LinePlot {
-                    title: format!("Force response, {}", first.case.name),
-                    x_label: x_label.clone(),
-                    y_label: first.axis("|F|", "force"),
-                    lines,
-                    ..LinePlot::default()
-                },
-            )?,
-        ));
+        driven_figures(&axis, first, out, &mut figures)?;
     }
+    let e = |name: &str, f: fn(&Response) -> f64, colour: usize| {
+        marked(line(name, axis.series(f), colour, false))
+    };
     figures.push((
         "The budget's terms at the end of each run",
         plot(
             &out.join("budget"),
             &LinePlot {
                 title: format!("Where the energy went, {}", first.case.name),
-                x_label,
+                x_label: axis.label.clone(),
                 y_label: first.axis("ΔE", "energy"),
                 lines: vec![
-                    marked(line("ΔE_D+B (viscous)", series(|r| r.de_db), 4, false)),
-                    marked(line(
-                        "ΔE_wall (wall pressure work)",
-                        series(|r| r.de_wall),
-                        5,
-                        false,
-                    )),
-                    marked(line(
-                        "ΔE_δ (density diffusion)",
-                        series(|r| r.de_delta),
-                        6,
-                        false,
-                    )),
+                    e("ΔE_D+B (viscous)", |r| r.de_db, 4),
+                    e("ΔE_wall (wall pressure work)", |r| r.de_wall, 5),
+                    e("ΔE_δ (density diffusion)", |r| r.de_delta, 6),
                 ],
                 ..LinePlot::default()
             },
         )?,
     ));
     Ok(figures)
+}
+
+/// The runs in the order of the figures' x axis, with their abscissae.
+struct Abscissa<'a> {
+    sorted: Vec<&'a Response>,
+    xs: Vec<f64>,
+    label: String,
+}
+
+impl Abscissa<'_> {
+    fn series(&self, f: fn(&Response) -> f64) -> Vec<(f64, f64)> {
+        self.xs
+            .iter()
+            .zip(&self.sorted)
+            .map(|(&x, r)| (x, f(r)))
+            .collect()
+    }
+}
+
+fn marked(mut l: crate::plots::Line) -> crate::plots::Line {
+    l.markers = true;
+    l
+}
+
+/// A driven tank's figures: the equivalent damper and the force's first harmonic against ω.
+fn driven_figures(
+    axis: &Abscissa,
+    first: &RunData,
+    out: &Path,
+    figures: &mut Vec<(&'static str, PathBuf)>,
+) -> Result<(), ReportError> {
+    let e_unit = first.unit("energy");
+    figures.push((
+        "The equivalent damper of the last drive period",
+        plot(
+            &out.join("c_eq"),
+            &LinePlot {
+                title: format!("Equivalent damping, {}", first.case.name),
+                x_label: axis.label.clone(),
+                y_label: "c_eq = W/(π ω A²)".into(),
+                lines: vec![marked(line("c_eq", axis.series(|r| r.c_eq), 0, false))],
+                note: Some(format!(
+                    "Work per cycle W in {e_unit} over each run's last drive period (a \
+                     steady state only where the run is long enough); A the drive's amplitude"
+                )),
+                ..LinePlot::default()
+            },
+        )?,
+    ));
+    let mut lines = vec![marked(line(
+        "first harmonic at ω",
+        axis.series(|r| r.force_amplitude),
+        1,
+        false,
+    ))];
+    if let Some(reference) = linear_force(first, &axis.sorted) {
+        lines.push(reference);
+    }
+    figures.push((
+        "The first harmonic of the fluid's force on the tank",
+        plot(
+            &out.join("force"),
+            &LinePlot {
+                title: format!("Force response, {}", first.case.name),
+                x_label: axis.label.clone(),
+                y_label: first.axis("|F|", "force"),
+                lines,
+                ..LinePlot::default()
+            },
+        )?,
+    ));
+    Ok(())
 }
 
 /// response.md: one row per run.

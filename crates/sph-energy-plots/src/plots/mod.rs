@@ -270,32 +270,40 @@ fn draw_lines<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, p: &LinePlot) ->
     }
     if let Some(t) = &p.x_ticks {
         // ticks at the given values (e.g. the Reynolds numbers of a log axis), drawn by hand
-        for &v in t {
-            let x = if p.log10_x { v.log10() } else { v };
-            if !(x >= x0 && x <= x1) {
-                continue;
-            }
-            let (px, py) = chart.backend_coord(&(x, y0));
-            let label = if v.fract() == 0.0 && v.abs() < 1e15 {
-                format!("{}", v as i64)
-            } else {
-                format!("{v}")
-            };
-            data.draw(&PathElement::new(vec![(px, py), (px, py + 6)], BLACK))
-                .map_err(err)?;
-            data.draw(&Text::new(
-                label,
-                (px, py + 10),
-                ("sans-serif", 18)
-                    .into_font()
-                    .into_text_style(&data)
-                    .pos(Pos::new(HPos::Center, VPos::Top)),
-            ))
-            .map_err(err)?;
-        }
+        let at: Vec<((i32, i32), f64)> = t
+            .iter()
+            .map(|&v| (if p.log10_x { v.log10() } else { v }, v))
+            .filter(|&(x, _)| x >= x0 && x <= x1)
+            .map(|(x, v)| (chart.backend_coord(&(x, y0)), v))
+            .collect();
+        draw_fixed_ticks(&data, &at).map_err(err)?;
     }
     draw_legend(&legend, p, &styles).map_err(err)?;
     root.present().map_err(err)
+}
+
+/// Tick marks and labels at the given pixel points, below the x axis.
+fn draw_fixed_ticks<DB: DrawingBackend>(
+    data: &DrawingArea<DB, Shift>,
+    at: &[((i32, i32), f64)],
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    for &((px, py), v) in at {
+        let label = if v.fract() == 0.0 && v.abs() < 1e15 {
+            format!("{}", v as i64)
+        } else {
+            format!("{v}")
+        };
+        data.draw(&PathElement::new(vec![(px, py), (px, py + 6)], BLACK))?;
+        data.draw(&Text::new(
+            label,
+            (px, py + 10),
+            ("sans-serif", 18)
+                .into_font()
+                .into_text_style(data)
+                .pos(Pos::new(HPos::Center, VPos::Top)),
+        ))?;
+    }
+    Ok(())
 }
 
 /// The legend panel: a stroke sample and the label of each curve, then the note.

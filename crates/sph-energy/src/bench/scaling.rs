@@ -71,71 +71,89 @@ fn spread(v: &[f64]) -> (f64, f64, f64) {
     (s[0], med, s[n - 1])
 }
 
-/// `rounds` rounds of the steps of `w` (`end` the state they reach, `wall` the timed run's wall
-/// time on the pool).
-pub(super) fn measure(
-    w: &mut Workload,
-    end: &State,
-    wall: f64,
-    steps: usize,
-    rounds: usize,
-) -> Result<ScalingReport, BenchError> {
-    let threads = rayon::current_num_threads();
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
-    // the machine reference: about a quarter of the one-thread steps (≈ threads × the timed
-    // run's wall time), at least 20 ms
-    let unit = {
+/// The machine's own capacity: the same private register work on one thread and on all.
+struct MachineReference {
+    one: rayon::ThreadPool,
+    threads: usize,
+    /// Iterations per thread: about a quarter of the one-thread steps (≈ threads × the timed
+    /// run's wall time), at least 20 ms.
+    unit: usize,
+}
+
+impl MachineReference {
+    fn new(threads: usize, wall: f64) -> Result<Self, BenchError> {
+        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
         let start = Instant::now();
         std::hint::black_box(machine_reference_work(1.0, 100_000));
         let per = start.elapsed().as_secs_f64() / 100_000.0;
         let one_thread_steps = threads as f64 * wall;
-        ((0.25 * one_thread_steps).max(0.02) / (threads as f64 * per)).ceil() as usize
-    };
-    let reference = |on_one: bool| -> f64 {
+        let unit = ((0.25 * one_thread_steps).max(0.02) / (threads as f64 * per)).ceil() as usize;
+        Ok(Self { one, threads, unit })
+    }
+
+    /// Wall time of `threads` units of work on one thread (`on_one`) or one unit per thread.
+    fn time(&self, on_one: bool) -> f64 {
         let start = Instant::now();
         if on_one {
-            one.install(|| {
-                for t in 0..threads {
-                    std::hint::black_box(machine_reference_work(t as f64, unit));
+            self.one.install(|| {
+                for t in 0..self.threads {
+                    std::hint::black_box(machine_reference_work(t as f64, self.unit));
                 }
             });
         } else {
             rayon::broadcast(|ctx| {
-                std::hint::black_box(machine_reference_work(ctx.index() as f64, unit));
+                std::hint::black_box(machine_reference_work(ctx.index() as f64, self.unit));
             });
         }
         start.elapsed().as_secs_f64()
-    };
-    // the workload's reference: one one-thread pool, state and workspace per thread, warmed by
-    // one step; its wall time is that of the last to finish
-    let pools: Vec<rayon::ThreadPool> = (0..threads)
-        .map(|_| rayon::ThreadPoolBuilder::new().num_threads(1).build())
-        .collect::<Result<_, _>>()?;
-    let scheme = w.setup.scheme.clone();
-    let control = w.setup.control;
-    let keep_awake = w.rk.keep_awake;
-    let mut copies: Vec<(Workspace, Rk4)> = Vec::with_capacity(threads);
-    for p in &pools {
-        let (mut ws, mut rk, mut s) = (Workspace::default(), Rk4::new(keep_awake), w.start.clone());
-        p.install(|| rk.step(&scheme, &mut ws, &mut s, &control, f64::INFINITY))?;
-        copies.push((ws, rk));
     }
-    let start_state = w.start.clone();
-    let co_run = |copies: &mut Vec<(Workspace, Rk4)>| -> Result<(f64, bool), BenchError> {
-        let go = std::sync::Barrier::new(threads);
+}
+
+/// The workload's reference: one one-thread pool, state and workspace per thread, warmed by one
+/// step; the same steps run on all at once.
+struct CoRun {
+    pools: Vec<rayon::ThreadPool>,
+    copies: Vec<(Workspace, Rk4)>,
+}
+
+impl CoRun {
+    fn new(w: &Workload, threads: usize) -> Result<Self, BenchError> {
+        let pools: Vec<rayon::ThreadPool> = (0..threads)
+            .map(|_| rayon::ThreadPoolBuilder::new().num_threads(1).build())
+            .collect::<Result<_, _>>()?;
+        let (scheme, control) = (&w.setup.scheme, &w.setup.control);
+        let mut copies = Vec::with_capacity(threads);
+        for p in &pools {
+            let (mut ws, mut rk, mut s) = (
+                Workspace::default(),
+                Rk4::new(w.rk.keep_awake),
+                w.start.clone(),
+            );
+            p.install(|| rk.step(scheme, &mut ws, &mut s, control, f64::INFINITY))?;
+            copies.push((ws, rk));
+        }
+        Ok(Self { pools, copies })
+    }
+
+    /// The wall time of the last copy to finish `steps` steps, and whether every copy reached
+    /// `end` bitwise.
+    fn run(&mut self, w: &Workload, steps: usize, end: &State) -> Result<(f64, bool), BenchError> {
+        let go = std::sync::Barrier::new(self.pools.len());
+        let (scheme, control, start_state) = (&w.setup.scheme, &w.setup.control, &w.start);
         let walls: Vec<Result<(f64, bool), BenchError>> = std::thread::scope(|sc| {
-            let handles: Vec<_> = copies
+            let handles: Vec<_> = self
+                .copies
                 .iter_mut()
-                .zip(&pools)
+                .zip(&self.pools)
                 .map(|((ws, rk), p)| {
-                    let (go, scheme, start_state) = (&go, &scheme, &start_state);
+                    let go = &go;
                     sc.spawn(move || {
                         p.install(|| -> Result<(f64, bool), BenchError> {
                             let mut s = start_state.clone();
                             go.wait();
                             let t0 = Instant::now();
                             for _ in 0..steps {
-                                rk.step(scheme, ws, &mut s, &control, f64::INFINITY)?;
+                                rk.step(scheme, ws, &mut s, control, f64::INFINITY)?;
                             }
                             Ok((t0.elapsed().as_secs_f64(), s == *end))
                         })
@@ -154,69 +172,109 @@ pub(super) fn measure(
             same &= s;
         }
         Ok((wall, same))
-    };
-    let (mut effs, mut t1s, mut tns) = (Vec::new(), Vec::new(), Vec::new());
-    let (mut machine, mut relative) = (Vec::new(), Vec::new());
-    let (mut workload, mut to_workload, mut tcos) = (Vec::new(), Vec::new(), Vec::new());
+    }
+}
+
+/// One round's wall times: one thread, all threads, the co-run, and the machine reference on one
+/// thread and on all.
+struct Round {
+    t1: f64,
+    tn: f64,
+    tco: f64,
+    r1: f64,
+    rn: f64,
+}
+
+/// `rounds` rounds of the steps of `w` (`end` the state they reach, `wall` the timed run's wall
+/// time on the pool).
+pub(super) fn measure(
+    w: &mut Workload,
+    end: &State,
+    wall: f64,
+    steps: usize,
+    rounds: usize,
+) -> Result<ScalingReport, BenchError> {
+    let threads = rayon::current_num_threads();
+    let machine = MachineReference::new(threads, wall)?;
+    let mut co = CoRun::new(w, threads)?;
+    let scheme = w.setup.scheme.clone();
     let mut identical = true;
+    let mut timed_rounds = Vec::with_capacity(rounds);
     for round in 0..rounds {
         let mut timed = |which: usize| -> Result<f64, BenchError> {
             let (t, s) = match which {
                 0 => {
-                    let (t, _, s, _) = one.install(|| w.measure(&scheme, steps))?;
+                    let (t, _, s, _) = machine.one.install(|| w.measure(&scheme, steps))?;
                     (t, s == *end)
                 }
                 1 => {
                     let (t, _, s, _) = w.measure(&scheme, steps)?;
                     (t, s == *end)
                 }
-                _ => co_run(&mut copies)?,
+                _ => co.run(w, steps, end)?,
             };
             identical &= s;
             Ok(t)
         };
         // one thread, all threads, the co-run (or the reverse), between the references
-        let (t1, tn, tco, r1, rn) = if round % 2 == 0 {
-            let r1 = reference(true);
+        timed_rounds.push(if round % 2 == 0 {
+            let r1 = machine.time(true);
             let t1 = timed(0)?;
             let tn = timed(1)?;
             let tco = timed(2)?;
-            (t1, tn, tco, r1, reference(false))
+            let rn = machine.time(false);
+            Round {
+                t1,
+                tn,
+                tco,
+                r1,
+                rn,
+            }
         } else {
-            let rn = reference(false);
+            let rn = machine.time(false);
             let tco = timed(2)?;
             let tn = timed(1)?;
             let t1 = timed(0)?;
-            (t1, tn, tco, reference(true), rn)
-        };
-        let (e, m) = (t1 / (threads as f64 * tn), r1 / (threads as f64 * rn));
-        // the co-run does `threads` times the one-thread work on `threads` threads
-        let wl = t1 / tco;
-        effs.push(e);
-        machine.push(m);
-        relative.push(e / m);
-        workload.push(wl);
-        to_workload.push(e / wl);
-        t1s.push(t1);
-        tns.push(tn);
-        tcos.push(tco);
+            let r1 = machine.time(true);
+            Round {
+                t1,
+                tn,
+                tco,
+                r1,
+                rn,
+            }
+        });
     }
     if !identical {
         return Err(BenchError::NotBitwise(threads));
     }
+    Ok(report(&timed_rounds, threads))
+}
+
+/// The efficiencies of the rounds and their spreads.
+fn report(rounds: &[Round], threads: usize) -> ScalingReport {
+    let n = threads as f64;
+    let effs: Vec<f64> = rounds.iter().map(|r| r.t1 / (n * r.tn)).collect();
+    let machine: Vec<f64> = rounds.iter().map(|r| r.r1 / (n * r.rn)).collect();
+    let relative: Vec<f64> = effs.iter().zip(&machine).map(|(e, m)| e / m).collect();
+    // the co-run does `threads` times the one-thread work on `threads` threads
+    let workload: Vec<f64> = rounds.iter().map(|r| r.t1 / r.tco).collect();
+    let to_workload: Vec<f64> = effs.iter().zip(&workload).map(|(e, w)| e / w).collect();
+    let t1s: Vec<f64> = rounds.iter().map(|r| r.t1).collect();
+    let tns: Vec<f64> = rounds.iter().map(|r| r.tn).collect();
     let (s1, sn): (f64, f64) = (t1s.iter().sum(), tns.iter().sum());
     let (lo, med, hi) = spread(&effs);
     let (mlo, mmed, mhi) = spread(&machine);
     let (rlo, rmed, rhi) = spread(&relative);
     let (wlo, wmed, whi) = spread(&workload);
     let (xlo, xmed, xhi) = spread(&to_workload);
-    Ok(ScalingReport {
-        rounds,
+    ScalingReport {
+        rounds: rounds.len(),
         threads,
         efficiency_median: med,
         efficiency_min: lo,
         efficiency_max: hi,
-        efficiency_of_totals: s1 / (threads as f64 * sn),
+        efficiency_of_totals: s1 / (n * sn),
         efficiencies: effs,
         one_thread_wall_seconds: t1s,
         threads_wall_seconds: tns,
@@ -227,7 +285,7 @@ pub(super) fn measure(
         relative_efficiency_median: rmed,
         relative_efficiency_min: rlo,
         relative_efficiency_max: rhi,
-        co_run_wall_seconds: tcos,
+        co_run_wall_seconds: rounds.iter().map(|r| r.tco).collect(),
         workload_efficiencies: workload,
         workload_efficiency_median: wmed,
         workload_efficiency_min: wlo,
@@ -235,6 +293,6 @@ pub(super) fn measure(
         efficiency_relative_to_workload_median: xmed,
         efficiency_relative_to_workload_min: xlo,
         efficiency_relative_to_workload_max: xhi,
-        bitwise_equal: identical,
-    })
+        bitwise_equal: true,
+    }
 }

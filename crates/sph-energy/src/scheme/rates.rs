@@ -161,48 +161,9 @@ fn finish_rates(
     let mut pairs = fl.pairs;
     let (mut drho_g, mut a_pg, mut a_vg) = (0.0, [0.0; DIM], [0.0; DIM]);
     if with_ghosts {
-        let support2 = gc.support2();
-        // with plates: the point's view is cut by them
-        let occ = occ.filter(|o| !gs.face.is_empty() && o.near([fs.x[k], fs.z[k]]));
-        gc.for_each_cell([fs.x[k], fs.z[k]], |range, shift| {
-            let (px, pz) = (fs.x[k] - shift[0], fs.z[k] - shift[1]);
-            for j in range {
-                let rij = [px - gs.x[j], pz - gs.z[j]];
-                let r2 = rij[0] * rij[0] + rij[1] * rij[1];
-                if r2 >= support2 || r2 == 0.0 {
-                    continue;
-                }
-                // a plate's wall particle is seen from its own face's side of the plate's strip
-                // only, any other if no plate separates it (§3.4)
-                if let Some(o) = occ {
-                    let q = [gs.x[j], gs.z[j]];
-                    let visible = match gs.face[j] {
-                        0 => !o.blocked([px, pz], q),
-                        tag => o.plates[((tag - 1) / 2) as usize].shows((tag - 1) % 2, [px, pz]),
-                    };
-                    if !visible {
-                        continue;
-                    }
-                }
-                pairs += 1;
-                let f = kernel.grad_factor(r2.sqrt());
-                let v_j = gs.vol[j];
-                // m_j/(ρ_iρ_j) = V_j/ρ_i
-                let coef = v_j * inv_rho_i;
-                // continuity and pressure with the mirrored velocity, viscous with the ghost's
-                // viscous velocity (-u at a no-slip wall)
-                let uji_r = equations::uji_dot_rij(ui, [gs.umx[j], gs.umz[j]], rij);
-                drho_g += equations::continuity(rho_i, v_j, f, uji_r);
-                let cp = equations::pressure_factor(coef, p_wall_i, gs.p[j], f);
-                let uvji_r = equations::uji_dot_rij(ui, [gs.uvx[j], gs.uvz[j]], rij);
-                let pi_ij = equations::pi_ij(uvji_r, r2);
-                let cv = equations::viscous_factor(mu, coef, pi_ij, f);
-                a_pg[0] += cp * rij[0];
-                a_pg[1] += cp * rij[1];
-                a_vg[0] += cv * rij[0];
-                a_vg[1] += cv * rij[1];
-            }
-        });
+        let g = ghost_sums(k, ui, inv_rho_i, p_wall_i, fs, gs, gc, kernel, mu, occ);
+        (drho_g, a_pg, a_vg) = (g.drho, g.a_p, g.a_v);
+        pairs += g.pairs;
     }
     if let Some(c) = contact {
         // the wall's contact repulsion, a normal wall force: its work is part of P_wall,p
@@ -243,4 +204,78 @@ fn finish_rates(
         },
         pairs,
     )
+}
+
+/// Particle k's sums over the wall's ghosts: the continuity term and the pressure and viscous
+/// accelerations (Dρ_i/Dt and a_i of IV.24 with the ghosts' fields), and the pairs visited.
+struct GhostSums {
+    drho: f64,
+    a_p: [f64; DIM],
+    a_v: [f64; DIM],
+    pairs: u32,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn ghost_sums(
+    k: usize,
+    ui: [f64; DIM],
+    inv_rho_i: f64,
+    p_wall_i: f64,
+    fs: &FluidSorted,
+    gs: &GhostSorted,
+    gc: &CellList,
+    kernel: &WendlandC2,
+    mu: f64,
+    occ: Option<&Occluders>,
+) -> GhostSums {
+    let rho_i = fs.rho[k];
+    let (mut drho_g, mut a_pg, mut a_vg, mut pairs) = (0.0, [0.0; DIM], [0.0; DIM], 0u32);
+    let support2 = gc.support2();
+    // with plates: the point's view is cut by them
+    let occ = occ.filter(|o| !gs.face.is_empty() && o.near([fs.x[k], fs.z[k]]));
+    gc.for_each_cell([fs.x[k], fs.z[k]], |range, shift| {
+        let (px, pz) = (fs.x[k] - shift[0], fs.z[k] - shift[1]);
+        for j in range {
+            let rij = [px - gs.x[j], pz - gs.z[j]];
+            let r2 = rij[0] * rij[0] + rij[1] * rij[1];
+            if r2 >= support2 || r2 == 0.0 {
+                continue;
+            }
+            // a plate's wall particle is seen from its own face's side of the plate's strip
+            // only, any other if no plate separates it (§3.4)
+            if let Some(o) = occ {
+                let q = [gs.x[j], gs.z[j]];
+                let visible = match gs.face[j] {
+                    0 => !o.blocked([px, pz], q),
+                    tag => o.plates[((tag - 1) / 2) as usize].shows((tag - 1) % 2, [px, pz]),
+                };
+                if !visible {
+                    continue;
+                }
+            }
+            pairs += 1;
+            let f = kernel.grad_factor(r2.sqrt());
+            let v_j = gs.vol[j];
+            // m_j/(ρ_iρ_j) = V_j/ρ_i
+            let coef = v_j * inv_rho_i;
+            // continuity and pressure with the mirrored velocity, viscous with the ghost's
+            // viscous velocity (-u at a no-slip wall)
+            let uji_r = equations::uji_dot_rij(ui, [gs.umx[j], gs.umz[j]], rij);
+            drho_g += equations::continuity(rho_i, v_j, f, uji_r);
+            let cp = equations::pressure_factor(coef, p_wall_i, gs.p[j], f);
+            let uvji_r = equations::uji_dot_rij(ui, [gs.uvx[j], gs.uvz[j]], rij);
+            let pi_ij = equations::pi_ij(uvji_r, r2);
+            let cv = equations::viscous_factor(mu, coef, pi_ij, f);
+            a_pg[0] += cp * rij[0];
+            a_pg[1] += cp * rij[1];
+            a_vg[0] += cv * rij[0];
+            a_vg[1] += cv * rij[1];
+        }
+    });
+    GhostSums {
+        drho: drho_g,
+        a_p: a_pg,
+        a_v: a_vg,
+        pairs,
+    }
 }

@@ -53,3 +53,23 @@ energy_interval = 0.05
 [health]
 on_escape = "warn"
 "#;
+
+/// Particles of unit density, mass Δx² and zero internal energy at `pos` with `vel`, at t = 0.
+pub fn unit_state(
+    pos: Vec<sph_energy::particles::Vec2>,
+    vel: Vec<sph_energy::particles::Vec2>,
+    dx: f64,
+) -> sph_energy::particles::State {
+    let n = pos.len();
+    sph_energy::particles::State {
+        pos,
+        vel,
+        rho: vec![1.0; n],
+        e: vec![0.0; n],
+        mass: vec![dx * dx; n],
+        id: (0..n as u64).collect(),
+        t: 0.0,
+        acc: Default::default(),
+        rig: Default::default(),
+    }
+}

@@ -63,6 +63,15 @@ pub fn report_done(dir: &std::path::Path, summary: &Summary) {
         summary.max_abs_residual_internal,
         summary.e_m0
     );
+    if let Some(l) = &summary.losses {
+        note!(
+            "[sph-energy] energy lost: physical (viscous) {:.3e}, numerical {:.3e} ({}): numerical share {:.3}",
+            l.physical,
+            l.numerical,
+            l.numerical_words(),
+            l.numerical_share
+        );
+    }
     for w in &summary.warnings {
         note!("[sph-energy] health warning: {w}");
     }

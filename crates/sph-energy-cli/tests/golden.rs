@@ -16,7 +16,9 @@
 //! bulk columns exactly 3/2 of their old values (to 1e-14); and when the files themselves were
 //! stored beside the checksums (so that a failure names the value that moved) and the summary's
 //! final energies gained dE_delta and dE_ext: every summary without those two lines checked
-//! against its earlier checksum, the CSVs unchanged. Any change
+//! against its earlier checksum, the CSVs unchanged; and when every summary gained `losses` (the
+//! energy lost, physics against numerics) and the still tank its numerical-share warning: every
+//! earlier line of every file checked unchanged (the diff only adds lines). Any change
 //! to them is a change of the simulated physics or of the files' format, and must be made on
 //! purpose (and said so).
 //!

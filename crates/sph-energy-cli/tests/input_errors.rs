@@ -166,6 +166,22 @@ fn bad_case_files_give_messages_with_field_range_and_position() {
             "max_mach",
         ),
         (
+            "snapshot_interval = 1.0",
+            "snapshot_interval = 1.0\n\n[health]\non_numerical = \"stop\"",
+            &[
+                "health.on_numerical",
+                "at the end of the run",
+                "\"warn\" or \"ignore\"",
+            ],
+            "on_numerical",
+        ),
+        (
+            "snapshot_interval = 1.0",
+            "snapshot_interval = 1.0\n\n[health]\nmax_numerical_share = 1.5",
+            &["health.max_numerical_share", "(0, 1]"],
+            "max_numerical_share",
+        ),
+        (
             "[fluid]",
             "[fluid]\nrho0 = 1.0",
             &["duplicate key"],

@@ -34,7 +34,13 @@ fn any_run_is_plotted() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let plots = dir.join("plots");
-    for f in ["energy", "residual", "decomposition", "vorticity_000"] {
+    for f in [
+        "energy",
+        "residual",
+        "losses",
+        "decomposition",
+        "vorticity_000",
+    ] {
         for ext in ["png", "svg"] {
             assert!(plots.join(format!("{f}.{ext}")).is_file(), "{f}.{ext}");
         }

@@ -6,6 +6,7 @@
 use crate::plots::{Line, LinePlot, ScatterPlot, scatter_plot, with_suffix};
 use crate::run_data::{ReportError, RunData, dec, input, line, plot};
 use sph_energy::output::{read_pvd, read_vtu};
+use sph_energy::records::EnergyRow;
 use std::path::{Path, PathBuf};
 
 /// Most particle pictures of one run.
@@ -236,6 +237,17 @@ pub fn plot_run_with(dir: &Path, opts: PlotOptions) -> Result<Vec<PathBuf>, Repo
             },
         )?);
     }
+    files.push(plot(
+        &out.join("losses"),
+        &LinePlot {
+            title: format!("Energy lost, physics and numerics, {title}"),
+            x_label: t_label.into(),
+            y_label: format!("lost energy / {e_name}"),
+            lines: loss_lines(&run, with_delta),
+            note: Some(loss_note(&run, e_name)),
+            ..LinePlot::default()
+        },
+    )?);
     files.extend(gauge_plot(&run, &out, &title, opts.gauge_filter)?);
     files.extend(structure_plots(&run, &out, &title)?);
     files.extend(particle_plots(&run, &out, "")?);
@@ -298,6 +310,60 @@ fn budget_lines(run: &RunData, with_delta: bool, with_tank: bool) -> Vec<Line> {
         ));
     }
     budget
+}
+
+/// The curves of losses.png: what the liquid lost since the start to physics (the viscous
+/// dissipation −ΔE_D+B) and to each numerical term (−ΔE_δ, −ΔE_wall, the time integration's
+/// −residual energy), solid for physics, dashed for numerics (docs/theory.md §5.6).
+fn loss_lines(run: &RunData, with_delta: bool) -> Vec<Line> {
+    let unit = run.energy_unit().0;
+    let tu = run.t_unit().0;
+    // E_K + ΔE_P + ΔE_C − Σ ΔE_X of the mechanical closure (eq. IV.33), from its first row
+    let closure = |r: &EnergyRow| r.e_k + r.e_p + r.e_c + r.budget().less(0.0, |t| t.mechanical);
+    let c0 = run.energy.first().map_or(0.0, closure);
+    let mut lines = vec![
+        line("viscous −ΔE_D+B", run.normalised(|r| -r.de_db), 4, false),
+        line(
+            "wall work −ΔE_wall",
+            run.normalised(|r| -r.de_wall),
+            5,
+            true,
+        ),
+    ];
+    if with_delta {
+        lines.push(line(
+            "δ-SPH −ΔE_δ",
+            run.normalised(|r| -r.extras.map_or(0.0, |x| x.de_delta)),
+            6,
+            true,
+        ));
+    }
+    lines.push(line(
+        "time integration",
+        run.energy
+            .iter()
+            .map(|r| (r.t / tu, -(closure(r) - c0) / unit))
+            .collect(),
+        0,
+        true,
+    ));
+    lines
+}
+
+/// The note of losses.png: the end's physical and numerical energies and the numerical share.
+fn loss_note(run: &RunData, e_name: &str) -> String {
+    match run.summary.as_ref().and_then(|s| s.losses.as_ref()) {
+        Some(l) => format!(
+            "Solid: physics; dashed: numerics. By the end: physical {}, numerical {} {} (gross: \
+             |ΔE_δ| + |ΔE_wall| + |residual energy|), numerical share {}. Energies divided by \
+             {e_name}.",
+            sph_energy::text::sig(l.physical, 3),
+            sph_energy::text::sig(l.numerical, 3),
+            run.unit("energy"),
+            sph_energy::text::sig(l.numerical_share, 3),
+        ),
+        None => format!("Solid: physics; dashed: numerics. Energies divided by {e_name}."),
+    }
 }
 
 /// The curves of residual.png: the two closures of the frame (IV.33, IV.32), with the terms the

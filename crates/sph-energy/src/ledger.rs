@@ -26,14 +26,41 @@ pub struct Term {
     pub mechanical: bool,
     /// Subtracted in the internal-energy closure E_K + ΔE_P + E_I − Σ ΔE_X = E_M0 (eq. IV.32).
     pub internal: bool,
-    /// What the liquid loses to viscosity, the walls or δ-SPH: the loss of the lab-frame
-    /// closure (eq. 10.5, 10.8), and what the energy-gain check adds back to the residual.
-    pub loss: bool,
+    /// Whether the term is physics or the scheme's numerics (docs/theory.md §5.6).
+    pub class: Class,
+    /// Its name in summary.json's `losses` (what the liquid lost to it, −ΔE_X).
+    pub lost_as: &'static str,
+}
+
+impl Term {
+    /// What the liquid loses to viscosity, the walls or δ-SPH (a physical or a numerical term):
+    /// the loss of the lab-frame closure (eq. 10.5, 10.8), and what the energy-gain check adds
+    /// back to the residual.
+    pub const fn is_loss(&self) -> bool {
+        matches!(self.class, Class::Physical | Class::Numerical)
+    }
+}
+
+/// What a term is, for the split of the energy lost into physics and numerics
+/// (docs/theory.md §5.6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Class {
+    /// A physical dissipation of the continuum equations (viscosity).
+    Physical,
+    /// A part of a physical term (the walls' share of the viscous dissipation).
+    PhysicalPart,
+    /// The scheme's own: a term the continuum equations do not have (δ-SPH's density diffusion,
+    /// the wall model's pressure work on the fluid).
+    Numerical,
+    /// An exchange with something outside the liquid (a moving tank, a rig) or a state function
+    /// (the compressible energy): not a loss.
+    Exchange,
 }
 
 macro_rules! ledger {
     ($($(#[doc = $doc:literal])* $key:ident: $energy:literal, $power:literal,
-       mechanical $m:literal, internal $i:literal, loss $l:literal;)*) => {
+       mechanical $m:literal, internal $i:literal, $class:ident $lost:literal;)*) => {
         /// One value per budget term (a power or its integral), in the ledger's order.
         #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
         pub struct Budget {
@@ -49,7 +76,8 @@ macro_rules! ledger {
                 meaning: concat!($($doc),*),
                 mechanical: $m,
                 internal: $i,
-                loss: $l,
+                class: Class::$class,
+                lost_as: $lost,
             }),*];
 
             /// self += w p, term by term (an RK4 stage's weight, a step's dt/6).
@@ -82,21 +110,21 @@ macro_rules! ledger {
 // every residual is the sum it has always been, bit for bit; and of the checkpoint's fields.
 ledger! {
     /// ∫P_{D+B} dt ≤ 0, the viscous dissipation, wall viscous part included (IV.28, IV.34).
-    db: "dE_DB", "P_DB", mechanical true, internal false, loss true;
+    db: "dE_DB", "P_DB", mechanical true, internal false, Physical "viscous";
     /// ∫P_visc,wall dt ≤ 0, the wall part of dE_DB (docs/theory.md §5.1).
-    visc_wall: "dE_visc_wall", "P_visc_wall", mechanical false, internal false, loss false;
+    visc_wall: "dE_visc_wall", "P_visc_wall", mechanical false, internal false, PhysicalPart "viscous_at_walls";
     /// ∫P_wall,p dt, the wall pressure work (docs/theory.md §3.2, §3.3).
-    wall: "dE_wall", "P_wall", mechanical true, internal true, loss true;
+    wall: "dE_wall", "P_wall", mechanical true, internal true, Numerical "wall_pressure_work";
     /// ∫P_C dt, the compressible power integrated in time (compare with the state function ΔE_C, IV.30).
-    c: "dE_C_int", "P_C", mechanical false, internal false, loss false;
+    c: "dE_C_int", "P_C", mechanical false, internal false, Exchange "compressible";
     /// ∫P_δ dt, the δ-SPH density diffusion's work (docs/theory.md §0.4).
-    delta: "dE_delta", "P_delta", mechanical true, internal true, loss true;
+    delta: "dE_delta", "P_delta", mechanical true, internal true, Numerical "delta_sph";
     /// ∫P_ext dt, the work of a moving tank's body force in the tank frame (eq. 10.2).
-    ext: "dE_ext", "P_ext", mechanical true, internal true, loss false;
+    ext: "dE_ext", "P_ext", mechanical true, internal true, Exchange "body_force";
     /// ∫P_tank dt, the work the tank does on the fluid in the lab (eq. 10.4).
-    tank: "W_tank", "P_tank", mechanical false, internal false, loss false;
+    tank: "W_tank", "P_tank", mechanical false, internal false, Exchange "tank";
     /// ∫(F^ext Ẋ − c_s Ẋ²) dt, the work of a rig's external force and damper on its structure (eq. 10.7).
-    rig: "W_rig", "P_rig", mechanical false, internal false, loss false;
+    rig: "W_rig", "P_rig", mechanical false, internal false, Exchange "rig";
 }
 
 impl Budget {
@@ -173,7 +201,7 @@ mod tests {
             (s - b.wall - b.delta - b.ext).to_bits()
         );
         assert_eq!(
-            b.less(s, |t| t.loss).to_bits(),
+            b.less(s, |t| t.is_loss()).to_bits(),
             (s - b.db - b.wall - b.delta).to_bits()
         );
         let mut a = Budget::default();

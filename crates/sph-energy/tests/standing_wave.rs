@@ -1,5 +1,5 @@
 //! The paper's standing wave (§V): initial energy against linear theory and the convergence of the
-//! energy residual with the time step (docs/theory.md §5.3–5.4).
+//! energy residual with the time step (docs/theory.md §5.6–5.4).
 
 #![allow(clippy::needless_range_loop)]
 
@@ -21,7 +21,7 @@ fn e_m0(sw: &StandingWave) -> f64 {
     EnergyOrigin::new(&s.state, &s.scheme.physics).e_m0
 }
 
-/// E_M0 = ρ0 g A² L/4 (docs/theory.md §5.3) for the irrotational start; the normal-mode start carries the
+/// E_M0 = ρ0 g A² L/4 (docs/theory.md §5.6) for the irrotational start; the normal-mode start carries the
 /// factor of docs/theory.md §9.3 (0.923769 at Re = 125, 0.969702 at Re = 250).
 #[test]
 fn initial_energy_matches_linear_theory_at_h_over_dx_40() {
@@ -32,7 +32,7 @@ fn initial_energy_matches_linear_theory_at_h_over_dx_40() {
     sw.init = InitKind::Irrotational;
     let e = e_m0(&sw);
     assert!((e / theory - 1.0).abs() < 5e-3, "IC-I: {e} vs {theory}");
-    // the lattice sum at H/Δx = 40 (docs/theory.md §5.3)
+    // the lattice sum at H/Δx = 40 (docs/theory.md §5.6)
     assert!((e - 6.229e-4).abs() < 1e-7, "{e}");
     for (re, factor) in [(125.0, 0.923769), (250.0, 0.969702)] {
         let e = e_m0(&StandingWave::new(re, eps, 40));

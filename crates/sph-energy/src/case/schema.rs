@@ -217,6 +217,9 @@ fn d_max_rho_dev() -> f64 {
 fn d_budget() -> f64 {
     0.01
 }
+fn d_numerical_share() -> f64 {
+    0.5
+}
 fn d_warn() -> Action {
     Action::Warn
 }
@@ -261,6 +264,14 @@ pub struct HealthSpec {
     pub max_residual: f64,
     #[serde(default = "d_warn")]
     pub on_residual: Action,
+    /// Limit of the numerical share of the energy lost by the end of the run, numerical /
+    /// (numerical + physical) (docs/theory.md §5.6): beyond it the scheme's own terms (δ-SPH, the
+    /// wall model's pressure work, the time integration) outweigh the physical dissipation
+    /// (default 0.5: they exceed it). Checked once, at the end: `warn` or `ignore`.
+    #[serde(default = "d_numerical_share")]
+    pub max_numerical_share: f64,
+    #[serde(default = "d_warn")]
+    pub on_numerical: Action,
 }
 
 impl Default for HealthSpec {
@@ -276,6 +287,8 @@ impl Default for HealthSpec {
             on_energy_gain: Action::Warn,
             max_residual: d_budget(),
             on_residual: Action::Warn,
+            max_numerical_share: d_numerical_share(),
+            on_numerical: Action::Warn,
         }
     }
 }

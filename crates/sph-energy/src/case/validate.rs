@@ -283,6 +283,20 @@ impl Case {
                 return Err(invalid(field, v, "must be a positive number"));
             }
         }
+        if !(hl.max_numerical_share > 0.0 && hl.max_numerical_share <= 1.0) {
+            return Err(invalid(
+                "health.max_numerical_share",
+                hl.max_numerical_share,
+                "must be a share in (0, 1]",
+            ));
+        }
+        if hl.on_numerical == super::Action::Stop {
+            return Err(invalid(
+                "health.on_numerical",
+                "stop",
+                "the numerical share is checked once, at the end of the run: \"warn\" or \"ignore\"",
+            ));
+        }
         for name in self.initial.constants.keys() {
             if is_reserved(name) {
                 return Err(invalid(

@@ -197,7 +197,7 @@ impl EnergyOrigin {
             }
             let s = scale.value().max(scale.lab);
             // ΔE_C less what the liquid lost (ΔE_{D+B}, ΔE_wall, ΔE_δ)
-            let lost = a.less(e.e_c, |t| t.loss);
+            let lost = a.less(e.e_c, |t| t.is_loss());
             e.tank = Some(TankEnergies {
                 de_m_lab,
                 w_tank: a.tank,

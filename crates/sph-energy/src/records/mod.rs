@@ -46,9 +46,11 @@ macro_rules! columns {
 }
 
 mod energy;
+mod losses;
 mod summary;
 
 pub use energy::*;
+pub use losses::{Losses, TIME_INTEGRATION, share};
 pub use summary::*;
 
 pub(crate) fn missing(path: &Path, name: &str) -> std::io::Error {

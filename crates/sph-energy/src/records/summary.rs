@@ -40,6 +40,10 @@ pub struct Summary {
     /// A moving tank's figures (absent without `[tank]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tank: Option<TankSummary>,
+    /// The energy lost by the end, physical against numerical (docs/theory.md §5.6); absent in
+    /// summaries of older runs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub losses: Option<super::Losses>,
 }
 
 /// What a moving tank did over a run (docs/theory.md §10), from the rows of energy.csv.
@@ -79,6 +83,15 @@ pub struct CycleSummary {
     pub dissipated: f64,
     /// ΔE_M,lab + ΔE_C over the period (0 in a periodic state).
     pub stored: f64,
+    /// Of `dissipated`: the physical part (−ΔE_D+B over the period) and the gross numerical
+    /// terms (|ΔE_δ| + |ΔE_wall| + |Δ residual energy| over the period), and
+    /// numerical/(numerical + physical) (docs/theory.md §5.6); NaN in summaries of older runs.
+    #[serde(default = "nan", with = "nullable")]
+    pub physical: f64,
+    #[serde(default = "nan", with = "nullable")]
+    pub numerical: f64,
+    #[serde(default = "nan", with = "nullable")]
+    pub numerical_share: f64,
     /// c_eq = work_in/(π ω A²): the linear damper (force per velocity, or moment per angular
     /// velocity for roll) that takes the same energy per cycle at the drive's amplitude A
     /// (`null` for a zero amplitude).

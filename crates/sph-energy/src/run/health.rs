@@ -7,6 +7,7 @@ use crate::case::{Action, HealthSpec};
 use crate::domain::Domain;
 use crate::particles::State;
 use crate::particles::Vec2;
+use crate::records::Losses;
 use crate::scheme::{Physics, Scheme};
 use serde::{Deserialize, Serialize};
 
@@ -158,7 +159,7 @@ pub(super) fn budget_violations(
     }
     let b = &e.budget;
     // the residual with the losses added back: E_K + ΔE_P + ΔE_C − ΔE_ext − E_M0, over the scale
-    let gain = e.residual - b.less(0.0, |t| t.loss) / scale;
+    let gain = e.residual - b.less(0.0, |t| t.is_loss()) / scale;
     if hl.on_energy_gain != Action::Ignore && gain > hl.max_energy_gain {
         out.push((
             Check::EnergyGain,
@@ -188,6 +189,25 @@ pub(super) fn budget_violations(
         ));
     }
     out
+}
+
+/// The warning of a run whose numerical terms outweigh its physical dissipation: the share of
+/// `losses` above `health.max_numerical_share` (docs/theory.md §5.6), with the terms named.
+pub(super) fn numerical_warning(losses: &Losses, hl: &HealthSpec) -> Option<String> {
+    let share = losses.numerical_share;
+    if hl.on_numerical == Action::Ignore || share.is_nan() || share <= hl.max_numerical_share {
+        return None;
+    }
+    Some(format!(
+        "numerical share {share:.3} of the energy lost > health.max_numerical_share = {}: the \
+         scheme's own terms ({}; gross {:.3e}) outweigh the physical viscous dissipation {:.3e}; \
+         what the budget calls dissipation is mostly numerics (docs/theory.md §5.6: a finer \
+         resolution, the convergence report, or a smaller δ)",
+        hl.max_numerical_share,
+        losses.numerical_words(),
+        losses.numerical,
+        losses.physical,
+    ))
 }
 
 /// A crossed health limit: the check, the worst particle, its value and, for an escape, where

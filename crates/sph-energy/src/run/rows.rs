@@ -6,6 +6,7 @@ use crate::case::TankSpec;
 use crate::diagnostics::dissipation::Dec;
 use crate::diagnostics::dissipation::{fs_by_subtraction, fs_by_subtraction_q, fs_closure};
 use crate::diagnostics::energy::Energies;
+use crate::ledger::{Budget, Class};
 use crate::motion::TankSample;
 use crate::records::{
     CycleSummary, DecompositionRow, DecompositionSummary, EnergyRow, ExtrasRow, TankRow,
@@ -132,11 +133,36 @@ pub(super) fn tank_summary(spec: &TankSpec, rows: &[EnergyRow]) -> Option<TankSu
         // a cumulative quantity at t_start, linear between the rows (second order in dt_rows)
         let at = |f: &dyn Fn(&EnergyRow) -> f64| f(r0) + w * (f(r1) - f(r0));
         // what the liquid lost: −Σ of the ledger's losses (ΔE_{D+B}, ΔE_wall, ΔE_δ)
-        let lost = |r: &EnergyRow| -r.budget().less(0.0, |t| t.loss);
+        let lost = |r: &EnergyRow| -r.budget().less(0.0, |t| t.is_loss());
         let w_tank = |r: &EnergyRow| r.tank.map_or(0.0, |t| t.w_tank);
         let m_lab = |r: &EnergyRow| r.tank.map_or(0.0, |t| t.de_m_lab);
         let work_in = tk.w_tank - at(&w_tank);
         let omega = 2.0 * std::f64::consts::PI / period;
+        // the period's change of each cumulative term: physical −ΔE_D+B, numerical the gross
+        // ΔE_δ, ΔE_wall and residual energy E_K + E_P + E_C − Σ ΔE_X (eq. IV.33; docs/theory.md
+        // §5.6)
+        let change = |f: &dyn Fn(&EnergyRow) -> f64| f(last) - at(f);
+        let of_class = |c: Class| {
+            move |r: &EnergyRow| -> f64 {
+                let b = r.budget();
+                Budget::TERMS
+                    .iter()
+                    .zip(b.values())
+                    .filter(|(t, _)| t.class == c)
+                    .map(|(_, v)| v)
+                    .sum()
+            }
+        };
+        let physical = -change(&of_class(Class::Physical));
+        let residual_energy =
+            |r: &EnergyRow| r.e_k + r.e_p + r.e_c + r.budget().less(0.0, |t| t.mechanical);
+        let numerical = Budget::TERMS
+            .iter()
+            .enumerate()
+            .filter(|(_, t)| t.class == Class::Numerical)
+            .map(|(k, _)| change(&|r: &EnergyRow| r.budget().values()[k]).abs())
+            .sum::<f64>()
+            + change(&residual_energy).abs();
         Some(CycleSummary {
             dof: dof.to_string(),
             t_start,
@@ -144,6 +170,9 @@ pub(super) fn tank_summary(spec: &TankSpec, rows: &[EnergyRow]) -> Option<TankSu
             work_in,
             dissipated: -(lost(last) - at(&lost)),
             stored: (tk.de_m_lab - at(&m_lab)) + (last.e_c - at(&|r: &EnergyRow| r.e_c)),
+            physical,
+            numerical,
+            numerical_share: crate::records::share(numerical, physical),
             c_eq: work_in / (std::f64::consts::PI * omega * amp * amp),
         })
     });

@@ -13,7 +13,7 @@ use crate::diagnostics::energy::{Energies, EnergyOrigin, EnergyScale};
 use crate::integrator::Rk4;
 use crate::output::{CsvSeries, atomic_write};
 use crate::particles::State;
-use crate::records::{EnergyRow, FinalEnergies, Summary};
+use crate::records::{EnergyRow, FinalEnergies, Losses, Summary};
 use crate::scheme::Workspace;
 use std::path::Path;
 use std::time::Instant;
@@ -322,6 +322,14 @@ impl<'c> Driver<'c> {
         let b = &self.book;
         let last = b.last;
         let decomposition = b.last_dec.map(|s| decomposition_summary(&last, &s));
+        let losses = Losses::new(
+            &last.budget,
+            last.residual * b.scale.value(),
+            decomposition.as_ref(),
+        );
+        let mut warnings = b.warnings.clone();
+        // at the end only: the summary's warnings are printed with it
+        warnings.extend(super::health::numerical_warning(&losses, &self.case.health));
         let wall = b.wall + self.started.elapsed().as_secs_f64();
         let n = self.state.len();
         let summary = Summary {
@@ -351,8 +359,9 @@ impl<'c> Driver<'c> {
             max_dt: b.max_dt,
             final_energies: FinalEnergies::from(&last),
             decomposition,
-            warnings: b.warnings.clone(),
+            warnings,
             tank,
+            losses: Some(losses),
         };
         let sum_path = self.dir().join("summary.json");
         atomic_write(

@@ -41,6 +41,11 @@ pub enum Command {
     /// The paper's matrix Re × ε (or a subset, or a matrix file) at one resolution, each run in its
     /// own directory; completed runs of the same case are skipped (resume).
     Sweep(SweepArgs),
+    /// The convergence of a case with resolution: the case run at each --dx (and, with --delta,
+    /// at each δ), checkpointed and resumable like a sweep, then the report of every budget
+    /// term and output at each Δx with its observed order, Richardson extrapolation and
+    /// whether it converged (OUT/report/report.md, convergence.csv).
+    Converge(ConvergeArgs),
     /// Table I, the figures and report.md/report.html of a sweep directory (into DIR/report/).
     Report {
         /// The sweep directory.
@@ -145,6 +150,33 @@ pub struct BenchArgs {
     /// dummy particles with δ-SPH, alternated; prints each one's share of a step.
     #[arg(long)]
     pub walls: bool,
+}
+
+#[derive(Args)]
+pub struct ConvergeArgs {
+    /// The case file.
+    #[arg(long)]
+    pub case: PathBuf,
+    /// The particle spacings, two to four (comma separated), e.g. 0.04,0.02,0.01: three or more
+    /// with one ratio give the observed order.
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub dx: Vec<f64>,
+    /// δ-SPH coefficients (comma separated): one convergence study per value, in OUT/delta=V.
+    #[arg(long, value_delimiter = ',')]
+    pub delta: Option<Vec<f64>>,
+    /// Ratios h/Δx (comma separated): one convergence study per value, in OUT/h_over_dx=V (at a
+    /// fixed ratio SPH converges to a limit that still carries the ratio's discretisation
+    /// error; a second ratio measures it).
+    #[arg(long, value_delimiter = ',')]
+    pub h_over_dx: Option<Vec<f64>>,
+    /// Output directory (default runs/converge-<case name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Runs at once, as for `sweep`.
+    #[arg(long, default_value_t = 1)]
+    pub jobs: usize,
+    #[command(flatten)]
+    pub ckpt: CheckpointArgs,
 }
 
 #[derive(Args)]

@@ -109,6 +109,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             runs::execute(&c, &out)?;
         }
         Command::Sweep(a) => sweep::sweep(a)?,
+        Command::Converge(c) => sweep::converge(c)?,
         Command::Bench(a) => bench::bench(a)?,
         Command::Report { dir, allow_missing } => {
             let r = sph_energy_plots::report(&dir, allow_missing)

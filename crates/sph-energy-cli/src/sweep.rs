@@ -1,7 +1,7 @@
 //! `sph-energy sweep`: the paper's matrix of standing-wave runs, or a study of any case
 //! (`--case FILE --vary KEY=V1,V2,…`).
 
-use crate::args::SweepArgs;
+use crate::args::{ConvergeArgs, SweepArgs};
 use crate::progress::CliProgress;
 use crate::runs::{interrupt_flag, keep_awake, simd_form};
 use anyhow::{Context, Result, anyhow, bail};
@@ -130,10 +130,22 @@ fn list(specs: &[sph_energy::study::matrix::RunSpec], matrix: &sph_energy::study
 
 /// A study of any case: `--case FILE --vary KEY=V1,V2,…` (several `--vary` vary together).
 fn study(a: SweepArgs) -> Result<()> {
-    use sph_energy::study::{Study, Vary, write_study};
     let file = a.case.as_ref().expect("study mode");
     let text =
         std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
+    let root = study_text(&text, &a)?;
+    if !a.list {
+        say!("{}", root.display());
+    }
+    Ok(())
+}
+
+/// The study of the case `text` (read from `a.case`) with `a`'s options: its runs not yet
+/// completed run; the study's directory.
+pub fn study_text(text: &str, a: &SweepArgs) -> Result<PathBuf> {
+    use sph_energy::study::{Study, Vary, write_study};
+    let file = a.case.as_ref().expect("study mode");
+    let text = text.to_string();
     // the case as it stands must be valid (its errors point at its lines)
     Case::from_toml(&text).map_err(|e| {
         anyhow!(
@@ -170,7 +182,7 @@ fn study(a: SweepArgs) -> Result<()> {
                 r.dir.display()
             );
         }
-        return Ok(());
+        return Ok(root);
     }
     let runs: Vec<_> = match a.only {
         Some(i) if i >= runs.len() => {
@@ -201,9 +213,8 @@ fn study(a: SweepArgs) -> Result<()> {
             case: r.case,
         })
         .collect();
-    run_jobs(jobs, &a)?;
-    say!("{}", root.display());
-    Ok(())
+    run_jobs(jobs, a)?;
+    Ok(root)
 }
 
 /// `--jobs` within the pool.
@@ -375,4 +386,80 @@ fn run_at_once(
         }
         None => Ok(()),
     }
+}
+
+/// `converge`: a study of `particles.dx` (one per δ with --delta), run, then reported.
+pub fn converge(c: ConvergeArgs) -> Result<()> {
+    if !(2..=4).contains(&c.dx.len()) {
+        bail!(
+            "--dx: give two to four spacings (got {}): three or more give the observed order",
+            c.dx.len()
+        );
+    }
+    let text = std::fs::read_to_string(&c.case)
+        .with_context(|| format!("reading {}", c.case.display()))?;
+    let name = Case::from_toml(&text)
+        .map_err(|e| {
+            anyhow!(
+                "{}",
+                e.to_string()
+                    .replacen("<text>", &c.case.display().to_string(), 1)
+            )
+        })?
+        .name;
+    let root = c
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("runs/converge-{name}")));
+    let dx =
+        c.dx.iter()
+            .map(|v| v.to_string())
+            .collect::<Vec<_>>()
+            .join(",");
+    // one study per combination of the optional keys, each in its own directory
+    let mut studies: Vec<(PathBuf, String)> = vec![(root.clone(), text.clone())];
+    for (key, values) in [
+        ("delta_sph.delta", &c.delta),
+        ("particles.h_over_dx", &c.h_over_dx),
+    ] {
+        let Some(values) = values else { continue };
+        let mut next = Vec::new();
+        for (dir, text) in &studies {
+            for &v in values {
+                let t = sph_energy::study::with_key(text, key, v)
+                    .map_err(|why| anyhow!("{key} = {v}: {why}"))?;
+                next.push((dir.join(sph_energy::study::run_name(key, v)), t));
+            }
+        }
+        studies = next;
+    }
+    for (dir, text) in studies {
+        let a = SweepArgs {
+            case: Some(c.case.clone()),
+            vary: vec![format!(
+                "{}={dx}",
+                sph_energy_plots::study_report::RESOLUTION_KEY
+            )],
+            matrix: None,
+            resolution: 50,
+            re: None,
+            eps: None,
+            init: crate::args::InitArg::NormalMode,
+            t_end: None,
+            snapshot_every: 0.25,
+            out: Some(dir.clone()),
+            list: false,
+            only: None,
+            jobs: c.jobs,
+            ckpt: c.ckpt.clone(),
+        };
+        study_text(&text, &a)?;
+        let r = sph_energy_plots::report(&dir, false)
+            .with_context(|| format!("report {}", dir.display()))?;
+        for w in &r.warnings {
+            note!("[sph-energy] warning: {w}");
+        }
+        say!("{}", r.dir.join("report.md").display());
+    }
+    Ok(())
 }

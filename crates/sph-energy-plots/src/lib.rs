@@ -1,6 +1,7 @@
 //! Plots and reports of sph-energy runs: PNG and SVG figures with an embedded font, the paper's
 //! Table I and figures from a sweep, the plots of one run. Reads only what runs wrote.
 
+pub mod convergence;
 pub mod plots;
 pub mod report;
 pub mod run_data;

@@ -33,6 +33,8 @@ pub struct Response {
     pub de_wall: f64,
     pub de_delta: f64,
     pub max_abs_residual: f64,
+    /// Every quantity of the run at its end, for the convergence table.
+    pub quantities: Vec<(String, f64)>,
 }
 
 fn response(run: &RunData, values: Vec<f64>) -> Response {
@@ -78,6 +80,11 @@ fn response(run: &RunData, values: Vec<f64>) -> Response {
         de_wall: last.map_or(f64::NAN, |r| r.de_wall),
         de_delta: last.map_or(f64::NAN, |r| r.extras.map_or(0.0, |x| x.de_delta)),
         max_abs_residual: s.max_abs_residual,
+        quantities: crate::convergence::quantities(
+            run,
+            cycle.as_ref().map_or(f64::NAN, |c| c.c_eq),
+            amp,
+        ),
     }
 }
 
@@ -188,6 +195,9 @@ pub(crate) fn write_study_report(
     for w in &warnings {
         let _ = writeln!(report, "> {w}\n");
     }
+    if keys[0] == RESOLUTION_KEY {
+        files.push(convergence_section(&rows, out, &mut report)?);
+    }
     for (caption, f) in &figures {
         let name = f.file_name().unwrap().to_string_lossy();
         let _ = writeln!(report, "## {caption}\n\n![{caption}]({name})\n");
@@ -238,6 +248,34 @@ fn completed_runs(
         warnings.push(msg);
     }
     Ok((rows, first.expect("at least one run"), warnings))
+}
+
+/// The key whose study is a convergence study.
+pub const RESOLUTION_KEY: &str = "particles.dx";
+
+/// A study over Δx: convergence.csv, and its table in the report.
+fn convergence_section(
+    rows: &[Response],
+    out: &Path,
+    report: &mut String,
+) -> Result<PathBuf, ReportError> {
+    use crate::convergence as cv;
+    let h: Vec<f64> = rows.iter().map(|r| r.values[0]).collect();
+    let per_run: Vec<Vec<(String, f64)>> = rows.iter().map(|r| r.quantities.clone()).collect();
+    let table = cv::rows(&h, &per_run);
+    let p = out.join("convergence.csv");
+    atomic_write(&p, cv::csv(&h, &table).as_bytes()).map_err(|e| input(&p, e))?;
+    let converged = table
+        .iter()
+        .filter(|r| r.estimate.verdict == cv::Verdict::Converged)
+        .count();
+    let _ = writeln!(
+        report,
+        "## Convergence with Δx\n\n{converged} of the {} quantities converged (convergence.csv).\n\n{}",
+        table.len(),
+        cv::markdown(&h, &table)
+    );
+    Ok(p)
 }
 
 /// The study's figures: c_eq(ω) and the force's first harmonic for a driven tank, and the

@@ -7,7 +7,10 @@
 pub mod matrix;
 pub mod vary;
 
-pub use vary::{STUDY_FILE, Study, StudyError, StudyRun, Vary, read_study, state, write_study};
+pub use vary::{
+    STUDY_FILE, Study, StudyError, StudyRun, Vary, read_study, run_name, state, with_key,
+    write_study,
+};
 
 use crate::case::Case;
 use crate::records::Summary;

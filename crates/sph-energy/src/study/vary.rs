@@ -86,7 +86,7 @@ impl Vary {
 }
 
 /// `text` with the dotted `key` set to `value` (tables on the way created where missing).
-fn with_key(text: &str, key: &str, value: f64) -> Result<String, String> {
+pub fn with_key(text: &str, key: &str, value: f64) -> Result<String, String> {
     let mut doc: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
     let parts: Vec<&str> = key.split('.').collect();
     let mut table = &mut doc;

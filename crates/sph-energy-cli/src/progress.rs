@@ -58,6 +58,17 @@ impl Observer for CliProgress {
         }
     }
 
+    fn packing(&mut self, t: f64, t_max: f64, ratio: f64) {
+        let line = format!(
+            "[sph-energy] {}packing: settled for {t:.4} of at most {t_max:.4}, E_K/(M|g|D) = {ratio:.3e}",
+            self.tag
+        );
+        match &self.bar {
+            Some(b) => b.set_message(line),
+            None => note!("{line}"),
+        }
+    }
+
     fn progress(&mut self, p: &Progress) {
         let frac = (p.t / p.t_end).clamp(0.0, 1.0);
         let rate = p.step as f64 / p.wall_seconds.max(1e-9);

@@ -63,6 +63,21 @@ pub fn report_done(dir: &std::path::Path, summary: &Summary) {
         summary.max_abs_residual_internal,
         summary.e_m0
     );
+    if let Some(p) = &summary.packing {
+        note!(
+            "[sph-energy] packing: {} steps, {:.4} of settling in {:.1} s ({}), E_K/(M|g|D) = {:.2e}, largest displacement {:.3} Δx",
+            p.steps,
+            p.settling_time,
+            p.wall_seconds,
+            if p.converged {
+                "converged"
+            } else {
+                "NOT converged: raise packing.max_time"
+            },
+            p.kinetic_ratio,
+            p.max_displacement
+        );
+    }
     if let Some(l) = &summary.losses {
         note!(
             "[sph-energy] energy lost: physical (viscous) {:.3e}, numerical {:.3e} ({}): numerical share {:.3}",

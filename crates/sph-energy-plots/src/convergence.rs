@@ -128,7 +128,8 @@ pub fn estimate(h: &[f64], q: &[f64]) -> Estimate {
 
 /// The quantities of one completed run, by name: the ledger's terms at the end (not the
 /// exchanges that are zero), E_K, the losses' physical and numerical parts and share, the worst
-/// residual, a driven tank's c_eq and force amplitude, each gauge's peak pressure.
+/// residual, a rig's structure energy change, a driven tank's c_eq and force amplitude, each
+/// gauge's peak pressure.
 pub fn quantities(run: &RunData, c_eq: f64, force: f64) -> Vec<(String, f64)> {
     let mut out = Vec::new();
     let Some(last) = run.energy.last() else {
@@ -148,6 +149,12 @@ pub fn quantities(run: &RunData, c_eq: f64, force: f64) -> Vec<(String, f64)> {
             out.push(("numerical share".into(), l.numerical_share));
         }
         out.push(("max abs residual".into(), s.max_abs_residual));
+        if let Some(t) = &s.tank
+            && (t.de_rig != 0.0 || t.w_rig != 0.0)
+        {
+            // a tank on a rig: the structure's energy change, what the liquid took from it
+            out.push(("dE_rig (structure)".into(), t.de_rig));
+        }
     }
     if c_eq.is_finite() {
         out.push(("c_eq (last cycle)".into(), c_eq));
@@ -253,7 +260,7 @@ pub fn csv(h: &[f64], rows: &[Row]) -> String {
 pub fn markdown(h: &[f64], rows: &[Row]) -> String {
     let mut s = String::from("| quantity |");
     for x in h {
-        let _ = write!(s, " Δx = {x} |");
+        let _ = write!(s, " Δx = {} |", sig(*x, 6));
     }
     s.push_str(" order | extrapolated | band | verdict |\n|---|");
     s.push_str(&"---:|".repeat(h.len() + 3));

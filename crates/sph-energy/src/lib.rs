@@ -23,6 +23,7 @@ pub mod ledger;
 pub mod motion;
 pub mod neighbours;
 pub mod output;
+pub mod packing;
 pub mod parallel;
 pub mod particles;
 pub mod physics;

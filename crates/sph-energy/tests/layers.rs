@@ -17,6 +17,7 @@ const LAYERS: &[&[&str]] = &[
     &["scheme"],
     &["integrator"],
     &["diagnostics"],
+    &["packing"],
     &["output"],
     &["records"],
     &["case"],

@@ -79,6 +79,32 @@ impl Case {
         })
     }
 
+    /// The packing's settling of `state` (docs/theory.md §4.4), with the `[packing]` table's
+    /// values or their defaults; None without the table.
+    pub fn settling(&self, state: &State) -> Option<crate::packing::Settling> {
+        let spec = self.packing?;
+        let g = self.fluid.gravity;
+        let gn = g[0].hypot(g[1]);
+        // the fluid's extent along gravity
+        let (lo, hi) = state
+            .pos
+            .iter()
+            .map(|p| (p[0] * g[0] + p[1] * g[1]) / gn)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
+                (a.min(s), b.max(s))
+            });
+        let depth = (hi - lo).max(self.particles.dx);
+        let t_g = (depth / gn).sqrt();
+        let mass: f64 = state.mass.iter().sum();
+        Some(crate::packing::Settling {
+            damping_time: spec.damping_time.unwrap_or(0.5 * t_g),
+            max_time: spec.max_time.unwrap_or(40.0 * t_g),
+            tolerance: spec.tolerance,
+            energy_scale: mass * gn * depth,
+            max_displacement: spec.max_displacement,
+        })
+    }
+
     /// The time-step rule of the case (docs/theory.md §4.3): its Courant numbers and the fixed
     /// limits of a moving tank's motion (`Tank::max_dt`) and δ-SPH's diffusion, C_δ h/(δ c0).
     pub(super) fn time_step_control(&self, tank: Option<&crate::motion::Tank>) -> TimeStepControl {

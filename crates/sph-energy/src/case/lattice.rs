@@ -205,6 +205,35 @@ impl Case {
         Ok(())
     }
 
+    /// The initial velocities of the case's formulas at `pos`, particle k being the lattice
+    /// point `id[k]` of [`Case::build`] (its region's formulas): the fields of a packed start,
+    /// set where the packing left the particles (docs/theory.md §4.4).
+    pub fn velocities_at(&self, pos: &[Vec2], id: &[u64]) -> Result<Vec<Vec2>, CaseError> {
+        let names = self.formula_names();
+        let regions = self.fluid_regions()?;
+        let d = &self.domain;
+        let dom_lo = [d.x[0], d.z[0]];
+        // the ids of region k end at ends[k] (the lattice order of `build`)
+        let (mut ends, mut formulas, mut n) = (Vec::new(), Vec::new(), 0u64);
+        for reg in &regions {
+            n += reg.points(self.particles.dx, dom_lo)?.len() as u64;
+            ends.push(n);
+            formulas.push((
+                Formula::compile(&reg.u.0, reg.u.1, &names)?,
+                Formula::compile(&reg.w.0, reg.w.1, &names)?,
+            ));
+        }
+        let mut vars = Vec::new();
+        pos.iter()
+            .zip(id)
+            .map(|(&[x, z], &i)| {
+                let k = ends.partition_point(|&e| e <= i).min(formulas.len() - 1);
+                let (fu, fw) = &formulas[k];
+                Ok([fu.eval(x, z, &mut vars)?, fw.eval(x, z, &mut vars)?])
+            })
+            .collect()
+    }
+
     /// A fluid point of `field` at `[x, z]`: not inside a solid, nor within Δx/10 of one or of
     /// a plate.
     fn check_point(

@@ -150,6 +150,35 @@ pub struct DeltaSpec {
     pub delta: f64,
 }
 
+/// `[packing]`: a damped settling of the particles under gravity before t = 0, so that the run
+/// starts in the scheme's own equilibrium (docs/theory.md §4.4); off unless the table is given.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PackingSpec {
+    /// τ of the velocity damping u ← u e^{−Δt/τ} (default ½ √(D/|g|), D the fluid's extent
+    /// along gravity).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping_time: Option<f64>,
+    /// The longest settling (default 40 √(D/|g|)); a settling that reaches it without meeting
+    /// the tolerance is reported as not converged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_time: Option<f64>,
+    /// Stop once E_K ≤ tolerance × M |g| D (M the fluid's mass), after at least 2τ.
+    #[serde(default = "d_packing_tolerance")]
+    pub tolerance: f64,
+    /// The largest displacement allowed, in Δx: a settling that moves a particle further was not
+    /// a start at rest (a column with a free side collapses) and is refused.
+    #[serde(default = "d_packing_displacement")]
+    pub max_displacement: f64,
+}
+
+fn d_packing_tolerance() -> f64 {
+    1e-8
+}
+fn d_packing_displacement() -> f64 {
+    1.0
+}
+
 fn zero_formula() -> String {
     "0".to_string()
 }
@@ -317,6 +346,8 @@ pub struct Case {
     pub regions: Vec<RegionSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub delta_sph: Option<DeltaSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub packing: Option<PackingSpec>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub probes: Vec<ProbeSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]

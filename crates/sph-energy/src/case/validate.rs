@@ -264,6 +264,32 @@ impl Case {
         Ok(())
     }
 
+    /// `[packing]`: a settling needs gravity, and positive times and limits.
+    fn validate_packing(&self, pk: &super::PackingSpec) -> Result<(), CaseError> {
+        let g = self.fluid.gravity;
+        if g[0] == 0.0 && g[1] == 0.0 {
+            return Err(invalid(
+                "packing",
+                "[packing]",
+                "settles the particles under gravity: fluid.gravity is zero (a flow without \
+                 gravity starts from its lattice)",
+            ));
+        }
+        for (field, v) in [
+            ("packing.damping_time", pk.damping_time),
+            ("packing.max_time", pk.max_time),
+            ("packing.tolerance", Some(pk.tolerance)),
+            ("packing.max_displacement", Some(pk.max_displacement)),
+        ] {
+            if let Some(v) = v
+                && !(v.is_finite() && v > 0.0)
+            {
+                return Err(invalid(field, v, "must be a positive number"));
+            }
+        }
+        Ok(())
+    }
+
     /// `[health]` and the names of `[initial.constants]`.
     fn validate_health(&self) -> Result<(), CaseError> {
         let hl = &self.health;
@@ -282,6 +308,9 @@ impl Case {
             if !(v.is_finite() && v > 0.0) {
                 return Err(invalid(field, v, "must be a positive number"));
             }
+        }
+        if let Some(pk) = &self.packing {
+            self.validate_packing(pk)?;
         }
         if !(hl.max_numerical_share > 0.0 && hl.max_numerical_share <= 1.0) {
             return Err(invalid(

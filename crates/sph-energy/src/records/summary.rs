@@ -44,6 +44,9 @@ pub struct Summary {
     /// summaries of older runs.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub losses: Option<super::Losses>,
+    /// What the packing did before t = 0 (absent without `[packing]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub packing: Option<crate::packing::PackingReport>,
 }
 
 /// What a moving tank did over a run (docs/theory.md §10), from the rows of energy.csv.

@@ -91,6 +91,8 @@ pub enum RunError {
     Memory(#[from] crate::resources::TooLarge),
     #[error("cannot resume: {0}")]
     Resume(String),
+    #[error("packing: {0}")]
+    Packing(String),
     #[error(transparent)]
     App(#[from] crate::apps::AppError),
     #[error("reading {path}: {source}")]
@@ -141,6 +143,9 @@ pub trait Observer {
     fn progress(&mut self, _p: &Progress) {}
     /// A health warning (also recorded in summary.json).
     fn warn(&mut self, _message: &str) {}
+    /// Progress of the packing's settling before t = 0: its simulated time, its limit, and
+    /// E_K/(M|g|D) (docs/theory.md §4.4).
+    fn packing(&mut self, _t: f64, _t_max: f64, _kinetic_ratio: f64) {}
 }
 
 /// An observer that does nothing.
@@ -229,7 +234,7 @@ pub const LAST_GOOD: &str = "last_good.vtu";
 /// Run `case` to its end time, writing into `cfg.out_dir`.
 pub fn run(case: &Case, cfg: &RunConfig, obs: &mut dyn Observer) -> Result<Summary, RunError> {
     crate::resources::check_here(&case.size_phrase(), case.run_bytes())?;
-    let mut d = Driver::fresh(case, cfg)?;
+    let mut d = Driver::fresh(case, cfg, obs)?;
     d.run(obs)?;
     d.finish()
 }

@@ -170,10 +170,20 @@ impl<'c> Driver<'c> {
     }
 
     /// A new run: write case.toml, reference.csv, the CSV header and snapshot 0.
-    pub(super) fn fresh(case: &Case, cfg: &'c RunConfig) -> Result<Self, RunError> {
-        let setup = case.build()?;
+    pub(super) fn fresh(
+        case: &Case,
+        cfg: &'c RunConfig,
+        obs: &mut dyn Observer,
+    ) -> Result<Self, RunError> {
+        let mut setup = case.build()?;
         let dir = &cfg.out_dir;
         let lock = super::dir::prepare_fresh(dir, cfg.force)?;
+        if let Some(settling) = case.settling(&setup.state) {
+            let report = pack(case, &mut setup, &settling, obs)?;
+            let path = dir.join(PACKING_FILE);
+            let text = serde_json::to_string_pretty(&report).expect("a report serialises");
+            atomic_write(&path, text.as_bytes()).map_err(io_err(&path))?;
+        }
         let case_path = dir.join("case.toml");
         atomic_write(&case_path, case.to_toml().as_bytes()).map_err(io_err(&case_path))?;
         if let Some(app) = crate::apps::app_of(case) {
@@ -183,6 +193,18 @@ impl<'c> Driver<'c> {
             let snap_dir = dir.join("snapshots");
             crate::output::ensure_real_dir(&snap_dir).map_err(io_err(&snap_dir))?;
             write_walls_file(dir, &setup)?;
+            if case.packing.is_some() {
+                let path = snap_dir.join("packed.vtu");
+                let s = &setup.scheme;
+                crate::output::snapshot::write_snapshot(
+                    &path,
+                    &s.domain,
+                    &s.physics,
+                    &setup.state,
+                    None,
+                )
+                .map_err(io_err(&path))?;
+            }
         }
         let columns = dir.join("columns.csv");
         atomic_write(
@@ -362,6 +384,7 @@ impl<'c> Driver<'c> {
             warnings,
             tank,
             losses: Some(losses),
+            packing: self.packing_report()?,
         };
         let sum_path = self.dir().join("summary.json");
         atomic_write(
@@ -406,4 +429,62 @@ impl<'c> Driver<'c> {
         }
         Ok(())
     }
+}
+
+impl Driver<'_> {
+    /// The packing's report that the fresh start wrote, if the case packs.
+    fn packing_report(&self) -> Result<Option<crate::packing::PackingReport>, RunError> {
+        if self.case.packing.is_none() {
+            return Ok(None);
+        }
+        let path = self.dir().join(PACKING_FILE);
+        let text = std::fs::read_to_string(&path).map_err(|source| RunError::Read {
+            path: path.display().to_string(),
+            source,
+        })?;
+        serde_json::from_str(&text)
+            .map(Some)
+            .map_err(|e| RunError::Resume(format!("{}: {e}", path.display())))
+    }
+}
+
+/// The packing's report in the run directory (read back into summary.json at the end).
+pub(super) const PACKING_FILE: &str = "packing.json";
+
+/// Settle `setup`'s particles (docs/theory.md §4.4) and set the case's initial velocities where
+/// they settled; a settling that moved a particle further than `packing.max_displacement` Δx is
+/// refused (the start was not at rest).
+fn pack(
+    case: &Case,
+    setup: &mut Setup,
+    settling: &crate::packing::Settling,
+    obs: &mut dyn Observer,
+) -> Result<crate::packing::PackingReport, RunError> {
+    let dx = case.particles.dx;
+    let (mut state, report) = crate::packing::settle(
+        &setup.scheme,
+        &setup.control,
+        &setup.state,
+        settling,
+        dx,
+        &mut |t, t_max, ratio| obs.packing(t, t_max, ratio),
+    )
+    .map_err(|source| RunError::Neighbours {
+        step: 0,
+        t: 0.0,
+        source,
+    })?;
+    let limit = settling.max_displacement;
+    if report.max_displacement > limit {
+        return Err(RunError::Packing(format!(
+            "after {:.4} of settling a particle had moved by {:.3} Δx, more than \
+             packing.max_displacement = {limit}: the initial state is not at rest under gravity \
+             (a column with a free side collapses, water slides down a slope); packing holds \
+             only starts at rest",
+            report.settling_time, report.max_displacement
+        )));
+    }
+    state.vel = case.velocities_at(&state.pos, &state.id)?;
+    setup.state = state;
+    Ok(report)
 }

@@ -58,15 +58,7 @@ fn rotating_disc_free_surface_power() {
     let (mut errors, mut surface) = (Vec::new(), Vec::new());
     for rings in [20usize, 40, 80] {
         let dx = radius / (rings as f64 + 0.5);
-        let mut pos = vec![[0.0, 0.0]];
-        for k in 1..=rings {
-            let r = k as f64 * dx;
-            let m = (2.0 * PI * r / dx).round() as usize;
-            for j in 0..m {
-                let a = 2.0 * PI * (j as f64 + 0.5 * (k % 2) as f64) / m as f64;
-                pos.push([r * a.cos(), r * a.sin()]);
-            }
-        }
+        let (pos, _) = common::disc(rings, dx);
         let n = pos.len();
         let vel: Vec<Vec2> = pos.iter().map(|p| [-omega * p[1], omega * p[0]]).collect();
         // the disc's area is carried by the particle volumes: V = π R² / N

@@ -97,19 +97,7 @@ fn flat_surface_lattice_lambda_rows_and_flags() {
 fn disc_and_filament_boundaries_are_flagged() {
     let dx = 0.01;
     let rings = 20;
-    let mut pos = Vec::new();
-    let mut ring_of = Vec::new();
-    pos.push([0.0, 0.0]);
-    ring_of.push(0);
-    for k in 1..=rings {
-        let r = k as f64 * dx;
-        let m = (2.0 * PI * r / dx).round() as usize;
-        for j in 0..m {
-            let a = 2.0 * PI * (j as f64 + 0.5 * (k % 2) as f64) / m as f64;
-            pos.push([r * a.cos(), r * a.sin()]);
-            ring_of.push(k);
-        }
-    }
+    let (pos, ring_of) = common::disc(rings, dx);
     let open = Domain {
         lo: [-1.0, -1.0],
         hi: [1.0, 1.0],

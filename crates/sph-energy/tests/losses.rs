@@ -9,20 +9,9 @@ mod common;
 use sph_energy::apps::standing_wave::StandingWave;
 use sph_energy::case::{Action, Case};
 use sph_energy::records::{EnergyRow, Summary};
-use sph_energy::run::{Quiet, RunConfig, run};
 
 fn run_case(case: &Case, tag: &str, decomposition: bool) -> (Summary, Vec<EnergyRow>) {
-    let dir = std::env::temp_dir().join(format!("sph-energy-loss-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let cfg = RunConfig {
-        snapshots: false,
-        decomposition,
-        ..RunConfig::new(&dir)
-    };
-    let s = run(case, &cfg, &mut Quiet).unwrap();
-    let rows = EnergyRow::read(&dir.join("energy.csv")).unwrap();
-    let _ = std::fs::remove_dir_all(dir);
-    (s, rows)
+    common::run_rows(case, &format!("loss-{tag}"), decomposition)
 }
 
 /// The standing wave of the paper (mirrored walls, no δ-SPH): its losses are the viscous

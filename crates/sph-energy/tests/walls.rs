@@ -6,24 +6,13 @@
 
 use sph_energy::case::Case;
 use sph_energy::records::EnergyRow;
-use sph_energy::run::{Quiet, RunConfig, run};
 use sph_energy::scheme::Workspace;
 
 mod common;
 use common::{STILL_HEAD, load_case as load};
 
 fn run_rows(case: &Case, tag: &str) -> (sph_energy::records::Summary, Vec<EnergyRow>) {
-    let dir = std::env::temp_dir().join(format!("sph-energy-walls-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let cfg = RunConfig {
-        snapshots: false,
-        decomposition: false,
-        ..RunConfig::new(&dir)
-    };
-    let s = run(case, &cfg, &mut Quiet).unwrap();
-    let rows = EnergyRow::read(&dir.join("energy.csv")).unwrap();
-    let _ = std::fs::remove_dir_all(dir);
-    (s, rows)
+    common::run_rows(case, &format!("walls-{tag}"), false)
 }
 
 /// The dam break of cases/dam_break.toml at H/Δx = 30, no-slip and free-slip, over the whole

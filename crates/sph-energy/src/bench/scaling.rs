@@ -217,32 +217,22 @@ pub(super) fn measure(
             Ok(t)
         };
         // one thread, all threads, the co-run (or the reverse), between the references
-        timed_rounds.push(if round % 2 == 0 {
+        let r = if round % 2 == 0 {
             let r1 = machine.time(true);
-            let t1 = timed(0)?;
-            let tn = timed(1)?;
-            let tco = timed(2)?;
-            let rn = machine.time(false);
-            Round {
-                t1,
-                tn,
-                tco,
-                r1,
-                rn,
-            }
+            let (t1, tn, tco) = (timed(0)?, timed(1)?, timed(2)?);
+            [t1, tn, tco, r1, machine.time(false)]
         } else {
             let rn = machine.time(false);
-            let tco = timed(2)?;
-            let tn = timed(1)?;
-            let t1 = timed(0)?;
-            let r1 = machine.time(true);
-            Round {
-                t1,
-                tn,
-                tco,
-                r1,
-                rn,
-            }
+            let (tco, tn, t1) = (timed(2)?, timed(1)?, timed(0)?);
+            [t1, tn, tco, machine.time(true), rn]
+        };
+        let [t1, tn, tco, r1, rn] = r;
+        timed_rounds.push(Round {
+            t1,
+            tn,
+            tco,
+            r1,
+            rn,
         });
     }
     if !identical {

@@ -73,3 +73,43 @@ pub fn unit_state(
         rig: Default::default(),
     }
 }
+
+/// Run `case` quietly in a temporary directory (no snapshots; the decomposition as asked) and
+/// return its summary and energy rows; the directory is removed.
+pub fn run_rows(
+    case: &sph_energy::case::Case,
+    tag: &str,
+    decomposition: bool,
+) -> (
+    sph_energy::records::Summary,
+    Vec<sph_energy::records::EnergyRow>,
+) {
+    let dir = std::env::temp_dir().join(format!("sph-energy-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let cfg = sph_energy::run::RunConfig {
+        snapshots: false,
+        decomposition,
+        ..sph_energy::run::RunConfig::new(&dir)
+    };
+    let s = sph_energy::run::run(case, &cfg, &mut sph_energy::run::Quiet).unwrap();
+    let rows = sph_energy::records::EnergyRow::read(&dir.join("energy.csv")).unwrap();
+    let _ = std::fs::remove_dir_all(dir);
+    (s, rows)
+}
+
+/// A disc of `rings` rings of spacing `dx` about the origin, each ring's points staggered by half
+/// a spacing from the last: the positions and each point's ring (0 the centre).
+pub fn disc(rings: usize, dx: f64) -> (Vec<sph_energy::particles::Vec2>, Vec<usize>) {
+    use std::f64::consts::PI;
+    let (mut pos, mut ring_of) = (vec![[0.0, 0.0]], vec![0]);
+    for k in 1..=rings {
+        let r = k as f64 * dx;
+        let m = (2.0 * PI * r / dx).round() as usize;
+        for j in 0..m {
+            let a = 2.0 * PI * (j as f64 + 0.5 * (k % 2) as f64) / m as f64;
+            pos.push([r * a.cos(), r * a.sin()]);
+            ring_of.push(k);
+        }
+    }
+    (pos, ring_of)
+}

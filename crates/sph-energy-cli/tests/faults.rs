@@ -49,6 +49,57 @@ fn files_under(dir: &Path) -> Vec<(String, Vec<u8>)> {
     out
 }
 
+/// A packed run interrupted and resumed continues from its checkpoint without packing again:
+/// packing.json is the fresh start's, untouched, and energy.csv is bitwise the uninterrupted
+/// packed run's — its budget's origin (E_M0, r0, E_C0) the packed start of packed.bin, not the
+/// lattice (which it was before this test: ΔE_P moved after a resume).
+#[test]
+fn a_resumed_packed_run_does_not_pack_again() {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/numerics/mode_decay.toml"),
+    )
+    .unwrap();
+    let mut case = Case::from_toml(&text).unwrap();
+    case.particles.dx = 0.05;
+    case.delta_sph = None;
+    case.time.t_end = 2.0;
+    case.packing = Some(toml::from_str("").unwrap());
+    let cfg_of = |dir: &Path| RunConfig {
+        snapshots: false,
+        decomposition: false,
+        ..RunConfig::new(dir)
+    };
+    let a = tmp("packed-a");
+    let full = run(&case, &cfg_of(&a), &mut Quiet).unwrap();
+    let b = tmp("packed-b");
+    let flag = Arc::new(AtomicBool::new(false));
+    let cfg = RunConfig {
+        interrupt: Some(flag.clone()),
+        ..cfg_of(&b)
+    };
+    let half = full.steps / 2;
+    let mut obs = InterruptAt {
+        at_step: half,
+        flag: flag.clone(),
+    };
+    assert!(matches!(
+        run(&case, &cfg, &mut obs).unwrap_err(),
+        RunError::Interrupted { .. }
+    ));
+    let packing = std::fs::read(b.join("packing.json")).unwrap();
+    flag.store(false, Ordering::SeqCst);
+    let resumed = resume(&b, &cfg, &mut Quiet).unwrap();
+    assert_eq!(std::fs::read(b.join("packing.json")).unwrap(), packing);
+    let (p, q) = (full.packing.unwrap(), resumed.packing.unwrap());
+    assert_eq!((p.steps, p.settling_time), (q.steps, q.settling_time));
+    assert_eq!(
+        std::fs::read(a.join("energy.csv")).unwrap(),
+        std::fs::read(b.join("energy.csv")).unwrap()
+    );
+    let _ = std::fs::remove_dir_all(a);
+    let _ = std::fs::remove_dir_all(b);
+}
+
 /// Run N steps vs N/2 steps, interrupt (checkpoint), resume: the particles, every energy.csv row,
 /// every snapshot and the summary (but for its wall-clock figures) are bitwise the same; a
 /// periodic checkpoint does not change the run either.

@@ -183,6 +183,9 @@ impl<'c> Driver<'c> {
             let path = dir.join(PACKING_FILE);
             let text = serde_json::to_string_pretty(&report).expect("a report serialises");
             atomic_write(&path, text.as_bytes()).map_err(io_err(&path))?;
+            let path = dir.join(PACKED_STATE);
+            let bytes = postcard::to_allocvec(&setup.state).expect("a state serialises");
+            crate::output::checkpoint::write(&path, &bytes).map_err(io_err(&path))?;
         }
         let case_path = dir.join("case.toml");
         atomic_write(&case_path, case.to_toml().as_bytes()).map_err(io_err(&case_path))?;
@@ -294,7 +297,11 @@ impl<'c> Driver<'c> {
             ));
             case.health = on_disk.health;
         }
-        let setup = case.build()?;
+        let mut setup = case.build()?;
+        if case.packing.is_some() {
+            // the budget's origin is the packed start, not the lattice
+            setup.state = read_packed(dir)?;
+        }
         if setup.state.len() != state.len() || setup.state.mass != state.mass {
             return Err(RunError::Resume(format!(
                 "{}: the checkpoint's particles do not belong to this case",
@@ -450,6 +457,17 @@ impl Driver<'_> {
 
 /// The packing's report in the run directory (read back into summary.json at the end).
 pub(super) const PACKING_FILE: &str = "packing.json";
+/// The packed start (t = 0) in the run directory, in the checkpoint's framing: a resumed run
+/// takes its budget's origin from it and never packs again.
+pub(super) const PACKED_STATE: &str = "packed.bin";
+
+/// The packed start of the run in `dir`.
+fn read_packed(dir: &Path) -> Result<State, RunError> {
+    let path = dir.join(PACKED_STATE);
+    let bytes = crate::output::checkpoint::read(&path)?;
+    postcard::from_bytes(&bytes)
+        .map_err(|e| RunError::Resume(format!("{}: not a packed state ({e})", path.display())))
+}
 
 /// Settle `setup`'s particles (docs/theory.md §4.4) and set the case's initial velocities where
 /// they settled; a settling that moved a particle further than `packing.max_displacement` Δx is

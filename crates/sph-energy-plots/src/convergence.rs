@@ -127,7 +127,8 @@ pub fn estimate(h: &[f64], q: &[f64]) -> Estimate {
 }
 
 /// The quantities of one completed run, by name: the ledger's terms at the end (not the
-/// exchanges that are zero), E_K, the losses' physical and numerical parts and share, the worst
+/// exchanges that are zero), E_K, the losses' physical and numerical parts and share (and the
+/// viscous dissipation's enstrophy, free-surface, continuum and particle-scale parts), the worst
 /// residual, a rig's structure energy change, a driven tank's c_eq and force amplitude, each
 /// gauge's peak pressure.
 pub fn quantities(run: &RunData, c_eq: f64, force: f64) -> Vec<(String, f64)> {
@@ -147,6 +148,17 @@ pub fn quantities(run: &RunData, c_eq: f64, force: f64) -> Vec<(String, f64)> {
             out.push(("lost, physical".into(), l.physical));
             out.push(("lost, numerical".into(), l.numerical));
             out.push(("numerical share".into(), l.numerical_share));
+            // the viscous dissipation's parts where the decomposition ran
+            for k in [
+                "enstrophy",
+                "free_surface",
+                "continuum",
+                "particle_scale_excess",
+            ] {
+                if let Some(v) = l.part(k) {
+                    out.push((format!("lost, {}", k.replace('_', " ")), v));
+                }
+            }
         }
         out.push(("max abs residual".into(), s.max_abs_residual));
         if let Some(t) = &s.tank

@@ -4,6 +4,7 @@
 pub mod convergence;
 pub mod plots;
 pub mod report;
+pub mod run_curves;
 pub mod run_data;
 pub mod run_plots;
 pub mod study_report;

@@ -169,6 +169,61 @@ fn a_resumed_run_is_bitwise_the_uninterrupted_run() {
     let _ = std::fs::remove_dir_all(b);
 }
 
+/// A run stopped before its end goes on past it once its `case.toml` says a later `time.t_end`:
+/// its energy.csv is byte for byte that of a run to the later end from the start, and the change
+/// is in the summary's warnings; an end before the checkpoint's time is refused.
+#[test]
+fn a_run_resumed_to_a_later_end_is_the_run_to_that_end() {
+    let mut sw = StandingWave::new(250.0, 0.3, 20);
+    sw.t_end_over_t_lin = Some(0.3);
+    let long = sw.case().unwrap();
+    let a = tmp("extend-a");
+    let full = run(&long, &RunConfig::new(&a), &mut Quiet).unwrap();
+    let mut short = long.clone();
+    short.time.t_end = 0.5 * long.time.t_end;
+    let b = tmp("extend-b");
+    let flag = Arc::new(AtomicBool::new(false));
+    let cfg = RunConfig {
+        interrupt: Some(flag.clone()),
+        ..RunConfig::new(&b)
+    };
+    let at_step = full.steps / 4;
+    let err = run(
+        &short,
+        &cfg,
+        &mut InterruptAt {
+            at_step,
+            flag: flag.clone(),
+        },
+    )
+    .unwrap_err();
+    assert!(matches!(err, RunError::Interrupted { .. }), "{err}");
+    flag.store(false, Ordering::SeqCst);
+    let case_path = b.join("case.toml");
+    let mut on_disk = Case::from_file(&case_path).unwrap();
+    // an end before the checkpoint's time: refused, nothing changed
+    on_disk.time.t_end = 1e-3 * long.time.t_end;
+    std::fs::write(&case_path, on_disk.to_toml()).unwrap();
+    let msg = resume(&b, &cfg, &mut Quiet).unwrap_err().to_string();
+    assert!(msg.contains("is not after the checkpoint's time"), "{msg}");
+    on_disk.time.t_end = long.time.t_end;
+    std::fs::write(&case_path, on_disk.to_toml()).unwrap();
+    let resumed = resume(&b, &cfg, &mut Quiet).unwrap();
+    assert_eq!(resumed.steps, full.steps);
+    assert!(
+        resumed
+            .warnings
+            .iter()
+            .any(|w| w.contains("time.t_end changed")),
+        "{:?}",
+        resumed.warnings
+    );
+    let (ea, eb) = (a.join("energy.csv"), b.join("energy.csv"));
+    assert!(std::fs::read(ea).unwrap() == std::fs::read(eb).unwrap());
+    let _ = std::fs::remove_dir_all(a);
+    let _ = std::fs::remove_dir_all(b);
+}
+
 /// A corrupted, truncated, foreign or future-version checkpoint is refused with a clear
 /// message, and the run directory is left as it was; so is a checkpoint of another case.
 #[test]
@@ -401,12 +456,16 @@ fn escaping_particles_stop_or_warn_as_configured() {
     // that of the run started with "warn"
     let stopped = dir.join("stop");
     let mut toml = std::fs::read_to_string(stopped.join("case.toml")).unwrap();
-    let other = toml.replacen("t_end = 0.3", "t_end = 0.4", 1);
-    std::fs::write(stopped.join("case.toml"), &other).unwrap();
+    let mut other = Case::from_toml(&toml).unwrap();
+    other.time.energy_interval *= 2.0;
+    std::fs::write(stopped.join("case.toml"), other.to_toml()).unwrap();
     let msg = resume(&stopped, &RunConfig::new(&stopped), &mut Quiet)
         .unwrap_err()
         .to_string();
-    assert!(msg.contains("beyond its [health] table"), "{msg}");
+    assert!(
+        msg.contains("beyond its [health] table and time.t_end"),
+        "{msg}"
+    );
     toml = toml.replacen("on_escape = \"stop\"", "on_escape = \"warn\"", 1);
     assert!(toml.contains("on_escape = \"warn\""));
     std::fs::write(stopped.join("case.toml"), &toml).unwrap();

@@ -47,6 +47,59 @@ fn health_change(a: &crate::case::HealthSpec, b: &crate::case::HealthSpec) -> St
         .join(", ")
 }
 
+/// The case a resumed run goes on with: the checkpoint's, with the two things the user may change
+/// in the run's `case.toml` between sessions — the `[health]` table (to continue a run a check
+/// stopped) and `time.t_end` (to run on, or stop sooner, past the checkpoint's time) — each
+/// change recorded as a warning. The run stopped before its old end, so it goes on bitwise as a
+/// run to the new end from the start would (tested).
+fn reconcile(
+    mut case: Case,
+    on_disk: Case,
+    case_path: &Path,
+    state: &State,
+    book: &mut Book,
+) -> Result<Case, RunError> {
+    let mut kept = case.clone();
+    kept.health = on_disk.health;
+    kept.time.t_end = on_disk.time.t_end;
+    if on_disk != kept {
+        return Err(RunError::Resume(format!(
+            "{} differs from the case the checkpoint was written for beyond its [health] table \
+             and time.t_end; a changed case is a new run",
+            case_path.display()
+        )));
+    }
+    let at = format!(
+        "resumed at step {}, t = {}",
+        book.steps,
+        crate::text::num(state.t)
+    );
+    if on_disk.health != case.health {
+        let change = health_change(&case.health, &on_disk.health);
+        book.warnings
+            .push(format!("{at} with [health] changed: {change}"));
+        case.health = on_disk.health;
+    }
+    let (old, new) = (case.time.t_end, on_disk.time.t_end);
+    if new != old {
+        if new <= state.t {
+            return Err(RunError::Resume(format!(
+                "{}: time.t_end = {} is not after the checkpoint's time t = {}",
+                case_path.display(),
+                crate::text::num(new),
+                crate::text::num(state.t)
+            )));
+        }
+        book.warnings.push(format!(
+            "{at} with time.t_end changed: {} → {}",
+            crate::text::num(old),
+            crate::text::num(new)
+        ));
+        case.time.t_end = new;
+    }
+    Ok(case)
+}
+
 impl From<&Energies> for FinalEnergies {
     fn from(e: &Energies) -> Self {
         Self {
@@ -288,29 +341,16 @@ impl<'c> Driver<'c> {
                  {decomposition}; resume with the same options"
             )));
         }
-        let mut case = Case::from_toml(&case_text)?;
         let case_path = dir.join("case.toml");
         let on_disk = Case::from_file(&case_path)?;
-        // only the [health] table may change on resume (to continue a run a check stopped)
-        let mut kept = case.clone();
-        kept.health = on_disk.health;
-        if on_disk != kept {
-            return Err(RunError::Resume(format!(
-                "{} differs from the case the checkpoint was written for beyond its [health] \
-                 table; a changed case is a new run",
-                case_path.display()
-            )));
-        }
         let mut book = book;
-        if on_disk.health != case.health {
-            book.warnings.push(format!(
-                "resumed at step {}, t = {} with [health] changed: {}",
-                book.steps,
-                crate::text::num(state.t),
-                health_change(&case.health, &on_disk.health)
-            ));
-            case.health = on_disk.health;
-        }
+        let case = reconcile(
+            Case::from_toml(&case_text)?,
+            on_disk,
+            &case_path,
+            &state,
+            &mut book,
+        )?;
         let mut setup = case.build()?;
         if case.packing.is_some() {
             // the budget's origin is the packed start, not the lattice

@@ -181,7 +181,7 @@ fn forced_sway_force_matches_linear_theory() {
     let (re, im) = tank().force_ratio(w, 200, true);
     let m = tank().mass();
     let (amp_sph, amp_lin) = (a.hypot(b), m * amp * w * w * re.hypot(im));
-    let (ph_sph, ph_lin) = (a.atan2(b), (-im).atan2(re));
+    let (ph_sph, ph_lin) = (a.atan2(b), im.atan2(re));
     eprintln!(
         "sway 0.6: |F| {amp_sph:.5e} vs {amp_lin:.5e} ({:+.2} %), phase {:.2}° vs {:.2}°",
         100.0 * (amp_sph / amp_lin - 1.0),

@@ -62,6 +62,21 @@ def runs():
             out[name] = (edit(fs, name=f'"{name}"', dx=1.0 / n, period=round(tp, 6),
                               ramp=round(2 * tp, 6), t_end=round(8 * tp, 4),
                               snapshot_interval=0), "--no-decomposition")
+    # forced roll about the bottom's centre (theta0 = 0.004), the same frequencies
+    fr = read("sloshing_forced_roll.toml")
+    for r, ns in ((0.6, (30, 50, 100)), (0.9, (30, 50, 100)), (1.1, (30, 50, 100)),
+                  (1.4, (30, 50, 100))):
+        tp = t1 / r
+        for n in ns:
+            name = f"fr-w{r}-L{n}"
+            out[name] = (edit(fr, name=f'"{name}"', dx=1.0 / n, period=round(tp, 6),
+                              ramp=round(2 * tp, 6), t_end=round(8 * tp, 4),
+                              snapshot_interval=0), "--no-decomposition")
+    for n in (30, 50):
+        name = f"fr-w1.0-L{n}-long"
+        out[name] = (edit(fr, name=f'"{name}"', dx=1.0 / n, period=round(t1, 6),
+                          ramp=round(2 * t1, 6), t_end=round(24 * t1, 4), snapshot_interval=0),
+                     "--no-decomposition")
     br = read("sloshing_breaking.toml")
     for n in (50, 100, 200):
         name = f"br-L{n}"

@@ -8,6 +8,7 @@ pub mod chebyshev;
 pub mod laplace;
 pub mod mode;
 pub mod quadrature;
+pub mod roll;
 pub mod sloshing;
 
 use num_complex::Complex64;

@@ -118,6 +118,61 @@ fn the_roll_dampers_budget_closes() {
     assert!(differs > 0.01 * peak(&empty), "{differs}");
 }
 
+/// The benchmark's structure damped hard (B_φ = 50 N m s, a damping ratio of 0.29, so the start
+/// has died out after eight drive periods) with glycerin at seven rows (Δx = 12 mm): over the
+/// last period the rail drive's work equals what the friction, the damper and the liquid
+/// dissipate within 2 % (the structure's and the liquid's energies come back to their values a
+/// period earlier); the drive's work is W_rig plus the friction and damper's, integrated here
+/// from the roll rate.
+#[test]
+fn in_the_periodic_state_the_drive_pays_for_the_losses() {
+    let period = 1.94;
+    let mut c = case(0.012, 8.0 * period);
+    c.fluid.rho0 = 1261.0;
+    c.fluid.nu = 7.41e-4;
+    let rr = c.tank.as_mut().unwrap().roll_rig.as_mut().unwrap();
+    rr.linear_damping = 50.0;
+    let (kdf, b, eps, span) = (
+        rr.dry_friction,
+        rr.linear_damping,
+        rr.friction_width,
+        rr.span,
+    );
+    let (_, rows) = common::run_rows(&c, "roll-periodic", false);
+    let last: Vec<_> = rows.iter().filter(|r| r.t >= 7.0 * period - 1e-9).collect();
+    let damper = last
+        .windows(2)
+        .map(|w| {
+            let p = |om: f64| (kdf * (om / eps).tanh() * om + b * om * om) / span;
+            let (a, z) = (w[0].tank.unwrap(), w[1].tank.unwrap());
+            0.5 * (p(a.omega) + p(z.omega)) * (w[1].t - w[0].t)
+        })
+        .sum::<f64>();
+    let (a, z) = (last[0], *last.last().unwrap());
+    let lost = |r: &EnergyRow| -(r.de_db + r.de_wall + r.extras.map_or(0.0, |x| x.de_delta));
+    let liquid = lost(z) - lost(a);
+    let drive = z.tank.unwrap().w_rig - a.tank.unwrap().w_rig + damper;
+    let stored = |r: &EnergyRow| {
+        let k = r.tank.unwrap();
+        k.de_rig + k.de_m_lab + r.e_c
+    };
+    eprintln!(
+        "periodic roll: drive {drive:.4e}, friction + damper {damper:.4e}, liquid {liquid:.4e} \
+         J/m a period; stored energy changed {:.3e}",
+        stored(z) - stored(a)
+    );
+    assert!(
+        liquid > 0.05 * drive,
+        "the liquid takes part: {liquid} of {drive}"
+    );
+    let gap = (drive - damper - liquid) / drive;
+    assert!(
+        gap.abs() < 0.02,
+        "in {drive}, dissipated {}",
+        damper + liquid
+    );
+}
+
 /// A tank on two structures, or a structure without inertia, is refused, naming the field.
 #[test]
 fn a_bad_roll_rig_is_refused() {

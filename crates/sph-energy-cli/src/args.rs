@@ -119,6 +119,10 @@ pub struct BenchArgs {
     /// Resolution H/Δx of the standing wave (Re = 125, ε = 0.1).
     #[arg(long, default_value_t = 100)]
     pub resolution: usize,
+    /// Time this case file instead of the standing wave (its walls, δ-SPH, tank motion and all):
+    /// pairs/s, particle-steps/s and each pass's share of a step.
+    #[arg(long, value_name = "FILE", conflicts_with = "resolution")]
+    pub case: Option<std::path::PathBuf>,
     /// RK4 steps to time (after 2 warm-up steps).
     #[arg(long, default_value_t = 40)]
     pub steps: usize,

@@ -6,8 +6,13 @@ use anyhow::Result;
 use sph_energy::bench::{BenchConfig, run_bench};
 
 pub fn bench(a: BenchArgs) -> Result<()> {
+    let case = match &a.case {
+        Some(path) => Some(sph_energy::case::Case::from_file(path)?),
+        None => None,
+    };
     let r = run_bench(&BenchConfig {
         resolution: a.resolution,
+        case,
         steps: a.steps,
         determinism: a.determinism,
         diagnostics: a.diagnostics,
@@ -32,6 +37,17 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         r.threads,
         r.profile,
         r.simd
+    );
+    let p = &r.passes;
+    say!(
+        "passes (share of the timed wall time): neighbour build {:.1} %, walls {:.1} %, δ-SPH {:.1} %, fluid pairs {:.1} %, ghost pairs and rates {:.1} %, tank frame {:.1} %, the rest of the step {:.1} %",
+        100.0 * p.neighbours_share,
+        100.0 * p.walls_share,
+        100.0 * p.delta_share,
+        100.0 * p.pairs_share,
+        100.0 * p.rates_share,
+        100.0 * p.frame_share,
+        100.0 * p.other_share
     );
     if let Some(b) = r.peak_rss_bytes {
         say!(

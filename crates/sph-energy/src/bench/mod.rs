@@ -15,7 +15,7 @@ use crate::integrator::Rk4;
 use crate::lanes::SimdForm;
 use crate::neighbours::NeighbourError;
 use crate::particles::State;
-use crate::scheme::{Reduction, Scheme, Workspace};
+use crate::scheme::{PassTimes, Reduction, Scheme, Workspace};
 use serde::Serialize;
 use std::time::Instant;
 use thiserror::Error;
@@ -47,6 +47,8 @@ pub enum BenchError {
 pub struct BenchConfig {
     /// H/Δx of the standing wave.
     pub resolution: usize,
+    /// A case to time instead of the standing wave (`bench --case FILE`).
+    pub case: Option<Case>,
     /// RK4 steps timed (after two warm-up steps).
     pub steps: usize,
     /// Also time the steps with the unordered reduction.
@@ -65,6 +67,7 @@ impl Default for BenchConfig {
     fn default() -> Self {
         Self {
             resolution: 100,
+            case: None,
             steps: 40,
             determinism: false,
             diagnostics: false,
@@ -95,10 +98,42 @@ pub struct BenchReport {
     pub diagnostics: Option<DiagnosticsReport>,
     pub scaling: Option<ScalingReport>,
     pub walls: Option<WallsReport>,
+    /// Each pass's wall seconds over the timed steps and its share of them.
+    pub passes: PassReport,
     pub peak_rss_bytes: Option<u64>,
     pub peak_rss_bytes_per_particle: Option<f64>,
     /// [`State::digest`] of the state after the measured steps: equal on any thread count.
     pub state_digest: String,
+}
+
+/// Where a step's time goes: the passes of the right-hand side (summed over the four RK4
+/// evaluations of every timed step), and the rest of the step (the stages' updates, the time
+/// step, the rig), as shares of the timed wall time.
+#[derive(Debug, Clone, Serialize)]
+pub struct PassReport {
+    pub seconds: PassTimes,
+    pub neighbours_share: f64,
+    pub walls_share: f64,
+    pub delta_share: f64,
+    pub pairs_share: f64,
+    pub rates_share: f64,
+    pub frame_share: f64,
+    pub other_share: f64,
+}
+
+impl PassReport {
+    fn new(p: PassTimes, wall: f64) -> Self {
+        Self {
+            seconds: p,
+            neighbours_share: p.neighbours / wall,
+            walls_share: p.walls / wall,
+            delta_share: p.delta / wall,
+            pairs_share: p.pairs / wall,
+            rates_share: p.rates / wall,
+            frame_share: p.frame / wall,
+            other_share: (wall - p.total()).max(0.0) / wall,
+        }
+    }
 }
 
 /// The cost of the bitwise-reproducible (ordered) reduction of the powers.
@@ -227,17 +262,27 @@ pub fn run_bench(cfg: &BenchConfig) -> Result<BenchReport, BenchError> {
     if cfg.scaling == Some(0) {
         return Err(BenchError::Input("--scaling needs at least 1 round".into()));
     }
-    let n = cfg.resolution.saturating_mul(cfg.resolution);
-    crate::resources::check_here(
-        &format!(
-            "a benchmark of {n} particles (--resolution {})",
-            cfg.resolution
-        ),
-        crate::resources::run_bytes(n),
-    )?;
-    let mut w = Workload::standing_wave(cfg.resolution, cfg.simd, cfg.keep_awake)?;
+    let mut w = match &cfg.case {
+        Some(case) => {
+            crate::resources::check_here(&case.size_phrase(), case.run_bytes())?;
+            Workload::of_case(case.clone(), cfg.simd, cfg.keep_awake)?
+        }
+        None => {
+            let n = cfg.resolution.saturating_mul(cfg.resolution);
+            crate::resources::check_here(
+                &format!(
+                    "a benchmark of {n} particles (--resolution {})",
+                    cfg.resolution
+                ),
+                crate::resources::run_bytes(n),
+            )?;
+            Workload::standing_wave(cfg.resolution, cfg.simd, cfg.keep_awake)?
+        }
+    };
     let scheme = w.setup.scheme.clone();
+    w.ws.profile = Some(PassTimes::default());
     let (wall, pairs, state, dt) = w.measure(&scheme, cfg.steps)?;
+    let passes = PassReport::new(w.ws.profile.take().unwrap_or_default(), wall);
     let diagnostics = if cfg.diagnostics {
         Some(time_diagnostics(&w, &state, wall, dt, cfg.steps)?)
     } else {
@@ -299,6 +344,7 @@ pub fn run_bench(cfg: &BenchConfig) -> Result<BenchReport, BenchError> {
         diagnostics,
         scaling,
         walls,
+        passes,
         peak_rss_bytes: peak_rss,
         peak_rss_bytes_per_particle: peak_rss.map(|b| b as f64 / n as f64),
     })

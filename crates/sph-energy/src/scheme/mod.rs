@@ -20,7 +20,7 @@ mod workspace;
 
 pub use equations::K_VISC;
 pub use les::{Les, strain_norm};
-pub use workspace::Workspace;
+pub use workspace::{PassTimes, Workspace};
 
 use crate::boundary::WallModel;
 use crate::boundary::dummy::Contact;
@@ -231,7 +231,9 @@ impl Scheme {
     /// (eq. 10.1), its power into `pw.budget.ext` and `pw.dek_dt`, and take the accelerations'
     /// maximum again.
     pub fn apply_frame(&self, ws: &mut Workspace, frame: &Frame, pw: &mut Powers) {
+        let mut laps = workspace::Laps::start(ws);
         body::pass(ws, frame, pw);
+        laps.lap(ws, |p| &mut p.frame);
     }
 
     /// The wall model.
@@ -359,6 +361,7 @@ impl Scheme {
     ) -> Result<Powers, NeighbourError> {
         let ph = self.physics;
         let params = self.ghost_params(frame);
+        let mut laps = workspace::Laps::start(ws);
         ws.fluid_p.clear();
         ws.fluid_p.extend(rho.iter().map(|&r| ph.pressure(r)));
         match &self.walls {
@@ -369,6 +372,7 @@ impl Scheme {
                 // the wall particles' state comes from the fluid: the fluid's cell list first
                 let support = self.kernel.support();
                 ws.fluid_cells.build(pos, &self.domain, support)?;
+                laps.lap(ws, |p| &mut p.neighbours);
                 dw.extrapolate(
                     &self.kernel,
                     &params,
@@ -386,9 +390,11 @@ impl Scheme {
                 ws.ghost.conserving = dw.conserving.is_some();
                 ws.ghost.push_only = !ws.ghost.conserving;
                 ws.ghost.inv_rho0 = 1.0 / ph.rho0;
+                laps.lap(ws, |p| &mut p.walls);
             }
         }
         ws.gather_fluid(pos, vel, rho, mass);
+        laps.lap(ws, |p| &mut p.neighbours);
         ws.delta_drho.clear();
         ws.sgs.clear();
         if let Some(les) = &self.les {
@@ -406,18 +412,22 @@ impl Scheme {
             let coef = self.delta * self.kernel.h * ph.c0;
             delta::pass(ws, &self.kernel, coef, self.occluders.as_ref());
         }
+        laps.lap(ws, |p| &mut p.delta);
         fluid_pairs::pass(ws, &self.kernel, ph.mu, self.simd.avx2());
         if let Some(occ) = &self.occluders {
             fluid_pairs::cut(ws, &self.kernel, ph.mu, occ);
         }
-        Ok(rates::pass(
+        laps.lap(ws, |p| &mut p.pairs);
+        let pw = rates::pass(
             ws,
             &self.kernel,
             &ph,
             self.reduction,
             self.contact.as_ref(),
             self.occluders.as_ref(),
-        ))
+        );
+        laps.lap(ws, |p| &mut p.rates);
+        Ok(pw)
     }
 
     /// The fluid cell list and, at the same time, the ghosts of the wall model, their cell list

@@ -40,6 +40,51 @@ pub struct Workspace {
     pub(super) sgs: Vec<[f64; 3]>,
     /// The pairs a plate cuts and their terms (kept between evaluations: no allocation per step).
     pub(super) plate_cuts: Vec<(usize, usize, [f64; 4])>,
+    /// With `Some`, each evaluation adds the wall time of its passes here (`bench --case`).
+    pub profile: Option<PassTimes>,
+}
+
+/// Wall seconds spent in each pass of the right-hand side, summed over evaluations.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct PassTimes {
+    /// The fluid's cell list and its data gathered in cell order (with mirrored walls, the
+    /// ghosts' construction too: the two run side by side).
+    pub neighbours: f64,
+    /// The dummy particles' extrapolation, their cell list and gathered data.
+    pub walls: f64,
+    /// δ-SPH's (or δ-LES-SPH's) density gradients and diffusion, and the eddy viscosity.
+    pub delta: f64,
+    /// The fluid–fluid pairs (and a plate's cut pairs).
+    pub pairs: f64,
+    /// The ghost pairs, the rates and the powers' reduction.
+    pub rates: f64,
+    /// A moving tank's body force and its power.
+    pub frame: f64,
+}
+
+impl PassTimes {
+    /// The sum of the passes.
+    pub fn total(&self) -> f64 {
+        self.neighbours + self.walls + self.delta + self.pairs + self.rates + self.frame
+    }
+}
+
+/// A stopwatch over the passes: `lap(slot)` adds the time since the last lap to `slot`. Without
+/// a profile it reads no clock.
+pub(super) struct Laps(Option<std::time::Instant>);
+
+impl Laps {
+    pub(super) fn start(ws: &Workspace) -> Self {
+        Self(ws.profile.map(|_| std::time::Instant::now()))
+    }
+
+    pub(super) fn lap(&mut self, ws: &mut Workspace, slot: fn(&mut PassTimes) -> &mut f64) {
+        if let (Some(t0), Some(p)) = (self.0, ws.profile.as_mut()) {
+            let now = std::time::Instant::now();
+            *slot(p) += (now - t0).as_secs_f64();
+            self.0 = Some(now);
+        }
+    }
 }
 
 impl Workspace {

@@ -23,14 +23,16 @@ import numpy as np  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 DATA = HERE / "data"
-KEEP = ["t", "tank_theta", "tank_omega", "W_rig", "dE_rig", "W_tank", "dE_DB", "dE_wall",
-        "dE_delta", "dE_SGS", "residual_lab"]
+KEEP = ["t", "E_K", "tank_theta", "tank_omega", "W_rig", "dE_rig", "W_tank", "dE_DB", "dE_wall",
+        "dE_delta", "dE_SGS", "residual_lab", "dE_visc_wall", "dE_omega", "dE_FS_sub", "dE_DB_q"]
 # every EVERY-th energy row is kept (0.04 s at the case's 0.02: 48 samples a drive period)
 EVERY = 2
 # the structure (Bulian et al. 2010)
 I0, SG, M, KDF, B, G, EPS, SPAN = 26.9, -29.2, 4.978, 0.540, 0.326, 9.81, 1e-3, 0.062
 AMP, T = 0.1, 1.94
 MEASURED = {"water": 0.76, "glycerin": 0.57}
+# the liquids (ρ, ν) of the runs
+LIQUIDS = {"water": (998.0, 8.96e-7), "oil": (990.0, 4.55e-5), "glycerin": (1261.0, 7.41e-4)}
 
 
 def empty_structure(t_end, dt=1e-3):
@@ -60,7 +62,8 @@ def read(path):
     with open(path) as f:
         rows = list(csv.reader(f))
     head = rows[0]
-    cols = np.array([[float(x) for x in r] for r in rows[1:]])
+    # a run still writing may end in a partial row
+    cols = np.array([[float(x) for x in r] for r in rows[1:] if len(r) == len(head) and r[-1]])
     return {h: cols[:, k] for k, h in enumerate(head)}
 
 
@@ -98,6 +101,114 @@ def cycles(e):
     return out
 
 
+def resolution_series(runs, te, the):
+    """Per liquid run at several spacings: max |θ| up to a common time, its indicator, and the
+    observed order and Richardson limit of the three finest (constant ratio)."""
+    groups = {}
+    for name, e in runs.items():
+        liquid, dx = name.rsplit("-", 1)
+        # a run stopped before the roll has grown (20 s: ten periods) is left out
+        if dx.endswith("mm") and e["t"][-1] >= 20.0:
+            groups.setdefault(liquid, []).append((float(dx[:-2]), name, e))
+    groups = {k: sorted(v, reverse=True) for k, v in groups.items() if len(v) > 1}
+    if not groups:
+        return
+    print("\nResolution series (max |θ| over t ≤ t_c, the shortest run's end, and the indicator "
+          "against the empty structure over the same time; runs that stopped before 20 s left "
+          "out):\n")
+    print("| liquid | t_c | Δx (mm) | rows | max \\|θ\\| | indicator | observed order | Richardson limit "
+          "| its indicator | measured |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    fig, axs = plt.subplots(1, len(groups), figsize=(5 * len(groups), 3.6), squeeze=False)
+    for j, (liquid, series) in enumerate(sorted(groups.items())):
+        t_c = min(e["t"][-1] for _, _, e in series)
+        empty = np.abs(the[te <= t_c + 1e-9]).max()
+        peaks = [np.abs(e["tank_theta"][e["t"] <= t_c + 1e-9]).max() for _, _, e in series]
+        order = limit = None
+        if len(series) >= 3:
+            (h1, _, _), (h2, _, _), (h3, _, _) = series[-3:]
+            f1, f2, f3 = peaks[-3:]
+            r = h1 / h2
+            if abs(f2 - f3) < 0.01 * abs(f3):
+                order, limit = float("inf"), f3  # the finest two agree to 1 %: converged
+            elif abs(h2 / h3 - r) < 0.05 and (f1 - f2) * (f2 - f3) > 0:
+                order = math.log((f1 - f2) / (f2 - f3)) / math.log(r)
+                limit = f3 + (f3 - f2) / (r**order - 1)
+        meas = MEASURED.get(liquid)
+        for k, ((dx, name, e), pk) in enumerate(zip(series, peaks)):
+            rows = math.floor(0.092 / (dx * 1e-3) + 1e-9)
+            last = k == len(series) - 1
+            extra = " | | "
+            if last and order is not None:
+                shown = "converged (finest two within 1 %)" if math.isinf(order) else f"{order:.2f}"
+                extra = f"{shown} | {math.degrees(limit):.2f}° | {100 * (1 - limit / empty):.1f} %"
+            print(f"| {liquid} | {t_c:.0f} s | {dx:g} | {rows} | {math.degrees(pk):.2f}° | "
+                  f"{100 * (1 - pk / empty):.1f} % | {extra} | "
+                  f"{'%.0f %%' % (100 * meas) if meas else '57–76 %'} |")
+            m = e["t"] <= t_c + 1e-9
+            axs[0][j].plot(e["t"][m], np.degrees(e["tank_theta"][m]), lw=0.7, label=f"Δx {dx:g} mm")
+        axs[0][j].set_title(liquid)
+        axs[0][j].set_xlabel("t (s)")
+        axs[0][j].grid(alpha=0.3)
+        axs[0][j].legend(fontsize=7)
+    axs[0][0].set_ylabel("θ (degrees)")
+    fig.suptitle("SPHERIC 9: the roll at three spacings")
+    fig.tight_layout()
+    fig.savefig(HERE / "roll_resolution.png", dpi=110)
+
+
+def faces(runs):
+    """What the tank's front and back faces (62 mm apart), absent from the 2D runs, would take
+    from the liquid moving as it does in them: over the last four periods the mean of ∫|u|² dA
+    (the tank-frame E_K, per unit span, times 2/ρ) dissipated by two thin Stokes layers,
+    ρ√(νω/2)⟨u²⟩ per unit area and face, and in the opposite limit by a Hele-Shaw gap,
+    12μ⟨u²⟩/D² per unit volume; against the liquid's own loss in the 2D run."""
+    print("\nThe front and back faces the 2D runs leave out, per drive period (J per metre of "
+          "span; Womersley number α = (D/2)√(ω/ν)):\n")
+    print("| run | δ_s = √(2ν/ω) | α | mean E_K | liquid lost (2D) | faces, thin layers | "
+          "faces, Hele-Shaw | thin layers / lost |")
+    print("|---|---|---|---|---|---|---|---|")
+    w = 2 * math.pi / T
+    for name, e in runs.items():
+        liquid = name.rsplit("-", 1)[0]
+        if liquid not in LIQUIDS or "E_K" not in e or e["t"][-1] < 8 * T:
+            continue
+        rho, nu = LIQUIDS[liquid]
+        m = e["t"] >= e["t"][-1] - 4 * T
+        u2 = 2 * e["E_K"][m].mean() / rho
+        thin = 2 * rho * math.sqrt(nu * w / 2) * u2 * T / SPAN
+        hele = 12 * rho * nu * u2 / SPAN**2 * T
+        lost = -(e["dE_DB"] + e["dE_wall"] + e["dE_delta"] + e["dE_SGS"])
+        per = (np.interp(e["t"][-1], e["t"], lost) - np.interp(e["t"][-1] - 4 * T, e["t"], lost)) / 4
+        print(f"| {name} | {1e3 * math.sqrt(2 * nu / w):.1f} mm | {SPAN / 2 * math.sqrt(w / nu):.1f} | "
+              f"{e['E_K'][m].mean():.2f} | {per:.1f} | {thin:.1f} | {hele:.1f} | {thin / per:.2f} |")
+
+
+def decomposition(runs):
+    """The liquid's viscous loss per drive period split as docs/theory.md §7 does (runs with the
+    decomposition on): enstrophy (IV.35), free surface by subtraction (IV.37), the walls' viscous
+    work, and the continuum dissipation of the particles' field beside the particle-scale excess
+    (§7.4); δ-SPH beside them."""
+    for name, e in runs.items():
+        if not np.any(e["dE_omega"]):
+            continue
+        print(f"\n{name}: the liquid's loss per drive period (J per metre of span)\n")
+        print("| period | viscous −ΔE_D+B | enstrophy −ΔE_ω | free surface −ΔE_FS^sub | walls −ΔE_visc,wall "
+              "| continuum of the field −ΔE_DB^Q | particle-scale excess | δ-SPH −ΔE_δ | (δ + walls + excess) / all |")
+        print("|---|---|---|---|---|---|---|---|---|")
+        t = e["t"]
+        for k in range(max(0, int(t[-1] / T) - 4), int(t[-1] / T)):
+            a, b = np.searchsorted(t, k * T), min(np.searchsorted(t, (k + 1) * T), len(t) - 1)
+            d = {c: -(e[c][b] - e[c][a]) for c in ("dE_DB", "dE_omega", "dE_FS_sub", "dE_visc_wall",
+                                                    "dE_DB_q", "dE_delta", "dE_wall")}
+            excess = d["dE_DB"] - d["dE_DB_q"]
+            numerical = abs(d["dE_delta"]) + abs(d["dE_wall"]) + abs(excess)
+            share = numerical / (numerical + d["dE_DB_q"])
+            print(f"| {k + 1} | {d['dE_DB']:.2f} | {d['dE_omega']:.2f} | {d['dE_FS_sub']:.2f} | "
+                  f"{d['dE_visc_wall']:.2f} | {d['dE_DB_q']:.2f} | {excess:.2f} | {d['dE_delta']:.2f} | "
+                  f"{share:.2f} |")
+
+
 def main():
     if len(sys.argv) > 1:
         copy_runs(Path(sys.argv[1]))
@@ -123,6 +234,9 @@ def main():
               f"{100 * (1 - peak / empty):.1f} % | {100 * (1 - peak / steady):.1f} % | "
               f"{'%.0f %%' % (100 * meas) if meas else '57–76 %'} | "
               f"{np.abs(e['residual_lab']).max():.1e} |")
+    resolution_series(runs, te, the)
+    faces(runs)
+    decomposition(runs)
     print("\nPer drive period, J per metre of span (× 0.062 for the tank):")
     for name, e in runs.items():
         print(f"\n{name}\n\n| period | drive in | friction + damper | liquid took (W_tank) | "

@@ -254,18 +254,13 @@ impl Workload {
     }
 }
 
-/// Run the benchmark of `cfg` on the current thread pool.
-pub fn run_bench(cfg: &BenchConfig) -> Result<BenchReport, BenchError> {
-    if cfg.steps == 0 {
-        return Err(BenchError::Input("--steps must be at least 1".into()));
-    }
-    if cfg.scaling == Some(0) {
-        return Err(BenchError::Input("--scaling needs at least 1 round".into()));
-    }
-    let mut w = match &cfg.case {
+/// The case of `cfg` (its `--case` or the standing wave), checked against the memory at hand,
+/// built and warmed up.
+fn workload(cfg: &BenchConfig) -> Result<Workload, BenchError> {
+    match &cfg.case {
         Some(case) => {
             crate::resources::check_here(&case.size_phrase(), case.run_bytes())?;
-            Workload::of_case(case.clone(), cfg.simd, cfg.keep_awake)?
+            Workload::of_case(case.clone(), cfg.simd, cfg.keep_awake)
         }
         None => {
             let n = cfg.resolution.saturating_mul(cfg.resolution);
@@ -276,9 +271,20 @@ pub fn run_bench(cfg: &BenchConfig) -> Result<BenchReport, BenchError> {
                 ),
                 crate::resources::run_bytes(n),
             )?;
-            Workload::standing_wave(cfg.resolution, cfg.simd, cfg.keep_awake)?
+            Workload::standing_wave(cfg.resolution, cfg.simd, cfg.keep_awake)
         }
-    };
+    }
+}
+
+/// Run the benchmark of `cfg` on the current thread pool.
+pub fn run_bench(cfg: &BenchConfig) -> Result<BenchReport, BenchError> {
+    if cfg.steps == 0 {
+        return Err(BenchError::Input("--steps must be at least 1".into()));
+    }
+    if cfg.scaling == Some(0) {
+        return Err(BenchError::Input("--scaling needs at least 1 round".into()));
+    }
+    let mut w = workload(cfg)?;
     let scheme = w.setup.scheme.clone();
     w.ws.profile = Some(PassTimes::default());
     let (wall, pairs, state, dt) = w.measure(&scheme, cfg.steps)?;

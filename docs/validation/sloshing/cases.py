@@ -31,6 +31,18 @@ def read(name):
         return f.read()
 
 
+def forced(out, text, prefix, ratios, t1, ns=(30, 50, 100)):
+    """Eight periods of a forced case at omega/omega_1 in `ratios`, two of them ramp, at each
+    L/dx of `ns`: runs PREFIX-w{ratio}-L{n}."""
+    for r in ratios:
+        tp = t1 / r
+        for n in ns:
+            name = f"{prefix}-w{r}-L{n}"
+            out[name] = (edit(text, name=f'"{name}"', dx=1.0 / n, period=round(tp, 6),
+                              ramp=round(2 * tp, 6), t_end=round(8 * tp, 4),
+                              snapshot_interval=0), "--no-decomposition")
+
+
 def runs():
     out = {}
     fd = read("sloshing_free_decay.toml")
@@ -54,24 +66,10 @@ def runs():
     fs = read("sloshing_forced_sway.toml")
     w1 = omega1(0.5)
     t1 = 2 * math.pi / w1
-    for r, ns in ((0.6, (30, 50, 100)), (0.9, (30, 50, 100)), (1.0, (30, 50, 100)),
-                  (1.1, (30, 50, 100)), (1.4, (30, 50, 100))):
-        tp = t1 / r
-        for n in ns:
-            name = f"fs-w{r}-L{n}"
-            out[name] = (edit(fs, name=f'"{name}"', dx=1.0 / n, period=round(tp, 6),
-                              ramp=round(2 * tp, 6), t_end=round(8 * tp, 4),
-                              snapshot_interval=0), "--no-decomposition")
+    forced(out, fs, "fs", (0.6, 0.9, 1.0, 1.1, 1.4), t1)
     # forced roll about the bottom's centre (theta0 = 0.004), the same frequencies
     fr = read("sloshing_forced_roll.toml")
-    for r, ns in ((0.6, (30, 50, 100)), (0.9, (30, 50, 100)), (1.1, (30, 50, 100)),
-                  (1.4, (30, 50, 100))):
-        tp = t1 / r
-        for n in ns:
-            name = f"fr-w{r}-L{n}"
-            out[name] = (edit(fr, name=f'"{name}"', dx=1.0 / n, period=round(tp, 6),
-                              ramp=round(2 * tp, 6), t_end=round(8 * tp, 4),
-                              snapshot_interval=0), "--no-decomposition")
+    forced(out, fr, "fr", (0.6, 0.9, 1.1, 1.4), t1)
     for n in (30, 50):
         name = f"fr-w1.0-L{n}-long"
         out[name] = (edit(fr, name=f'"{name}"', dx=1.0 / n, period=round(t1, 6),

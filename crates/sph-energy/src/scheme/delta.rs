@@ -9,9 +9,9 @@
 //! added to Dρ_i/Dt over the fluid neighbours. Its power Σ m_i (p_i/ρ_i²) D_i (P_δ, Antuono,
 //! Marrone, Colagrossi & Bouscasse 2015, CMAME 289) is a term of the energy budget of its own.
 //! With ∇_iW_ij = F(r) r_ij, the pair term is V_j F [−2(ρ_j − ρ_i) − (⟨∇ρ⟩_i + ⟨∇ρ⟩_j)·r_ij]
-//! ([`equations::delta_pair`]).
+//! ([`super::equations::delta_pair`]).
 
-use super::equations;
+use super::fluid_pairs;
 use super::workspace::{FluidSorted, Workspace};
 use crate::domain::geometry::Occluders;
 use crate::kernel::WendlandC2;
@@ -21,47 +21,49 @@ use rayon::prelude::*;
 /// Points per parallel chunk.
 pub(super) const CHUNK: usize = 256;
 
-/// Fill `ws.delta_drho` (cell order) with D_i, `coef` = δ h c0.
-pub(super) fn pass(ws: &mut Workspace, kernel: &WendlandC2, coef: f64, occ: Option<&Occluders>) {
+/// Fill the fluid data's ⟨∇ρ⟩^L (cell order) and set `ws.delta_factor` from `coef` = δ h c0:
+/// the first of δ-SPH's two passes, the second (the diffusion D_i) being a term of the fluid
+/// pair pass. The sums of M_i and of the unrenormalised gradient come from a symmetric pass
+/// (each pair once, for both points, vectorised: [`fluid_pairs::gradient_pass`]), with the
+/// pairs a plate cuts taken out again; each point then solves its 2×2 system. `avx2` selects
+/// the AVX2 form.
+pub(super) fn gradients(
+    ws: &mut Workspace,
+    kernel: &WendlandC2,
+    coef: f64,
+    occ: Option<&Occluders>,
+    avx2: bool,
+) {
+    fluid_pairs::gradient_pass(ws, kernel, avx2);
+    if let Some(occ) = occ {
+        fluid_pairs::cut_gradient(ws, kernel, occ);
+    }
     let n = ws.fluid_cells.len();
-    let (fs, cells) = (&ws.fluid, &ws.fluid_cells);
-    ws.delta_grad.resize(n, [0.0; 2]);
-    ws.delta_drho.resize(n, 0.0);
-    // the renormalised density gradient of every point
-    ws.delta_grad
-        .par_chunks_mut(CHUNK)
+    let c = kernel.grad_constants().0;
+    let (mut gx, mut gz) = (
+        std::mem::take(&mut ws.fluid.gx),
+        std::mem::take(&mut ws.fluid.gz),
+    );
+    gx.resize(n, 0.0);
+    gz.resize(n, 0.0);
+    let (acc, up, vol) = (&ws.grad_acc, &ws.grad_acc_up, &ws.fluid.vol);
+    gx.par_chunks_mut(CHUNK)
+        .zip(gz.par_chunks_mut(CHUNK))
         .enumerate()
-        .for_each(|(c, out)| {
-            for (t, g) in out.iter_mut().enumerate() {
-                let i = c * CHUNK + t;
-                let (mut m, mut s) = ([0.0; 4], [0.0; 2]);
-                neighbours(fs, cells, kernel, occ, i, |j, r, vf| {
-                    // V_j r_ji ⊗ ∇_iW_ij = −V_j F r_ij ⊗ r_ij
-                    m[0] -= vf * r[0] * r[0];
-                    m[1] -= vf * r[0] * r[1];
-                    m[3] -= vf * r[1] * r[1];
-                    let dr = fs.rho[j] - fs.rho[i];
-                    s[0] += dr * vf * r[0];
-                    s[1] += dr * vf * r[1];
-                });
-                m[2] = m[1];
-                *g = renormalised(&m, s);
+        .for_each(|(ch, (ox, oz))| {
+            for (t, (gx, gz)) in ox.iter_mut().zip(oz.iter_mut()).enumerate() {
+                let i = ch * CHUNK + t;
+                // the sums are weighted by V_i V_j t³: M = −(c/V_i) Σ r ⊗ r, s = (c/V_i) Σ Δρ r
+                let sum = acc.at(i, up);
+                let f = c / vol[i];
+                let (mxx, mxz, mzz) = (-f * sum.drho, -f * sum.a[0], -f * sum.a[1]);
+                let g = renormalised(&[mxx, mxz, mxz, mzz], [f * sum.heat, f * sum.diff]);
+                (*gx, *gz) = (g[0], g[1]);
             }
         });
-    let grad = &ws.delta_grad;
-    ws.delta_drho
-        .par_chunks_mut(CHUNK)
-        .enumerate()
-        .for_each(|(c, out)| {
-            for (t, d) in out.iter_mut().enumerate() {
-                let i = c * CHUNK + t;
-                let mut sum = 0.0;
-                neighbours(fs, cells, kernel, occ, i, |j, r, vf| {
-                    sum += equations::delta_pair(vf, fs.rho[i], fs.rho[j], grad[i], grad[j], r);
-                });
-                *d = coef * sum;
-            }
-        });
+    ws.fluid.gx = gx;
+    ws.fluid.gz = gz;
+    ws.delta_factor = Some(coef * c);
 }
 
 /// ⟨∇φ⟩ = M⁻¹ s from the sums M = Σ_j V_j r_ji ⊗ ∇_iW_ij (row-major, symmetric) and

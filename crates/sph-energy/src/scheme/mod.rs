@@ -397,6 +397,7 @@ impl Scheme {
         laps.lap(ws, |p| &mut p.neighbours);
         ws.delta_drho.clear();
         ws.sgs.clear();
+        ws.delta_factor = None;
         if let Some(les) = &self.les {
             // D_i with δ_ij h c0, and the eddy viscosity's terms (docs/theory.md §0.5)
             les::pass(
@@ -409,13 +410,16 @@ impl Scheme {
             );
         } else if self.delta > 0.0 {
             // D_i with the coefficient δ h c0 (docs/theory.md §0.4)
+            // (its gradients here, its diffusion in the fluid pair pass)
             let coef = self.delta * self.kernel.h * ph.c0;
-            delta::pass(ws, &self.kernel, coef, self.occluders.as_ref());
+            let occ = self.occluders.as_ref();
+            delta::gradients(ws, &self.kernel, coef, occ, self.simd.avx2());
         }
         laps.lap(ws, |p| &mut p.delta);
-        fluid_pairs::pass(ws, &self.kernel, ph.mu, self.simd.avx2());
+        let with_delta = ws.delta_factor.is_some();
+        fluid_pairs::pass(ws, &self.kernel, ph.mu, self.simd.avx2(), with_delta);
         if let Some(occ) = &self.occluders {
-            fluid_pairs::cut(ws, &self.kernel, ph.mu, occ);
+            fluid_pairs::cut(ws, &self.kernel, ph.mu, occ, with_delta);
         }
         laps.lap(ws, |p| &mut p.pairs);
         let pw = rates::pass(

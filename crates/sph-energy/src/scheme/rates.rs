@@ -31,7 +31,7 @@ pub(super) fn pass(
     let fs = &ws.fluid;
     // Ghost pairs (gathered) and the rates of every fluid particle, in cell order.
     let (acc, acc_up, gs, gc) = (&ws.acc, &ws.acc_up, &ws.ghost, &ws.ghost_cells);
-    let (delta, sgs) = (&ws.delta_drho, &ws.sgs);
+    let (delta, sgs, delta_factor) = (&ws.delta_drho, &ws.sgs, ws.delta_factor);
     let with_ghosts = !gs.x.is_empty();
     // One parallel pass over fixed chunks of the cell order, written in place: the rates of
     // every particle and, for the ordered reduction, each chunk's powers summed in order (then
@@ -66,7 +66,12 @@ pub(super) fn pass(
                 let k = c * RATES_CHUNK + t;
                 let fl = acc.at(k, acc_up);
                 *o = finish_rates(k, &fl, fs, gs, gc, with_ghosts, kernel, ph, contact, occ);
-                if let Some(&d) = delta.get(k) {
+                // δ-SPH's D_i: from the pair sums, or (δ-LES-SPH) its own pass
+                let d = match delta_factor {
+                    Some(f) => Some(f * fl.diff / fs.vol[k]),
+                    None => delta.get(k).copied(),
+                };
+                if let Some(d) = d {
                     // δ-SPH: D_i joins Dρ/Dt, and with it the compressible power and the heating
                     // (docs/theory.md §0.4)
                     let r = &mut o.0;

@@ -24,6 +24,10 @@ pub struct Workspace {
     /// its own points, and those it adds to the points of the next block.
     pub(super) acc: PairAcc,
     pub(super) acc_up: PairAcc,
+    /// δ-SPH's gradient sums (own and upper, as the pair sums; the columns as the gradient
+    /// pass keeps them).
+    pub(super) grad_acc: PairAcc,
+    pub(super) grad_acc_up: PairAcc,
     /// Rates in cell order.
     pub(super) sorted_rates: Vec<(ParticleRates, u32)>,
     /// Partial sums of the powers over fixed chunks.
@@ -31,15 +35,19 @@ pub struct Workspace {
     /// Work of each chunk of the rates pass in the last evaluation (points plus ghost pairs):
     /// the weights that cut the next evaluation's chunks into the threads' runs.
     pub(super) rates_work: Vec<usize>,
-    /// δ-SPH: the renormalised density gradients and D_i in cell order (empty without δ).
+    /// δ-LES-SPH: the renormalised density gradients and D_i in cell order (empty without
+    /// the closure; plain δ-SPH's gradients are in the fluid data, its D_i in the pair sums).
     pub(super) delta_grad: Vec<[f64; 2]>,
     pub(super) delta_drho: Vec<f64>,
+    /// Plain δ-SPH: D_i = `delta_factor` × (the diffusion pair sum)/V_i (δ h c0 times the
+    /// kernel's gradient constant); `None` without it.
+    pub(super) delta_factor: Option<f64>,
     /// δ-LES-SPH: each point's ν_T and δ_i, and its sub-grid acceleration and heating
     /// (a_x, a_z, ė) in cell order (empty without the closure).
     pub(super) les_coef: Vec<[f64; 2]>,
     pub(super) sgs: Vec<[f64; 3]>,
     /// The pairs a plate cuts and their terms (kept between evaluations: no allocation per step).
-    pub(super) plate_cuts: Vec<(usize, usize, [f64; 4])>,
+    pub(super) plate_cuts: Vec<(usize, usize, [f64; 5])>,
     /// With `Some`, each evaluation adds the wall time of its passes here (`bench --case`).
     pub profile: Option<PassTimes>,
 }
@@ -116,6 +124,10 @@ pub(super) struct FluidSorted {
     pub(super) p: Vec<f64>,
     pub(super) vol: Vec<f64>,
     pub(super) mass: Vec<f64>,
+    /// δ-SPH's renormalised density gradient ⟨∇ρ⟩^L (written by its gradient pass after the
+    /// gather; empty without δ-SPH).
+    pub(super) gx: Vec<f64>,
+    pub(super) gz: Vec<f64>,
 }
 
 impl FluidSorted {
@@ -196,6 +208,8 @@ pub(super) struct PairSums {
     pub(super) drho: f64,
     pub(super) a: Vec2,
     pub(super) heat: f64,
+    /// δ-SPH's diffusion sum
+    pub(super) diff: f64,
     pub(super) pairs: u32,
 }
 
@@ -206,13 +220,20 @@ pub(super) struct PairAcc {
     pub(super) ax: Vec<f64>,
     pub(super) az: Vec<f64>,
     pub(super) heat: Vec<f64>,
+    pub(super) diff: Vec<f64>,
     pub(super) pairs: Vec<u32>,
 }
 
 impl PairAcc {
     /// n entries (not zeroed: see [`AccMut::zero`]).
     pub(super) fn resize(&mut self, n: usize) {
-        for v in [&mut self.drho, &mut self.ax, &mut self.az, &mut self.heat] {
+        for v in [
+            &mut self.drho,
+            &mut self.ax,
+            &mut self.az,
+            &mut self.heat,
+            &mut self.diff,
+        ] {
             v.resize(n, 0.0);
         }
         self.pairs.resize(n, 0);
@@ -224,6 +245,7 @@ impl PairAcc {
             ax: &mut self.ax,
             az: &mut self.az,
             heat: &mut self.heat,
+            diff: &mut self.diff,
             pairs: &mut self.pairs,
         }
     }
@@ -234,6 +256,7 @@ impl PairAcc {
             drho: self.drho[k] + up.drho[k],
             a: [self.ax[k] + up.ax[k], self.az[k] + up.az[k]],
             heat: self.heat[k] + up.heat[k],
+            diff: self.diff[k] + up.diff[k],
             pairs: self.pairs[k],
         }
     }
@@ -256,6 +279,7 @@ pub(super) struct AccMut<'a> {
     pub(super) ax: &'a mut [f64],
     pub(super) az: &'a mut [f64],
     pub(super) heat: &'a mut [f64],
+    pub(super) diff: &'a mut [f64],
     pub(super) pairs: &'a mut [u32],
 }
 
@@ -266,6 +290,7 @@ impl<'a> AccMut<'a> {
             &mut *self.ax,
             &mut *self.az,
             &mut *self.heat,
+            &mut *self.diff,
         ] {
             v.fill(0.0);
         }
@@ -279,6 +304,7 @@ impl<'a> AccMut<'a> {
             ax: std::mem::take(&mut self.ax),
             az: std::mem::take(&mut self.az),
             heat: std::mem::take(&mut self.heat),
+            diff: std::mem::take(&mut self.diff),
             pairs: std::mem::take(&mut self.pairs),
         }
     }
@@ -288,6 +314,7 @@ impl<'a> AccMut<'a> {
         let (x0, x1) = self.ax.split_at_mut(m);
         let (z0, z1) = self.az.split_at_mut(m);
         let (h0, h1) = self.heat.split_at_mut(m);
+        let (f0, f1) = self.diff.split_at_mut(m);
         let (p0, p1) = self.pairs.split_at_mut(m);
         (
             AccMut {
@@ -295,6 +322,7 @@ impl<'a> AccMut<'a> {
                 ax: x0,
                 az: z0,
                 heat: h0,
+                diff: f0,
                 pairs: p0,
             },
             AccMut {
@@ -302,6 +330,7 @@ impl<'a> AccMut<'a> {
                 ax: x1,
                 az: z1,
                 heat: h1,
+                diff: f1,
                 pairs: p1,
             },
         )

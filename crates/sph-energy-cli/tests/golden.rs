@@ -18,7 +18,11 @@
 //! final energies gained dE_delta and dE_ext: every summary without those two lines checked
 //! against its earlier checksum, the CSVs unchanged; and when every summary gained `losses` (the
 //! energy lost, physics against numerics) and the still tank its numerical-share warning: every
-//! earlier line of every file checked unchanged (the diff only adds lines). Any change
+//! earlier line of every file checked unchanged (the diff only adds lines); and when the wall pairs
+//! went into the lanes (four ghosts at a time, their sums factored: another rounding order), every
+//! column checked equal to the earlier files' within 2.8e-10 of its largest value (the residual
+//! columns, differences of energies, within 5.8e-10), but poiseuille's P_wall and dE_wall, zero to
+//! 1e-21, and taylor_green (no walls) byte-identical. Any change
 //! to them is a change of the simulated physics or of the files' format, and must be made on
 //! purpose (and said so).
 //!

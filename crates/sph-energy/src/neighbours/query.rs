@@ -59,12 +59,18 @@ impl<const D: usize> CellList<D> {
             if let Some((row, mut shift, gap2)) = self.stencil_row(&c, &off, &pw, margin) {
                 // the row trimmed to the x interval that can hold a neighbour: |x_j - x_p| <
                 // sqrt(s² - gap²) (a wider range only adds candidates the caller rejects)
-                let reach = (self.support2 - gap2).max(0.0).sqrt() + margin;
                 let row = row * self.ncell[0];
+                // (an empty row, common in a list of wall particles, costs no square root)
+                let mut reach = None;
                 for &(lo, hi, sx, _) in &runs[..nruns] {
-                    let (x0, x1) = (pw[0] - sx - reach, pw[0] - sx + reach);
                     let mut start = self.cell_start[row + lo];
                     let mut end = self.cell_start[row + hi + 1];
+                    if start == end {
+                        continue;
+                    }
+                    let reach = *reach
+                        .get_or_insert_with(|| (self.support2 - gap2).max(0.0).sqrt() + margin);
+                    let (x0, x1) = (pw[0] - sx - reach, pw[0] - sx + reach);
                     while start < end && self.sorted_pos[start][0] <= x0 {
                         start += 1;
                     }

@@ -14,6 +14,7 @@ mod body;
 mod delta;
 pub mod equations;
 mod fluid_pairs;
+mod ghost_pairs;
 mod les;
 mod rates;
 mod workspace;
@@ -429,6 +430,7 @@ impl Scheme {
             self.reduction,
             self.contact.as_ref(),
             self.occluders.as_ref(),
+            self.simd.avx2(),
         );
         laps.lap(ws, |p| &mut p.rates);
         Ok(pw)

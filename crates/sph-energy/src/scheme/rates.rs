@@ -2,14 +2,14 @@
 //! the fluid-fluid sums, with the powers of the energy budget (docs/theory.md §3.2, §5) summed in
 //! a fixed order.
 
-use super::equations::{self, p_over_rho2};
-use super::workspace::{FluidSorted, GhostSorted, PairSums, Workspace};
+use super::equations::p_over_rho2;
+use super::ghost_pairs::{GhostPairs, Point};
+use super::workspace::{FluidSorted, PairSums, Workspace};
 use super::{ParticleRates, Physics, Powers, Reduction};
 use crate::boundary::dummy::Contact;
 use crate::domain::geometry::Occluders;
 use crate::kernel::WendlandC2;
 use crate::ledger::Budget;
-use crate::neighbours::CellList;
 use crate::parallel;
 use crate::particles::DIM;
 use rayon::prelude::*;
@@ -26,6 +26,7 @@ pub(super) fn pass(
     reduction: Reduction,
     contact: Option<&Contact>,
     occ: Option<&Occluders>,
+    avx2: bool,
 ) -> Powers {
     let n = ws.fluid_cells.len();
     let fs = &ws.fluid;
@@ -33,6 +34,7 @@ pub(super) fn pass(
     let (acc, acc_up, gs, gc) = (&ws.acc, &ws.acc_up, &ws.ghost, &ws.ghost_cells);
     let (delta, sgs, delta_factor) = (&ws.delta_drho, &ws.sgs, ws.delta_factor);
     let with_ghosts = !gs.x.is_empty();
+    let gp = GhostPairs::new(gs, gc, kernel, ph.mu, occ, avx2);
     // One parallel pass over fixed chunks of the cell order, written in place: the rates of
     // every particle and, for the ordered reduction, each chunk's powers summed in order (then
     // the chunks' sums in order below): bitwise the same for any thread count. The chunks are
@@ -65,7 +67,7 @@ pub(super) fn pass(
             for (t, o) in out.iter_mut().enumerate() {
                 let k = c * RATES_CHUNK + t;
                 let fl = acc.at(k, acc_up);
-                *o = finish_rates(k, &fl, fs, gs, gc, with_ghosts, kernel, ph, contact, occ);
+                *o = finish_rates(k, &fl, fs, &gp, with_ghosts, ph, contact);
                 // δ-SPH's D_i: from the pair sums, or (δ-LES-SPH) its own pass
                 let d = match delta_factor {
                     Some(f) => Some(f * fl.diff / fs.vol[k]),
@@ -158,24 +160,26 @@ fn finish_rates(
     k: usize,
     fl: &PairSums,
     fs: &FluidSorted,
-    gs: &GhostSorted,
-    gc: &CellList,
+    gp: &GhostPairs,
     with_ghosts: bool,
-    kernel: &WendlandC2,
     ph: &Physics,
     contact: Option<&Contact>,
-    occ: Option<&Occluders>,
 ) -> (ParticleRates, u32) {
     let ui = [fs.ux[k], fs.uz[k]];
     let (rho_i, inv_rho_i, p_i, m_i) = (fs.rho[k], fs.inv_rho[k], fs.p[k], fs.mass[k]);
-    let mu = ph.mu;
     // a dummy wall only pushes: a fluid particle in tension is not pulled into it
     // (docs/theory.md §3.3); the mirrored ghosts keep the paper's p_i
-    let p_wall_i = if gs.push_only { p_i.max(0.0) } else { p_i };
+    let p_wall_i = if gp.gs.push_only { p_i.max(0.0) } else { p_i };
     let mut pairs = fl.pairs;
     let (mut drho_g, mut a_pg, mut a_vg) = (0.0, [0.0; DIM], [0.0; DIM]);
     if with_ghosts {
-        let g = ghost_sums(k, ui, inv_rho_i, p_wall_i, fs, gs, gc, kernel, mu, occ);
+        let pt = Point {
+            k,
+            u: ui,
+            inv_rho: inv_rho_i,
+            p_wall: p_wall_i,
+        };
+        let g = gp.sums(fs, pt);
         (drho_g, a_pg, a_vg) = (g.drho, g.a_p, g.a_v);
         pairs += g.pairs;
     }
@@ -187,7 +191,7 @@ fn finish_rates(
     }
     // the fluid-fluid sums, weighted by V_i V_j, without the kernel constant c of
     // F = c (1 - r/2h)³ and the ½ of the heating (see `fluid_pairs`): ×ρ_i²/m_i and ×1/m_i
-    let c = kernel.grad_constants().0;
+    let c = gp.kernel.grad_constants().0;
     let inv_m = 1.0 / m_i;
     let (drho_f, a_f, heat_f) = (
         rho_i * rho_i * inv_m * (c * fl.drho),
@@ -219,91 +223,4 @@ fn finish_rates(
         },
         pairs,
     )
-}
-
-/// Particle k's sums over the wall's ghosts: the continuity term and the pressure and viscous
-/// accelerations (Dρ_i/Dt and a_i of IV.24 with the ghosts' fields), and the pairs visited.
-struct GhostSums {
-    drho: f64,
-    a_p: [f64; DIM],
-    a_v: [f64; DIM],
-    pairs: u32,
-}
-
-#[allow(clippy::too_many_arguments)]
-fn ghost_sums(
-    k: usize,
-    ui: [f64; DIM],
-    inv_rho_i: f64,
-    p_wall_i: f64,
-    fs: &FluidSorted,
-    gs: &GhostSorted,
-    gc: &CellList,
-    kernel: &WendlandC2,
-    mu: f64,
-    occ: Option<&Occluders>,
-) -> GhostSums {
-    let rho_i = fs.rho[k];
-    let (mut drho_g, mut a_pg, mut a_vg, mut pairs) = (0.0, [0.0; DIM], [0.0; DIM], 0u32);
-    let support2 = gc.support2();
-    // with plates: the point's view is cut by them
-    let occ = occ.filter(|o| !gs.face.is_empty() && o.near([fs.x[k], fs.z[k]]));
-    let conserving = gs.conserving;
-    gc.for_each_cell([fs.x[k], fs.z[k]], |range, shift| {
-        let (px, pz) = (fs.x[k] - shift[0], fs.z[k] - shift[1]);
-        for j in range {
-            let rij = [px - gs.x[j], pz - gs.z[j]];
-            let r2 = rij[0] * rij[0] + rij[1] * rij[1];
-            if r2 >= support2 || r2 == 0.0 {
-                continue;
-            }
-            // a plate's wall particle is seen from its own face's side of the plate's strip
-            // only, any other if no plate separates it (§3.4)
-            if let Some(o) = occ {
-                let q = [gs.x[j], gs.z[j]];
-                let visible = match gs.face[j] {
-                    0 => !o.blocked([px, pz], q),
-                    tag => o.plates[((tag - 1) / 2) as usize].shows((tag - 1) % 2, [px, pz]),
-                };
-                if !visible {
-                    continue;
-                }
-            }
-            pairs += 1;
-            let f = kernel.grad_factor(r2.sqrt());
-            let v_j = gs.vol[j];
-            // m_j/(ρ_iρ_j) = V_j/ρ_i
-            let coef = v_j * inv_rho_i;
-            if conserving {
-                // the conserving pair (§3.5): continuity with the wall at rest, the fluid
-                // particle's own p_i with V_j/ρ_i, the wall's q_j (a function of its fill) with
-                // the nominal V_j/ρ0
-                let uji_r = equations::uji_dot_rij(ui, [gs.umx[j], gs.umz[j]], rij);
-                drho_g += equations::continuity(rho_i, v_j, f, uji_r);
-                let cp = equations::pressure_factor(coef, p_wall_i, 0.0, f)
-                    + equations::pressure_factor(v_j * gs.inv_rho0, 0.0, gs.p[j], f);
-                a_pg[0] += cp * rij[0];
-                a_pg[1] += cp * rij[1];
-            } else {
-                // continuity and pressure with the mirrored velocity
-                let uji_r = equations::uji_dot_rij(ui, [gs.umx[j], gs.umz[j]], rij);
-                drho_g += equations::continuity(rho_i, v_j, f, uji_r);
-                let cp = equations::pressure_factor(coef, p_wall_i, gs.p[j], f);
-                a_pg[0] += cp * rij[0];
-                a_pg[1] += cp * rij[1];
-            }
-            // viscous with the ghost's viscous velocity (-u at a no-slip wall)
-            let uvji_r = equations::uji_dot_rij(ui, [gs.uvx[j], gs.uvz[j]], rij);
-            let pi_ij = equations::pi_ij(uvji_r, r2);
-            let cv = equations::viscous_factor(mu, coef, pi_ij, f);
-            a_vg[0] += cv * rij[0];
-            a_vg[1] += cv * rij[1];
-        }
-    });
-    GhostSums {
-        drho: drho_g,
-        a_p: a_pg,
-        a_v: a_vg,
-        pairs,
-    }
 }

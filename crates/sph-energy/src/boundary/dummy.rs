@@ -18,6 +18,7 @@
 //! (docs/theory.md §3.2), and the energy budget keeps its closure.
 
 pub use super::contact::{CONTACT_KAPPA, Contact};
+use super::dummy_lanes::FluidColumns;
 use super::{DIM, Vec2};
 use super::{GhostParams, Ghosts};
 use crate::domain::geometry::{Occluders, Plate, Polygon};
@@ -345,17 +346,15 @@ impl DummyWalls {
 
     /// The wall particles with fluid in reach, as ghosts with their pressure (extrapolated, or
     /// the conserving model's from their fill) and velocities (module docs). `cells` is the
-    /// fluid's cell list; `vel`, `p`, `rho`, `mass` are in particle order.
-    #[allow(clippy::too_many_arguments)]
+    /// fluid's cell list and `cols` the fluid's data in its cell order; `avx2` selects the AVX2
+    /// form of the sums ([`super::dummy_lanes`]).
     pub fn extrapolate(
         &self,
         kernel: &WendlandC2,
         params: &GhostParams,
         cells: &CellList,
-        vel: &[Vec2],
-        p: &[f64],
-        rho: &[f64],
-        mass: &[f64],
+        cols: &FluidColumns,
+        avx2: bool,
         out: &mut Ghosts,
     ) {
         out.clear();
@@ -372,21 +371,12 @@ impl DummyWalls {
             .enumerate()
             .map(|(j, &rw)| {
                 // the apparent gravity at the wall particle (Adami eq. 27's g − a_w, §10.1)
-                let g = gravity.at(rw);
-                let (mut sw, mut sp, mut su, mut sm) = (0.0, 0.0, [0.0; DIM], 0.0);
-                self.for_each_fluid(j, kernel, cells, |f, d, w| {
-                    sw += w;
-                    // d = r_w − r_f (minimum image)
-                    sp += (p[f] + rho[f] * (g[0] * d[0] + g[1] * d[1])) * w;
-                    su[0] += vel[f][0] * w;
-                    su[1] += vel[f][1] * w;
-                    sm += mass[f] * w;
-                });
+                let s = self.wall_sums(j, kernel, cells, cols, gravity.at(rw), avx2);
                 let pw = match fill {
-                    Some(fill) => fill.pressure(j, sm, params.rho0, params.c0),
-                    None => (sp / sw).max(0.0),
+                    Some(fill) => fill.pressure(j, s.m, params.rho0, params.c0),
+                    None => (s.p / s.w).max(0.0),
                 };
-                (sw > 0.0).then(|| (pw, [su[0] / sw, su[1] / sw]))
+                (s.w > 0.0).then(|| (pw, [s.u[0] / s.w, s.u[1] / s.w]))
             })
             .collect();
         for (j, s) in state.into_iter().enumerate() {
@@ -410,6 +400,39 @@ impl DummyWalls {
                 out.face.push(self.face_of(j));
             }
         }
+    }
+
+    /// [`DummyWalls::extrapolate`] from the fluid's data in particle order (`vel`, `p`, `rho`,
+    /// `mass`), gathered here into the cell order of `cells`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn extrapolate_from_particles(
+        &self,
+        kernel: &WendlandC2,
+        params: &GhostParams,
+        cells: &CellList,
+        vel: &[Vec2],
+        p: &[f64],
+        rho: &[f64],
+        mass: &[f64],
+        avx2: bool,
+        out: &mut Ghosts,
+    ) {
+        let order = cells.order();
+        let col = |f: &dyn Fn(usize) -> f64| -> Vec<f64> { order.iter().map(|&i| f(i)).collect() };
+        let spos = cells.sorted_positions();
+        let (x, z): (Vec<f64>, Vec<f64>) = spos.iter().map(|q| (q[0], q[1])).unzip();
+        let (ux, uz) = (col(&|i| vel[i][0]), col(&|i| vel[i][1]));
+        let (ps, rhos, ms) = (col(&|i| p[i]), col(&|i| rho[i]), col(&|i| mass[i]));
+        let cols = FluidColumns {
+            x: &x,
+            z: &z,
+            ux: &ux,
+            uz: &uz,
+            p: &ps,
+            rho: &rhos,
+            mass: &ms,
+        };
+        self.extrapolate(kernel, params, cells, &cols, avx2, out);
     }
 }
 

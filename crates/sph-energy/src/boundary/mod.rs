@@ -9,6 +9,7 @@
 pub mod conserving;
 pub mod contact;
 pub mod dummy;
+pub mod dummy_lanes;
 pub mod mirror;
 
 use std::sync::Arc;

@@ -9,10 +9,12 @@
 //! the input order alone: sums over neighbours are bitwise reproducible for any thread count.
 
 mod query;
+mod reach;
 #[cfg(test)]
 mod tests;
 
 pub use query::{UpperSweep, brute_force_neighbours, norm2};
+pub use reach::ReachMap;
 
 use crate::domain::Domain;
 use crate::parallel;

@@ -16,7 +16,7 @@ use super::workspace::{FluidSorted, GhostSorted};
 use crate::domain::geometry::Occluders;
 use crate::kernel::WendlandC2;
 use crate::lanes::{F64x4, M64x4, lane_sum, load};
-use crate::neighbours::CellList;
+use crate::neighbours::{CellList, ReachMap};
 use crate::particles::DIM;
 
 const LANES: usize = 4;
@@ -35,6 +35,8 @@ pub(super) struct GhostSums {
 pub(super) struct GhostPairs<'a> {
     pub(super) gs: &'a GhostSorted,
     pub(super) gc: &'a CellList,
+    /// Which cells of `gc` have ghosts in their stencil.
+    pub(super) reach: &'a ReachMap,
     pub(super) kernel: &'a WendlandC2,
     pub(super) mu: f64,
     pub(super) occ: Option<&'a Occluders>,
@@ -55,6 +57,7 @@ impl<'a> GhostPairs<'a> {
     pub(super) fn new(
         gs: &'a GhostSorted,
         gc: &'a CellList,
+        reach: &'a ReachMap,
         kernel: &'a WendlandC2,
         mu: f64,
         occ: Option<&'a Occluders>,
@@ -64,6 +67,7 @@ impl<'a> GhostPairs<'a> {
         GhostPairs {
             gs,
             gc,
+            reach,
             kernel,
             mu,
             occ,
@@ -78,6 +82,10 @@ impl<'a> GhostPairs<'a> {
         let occ = self.occ.filter(|o| !self.gs.face.is_empty() && o.near(at));
         if occ.is_some() {
             return scalar(self, fs, pt, occ);
+        }
+        if !self.reach.may_reach(self.gc, at) {
+            // no ghost in the stencil: what the lanes give for no window
+            return Sums::zero().finish(self, fs.rho[pt.k], &pt);
         }
         #[cfg(target_arch = "x86_64")]
         if self.avx2 {
@@ -137,6 +145,17 @@ struct Me {
 }
 
 impl Sums {
+    fn zero() -> Self {
+        let z = F64x4::ZERO;
+        Sums {
+            cont: z,
+            r: [z; 2],
+            pr: [z; 2],
+            pir: [z; 2],
+            n: z,
+        }
+    }
+
     /// The ghosts (x, z, u^m_x, u^m_z, u^v_x, u^v_z, p, V) of one window against `me`.
     #[inline(always)]
     fn add(
@@ -202,8 +221,7 @@ macro_rules! ghost_form {
             let (gs, c) = (gp.gs, &gp.c);
             let n = gs.x.len();
             let splat = F64x4::splat;
-            let z = F64x4::ZERO;
-            let mut sums = Sums { cont: z, r: [z; 2], pr: [z; 2], pir: [z; 2], n: z };
+            let mut sums = Sums::zero();
             let at = [fs.x[pt.k], fs.z[pt.k]];
             gp.gc.for_each_cell(at, |range, shift| {
                 let me = Me {
@@ -400,7 +418,9 @@ mod tests {
             gs.conserving = conserving;
             gs.inv_rho0 = 1.0 / 1.01;
             for avx2 in [false, avx2_available()] {
-                let gp = GhostPairs::new(&gs, &gc, &kernel, 0.013, None, avx2);
+                let mut reach = ReachMap::default();
+                reach.build(&gc);
+                let gp = GhostPairs::new(&gs, &gc, &reach, &kernel, 0.013, None, avx2);
                 let mut seen = 0;
                 for k in 0..fs.x.len() {
                     let pt = Point {

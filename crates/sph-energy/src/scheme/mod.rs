@@ -25,6 +25,7 @@ pub use workspace::{PassTimes, Workspace};
 
 use crate::boundary::WallModel;
 use crate::boundary::dummy::Contact;
+use crate::boundary::dummy_lanes::FluidColumns;
 use crate::boundary::mirror::build_ghosts;
 use crate::boundary::{GhostParams, Ghosts};
 use crate::domain::Domain;
@@ -320,7 +321,7 @@ impl Scheme {
             }
             WallModel::Dummy(dw) => {
                 cells.build(pos, &self.domain, self.kernel.support())?;
-                dw.extrapolate(
+                dw.extrapolate_from_particles(
                     &self.kernel,
                     &self.ghost_params(frame),
                     cells,
@@ -328,6 +329,7 @@ impl Scheme {
                     &p,
                     rho,
                     mass,
+                    self.simd.avx2(),
                     out,
                 );
             }
@@ -367,25 +369,39 @@ impl Scheme {
         ws.fluid_p.extend(rho.iter().map(|&r| ph.pressure(r)));
         match &self.walls {
             WallModel::Mirror(walls) => {
-                self.build_cells_and_ghosts(walls, &params, ws, pos, vel, mass)?
+                self.build_cells_and_ghosts(walls, &params, ws, pos, vel, mass)?;
+                ws.gather_fluid(pos, vel, rho, mass);
+                laps.lap(ws, |p| &mut p.neighbours);
             }
             WallModel::Dummy(dw) => {
-                // the wall particles' state comes from the fluid: the fluid's cell list first
+                // the wall particles' state comes from the fluid: the fluid's cell list and its
+                // data in cell order first
                 let support = self.kernel.support();
                 ws.fluid_cells.build(pos, &self.domain, support)?;
+                ws.gather_fluid(pos, vel, rho, mass);
                 laps.lap(ws, |p| &mut p.neighbours);
+                let fs = &ws.fluid;
+                let cols = FluidColumns {
+                    x: &fs.x,
+                    z: &fs.z,
+                    ux: &fs.ux,
+                    uz: &fs.uz,
+                    p: &fs.p,
+                    rho: &fs.rho,
+                    mass: &fs.mass,
+                };
+                let avx2 = self.simd.avx2();
                 dw.extrapolate(
                     &self.kernel,
                     &params,
                     &ws.fluid_cells,
-                    vel,
-                    &ws.fluid_p,
-                    rho,
-                    mass,
+                    &cols,
+                    avx2,
                     &mut ws.ghosts,
                 );
                 ws.ghost_cells
                     .build(&ws.ghosts.pos, &self.domain, support)?;
+                ws.ghost_reach.build(&ws.ghost_cells);
                 ws.ghost.gather(&ws.ghosts, &ws.ghost_cells);
                 // the conserving pair keeps p_i as it is (its exact budget needs it, §3.5)
                 ws.ghost.conserving = dw.conserving.is_some();
@@ -394,8 +410,6 @@ impl Scheme {
                 laps.lap(ws, |p| &mut p.walls);
             }
         }
-        ws.gather_fluid(pos, vel, rho, mass);
-        laps.lap(ws, |p| &mut p.neighbours);
         ws.delta_drho.clear();
         ws.sgs.clear();
         ws.delta_factor = None;
@@ -449,11 +463,12 @@ impl Scheme {
     ) -> Result<(), NeighbourError> {
         let support = self.kernel.support();
         let domain = &self.domain;
-        let (fluid_p, ghosts, ghost_cells, ghost) = (
+        let (fluid_p, ghosts, ghost_cells, ghost, reach) = (
             &ws.fluid_p,
             &mut ws.ghosts,
             &mut ws.ghost_cells,
             &mut ws.ghost,
+            &mut ws.ghost_reach,
         );
         // The ghosts' thread, done first, helps with the fluid list's parallel passes
         // (`rayon::yield_now`) and then waits, spinning, for the build's end, so that it is
@@ -469,6 +484,7 @@ impl Scheme {
             || -> Result<(), NeighbourError> {
                 build_ghosts(walls, params, pos, vel, fluid_p, mass, ghosts);
                 ghost_cells.build(&ghosts.pos, domain, support)?;
+                reach.build(ghost_cells);
                 ghost.gather(ghosts, ghost_cells);
                 // (when this closure runs on the caller after the fluid build, the flag is set)
                 while !fluid_built.load(Ordering::Acquire) {

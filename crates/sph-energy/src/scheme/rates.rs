@@ -34,7 +34,7 @@ pub(super) fn pass(
     let (acc, acc_up, gs, gc) = (&ws.acc, &ws.acc_up, &ws.ghost, &ws.ghost_cells);
     let (delta, sgs, delta_factor) = (&ws.delta_drho, &ws.sgs, ws.delta_factor);
     let with_ghosts = !gs.x.is_empty();
-    let gp = GhostPairs::new(gs, gc, kernel, ph.mu, occ, avx2);
+    let gp = GhostPairs::new(gs, gc, &ws.ghost_reach, kernel, ph.mu, occ, avx2);
     // One parallel pass over fixed chunks of the cell order, written in place: the rates of
     // every particle and, for the ordered reduction, each chunk's powers summed in order (then
     // the chunks' sums in order below): bitwise the same for any thread count. The chunks are

@@ -5,7 +5,7 @@
 
 use super::ParticleRates;
 use crate::boundary::Ghosts;
-use crate::neighbours::CellList;
+use crate::neighbours::{CellList, ReachMap};
 use crate::parallel;
 use crate::particles::Vec2;
 
@@ -16,6 +16,9 @@ pub struct Workspace {
     /// Cell list of the fluid particles, and one of the ghosts.
     pub(super) fluid_cells: CellList,
     pub(super) ghost_cells: CellList,
+    /// Which cells of the ghosts' list have ghosts in their stencil (the fluid points elsewhere
+    /// skip their ghost query).
+    pub(super) ghost_reach: ReachMap,
     pub(super) fluid_p: Vec<f64>,
     /// Fluid and ghost point data in cell order (structure of arrays) for the pair loops.
     pub(super) fluid: FluidSorted,

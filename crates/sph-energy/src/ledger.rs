@@ -150,6 +150,8 @@ ledger! {
     rig: "W_rig", "P_rig", mechanical false, internal false, Exchange "rig";
     /// ∫P_SGS dt ≤ 0, δ-LES-SPH's sub-grid (eddy-viscosity) dissipation (docs/theory.md §0.5).
     sgs: "dE_SGS", "P_SGS", mechanical true, internal false, Modelled "sub_grid", optional;
+    /// ∫P_faces dt ≤ 0, the friction of the tank's front and back faces on a 2D flow (docs/theory.md §3.6).
+    faces: "dE_faces", "P_faces", mechanical true, internal false, Modelled "faces", optional;
 }
 
 impl Budget {
@@ -215,12 +217,13 @@ mod tests {
             tank: 11.0,
             rig: 13.0,
             sgs: 0.0625,
+            faces: 0.03125,
         };
         // IV.33 as written: start − ΔE_DB − ΔE_wall − ΔE_δ − ΔE_ext (− ΔE_SGS, §0.5)
         let s = 3.0;
         assert_eq!(
             b.less(s, |t| t.mechanical).to_bits(),
-            (s - b.db - b.wall - b.delta - b.ext - b.sgs).to_bits()
+            (s - b.db - b.wall - b.delta - b.ext - b.sgs - b.faces).to_bits()
         );
         assert_eq!(
             b.less(s, |t| t.internal).to_bits(),
@@ -228,7 +231,7 @@ mod tests {
         );
         assert_eq!(
             b.less(s, |t| t.is_loss()).to_bits(),
-            (s - b.db - b.wall - b.delta - b.sgs).to_bits()
+            (s - b.db - b.wall - b.delta - b.sgs - b.faces).to_bits()
         );
         let mut a = Budget::default();
         a.axpy(2.0, &b);
@@ -247,7 +250,8 @@ mod tests {
                 "ext",
                 "tank",
                 "rig",
-                "sgs"
+                "sgs",
+                "faces"
             ]
         );
     }

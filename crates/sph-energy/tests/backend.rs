@@ -167,6 +167,10 @@ fn a_second_backend_gives_the_same_bits() {
         }),
         roll_rig: None,
     });
+    case.faces = Some(sph_energy::case::FacesSpec {
+        gap: 0.2,
+        omega: 3.0,
+    });
     let setup = case.build().expect("the case builds");
     assert!(setup.scheme.les.is_some() && setup.scheme.walls().name() == "dummy");
     let (mut a, mut b) = (setup.state.clone(), setup.state.clone());
@@ -188,7 +192,7 @@ fn a_second_backend_gives_the_same_bits() {
         assert_eq!(ia.powers, ib.powers);
     }
     assert!(a.t > 0.0 && a.acc.values().iter().all(|v| v.is_finite()));
-    // the terms of the ledger all moved: viscous, wall, δ, the frame's, the rig's, sub-grid
+    // the terms of the ledger all moved: viscous, wall, δ, the frame's, the rig's, sub-grid, faces'
     for (k, v) in a.acc.values().iter().enumerate() {
         assert!(*v != 0.0, "ledger term {k} stayed 0");
     }

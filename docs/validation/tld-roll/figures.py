@@ -24,7 +24,8 @@ import numpy as np  # noqa: E402
 HERE = Path(__file__).resolve().parent
 DATA = HERE / "data"
 KEEP = ["t", "E_K", "tank_theta", "tank_omega", "W_rig", "dE_rig", "W_tank", "dE_DB", "dE_wall",
-        "dE_delta", "dE_SGS", "residual_lab", "dE_visc_wall", "dE_omega", "dE_FS_sub", "dE_DB_q"]
+        "dE_delta", "dE_SGS", "residual_lab", "dE_visc_wall", "dE_omega", "dE_FS_sub", "dE_DB_q",
+        "dE_faces"]
 # every EVERY-th energy row is kept (0.04 s at the case's 0.02: 48 samples a drive period)
 EVERY = 2
 # the structure (Bulian et al. 2010)
@@ -85,7 +86,7 @@ def cycles(e):
     """Per drive period n (from the start): the rail drive's work, the structure's friction and
     damper, the liquid's intake and what it lost, per unit span (J/m)."""
     t, om = e["t"], e["tank_omega"]
-    lost_liquid = -(e["dE_DB"] + e["dE_wall"] + e["dE_delta"] + e["dE_SGS"])
+    lost_liquid = -(e["dE_DB"] + e["dE_wall"] + e["dE_delta"] + e["dE_SGS"] + faces_of(e))
     # friction and damper dissipation per unit span, integrated from the roll rate
     p_damp = (KDF * np.tanh(om / EPS) * om + B * om * om) / SPAN
     damp = np.concatenate([[0.0], np.cumsum(0.5 * (p_damp[1:] + p_damp[:-1]) * np.diff(t))])
@@ -99,6 +100,36 @@ def cycles(e):
         out.append((k + 1, d(drive), d(damp), d(e["W_tank"]), d(lost_liquid), d(e["dE_DB"]),
                     d(e["dE_delta"]), d(e["dE_wall"]), d(e["dE_rig"]), d(e["dE_SGS"])))
     return out
+
+
+def faces_of(e):
+    """ΔE_faces of a run with `[faces]`, zeros for the others (their files have no column)."""
+    return e["dE_faces"] if "dE_faces" in e else np.zeros_like(e["t"])
+
+
+def faces_model(runs, te, the):
+    """The runs with the faces' friction (`[faces]`, docs/theory.md §3.6; named LIQUID-DXmm-faces)
+    beside the same liquid and spacing without it: max |θ| and the indicator up to the shorter
+    run's end, and per drive period over the last four the faces' loss against the 2D liquid's."""
+    pairs = [(n[:-len("-faces")], n) for n in runs if n.endswith("-faces") and n[:-len("-faces")] in runs]
+    if not pairs:
+        return
+    print("\nThe faces' friction as a model (the same time for both runs; J per metre of span per "
+          "drive period over the last four):\n")
+    print("| liquid, Δx | t_c | max \\|θ\\| without | indicator without | max \\|θ\\| with | "
+          "indicator with | measured | faces' loss | viscous + walls' pressure work | δ-SPH's |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for plain, faced in pairs:
+        a, b = runs[plain], runs[faced]
+        tc = min(a["t"][-1], b["t"][-1])
+        empty = np.abs(the[te <= tc + 1e-9]).max()
+        peak = lambda e: np.abs(e["tank_theta"][e["t"] <= tc + 1e-9]).max()  # noqa: E731
+        meas = next((v for k, v in MEASURED.items() if plain.startswith(k)), None)
+        per = lambda v: (np.interp(tc, b["t"], v) - np.interp(tc - 4 * T, b["t"], v)) / 4  # noqa: E731
+        print(f"| {plain} | {tc:.0f} s | {math.degrees(peak(a)):.2f}° | {100 * (1 - peak(a) / empty):.1f} % | "
+              f"{math.degrees(peak(b)):.2f}° | {100 * (1 - peak(b) / empty):.1f} % | "
+              f"{'%.0f %%' % (100 * meas) if meas else 'between'} | {-per(faces_of(b)):.1f} | "
+              f"{-per(b['dE_DB'] + b['dE_wall'] + b['dE_SGS']):.1f} | {-per(b['dE_delta']):.1f} |")
 
 
 def resolution_series(runs, te, the):
@@ -236,6 +267,7 @@ def main():
               f"{np.abs(e['residual_lab']).max():.1e} |")
     resolution_series(runs, te, the)
     faces(runs)
+    faces_model(runs, te, the)
     decomposition(runs)
     print("\nPer drive period, J per metre of span (× 0.062 for the tank):")
     for name, e in runs.items():

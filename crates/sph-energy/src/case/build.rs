@@ -60,6 +60,9 @@ impl Case {
             filter: l.filter,
             cap: l.cap,
         });
+        scheme.faces = self
+            .faces
+            .map(|fc| crate::scheme::faces::drag(f.nu, fc.gap, fc.omega));
         let g = f.gravity[0].hypot(f.gravity[1]);
         scheme.tank = self.tank.as_ref().map(|t| t.build(g)).transpose()?;
         if let Some(rig) = scheme.tank.as_ref().and_then(|t| t.rig()) {
@@ -117,7 +120,8 @@ impl Case {
 
     /// The time-step rule of the case (docs/theory.md §4.3): its Courant numbers and the fixed
     /// limits of a moving tank's motion (`Tank::max_dt`), δ-SPH's diffusion, C_δ h/(δ c0), and
-    /// δ-LES-SPH's diffusion and eddy viscosity at their caps.
+    /// δ-LES-SPH's diffusion and eddy viscosity at their caps, and the faces' friction,
+    /// Δt ≤ C_F/λ (docs/theory.md §3.6).
     pub(super) fn time_step_control(&self, tank: Option<&crate::motion::Tank>) -> TimeStepControl {
         let motion = tank.map_or(f64::INFINITY, crate::motion::Tank::max_dt);
         let delta = self.delta_sph.map_or(f64::INFINITY, |d| {
@@ -130,12 +134,16 @@ impl Case {
             (crate::integrator::COURANT_DELTA * h / (l.cap * c0))
                 .min(self.time.courant_viscous * h * h / nu)
         });
+        let faces = self.faces.map_or(f64::INFINITY, |fc| {
+            crate::integrator::COURANT_FACES
+                / crate::scheme::faces::drag(self.fluid.nu, fc.gap, fc.omega)
+        });
         let t = &self.time;
         TimeStepControl {
             courant_acoustic: t.courant_acoustic,
             courant_viscous: t.courant_viscous,
             courant_force: t.courant_force,
-            max_dt: motion.min(delta).min(les),
+            max_dt: motion.min(delta).min(les).min(faces),
         }
     }
 

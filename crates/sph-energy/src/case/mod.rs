@@ -212,6 +212,7 @@ impl Case {
             tank: self.has_tank(),
             held: self.has_held(),
             les: self.les.is_some(),
+            faces: self.faces.is_some(),
         }
     }
 

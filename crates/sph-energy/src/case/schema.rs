@@ -172,6 +172,20 @@ pub struct DeltaSpec {
     pub delta: f64,
 }
 
+/// `[faces]`: the tank's front and back faces, a gap `gap` apart across the 2D plane, as a
+/// friction −λ u on the flow (docs/theory.md §3.6): λ from the oscillating flow between plates
+/// at the angular frequency `omega` (0: steady, Hele-Shaw's 12ν/b²), off unless the table is
+/// given. Its power is a term of the budget of its own (`dE_faces`, modelled dissipation).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FacesSpec {
+    /// The distance b between the faces (m).
+    pub gap: f64,
+    /// The flow's angular frequency ω (rad/s) that sets the layers' thickness (default 0).
+    #[serde(default)]
+    pub omega: f64,
+}
+
 /// `[les]`: the δ-LES-SPH closure (docs/theory.md §0.5), off unless the table is given: a
 /// Smagorinsky eddy viscosity ν_T = (C_S l)² ‖D‖ with its own budget term, and a density
 /// diffusion whose coefficient comes from the same strain rate (in place of `[delta_sph]`).
@@ -403,6 +417,9 @@ pub struct Case {
     pub delta_sph: Option<DeltaSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub les: Option<LesSpec>,
+    /// `[faces]`: the friction of the tank's front and back faces on the 2D flow.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub faces: Option<FacesSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub packing: Option<PackingSpec>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]

@@ -59,6 +59,12 @@ impl Case {
                 "must be finite",
             ));
         }
+        if let Some(fc) = self.faces {
+            positive("faces.gap", fc.gap)?;
+            if !(fc.omega.is_finite() && fc.omega >= 0.0) {
+                return Err(invalid("faces.omega", fc.omega, "must be ≥ 0 and finite"));
+            }
+        }
         let p = &self.particles;
         positive("particles.dx", p.dx)?;
         if !(p.h_over_dx.is_finite() && (1.0..=5.0).contains(&p.h_over_dx)) {

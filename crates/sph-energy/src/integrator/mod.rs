@@ -83,6 +83,10 @@ pub struct TimeStepControl {
 /// δ = C_δ/C_a = 0.27 at the default C_a.
 pub const COURANT_DELTA: f64 = 0.4;
 
+/// C_F in Δt ≤ C_F/λ for the faces' friction −λu (docs/theory.md §3.6): RK4 is stable to
+/// λΔt = 2.78; at 0.25 a step's relative error in the decay is (λΔt)⁵/120 ≈ 8e-6.
+pub const COURANT_FACES: f64 = 0.25;
+
 /// C_w in Δt ≤ C_w d/v_n for a particle closing on a dummy wall (docs/theory.md §4.3): a step
 /// carries it at most a quarter of its distance to the wall.
 pub const COURANT_WALL: f64 = 0.25;

@@ -19,7 +19,7 @@ use thiserror::Error;
 /// The file's first eight bytes.
 pub const MAGIC: &[u8; 8] = b"SPHECKPT";
 /// Format version; bump it whenever the payload layout changes.
-pub const VERSION: u32 = 11;
+pub const VERSION: u32 = 12;
 const HEADER: usize = 8 + 4 + 8 + 4;
 
 /// Why a checkpoint cannot be used.

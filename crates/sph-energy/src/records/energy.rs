@@ -17,6 +17,7 @@ const EXT: &Term = Budget::term("ext");
 const TANK: &Term = Budget::term("tank");
 const RIG: &Term = Budget::term("rig");
 const SGS: &Term = Budget::term("sgs");
+const FACES: &Term = Budget::term("faces");
 
 /// One row of `energy.csv` (energies are changes since t = 0 except E_K and E_I).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -48,7 +49,22 @@ pub struct EnergyRow {
     pub held: Option<HeldRow>,
     /// The sub-grid term of δ-LES-SPH (docs/theory.md §0.5), with the closure.
     pub les: Option<LesRow>,
+    /// The front and back faces' friction (docs/theory.md §3.6), with a `[faces]` table.
+    pub faces: Option<FacesRow>,
 }
+
+/// The columns of a case with the front and back faces' friction.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FacesRow {
+    pub de_faces: f64,
+    pub p_faces: f64,
+}
+
+/// The faces' columns, in file order after the closure's.
+pub const FACES_COLUMNS: &[Column<FacesRow>] = columns![FacesRow;
+    (FACES.energy) => de_faces, "energy", (FACES.meaning);
+    (FACES.power) => p_faces, "power", "P_faces = -Σ m λ |u|² at t, the faces' friction power";
+];
 
 /// The columns of a case with the δ-LES-SPH closure.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -206,7 +222,7 @@ pub const ENERGY_COLUMNS: &[Column<EnergyRow>] = columns![EnergyRow;
     "E_I" => e_i, "energy", "internal energy Σ m e";
     (DB.energy) => de_db, "energy", (DB.meaning);
     (WALL.energy) => de_wall, "energy", (WALL.meaning);
-    "residual" => residual, "1", "(E_K + E_P + E_C - dE_DB - dE_wall - dE_delta - dE_ext - dE_SGS - E_M0)/energy_scale (IV.33; energy_scale in summary.json)";
+    "residual" => residual, "1", "(E_K + E_P + E_C - dE_DB - dE_wall - dE_delta - dE_ext - dE_SGS - dE_faces - E_M0)/energy_scale (IV.33; energy_scale in summary.json)";
     "E_M" => e_m, "energy", "E_K + E_P";
     "residual_internal" => residual_internal, "1", "(E_K + E_P + E_I - dE_wall - dE_delta - dE_ext - E_M0)/energy_scale (IV.32)";
     (VISC_WALL.energy) => de_visc_wall, "energy", (VISC_WALL.meaning);
@@ -268,6 +284,8 @@ pub struct Groups {
     pub held: bool,
     /// The δ-LES-SPH closure: [`LES_COLUMNS`].
     pub les: bool,
+    /// The front and back faces' friction: [`FACES_COLUMNS`].
+    pub faces: bool,
 }
 
 impl Groups {
@@ -277,6 +295,7 @@ impl Groups {
         tank: true,
         held: true,
         les: true,
+        faces: true,
     };
 }
 
@@ -288,6 +307,7 @@ impl EnergyRow {
             tank,
             held,
             les,
+            faces,
         } = g;
         let mut h: Vec<&str> = ENERGY_COLUMNS.iter().map(|c| c.name).collect();
         if extras {
@@ -301,6 +321,9 @@ impl EnergyRow {
         }
         if les {
             h.extend(LES_COLUMNS.iter().map(|c| c.name));
+        }
+        if faces {
+            h.extend(FACES_COLUMNS.iter().map(|c| c.name));
         }
         if decomposition {
             h.extend(DECOMPOSITION_COLUMNS.iter().map(|c| c.name));
@@ -323,6 +346,9 @@ impl EnergyRow {
         if let Some(x) = &self.les {
             v.extend(LES_COLUMNS.iter().map(|c| c.cell(x)));
         }
+        if let Some(x) = &self.faces {
+            v.extend(FACES_COLUMNS.iter().map(|c| c.cell(x)));
+        }
         if let Some(d) = &self.decomposition {
             v.extend(DECOMPOSITION_COLUMNS.iter().map(|c| c.cell(d)));
         }
@@ -340,6 +366,7 @@ impl EnergyRow {
             .or_else(|| find(TANK_COLUMNS, self.tank.as_ref(), name))
             .or_else(|| find(HELD_COLUMNS, self.held.as_ref(), name))
             .or_else(|| find(LES_COLUMNS, self.les.as_ref(), name))
+            .or_else(|| find(FACES_COLUMNS, self.faces.as_ref(), name))
             .or_else(|| find(DECOMPOSITION_COLUMNS, self.decomposition.as_ref(), name))
     }
 
@@ -379,6 +406,8 @@ impl EnergyRow {
         let with_held = hld.iter().all(Option::is_some);
         let les: Vec<Option<usize>> = LES_COLUMNS.iter().map(|c| idx(c.name)).collect();
         let with_les = les.iter().all(Option::is_some);
+        let fcs: Vec<Option<usize>> = FACES_COLUMNS.iter().map(|c| idx(c.name)).collect();
+        let with_faces = fcs.iter().all(Option::is_some);
         Ok(rows
             .iter()
             .map(|r| {
@@ -413,6 +442,13 @@ impl EnergyRow {
                         (c.set)(&mut x, r[k.expect("checked")]);
                     }
                     row.les = Some(x);
+                }
+                if with_faces {
+                    let mut x = FacesRow::default();
+                    for (c, k) in FACES_COLUMNS.iter().zip(&fcs) {
+                        (c.set)(&mut x, r[k.expect("checked")]);
+                    }
+                    row.faces = Some(x);
                 }
                 if with_dec {
                     let mut d = DecompositionRow::default();

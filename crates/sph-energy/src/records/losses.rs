@@ -202,6 +202,7 @@ mod tests {
             tank: 11.0,
             rig: 13.0,
             sgs: 0.0,
+            faces: 0.0,
         };
         let l = Losses::new(&acc, 0.125, None, None);
         assert_eq!(l.physical, 2.0);

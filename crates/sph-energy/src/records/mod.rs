@@ -260,9 +260,10 @@ mod tests {
             extras: Some(ExtrasRow::default()),
             tank: Some(TankRow::default()),
             les: Some(LesRow::default()),
+            faces: Some(FacesRow::default()),
             ..EnergyRow::default()
         };
-        let want = Budget::from_values([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]);
+        let want = Budget::from_values([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0]);
         fn put<R>(cols: &[Column<R>], r: &mut R, name: &str, v: f64) {
             if let Some(c) = cols.iter().find(|c| c.name == name) {
                 (c.set)(r, v)
@@ -273,6 +274,7 @@ mod tests {
             put(EXTRAS_COLUMNS, row.extras.as_mut().unwrap(), t.energy, v);
             put(TANK_COLUMNS, row.tank.as_mut().unwrap(), t.energy, v);
             put(LES_COLUMNS, row.les.as_mut().unwrap(), t.energy, v);
+            put(FACES_COLUMNS, row.faces.as_mut().unwrap(), t.energy, v);
         }
         assert_eq!(row.budget(), want);
     }

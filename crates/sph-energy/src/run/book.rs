@@ -168,6 +168,7 @@ mod tests {
                     tank: -2e-3,
                     rig: 1e-5,
                     sgs: -7e-4,
+                    faces: -3e-4,
                 },
                 rig: crate::particles::RigState {
                     x: 0.1,

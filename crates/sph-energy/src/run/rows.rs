@@ -9,8 +9,8 @@ use crate::diagnostics::energy::Energies;
 use crate::ledger::{Budget, Class};
 use crate::motion::TankSample;
 use crate::records::{
-    CycleSummary, DecompositionRow, DecompositionSummary, EnergyRow, ExtrasRow, Groups, HeldRow,
-    LesRow, TankRow, TankSummary,
+    CycleSummary, DecompositionRow, DecompositionSummary, EnergyRow, ExtrasRow, FacesRow, Groups,
+    HeldRow, LesRow, TankRow, TankSummary,
 };
 use crate::scheme::Powers;
 
@@ -75,6 +75,10 @@ pub(super) fn energy_row(
         }),
         decomposition: dec.map(|s| DecompositionRow::new(p.budget.db, e.budget.db, s)),
         held: g.held.then_some(HeldRow { de_w: e.e_w }),
+        faces: g.faces.then_some(FacesRow {
+            de_faces: e.budget.faces,
+            p_faces: p.budget.faces,
+        }),
         les: g.les.then_some(LesRow {
             de_sgs: e.budget.sgs,
             p_sgs: p.budget.sgs,

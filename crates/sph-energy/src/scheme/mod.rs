@@ -13,6 +13,7 @@
 mod body;
 mod delta;
 pub mod equations;
+pub mod faces;
 mod fluid_pairs;
 mod ghost_pairs;
 mod les;
@@ -98,6 +99,9 @@ pub struct ParticleRates {
     pub p_delta: f64,
     /// m u·a^SGS: the eddy viscosity's power (P_SGS ≤ 0, docs/theory.md §0.5), 0 without it.
     pub p_sgs: f64,
+    /// m u·a^faces: the front and back faces' friction power (P_faces ≤ 0, docs/theory.md
+    /// §3.6), 0 without it.
+    pub p_faces: f64,
 }
 
 /// Summed powers of one right-hand-side evaluation.
@@ -177,6 +181,9 @@ pub struct Scheme {
     /// The δ-LES-SPH closure (docs/theory.md §0.5): an eddy viscosity and a density diffusion
     /// from the strain rate, in place of `delta`; `None`: no closure (the paper's).
     pub les: Option<Les>,
+    /// The friction coefficient λ (1/s) of the tank's front and back faces on the 2D flow,
+    /// a^faces = −λ u (docs/theory.md §3.6, [`faces::drag`]); `None`: no faces (a 2D tank).
+    pub faces: Option<f64>,
     /// A moving tank (docs/theory.md §10): its body force is added by the integrator stage by
     /// stage through [`Scheme::apply_frame`]; `None` for a fixed box.
     pub tank: Option<crate::motion::Tank>,
@@ -217,6 +224,7 @@ impl Scheme {
             simd: SimdForm::Auto,
             delta: 0.0,
             les: None,
+            faces: None,
             tank: None,
             walls,
             contact,
@@ -445,6 +453,7 @@ impl Scheme {
             self.contact.as_ref(),
             self.occluders.as_ref(),
             self.simd.avx2(),
+            self.faces,
         );
         laps.lap(ws, |p| &mut p.rates);
         Ok(pw)

@@ -19,6 +19,7 @@ use rayon::prelude::*;
 const RATES_CHUNK: usize = 512;
 
 /// The rates of every fluid particle (kept in cell order in the workspace) and the summed powers.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn pass(
     ws: &mut Workspace,
     kernel: &WendlandC2,
@@ -27,6 +28,7 @@ pub(super) fn pass(
     contact: Option<&Contact>,
     occ: Option<&Occluders>,
     avx2: bool,
+    faces: Option<f64>,
 ) -> Powers {
     let n = ws.fluid_cells.len();
     let fs = &ws.fluid;
@@ -92,6 +94,17 @@ pub(super) fn pass(
                     r.de += heat;
                     r.p_sgs = fs.mass[k] * (fs.ux[k] * ax + fs.uz[k] * az);
                 }
+                if let Some(lambda) = faces {
+                    // the front and back faces' friction −λu, its work into heat (§3.6); a
+                    // force of the tank on the liquid, so in the loads on the tank too
+                    let r = &mut o.0;
+                    let u = [fs.ux[k], fs.uz[k]];
+                    r.acc[0] -= lambda * u[0];
+                    r.acc[1] -= lambda * u[1];
+                    let q = lambda * (u[0] * u[0] + u[1] * u[1]);
+                    r.de += q;
+                    r.p_faces = -fs.mass[k] * q;
+                }
                 ghost_pairs += (o.1 - fl.pairs) as usize;
                 if ordered {
                     sum = sum.add(&term(k, o));
@@ -133,6 +146,7 @@ fn particle_powers(
             wall: r.p_wall_p,
             delta: r.p_delta,
             sgs: r.p_sgs,
+            faces: r.p_faces,
             ..Budget::default()
         },
         p_gravity: m * (g[0] * u[0] + g[1] * u[1]),
@@ -220,6 +234,7 @@ fn finish_rates(
             p_wall_p: m_i * (u_apg + p_rho2 * drho_g),
             p_delta: 0.0,
             p_sgs: 0.0,
+            p_faces: 0.0,
         },
         pairs,
     )

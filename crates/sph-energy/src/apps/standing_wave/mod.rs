@@ -124,6 +124,7 @@ impl StandingWave {
             regions: Vec::new(),
             delta_sph: None,
             les: None,
+            faces: None,
             packing: None,
             probes: Vec::new(),
             standing_wave: Some(StandingWaveMeta {

@@ -139,6 +139,39 @@ impl SubAssign for F64x4 {
     }
 }
 
+/// The constants of a gathered pass (one target against four neighbours a window, a kernel of
+/// support s and 1/h): s², the least r² evaluated (1e-12 s²), 1/h, 1/(2h), and the masks of the
+/// lanes below each count.
+#[derive(Debug, Clone, Copy)]
+pub struct GatherConst {
+    pub support2: F64x4,
+    pub r2_floor: F64x4,
+    pub inv_h: F64x4,
+    pub half_inv_h: F64x4,
+    pub one: F64x4,
+    pub two: F64x4,
+    pub zero: F64x4,
+    /// `below[k]`: the lanes < k
+    pub below: [M64x4; 5],
+}
+
+impl GatherConst {
+    pub fn new(support2: f64, inv_h: f64) -> Self {
+        let splat = F64x4::splat;
+        let lane = F64x4::new([0.0, 1.0, 2.0, 3.0]);
+        GatherConst {
+            support2: splat(support2),
+            r2_floor: splat(1e-12 * support2),
+            inv_h: splat(inv_h),
+            half_inv_h: splat(0.5 * inv_h),
+            one: F64x4::ONE,
+            two: splat(2.0),
+            zero: F64x4::ZERO,
+            below: std::array::from_fn(|k| lane.simd_lt(splat(k as f64))),
+        }
+    }
+}
+
 /// The four values of `v` from `at`.
 #[inline(always)]
 pub fn load(v: &[f64], at: usize) -> F64x4 {

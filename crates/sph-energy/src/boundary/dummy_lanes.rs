@@ -6,7 +6,7 @@
 use super::Vec2;
 use super::dummy::DummyWalls;
 use crate::kernel::WendlandC2;
-use crate::lanes::{F64x4, M64x4, lane_sum, load};
+use crate::lanes::{F64x4, GatherConst, M64x4, lane_sum, load};
 use crate::neighbours::CellList;
 
 const LANES: usize = 4;
@@ -102,29 +102,17 @@ struct Lanes {
     m: F64x4,
 }
 
+/// Constants of the wall sums: the gathered pass's and the kernel's α_d.
 struct WallConst {
-    support2: F64x4,
-    inv_h: F64x4,
-    half_inv_h: F64x4,
+    g: GatherConst,
     alpha: F64x4,
-    one: F64x4,
-    two: F64x4,
-    below: [M64x4; LANES + 1],
 }
 
 impl WallConst {
     fn new(kernel: &WendlandC2, support2: f64) -> Self {
-        let splat = F64x4::splat;
-        let (_, inv_h) = kernel.grad_constants();
-        let lane = F64x4::new([0.0, 1.0, 2.0, 3.0]);
         WallConst {
-            support2: splat(support2),
-            inv_h: splat(inv_h),
-            half_inv_h: splat(0.5 * inv_h),
-            alpha: splat(kernel.w_coeff()),
-            one: F64x4::ONE,
-            two: splat(2.0),
-            below: std::array::from_fn(|k| lane.simd_lt(splat(k as f64))),
+            g: GatherConst::new(support2, kernel.grad_constants().1),
+            alpha: F64x4::splat(kernel.w_coeff()),
         }
     }
 }
@@ -139,15 +127,16 @@ impl Lanes {
         [px, pz, gx, gz]: [F64x4; 4],
         [x, z, ux, uz, p, rho, m]: [F64x4; 7],
         valid: M64x4,
-        c: &WallConst,
+        wc: &WallConst,
     ) {
+        let c = &wc.g;
         let (dx, dz) = (px - x, pz - z);
         let r2 = dx * dx + dz * dz;
         let inside = r2.simd_lt(c.support2) & valid;
         let r = r2.sqrt();
         let t = c.one - r * c.half_inv_h;
         let t2 = t * t;
-        let w = inside.keep(c.alpha * t2 * t2 * (c.two * (r * c.inv_h) + c.one));
+        let w = inside.keep(wc.alpha * t2 * t2 * (c.two * (r * c.inv_h) + c.one));
         self.w += w;
         self.p += (p + rho * (gx * dx + gz * dz)) * w;
         self.u[0] += ux * w;
@@ -182,7 +171,7 @@ macro_rules! lanes_form {
                 let (p, rho, m) = (&cols.p[r.clone()], &cols.rho[r.clone()], &cols.mass[r]);
                 let mut w = 0;
                 while w < len {
-                    let valid = c.below[(end - start - w).min(LANES)];
+                    let valid = c.g.below[(end - start - w).min(LANES)];
                     let pts = [load(x, w), load(zz, w), load(ux, w), load(uz, w), load(p, w), load(rho, w), load(m, w)];
                     s.add(me, pts, valid, &c);
                     w += LANES;
@@ -236,7 +225,7 @@ fn edge(
             pick(cols.rho),
             pick(cols.mass),
         ];
-        s.add(me, pts, c.below[(range.end - w).min(LANES)], c);
+        s.add(me, pts, c.g.below[(range.end - w).min(LANES)], c);
         w += LANES;
     }
 }

@@ -15,7 +15,7 @@ use super::equations::{self, K_VISC};
 use super::workspace::{FluidSorted, GhostSorted};
 use crate::domain::geometry::Occluders;
 use crate::kernel::WendlandC2;
-use crate::lanes::{F64x4, M64x4, lane_sum, load};
+use crate::lanes::{F64x4, GatherConst, M64x4, lane_sum, load};
 use crate::neighbours::{CellList, ReachMap};
 use crate::particles::DIM;
 
@@ -98,31 +98,17 @@ impl<'a> GhostPairs<'a> {
     }
 }
 
-/// Constants of the ghost pairs.
+/// Constants of the ghost pairs: the gathered pass's and −K of π_ij.
 struct GhostConst {
-    support2: F64x4,
-    r2_floor: F64x4,
-    half_inv_h: F64x4,
+    g: GatherConst,
     neg_k: F64x4,
-    one: F64x4,
-    zero: F64x4,
-    /// `below[k]`: the lanes < k
-    below: [M64x4; LANES + 1],
 }
 
 impl GhostConst {
     fn new(kernel: &WendlandC2, support2: f64) -> Self {
-        let splat = F64x4::splat;
-        let (_, inv_h) = kernel.grad_constants();
-        let lane = F64x4::new([0.0, 1.0, 2.0, 3.0]);
         GhostConst {
-            support2: splat(support2),
-            r2_floor: splat(1e-12 * support2),
-            half_inv_h: splat(0.5 * inv_h),
-            neg_k: splat(-K_VISC),
-            one: F64x4::ONE,
-            zero: F64x4::ZERO,
-            below: std::array::from_fn(|k| lane.simd_lt(splat(k as f64))),
+            g: GatherConst::new(support2, kernel.grad_constants().1),
+            neg_k: F64x4::splat(-K_VISC),
         }
     }
 }
@@ -163,8 +149,9 @@ impl Sums {
         me: &Me,
         [x, z, umx, umz, uvx, uvz, p, vol]: [F64x4; 8],
         valid: M64x4,
-        c: &GhostConst,
+        gc: &GhostConst,
     ) {
+        let c = &gc.g;
         let (rx, rz) = (me.x - x, me.z - z);
         let r2 = rx * rx + rz * rz;
         let inside = r2.simd_lt(c.support2) & r2.simd_gt(c.zero) & valid;
@@ -178,7 +165,7 @@ impl Sums {
         self.pr[0] += p * vx;
         self.pr[1] += p * vz;
         // π_ij = −K u^v_ji·r_ij/r²   (eq. IV.25)
-        let pi = c.neg_k * ((uvx - me.ux) * rx + (uvz - me.uz) * rz) / r2;
+        let pi = gc.neg_k * ((uvx - me.ux) * rx + (uvz - me.uz) * rz) / r2;
         self.pir[0] += pi * vx;
         self.pir[1] += pi * vz;
         self.n += inside.keep(c.one);
@@ -242,7 +229,7 @@ macro_rules! ghost_form {
                 let (uvx, uvz, p, vol) = (&gs.uvx[r.clone()], &gs.uvz[r.clone()], &gs.p[r.clone()], &gs.vol[r]);
                 let mut w = 0;
                 while w < len {
-                    let valid = c.below[(end - start - w).min(LANES)];
+                    let valid = c.g.below[(end - start - w).min(LANES)];
                     let pts = [
                         load(x, w),
                         load(zz, w),
@@ -295,7 +282,7 @@ fn edge(sums: &mut Sums, me: &Me, gs: &GhostSorted, range: std::ops::Range<usize
             pick(&gs.p),
             pick(&gs.vol),
         ];
-        sums.add(me, pts, c.below[(range.end - w).min(LANES)], c);
+        sums.add(me, pts, c.g.below[(range.end - w).min(LANES)], c);
         w += LANES;
     }
 }

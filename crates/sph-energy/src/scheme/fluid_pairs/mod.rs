@@ -161,7 +161,7 @@ fn cut_pairs<const K: u8>(ws: &mut Workspace, kernel: &WendlandC2, mu: f64, occ:
                     continue;
                 }
                 let me = Target::of::<K>(fs, i, shift);
-                let pts = Target::of::<K>(fs, j, [0.0; 2]).as_points();
+                let pts = Target::of::<K>(fs, j, [0.0; 2]);
                 let lane0 = |v: F64x4| v.to_array()[0];
                 let terms = if K == GRADIENT {
                     gradient_terms(&me, &pts, c.below[1], &c).map(lane0)

@@ -60,8 +60,8 @@ impl PairConst {
     }
 }
 
-/// The target's own data, in every lane (each kind of pass reads its own columns; the others
-/// are zero).
+/// A target's own data in every lane, or a window's points one per lane (each kind of pass reads
+/// its own columns; the others are zero).
 pub(super) struct Target {
     pub(super) x: F64x4,
     pub(super) z: F64x4,
@@ -90,23 +90,6 @@ impl Target {
             rho: col(&fs.rho, K != PAIRS),
             gx: col(&fs.gx, K == WITH_DELTA),
             gz: col(&fs.gz, K == WITH_DELTA),
-        }
-    }
-}
-
-impl Target {
-    /// The same data as the points of a window (every lane the same point).
-    pub(super) fn as_points(&self) -> Points {
-        Points {
-            x: self.x,
-            z: self.z,
-            ux: self.ux,
-            uz: self.uz,
-            p: self.p,
-            vol: self.vol,
-            rho: self.rho,
-            gx: self.gx,
-            gz: self.gz,
         }
     }
 }
@@ -160,19 +143,9 @@ impl Lanes {
     }
 }
 
-/// The neighbours' columns a window reads: x, z, u_x, u_z, p, V and, with δ-SPH, ρ, ⟨∇ρ⟩_x,
-/// ⟨∇ρ⟩_z (the gradient pass: x, z, ρ, V).
-pub(super) struct Points {
-    pub(super) x: F64x4,
-    pub(super) z: F64x4,
-    pub(super) ux: F64x4,
-    pub(super) uz: F64x4,
-    pub(super) p: F64x4,
-    pub(super) vol: F64x4,
-    pub(super) rho: F64x4,
-    pub(super) gx: F64x4,
-    pub(super) gz: F64x4,
-}
+/// The neighbours' columns a window reads, one point per lane: the same columns as a target's
+/// (x, z, u_x, u_z, p, V and, with δ-SPH, ρ, ⟨∇ρ⟩_x, ⟨∇ρ⟩_z; the gradient pass: x, z, ρ, V).
+pub(super) type Points = Target;
 
 /// The pairs of the target `me` (at its periodic image) with the points `range`, in windows of
 /// [`LANES`] points aligned to multiples of [`LANES`] in the cell order (formulas in

@@ -279,15 +279,38 @@ def main():
             print("| " + " | ".join([str(c[0])] + [f"{v:.2f}" for v in c[1:5]]
                                      + [f"{-c[5]:.2f}", f"{-c[9]:.2f}", f"{-c[6]:.2f}",
                                         f"{-c[7]:.2f}", f"{c[8]:.2f}", f"{ratio:.3f}"]) + " |")
-    fig, ax = plt.subplots(figsize=(10, 4))
-    ax.plot(te, np.degrees(the), color="0.6", lw=0.8, label="empty structure")
-    for name, e in runs.items():
-        ax.plot(e["t"], np.degrees(e["tank_theta"]), lw=0.9, label=name)
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("θ (degrees)")
-    ax.set_title("SPHERIC 9: roll of the structure, moving mass 0.1 m at T = 1.94 s")
-    ax.legend(fontsize=8, ncol=2)
-    ax.grid(alpha=0.3)
+    # the roll: per liquid its finest 2D run and its finest run with the faces' friction, the
+    # measured indicator as the level the roll should stay under
+    fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
+    colours = {"water": "tab:blue", "oil": "tab:orange", "glycerin": "tab:green"}
+    for ax, liquid in zip(axes, ["water", "oil", "glycerin"]):
+        ax.plot(te, np.degrees(the), color="0.75", lw=0.7, label="empty structure")
+
+        def finest(with_faces):
+            named = [(float(n.split("-")[1][:-2]), n) for n in runs
+                     if n.startswith(liquid + "-") and n.endswith("-faces") == with_faces
+                     and n.split("-")[1].endswith("mm") and n.count("-") == 1 + with_faces]
+            return min(named)[1] if named else None
+
+        for with_faces, style in [(False, dict(lw=1.2)), (True, dict(lw=1.0))]:
+            name = finest(with_faces)
+            if name:
+                e = runs[name]
+                ax.plot(e["t"], np.degrees(e["tank_theta"]), color=colours[liquid],
+                        ls="-" if with_faces else ":", label=name, **style)
+        meas = MEASURED.get(liquid)
+        if meas:
+            level = math.degrees((1 - meas) * np.abs(the).max())
+            for sgn in (1, -1):
+                ax.axhline(sgn * level, color="k", lw=0.6, ls="--")
+            ax.text(1, level + 1.5, f"measured indicator {100 * meas:.0f} %", fontsize=8)
+        ax.set_ylabel("θ (degrees)")
+        ax.set_ylim(-48, 48)
+        ax.legend(fontsize=8, loc="upper right", ncol=3)
+        ax.grid(alpha=0.3)
+    axes[0].set_title("SPHERIC 9: roll of the structure, moving mass 0.1 m at T = 1.94 s "
+                      "(dotted: 2D; solid: with the faces' friction)")
+    axes[-1].set_xlabel("t (s)")
     fig.tight_layout()
     fig.savefig(HERE / "roll.png", dpi=120)
 

@@ -434,3 +434,87 @@ polygon = {poly}
         let _ = std::fs::remove_dir_all(dir);
     }
 }
+
+/// `time.probe_interval` reads the gauges at the steps' own ends, never shortening a step: the
+/// energy rows are bitwise those of a run without it; with 0 the gauges are read at every step
+/// (the energy rows' readings among them, equal), with an interval at the first step end at or
+/// past each multiple; refused without gauges or below 0.
+#[test]
+fn gauges_at_their_own_interval_leave_the_steps_alone() {
+    let base = format!(
+        "{STILL_HEAD}
+[particles]
+dx = 0.1
+block_x = [0.0, 2.0]
+block_z = [0.0, 1.0]
+[[probes]]
+name = \"wall\"
+at = [0.0, 0.3]
+"
+    )
+    .replace("t_end = 3.0", "t_end = 0.5")
+    .replace("energy_interval = 0.05", "energy_interval = 0.25");
+    let read = |tag: &str, extra: &str| {
+        let text = base.replace("[time]", &format!("[time]\n{extra}"));
+        let case = Case::from_toml(&text).unwrap();
+        let dir = std::env::temp_dir().join(format!("sph-energy-pi-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let cfg = RunConfig {
+            snapshots: false,
+            decomposition: false,
+            ..RunConfig::new(&dir)
+        };
+        run(&case, &cfg, &mut Quiet).unwrap();
+        let energy = std::fs::read(dir.join("energy.csv")).unwrap();
+        let (_, rows) = sph_energy::output::read_csv(&dir.join("probes.csv")).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        (energy, rows)
+    };
+    let (e_rows, at_rows) = read("rows", "");
+    let (e_every, every) = read("every", "probe_interval = 0.0");
+    let (e_pi, at_pi) = read("pi", "probe_interval = 0.06");
+    assert_eq!(
+        e_rows, e_every,
+        "reading the gauges at every step changed the steps"
+    );
+    assert_eq!(e_rows, e_pi, "a probe interval changed the steps");
+    // every step: strictly increasing times, the energy rows' readings among them
+    assert!(every.windows(2).all(|w| w[1][0] > w[0][0]));
+    assert!(every.len() > 2 * at_rows.len(), "{} steps", every.len() - 1);
+    for r in &at_rows {
+        assert!(
+            every.contains(r),
+            "energy-row reading at t = {} not in the step series",
+            r[0]
+        );
+    }
+    // an interval: t = 0, then the first step end at or past each multiple of it
+    let mut want = vec![every[0].clone()];
+    let mut k = 1.0_f64;
+    while k * 0.06 <= 0.5 {
+        let first = every.iter().find(|r| r[0] >= k * 0.06 - 1e-12).unwrap();
+        if want.last() != Some(first) {
+            want.push(first.clone());
+        }
+        k += 1.0;
+    }
+    assert_eq!(at_pi, want);
+    assert!(at_rows.len() < at_pi.len() && at_pi.len() < every.len());
+
+    for (extra, needle) in [
+        ("probe_interval = -0.1", "must be ≥ 0"),
+        ("probe_interval = 0.01", "no [[probes]]"),
+    ] {
+        let text = base.replace("[time]", &format!("[time]\n{extra}"));
+        let text = if needle.contains("probes") {
+            text.split("[[probes]]").next().unwrap().to_string()
+        } else {
+            text
+        };
+        let err = Case::from_toml(&text).unwrap_err().to_string();
+        assert!(
+            err.contains("time.probe_interval") && err.contains(needle),
+            "{err}"
+        );
+    }
+}

@@ -148,7 +148,8 @@ pub struct RegionSpec {
 }
 
 /// `[[probes]]`: a pressure and velocity gauge at a point (`at`), or a pressure gauge along a
-/// wall segment (`segment`, its mean pressure), written to probes.csv at every energy row.
+/// wall segment (`segment`, its mean pressure), written to probes.csv at every energy row (or
+/// at `time.probe_interval`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProbeSpec {
@@ -286,6 +287,11 @@ pub struct TimeSpec {
     /// Interval between VTU snapshots (0 = only the first and last).
     #[serde(default)]
     pub snapshot_interval: f64,
+    /// Interval between rows of probes.csv (default: with the energy rows). The gauges are read
+    /// at the end of the first step past each multiple, so the time step is not shortened for
+    /// them (0: every step); each row carries its own time.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub probe_interval: Option<f64>,
     #[serde(default = "d_ca")]
     pub courant_acoustic: f64,
     #[serde(default = "d_cv")]

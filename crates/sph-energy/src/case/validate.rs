@@ -234,6 +234,32 @@ impl Case {
                 "must be ≥ 0 (0: first and last only)",
             ));
         }
+        if let Some(pi) = t.probe_interval {
+            if !(pi.is_finite() && pi >= 0.0) {
+                return Err(invalid(
+                    "time.probe_interval",
+                    pi,
+                    "must be ≥ 0 (0: every step)",
+                ));
+            }
+            if self.probes.is_empty() {
+                return Err(invalid(
+                    "time.probe_interval",
+                    pi,
+                    "is given, but the case has no [[probes]] to read",
+                ));
+            }
+            if pi > 0.0 && t.t_end / pi > MAX_ROWS {
+                return Err(invalid(
+                    "time.probe_interval",
+                    pi,
+                    format!(
+                        "gives more than {MAX_ROWS:e} gauge rows to t_end = {}",
+                        t.t_end
+                    ),
+                ));
+            }
+        }
         for (field, v, max) in [
             ("time.courant_acoustic", t.courant_acoustic, 2.4),
             ("time.courant_viscous", t.courant_viscous, 0.16),

@@ -1,5 +1,5 @@
 //! The run's gauge series, probes.csv: opened with the run (or cut back to the checkpoint on
-//! resume) and written at every energy row (docs/theory.md §7.1).
+//! resume) and written at every energy row, or at `time.probe_interval` (docs/theory.md §7.1).
 
 use super::{RunError, io_err};
 use crate::case::Case;

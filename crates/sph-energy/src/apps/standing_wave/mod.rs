@@ -113,6 +113,7 @@ impl StandingWave {
                 t_end: t_end_over * t_lin,
                 energy_interval: t_lin / self.energy_per_t_lin,
                 snapshot_interval: self.snapshot_every_t_lin * t_lin,
+                probe_interval: None,
                 courant_acoustic: self.control.courant_acoustic,
                 courant_viscous: self.control.courant_viscous,
                 courant_force: self.control.courant_force,

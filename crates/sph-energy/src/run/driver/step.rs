@@ -37,6 +37,10 @@ impl Driver<'_> {
         if self.state.t >= self.energy_time(self.book.k_e) - eps_t {
             self.energy_row_due(step_no, mon, obs)?;
         }
+        if self.probes_due() {
+            self.gauges
+                .row(&self.setup.scheme, &self.state, self.book.steps)?;
+        }
         if self.state.t >= self.snap_time(self.book.k_s) - eps_t {
             self.snapshot(self.book.k_s)?;
             self.book.k_s += 1;
@@ -230,9 +234,24 @@ impl Driver<'_> {
         b.last_dec = d;
         b.pending = Some(Pending { e, m: mon, d });
         b.k_e += 1;
-        self.gauges
-            .row(&self.setup.scheme, &self.state, self.book.steps)?;
+        if self.case.time.probe_interval.is_none() {
+            self.gauges
+                .row(&self.setup.scheme, &self.state, self.book.steps)?;
+        }
         Ok(())
+    }
+
+    /// With `time.probe_interval`, whether the step just taken (from `prev`) reached or crossed
+    /// a multiple of it: the gauges are then read without the step having been cut for them.
+    fn probes_due(&self) -> bool {
+        match self.case.time.probe_interval {
+            None => false,
+            Some(0.0) => true,
+            Some(pi) => {
+                let k = |t: f64| (t / pi + 1e-9).floor();
+                k(self.state.t) > k(self.prev.t)
+            }
+        }
     }
 
     /// What a crossed `[health]` limit does, as the case sets it: nothing, a warning (once per

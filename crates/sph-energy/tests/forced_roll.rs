@@ -83,3 +83,51 @@ fn forced_roll_loads_match_linear_theory() {
     eprintln!("roll 0.6: max |residual_lab| after a period {worst:.2e}");
     assert!(worst < 1e-3, "residual_lab {worst}");
 }
+
+/// SPHERIC 10's lateral impact (cases/spheric10_water.toml) at ten rows, Δx = 9 mm, to 2.6 s:
+/// past the first wave that overturns onto the left wall (at 2.19 s at Δx = 4 mm). The lab
+/// budget closes through the impact, |residual_lab| within 1e-3 of the tank's work; Sensor 1
+/// (read at every step) sees the impact: a reading above the hydrostatic pressure of the whole
+/// depth, ρ0 g × 93 mm. The three resolutions are docs/validation/sloshing-impact/README.md.
+#[test]
+fn the_lateral_impact_closes_its_budget() {
+    let mut case = load_case("spheric10_water.toml");
+    case.particles.dx = 0.009;
+    case.time.t_end = 2.6;
+    let dir = std::env::temp_dir().join(format!("sph-energy-s10-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let cfg = sph_energy::run::RunConfig {
+        snapshots: false,
+        decomposition: false,
+        ..sph_energy::run::RunConfig::new(&dir)
+    };
+    let s = sph_energy::run::run(&case, &cfg, &mut sph_energy::run::Quiet).unwrap();
+    let rows = sph_energy::records::EnergyRow::read(&dir.join("energy.csv")).unwrap();
+    let (head, gauge) = sph_energy::output::read_csv(&dir.join("probes.csv")).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    let w_tank = rows.last().unwrap().tank.unwrap().w_tank;
+    let worst = rows
+        .iter()
+        .map(|r| r.tank.unwrap().residual_lab.abs())
+        .fold(0.0, f64::max);
+    let col = head.iter().position(|h| h == "S1_p").unwrap();
+    let (t_peak, peak) = gauge
+        .iter()
+        .map(|r| (r[0], r[col]))
+        .fold((0.0, f64::MIN), |a, b| if b.1 > a.1 { b } else { a });
+    eprintln!(
+        "SPHERIC 10 at 9 mm: {} steps, {} gauge rows; W_tank {w_tank:.3} J/m, max |residual_lab| \
+         {worst:.2e}; Sensor 1 peak {peak:.0} Pa at {t_peak:.3} s",
+        s.steps,
+        gauge.len()
+    );
+    assert_eq!(gauge.len() as u64, s.steps + 1);
+    assert!(
+        worst < 1e-3 * w_tank,
+        "residual_lab {worst} of W_tank {w_tank}"
+    );
+    assert!(
+        peak > 998.0 * 9.81 * 0.093 && t_peak > 1.5,
+        "{peak} Pa at {t_peak} s"
+    );
+}

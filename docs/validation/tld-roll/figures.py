@@ -137,10 +137,14 @@ def resolution_series(runs, te, the):
     observed order and Richardson limit of the three finest (constant ratio)."""
     groups = {}
     for name, e in runs.items():
-        liquid, dx = name.rsplit("-", 1)
+        # LIQUID-DXmm (2D) and LIQUID-DXmm-faces (with the faces' friction) make two series each
+        liquid, dx, *variant = name.split("-")
+        if variant not in ([], ["faces"]):
+            continue
+        key = liquid + (" with the faces" if variant else "")
         # a run stopped before the roll has grown (20 s: ten periods) is left out
         if dx.endswith("mm") and e["t"][-1] >= 20.0:
-            groups.setdefault(liquid, []).append((float(dx[:-2]), name, e))
+            groups.setdefault(key, []).append((float(dx[:-2]), name, e))
     groups = {k: sorted(v, reverse=True) for k, v in groups.items() if len(v) > 1}
     if not groups:
         return
@@ -150,7 +154,9 @@ def resolution_series(runs, te, the):
     print("| liquid | t_c | Δx (mm) | rows | max \\|θ\\| | indicator | observed order | Richardson limit "
           "| its indicator | measured |")
     print("|---|---|---|---|---|---|---|---|---|---|")
-    fig, axs = plt.subplots(1, len(groups), figsize=(5 * len(groups), 3.6), squeeze=False)
+    cols = (len(groups) + 1) // 2
+    fig, axs = plt.subplots(2, cols, figsize=(5 * cols, 7.2), squeeze=False)
+    axs = [[ax for row in axs for ax in row]]
     for j, (liquid, series) in enumerate(sorted(groups.items())):
         t_c = min(e["t"][-1] for _, _, e in series)
         empty = np.abs(the[te <= t_c + 1e-9]).max()
@@ -165,12 +171,15 @@ def resolution_series(runs, te, the):
             elif abs(h2 / h3 - r) < 0.05 and (f1 - f2) * (f2 - f3) > 0:
                 order = math.log((f1 - f2) / (f2 - f3)) / math.log(r)
                 limit = f3 + (f3 - f2) / (r**order - 1)
-        meas = MEASURED.get(liquid)
+        meas = MEASURED.get(liquid.split()[0])
         for k, ((dx, name, e), pk) in enumerate(zip(series, peaks)):
             rows = math.floor(0.092 / (dx * 1e-3) + 1e-9)
             last = k == len(series) - 1
             extra = " | | "
-            if last and order is not None:
+            if last and order is not None and order <= 0:
+                # the increments grow with refinement: no limit to extrapolate to
+                extra = f"{order:.2f} (the increments grow) | — | —"
+            elif last and order is not None:
                 shown = "converged (finest two within 1 %)" if math.isinf(order) else f"{order:.2f}"
                 extra = f"{shown} | {math.degrees(limit):.2f}° | {100 * (1 - limit / empty):.1f} %"
             print(f"| {liquid} | {t_c:.0f} s | {dx:g} | {rows} | {math.degrees(pk):.2f}° | "
@@ -182,6 +191,8 @@ def resolution_series(runs, te, the):
         axs[0][j].set_xlabel("t (s)")
         axs[0][j].grid(alpha=0.3)
         axs[0][j].legend(fontsize=7)
+    for ax in axs[0][len(groups):]:
+        ax.remove()
     axs[0][0].set_ylabel("θ (degrees)")
     fig.suptitle("SPHERIC 9: the roll at three spacings")
     fig.tight_layout()
@@ -225,19 +236,22 @@ def decomposition(runs):
             continue
         print(f"\n{name}: the liquid's loss per drive period (J per metre of span)\n")
         print("| period | viscous −ΔE_D+B | enstrophy −ΔE_ω | free surface −ΔE_FS^sub | walls −ΔE_visc,wall "
-              "| continuum of the field −ΔE_DB^Q | particle-scale excess | δ-SPH −ΔE_δ | (δ + walls + excess) / all |")
-        print("|---|---|---|---|---|---|---|---|---|")
+              "| continuum of the field −ΔE_DB^Q | particle-scale excess | δ-SPH −ΔE_δ | faces −ΔE_faces "
+              "| (δ + walls + excess) / all |")
+        print("|---|---|---|---|---|---|---|---|---|---|")
         t = e["t"]
         for k in range(max(0, int(t[-1] / T) - 4), int(t[-1] / T)):
             a, b = np.searchsorted(t, k * T), min(np.searchsorted(t, (k + 1) * T), len(t) - 1)
             d = {c: -(e[c][b] - e[c][a]) for c in ("dE_DB", "dE_omega", "dE_FS_sub", "dE_visc_wall",
                                                     "dE_DB_q", "dE_delta", "dE_wall")}
+            fc = faces_of(e)
+            d["faces"] = -(fc[b] - fc[a])
             excess = d["dE_DB"] - d["dE_DB_q"]
             numerical = abs(d["dE_delta"]) + abs(d["dE_wall"]) + abs(excess)
-            share = numerical / (numerical + d["dE_DB_q"])
+            share = numerical / (numerical + d["dE_DB_q"] + d["faces"])
             print(f"| {k + 1} | {d['dE_DB']:.2f} | {d['dE_omega']:.2f} | {d['dE_FS_sub']:.2f} | "
                   f"{d['dE_visc_wall']:.2f} | {d['dE_DB_q']:.2f} | {excess:.2f} | {d['dE_delta']:.2f} | "
-                  f"{share:.2f} |")
+                  f"{d['faces']:.2f} | {share:.2f} |")
 
 
 def main():

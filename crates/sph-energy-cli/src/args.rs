@@ -65,6 +65,10 @@ pub enum Command {
         /// case's time unit) beside the raw trace.
         #[arg(long, value_name = "WIDTH")]
         gauge_filter: Option<f64>,
+        /// Draw the particles at the snapshots nearest these times (comma-separated, the case's
+        /// time unit) instead of at evenly spaced ones, e.g. `--at 2.0,2.19`.
+        #[arg(long, value_name = "T", value_delimiter = ',')]
+        at: Vec<f64>,
     },
     /// Continue an interrupted or stopped run from RUN_DIR/checkpoint.bin to its end time; the
     /// result is bitwise that of an uninterrupted run.

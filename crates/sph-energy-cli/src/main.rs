@@ -124,13 +124,20 @@ fn dispatch(cli: Cli) -> Result<()> {
             );
             say!("{}", r.dir.join("report.md").display());
         }
-        Command::Plot { dir, gauge_filter } => {
+        Command::Plot {
+            dir,
+            gauge_filter,
+            at,
+        } => {
             if let Some(w) = gauge_filter
                 && !(w.is_finite() && w > 0.0)
             {
                 bail!("--gauge-filter {w}: must be a positive time");
             }
-            let opts = sph_energy_plots::run_plots::PlotOptions { gauge_filter };
+            if let Some(t) = at.iter().find(|t| !t.is_finite()) {
+                bail!("--at {t}: must be a finite time");
+            }
+            let opts = sph_energy_plots::run_plots::PlotOptions { gauge_filter, at };
             let files = sph_energy_plots::run_plots::plot_run_with(&dir, opts)
                 .with_context(|| format!("plot {}", dir.display()))?;
             for f in files {

@@ -244,7 +244,7 @@ fn write_report(runs: &[RunData], warnings: &[String], out: &Path) -> Result<(),
     figures.push(fig11(&rows, &res, &epss, out)?);
     for r in runs {
         let prefix = format!("Re{}_eps{}_", r.wave().re, r.wave().eps);
-        for f in particle_plots(r, out, &prefix)? {
+        for f in particle_plots(r, out, &prefix, &[])? {
             figures.push((
                 format!("vorticity, Re = {}, ε = {}", r.wave().re, r.wave().eps),
                 f,

@@ -14,12 +14,28 @@ use std::path::{Path, PathBuf};
 /// Most particle pictures of one run.
 const MAX_PICTURES: usize = 6;
 
-/// The snapshots to draw: the first, the last, and evenly spaced between (at most
-/// [`MAX_PICTURES`]); for a standing wave the one at T_lin/4 too (the paper's Figs 2, 4).
-fn pick(entries: &[(f64, String)], quarter: Option<f64>) -> Vec<usize> {
+/// The snapshots to draw: with `at`, the one nearest each of those times; else the first, the
+/// last, and evenly spaced between (at most [`MAX_PICTURES`]), for a standing wave the one at
+/// T_lin/4 too (the paper's Figs 2, 4).
+fn pick(entries: &[(f64, String)], quarter: Option<f64>, at: &[f64]) -> Vec<usize> {
     let n = entries.len();
     if n == 0 {
         return Vec::new();
+    }
+    if !at.is_empty() {
+        let nearest = |t: f64| {
+            (0..n)
+                .min_by(|&a, &b| {
+                    (entries[a].0 - t)
+                        .abs()
+                        .total_cmp(&(entries[b].0 - t).abs())
+                })
+                .expect("entries are not empty")
+        };
+        let mut pick: Vec<usize> = at.iter().map(|&t| nearest(t)).collect();
+        pick.sort_unstable();
+        pick.dedup();
+        return pick;
     }
     let k = MAX_PICTURES.min(n);
     let mut pick: Vec<usize> = if k == 1 {
@@ -40,11 +56,12 @@ fn pick(entries: &[(f64, String)], quarter: Option<f64>) -> Vec<usize> {
 /// Particle pictures of a run at its snapshot times: the vorticity where the decomposition wrote
 /// it (a symmetric scale), else the speed |u|; x and z to one scale, the walls and the solids
 /// drawn, and one colour range for all pictures of the run (the 99th percentile of |value| over
-/// them), so that two frames compare.
+/// them), so that two frames compare; `at` as in [`pick`].
 pub(crate) fn particle_plots(
     run: &RunData,
     out: &Path,
     prefix: &str,
+    at: &[f64],
 ) -> Result<Vec<PathBuf>, ReportError> {
     let pvd = run.dir.join("snapshots.pvd");
     let Ok(entries) = read_pvd(&pvd) else {
@@ -54,7 +71,7 @@ pub(crate) fn particle_plots(
     let d = &run.case.domain;
     // the frames first, for their common colour range
     let mut frames = Vec::new();
-    for i in pick(&entries, quarter) {
+    for i in pick(&entries, quarter, at) {
         let (t, file) = &entries[i];
         let path = run.dir.join(file);
         let data = read_vtu(&path).map_err(|e| input(&path, e))?;
@@ -171,11 +188,14 @@ fn capitalise(s: &str) -> String {
 }
 
 /// Options of `sph-energy plot`.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct PlotOptions {
     /// Width (in the case's time) of a centred moving average drawn over each gauge's raw
     /// pressure (impact pressures of SPH carry acoustic noise); none when `None`.
     pub gauge_filter: Option<f64>,
+    /// Times (the case's unit) whose nearest snapshots are drawn, instead of the evenly spaced
+    /// ones; empty: those.
+    pub at: Vec<f64>,
 }
 
 /// Plots of one run into `RUN_DIR/plots/`. Returns the PNG files (each has an SVG beside it).
@@ -252,7 +272,7 @@ pub fn plot_run_with(dir: &Path, opts: PlotOptions) -> Result<Vec<PathBuf>, Repo
     )?);
     files.extend(gauge_plot(&run, &out, &title, opts.gauge_filter)?);
     files.extend(structure_plots(&run, &out, &title)?);
-    files.extend(particle_plots(&run, &out, "")?);
+    files.extend(particle_plots(&run, &out, "", &opts.at)?);
     Ok(files)
 }
 
@@ -417,4 +437,24 @@ fn structure_plots(run: &RunData, out: &Path, title: &str) -> Result<Vec<PathBuf
         )?);
     }
     Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::pick;
+
+    /// Evenly spaced frames by default (first and last among them, the quarter period added);
+    /// with times, the nearest frame to each, once each, in order.
+    #[test]
+    fn frames_are_picked_evenly_or_at_the_times_asked() {
+        let entries: Vec<(f64, String)> =
+            (0..11).map(|k| (0.1 * k as f64, String::new())).collect();
+        assert_eq!(pick(&entries, None, &[]), vec![0, 2, 4, 6, 8, 10]);
+        assert_eq!(pick(&entries, Some(0.3), &[]), vec![0, 2, 3, 4, 6, 8, 10]);
+        assert_eq!(
+            pick(&entries, None, &[0.52, 0.04, 0.56, 7.0]),
+            vec![0, 5, 6, 10]
+        );
+        assert!(pick(&[], None, &[1.0]).is_empty());
+    }
 }

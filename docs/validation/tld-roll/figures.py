@@ -109,24 +109,30 @@ def faces_of(e):
 
 def faces_model(runs, te, the):
     """The runs with the faces' friction (`[faces]`, docs/theory.md §3.6; named LIQUID-DXmm-faces)
-    beside the same liquid and spacing without it: max |θ| and the indicator up to the shorter
-    run's end, and per drive period over the last four the faces' loss against the 2D liquid's."""
-    pairs = [(n[:-len("-faces")], n) for n in runs if n.endswith("-faces") and n[:-len("-faces")] in runs]
-    if not pairs:
+    beside the same liquid and spacing without it where that run reached 20 s: max |θ| and the
+    indicator up to the shorter run's end, and per drive period over the last four the faces'
+    loss against the 2D liquid's."""
+    faced = [n for n in runs if n.endswith("-faces")]
+    if not faced:
         return
     print("\nThe faces' friction as a model (the same time for both runs; J per metre of span per "
           "drive period over the last four):\n")
     print("| liquid, Δx | t_c | max \\|θ\\| without | indicator without | max \\|θ\\| with | "
           "indicator with | measured | faces' loss | viscous + walls' pressure work | δ-SPH's |")
     print("|---|---|---|---|---|---|---|---|---|---|")
-    for plain, faced in pairs:
-        a, b = runs[plain], runs[faced]
-        tc = min(a["t"][-1], b["t"][-1])
+    for name in faced:
+        plain, b = name[:-len("-faces")], runs[name]
+        a = runs.get(plain)
+        if a is not None and a["t"][-1] < 20.0:
+            a = None  # stopped before the roll had grown
+        tc = min(b["t"][-1], a["t"][-1]) if a is not None else b["t"][-1]
         empty = np.abs(the[te <= tc + 1e-9]).max()
         peak = lambda e: np.abs(e["tank_theta"][e["t"] <= tc + 1e-9]).max()  # noqa: E731
         meas = next((v for k, v in MEASURED.items() if plain.startswith(k)), None)
         per = lambda v: (np.interp(tc, b["t"], v) - np.interp(tc - 4 * T, b["t"], v)) / 4  # noqa: E731
-        print(f"| {plain} | {tc:.0f} s | {math.degrees(peak(a)):.2f}° | {100 * (1 - peak(a) / empty):.1f} % | "
+        without = (f"{math.degrees(peak(a)):.2f}° | {100 * (1 - peak(a) / empty):.1f} %"
+                   if a is not None else "— | —")
+        print(f"| {plain} | {tc:.0f} s | {without} | "
               f"{math.degrees(peak(b)):.2f}° | {100 * (1 - peak(b) / empty):.1f} % | "
               f"{'%.0f %%' % (100 * meas) if meas else 'between'} | {-per(faces_of(b)):.1f} | "
               f"{-per(b['dE_DB'] + b['dE_wall'] + b['dE_SGS']):.1f} | {-per(b['dE_delta']):.1f} |")

@@ -10,10 +10,9 @@ and matplotlib.
 
 An impact at Sensor 1 is a cluster of gauge readings above P_MIN, apart from the next by more
 than half a roll period; its peak is the largest reading (the gauge is read at every step), its
-1-ms peak the largest mean over 1 ms (the series interpolated on a 0.02-ms grid), its impulse
-the integral of the reading over ±IMPULSE_HALF around the peak. The energy an impact takes is
-what the liquid dissipates (its viscous term, δ-SPH, the walls' pressure work; docs/theory.md
-§2) over ±T/8 around the peak.
+1-ms and 5-ms peaks the largest running means over 1 and 5 ms (the series interpolated on a
+0.02-ms grid). The energy an impact takes is what the liquid dissipates (its viscous term,
+δ-SPH, the walls' pressure work; docs/theory.md §10.2) over ±T/8 around the peak.
 """
 import csv
 import sys
@@ -29,7 +28,6 @@ HERE = Path(__file__).resolve().parent
 DATA = HERE / "data"
 T = 1.6295  # the roll's period (s)
 P_MIN = 1000.0  # Pa: a reading above it is part of an impact
-IMPULSE_HALF = 0.02  # s
 MEASURED = (3710.0, 732.0)  # first peak at Sensor 1, water, mean and standard deviation (Pa)
 KEEP_E = ["t", "E_K", "tank_theta", "W_tank", "dE_DB", "dE_wall", "dE_delta", "residual"]
 KEEP_P = ["t", "S1_p", "S1_right_p"]
@@ -65,7 +63,7 @@ def runs():
 
 
 def impacts(t, p):
-    """The impacts in the series p(t): (peak time, peak, 1-ms peak, 5-ms peak, impulse) each."""
+    """The impacts in the series p(t): (peak time, peak, 1-ms peak, 5-ms peak) each."""
     above = np.flatnonzero(p > P_MIN)
     if above.size == 0:
         return []
@@ -86,9 +84,7 @@ def impacts(t, p):
         k = g[np.argmax(p[g])]
         tp = t[k]
         near = (grid > tp - 0.05) & (grid < tp + 0.05)
-        win = (grid > tp - IMPULSE_HALF) & (grid < tp + IMPULSE_HALF)
-        out.append((tp, p[k], mean_1ms[near].max(), mean_5ms[near].max(),
-                    np.trapezoid(pg[win], grid[win])))
+        out.append((tp, p[k], mean_1ms[near].max(), mean_5ms[near].max()))
     return out
 
 
@@ -111,8 +107,7 @@ def main():
     rs = runs()
     order = sorted(rs, key=lambda n: (("-c" in n), -dx_of(n)))
     print("| run | Δx (mm) | rows | impact | t (s) | peak (kPa) | 1-ms peak (kPa) | 5-ms peak (kPa) "
-          "| impulse ±20 ms (Pa s) | lost ±T/8 (J/m) | of it viscous | δ-SPH | walls | "
-          "E_K before (J/m) |")
+          "| lost ±T/8 (J/m) | of it viscous | δ-SPH | walls | E_K before (J/m) | lost / E_K before |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     table = {}
     for n in order:
@@ -120,24 +115,31 @@ def main():
         imp = impacts(pr["t"], pr["S1_p"])[:4]
         table[n] = imp
         d = lost(e)
-        for i, (tp, pk, pk1, pk5, J) in enumerate(imp):
+        for i, (tp, pk, pk1, pk5) in enumerate(imp):
             a, b = tp - T / 8, tp + T / 8
             part = [-(at(e, k, b) - at(e, k, a)) for k in ("dE_DB", "dE_delta", "dE_wall")]
+            took = float(np.interp(b, e["t"], d) - np.interp(a, e["t"], d))
             print(f"| {n} | {dx_of(n):g} | {round(93 / dx_of(n))} | {i + 1} | {tp:.3f} | "
-                  f"{pk / 1e3:.2f} | {pk1 / 1e3:.2f} | {pk5 / 1e3:.2f} | {J:.1f} | "
-                  f"{float(np.interp(b, e['t'], d) - np.interp(a, e['t'], d)):.2f} | "
-                  f"{part[0]:.2f} | {part[1]:.2f} | {part[2]:.2f} | {at(e, 'E_K', a):.2f} |")
+                  f"{pk / 1e3:.2f} | {pk1 / 1e3:.2f} | {pk5 / 1e3:.2f} | {took:.2f} | "
+                  f"{part[0]:.2f} | {part[1]:.2f} | {part[2]:.2f} | {at(e, 'E_K', a):.2f} | "
+                  f"{took / at(e, 'E_K', a):.2f} |")
     print(f"\nmeasured (Sensor 1, first peak, 100 runs): {MEASURED[0] / 1e3:.2f} ± "
           f"{MEASURED[1] / 1e3:.2f} kPa")
-    print("\n| run | max |residual| (J/m) | W_tank at the end (J/m) | lost at the end (J/m) |")
-    print("|---|---|---|---|")
+    t_c = min(rs[n][0]["t"][-1] for n in order)
+    print(f"\n| run | max \\|residual\\| (J/m) | W_tank to {t_c:g} s (J/m) | lost to {t_c:g} s (J/m) "
+          "| of it δ-SPH |")
+    print("|---|---|---|---|---|")
     for n in order:
         e, _ = rs[n]
-        print(f"| {n} | {np.abs(e['residual']).max():.2e} | {e['W_tank'][-1]:.2f} | "
-              f"{lost(e)[-1]:.2f} |")
+        print(f"| {n} | {np.abs(e['residual']).max():.2e} | {at(e, 'W_tank', t_c):.2f} | "
+              f"{float(np.interp(t_c, e['t'], lost(e))):.2f} | {-at(e, 'dE_delta', t_c):.2f} |")
 
     fig, axes = plt.subplots(2, 4, figsize=(14, 6.5), sharey="row")
-    ref = table[order[-1] if "-c" not in order[-1] else order[0]]
+    finest = min((n for n in order if "-c" not in n), key=dx_of)
+    ref = table[finest]
+    fp = rs[finest][1]
+    grid = np.arange(fp["t"][0], fp["t"][-1], 2e-5)
+    mean5 = np.convolve(np.interp(grid, fp["t"], fp["S1_p"]), np.ones(250) / 250, mode="same")
     for n in order:
         e, pr = rs[n]
         style = dict(lw=0.8, ls="--" if "-c" in n else "-")
@@ -147,6 +149,10 @@ def main():
             axes[0, i].plot(1e3 * (pr["t"][win] - tp), pr["S1_p"][win] / 1e3, label=n, **style)
             axes[0, i].set_title(f"impact {i + 1} (t ≈ {tp:.2f} s)")
             axes[0, i].set_xlabel("t − t_peak of the finest run (ms)")
+    for i in range(min(4, len(ref))):
+        win = (grid > ref[i][0] - 0.08) & (grid < ref[i][0] + 0.12)
+        axes[0, i].plot(1e3 * (grid[win] - ref[i][0]), mean5[win] / 1e3, color="k", lw=1.6,
+                        label=f"{finest}, 5-ms mean")
     for i in range(4):
         axes[0, i].axhspan((MEASURED[0] - MEASURED[1]) / 1e3, (MEASURED[0] + MEASURED[1]) / 1e3,
                            color="0.85", zorder=0)

@@ -98,7 +98,8 @@ def cycles(e):
         b = min(b, len(t) - 1)
         d = lambda v: v[b] - v[a]  # noqa: E731
         out.append((k + 1, d(drive), d(damp), d(e["W_tank"]), d(lost_liquid), d(e["dE_DB"]),
-                    d(e["dE_delta"]), d(e["dE_wall"]), d(e["dE_rig"]), d(e["dE_SGS"])))
+                    d(e["dE_delta"]), d(e["dE_wall"]), d(e["dE_rig"]), d(e["dE_SGS"]),
+                    d(faces_of(e))))
     return out
 
 
@@ -292,13 +293,15 @@ def main():
     print("\nPer drive period, J per metre of span (× 0.062 for the tank):")
     for name, e in runs.items():
         print(f"\n{name}\n\n| period | drive in | friction + damper | liquid took (W_tank) | "
-              "liquid lost | of it viscous | sub-grid | δ-SPH | walls | ΔE_rig | dissipated / in |")
-        print("|---|---|---|---|---|---|---|---|---|---|---|")
+              "liquid lost | of it viscous | sub-grid | δ-SPH | walls | faces | ΔE_rig | "
+              "dissipated / in |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|")
         for c in cycles(e)[-4:]:
             ratio = (c[2] + c[4]) / c[1] if c[1] else float("nan")
             print("| " + " | ".join([str(c[0])] + [f"{v:.2f}" for v in c[1:5]]
                                      + [f"{-c[5]:.2f}", f"{-c[9]:.2f}", f"{-c[6]:.2f}",
-                                        f"{-c[7]:.2f}", f"{c[8]:.2f}", f"{ratio:.3f}"]) + " |")
+                                        f"{-c[7]:.2f}", f"{-c[10]:.2f}", f"{c[8]:.2f}",
+                                        f"{ratio:.3f}"]) + " |")
     # the roll: per liquid its finest 2D run and its finest run with the faces' friction, the
     # measured indicator as the level the roll should stay under
     fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)

@@ -105,6 +105,17 @@ fn a_resumed_packed_run_does_not_pack_again() {
 /// periodic checkpoint does not change the run either.
 #[test]
 fn a_resumed_run_is_bitwise_the_uninterrupted_run() {
+    resumed_run_is_bitwise(None, "restart");
+}
+
+/// The same with the gauge read at every step (`time.probe_interval = 0`): probes.csv, cut back
+/// to the checkpoint and continued, is bitwise that of the uninterrupted run.
+#[test]
+fn a_resumed_run_with_gauges_at_every_step_is_bitwise_the_same() {
+    resumed_run_is_bitwise(Some(0.0), "restart-pi");
+}
+
+fn resumed_run_is_bitwise(probe_interval: Option<f64>, tag: &str) {
     let mut sw = StandingWave::new(250.0, 0.3, 24);
     sw.t_end_over_t_lin = Some(0.3);
     sw.snapshot_every_t_lin = 0.1;
@@ -117,11 +128,12 @@ fn a_resumed_run_is_bitwise_the_uninterrupted_run() {
         at: Some([0.5 * (d.x[0] + d.x[1]), z0 + 0.05]),
         segment: None,
     });
-    let a = tmp("restart-a");
+    case.time.probe_interval = probe_interval;
+    let a = tmp(&format!("{tag}-a"));
     let full = run(&case, &RunConfig::new(&a), &mut Quiet).unwrap();
     assert!(full.steps > 10);
 
-    let b = tmp("restart-b");
+    let b = tmp(&format!("{tag}-b"));
     let flag = Arc::new(AtomicBool::new(false));
     let cfg = RunConfig {
         checkpoint_every: Some(CheckpointEvery::Simulated(0.05)),

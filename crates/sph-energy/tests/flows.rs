@@ -302,15 +302,7 @@ fn a_flow_from_rest_is_normalised_by_the_energy_it_exchanged() {
     case.time.energy_interval = 0.01;
     case.time.snapshot_interval = 0.0;
     case.initial.p = "rho0*c0^2*(exp(-g*(z - 0.5)/c0^2) - 1)".into();
-    let dir = std::env::temp_dir().join(format!("sph-energy-dam-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let cfg = sph_energy::run::RunConfig {
-        snapshots: false,
-        decomposition: false,
-        ..sph_energy::run::RunConfig::new(&dir)
-    };
-    let s = sph_energy::run::run(&case, &cfg, &mut sph_energy::run::Quiet).unwrap();
-    let rows = sph_energy::records::EnergyRow::read(&dir.join("energy.csv")).unwrap();
+    let (s, rows) = common::run_rows(&case, "dam", false);
     let released = rows.iter().map(|r| r.e_p.abs()).fold(0.0, f64::max);
     assert!(released > 1e-3, "{released}");
     assert_eq!(s.e_m0, 0.0);
@@ -324,5 +316,4 @@ fn a_flow_from_rest_is_normalised_by_the_energy_it_exchanged() {
     let last = rows.last().unwrap().residual;
     assert!(last.abs() < 1e-3, "{last}");
     assert!(s.max_abs_residual < 0.05, "{}", s.max_abs_residual);
-    let _ = std::fs::remove_dir_all(dir);
 }

@@ -8,7 +8,7 @@ use sph_energy::analytic::sloshing::{RectTank, first_harmonic};
 use sph_energy::case::SignalSpec;
 
 mod common;
-use common::{load_case, run_rows};
+use common::{load_case, run_in_dir, run_rows};
 
 /// Roll θ = θ0 r(t) sin ωt about the bottom's centre (z_O = −d), ω = 0.6 ω₁, θ0 = 0.004 (the
 /// walls move 0.002 L at the still surface, as the sway test's), ν = 1e-4, L/Δx = 40, four
@@ -94,15 +94,7 @@ fn the_lateral_impact_closes_its_budget() {
     let mut case = load_case("spheric10_water.toml");
     case.particles.dx = 0.009;
     case.time.t_end = 2.6;
-    let dir = std::env::temp_dir().join(format!("sph-energy-s10-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let cfg = sph_energy::run::RunConfig {
-        snapshots: false,
-        decomposition: false,
-        ..sph_energy::run::RunConfig::new(&dir)
-    };
-    let s = sph_energy::run::run(&case, &cfg, &mut sph_energy::run::Quiet).unwrap();
-    let rows = sph_energy::records::EnergyRow::read(&dir.join("energy.csv")).unwrap();
+    let (dir, s, rows) = run_in_dir(&case, "s10", false);
     let (head, gauge) = sph_energy::output::read_csv(&dir.join("probes.csv")).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
     let w_tank = rows.last().unwrap().tank.unwrap().w_tank;

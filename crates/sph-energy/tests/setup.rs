@@ -457,14 +457,7 @@ at = [0.0, 0.3]
     let read = |tag: &str, extra: &str| {
         let text = base.replace("[time]", &format!("[time]\n{extra}"));
         let case = Case::from_toml(&text).unwrap();
-        let dir = std::env::temp_dir().join(format!("sph-energy-pi-{tag}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        let cfg = RunConfig {
-            snapshots: false,
-            decomposition: false,
-            ..RunConfig::new(&dir)
-        };
-        run(&case, &cfg, &mut Quiet).unwrap();
+        let (dir, _, _) = common::run_in_dir(&case, &format!("pi-{tag}"), false);
         let energy = std::fs::read(dir.join("energy.csv")).unwrap();
         let (_, rows) = sph_energy::output::read_csv(&dir.join("probes.csv")).unwrap();
         let _ = std::fs::remove_dir_all(&dir);

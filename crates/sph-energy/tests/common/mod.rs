@@ -74,13 +74,15 @@ pub fn unit_state(
     }
 }
 
-/// Run `case` quietly in a temporary directory (no snapshots; the decomposition as asked) and
-/// return its summary and energy rows; the directory is removed.
-pub fn run_rows(
+/// Run `case` quietly in a fresh temporary directory named by `tag` (no snapshots; the
+/// decomposition as asked): the directory, for its other files (the caller removes it), the
+/// summary and the energy rows.
+pub fn run_in_dir(
     case: &sph_energy::case::Case,
     tag: &str,
     decomposition: bool,
 ) -> (
+    std::path::PathBuf,
     sph_energy::records::Summary,
     Vec<sph_energy::records::EnergyRow>,
 ) {
@@ -93,6 +95,19 @@ pub fn run_rows(
     };
     let s = sph_energy::run::run(case, &cfg, &mut sph_energy::run::Quiet).unwrap();
     let rows = sph_energy::records::EnergyRow::read(&dir.join("energy.csv")).unwrap();
+    (dir, s, rows)
+}
+
+/// [`run_in_dir`] with the directory removed: the summary and the energy rows.
+pub fn run_rows(
+    case: &sph_energy::case::Case,
+    tag: &str,
+    decomposition: bool,
+) -> (
+    sph_energy::records::Summary,
+    Vec<sph_energy::records::EnergyRow>,
+) {
+    let (dir, s, rows) = run_in_dir(case, tag, decomposition);
     let _ = std::fs::remove_dir_all(dir);
     (s, rows)
 }

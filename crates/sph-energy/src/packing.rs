@@ -5,9 +5,10 @@
 //! the case's initial velocities set there, and every budget term zero.
 
 use crate::diagnostics::energy::kinetic_energy;
-use crate::integrator::{Rk4, TimeStepControl};
+use crate::integrator::{Rk4, TimeStepControl, nd};
 use crate::neighbours::NeighbourError;
 use crate::particles::State;
+use crate::scheme::nd::{SchemeNd, WorkspaceNd};
 use crate::scheme::{Scheme, Workspace};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -57,21 +58,51 @@ pub fn settle(
     dx: f64,
     progress: SettlingProgress,
 ) -> Result<(State, PackingReport), NeighbourError> {
+    let (mut rk, mut ws) = (Rk4::new(false), Workspace::default());
+    settle_on(start, s, dx, progress, |st| {
+        Ok(rk.step(scheme, &mut ws, st, control, f64::INFINITY)?.dt)
+    })
+}
+
+/// [`settle`] for the scheme in `D` dimensions ([`crate::scheme::nd`]).
+pub fn settle_nd<const D: usize>(
+    scheme: &SchemeNd<D>,
+    control: &TimeStepControl,
+    start: &State<D>,
+    s: &Settling,
+    dx: f64,
+    progress: SettlingProgress,
+) -> Result<(State<D>, PackingReport), NeighbourError> {
+    let (mut ws, mut stages) = (WorkspaceNd::default(), nd::StagesNd::default());
+    settle_on(start, s, dx, progress, |st| {
+        Ok(nd::step(scheme, &mut ws, &mut stages, st, control, f64::INFINITY)?.dt)
+    })
+}
+
+/// The settling of `start` in `D` dimensions, `step` advancing a state by one step of the
+/// scheme and returning its Δt.
+fn settle_on<const D: usize>(
+    start: &State<D>,
+    s: &Settling,
+    dx: f64,
+    progress: SettlingProgress,
+    mut step: impl FnMut(&mut State<D>) -> Result<f64, NeighbourError>,
+) -> Result<(State<D>, PackingReport), NeighbourError> {
     let clock = Instant::now();
     let mut st = start.clone();
-    st.vel.iter_mut().for_each(|u| *u = [0.0; 2]);
-    let (mut rk, mut ws) = (Rk4::new(false), Workspace::default());
+    st.vel.iter_mut().for_each(|u| *u = [0.0; D]);
     let (mut t, mut steps, mut next_report) = (0.0, 0u64, 0.0);
     let (converged, ratio) = loop {
-        let info = rk.step(scheme, &mut ws, &mut st, control, f64::INFINITY)?;
-        t += info.dt;
+        let dt = step(&mut st)?;
+        t += dt;
         steps += 1;
         // the tank and its structure held where they start: the settling has no time of its own
         (st.t, st.rig) = (start.t, start.rig);
-        let damp = (-info.dt / s.damping_time).exp();
+        let damp = (-dt / s.damping_time).exp();
         for u in &mut st.vel {
-            u[0] *= damp;
-            u[1] *= damp;
+            for x in u.iter_mut() {
+                *x *= damp;
+            }
         }
         let ratio = kinetic_energy(&st.vel, &st.mass) / s.energy_scale;
         if t >= next_report {
@@ -90,7 +121,7 @@ pub fn settle(
     };
     progress(t, s.max_time, ratio);
     let max_displacement = displacement(&st, start, dx);
-    st.vel.iter_mut().for_each(|u| *u = [0.0; 2]);
+    st.vel.iter_mut().for_each(|u| *u = [0.0; D]);
     st.e.iter_mut().for_each(|e| *e = 0.0);
     st.acc = Default::default();
     Ok((
@@ -107,11 +138,15 @@ pub fn settle(
 }
 
 /// The largest displacement of a particle from `start`, in Δx.
-fn displacement(st: &State, start: &State, dx: f64) -> f64 {
+fn displacement<const D: usize>(st: &State<D>, start: &State<D>, dx: f64) -> f64 {
     st.pos
         .iter()
         .zip(&start.pos)
-        .map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1]))
+        .map(|(p, q)| {
+            // (hypot in 2D: the figure summary.json has always had)
+            let d: [f64; D] = std::array::from_fn(|a| p[a] - q[a]);
+            d[1..].iter().fold(d[0].abs(), |a, &b| a.hypot(b))
+        })
         .fold(0.0, f64::max)
         / dx
 }

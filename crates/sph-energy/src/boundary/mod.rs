@@ -11,6 +11,7 @@ pub mod contact;
 pub mod dummy;
 pub mod dummy_lanes;
 pub mod mirror;
+pub mod walls_nd;
 
 use std::sync::Arc;
 

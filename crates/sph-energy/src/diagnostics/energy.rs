@@ -4,14 +4,14 @@
 use crate::ledger::Budget;
 use crate::motion::Tank;
 use crate::particles::State;
-use crate::particles::Vec2;
+use crate::particles::{DIM, Vec2, Vector};
 use crate::scheme::Physics;
 
 /// What is fixed at t = 0.
 #[derive(Debug, Clone, PartialEq)]
-pub struct EnergyOrigin {
+pub struct EnergyOrigin<const D: usize = DIM> {
     /// Initial positions (unwrapped), for ΔE_P.
-    pub pos0: Vec<Vec2>,
+    pub pos0: Vec<Vector<D>>,
     /// E_C(0) (eq. IV.30), for ΔE_C.
     pub e_c0: f64,
     /// E_M0 = E_K0, with E_P(0) := 0 (paper §V).
@@ -133,7 +133,7 @@ pub struct Energies {
 }
 
 /// E_C = c0² Σ m [ln(ρ/ρ0) + ρ0/ρ - 1]   (eq. IV.30), written with ln_1p for accuracy near ρ0.
-pub fn compressible_energy(ph: &Physics, rho: &[f64], mass: &[f64]) -> f64 {
+pub fn compressible_energy<const D: usize>(ph: &Physics<D>, rho: &[f64], mass: &[f64]) -> f64 {
     let c2 = ph.c0 * ph.c0;
     rho.iter()
         .zip(mass)
@@ -146,16 +146,27 @@ pub fn compressible_energy(ph: &Physics, rho: &[f64], mass: &[f64]) -> f64 {
         * c2
 }
 
-/// E_K = Σ ½ m |u|²   (eq. IV.26).
-pub fn kinetic_energy(vel: &[Vec2], mass: &[f64]) -> f64 {
+/// E_K = Σ ½ m |u|²   (eq. IV.26), |u|² summed from the first axis on.
+pub fn kinetic_energy<const D: usize>(vel: &[Vector<D>], mass: &[f64]) -> f64 {
     vel.iter()
         .zip(mass)
-        .map(|(u, &m)| 0.5 * m * (u[0] * u[0] + u[1] * u[1]))
+        .map(|(u, &m)| 0.5 * m * norm2(*u))
         .sum()
 }
 
-impl EnergyOrigin {
-    pub fn new(state: &State, ph: &Physics) -> Self {
+/// |u|², summed from the first axis on (in 2D u_x² + u_z², the order the budget has always had).
+#[inline(always)]
+fn norm2<const D: usize>(u: Vector<D>) -> f64 {
+    let mut s = u[0] * u[0];
+    for k in 1..D {
+        s += u[k] * u[k];
+    }
+    s
+}
+
+impl<const D: usize> EnergyOrigin<D> {
+    /// The origin of `state` (E_M0 = E_K(0), E_C(0), the positions); no tank.
+    pub fn new(state: &State<D>, ph: &Physics<D>) -> Self {
         let e_m0 = kinetic_energy(&state.vel, &state.mass);
         let e_c0 = compressible_energy(ph, &state.rho, &state.mass);
         Self {
@@ -166,6 +177,50 @@ impl EnergyOrigin {
         }
     }
 
+    /// The energies of the tank frame (eq. IV.33 with ΔE_ext).
+    pub fn frame_energies(
+        &self,
+        state: &State<D>,
+        ph: &Physics<D>,
+        scale: &mut EnergyScale,
+    ) -> Energies {
+        let g = ph.gravity;
+        let e_k = kinetic_energy(&state.vel, &state.mass);
+        let e_p = -state
+            .pos
+            .iter()
+            .zip(&self.pos0)
+            .zip(&state.mass)
+            .map(|((r, r0), &m)| m * dot_delta(g, *r, *r0))
+            .sum::<f64>();
+        let e_c = compressible_energy(ph, &state.rho, &state.mass) - self.e_c0;
+        let e_i = state.e.iter().zip(&state.mass).map(|(e, m)| e * m).sum();
+        let a = state.acc;
+        let mut e = Energies {
+            t: state.t,
+            e_k,
+            e_p,
+            e_c,
+            e_i,
+            budget: a,
+            tank: None,
+            residual: 0.0,
+            residual_internal: 0.0,
+            e_w: 0.0,
+        };
+        scale.update(&e);
+        let s = scale.value();
+        if s > 0.0 {
+            // (IV.33) and (IV.32), the terms in the ledger's order (the δ-SPH and the frame's
+            // terms after the paper's: subtracting their zeros leaves its sums as they were)
+            e.residual = (a.less(e_k + e_p + e_c, |t| t.mechanical) - self.e_m0) / s;
+            e.residual_internal = (a.less(e_k + e_p + e_i, |t| t.internal) - self.e_m0) / s;
+        }
+        e
+    }
+}
+
+impl EnergyOrigin {
     /// The origin with the lab-frame budget of `tank` (`state` the initial state).
     pub fn with_tank(mut self, tank: Option<&Tank>, state: &State) -> Self {
         self.tank = tank.map(|t| {
@@ -214,41 +269,14 @@ impl EnergyOrigin {
         }
         e
     }
+}
 
-    /// The energies of the tank frame (eq. IV.33 with ΔE_ext).
-    fn frame_energies(&self, state: &State, ph: &Physics, scale: &mut EnergyScale) -> Energies {
-        let g = ph.gravity;
-        let e_k = kinetic_energy(&state.vel, &state.mass);
-        let e_p = -state
-            .pos
-            .iter()
-            .zip(&self.pos0)
-            .zip(&state.mass)
-            .map(|((r, r0), &m)| m * (g[0] * (r[0] - r0[0]) + g[1] * (r[1] - r0[1])))
-            .sum::<f64>();
-        let e_c = compressible_energy(ph, &state.rho, &state.mass) - self.e_c0;
-        let e_i = state.e.iter().zip(&state.mass).map(|(e, m)| e * m).sum();
-        let a = state.acc;
-        let mut e = Energies {
-            t: state.t,
-            e_k,
-            e_p,
-            e_c,
-            e_i,
-            budget: a,
-            tank: None,
-            residual: 0.0,
-            residual_internal: 0.0,
-            e_w: 0.0,
-        };
-        scale.update(&e);
-        let s = scale.value();
-        if s > 0.0 {
-            // (IV.33) and (IV.32), the terms in the ledger's order (the δ-SPH and the frame's
-            // terms after the paper's: subtracting their zeros leaves its sums as they were)
-            e.residual = (a.less(e_k + e_p + e_c, |t| t.mechanical) - self.e_m0) / s;
-            e.residual_internal = (a.less(e_k + e_p + e_i, |t| t.internal) - self.e_m0) / s;
-        }
-        e
+/// g·(r − r0), summed from the first axis on.
+#[inline(always)]
+fn dot_delta<const D: usize>(g: Vector<D>, r: Vector<D>, r0: Vector<D>) -> f64 {
+    let mut s = g[0] * (r[0] - r0[0]);
+    for k in 1..D {
+        s += g[k] * (r[k] - r0[k]);
     }
+    s
 }

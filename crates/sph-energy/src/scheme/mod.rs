@@ -17,6 +17,7 @@ pub mod faces;
 mod fluid_pairs;
 mod ghost_pairs;
 mod les;
+pub mod nd;
 mod rates;
 mod workspace;
 
@@ -39,24 +40,24 @@ use crate::neighbours::CellList;
 use crate::neighbours::NeighbourError;
 use crate::parallel::SetOnDrop;
 use crate::particles::RigState;
-use crate::particles::Vec2;
+use crate::particles::{DIM, Vec2, Vector};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 pub(crate) use fluid_pairs::LANES;
 
-/// Physical constants of the scheme.
+/// Physical constants of the scheme, in `D` dimensions (the solver's 2 by default).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Physics {
+pub struct Physics<const D: usize = DIM> {
     pub rho0: f64,
     pub c0: f64,
     /// Dynamic viscosity μ = ρ0 ν.
     pub mu: f64,
-    pub gravity: Vec2,
+    pub gravity: Vector<D>,
 }
 
-impl Physics {
+impl<const D: usize> Physics<D> {
     /// The constants of a fluid of kinematic viscosity ν (the scheme uses μ = ρ0 ν, eq. IV.24).
-    pub fn new(rho0: f64, c0: f64, nu: f64, gravity: Vec2) -> Self {
+    pub fn new(rho0: f64, c0: f64, nu: f64, gravity: Vector<D>) -> Self {
         Self {
             rho0,
             c0,

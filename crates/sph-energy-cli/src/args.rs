@@ -35,6 +35,9 @@ pub enum Command {
     },
     /// The paper's viscous standing wave (§V): build, optionally write as TOML, and run.
     StandingWave(StandingWaveArgs),
+    /// SPHERIC test 2 in 3D: the dam break against a box (Kleefsman et al. 2005), with the
+    /// energy budget, the height probes H1–H4 and the box's pressure sensors P1–P8.
+    Spheric2(Spheric2Args),
     /// The linear viscous reference solution (E_K, E_P, E_M, ΔE_ω, ΔE_FS divided by E_M0; t in
     /// √(H/g)), by either of two independent methods.
     Analytic(AnalyticArgs),
@@ -263,6 +266,43 @@ pub struct AnalyticArgs {
     /// Output CSV file.
     #[arg(long)]
     pub out: PathBuf,
+}
+
+#[derive(Args)]
+pub struct Spheric2Args {
+    /// Particles over the column's 0.55 m depth (Δx = 0.55/n).
+    #[arg(long, default_value_t = 20)]
+    pub per_column: usize,
+    /// End time, s.
+    #[arg(allow_negative_numbers = true, long = "t-end", default_value_t = 6.0)]
+    pub t_end: f64,
+    /// δ-SPH's δ (0: none).
+    #[arg(allow_negative_numbers = true, long, default_value_t = 0.1)]
+    pub delta: f64,
+    /// Speed of sound, m/s (default 10 √(2 g 0.55) = 32.9).
+    #[arg(allow_negative_numbers = true, long)]
+    pub c0: Option<f64>,
+    /// h/Δx.
+    #[arg(allow_negative_numbers = true, long, default_value_t = 2.0)]
+    pub h_over_dx: f64,
+    /// Acoustic Courant number C_a (docs/theory.md §4.3).
+    #[arg(allow_negative_numbers = true, long, default_value_t = 1.0)]
+    pub courant_acoustic: f64,
+    /// Seconds between energy rows.
+    #[arg(allow_negative_numbers = true, long, default_value_t = 0.01)]
+    pub energy_interval: f64,
+    /// Seconds between gauge rows (read at the first step end past each multiple).
+    #[arg(allow_negative_numbers = true, long, default_value_t = 0.001)]
+    pub gauge_interval: f64,
+    /// Seconds between snapshots.
+    #[arg(allow_negative_numbers = true, long, default_value_t = 0.1)]
+    pub snapshot_interval: f64,
+    /// The run directory.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Replace an earlier run in --out.
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Args)]

@@ -23,7 +23,7 @@ mod runs;
 mod sweep;
 
 use anyhow::{Context, Result, bail};
-use args::{AnalyticArgs, Cli, Command, StandingWaveArgs};
+use args::{AnalyticArgs, Cli, Command, Spheric2Args, StandingWaveArgs};
 use clap::Parser;
 use sph_energy::analytic::{InitKind, Method};
 use sph_energy::apps::standing_wave::StandingWave;
@@ -150,6 +150,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         }
         Command::Analyse { dir } => analyse(&dir)?,
         Command::StandingWave(a) => standing_wave(a)?,
+        Command::Spheric2(a) => spheric2(a)?,
     }
     Ok(())
 }
@@ -245,6 +246,50 @@ fn analyse(dir: &std::path::Path) -> Result<()> {
 }
 
 /// `standing-wave`: the paper's case from its parameters, written and/or run.
+fn spheric2(a: Spheric2Args) -> Result<()> {
+    use sph_energy::apps::spheric2::Spheric2;
+    use sph_energy::run::three_d::{Run3d, run_spheric2};
+    let positive = |v: f64, flag: &str| {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(anyhow::anyhow!("{flag} = {v}: must be a positive number"))
+        }
+    };
+    if a.per_column < 4 {
+        bail!("--per-column = {}: at least 4 particles over the column", a.per_column);
+    }
+    if !(a.delta.is_finite() && a.delta >= 0.0) {
+        bail!("--delta = {}: must be 0 or positive", a.delta);
+    }
+    let d = Spheric2::default();
+    let spec = Run3d {
+        case: Spheric2 {
+            per_column: a.per_column,
+            h_over_dx: positive(a.h_over_dx, "--h-over-dx")?,
+            c0: positive(a.c0.unwrap_or(d.c0), "--c0")?,
+            delta: a.delta,
+        },
+        t_end: positive(a.t_end, "--t-end")?,
+        energy_interval: positive(a.energy_interval, "--energy-interval")?,
+        gauge_interval: positive(a.gauge_interval, "--gauge-interval")?,
+        snapshot_interval: positive(a.snapshot_interval, "--snapshot-interval")?,
+        courant_acoustic: positive(a.courant_acoustic, "--courant-acoustic")?,
+        packing: false,
+    };
+    let s = run_spheric2(&spec, &a.out, a.force, &mut |line| eprintln!("{line}"))?;
+    println!(
+        "{}: {} particles, {} steps in {:.0} s; max |residual| {:.2e} (IV.33), {:.2e} (IV.32)",
+        a.out.display(),
+        s.particles,
+        s.steps,
+        s.wall_seconds,
+        s.max_residual,
+        s.max_residual_internal
+    );
+    Ok(())
+}
+
 fn standing_wave(a: StandingWaveArgs) -> Result<()> {
     let mut sw = StandingWave::new(a.re, a.eps, a.resolution);
     sw.init = a.init.into();

@@ -3,6 +3,7 @@
 //! paper's values, and hooks into the run driver, which calls [`app_of`] and knows no case by
 //! name. A new app goes in a module here and in [`APPS`].
 
+pub mod spheric2;
 pub mod standing_wave;
 
 use crate::analytic::RootError;

@@ -11,6 +11,7 @@
 pub mod dissipation;
 pub mod energy;
 pub mod free_surface;
+pub mod gauges_nd;
 pub mod mls;
 pub mod mls_quadratic;
 mod mls_sums;

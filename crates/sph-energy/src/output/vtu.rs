@@ -11,6 +11,8 @@ pub enum PointField<'a> {
     Scalar(&'a str, &'a [f64]),
     /// 2D vector (x, z) written as a 3-component vector (x, z, 0).
     Vector(&'a str, &'a [[f64; 2]]),
+    /// 3D vector (x, y, z).
+    Vector3(&'a str, &'a [[f64; 3]]),
     Id(&'a str, &'a [u64]),
     /// 0/1 flags (UInt8).
     Flag(&'a str, &'a [u8]),
@@ -29,8 +31,9 @@ fn f64_bytes(v: impl Iterator<Item = f64>) -> Vec<u8> {
 }
 
 /// VTK XML UnstructuredGrid (.vtu) of particles as vertex cells, little-endian, base64 binary.
-/// Points are written as (x, z, 0) so that ParaView shows the x–z plane in its default 2D view.
-pub fn vtu_string(pos: &[[f64; 2]], fields: &[PointField]) -> String {
+/// 2D points are written as (x, z, 0) so that ParaView shows the x–z plane in its default 2D
+/// view; 3D points as they are.
+pub fn vtu_string<const D: usize>(pos: &[[f64; D]], fields: &[PointField]) -> String {
     let n = pos.len();
     let mut s = String::new();
     s.push_str("<?xml version=\"1.0\"?>\n");
@@ -56,6 +59,14 @@ pub fn vtu_string(pos: &[[f64; 2]], fields: &[PointField]) -> String {
                     b64_block(&f64_bytes(v.iter().flat_map(|a| [a[0], a[1], 0.0])))
                 );
             }
+            PointField::Vector3(name, v) => {
+                assert_eq!(v.len(), n);
+                let _ = writeln!(
+                    s,
+                    "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"3\" format=\"binary\">\n{}\n</DataArray>",
+                    b64_block(&f64_bytes(v.iter().flatten().copied()))
+                );
+            }
             PointField::Id(name, v) => {
                 assert_eq!(v.len(), n);
                 let bytes: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
@@ -79,7 +90,10 @@ pub fn vtu_string(pos: &[[f64; 2]], fields: &[PointField]) -> String {
     let _ = writeln!(
         s,
         "<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"binary\">\n{}\n</DataArray>",
-        b64_block(&f64_bytes(pos.iter().flat_map(|p| [p[0], p[1], 0.0])))
+        b64_block(&f64_bytes(
+            pos.iter()
+                .flat_map(|p| std::array::from_fn::<f64, 3, _>(|a| p.get(a).copied().unwrap_or(0.0)))
+        ))
     );
     s.push_str("</Points>\n<Cells>\n");
     let conn: Vec<u8> = (0..n as u64).flat_map(|i| i.to_le_bytes()).collect();

@@ -14,6 +14,7 @@ mod driver;
 mod gauges;
 pub mod health;
 mod rows;
+pub mod three_d;
 
 use crate::case::Case;
 use crate::case::CaseError;

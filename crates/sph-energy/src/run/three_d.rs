@@ -1,0 +1,274 @@
+//! The run of SPHERIC test 2 in 3D ([`crate::apps::spheric2`]): the settled column released at
+//! t = 0, RK4 steps of the 3D scheme, and in the run directory `energy.csv` (the energies, every
+//! term of the ledger and the closures IV.32–33 every `energy_interval`), `gauges.csv` (H1–H4 and
+//! P1–P8 at the first step end past each multiple of `gauge_interval`), `snapshots/*.vtu` with
+//! `snapshots.pvd` (ParaView) and `summary.json`.
+
+use super::RunError;
+use super::dir;
+use crate::apps::spheric2::{self, Spheric2};
+use crate::diagnostics::energy::{Energies, EnergyOrigin, EnergyScale};
+use crate::diagnostics::gauges_nd;
+use crate::integrator::nd::{self as ind, StagesNd};
+use crate::kernel::WendlandC2;
+use crate::ledger::Budget;
+use crate::neighbours::CellList;
+use crate::output::{Collection as Pvd, CsvSeries, PointField, atomic_write, format_f64, vtu_string};
+use crate::packing::{self, Settling};
+use crate::particles::State;
+use crate::scheme::nd::{SchemeNd, WorkspaceNd};
+use std::path::Path;
+use std::time::Instant;
+
+/// What to run and write.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Run3d {
+    pub case: Spheric2,
+    pub t_end: f64,
+    pub energy_interval: f64,
+    pub gauge_interval: f64,
+    pub snapshot_interval: f64,
+    /// The acoustic Courant number C_a (docs/theory.md §4.3).
+    pub courant_acoustic: f64,
+    /// Settle the column under gravity before t = 0 (docs/theory.md §4.4); off by default (the
+    /// column's free side has no door to settle against).
+    pub packing: bool,
+}
+
+impl Default for Run3d {
+    fn default() -> Self {
+        Self {
+            case: Spheric2::default(),
+            t_end: 6.0,
+            energy_interval: 0.01,
+            gauge_interval: 0.001,
+            snapshot_interval: 0.1,
+            courant_acoustic: 1.0,
+            packing: false,
+        }
+    }
+}
+
+/// What the run ended with (summary.json).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Summary3d {
+    pub particles: usize,
+    pub wall_particles: usize,
+    pub dx: f64,
+    pub h: f64,
+    pub c0: f64,
+    pub delta: f64,
+    pub steps: u64,
+    pub wall_seconds: f64,
+    pub packing: Option<packing::PackingReport>,
+    /// The energies at the end (ΔE_X of every ledger term in `budget`).
+    pub end: Energies,
+    /// The largest |residual| of the closures (IV.33 mechanical, IV.32 internal) over the run.
+    pub max_residual: f64,
+    pub max_residual_internal: f64,
+}
+
+fn io(path: &Path) -> impl Fn(std::io::Error) -> RunError + '_ {
+    move |source| RunError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+/// The columns of energy.csv: the energies, each ledger term's integral, the closures.
+fn energy_header() -> Vec<&'static str> {
+    let mut h = vec!["t", "E_K", "dE_P", "dE_C", "E_I"];
+    h.extend(Budget::TERMS.iter().map(|t| t.energy));
+    h.extend(["residual", "residual_internal"]);
+    h
+}
+
+fn energy_row(e: &Energies) -> Vec<String> {
+    let mut r: Vec<f64> = vec![e.t, e.e_k, e.e_p, e.e_c, e.e_i];
+    r.extend(e.budget.values());
+    r.extend([e.residual, e.residual_internal]);
+    r.into_iter().map(format_f64).collect()
+}
+
+/// The gauges' readings of `state`: H1–H4, then P1–P8.
+fn gauge_row(
+    scheme: &SchemeNd<3>,
+    state: &State<3>,
+    cells: &mut CellList<3>,
+    kernel: &WendlandC2,
+) -> Result<Vec<f64>, RunError> {
+    cells
+        .build(&state.pos, &scheme.domain, kernel.support())
+        .map_err(|source| RunError::Neighbours {
+            step: 0,
+            t: state.t,
+            source,
+        })?;
+    let vol: Vec<f64> = state.mass.iter().zip(&state.rho).map(|(m, r)| m / r).collect();
+    let p: Vec<f64> = state.rho.iter().map(|&r| scheme.physics.pressure(r)).collect();
+    let step = 0.25 * kernel.h;
+    let mut row: Vec<f64> = spheric2::HEIGHTS
+        .iter()
+        .map(|&(_, x)| gauges_nd::water_height([x, 0.5, 0.0], 1.0, step, cells, kernel, &vol))
+        .collect();
+    row.extend(spheric2::Spheric2::sensors().iter().map(|(_, r)| {
+        gauges_nd::wall_pressure(*r, scheme.physics.gravity, cells, kernel, &vol, &p, &state.rho)
+    }));
+    Ok(row)
+}
+
+/// Run SPHERIC test 2 into `out` (a fresh run directory, or one replaced with `force`),
+/// `progress` told (t, t_end, steps) now and then.
+pub fn run_spheric2(
+    spec: &Run3d,
+    out: &Path,
+    force: bool,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Summary3d, RunError> {
+    let _lock = dir::prepare_fresh(out, force)?;
+    let clock = Instant::now();
+    let (scheme, start) = spec.case.build();
+    let kernel = scheme.kernel;
+    let mut ctl = ind::control_of(&scheme);
+    ctl.courant_acoustic = spec.courant_acoustic;
+    let dx = spec.case.dx();
+    let nb = |step: u64, t: f64| move |source| RunError::Neighbours { step, t, source };
+    progress(&format!(
+        "SPHERIC test 2: {} particles, {} wall particles, dx = {dx:.4} m, h = {:.4} m",
+        start.len(),
+        scheme.walls.as_ref().map_or(0, |w| w.len()),
+        kernel.h
+    ));
+    let (mut state, report) = if spec.packing {
+        let t_g = (spheric2::DEPTH / 9.81f64).sqrt();
+        let m: f64 = start.mass.iter().sum();
+        // (the column's free side, where the door was, has no wall to settle against: the
+        // settling stops once a particle has moved Δx, and says so in the summary)
+        let s = Settling {
+            damping_time: 0.5 * t_g,
+            max_time: 4.0 * t_g,
+            tolerance: 1e-7,
+            energy_scale: m * 9.81 * spheric2::DEPTH,
+            max_displacement: 1.0,
+        };
+        let (st, r) = packing::settle_nd(&scheme, &ctl, &start, &s, dx, &mut |t, tm, ratio| {
+            progress(&format!("settling: {t:.3} of {tm:.3} s, E_K/(M g D) = {ratio:.2e}"))
+        })
+        .map_err(nb(0, 0.0))?;
+        (st, Some(r))
+    } else {
+        (start, None)
+    };
+    let origin = EnergyOrigin::new(&state, &scheme.physics);
+    let mut scale = EnergyScale::new(origin.e_m0);
+    let energy_path = out.join("energy.csv");
+    let mut energy = CsvSeries::create(&energy_path, &energy_header()).map_err(io(&energy_path))?;
+    let gauge_path = out.join("gauges.csv");
+    let mut gh: Vec<String> = vec!["t".into()];
+    gh.extend(spheric2::HEIGHTS.iter().map(|(n, _)| n.to_string()));
+    gh.extend(Spheric2::sensors().into_iter().map(|(n, _)| n));
+    let ghr: Vec<&str> = gh.iter().map(|s| s.as_str()).collect();
+    let mut gauges = CsvSeries::create(&gauge_path, &ghr).map_err(io(&gauge_path))?;
+    let snap_dir = out.join("snapshots");
+    std::fs::create_dir_all(&snap_dir).map_err(io(&snap_dir))?;
+    let mut pvd = Pvd::from_entries(Vec::new());
+    let mut cells = CellList::default();
+    let (mut ws, mut stages) = (WorkspaceNd::default(), StagesNd::default());
+    let (mut steps, mut next_e, mut next_g, mut next_s) = (0u64, 0.0, 0.0, 0.0);
+    let (mut max_res, mut max_res_i) = (0.0f64, 0.0f64);
+    let mut last_report = Instant::now();
+    let mut e = origin.frame_energies(&state, &scheme.physics, &mut scale);
+    loop {
+        let t = state.t;
+        if t >= next_e - 1e-12 {
+            e = origin.frame_energies(&state, &scheme.physics, &mut scale);
+            max_res = max_res.max(e.residual.abs());
+            max_res_i = max_res_i.max(e.residual_internal.abs());
+            energy.row(&energy_row(&e)).map_err(io(&energy_path))?;
+            next_e += spec.energy_interval;
+        }
+        if t >= next_g - 1e-12 {
+            let mut row = vec![t];
+            row.extend(gauge_row(&scheme, &state, &mut cells, &kernel)?);
+            let cells_txt: Vec<String> = row.into_iter().map(format_f64).collect();
+            gauges.row(&cells_txt).map_err(io(&gauge_path))?;
+            next_g = (t / spec.gauge_interval).floor() * spec.gauge_interval + spec.gauge_interval;
+        }
+        if t >= next_s - 1e-12 {
+            write_snapshot(&scheme, &state, &snap_dir, &mut pvd, out)?;
+            next_s += spec.snapshot_interval;
+        }
+        if t >= spec.t_end - 1e-12 {
+            break;
+        }
+        // a step never passes the next energy row (rows at exact times); gauges at step ends
+        let dt_max = (next_e.min(spec.t_end) - t).max(1e-12);
+        ind::step(&scheme, &mut ws, &mut stages, &mut state, &ctl, dt_max)
+            .map_err(nb(steps, t))?;
+        steps += 1;
+        if let Some(i) = (0..state.len()).find(|&i| !state.rho[i].is_finite() || state.rho[i] <= 0.0)
+        {
+            return Err(RunError::NonFinite {
+                step: steps,
+                t: state.t,
+                id: state.id[i],
+                what: format!("a density of {}", state.rho[i]),
+                kept: format!("the rows up to t = {} are in {}", e.t, out.display()),
+            });
+        }
+        if last_report.elapsed().as_secs_f64() > 10.0 {
+            progress(&format!(
+                "t = {:.4} of {} s, step {steps}, residual {:.2e}, {:.0} s",
+                state.t,
+                spec.t_end,
+                e.residual,
+                clock.elapsed().as_secs_f64()
+            ));
+            last_report = Instant::now();
+        }
+    }
+    let summary = Summary3d {
+        particles: state.len(),
+        wall_particles: scheme.walls.as_ref().map_or(0, |w| w.len()),
+        dx,
+        h: kernel.h,
+        c0: scheme.physics.c0,
+        delta: scheme.delta,
+        steps,
+        wall_seconds: clock.elapsed().as_secs_f64(),
+        packing: report,
+        end: e,
+        max_residual: max_res,
+        max_residual_internal: max_res_i,
+    };
+    let path = out.join("summary.json");
+    let text = serde_json::to_string_pretty(&summary).expect("the summary serialises");
+    atomic_write(&path, text.as_bytes()).map_err(io(&path))?;
+    Ok(summary)
+}
+
+/// snapshots/NNNNN.vtu of the fluid (velocity, pressure, density, id) and the PVD beside it.
+fn write_snapshot(
+    scheme: &SchemeNd<3>,
+    state: &State<3>,
+    snap_dir: &Path,
+    pvd: &mut Pvd,
+    out: &Path,
+) -> Result<(), RunError> {
+    let p: Vec<f64> = state.rho.iter().map(|&r| scheme.physics.pressure(r)).collect();
+    let name = format!("{:05}.vtu", pvd.entries().len());
+    let text = vtu_string(
+        &state.pos,
+        &[
+            PointField::Vector3("velocity", &state.vel),
+            PointField::Scalar("pressure", &p),
+            PointField::Scalar("density", &state.rho),
+            PointField::Id("id", &state.id),
+        ],
+    );
+    let path = snap_dir.join(&name);
+    atomic_write(&path, text.as_bytes()).map_err(io(&path))?;
+    pvd.push(state.t, format!("snapshots/{name}"));
+    let pp = out.join("snapshots.pvd");
+    pvd.write(&pp, &[]).map_err(io(&pp))
+}

@@ -257,7 +257,10 @@ fn spheric2(a: Spheric2Args) -> Result<()> {
         }
     };
     if a.per_column < 4 {
-        bail!("--per-column = {}: at least 4 particles over the column", a.per_column);
+        bail!(
+            "--per-column = {}: at least 4 particles over the column",
+            a.per_column
+        );
     }
     if !(a.delta.is_finite() && a.delta >= 0.0) {
         bail!("--delta = {}: must be 0 or positive", a.delta);

@@ -308,3 +308,141 @@ fn the_budget_closes_through_a_3d_dam_break() {
     let reached = state.pos.iter().map(|p| p[0]).fold(0.0, f64::max);
     assert!(reached > 0.45, "the front at x = {reached}");
 }
+
+/// The 2D state `s` extruded `ny` layers of spacing `dx` along y (axis 1): each particle
+/// repeated at y = (j + ½)Δx with mass m Δx (a 2D mass is per unit width) and no velocity
+/// across.
+fn extruded(s: &State<2>, ny: usize, dx: f64) -> State<3> {
+    let mut out = State::<3> {
+        pos: vec![],
+        vel: vec![],
+        rho: vec![],
+        e: vec![],
+        mass: vec![],
+        id: vec![],
+        t: s.t,
+        acc: Budget::default(),
+        rig: Default::default(),
+    };
+    for j in 0..ny {
+        let y = (j as f64 + 0.5) * dx;
+        for i in 0..s.len() {
+            out.pos.push([s.pos[i][0], y, s.pos[i][1]]);
+            out.vel.push([s.vel[i][0], 0.0, s.vel[i][1]]);
+            out.rho.push(s.rho[i]);
+            out.e.push(s.e[i]);
+            out.mass.push(s.mass[i] * dx);
+            out.id.push((j * s.len() + i) as u64);
+        }
+    }
+    out
+}
+
+/// The paper's standing wave (Re 125, ε 0.1, kH = 2π, periodic in x, no-slip dummy floor) at
+/// H/Δx = `n` and h = 2Δx in the plain 2D scheme, its energies per unit width every `every`
+/// up to `t_end` (E_K/E_M0, ΔE_DB/E_M0); extruded in y over `ny` layers with periodic sides in
+/// the 3D scheme when `ny` > 0.
+fn standing_wave(n: usize, ny: usize, t_end: f64, every: f64) -> Vec<(f64, f64, f64)> {
+    let mut sw = sph_energy::apps::standing_wave::StandingWave::new(125.0, 0.1, n);
+    sw.h_over_dx = 2.0;
+    let case = sw.case().unwrap();
+    let setup = case.build().unwrap();
+    let (sc, st) = (setup.scheme, setup.state);
+    let dx = case.particles.dx;
+    let mut d2 = sc.domain.clone();
+    d2.sides[1][0] = Side::NoSlip;
+    let layers = WallsNd::<2>::layers_for(sc.kernel.support(), dx);
+    let rows = |t_end: f64, f: &mut dyn FnMut(f64) -> (f64, f64)| {
+        let mut out = vec![];
+        let mut t = 0.0;
+        while t <= t_end + 1e-9 {
+            let (a, b) = f(t);
+            out.push((t, a, b));
+            t += every;
+        }
+        out
+    };
+    if ny == 0 {
+        let scheme = SchemeNd {
+            walls: Some(Arc::new(WallsNd::for_box(&d2, dx, layers))),
+            ..SchemeNd::new(sc.kernel, sc.physics, d2)
+        };
+        let mut state = st;
+        let (mut ws, mut stg) = (WorkspaceNd::default(), ind::StagesNd::default());
+        let ctl = ind::control_of(&scheme);
+        let origin = EnergyOrigin::new(&state, &scheme.physics);
+        let mut scale = EnergyScale::new(origin.e_m0);
+        rows(t_end, &mut |t| {
+            while state.t < t - 1e-12 {
+                let left = t - state.t;
+                ind::step(&scheme, &mut ws, &mut stg, &mut state, &ctl, left).unwrap();
+            }
+            let e = origin.frame_energies(&state, &scheme.physics, &mut scale);
+            (e.e_k / origin.e_m0, e.budget.db / origin.e_m0)
+        })
+    } else {
+        let width = ny as f64 * dx;
+        let d3 = Domain {
+            lo: [d2.lo[0], 0.0, d2.lo[1]],
+            hi: [d2.hi[0], width, d2.hi[1]],
+            sides: [d2.sides[0], [Side::Periodic; 2], d2.sides[1]],
+        };
+        let ph = sc.physics;
+        let scheme = SchemeNd {
+            walls: Some(Arc::new(WallsNd::for_box(&d3, dx, layers))),
+            ..SchemeNd::new(
+                WendlandC2::new(sc.kernel.h, 3),
+                Physics::new(ph.rho0, ph.c0, ph.nu(), [0.0, 0.0, ph.gravity[1]]),
+                d3,
+            )
+        };
+        let mut state = extruded(&st, ny, dx);
+        let (mut ws, mut stg) = (WorkspaceNd::default(), ind::StagesNd::default());
+        let ctl = ind::control_of(&scheme);
+        let origin = EnergyOrigin::new(&state, &scheme.physics);
+        let mut scale = EnergyScale::new(origin.e_m0);
+        rows(t_end, &mut |t| {
+            while state.t < t - 1e-12 {
+                let left = t - state.t;
+                ind::step(&scheme, &mut ws, &mut stg, &mut state, &ctl, left).unwrap();
+            }
+            let e = origin.frame_energies(&state, &scheme.physics, &mut scale);
+            (e.e_k / origin.e_m0, e.budget.db / origin.e_m0)
+        })
+    }
+}
+
+/// The standing wave extruded in y with periodic sides gives the 2D result per unit width:
+/// over 1.6 √(H/g) (a swing of E_K from its start to its next peak, 0.66 T_lin), E_K/E_M0 and
+/// ΔE_DB/E_M0 of the 3D run at H/Δx 20 differ from the 2D run's at 20 by less than half of what
+/// doubling the 2D resolution changes (the discretisation error: measured 0.17 and 0.10 of it).
+#[test]
+fn the_standing_wave_extruded_in_y_gives_the_2d_result_per_unit_width() {
+    let t_end = 1.6;
+    let (a, b, c) = (
+        standing_wave(20, 0, t_end, 0.1),
+        standing_wave(40, 0, t_end, 0.1),
+        standing_wave(20, 12, t_end, 0.1),
+    );
+    let gap = |f: fn(&(f64, f64, f64)) -> f64, x: &[(f64, f64, f64)], y: &[(f64, f64, f64)]| {
+        x.iter()
+            .zip(y)
+            .map(|(p, q)| (f(p) - f(q)).abs())
+            .fold(0.0, f64::max)
+    };
+    for (what, f) in [
+        (
+            "E_K",
+            (|r: &(f64, f64, f64)| r.1) as fn(&(f64, f64, f64)) -> f64,
+        ),
+        ("dE_DB", |r: &(f64, f64, f64)| r.2),
+    ] {
+        let (extruded, resolution) = (gap(f, &c, &a), gap(f, &b, &a));
+        assert!(
+            extruded < 0.5 * resolution,
+            "{what}: 3D against 2D {extruded:.4}, 2D at 40 against 20 {resolution:.4}"
+        );
+    }
+    // and the wave did swing: E_K fell below 0.1 and rose past 0.25 of E_M0
+    assert!(a.iter().any(|r| r.1 < 0.1) && a.iter().skip(8).any(|r| r.1 > 0.25));
+}

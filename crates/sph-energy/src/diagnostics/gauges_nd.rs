@@ -11,7 +11,12 @@ pub const WET: f64 = 0.5;
 
 /// The fill fraction at `r`: Σ_j V_j W(|r − r_j|) over the fluid of `cells` (`vol` its
 /// volumes in particle order).
-pub fn fill<const D: usize>(r: Vector<D>, cells: &CellList<D>, kernel: &WendlandC2, vol: &[f64]) -> f64 {
+pub fn fill<const D: usize>(
+    r: Vector<D>,
+    cells: &CellList<D>,
+    kernel: &WendlandC2,
+    vol: &[f64],
+) -> f64 {
     let mut s = 0.0;
     cells.for_each_neighbour(r, |j, _, r2| s += vol[j] * kernel.w_r2(r2));
     s
@@ -111,11 +116,27 @@ mod tests {
         let dry = water_height([0.9, 0.5, 0.0], 1.0, 0.25 * dx, &cells, &kernel, &vol);
         assert_eq!(dry, 0.0);
         // a sensor on the wall x = 0.5 (the lattice's end), 0.1 above the floor
-        let pw = wall_pressure([0.5, 0.5, 0.1], [0.0, 0.0, -g], &cells, &kernel, &vol, &p, &rho);
+        let pw = wall_pressure(
+            [0.5, 0.5, 0.1],
+            [0.0, 0.0, -g],
+            &cells,
+            &kernel,
+            &vol,
+            &p,
+            &rho,
+        );
         let expect = rho0 * g * (depth - 0.1);
         assert!((pw / expect - 1.0).abs() < 0.02, "{pw} {expect}");
         assert_eq!(
-            wall_pressure([0.9, 0.5, 0.1], [0.0, 0.0, -g], &cells, &kernel, &vol, &p, &rho),
+            wall_pressure(
+                [0.9, 0.5, 0.1],
+                [0.0, 0.0, -g],
+                &cells,
+                &kernel,
+                &vol,
+                &p,
+                &rho
+            ),
             0.0
         );
     }

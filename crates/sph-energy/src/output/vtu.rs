@@ -90,10 +90,13 @@ pub fn vtu_string<const D: usize>(pos: &[[f64; D]], fields: &[PointField]) -> St
     let _ = writeln!(
         s,
         "<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"binary\">\n{}\n</DataArray>",
-        b64_block(&f64_bytes(
-            pos.iter()
-                .flat_map(|p| std::array::from_fn::<f64, 3, _>(|a| p.get(a).copied().unwrap_or(0.0)))
-        ))
+        b64_block(&f64_bytes(pos.iter().flat_map(|p| std::array::from_fn::<
+            f64,
+            3,
+            _,
+        >(|a| {
+            p.get(a).copied().unwrap_or(0.0)
+        }))))
     );
     s.push_str("</Points>\n<Cells>\n");
     let conn: Vec<u8> = (0..n as u64).flat_map(|i| i.to_le_bytes()).collect();

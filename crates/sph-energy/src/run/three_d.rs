@@ -13,7 +13,9 @@ use crate::integrator::nd::{self as ind, StagesNd};
 use crate::kernel::WendlandC2;
 use crate::ledger::Budget;
 use crate::neighbours::CellList;
-use crate::output::{Collection as Pvd, CsvSeries, PointField, atomic_write, format_f64, vtu_string};
+use crate::output::{
+    Collection as Pvd, CsvSeries, PointField, atomic_write, format_f64, vtu_string,
+};
 use crate::packing::{self, Settling};
 use crate::particles::State;
 use crate::scheme::nd::{SchemeNd, WorkspaceNd};
@@ -104,15 +106,32 @@ fn gauge_row(
             t: state.t,
             source,
         })?;
-    let vol: Vec<f64> = state.mass.iter().zip(&state.rho).map(|(m, r)| m / r).collect();
-    let p: Vec<f64> = state.rho.iter().map(|&r| scheme.physics.pressure(r)).collect();
+    let vol: Vec<f64> = state
+        .mass
+        .iter()
+        .zip(&state.rho)
+        .map(|(m, r)| m / r)
+        .collect();
+    let p: Vec<f64> = state
+        .rho
+        .iter()
+        .map(|&r| scheme.physics.pressure(r))
+        .collect();
     let step = 0.25 * kernel.h;
     let mut row: Vec<f64> = spheric2::HEIGHTS
         .iter()
         .map(|&(_, x)| gauges_nd::water_height([x, 0.5, 0.0], 1.0, step, cells, kernel, &vol))
         .collect();
     row.extend(spheric2::Spheric2::sensors().iter().map(|(_, r)| {
-        gauges_nd::wall_pressure(*r, scheme.physics.gravity, cells, kernel, &vol, &p, &state.rho)
+        gauges_nd::wall_pressure(
+            *r,
+            scheme.physics.gravity,
+            cells,
+            kernel,
+            &vol,
+            &p,
+            &state.rho,
+        )
     }));
     Ok(row)
 }
@@ -152,7 +171,9 @@ pub fn run_spheric2(
             max_displacement: 1.0,
         };
         let (st, r) = packing::settle_nd(&scheme, &ctl, &start, &s, dx, &mut |t, tm, ratio| {
-            progress(&format!("settling: {t:.3} of {tm:.3} s, E_K/(M g D) = {ratio:.2e}"))
+            progress(&format!(
+                "settling: {t:.3} of {tm:.3} s, E_K/(M g D) = {ratio:.2e}"
+            ))
         })
         .map_err(nb(0, 0.0))?;
         (st, Some(r))
@@ -203,10 +224,10 @@ pub fn run_spheric2(
         }
         // a step never passes the next energy row (rows at exact times); gauges at step ends
         let dt_max = (next_e.min(spec.t_end) - t).max(1e-12);
-        ind::step(&scheme, &mut ws, &mut stages, &mut state, &ctl, dt_max)
-            .map_err(nb(steps, t))?;
+        ind::step(&scheme, &mut ws, &mut stages, &mut state, &ctl, dt_max).map_err(nb(steps, t))?;
         steps += 1;
-        if let Some(i) = (0..state.len()).find(|&i| !state.rho[i].is_finite() || state.rho[i] <= 0.0)
+        if let Some(i) =
+            (0..state.len()).find(|&i| !state.rho[i].is_finite() || state.rho[i] <= 0.0)
         {
             return Err(RunError::NonFinite {
                 step: steps,
@@ -255,7 +276,11 @@ fn write_snapshot(
     pvd: &mut Pvd,
     out: &Path,
 ) -> Result<(), RunError> {
-    let p: Vec<f64> = state.rho.iter().map(|&r| scheme.physics.pressure(r)).collect();
+    let p: Vec<f64> = state
+        .rho
+        .iter()
+        .map(|&r| scheme.physics.pressure(r))
+        .collect();
     let name = format!("{:05}.vtu", pvd.entries().len());
     let text = vtu_string(
         &state.pos,

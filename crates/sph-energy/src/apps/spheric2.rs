@@ -159,10 +159,12 @@ mod tests {
             ..Spheric2::default()
         };
         let (scheme, st) = s.build();
-        // mass ρ V of the column (within the compressible density's 0.1 %)
+        // the column's mass: ρ0 V compressed by the mean hydrostatic head, ρ0 V (1 + g D/(2 c0²))
+        // to first order
         let m: f64 = st.mass.iter().sum();
         let v = (COLUMN_X[1] - COLUMN_X[0]) * TANK[1] * DEPTH;
-        assert!((m / (1000.0 * v) - 1.0).abs() < 2e-3, "{m}");
+        let expect = 1000.0 * v * (1.0 + 9.81 * DEPTH / (2.0 * s.c0 * s.c0));
+        assert!((m / expect - 1.0).abs() < 1e-4, "{m} {expect}");
         let w = scheme.walls.as_ref().unwrap();
         assert_eq!(w.cuboids.len(), 1);
         assert_eq!(w.solid_at([0.75, 0.5, 0.1]), Some(0));

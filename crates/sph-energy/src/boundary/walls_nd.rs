@@ -230,8 +230,8 @@ impl<const D: usize> WallsNd<D> {
     }
 
     /// The wall particles with fluid in reach, with their extrapolated pressure and velocities
-    /// (module docs). `cells` is the fluid's cell list (over `pos`), `vel`, `p` and `rho` the
-    /// fluid's data in particle order, `g` the gravity the walls see.
+    /// (module docs). `cells` is the fluid's cell list, `vel`, `p` and `rho` the fluid's data in
+    /// its cell order, `g` the gravity the walls see.
     #[allow(clippy::too_many_arguments)]
     pub fn extrapolate(
         &self,
@@ -253,7 +253,7 @@ impl<const D: usize> WallsNd<D> {
             .map(|&rw| {
                 let (mut sw, mut sp, mut su) = (0.0, 0.0, [0.0; D]);
                 // d = r_w − r_f (minimum image)
-                cells.for_each_neighbour(rw, |f, d, r2| {
+                cells.for_each_sorted_neighbour(rw, |f, d, r2| {
                     let w = kernel.w_r2(r2);
                     let mut gd = g[0] * d[0];
                     for a in 1..D {

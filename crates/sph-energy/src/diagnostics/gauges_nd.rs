@@ -1,6 +1,7 @@
 //! Gauges of the scheme in `D` dimensions: the water height along a vertical line and the
 //! pressure at a point on a wall, from the fluid particles by kernel sums.
 
+use super::probes::DRY_FILL;
 use crate::kernel::WendlandC2;
 use crate::neighbours::CellList;
 use crate::particles::Vector;
@@ -58,8 +59,9 @@ pub fn water_height<const D: usize>(
 
 /// The pressure a sensor at `r` on a wall reads: the Shepard mean of the fluid pressure
 /// Σ_j p_j V_j W / Σ_j V_j W, with the hydrostatic head between each particle and the
-/// sensor added, p_j + ρ_j g·(r − r_j) (Adami et al. 2012 eq. 27's extrapolation to the wall);
-/// 0 where the kernel finds less than [`WET`]/4 of fluid (a dry sensor).
+/// sensor added, p_j + ρ_j g·(r − r_j) (Adami et al. 2012 eq. 27's extrapolation to the wall,
+/// the 2D gauges' formula, [`super::probes`]); 0 where Σ_j V_j W is below the 2D gauges'
+/// [`DRY_FILL`] (a flat wall's full fill is ½, a corner's ¼).
 #[allow(clippy::too_many_arguments)]
 pub fn wall_pressure<const D: usize>(
     r: Vector<D>,
@@ -77,7 +79,7 @@ pub fn wall_pressure<const D: usize>(
         sw += w;
         sp += (p[j] + rho[j] * gd) * w;
     });
-    if sw < 0.25 * WET { 0.0 } else { sp / sw }
+    if sw < DRY_FILL { 0.0 } else { sp / sw }
 }
 
 #[cfg(test)]

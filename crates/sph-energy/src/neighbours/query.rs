@@ -182,6 +182,13 @@ impl<const D: usize> CellList<D> {
     /// r_pj = r_p - r_j. The point itself is included (r² = 0) if `p` is one of the points.
     #[inline]
     pub fn for_each_neighbour(&self, p: [f64; D], mut f: impl FnMut(usize, [f64; D], f64)) {
+        self.for_each_sorted_neighbour(p, |k, d, r2| f(self.order[k], d, r2));
+    }
+
+    /// [`CellList::for_each_neighbour`] with j's position in the cell order
+    /// ([`CellList::order`]`[k]` = j): for passes over data gathered in that order.
+    #[inline]
+    pub fn for_each_sorted_neighbour(&self, p: [f64; D], mut f: impl FnMut(usize, [f64; D], f64)) {
         let pw = self.wrapped(p);
         self.for_each_cell(p, |range, shift| {
             let ps: [f64; D] = std::array::from_fn(|a| pw[a] - shift[a]);
@@ -190,7 +197,7 @@ impl<const D: usize> CellList<D> {
                 let d: [f64; D] = std::array::from_fn(|a| ps[a] - q[a]);
                 let r2 = norm2(d);
                 if r2 < self.support2 {
-                    f(self.order[k], d, r2);
+                    f(k, d, r2);
                 }
             }
         });

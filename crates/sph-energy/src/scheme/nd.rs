@@ -57,16 +57,55 @@ impl<const D: usize> Default for RatesNd<D> {
     }
 }
 
+/// The data of a set of points gathered in their cell list's order (for locality: a pass
+/// reads its neighbours' data from contiguous ranges).
+#[derive(Debug, Default)]
+struct Sorted<const D: usize> {
+    vel: Vec<Vector<D>>,
+    rho: Vec<f64>,
+    mass: Vec<f64>,
+    p: Vec<f64>,
+    /// m/ρ.
+    vol: Vec<f64>,
+}
+
+impl<const D: usize> Sorted<D> {
+    fn gather(
+        &mut self,
+        order: &[usize],
+        vel: &[Vector<D>],
+        rho: &[f64],
+        mass: &[f64],
+        ph: &Physics<D>,
+    ) {
+        self.vel.clear();
+        self.vel.extend(order.iter().map(|&i| vel[i]));
+        self.rho.clear();
+        self.rho.extend(order.iter().map(|&i| rho[i]));
+        self.mass.clear();
+        self.mass.extend(order.iter().map(|&i| mass[i]));
+        self.p.clear();
+        self.p.extend(self.rho.iter().map(|&r| ph.pressure(r)));
+        self.vol.clear();
+        self.vol
+            .extend(self.mass.iter().zip(&self.rho).map(|(m, r)| m / r));
+    }
+}
+
 /// Storage reused between evaluations.
 #[derive(Debug, Default)]
 pub struct WorkspaceNd<const D: usize> {
     cells: CellList<D>,
     ghost_cells: CellList<D>,
-    /// The wall particles with fluid in reach, as the last evaluation saw them.
+    /// The wall particles with fluid in reach, as the last evaluation saw them (in their own
+    /// order; `ghost_order` their cell order).
     pub ghosts: GhostsNd<D>,
-    p: Vec<f64>,
-    /// ⟨∇ρ⟩^L of each particle (δ-SPH), empty without it.
+    /// The ghosts' viscous velocity, pressure and volume in their cell order.
+    ghost_sorted: (Vec<Vector<D>>, Vec<f64>, Vec<f64>),
+    fluid: Sorted<D>,
+    /// ⟨∇ρ⟩^L of each particle in cell order (δ-SPH), empty without it.
     grad: Vec<Vector<D>>,
+    sorted_rates: Vec<RatesNd<D>>,
     /// The rates of the last evaluation, in particle order.
     pub rates: Vec<RatesNd<D>>,
     partials: Vec<Powers>,
@@ -106,6 +145,20 @@ fn renormalised<const D: usize>(m: [[f64; D]; D], s: Vector<D>) -> Vector<D> {
     }
 }
 
+/// What the rates pass reads.
+struct Pass<'a, const D: usize> {
+    fl: &'a Sorted<D>,
+    /// The fluid's positions in cell order (wrapped along periodic axes).
+    spos: &'a [Vector<D>],
+    grad: &'a [Vector<D>],
+    delta_coef: f64,
+    cells: &'a CellList<D>,
+    /// The ghosts' (viscous velocity, pressure, volume) in their cell order and their list.
+    #[allow(clippy::type_complexity)]
+    ghosts: Option<(&'a (Vec<Vector<D>>, Vec<f64>, Vec<f64>), &'a CellList<D>)>,
+    walls: Option<&'a WallsNd<D>>,
+}
+
 #[inline(always)]
 fn dot<const D: usize>(a: Vector<D>, b: Vector<D>) -> f64 {
     let mut s = a[0] * b[0];
@@ -141,21 +194,28 @@ impl<const D: usize> SchemeNd<D> {
         let (kernel, ph) = (&self.kernel, &self.physics);
         let support = kernel.support();
         ws.cells.build(pos, &self.domain, support)?;
-        ws.p.clear();
-        ws.p.extend(rho.iter().map(|&r| ph.pressure(r)));
+        ws.fluid.gather(ws.cells.order(), vel, rho, mass, ph);
+        let fl = &ws.fluid;
         ws.ghosts = GhostsNd::default();
         if let Some(w) = &self.walls {
             let mut g = std::mem::take(&mut ws.ghosts);
             w.extrapolate(
-                kernel, &ws.cells, vel, &ws.p, rho, ph.gravity, ph.rho0, ph.c0, &mut g,
+                kernel, &ws.cells, &fl.vel, &fl.p, &fl.rho, ph.gravity, ph.rho0, ph.c0, &mut g,
             );
             ws.ghosts = g;
             if !ws.ghosts.is_empty() {
                 ws.ghost_cells
                     .build(&ws.ghosts.pos, &self.domain, support)?;
+                let (o, gs) = (ws.ghost_cells.order(), &ws.ghosts);
+                ws.ghost_sorted = (
+                    o.iter().map(|&j| gs.vel_viscous[j]).collect(),
+                    o.iter().map(|&j| gs.p[j]).collect(),
+                    o.iter().map(|&j| gs.vol[j]).collect(),
+                );
             }
         }
         let cells = &ws.cells;
+        let spos = cells.sorted_positions();
         // δ-SPH's first pass: ⟨∇ρ⟩_i^L = L_i Σ_j (ρ_j − ρ_i) ∇_iW_ij V_j (docs/theory.md §0.4)
         ws.grad.clear();
         if self.delta > 0.0 {
@@ -164,72 +224,70 @@ impl<const D: usize> SchemeNd<D> {
                 .with_min_len(CHUNK)
                 .map(|i| {
                     let (mut m, mut s) = ([[0.0; D]; D], [0.0; D]);
-                    cells.for_each_neighbour(pos[i], |j, r, r2| {
+                    cells.for_each_sorted_neighbour(spos[i], |j, r, r2| {
                         if r2 == 0.0 {
                             return;
                         }
-                        let vf = mass[j] / rho[j] * kernel.grad_factor(r2.sqrt());
+                        let vf = fl.vol[j] * kernel.grad_factor(r2.sqrt());
+                        let dr = (fl.rho[j] - fl.rho[i]) * vf;
                         for a in 0..D {
-                            for b in 0..D {
+                            for b in a..D {
                                 m[a][b] -= vf * r[a] * r[b];
                             }
-                            s[a] += (rho[j] - rho[i]) * vf * r[a];
+                            s[a] += dr * r[a];
                         }
                     });
+                    for a in 0..D {
+                        for b in 0..a {
+                            m[a][b] = m[b][a];
+                        }
+                    }
                     renormalised(m, s)
                 })
                 .collect();
         }
-        let delta_coef = self.delta * kernel.h * ph.c0;
-        let ghosts = &ws.ghosts;
-        let with_ghosts = !ghosts.is_empty();
-        let (ghost_cells, grad, p) = (&ws.ghost_cells, &ws.grad, &ws.p);
-        let walls = self.walls.as_deref();
-        let gh = with_ghosts.then_some((ghosts, ghost_cells));
-        ws.rates.resize(n, RatesNd::default());
+        let ghosts = (!ws.ghosts.is_empty()).then_some((&ws.ghost_sorted, &ws.ghost_cells));
+        let pass = Pass {
+            fl,
+            spos,
+            grad: &ws.grad,
+            delta_coef: self.delta * kernel.h * ph.c0,
+            cells,
+            ghosts,
+            walls: self.walls.as_deref(),
+        };
+        ws.sorted_rates.resize(n, RatesNd::default());
         ws.partials.resize(n.div_ceil(CHUNK), Powers::default());
-        ws.rates
+        ws.sorted_rates
             .par_chunks_mut(CHUNK)
             .zip(ws.partials.par_iter_mut())
             .enumerate()
             .for_each(|(c, (out, partial))| {
                 let mut sum = Powers::default();
                 for (t, o) in out.iter_mut().enumerate() {
-                    let i = c * CHUNK + t;
-                    let (r, pw) = self.particle(
-                        i, pos, vel, rho, mass, p, grad, delta_coef, cells, gh, walls,
-                    );
+                    let (r, pw) = self.particle(c * CHUNK + t, &pass);
                     *o = r;
                     sum = sum.add(&pw);
                 }
                 *partial = sum;
             });
+        ws.rates.resize(n, RatesNd::default());
+        for (k, &i) in cells.order().iter().enumerate() {
+            ws.rates[i] = ws.sorted_rates[k];
+        }
         let mut pw = ws.partials.iter().fold(Powers::default(), |a, b| a.add(b));
         pw.max_speed = pw.max_speed.sqrt();
         pw.max_acc = pw.max_acc.sqrt();
         Ok(pw)
     }
 
-    /// The rates of particle `i` and its terms of the summed powers (docs/theory.md §3.2, §5,
-    /// as [`super::rates`] forms them).
-    #[allow(clippy::too_many_arguments)]
+    /// The rates of the particle at `i` of the cell order and its terms of the summed powers
+    /// (docs/theory.md §3.2, §5, as [`super::rates`] forms them).
     #[inline]
-    fn particle(
-        &self,
-        i: usize,
-        pos: &[Vector<D>],
-        vel: &[Vector<D>],
-        rho: &[f64],
-        mass: &[f64],
-        p: &[f64],
-        grad: &[Vector<D>],
-        delta_coef: f64,
-        cells: &CellList<D>,
-        ghosts: Option<(&GhostsNd<D>, &CellList<D>)>,
-        walls: Option<&WallsNd<D>>,
-    ) -> (RatesNd<D>, Powers) {
-        let (kernel, ph) = (&self.kernel, &self.physics);
-        let (ui, rho_i, p_i, m_i) = (vel[i], rho[i], p[i], mass[i]);
+    fn particle(&self, i: usize, pass: &Pass<D>) -> (RatesNd<D>, Powers) {
+        let (kernel, ph, fl) = (&self.kernel, &self.physics, pass.fl);
+        let (ui, rho_i, p_i, m_i) = (fl.vel[i], fl.rho[i], fl.p[i], fl.mass[i]);
+        let at = pass.spos[i];
         let inv_rho_i = 1.0 / rho_i;
         let me = PairSide {
             r: [0.0; D],
@@ -238,10 +296,11 @@ impl<const D: usize> SchemeNd<D> {
             p: p_i,
             m: m_i,
         };
+        let grad = pass.grad;
         // the fluid pairs (IV.24), and δ-SPH's Σ_j V_j F ψ_ij·r_ij
         let (mut drho_f, mut a_f, mut heat_f, mut diff) = (0.0, [0.0; D], 0.0, 0.0);
         let mut pairs = 0u64;
-        cells.for_each_neighbour(pos[i], |j, r, r2| {
+        pass.cells.for_each_sorted_neighbour(at, |j, r, r2| {
             if r2 == 0.0 {
                 return;
             }
@@ -249,10 +308,10 @@ impl<const D: usize> SchemeNd<D> {
             let f = kernel.grad_factor(r2.sqrt());
             let side = PairSide {
                 r: r.map(|x| -x),
-                u: vel[j],
-                rho: rho[j],
-                p: p[j],
-                m: mass[j],
+                u: fl.vel[j],
+                rho: fl.rho[j],
+                p: fl.p[j],
+                m: fl.mass[j],
             };
             // r_ij = r_i − r_j: me at the origin, j at −r
             let t = equations::pair_rates(&me, &side, f, ph.mu);
@@ -262,27 +321,27 @@ impl<const D: usize> SchemeNd<D> {
             }
             heat_f += t.heat;
             if !grad.is_empty() {
-                let vf = mass[j] / rho[j] * f;
-                diff += equations::delta_pair(vf, rho_i, rho[j], grad[i], grad[j], r);
+                let vf = fl.vol[j] * f;
+                diff += equations::delta_pair(vf, rho_i, fl.rho[j], grad[i], grad[j], r);
             }
         });
         // the wall pairs: velocity 0 in continuity and pressure, the viscous velocity in the
         // viscous term; a dummy wall only pushes (p_i⁺, docs/theory.md §3.3)
         let (mut drho_g, mut a_pg, mut a_vg) = (0.0, [0.0; D], [0.0; D]);
-        if let Some((gs, gc)) = ghosts {
+        if let Some(((g_vel, g_p, g_vol), gc)) = pass.ghosts {
             let p_wall_i = p_i.max(0.0);
-            gc.for_each_neighbour(pos[i], |g, r, r2| {
+            gc.for_each_sorted_neighbour(at, |g, r, r2| {
                 if r2 == 0.0 {
                     return;
                 }
                 pairs += 1;
                 let f = kernel.grad_factor(r2.sqrt());
-                let v_j = gs.vol[g];
+                let v_j = g_vol[g];
                 let coef = v_j * inv_rho_i;
                 let uji_r = equations::uji_dot_rij(ui, [0.0; D], r);
                 drho_g += equations::continuity(rho_i, v_j, f, uji_r);
-                let cp = equations::pressure_factor(coef, p_wall_i, gs.p[g], f);
-                let uvji_r = equations::uji_dot_rij(ui, gs.vel_viscous[g], r);
+                let cp = equations::pressure_factor(coef, p_wall_i, g_p[g], f);
+                let uvji_r = equations::uji_dot_rij(ui, g_vel[g], r);
                 let pi = equations::pi_ij_in(D, uvji_r, r2);
                 let cv = equations::viscous_factor(ph.mu, coef, pi, f);
                 for a in 0..D {
@@ -292,14 +351,15 @@ impl<const D: usize> SchemeNd<D> {
             });
         }
         let mut approach = 0.0;
-        if let Some(w) = walls {
+        if let Some(w) = pass.walls {
             // the contact repulsion, a normal wall force: its work is part of P_wall,p
-            let a = w.contact(pos[i], ph.c0);
+            let a = w.contact(at, ph.c0);
             for k in 0..D {
                 a_pg[k] += a[k];
             }
-            approach = w.approach_rate(pos[i], ui, ph.c0);
+            approach = w.approach_rate(at, ui, ph.c0);
         }
+        let delta_coef = pass.delta_coef;
         let d_delta = delta_coef * diff;
         let drho = drho_f + drho_g + d_delta;
         let acc: Vector<D> = std::array::from_fn(|a| a_f[a] + a_pg[a] + a_vg[a] + ph.gravity[a]);

@@ -282,11 +282,14 @@ fn spheric2(a: Spheric2Args) -> Result<()> {
     };
     let s = run_spheric2(&spec, &a.out, a.force, &mut |line| eprintln!("{line}"))?;
     println!(
-        "{}: {} particles, {} steps in {:.0} s; max |residual| {:.2e} (IV.33), {:.2e} (IV.32)",
+        "{}: {} particles, {} steps in {:.0} s ({:.3e} pairs/s, peak memory {:.0} MB); max \
+         |residual| {:.2e} (IV.33), {:.2e} (IV.32)",
         a.out.display(),
         s.particles,
         s.steps,
         s.wall_seconds,
+        s.pairs_per_second,
+        s.peak_memory as f64 / 1e6,
         s.max_residual,
         s.max_residual_internal
     );

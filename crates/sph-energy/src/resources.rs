@@ -47,6 +47,15 @@ pub struct TooLarge {
     pub available: u64,
 }
 
+/// The process's peak resident memory in bytes (VmHWM of /proc/self/status), where the system
+/// says (Linux).
+pub fn peak_rss() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
 /// Refuse `need` bytes for `what` if they exceed `available` (when it is known).
 pub fn check(what: &str, need: u64, available: Option<u64>) -> Result<(), TooLarge> {
     match available {

@@ -62,6 +62,12 @@ pub struct Summary3d {
     pub delta: f64,
     pub steps: u64,
     pub wall_seconds: f64,
+    /// Ordered (particle, neighbour) pairs inside the support over every evaluation (fluid and
+    /// wall neighbours), and their rate over the run's wall time (gauges and rows included).
+    pub pairs: u64,
+    pub pairs_per_second: f64,
+    /// The resident memory's peak (bytes; 0 where the system does not say).
+    pub peak_memory: u64,
     pub packing: Option<packing::PackingReport>,
     /// The energies at the end (ΔE_X of every ledger term in `budget`).
     pub end: Energies,
@@ -197,6 +203,7 @@ pub fn run_spheric2(
     let (mut ws, mut stages) = (WorkspaceNd::default(), StagesNd::default());
     let (mut steps, mut next_e, mut next_g, mut next_s) = (0u64, 0.0, 0.0, 0.0);
     let (mut max_res, mut max_res_i) = (0.0f64, 0.0f64);
+    let (mut pairs, run_clock) = (0u64, Instant::now());
     let mut last_report = Instant::now();
     let mut e = origin.frame_energies(&state, &scheme.physics, &mut scale);
     loop {
@@ -224,8 +231,10 @@ pub fn run_spheric2(
         }
         // a step never passes the next energy row (rows at exact times); gauges at step ends
         let dt_max = (next_e.min(spec.t_end) - t).max(1e-12);
-        ind::step(&scheme, &mut ws, &mut stages, &mut state, &ctl, dt_max).map_err(nb(steps, t))?;
+        let info = ind::step(&scheme, &mut ws, &mut stages, &mut state, &ctl, dt_max)
+            .map_err(nb(steps, t))?;
         steps += 1;
+        pairs += info.pairs;
         if let Some(i) =
             (0..state.len()).find(|&i| !state.rho[i].is_finite() || state.rho[i] <= 0.0)
         {
@@ -257,6 +266,9 @@ pub fn run_spheric2(
         delta: scheme.delta,
         steps,
         wall_seconds: clock.elapsed().as_secs_f64(),
+        pairs,
+        pairs_per_second: pairs as f64 / run_clock.elapsed().as_secs_f64(),
+        peak_memory: crate::resources::peak_rss().unwrap_or(0),
         packing: report,
         end: e,
         max_residual: max_res,

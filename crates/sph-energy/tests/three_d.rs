@@ -5,10 +5,12 @@
 use sph_energy::boundary::walls_nd::WallsNd;
 use sph_energy::boundary::{DIM, WallModel};
 use sph_energy::diagnostics::energy::{EnergyOrigin, EnergyScale};
+use sph_energy::diagnostics::enstrophy_nd::enstrophy_powers;
 use sph_energy::domain::{Domain, Side};
 use sph_energy::integrator::{Rk4, nd as ind};
 use sph_energy::kernel::WendlandC2;
 use sph_energy::ledger::Budget;
+use sph_energy::neighbours::CellList;
 use sph_energy::packing::{self, Settling};
 use sph_energy::particles::{State, Vector};
 use sph_energy::scheme::nd::{SchemeNd, WorkspaceNd};
@@ -342,7 +344,7 @@ fn extruded(s: &State<2>, ny: usize, dx: f64) -> State<3> {
 /// H/Δx = `n` and h = 2Δx in the plain 2D scheme, its energies per unit width every `every`
 /// up to `t_end` (E_K/E_M0, ΔE_DB/E_M0); extruded in y over `ny` layers with periodic sides in
 /// the 3D scheme when `ny` > 0.
-fn standing_wave(n: usize, ny: usize, t_end: f64, every: f64) -> Vec<(f64, f64, f64)> {
+fn standing_wave(n: usize, ny: usize, t_end: f64, every: f64) -> Vec<(f64, f64, f64, f64)> {
     let mut sw = sph_energy::apps::standing_wave::StandingWave::new(125.0, 0.1, n);
     sw.h_over_dx = 2.0;
     let case = sw.case().unwrap();
@@ -352,12 +354,17 @@ fn standing_wave(n: usize, ny: usize, t_end: f64, every: f64) -> Vec<(f64, f64, 
     let mut d2 = sc.domain.clone();
     d2.sides[1][0] = Side::NoSlip;
     let layers = WallsNd::<2>::layers_for(sc.kernel.support(), dx);
-    let rows = |t_end: f64, f: &mut dyn FnMut(f64) -> (f64, f64)| {
-        let mut out = vec![];
-        let mut t = 0.0;
+    // (t, E_K/E_M0, ΔE_DB/E_M0, ΔE_ω/E_M0), ΔE_ω by the trapezoid rule over the rows
+    let rows = |t_end: f64, f: &mut dyn FnMut(f64) -> (f64, f64, f64)| {
+        let mut out: Vec<(f64, f64, f64, f64)> = vec![];
+        let (mut t, mut last) = (0.0, 0.0);
         while t <= t_end + 1e-9 {
-            let (a, b) = f(t);
-            out.push((t, a, b));
+            let (a, b, p_omega) = f(t);
+            let de = out
+                .last()
+                .map_or(0.0, |r| r.3 + 0.5 * every * (p_omega + last));
+            out.push((t, a, b, de));
+            last = p_omega;
             t += every;
         }
         out
@@ -368,6 +375,7 @@ fn standing_wave(n: usize, ny: usize, t_end: f64, every: f64) -> Vec<(f64, f64, 
             ..SchemeNd::new(sc.kernel, sc.physics, d2)
         };
         let mut state = st;
+        let mut cells = CellList::default();
         let (mut ws, mut stg) = (WorkspaceNd::default(), ind::StagesNd::default());
         let ctl = ind::control_of(&scheme);
         let origin = EnergyOrigin::new(&state, &scheme.physics);
@@ -378,7 +386,22 @@ fn standing_wave(n: usize, ny: usize, t_end: f64, every: f64) -> Vec<(f64, f64, 
                 ind::step(&scheme, &mut ws, &mut stg, &mut state, &ctl, left).unwrap();
             }
             let e = origin.frame_energies(&state, &scheme.physics, &mut scale);
-            (e.e_k / origin.e_m0, e.budget.db / origin.e_m0)
+            let (p_omega, _) = enstrophy_powers(
+                &state.pos,
+                &state.vel,
+                &state.rho,
+                &state.mass,
+                scheme.physics.mu,
+                &scheme.kernel,
+                &scheme.domain,
+                &mut cells,
+            )
+            .unwrap();
+            (
+                e.e_k / origin.e_m0,
+                e.budget.db / origin.e_m0,
+                p_omega / origin.e_m0,
+            )
         })
     } else {
         let width = ny as f64 * dx;
@@ -397,6 +420,7 @@ fn standing_wave(n: usize, ny: usize, t_end: f64, every: f64) -> Vec<(f64, f64, 
             )
         };
         let mut state = extruded(&st, ny, dx);
+        let mut cells = CellList::default();
         let (mut ws, mut stg) = (WorkspaceNd::default(), ind::StagesNd::default());
         let ctl = ind::control_of(&scheme);
         let origin = EnergyOrigin::new(&state, &scheme.physics);
@@ -407,7 +431,22 @@ fn standing_wave(n: usize, ny: usize, t_end: f64, every: f64) -> Vec<(f64, f64, 
                 ind::step(&scheme, &mut ws, &mut stg, &mut state, &ctl, left).unwrap();
             }
             let e = origin.frame_energies(&state, &scheme.physics, &mut scale);
-            (e.e_k / origin.e_m0, e.budget.db / origin.e_m0)
+            let (p_omega, _) = enstrophy_powers(
+                &state.pos,
+                &state.vel,
+                &state.rho,
+                &state.mass,
+                scheme.physics.mu,
+                &scheme.kernel,
+                &scheme.domain,
+                &mut cells,
+            )
+            .unwrap();
+            (
+                e.e_k / origin.e_m0,
+                e.budget.db / origin.e_m0,
+                p_omega / origin.e_m0,
+            )
         })
     }
 }
@@ -424,18 +463,17 @@ fn the_standing_wave_extruded_in_y_gives_the_2d_result_per_unit_width() {
         standing_wave(40, 0, t_end, 0.1),
         standing_wave(20, 12, t_end, 0.1),
     );
-    let gap = |f: fn(&(f64, f64, f64)) -> f64, x: &[(f64, f64, f64)], y: &[(f64, f64, f64)]| {
+    type Row = (f64, f64, f64, f64);
+    let gap = |f: fn(&Row) -> f64, x: &[Row], y: &[Row]| {
         x.iter()
             .zip(y)
             .map(|(p, q)| (f(p) - f(q)).abs())
             .fold(0.0, f64::max)
     };
     for (what, f) in [
-        (
-            "E_K",
-            (|r: &(f64, f64, f64)| r.1) as fn(&(f64, f64, f64)) -> f64,
-        ),
-        ("dE_DB", |r: &(f64, f64, f64)| r.2),
+        ("E_K", (|r: &Row| r.1) as fn(&Row) -> f64),
+        ("dE_DB", |r: &Row| r.2),
+        ("dE_omega", |r: &Row| r.3),
     ] {
         let (extruded, resolution) = (gap(f, &c, &a), gap(f, &b, &a));
         assert!(
@@ -443,6 +481,69 @@ fn the_standing_wave_extruded_in_y_gives_the_2d_result_per_unit_width() {
             "{what}: 3D against 2D {extruded:.4}, 2D at 40 against 20 {resolution:.4}"
         );
     }
-    // and the wave did swing: E_K fell below 0.1 and rose past 0.25 of E_M0
+    // and the wave did swing: E_K fell below 0.1 and rose past 0.25 of E_M0; the enstrophy
+    // term is a part of the viscous loss
     assert!(a.iter().any(|r| r.1 < 0.1) && a.iter().skip(8).any(|r| r.1 > 0.25));
+    let last = (a.last().unwrap(), c.last().unwrap());
+    eprintln!(
+        "dE_omega/dE_DB: 2D {:.3}, 3D {:.3}",
+        last.0.3 / last.0.2,
+        last.1.3 / last.1.2
+    );
+    assert!(last.0.3 < 0.0 && last.0.3 > last.0.2);
+}
+
+/// `spheric2`'s run directory: every file written, energy.csv's rows as long as its header, the
+/// front running from the column towards the box, a snapshot with 3D points, and the closure
+/// within 2e-3 of the energy exchanged.
+#[test]
+fn a_spheric2_run_writes_its_run_directory() {
+    use sph_energy::apps::spheric2::Spheric2;
+    use sph_energy::output::{read_csv, read_pvd, read_vtu};
+    use sph_energy::run::three_d::{Run3d, run_spheric2};
+    let dir = std::env::temp_dir().join(format!("sph-energy-spheric2-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = dir.join("run");
+    let spec = Run3d {
+        case: Spheric2 {
+            per_column: 5,
+            ..Spheric2::default()
+        },
+        t_end: 0.2,
+        snapshot_interval: 0.1,
+        ..Run3d::default()
+    };
+    let mut lines = 0;
+    let s = run_spheric2(&spec, &out, false, &mut |_| lines += 1).unwrap();
+    assert!(lines >= 1 && s.steps > 0 && s.pairs > 0);
+    for f in ["energy.csv", "gauges.csv", "snapshots.pvd", "summary.json"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let (head, rows) = read_csv(&out.join("energy.csv")).unwrap();
+    assert!(rows.iter().all(|r| r.len() == head.len()));
+    assert_eq!(rows.last().unwrap()[0], 0.2);
+    let (gh, g) = read_csv(&out.join("gauges.csv")).unwrap();
+    assert!(g.iter().all(|r| r.len() == gh.len()));
+    let front = gh.iter().position(|c| c == "front_x").unwrap();
+    let (f0, f1) = (g[0][front], g.last().unwrap()[front]);
+    // the front has left the column, and not faster than Ritter's 2√(gD) (an upper bound)
+    let ritter = 2.0 * (9.81f64 * 0.55).sqrt() * 0.2;
+    assert!(
+        f0 > 1.99 && f1 < f0 - 0.1 && f0 - f1 < ritter,
+        "front {f0} → {f1}"
+    );
+    let snaps = read_pvd(&out.join("snapshots.pvd")).unwrap();
+    assert_eq!(snaps.len(), 3);
+    let v = read_vtu(&out.join(&snaps[2].1)).unwrap();
+    let (comp, pts) = v.get("Points").unwrap();
+    assert_eq!(comp, 3);
+    assert!(pts.chunks(3).any(|p| p[1] > 0.5), "the points have a y");
+    assert!(
+        s.max_residual < 2e-3 && s.max_residual_internal < 2e-3,
+        "{s:?}"
+    );
+    // a second run into the same directory is refused, naming what is there
+    let again = run_spheric2(&spec, &out, false, &mut |_| {});
+    assert!(again.unwrap_err().to_string().contains("completed run"));
+    std::fs::remove_dir_all(&dir).unwrap();
 }

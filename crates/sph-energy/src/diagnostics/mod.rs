@@ -10,6 +10,7 @@
 
 pub mod dissipation;
 pub mod energy;
+pub mod enstrophy_nd;
 pub mod free_surface;
 pub mod gauges_nd;
 pub mod mls;

@@ -8,6 +8,7 @@ use super::RunError;
 use super::dir;
 use crate::apps::spheric2::{self, Spheric2};
 use crate::diagnostics::energy::{Energies, EnergyOrigin, EnergyScale};
+use crate::diagnostics::enstrophy_nd::enstrophy_powers;
 use crate::diagnostics::gauges_nd;
 use crate::integrator::nd::{self as ind, StagesNd};
 use crate::kernel::WendlandC2;
@@ -83,22 +84,46 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> RunError + '_ {
     }
 }
 
-/// The columns of energy.csv: the energies, each ledger term's integral, the closures.
+/// The columns of energy.csv: the energies, each ledger term's integral, the closures, and the
+/// decomposition's enstrophy and bulk powers with ΔE_ω (trapezoid over the rows) and
+/// ΔE_FS^sub = ΔE_DB − ΔE_ω (eq. IV.37).
 fn energy_header() -> Vec<&'static str> {
     let mut h = vec!["t", "E_K", "dE_P", "dE_C", "E_I"];
     h.extend(Budget::TERMS.iter().map(|t| t.energy));
-    h.extend(["residual", "residual_internal"]);
+    h.extend([
+        "residual",
+        "residual_internal",
+        "P_omega",
+        "P_B",
+        "dE_omega",
+        "dE_FS_sub",
+    ]);
     h
 }
 
-fn energy_row(e: &Energies) -> Vec<String> {
+/// The decomposition's running state: the last row's time and P_ω, and ΔE_ω.
+#[derive(Debug, Clone, Copy, Default)]
+struct Enstrophy {
+    t: f64,
+    p_omega: f64,
+    de_omega: f64,
+}
+
+fn energy_row(e: &Energies, d: &Enstrophy, p_b: f64) -> Vec<String> {
     let mut r: Vec<f64> = vec![e.t, e.e_k, e.e_p, e.e_c, e.e_i];
     r.extend(e.budget.values());
-    r.extend([e.residual, e.residual_internal]);
+    r.extend([
+        e.residual,
+        e.residual_internal,
+        d.p_omega,
+        p_b,
+        d.de_omega,
+        crate::diagnostics::dissipation::fs_by_subtraction(e.budget.db, d.de_omega),
+    ]);
     r.into_iter().map(format_f64).collect()
 }
 
-/// The gauges' readings of `state`: H1–H4, then P1–P8.
+/// The gauges' readings of `state`: H1–H4, P1–P8, the front's x.
 fn gauge_row(
     scheme: &SchemeNd<3>,
     state: &State<3>,
@@ -139,6 +164,8 @@ fn gauge_row(
             &state.rho,
         )
     }));
+    // the front: the smallest x a fluid particle has reached (the flow runs towards x = 0)
+    row.push(state.pos.iter().map(|r| r[0]).fold(f64::INFINITY, f64::min));
     Ok(row)
 }
 
@@ -194,6 +221,7 @@ pub fn run_spheric2(
     let mut gh: Vec<String> = vec!["t".into()];
     gh.extend(spheric2::HEIGHTS.iter().map(|(n, _)| n.to_string()));
     gh.extend(Spheric2::sensors().into_iter().map(|(n, _)| n));
+    gh.push("front_x".into());
     let ghr: Vec<&str> = gh.iter().map(|s| s.as_str()).collect();
     let mut gauges = CsvSeries::create(&gauge_path, &ghr).map_err(io(&gauge_path))?;
     let snap_dir = out.join("snapshots");
@@ -204,6 +232,7 @@ pub fn run_spheric2(
     let (mut steps, mut next_e, mut next_g, mut next_s) = (0u64, 0.0, 0.0, 0.0);
     let (mut max_res, mut max_res_i) = (0.0f64, 0.0f64);
     let (mut pairs, run_clock) = (0u64, Instant::now());
+    let mut dec = Enstrophy::default();
     let mut last_report = Instant::now();
     let mut e = origin.frame_energies(&state, &scheme.physics, &mut scale);
     loop {
@@ -212,7 +241,24 @@ pub fn run_spheric2(
             e = origin.frame_energies(&state, &scheme.physics, &mut scale);
             max_res = max_res.max(e.residual.abs());
             max_res_i = max_res_i.max(e.residual_internal.abs());
-            energy.row(&energy_row(&e)).map_err(io(&energy_path))?;
+            let (p_omega, p_b) = enstrophy_powers(
+                &state.pos,
+                &state.vel,
+                &state.rho,
+                &state.mass,
+                scheme.physics.mu,
+                &kernel,
+                &scheme.domain,
+                &mut cells,
+            )
+            .map_err(nb(steps, t))?;
+            if steps > 0 {
+                dec.de_omega += 0.5 * (t - dec.t) * (p_omega + dec.p_omega);
+            }
+            (dec.t, dec.p_omega) = (t, p_omega);
+            energy
+                .row(&energy_row(&e, &dec, p_b))
+                .map_err(io(&energy_path))?;
             next_e += spec.energy_interval;
         }
         if t >= next_g - 1e-12 {

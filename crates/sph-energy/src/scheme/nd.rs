@@ -113,7 +113,7 @@ pub struct WorkspaceNd<const D: usize> {
 
 /// ⟨∇φ⟩ = M⁻¹ s for D = 2 or 3 (Cramer's rule), M = Σ_j V_j r_ji ⊗ ∇_iW_ij; an isolated
 /// particle (|det M| ≤ 1e-12 (Σ_a M_aa²)^{D/2}, no neighbours to renormalise with) keeps s.
-fn renormalised<const D: usize>(m: [[f64; D]; D], s: Vector<D>) -> Vector<D> {
+pub fn renormalised<const D: usize>(m: [[f64; D]; D], s: Vector<D>) -> Vector<D> {
     let tr2: f64 = (0..D).map(|a| m[a][a] * m[a][a]).sum();
     match D {
         2 => {

@@ -100,6 +100,11 @@ fn real_main(cli: Cli) -> Result<()> {
 fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Run { case, out } => {
+            let text = std::fs::read_to_string(&case)
+                .with_context(|| format!("reading {}", case.display()))?;
+            if sph_energy::case::three_d::is_3d(&text) {
+                return run_3d_case(&case, &out);
+            }
             let c = Case::from_file(&case)?;
             runs::fits(&c)?;
             for line in c.outline_notes() {
@@ -248,7 +253,7 @@ fn analyse(dir: &std::path::Path) -> Result<()> {
 /// `standing-wave`: the paper's case from its parameters, written and/or run.
 fn spheric2(a: Spheric2Args) -> Result<()> {
     use sph_energy::apps::spheric2::Spheric2;
-    use sph_energy::run::three_d::{Run3d, run_spheric2};
+    use sph_energy::run::three_d::{Run3d, run_3d};
     let positive = |v: f64, flag: &str| {
         if v.is_finite() && v > 0.0 {
             Ok(v)
@@ -266,13 +271,13 @@ fn spheric2(a: Spheric2Args) -> Result<()> {
         bail!("--delta = {}: must be 0 or positive", a.delta);
     }
     let d = Spheric2::default();
+    let case = Spheric2 {
+        per_column: a.per_column,
+        h_over_dx: positive(a.h_over_dx, "--h-over-dx")?,
+        c0: positive(a.c0.unwrap_or(d.c0), "--c0")?,
+        delta: a.delta,
+    };
     let spec = Run3d {
-        case: Spheric2 {
-            per_column: a.per_column,
-            h_over_dx: positive(a.h_over_dx, "--h-over-dx")?,
-            c0: positive(a.c0.unwrap_or(d.c0), "--c0")?,
-            delta: a.delta,
-        },
         t_end: positive(a.t_end, "--t-end")?,
         energy_interval: positive(a.energy_interval, "--energy-interval")?,
         gauge_interval: positive(a.gauge_interval, "--gauge-interval")?,
@@ -280,11 +285,49 @@ fn spheric2(a: Spheric2Args) -> Result<()> {
         courant_acoustic: positive(a.courant_acoustic, "--courant-acoustic")?,
         packing: false,
     };
-    let s = run_spheric2(&spec, &a.out, a.force, &mut |line| eprintln!("{line}"))?;
+    let s = run_3d(case.setup(), &spec, None, &a.out, a.force, &mut |line| {
+        eprintln!("{line}")
+    })?;
+    print_3d(&a.out, &s);
+    Ok(())
+}
+
+/// `run` of a 3D case file (its `[domain]` has `y`).
+fn run_3d_case(path: &std::path::Path, out: &args::OutArgs) -> Result<()> {
+    use sph_energy::case::three_d::Case3d;
+    use sph_energy::run::three_d::{Run3d, run_3d};
+    let case = Case3d::from_file(path)?;
+    let setup = case.build()?; // validate before creating any output
+    let t = &case.time;
+    let spec = Run3d {
+        t_end: t.t_end,
+        energy_interval: t.energy_interval,
+        gauge_interval: t.gauge_interval.unwrap_or(t.energy_interval),
+        snapshot_interval: if out.no_snapshots {
+            f64::INFINITY
+        } else {
+            t.snapshot_interval
+        },
+        courant_acoustic: t.courant_acoustic,
+        packing: false,
+    };
+    let dir = out
+        .out
+        .clone()
+        .unwrap_or_else(|| std::path::Path::new("runs").join(&case.name));
+    let text = toml::to_string(&case).context("writing the resolved case")?;
+    let s = run_3d(setup, &spec, Some(&text), &dir, out.force, &mut |line| {
+        eprintln!("{line}")
+    })?;
+    print_3d(&dir, &s);
+    Ok(())
+}
+
+fn print_3d(out: &std::path::Path, s: &sph_energy::run::three_d::Summary3d) {
     println!(
         "{}: {} particles, {} steps in {:.0} s ({:.3e} pairs/s, peak memory {:.0} MB); max \
          |residual| {:.2e} (IV.33), {:.2e} (IV.32)",
-        a.out.display(),
+        out.display(),
         s.particles,
         s.steps,
         s.wall_seconds,
@@ -293,7 +336,6 @@ fn spheric2(a: Spheric2Args) -> Result<()> {
         s.max_residual,
         s.max_residual_internal
     );
-    Ok(())
 }
 
 fn standing_wave(a: StandingWaveArgs) -> Result<()> {

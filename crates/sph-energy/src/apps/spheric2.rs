@@ -4,6 +4,7 @@
 //! water runs towards, y across, z up.
 
 use crate::boundary::walls_nd::{Cuboid, WallsNd};
+use crate::case::three_d::{Gauge3d, Setup3d};
 use crate::domain::{Domain, Side};
 use crate::kernel::WendlandC2;
 use crate::ledger::Budget;
@@ -59,6 +60,32 @@ pub type Sensor = (String, Vector<3>);
 impl Spheric2 {
     pub fn dx(&self) -> f64 {
         DEPTH / self.per_column as f64
+    }
+
+    /// The run's setup: [`Spheric2::build`] with the gauges H1–H4 (by position) and P1–P8.
+    pub fn setup(&self) -> Setup3d {
+        let (scheme, state) = self.build();
+        let mut gauges: Vec<Gauge3d> = HEIGHTS
+            .iter()
+            .map(|&(name, x)| Gauge3d::Height {
+                name: name.into(),
+                x,
+                y: 0.5,
+                floor: 0.0,
+                top: TANK[2],
+            })
+            .collect();
+        gauges.extend(
+            Self::sensors()
+                .into_iter()
+                .map(|(name, at)| Gauge3d::Pressure { name, at }),
+        );
+        Setup3d {
+            scheme,
+            state,
+            dx: self.dx(),
+            gauges,
+        }
     }
 
     /// The scheme (water: ρ 1000, ν 1e-6, g 9.81; no-slip dummy walls, the box a solid) and

@@ -11,6 +11,7 @@ mod locate;
 mod schema;
 mod size;
 mod tank;
+pub mod three_d;
 mod validate;
 mod validate_geometry;
 

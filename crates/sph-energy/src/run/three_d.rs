@@ -1,12 +1,13 @@
-//! The run of SPHERIC test 2 in 3D ([`crate::apps::spheric2`]): the settled column released at
-//! t = 0, RK4 steps of the 3D scheme, and in the run directory `energy.csv` (the energies, every
-//! term of the ledger and the closures IV.32–33 every `energy_interval`), `gauges.csv` (H1–H4 and
-//! P1–P8 at the first step end past each multiple of `gauge_interval`), `snapshots/*.vtu` with
-//! `snapshots.pvd` (ParaView) and `summary.json`.
+//! A 3D run (a 3D case file, [`crate::case::three_d`], or SPHERIC test 2,
+//! [`crate::apps::spheric2`]): RK4 steps of the 3D scheme from the water at rest, and in the run
+//! directory `case.toml` (for a case file), `energy.csv` (the energies, every term of the ledger,
+//! the closures IV.32–33 and the enstrophy term every `energy_interval`), `gauges.csv` (the
+//! gauges at the first step end past each multiple of `gauge_interval`, and the front's x),
+//! `snapshots/*.vtu` with `snapshots.pvd` (ParaView) and `summary.json`.
 
 use super::RunError;
 use super::dir;
-use crate::apps::spheric2::{self, Spheric2};
+use crate::case::three_d::{Gauge3d, Setup3d};
 use crate::diagnostics::energy::{Energies, EnergyOrigin, EnergyScale};
 use crate::diagnostics::enstrophy_nd::enstrophy_powers;
 use crate::diagnostics::gauges_nd;
@@ -23,10 +24,9 @@ use crate::scheme::nd::{SchemeNd, WorkspaceNd};
 use std::path::Path;
 use std::time::Instant;
 
-/// What to run and write.
+/// How long to run and what to write.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Run3d {
-    pub case: Spheric2,
     pub t_end: f64,
     pub energy_interval: f64,
     pub gauge_interval: f64,
@@ -41,7 +41,6 @@ pub struct Run3d {
 impl Default for Run3d {
     fn default() -> Self {
         Self {
-            case: Spheric2::default(),
             t_end: 6.0,
             energy_interval: 0.01,
             gauge_interval: 0.001,
@@ -123,9 +122,10 @@ fn energy_row(e: &Energies, d: &Enstrophy, p_b: f64) -> Vec<String> {
     r.into_iter().map(format_f64).collect()
 }
 
-/// The gauges' readings of `state`: H1–H4, P1–P8, the front's x.
+/// The gauges' readings of `state`, then the front's x.
 fn gauge_row(
     scheme: &SchemeNd<3>,
+    gauges: &[Gauge3d],
     state: &State<3>,
     cells: &mut CellList<3>,
     kernel: &WendlandC2,
@@ -149,50 +149,62 @@ fn gauge_row(
         .map(|&r| scheme.physics.pressure(r))
         .collect();
     let step = 0.25 * kernel.h;
-    let mut row: Vec<f64> = spheric2::HEIGHTS
+    let g = scheme.physics.gravity;
+    let mut row: Vec<f64> = gauges
         .iter()
-        .map(|&(_, x)| gauges_nd::water_height([x, 0.5, 0.0], 1.0, step, cells, kernel, &vol))
+        .map(|gauge| match gauge {
+            Gauge3d::Height {
+                x, y, floor, top, ..
+            } => gauges_nd::water_height([*x, *y, *floor], *top, step, cells, kernel, &vol),
+            Gauge3d::Pressure { at, .. } => {
+                gauges_nd::wall_pressure(*at, g, cells, kernel, &vol, &p, &state.rho)
+            }
+        })
         .collect();
-    row.extend(spheric2::Spheric2::sensors().iter().map(|(_, r)| {
-        gauges_nd::wall_pressure(
-            *r,
-            scheme.physics.gravity,
-            cells,
-            kernel,
-            &vol,
-            &p,
-            &state.rho,
-        )
-    }));
     // the front: the smallest x a fluid particle has reached (the flow runs towards x = 0)
     row.push(state.pos.iter().map(|r| r[0]).fold(f64::INFINITY, f64::min));
     Ok(row)
 }
 
-/// Run SPHERIC test 2 into `out` (a fresh run directory, or one replaced with `force`),
-/// `progress` told (t, t_end, steps) now and then.
-pub fn run_spheric2(
+/// Run `setup` into `out` (a fresh run directory, or one replaced with `force`), `case_toml`
+/// written there as case.toml; `progress` told how it goes now and then.
+pub fn run_3d(
+    setup: Setup3d,
     spec: &Run3d,
+    case_toml: Option<&str>,
     out: &Path,
     force: bool,
     progress: &mut dyn FnMut(&str),
 ) -> Result<Summary3d, RunError> {
     let _lock = dir::prepare_fresh(out, force)?;
+    if let Some(text) = case_toml {
+        let path = out.join("case.toml");
+        atomic_write(&path, text.as_bytes()).map_err(io(&path))?;
+    }
     let clock = Instant::now();
-    let (scheme, start) = spec.case.build();
+    let Setup3d {
+        scheme,
+        state: start,
+        dx,
+        gauges: gauge_list,
+    } = setup;
     let kernel = scheme.kernel;
     let mut ctl = ind::control_of(&scheme);
     ctl.courant_acoustic = spec.courant_acoustic;
-    let dx = spec.case.dx();
     let nb = |step: u64, t: f64| move |source| RunError::Neighbours { step, t, source };
     progress(&format!(
-        "SPHERIC test 2: {} particles, {} wall particles, dx = {dx:.4} m, h = {:.4} m",
+        "3D: {} particles, {} wall particles, dx = {dx:.4}, h = {:.4}",
         start.len(),
         scheme.walls.as_ref().map_or(0, |w| w.len()),
         kernel.h
     ));
     let (mut state, report) = if spec.packing {
-        let t_g = (spheric2::DEPTH / 9.81f64).sqrt();
+        // the water's depth: its extent along gravity
+        let zs = start.pos.iter().map(|r| r[2]);
+        let depth =
+            zs.clone().fold(f64::NEG_INFINITY, f64::max) - zs.fold(f64::INFINITY, f64::min) + dx;
+        let gn = -scheme.physics.gravity[2];
+        let t_g = (depth / gn).sqrt();
         let m: f64 = start.mass.iter().sum();
         // (the column's free side, where the door was, has no wall to settle against: the
         // settling stops once a particle has moved Δx, and says so in the summary)
@@ -200,7 +212,7 @@ pub fn run_spheric2(
             damping_time: 0.5 * t_g,
             max_time: 4.0 * t_g,
             tolerance: 1e-7,
-            energy_scale: m * 9.81 * spheric2::DEPTH,
+            energy_scale: m * gn * depth,
             max_displacement: 1.0,
         };
         let (st, r) = packing::settle_nd(&scheme, &ctl, &start, &s, dx, &mut |t, tm, ratio| {
@@ -219,8 +231,7 @@ pub fn run_spheric2(
     let mut energy = CsvSeries::create(&energy_path, &energy_header()).map_err(io(&energy_path))?;
     let gauge_path = out.join("gauges.csv");
     let mut gh: Vec<String> = vec!["t".into()];
-    gh.extend(spheric2::HEIGHTS.iter().map(|(n, _)| n.to_string()));
-    gh.extend(Spheric2::sensors().into_iter().map(|(n, _)| n));
+    gh.extend(gauge_list.iter().map(|g| g.name().to_string()));
     gh.push("front_x".into());
     let ghr: Vec<&str> = gh.iter().map(|s| s.as_str()).collect();
     let mut gauges = CsvSeries::create(&gauge_path, &ghr).map_err(io(&gauge_path))?;
@@ -263,7 +274,13 @@ pub fn run_spheric2(
         }
         if t >= next_g - 1e-12 {
             let mut row = vec![t];
-            row.extend(gauge_row(&scheme, &state, &mut cells, &kernel)?);
+            row.extend(gauge_row(
+                &scheme,
+                &gauge_list,
+                &state,
+                &mut cells,
+                &kernel,
+            )?);
             let cells_txt: Vec<String> = row.into_iter().map(format_f64).collect();
             gauges.row(&cells_txt).map_err(io(&gauge_path))?;
             next_g = (t / spec.gauge_interval).floor() * spec.gauge_interval + spec.gauge_interval;

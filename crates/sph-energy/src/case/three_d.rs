@@ -1,0 +1,482 @@
+//! The 3D case file: a 2D case's tables with a `y` axis and three-component vectors, read when
+//! `[domain]` has `y` (docs/theory.md §11). Water starts at rest in boxes (`[[regions]]`) with
+//! the compressible hydrostatic pressure below each box's top (docs/theory.md §8.1); solids are
+//! axis-aligned boxes; gauges are pressure points and water-height lines.
+//!
+//! ```toml
+//! name = "dam-break-3d"
+//! [domain]
+//! x = [0.0, 3.22]  y = [0.0, 1.0]  z = [0.0, 1.0]
+//! x_min = "no-slip" x_max = "no-slip" y_min = "no-slip" y_max = "no-slip"
+//! z_min = "no-slip" z_max = "open"
+//! [fluid]
+//! rho0 = 1000.0  c0 = 32.9  nu = 1e-6  gravity = [0.0, 0.0, -9.81]
+//! [particles]
+//! dx = 0.0275      # h_over_dx = 2.0
+//! [[regions]]
+//! x = [1.992, 3.22]  y = [0.0, 1.0]  z = [0.0, 0.55]
+//! [[solids]]
+//! name = "box"  x = [0.6635, 0.8245]  y = [0.2985, 0.7015]  z = [0.0, 0.161]
+//! [time]
+//! t_end = 6.0  energy_interval = 0.01  snapshot_interval = 0.1  # gauge_interval, courant_acoustic
+//! [delta_sph]
+//! delta = 0.1
+//! [[probes]]
+//! name = "P1"  at = [0.8245, 0.4745, 0.021]      # a pressure point
+//! [[probes]]
+//! name = "H2"  height = [0.992, 0.5]             # the water height along a vertical line
+//! ```
+
+use super::{CaseError, invalid, locate};
+use crate::boundary::walls_nd::{Cuboid, WallsNd};
+use crate::domain::{Domain, Side};
+use crate::kernel::WendlandC2;
+use crate::ledger::Budget;
+use crate::particles::{State, Vector};
+use crate::scheme::Physics;
+use crate::scheme::nd::SchemeNd;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::sync::Arc;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Case3d {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub domain: Domain3dSpec,
+    pub fluid: Fluid3dSpec,
+    pub particles: Particles3dSpec,
+    pub regions: Vec<Box3dSpec>,
+    #[serde(default)]
+    pub solids: Vec<Solid3dSpec>,
+    pub time: Time3dSpec,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub delta_sph: Option<Delta3dSpec>,
+    #[serde(default)]
+    pub probes: Vec<Probe3dSpec>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Domain3dSpec {
+    pub x: [f64; 2],
+    pub y: [f64; 2],
+    pub z: [f64; 2],
+    pub x_min: Side,
+    pub x_max: Side,
+    pub y_min: Side,
+    pub y_max: Side,
+    pub z_min: Side,
+    pub z_max: Side,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Fluid3dSpec {
+    pub rho0: f64,
+    pub c0: f64,
+    pub nu: f64,
+    pub gravity: [f64; 3],
+}
+
+fn d_h_over_dx() -> f64 {
+    2.0
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Particles3dSpec {
+    pub dx: f64,
+    /// h/Δx (default 2: the cubic lattice settles, docs/theory.md §11).
+    #[serde(default = "d_h_over_dx")]
+    pub h_over_dx: f64,
+}
+
+/// A box [x0, x1] × [y0, y1] × [z0, z1].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Box3dSpec {
+    pub x: [f64; 2],
+    pub y: [f64; 2],
+    pub z: [f64; 2],
+}
+
+fn d_no_slip() -> Side {
+    Side::NoSlip
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Solid3dSpec {
+    pub name: String,
+    #[serde(default = "d_no_slip")]
+    pub wall: Side,
+    pub x: [f64; 2],
+    pub y: [f64; 2],
+    pub z: [f64; 2],
+}
+
+fn d_courant_3d() -> f64 {
+    1.0
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Time3dSpec {
+    pub t_end: f64,
+    pub energy_interval: f64,
+    pub snapshot_interval: f64,
+    /// Gauges at the first step end past each multiple (default: `energy_interval`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gauge_interval: Option<f64>,
+    /// C_a of docs/theory.md §4.3 (default 1).
+    #[serde(default = "d_courant_3d")]
+    pub courant_acoustic: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Delta3dSpec {
+    pub delta: f64,
+}
+
+/// A gauge: a pressure point `at`, or the water height along the vertical line through
+/// `height` = [x, y].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Probe3dSpec {
+    pub name: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub at: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height: Option<[f64; 2]>,
+}
+
+/// A gauge of a 3D run.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Gauge3d {
+    /// The pressure at a point (on a wall: the Shepard mean with the hydrostatic head).
+    Pressure { name: String, at: Vector<3> },
+    /// The water height along the vertical line through (x, y), from `floor` to `top`.
+    Height {
+        name: String,
+        x: f64,
+        y: f64,
+        floor: f64,
+        top: f64,
+    },
+}
+
+impl Gauge3d {
+    pub fn name(&self) -> &str {
+        match self {
+            Gauge3d::Pressure { name, .. } | Gauge3d::Height { name, .. } => name,
+        }
+    }
+}
+
+/// What a 3D run starts from: the scheme, the particles at rest, the spacing and the gauges.
+#[derive(Debug, Clone)]
+pub struct Setup3d {
+    pub scheme: SchemeNd<3>,
+    pub state: State<3>,
+    pub dx: f64,
+    pub gauges: Vec<Gauge3d>,
+}
+
+/// Whether `text` is a 3D case: its `[domain]` table has `y`.
+pub fn is_3d(text: &str) -> bool {
+    toml::from_str::<toml::Table>(text)
+        .ok()
+        .and_then(|t| {
+            t.get("domain")
+                .and_then(|d| d.as_table())
+                .map(|d| d.contains_key("y"))
+        })
+        .unwrap_or(false)
+}
+
+impl Case3d {
+    /// Read and check a 3D case file (errors carry the file position or the field).
+    pub fn from_file(path: &Path) -> Result<Self, CaseError> {
+        let text = std::fs::read_to_string(path).map_err(|source| CaseError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Self::from_toml_named(&text, &path.display().to_string())
+    }
+
+    pub fn from_toml(text: &str) -> Result<Self, CaseError> {
+        Self::from_toml_named(text, "<text>")
+    }
+
+    fn from_toml_named(text: &str, path: &str) -> Result<Self, CaseError> {
+        let case: Case3d = toml::from_str(text).map_err(|e| {
+            let (line, column) = e
+                .span()
+                .map(|s| locate::line_column(text, s.start))
+                .unwrap_or((1, 1));
+            CaseError::Parse {
+                path: path.to_string(),
+                line,
+                column,
+                message: locate::with_suggestion(e.message().trim_end()),
+            }
+        })?;
+        case.check()?;
+        Ok(case)
+    }
+
+    fn sides(&self) -> [[Side; 2]; 3] {
+        let d = &self.domain;
+        [[d.x_min, d.x_max], [d.y_min, d.y_max], [d.z_min, d.z_max]]
+    }
+
+    /// Every field in range, named where it is not.
+    fn check(&self) -> Result<(), CaseError> {
+        let positive = |field: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(field, v, "must be a positive number"))
+            }
+        };
+        let d = &self.domain;
+        for (axis, r) in [("x", d.x), ("y", d.y), ("z", d.z)] {
+            if !(r[0].is_finite() && r[1].is_finite() && r[1] > r[0]) {
+                return Err(invalid(
+                    &format!("domain.{axis}"),
+                    format!("{r:?}"),
+                    "must be [min, max] with min < max",
+                ));
+            }
+        }
+        for (a, s) in self.sides().iter().enumerate() {
+            if (s[0] == Side::Periodic) != (s[1] == Side::Periodic) {
+                let ax = ["x", "y", "z"][a];
+                return Err(invalid(
+                    &format!("domain.{ax}_min"),
+                    format!("{:?}", s[0]),
+                    format!("both sides of {ax} must be periodic, or neither"),
+                ));
+            }
+        }
+        let f = &self.fluid;
+        positive("fluid.rho0", f.rho0)?;
+        positive("fluid.c0", f.c0)?;
+        if !(f.nu.is_finite() && f.nu >= 0.0) {
+            return Err(invalid("fluid.nu", f.nu, "must be 0 or positive"));
+        }
+        if f.gravity.iter().any(|g| !g.is_finite()) || f.gravity[0] != 0.0 || f.gravity[1] != 0.0 {
+            return Err(invalid(
+                "fluid.gravity",
+                format!("{:?}", f.gravity),
+                "must be [0, 0, g_z] (gravity along z; the hydrostatic start needs it)",
+            ));
+        }
+        positive("particles.dx", self.particles.dx)?;
+        positive("particles.h_over_dx", self.particles.h_over_dx)?;
+        let t = &self.time;
+        positive("time.t_end", t.t_end)?;
+        positive("time.energy_interval", t.energy_interval)?;
+        positive("time.snapshot_interval", t.snapshot_interval)?;
+        if let Some(g) = t.gauge_interval {
+            positive("time.gauge_interval", g)?;
+        }
+        positive("time.courant_acoustic", t.courant_acoustic)?;
+        if let Some(ds) = &self.delta_sph
+            && !(ds.delta.is_finite() && ds.delta >= 0.0)
+        {
+            return Err(invalid(
+                "delta_sph.delta",
+                ds.delta,
+                "must be 0 or positive",
+            ));
+        }
+        if self.regions.is_empty() {
+            return Err(invalid(
+                "regions",
+                "[]",
+                "a 3D case needs at least one [[regions]] box of water",
+            ));
+        }
+        let inside = |b: &Box3dSpec| {
+            [(b.x, d.x), (b.y, d.y), (b.z, d.z)]
+                .iter()
+                .all(|(r, dr)| r[0] < r[1] && r[0] >= dr[0] && r[1] <= dr[1])
+        };
+        for (k, b) in self.regions.iter().enumerate() {
+            if !inside(b) {
+                return Err(invalid(
+                    &format!("regions[{k}]"),
+                    format!("{b:?}"),
+                    "must be a box [min, max] (min < max) inside the domain",
+                ));
+            }
+        }
+        for (k, s) in self.solids.iter().enumerate() {
+            let b = Box3dSpec {
+                x: s.x,
+                y: s.y,
+                z: s.z,
+            };
+            if !inside(&b) {
+                return Err(invalid(
+                    &format!("solids[{k}]"),
+                    &s.name,
+                    "must be a box [min, max] (min < max) inside the domain",
+                ));
+            }
+            if !s.wall.is_wall() {
+                return Err(invalid(
+                    &format!("solids[{k}].wall"),
+                    format!("{:?}", s.wall),
+                    "must be \"no-slip\" or \"free-slip\"",
+                ));
+            }
+        }
+        let mut names = std::collections::BTreeSet::new();
+        for (k, p) in self.probes.iter().enumerate() {
+            if !names.insert(p.name.clone()) || p.name.is_empty() {
+                return Err(invalid(
+                    &format!("probes[{k}].name"),
+                    &p.name,
+                    "must be a name no other gauge has",
+                ));
+            }
+            if p.at.is_some() == p.height.is_some() {
+                return Err(invalid(
+                    &format!("probes[{k}]"),
+                    &p.name,
+                    "needs exactly one of `at` = [x, y, z] (pressure) and `height` = [x, y] (water height)",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The scheme (dummy walls on the wall sides and the solids, δ-SPH as asked) and the water
+    /// at rest: each region's lattice (spacing len/round(len/Δx) per axis) less the points in a
+    /// solid, the compressible hydrostatic density below the region's top (docs/theory.md §8.1),
+    /// masses ρ × the lattice cell.
+    pub fn build(&self) -> Result<Setup3d, CaseError> {
+        let d = &self.domain;
+        let domain = Domain {
+            lo: [d.x[0], d.y[0], d.z[0]],
+            hi: [d.x[1], d.y[1], d.z[1]],
+            sides: self.sides(),
+        };
+        let dx = self.particles.dx;
+        let kernel = WendlandC2::new(self.particles.h_over_dx * dx, 3);
+        for a in 0..3 {
+            if domain.periodic(a) && domain.length(a) < 3.0 * kernel.support() {
+                let ax = ["x", "y", "z"][a];
+                return Err(invalid(
+                    &format!("domain.{ax}"),
+                    domain.length(a),
+                    format!(
+                        "a periodic axis must be at least 3 kernel supports long ({})",
+                        3.0 * kernel.support()
+                    ),
+                ));
+            }
+        }
+        let layers = WallsNd::<3>::layers_for(kernel.support(), dx);
+        let mut walls = WallsNd::for_box(&domain, dx, layers);
+        for s in &self.solids {
+            walls.add_cuboid(
+                Cuboid {
+                    name: s.name.clone(),
+                    lo: [s.x[0], s.y[0], s.z[0]],
+                    hi: [s.x[1], s.y[1], s.z[1]],
+                    no_slip: s.wall == Side::NoSlip,
+                },
+                &domain,
+                layers,
+            );
+        }
+        let f = &self.fluid;
+        let (rho0, c0, g) = (f.rho0, f.c0, -f.gravity[2]);
+        let scheme = SchemeNd {
+            delta: self.delta_sph.as_ref().map_or(0.0, |d| d.delta),
+            walls: (!walls.is_empty()).then(|| Arc::new(walls)),
+            ..SchemeNd::new(kernel, Physics::new(rho0, c0, f.nu, f.gravity), domain)
+        };
+        let mut state = State::<3> {
+            pos: vec![],
+            vel: vec![],
+            rho: vec![],
+            e: vec![],
+            mass: vec![],
+            id: vec![],
+            t: 0.0,
+            acc: Budget::default(),
+            rig: Default::default(),
+        };
+        for b in &self.regions {
+            let len = [b.x[1] - b.x[0], b.y[1] - b.y[0], b.z[1] - b.z[0]];
+            let lo = [b.x[0], b.y[0], b.z[0]];
+            let n = len.map(|l| ((l / dx).round() as usize).max(1));
+            let step: [f64; 3] = std::array::from_fn(|a| len[a] / n[a] as f64);
+            let top = b.z[1];
+            for i in 0..n[0] {
+                for j in 0..n[1] {
+                    for k in 0..n[2] {
+                        let r = [i, j, k].map(|q| q as f64 + 0.5);
+                        let r: [f64; 3] = std::array::from_fn(|a| lo[a] + r[a] * step[a]);
+                        let walls = scheme.walls.as_deref();
+                        if walls.is_some_and(|w| w.solid_at(r).is_some()) {
+                            continue;
+                        }
+                        // p = ρ0 c0² (exp(g (top − z)/c0²) − 1): compressible hydrostatics (§8.1)
+                        let p = rho0 * c0 * c0 * ((g * (top - r[2]) / (c0 * c0)).exp() - 1.0);
+                        let rho = crate::physics::density(c0, rho0, p);
+                        state.id.push(state.pos.len() as u64);
+                        state.pos.push(r);
+                        state.vel.push([0.0; 3]);
+                        state.rho.push(rho);
+                        state.e.push(0.0);
+                        state.mass.push(rho * step[0] * step[1] * step[2]);
+                    }
+                }
+            }
+        }
+        if state.len() > super::MAX_PARTICLES {
+            return Err(invalid(
+                "particles.dx",
+                dx,
+                format!(
+                    "gives {} particles, more than {}",
+                    state.len(),
+                    super::MAX_PARTICLES
+                ),
+            ));
+        }
+        let gauges = self
+            .probes
+            .iter()
+            .map(|p| match (p.at, p.height) {
+                (Some(at), _) => Gauge3d::Pressure {
+                    name: p.name.clone(),
+                    at,
+                },
+                (_, Some([x, y])) => Gauge3d::Height {
+                    name: p.name.clone(),
+                    x,
+                    y,
+                    floor: d.z[0],
+                    top: d.z[1],
+                },
+                _ => unreachable!("checked"),
+            })
+            .collect();
+        Ok(Setup3d {
+            scheme,
+            state,
+            dx,
+            gauges,
+        })
+    }
+}

@@ -1,0 +1,156 @@
+//! 3D runs from a case file and from the `spheric2` command: the run directory, the case file
+//! against the command, and bad case files refused by field.
+
+/// `spheric2`'s run directory: every file written, energy.csv's rows as long as its header, the
+/// front running from the column towards the box, a snapshot with 3D points, and the closure
+/// within 2e-3 of the energy exchanged.
+#[test]
+fn a_spheric2_run_writes_its_run_directory() {
+    use sph_energy::apps::spheric2::Spheric2;
+    use sph_energy::output::{read_csv, read_pvd, read_vtu};
+    use sph_energy::run::three_d::{Run3d, run_3d};
+    let dir = std::env::temp_dir().join(format!("sph-energy-spheric2-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = dir.join("run");
+    let case = Spheric2 {
+        per_column: 5,
+        ..Spheric2::default()
+    };
+    let spec = Run3d {
+        t_end: 0.2,
+        snapshot_interval: 0.1,
+        ..Run3d::default()
+    };
+    let mut lines = 0;
+    let s = run_3d(case.setup(), &spec, None, &out, false, &mut |_| lines += 1).unwrap();
+    assert!(lines >= 1 && s.steps > 0 && s.pairs > 0);
+    for f in ["energy.csv", "gauges.csv", "snapshots.pvd", "summary.json"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let (head, rows) = read_csv(&out.join("energy.csv")).unwrap();
+    assert!(rows.iter().all(|r| r.len() == head.len()));
+    assert_eq!(rows.last().unwrap()[0], 0.2);
+    let (gh, g) = read_csv(&out.join("gauges.csv")).unwrap();
+    assert!(g.iter().all(|r| r.len() == gh.len()));
+    let front = gh.iter().position(|c| c == "front_x").unwrap();
+    let (f0, f1) = (g[0][front], g.last().unwrap()[front]);
+    // the front has left the column, and not faster than Ritter's 2√(gD) (an upper bound)
+    let ritter = 2.0 * (9.81f64 * 0.55).sqrt() * 0.2;
+    assert!(
+        f0 > 1.99 && f1 < f0 - 0.1 && f0 - f1 < ritter,
+        "front {f0} → {f1}"
+    );
+    let snaps = read_pvd(&out.join("snapshots.pvd")).unwrap();
+    assert_eq!(snaps.len(), 3);
+    let v = read_vtu(&out.join(&snaps[2].1)).unwrap();
+    let (comp, pts) = v.get("Points").unwrap();
+    assert_eq!(comp, 3);
+    assert!(pts.chunks(3).any(|p| p[1] > 0.5), "the points have a y");
+    assert!(
+        s.max_residual < 2e-3 && s.max_residual_internal < 2e-3,
+        "{s:?}"
+    );
+    // a second run into the same directory is refused, naming what is there
+    let again = run_3d(case.setup(), &spec, None, &out, false, &mut |_| {});
+    assert!(again.unwrap_err().to_string().contains("completed run"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// cases/spheric2.toml is the `spheric2` command's run at 20 particles over the column: the same
+/// particles, walls and gauges.
+#[test]
+fn the_3d_case_file_builds_what_the_spheric2_command_runs() {
+    use sph_energy::apps::spheric2::Spheric2;
+    use sph_energy::case::three_d::{Case3d, is_3d};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/spheric2.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(is_3d(&text));
+    assert!(!is_3d(
+        &std::fs::read_to_string(path.with_file_name("dam_break.toml")).unwrap()
+    ));
+    let file = Case3d::from_file(&path).unwrap().build().unwrap();
+    let app = Spheric2::default().setup();
+    let gap = |a: &[[f64; 3]], b: &[[f64; 3]]| {
+        assert_eq!(a.len(), b.len());
+        a.iter()
+            .zip(b)
+            .flat_map(|(p, q)| (0..3).map(move |k| (p[k] - q[k]).abs()))
+            .fold(0.0, f64::max)
+    };
+    // (the file's Δx 0.0275 and the command's 0.55/20 differ in the last bit)
+    assert!(gap(&file.state.pos, &app.state.pos) < 1e-12);
+    for (a, b) in file.state.mass.iter().zip(&app.state.mass) {
+        assert!((a / b - 1.0).abs() < 1e-6);
+    }
+    let (wf, wa) = (file.scheme.walls.unwrap(), app.scheme.walls.unwrap());
+    assert!(gap(&wf.pos, &wa.pos) < 1e-12);
+    assert_eq!(file.gauges, app.gauges);
+    assert!((file.scheme.kernel.h / app.scheme.kernel.h - 1.0).abs() < 1e-12);
+    assert_eq!(file.scheme.delta, app.scheme.delta);
+}
+
+/// Bad 3D case files are refused, naming the field.
+#[test]
+fn a_bad_3d_case_names_its_field() {
+    use sph_energy::case::three_d::Case3d;
+    let good = r#"
+name = "t"
+[domain]
+x = [0.0, 1.0]
+y = [0.0, 0.8]
+z = [0.0, 1.0]
+x_min = "no-slip"
+x_max = "no-slip"
+y_min = "periodic"
+y_max = "periodic"
+z_min = "no-slip"
+z_max = "open"
+[fluid]
+rho0 = 1000.0
+c0 = 20.0
+nu = 1e-6
+gravity = [0.0, 0.0, -9.81]
+[particles]
+dx = 0.05
+[[regions]]
+x = [0.0, 0.5]
+y = [0.0, 0.8]
+z = [0.0, 0.4]
+[time]
+t_end = 1.0
+energy_interval = 0.01
+snapshot_interval = 0.1
+[[probes]]
+name = "h"
+height = [0.25, 0.25]
+"#;
+    let s = Case3d::from_toml(good).unwrap().build().unwrap();
+    assert_eq!(s.state.len(), 10 * 16 * 8);
+    for (change, field) in [
+        (
+            ("x_max = \"no-slip\"", "x_max = \"periodic\""),
+            "domain.x_min",
+        ),
+        (("c0 = 20.0", "c0 = -1.0"), "fluid.c0"),
+        (("x = [0.0, 0.5]", "x = [0.0, 1.5]"), "regions[0]"),
+        (
+            ("gravity = [0.0, 0.0, -9.81]", "gravity = [0.0, -9.81, 0.0]"),
+            "fluid.gravity",
+        ),
+        (
+            (
+                "height = [0.25, 0.25]",
+                "height = [0.25, 0.25]\nat = [0.1, 0.1, 0.1]",
+            ),
+            "probes[0]",
+        ),
+        (("dx = 0.05", "dx = 0.05\nh_over_dx = 4.0"), "domain.y"),
+        (("dx = 0.05", "dx = 0.05\nspacing = 1.0"), "unknown field"),
+    ] {
+        let text = good.replace(change.0, change.1);
+        assert_ne!(text, good, "{change:?}");
+        let err = Case3d::from_toml(&text).and_then(|c| c.build().map(|_| ()));
+        let msg = err.expect_err(field).to_string();
+        assert!(msg.contains(field), "{field}: {msg}");
+    }
+}

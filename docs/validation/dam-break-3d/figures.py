@@ -29,8 +29,9 @@ DATA = HERE / "data"
 MEAS_COLS = ["t", "P1", "P2", "P3", "P4", "P5", "P6", "P7", "P8", "H1", "H2", "H3", "H4"]
 # our gauge (by position) -> the measured file's column
 H_MAP = {"H1": "H3", "H2": "H2", "H3": "H1", "H4": "H4"}
-KEEP_E = ["t", "E_K", "dE_P", "dE_C", "E_I", "dE_DB", "dE_wall", "dE_delta", "residual",
-          "residual_internal"]
+KEEP_E = ["t", "E_K", "dE_P", "dE_C", "E_I", "dE_DB", "dE_visc_wall", "dE_wall", "dE_delta",
+          "residual", "residual_internal"]
+KEEP_DEC = ["dE_omega", "dE_FS_sub"]
 
 
 def read_csv(path):
@@ -64,7 +65,8 @@ def copy_runs(src):
         keep = np.concatenate([[0], np.nonzero(np.diff(np.floor(g["t"] / 0.002)))[0] + 1])
         names = list(g.keys())
         write_csv(DATA / f"{run.name}-gauges.csv", {k: g[k][keep] for k in names}, names)
-        write_csv(DATA / f"{run.name}-energy.csv", read_csv(run / "energy.csv"), KEEP_E)
+        e = read_csv(run / "energy.csv")
+        write_csv(DATA / f"{run.name}-energy.csv", e, KEEP_E + [k for k in KEEP_DEC if k in e])
         if (run / "summary.json").exists():
             (DATA / f"{run.name}-summary.json").write_text((run / "summary.json").read_text())
 
@@ -100,6 +102,20 @@ def main():
         copy_runs(Path(sys.argv[1]))
     m = measured()
     names = runs()
+    import json
+    print("| run | particles over the column | fluid particles | wall particles | to | steps | wall time | largest residual (abs) | residual at the end |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for n in names:
+        e = read_csv(DATA / f"{n}-energy.csv")
+        sj = DATA / f"{n}-summary.json"
+        per = n[2:].split("-")[0]
+        if sj.exists():
+            su = json.loads(sj.read_text())
+            cells = f"{su['particles']} | {su['wall_particles']} | {e['t'][-1]:.2f} s | {su['steps']} | {su['wall_seconds']:.0f} s"
+        else:
+            cells = f"– | – | {e['t'][-1]:.2f} s (stopped) | – | –"
+        print(f"| {n} | {per} | {cells} | {np.abs(e['residual']).max():.1e} | {e['residual'][-1]:.1e} |")
+    print()
     print("| run | first rise of P1 (> 1 kPa) | P1 peak | P2 peak | H2: mean gap 0–2 s | H4: mean gap 0–2 s | H at 1.488: rise |")
     print("|---|---|---|---|---|---|---|")
     h2m, h4m = np.mean(m["H2"][m["t"] <= 2]), np.mean(m["H4"][m["t"] <= 2])
@@ -127,7 +143,23 @@ def main():
             cells += [f"{pp.max()/1e3:.1f} kPa at {tt[pp.argmax()]:.3f} s", f"{level/1e3:.2f} kPa"]
         print(f"| {n} | " + " | ".join(cells) + " |")
     print()
-    print("| run | t | E_K | released −ΔE_P | −ΔE_DB | −ΔE_wall | −ΔE_δ | ΔE_C | max |residual| |")
+    long = [n for n in names
+            if "nodelta" not in n and read_csv(DATA / f"{n}-energy.csv")["t"][-1] >= 1.5]
+    common = min(read_csv(DATA / f"{n}-energy.csv")["t"][-1] for n in long)
+    print(f"At the runs' common time t = {common:.2f} s (with δ-SPH), divided by the energy released:")
+    print()
+    print("| run | E_K | −ΔE_DB | −ΔE_wall | −ΔE_δ | ΔE_C | −ΔE_ω | −ΔE_FS^sub |")
+    print("|---|---|---|---|---|---|---|---|")
+    for n in long:
+        e = read_csv(DATA / f"{n}-energy.csv")
+        k = int(np.argmin(np.abs(e["t"] - common)))
+        rel = -e["dE_P"][k]
+        om = -e["dE_omega"][k] if "dE_omega" in e else float("nan")
+        fs = -e["dE_FS_sub"][k] if "dE_FS_sub" in e else float("nan")
+        print(f"| {n} | {e['E_K'][k]/rel:.3f} | {-e['dE_DB'][k]/rel:.4f} | {-e['dE_wall'][k]/rel:.3f} | "
+              f"{-e['dE_delta'][k]/rel:.3f} | {e['dE_C'][k]/rel:.4f} | {om/rel:.5f} | {fs/rel:.4f} |")
+    print()
+    print("| run | t | E_K | released −ΔE_P | −ΔE_DB | −ΔE_wall | −ΔE_δ | ΔE_C | largest residual (abs) |")
     print("|---|---|---|---|---|---|---|---|---|")
     for n in names:
         e = read_csv(DATA / f"{n}-energy.csv")

@@ -116,12 +116,12 @@ def main():
             cells = f"– | – | {e['t'][-1]:.2f} s (stopped) | – | –"
         print(f"| {n} | {per} | {cells} | {np.abs(e['residual']).max():.1e} | {e['residual'][-1]:.1e} |")
     print()
-    print("| run | first rise of P1 (> 1 kPa) | P1 peak | P2 peak | H2: mean gap 0–2 s | H4: mean gap 0–2 s | H at 1.488: rise |")
-    print("|---|---|---|---|---|---|---|")
+    print("| run | first rise of P1 (> 1 kPa) | P1 peak | P2 peak | H2: mean gap 0–2 s | H4: mean gap 0–2 s | H at 1.488: rise | data to |")
+    print("|---|---|---|---|---|---|---|---|")
     h2m, h4m = np.mean(m["H2"][m["t"] <= 2]), np.mean(m["H4"][m["t"] <= 2])
     print(f"| measured | {rise(m['t'], m['P1'], 1000):.3f} s | {m['P1'].max()/1e3:.1f} kPa at "
           f"{m['t'][m['P1'].argmax()]:.3f} s | {m['P2'].max()/1e3:.1f} kPa | (mean H2 {h2m:.3f} m) "
-          f"| (mean H4 {h4m:.3f} m) | {rise(m['t'], m['H1'], 0.02):.3f} s |")
+          f"| (mean H4 {h4m:.3f} m) | {rise(m['t'], m['H1'], 0.02):.3f} s | 7.39 s |")
     for n in names:
         g = read_csv(DATA / f"{n}-gauges.csv")
         t = g["t"]
@@ -130,7 +130,7 @@ def main():
         print(f"| {n} | {rise(t, g['P1'], 1000):.3f} s | {g['P1'].max()/1e3:.1f} kPa at "
               f"{t[g['P1'].argmax()]:.3f} s | {g['P2'].max()/1e3:.1f} kPa | {gap2:.3f} m "
               f"({100*gap2/h2m:.0f} % of its mean) | {gap4:.3f} m ({100*gap4/h4m:.0f} %) | "
-              f"{rise(t, g['H3'], 0.02):.3f} s | (to {until:.2f} s)")
+              f"{rise(t, g['H3'], 0.02):.3f} s | {t[-1]:.2f} s |")
     print()
     print("| run | P1 10-ms peak | P1 mean 0.6–1.2 s | P2 10-ms peak | P2 mean 0.6–1.2 s |")
     print("|---|---|---|---|---|")
@@ -207,19 +207,23 @@ def main():
     fig.tight_layout()
     fig.savefig(HERE / "pressures.png", dpi=110)
 
-    fig, ax = plt.subplots(figsize=(9, 5))
-    for n, ls in zip(names, ["-", "--", ":", "-."]):
-        e = read_csv(DATA / f"{n}-energy.csv")
-        ax.plot(e["t"], -e["dE_P"], "k", ls=ls, lw=1, label=f"released −ΔE_P ({n})")
-        ax.plot(e["t"], e["E_K"], "C0", ls=ls, label=f"E_K ({n})")
-        ax.plot(e["t"], -e["dE_delta"], "C3", ls=ls, label=f"δ-SPH −ΔE_δ ({n})")
-        ax.plot(e["t"], -e["dE_wall"], "C2", ls=ls, label=f"walls −ΔE_wall ({n})")
-        ax.plot(e["t"], -e["dE_DB"], "C1", ls=ls, label=f"viscous −ΔE_DB ({n})")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("energy (J)")
-    ax.set_title("Where the released potential energy goes")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5))
+    with_delta = [n for n in long if "ca" not in n]
+    without = [n for n in names if "nodelta" in n]
+    for ax, group, title in [(axes[0], with_delta, "with δ-SPH"),
+                             (axes[1], without, "without δ-SPH")]:
+        for n, ls in zip(group, ["-", "--", ":"]):
+            e = read_csv(DATA / f"{n}-energy.csv")
+            ax.plot(e["t"], -e["dE_P"], "k", ls=ls, lw=1, label=f"released −ΔE_P ({n})")
+            ax.plot(e["t"], e["E_K"], "C0", ls=ls, label=f"E_K ({n})")
+            ax.plot(e["t"], -e["dE_delta"], "C3", ls=ls, label=f"δ-SPH −ΔE_δ ({n})")
+            ax.plot(e["t"], -e["dE_wall"], "C2", ls=ls, label=f"walls −ΔE_wall ({n})")
+            ax.plot(e["t"], -e["dE_DB"], "C1", ls=ls, label=f"viscous −ΔE_DB ({n})")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("energy (J)")
+        ax.set_title(f"Where the released potential energy goes, {title}")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(HERE / "budget.png", dpi=110)
 

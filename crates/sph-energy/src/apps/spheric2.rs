@@ -3,15 +3,13 @@
 //! state for the scheme in 3D ([`crate::scheme::nd`]). Metres; x along the tank from the wall the
 //! water runs towards, y across, z up.
 
-use crate::boundary::walls_nd::{Cuboid, WallsNd};
-use crate::case::three_d::{Gauge3d, Setup3d};
-use crate::domain::{Domain, Side};
-use crate::kernel::WendlandC2;
-use crate::ledger::Budget;
+use crate::case::three_d::{
+    Box3dSpec, Case3d, Delta3dSpec, Domain3dSpec, Fluid3dSpec, Particles3dSpec, Probe3dSpec,
+    Setup3d, Solid3dSpec, Time3dSpec,
+};
+use crate::domain::Side;
 use crate::particles::{State, Vector};
-use crate::scheme::Physics;
 use crate::scheme::nd::SchemeNd;
-use std::sync::Arc;
 
 /// The tank, 3.22 × 1 × 1, open roof.
 pub const TANK: Vector<3> = [3.22, 1.0, 1.0];
@@ -62,103 +60,87 @@ impl Spheric2 {
         DEPTH / self.per_column as f64
     }
 
-    /// The run's setup: [`Spheric2::build`] with the gauges H1–H4 (by position) and P1–P8.
-    pub fn setup(&self) -> Setup3d {
-        let (scheme, state) = self.build();
-        let mut gauges: Vec<Gauge3d> = HEIGHTS
+    /// The run as a 3D case file's content (what cases/spheric2.toml holds at 20 particles):
+    /// water ρ 1000, ν 1e-6, g 9.81; no-slip dummy walls, the box a solid; the gauges H1–H4
+    /// (by position) and P1–P8.
+    pub fn case(&self) -> Case3d {
+        let wall = Side::NoSlip;
+        let mut probes: Vec<Probe3dSpec> = HEIGHTS
             .iter()
-            .map(|&(name, x)| Gauge3d::Height {
+            .map(|&(name, x)| Probe3dSpec {
                 name: name.into(),
-                x,
-                y: 0.5,
-                floor: 0.0,
-                top: TANK[2],
+                at: None,
+                height: Some([x, 0.5]),
             })
             .collect();
-        gauges.extend(
-            Self::sensors()
-                .into_iter()
-                .map(|(name, at)| Gauge3d::Pressure { name, at }),
-        );
-        Setup3d {
-            scheme,
-            state,
-            dx: self.dx(),
-            gauges,
+        probes.extend(Self::sensors().into_iter().map(|(name, at)| Probe3dSpec {
+            name,
+            at: Some(at),
+            height: None,
+        }));
+        Case3d {
+            name: "spheric2".into(),
+            description: format!(
+                "SPHERIC test 2: 3D dam break against a box, {} particles over the column",
+                self.per_column
+            ),
+            domain: Domain3dSpec {
+                x: [0.0, TANK[0]],
+                y: [0.0, TANK[1]],
+                z: [0.0, TANK[2]],
+                x_min: wall,
+                x_max: wall,
+                y_min: wall,
+                y_max: wall,
+                z_min: wall,
+                z_max: Side::Open,
+            },
+            fluid: Fluid3dSpec {
+                rho0: 1000.0,
+                c0: self.c0,
+                nu: 1e-6,
+                gravity: [0.0, 0.0, -9.81],
+            },
+            particles: Particles3dSpec {
+                dx: self.dx(),
+                h_over_dx: self.h_over_dx,
+            },
+            regions: vec![Box3dSpec {
+                x: COLUMN_X,
+                y: [0.0, TANK[1]],
+                z: [0.0, DEPTH],
+            }],
+            solids: vec![Solid3dSpec {
+                name: "box".into(),
+                wall,
+                x: [BOX_LO[0], BOX_HI[0]],
+                y: [BOX_LO[1], BOX_HI[1]],
+                z: [BOX_LO[2], BOX_HI[2]],
+            }],
+            time: Time3dSpec {
+                t_end: 6.0,
+                energy_interval: 0.01,
+                snapshot_interval: 0.1,
+                gauge_interval: Some(0.001),
+                courant_acoustic: 1.0,
+            },
+            delta_sph: (self.delta > 0.0).then_some(Delta3dSpec { delta: self.delta }),
+            probes,
         }
     }
 
-    /// The scheme (water: ρ 1000, ν 1e-6, g 9.81; no-slip dummy walls, the box a solid) and
-    /// the state at rest: the column on the lattice, compressible hydrostatic density
-    /// (docs/theory.md §4.4), masses ρ Δx³.
+    /// The run's setup: the scheme, the column at rest (compressible hydrostatic density, masses
+    /// ρ times the lattice cell) and the gauges, built as a case file is.
+    pub fn setup(&self) -> Setup3d {
+        self.case()
+            .build()
+            .expect("SPHERIC test 2's case is valid for any positive parameters")
+    }
+
+    /// [`Spheric2::setup`]'s scheme and particles.
     pub fn build(&self) -> (SchemeNd<3>, State<3>) {
-        let dx = self.dx();
-        let mut sides = [[Side::NoSlip; 2]; 3];
-        sides[2][1] = Side::Open;
-        let domain = Domain {
-            lo: [0.0; 3],
-            hi: TANK,
-            sides,
-        };
-        let kernel = WendlandC2::new(self.h_over_dx * dx, 3);
-        let layers = WallsNd::<3>::layers_for(kernel.support(), dx);
-        let mut walls = WallsNd::for_box(&domain, dx, layers);
-        walls.add_cuboid(
-            Cuboid {
-                name: "box".into(),
-                lo: BOX_LO,
-                hi: BOX_HI,
-                no_slip: true,
-            },
-            &domain,
-            layers,
-        );
-        let (rho0, g) = (1000.0, 9.81);
-        let scheme = SchemeNd {
-            delta: self.delta,
-            walls: Some(Arc::new(walls)),
-            ..SchemeNd::new(
-                kernel,
-                Physics::new(rho0, self.c0, 1e-6, [0.0, 0.0, -g]),
-                domain,
-            )
-        };
-        let len = [COLUMN_X[1] - COLUMN_X[0], TANK[1], DEPTH];
-        let n = len.map(|l| (l / dx).round() as usize);
-        let step: [f64; 3] = std::array::from_fn(|a| len[a] / n[a] as f64);
-        let mut st = State::<3> {
-            pos: vec![],
-            vel: vec![],
-            rho: vec![],
-            e: vec![],
-            mass: vec![],
-            id: vec![],
-            t: 0.0,
-            acc: Budget::default(),
-            rig: Default::default(),
-        };
-        let c0 = self.c0;
-        for i in 0..n[0] {
-            for j in 0..n[1] {
-                for k in 0..n[2] {
-                    let r = [
-                        COLUMN_X[0] + (i as f64 + 0.5) * step[0],
-                        (j as f64 + 0.5) * step[1],
-                        (k as f64 + 0.5) * step[2],
-                    ];
-                    // p = ρ0 c0² (exp(−g (z − D)/c0²) − 1): the compressible hydrostatic state
-                    let p = rho0 * c0 * c0 * ((-g * (r[2] - DEPTH) / (c0 * c0)).exp() - 1.0);
-                    let rho = crate::physics::density(c0, rho0, p);
-                    st.id.push(st.pos.len() as u64);
-                    st.pos.push(r);
-                    st.vel.push([0.0; 3]);
-                    st.rho.push(rho);
-                    st.e.push(0.0);
-                    st.mass.push(rho * step[0] * step[1] * step[2]);
-                }
-            }
-        }
-        (scheme, st)
+        let s = self.setup();
+        (s.scheme, s.state)
     }
 
     /// The pressure sensors P1–P8 (on the box's faces).

@@ -354,55 +354,12 @@ fn standing_wave(n: usize, ny: usize, t_end: f64, every: f64) -> Vec<(f64, f64, 
     let mut d2 = sc.domain.clone();
     d2.sides[1][0] = Side::NoSlip;
     let layers = WallsNd::<2>::layers_for(sc.kernel.support(), dx);
-    // (t, E_K/E_M0, ΔE_DB/E_M0, ΔE_ω/E_M0), ΔE_ω by the trapezoid rule over the rows
-    let rows = |t_end: f64, f: &mut dyn FnMut(f64) -> (f64, f64, f64)| {
-        let mut out: Vec<(f64, f64, f64, f64)> = vec![];
-        let (mut t, mut last) = (0.0, 0.0);
-        while t <= t_end + 1e-9 {
-            let (a, b, p_omega) = f(t);
-            let de = out
-                .last()
-                .map_or(0.0, |r| r.3 + 0.5 * every * (p_omega + last));
-            out.push((t, a, b, de));
-            last = p_omega;
-            t += every;
-        }
-        out
-    };
     if ny == 0 {
         let scheme = SchemeNd {
             walls: Some(Arc::new(WallsNd::for_box(&d2, dx, layers))),
             ..SchemeNd::new(sc.kernel, sc.physics, d2)
         };
-        let mut state = st;
-        let mut cells = CellList::default();
-        let (mut ws, mut stg) = (WorkspaceNd::default(), ind::StagesNd::default());
-        let ctl = ind::control_of(&scheme);
-        let origin = EnergyOrigin::new(&state, &scheme.physics);
-        let mut scale = EnergyScale::new(origin.e_m0);
-        rows(t_end, &mut |t| {
-            while state.t < t - 1e-12 {
-                let left = t - state.t;
-                ind::step(&scheme, &mut ws, &mut stg, &mut state, &ctl, left).unwrap();
-            }
-            let e = origin.frame_energies(&state, &scheme.physics, &mut scale);
-            let (p_omega, _) = enstrophy_powers(
-                &state.pos,
-                &state.vel,
-                &state.rho,
-                &state.mass,
-                scheme.physics.mu,
-                &scheme.kernel,
-                &scheme.domain,
-                &mut cells,
-            )
-            .unwrap();
-            (
-                e.e_k / origin.e_m0,
-                e.budget.db / origin.e_m0,
-                p_omega / origin.e_m0,
-            )
-        })
+        energy_rows(&scheme, st, t_end, every)
     } else {
         let width = ny as f64 * dx;
         let d3 = Domain {
@@ -419,36 +376,51 @@ fn standing_wave(n: usize, ny: usize, t_end: f64, every: f64) -> Vec<(f64, f64, 
                 d3,
             )
         };
-        let mut state = extruded(&st, ny, dx);
-        let mut cells = CellList::default();
-        let (mut ws, mut stg) = (WorkspaceNd::default(), ind::StagesNd::default());
-        let ctl = ind::control_of(&scheme);
-        let origin = EnergyOrigin::new(&state, &scheme.physics);
-        let mut scale = EnergyScale::new(origin.e_m0);
-        rows(t_end, &mut |t| {
-            while state.t < t - 1e-12 {
-                let left = t - state.t;
-                ind::step(&scheme, &mut ws, &mut stg, &mut state, &ctl, left).unwrap();
-            }
-            let e = origin.frame_energies(&state, &scheme.physics, &mut scale);
-            let (p_omega, _) = enstrophy_powers(
-                &state.pos,
-                &state.vel,
-                &state.rho,
-                &state.mass,
-                scheme.physics.mu,
-                &scheme.kernel,
-                &scheme.domain,
-                &mut cells,
-            )
-            .unwrap();
-            (
-                e.e_k / origin.e_m0,
-                e.budget.db / origin.e_m0,
-                p_omega / origin.e_m0,
-            )
-        })
+        energy_rows(&scheme, extruded(&st, ny, dx), t_end, every)
     }
+}
+
+/// `state` run to `t_end` with rows every `every`: (t, E_K/E_M0, ΔE_DB/E_M0, ΔE_ω/E_M0), ΔE_ω
+/// by the trapezoid rule over the rows.
+fn energy_rows<const D: usize>(
+    scheme: &SchemeNd<D>,
+    mut state: State<D>,
+    t_end: f64,
+    every: f64,
+) -> Vec<(f64, f64, f64, f64)> {
+    let mut cells = CellList::default();
+    let (mut ws, mut stg) = (WorkspaceNd::default(), ind::StagesNd::default());
+    let ctl = ind::control_of(scheme);
+    let origin = EnergyOrigin::new(&state, &scheme.physics);
+    let mut scale = EnergyScale::new(origin.e_m0);
+    let mut out: Vec<(f64, f64, f64, f64)> = vec![];
+    let (mut t, mut last) = (0.0, 0.0);
+    while t <= t_end + 1e-9 {
+        while state.t < t - 1e-12 {
+            let left = t - state.t;
+            ind::step(scheme, &mut ws, &mut stg, &mut state, &ctl, left).unwrap();
+        }
+        let e = origin.frame_energies(&state, &scheme.physics, &mut scale);
+        let (p_omega, _) = enstrophy_powers(
+            &state.pos,
+            &state.vel,
+            &state.rho,
+            &state.mass,
+            scheme.physics.mu,
+            &scheme.kernel,
+            &scheme.domain,
+            &mut cells,
+        )
+        .unwrap();
+        let p_omega = p_omega / origin.e_m0;
+        let de = out
+            .last()
+            .map_or(0.0, |r| r.3 + 0.5 * every * (p_omega + last));
+        out.push((t, e.e_k / origin.e_m0, e.budget.db / origin.e_m0, de));
+        last = p_omega;
+        t += every;
+    }
+    out
 }
 
 /// The standing wave extruded in y with periodic sides gives the 2D result per unit width:

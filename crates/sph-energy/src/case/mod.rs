@@ -80,6 +80,34 @@ pub enum CaseError {
     },
 }
 
+/// A TOML error of the case file `path` (its `text`) as a [`CaseError::Parse`] at its line and
+/// column, with the nearest valid key suggested and the key named where a value has the wrong
+/// type: the 2D and the 3D case files' parse errors.
+pub(crate) fn parse_error(e: &toml::de::Error, text: &str, path: &str) -> CaseError {
+    let (line, column) = e
+        .span()
+        .map(|s| locate::line_column(text, s.start))
+        .unwrap_or((1, 1));
+    let message = locate::with_suggestion(e.message().trim_end());
+    // a field missing from the top level has the whole document as its span: no key
+    let top_level = e.span().is_none_or(|s| s.start == 0);
+    let keyless =
+        message.starts_with("unknown field") || (message.starts_with("missing field") && top_level);
+    let message = match e.span().and_then(|s| locate::key_at(text, s.start)) {
+        // a value of the wrong type: name its key
+        Some(key) if !keyless => {
+            format!("`{key}`: {message}")
+        }
+        _ => message,
+    };
+    CaseError::Parse {
+        path: path.to_string(),
+        line,
+        column,
+        message,
+    }
+}
+
 pub(crate) fn invalid(
     field: &str,
     value: impl std::fmt::Display,
@@ -148,30 +176,7 @@ impl Case {
     }
 
     fn from_toml_named(text: &str, path: &str) -> Result<Self, CaseError> {
-        let case: Case = toml::from_str(text).map_err(|e| {
-            let (line, column) = e
-                .span()
-                .map(|s| locate::line_column(text, s.start))
-                .unwrap_or((1, 1));
-            let message = locate::with_suggestion(e.message().trim_end());
-            // a field missing from the top level has the whole document as its span: no key
-            let top_level = e.span().is_none_or(|s| s.start == 0);
-            let keyless = message.starts_with("unknown field")
-                || (message.starts_with("missing field") && top_level);
-            let message = match e.span().and_then(|s| locate::key_at(text, s.start)) {
-                // a value of the wrong type: name its key
-                Some(key) if !keyless => {
-                    format!("`{key}`: {message}")
-                }
-                _ => message,
-            };
-            CaseError::Parse {
-                path: path.to_string(),
-                line,
-                column,
-                message,
-            }
-        })?;
+        let case: Case = toml::from_str(text).map_err(|e| parse_error(&e, text, path))?;
         case.check()
             .map_err(|e| locate::locate_error(e, text, path))?;
         Ok(case)

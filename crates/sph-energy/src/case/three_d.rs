@@ -27,7 +27,7 @@
 //! name = "H2"  height = [0.992, 0.5]             # the water height along a vertical line
 //! ```
 
-use super::{CaseError, invalid, locate};
+use super::{CaseError, invalid};
 use crate::boundary::walls_nd::{Cuboid, WallsNd};
 use crate::domain::{Domain, Side};
 use crate::kernel::WendlandC2;
@@ -213,18 +213,7 @@ impl Case3d {
     }
 
     fn from_toml_named(text: &str, path: &str) -> Result<Self, CaseError> {
-        let case: Case3d = toml::from_str(text).map_err(|e| {
-            let (line, column) = e
-                .span()
-                .map(|s| locate::line_column(text, s.start))
-                .unwrap_or((1, 1));
-            CaseError::Parse {
-                path: path.to_string(),
-                line,
-                column,
-                message: locate::with_suggestion(e.message().trim_end()),
-            }
-        })?;
+        let case: Case3d = toml::from_str(text).map_err(|e| super::parse_error(&e, text, path))?;
         case.check()?;
         Ok(case)
     }

@@ -303,6 +303,8 @@ pub struct Spheric2Args {
     /// Replace an earlier run in --out.
     #[arg(long)]
     pub force: bool,
+    #[command(flatten)]
+    pub ckpt: CheckpointArgs,
 }
 
 #[derive(Args)]

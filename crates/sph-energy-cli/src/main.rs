@@ -151,6 +151,9 @@ fn dispatch(cli: Cli) -> Result<()> {
         }
         Command::Analytic(a) => analytic(a)?,
         Command::Resume { dir, ckpt } => {
+            if is_3d_dir(&dir) {
+                return resume_3d(&dir, &ckpt);
+            }
             runs::resume_run(&dir, &ckpt)?;
         }
         Command::Analyse { dir } => analyse(&dir)?,
@@ -285,10 +288,38 @@ fn spheric2(a: Spheric2Args) -> Result<()> {
         courant_acoustic: positive(a.courant_acoustic, "--courant-acoustic")?,
         packing: false,
     };
-    let s = run_3d(case.setup(), &spec, None, &a.out, a.force, &mut |line| {
+    let opts = options_3d(a.force, &a.ckpt)?;
+    let s = run_3d(&case.case(), &spec, &a.out, &opts, &mut |line| {
         eprintln!("{line}")
     })?;
     print_3d(&a.out, &s);
+    Ok(())
+}
+
+/// A 3D run's checkpoints, with SIGINT/SIGTERM stopping it with one.
+fn options_3d(
+    force: bool,
+    ckpt: &args::CheckpointArgs,
+) -> Result<sph_energy::run::three_d::Options3d> {
+    Ok(sph_energy::run::three_d::Options3d {
+        force,
+        checkpoint_every: ckpt.checkpoint_every,
+        interrupt: Some(runs::interrupt_flag()?),
+    })
+}
+
+/// Whether `dir` holds a 3D run (its case.toml has `[domain] y`).
+fn is_3d_dir(dir: &std::path::Path) -> bool {
+    std::fs::read_to_string(dir.join("case.toml"))
+        .is_ok_and(|text| sph_energy::case::three_d::is_3d(&text))
+}
+
+/// `resume` of a 3D run directory.
+fn resume_3d(dir: &std::path::Path, ckpt: &args::CheckpointArgs) -> Result<()> {
+    let opts = options_3d(false, ckpt)?;
+    let s = sph_energy::run::three_d::resume_3d(dir, &opts, &mut |line| eprintln!("{line}"))
+        .with_context(|| format!("resume {}", dir.display()))?;
+    print_3d(dir, &s);
     Ok(())
 }
 
@@ -297,28 +328,13 @@ fn run_3d_case(path: &std::path::Path, out: &args::OutArgs) -> Result<()> {
     use sph_energy::case::three_d::Case3d;
     use sph_energy::run::three_d::{Run3d, run_3d};
     let case = Case3d::from_file(path)?;
-    let setup = case.build()?; // validate before creating any output
-    let t = &case.time;
-    let spec = Run3d {
-        t_end: t.t_end,
-        energy_interval: t.energy_interval,
-        gauge_interval: t.gauge_interval.unwrap_or(t.energy_interval),
-        snapshot_interval: if out.no_snapshots {
-            f64::INFINITY
-        } else {
-            t.snapshot_interval
-        },
-        courant_acoustic: t.courant_acoustic,
-        packing: false,
-    };
+    let spec = Run3d::from_case(&case, !out.no_snapshots);
     let dir = out
         .out
         .clone()
         .unwrap_or_else(|| std::path::Path::new("runs").join(&case.name));
-    let text = toml::to_string(&case).context("writing the resolved case")?;
-    let s = run_3d(setup, &spec, Some(&text), &dir, out.force, &mut |line| {
-        eprintln!("{line}")
-    })?;
+    let opts = options_3d(out.force, &out.ckpt)?;
+    let s = run_3d(&case, &spec, &dir, &opts, &mut |line| eprintln!("{line}"))?;
     print_3d(&dir, &s);
     Ok(())
 }

@@ -8,7 +8,7 @@
 fn a_spheric2_run_writes_its_run_directory() {
     use sph_energy::apps::spheric2::Spheric2;
     use sph_energy::output::{read_csv, read_pvd, read_vtu};
-    use sph_energy::run::three_d::{Run3d, run_3d};
+    use sph_energy::run::three_d::{Options3d, Run3d, run_3d};
     let dir = std::env::temp_dir().join(format!("sph-energy-spheric2-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let out = dir.join("run");
@@ -22,9 +22,17 @@ fn a_spheric2_run_writes_its_run_directory() {
         ..Run3d::default()
     };
     let mut lines = 0;
-    let s = run_3d(case.setup(), &spec, None, &out, false, &mut |_| lines += 1).unwrap();
+    let opts = Options3d::default();
+    let s = run_3d(&case.case(), &spec, &out, &opts, &mut |_| lines += 1).unwrap();
     assert!(lines >= 1 && s.steps > 0 && s.pairs > 0);
-    for f in ["energy.csv", "gauges.csv", "snapshots.pvd", "summary.json"] {
+    for f in [
+        "case.toml",
+        "energy.csv",
+        "gauges.csv",
+        "snapshots.pvd",
+        "snapshots/walls.vtu",
+        "summary.json",
+    ] {
         assert!(out.join(f).is_file(), "{f}");
     }
     let (head, rows) = read_csv(&out.join("energy.csv")).unwrap();
@@ -51,8 +59,69 @@ fn a_spheric2_run_writes_its_run_directory() {
         "{s:?}"
     );
     // a second run into the same directory is refused, naming what is there
-    let again = run_3d(case.setup(), &spec, None, &out, false, &mut |_| {});
+    let again = run_3d(&case.case(), &spec, &out, &opts, &mut |_| {});
     assert!(again.unwrap_err().to_string().contains("completed run"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A 3D run stopped by an interruption (twice) and resumed, once with a later end time in its
+/// case.toml, writes byte for byte the files of the run that went through; a resume of a
+/// changed case or of a completed run is refused.
+#[test]
+fn a_resumed_3d_run_gives_the_same_bits() {
+    use sph_energy::apps::spheric2::Spheric2;
+    use sph_energy::run::three_d::{Options3d, Run3d, resume_3d, run_3d};
+    use std::sync::Arc;
+    use std::sync::atomic::AtomicBool;
+    let dir = std::env::temp_dir().join(format!("sph-energy-resume3d-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let case = Spheric2 {
+        per_column: 4,
+        ..Spheric2::default()
+    }
+    .case();
+    let spec = |t_end| Run3d {
+        t_end,
+        energy_interval: 0.01,
+        gauge_interval: 0.004,
+        snapshot_interval: 0.02,
+        ..Run3d::default()
+    };
+    let (whole, parts) = (dir.join("whole"), dir.join("parts"));
+    let quiet = Options3d::default();
+    run_3d(&case, &spec(0.06), &whole, &quiet, &mut |_| {}).unwrap();
+    let stop = Options3d {
+        interrupt: Some(Arc::new(AtomicBool::new(true))),
+        ..Options3d::default()
+    };
+    let e = run_3d(&case, &spec(0.04), &parts, &stop, &mut |_| {}).unwrap_err();
+    assert!(e.to_string().contains("sph-energy resume"), "{e}");
+    assert!(resume_3d(&parts, &stop, &mut |_| {}).is_err());
+    // the end time raised from 0.04 to 0.06 in case.toml; anything else changed is refused
+    let path = parts.join("case.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let changed = text.replace("nu = 0.000001", "nu = 0.000002");
+    assert_ne!(changed, text);
+    std::fs::write(&path, &changed).unwrap();
+    let e = resume_3d(&parts, &quiet, &mut |_| {}).unwrap_err();
+    assert!(e.to_string().contains("more than time.t_end"), "{e}");
+    std::fs::write(&path, text.replace("t_end = 0.04", "t_end = 0.06")).unwrap();
+    let every = Options3d {
+        checkpoint_every: Some(sph_energy::run::CheckpointEvery::Simulated(0.02)),
+        ..Options3d::default()
+    };
+    resume_3d(&parts, &every, &mut |_| {}).unwrap();
+    let mut files = vec!["energy.csv".to_string(), "gauges.csv".into()];
+    files.push("snapshots.pvd".into());
+    for k in 0..4 {
+        files.push(format!("snapshots/{k:05}.vtu"));
+    }
+    for f in &files {
+        let (a, b) = (whole.join(f), parts.join(f));
+        assert_eq!(std::fs::read(a).unwrap(), std::fs::read(b).unwrap(), "{f}");
+    }
+    let e = resume_3d(&parts, &quiet, &mut |_| {}).unwrap_err();
+    assert!(e.to_string().contains("completed run"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -1,0 +1,613 @@
+//! A 3D run (a 3D case file, [`crate::case::three_d`], or SPHERIC test 2,
+//! [`crate::apps::spheric2`]): RK4 steps of the 3D scheme from the water at rest, and in the run
+//! directory `case.toml` (for a case file), `energy.csv` (the energies, every term of the ledger,
+//! the closures IV.32–33 and the enstrophy term every `energy_interval`), `gauges.csv` (the
+//! gauges at the first step end past each multiple of `gauge_interval`, and the front's x),
+//! `snapshots/*.vtu` with `snapshots.pvd` (ParaView) and `summary.json`.
+
+mod rows;
+
+use super::dir::{self, DirLock};
+use super::{CHECKPOINT, CheckpointEvery, RunError};
+use crate::case::three_d::{Case3d, Gauge3d};
+use crate::diagnostics::energy::{Energies, EnergyOrigin, EnergyScale};
+use crate::diagnostics::enstrophy_nd::enstrophy_powers;
+use crate::integrator::TimeStepControl;
+use crate::integrator::nd::{self as ind, StagesNd};
+use crate::kernel::WendlandC2;
+use crate::neighbours::CellList;
+use crate::output::checkpoint::{self, CheckpointError};
+use crate::output::{Collection as Pvd, CsvSeries, atomic_write, format_f64};
+use crate::packing::{self, Settling};
+use crate::particles::State;
+use crate::scheme::nd::{SchemeNd, WorkspaceNd};
+use rows::Enstrophy;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// How long to run and what to write.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Run3d {
+    pub t_end: f64,
+    pub energy_interval: f64,
+    pub gauge_interval: f64,
+    pub snapshot_interval: f64,
+    /// The acoustic Courant number C_a (docs/theory.md §4.3).
+    pub courant_acoustic: f64,
+    /// Settle the column under gravity before t = 0 (docs/theory.md §4.4); off by default (the
+    /// column's free side has no door to settle against).
+    pub packing: bool,
+}
+
+impl Default for Run3d {
+    fn default() -> Self {
+        Self {
+            t_end: 6.0,
+            energy_interval: 0.01,
+            gauge_interval: 0.001,
+            snapshot_interval: 0.1,
+            courant_acoustic: 1.0,
+            packing: false,
+        }
+    }
+}
+
+/// What the run ended with (summary.json).
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary3d {
+    pub particles: usize,
+    pub wall_particles: usize,
+    pub dx: f64,
+    pub h: f64,
+    pub c0: f64,
+    pub delta: f64,
+    pub steps: u64,
+    /// Wall seconds over every session of the run (a resumed run adds its own).
+    pub wall_seconds: f64,
+    /// Ordered (particle, neighbour) pairs inside the support over every evaluation (fluid and
+    /// wall neighbours), and their rate over the run's wall time (gauges and rows included).
+    pub pairs: u64,
+    pub pairs_per_second: f64,
+    /// The resident memory's peak (bytes; 0 where the system does not say).
+    pub peak_memory: u64,
+    pub packing: Option<packing::PackingReport>,
+    /// The energies at the end (ΔE_X of every ledger term in `budget`).
+    pub end: Energies,
+    /// The largest |residual| of the closures (IV.33 mechanical, IV.32 internal) over the run.
+    pub max_residual: f64,
+    pub max_residual_internal: f64,
+}
+
+impl Run3d {
+    /// The run a case file's `[time]` table asks for; `snapshots` off writes none.
+    pub fn from_case(case: &Case3d, snapshots: bool) -> Self {
+        let t = &case.time;
+        Self {
+            t_end: t.t_end,
+            energy_interval: t.energy_interval,
+            gauge_interval: t.gauge_interval.unwrap_or(t.energy_interval),
+            snapshot_interval: if snapshots {
+                t.snapshot_interval
+            } else {
+                f64::INFINITY
+            },
+            courant_acoustic: t.courant_acoustic,
+            packing: false,
+        }
+    }
+}
+
+/// Checkpoints and interruption: when to write `checkpoint.bin`, and the flag (set by a signal
+/// handler) that stops the run at the end of a step with one.
+#[derive(Debug, Clone, Default)]
+pub struct Options3d {
+    /// Replace an earlier run's files in the directory (a fresh run only).
+    pub force: bool,
+    pub checkpoint_every: Option<CheckpointEvery>,
+    pub interrupt: Option<Arc<AtomicBool>>,
+}
+
+pub(super) fn io(path: &Path) -> impl Fn(std::io::Error) -> RunError + '_ {
+    move |source| RunError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+/// Everything of a run besides the particles that a checkpoint holds to go on bit for bit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct Book3d {
+    steps: u64,
+    pairs: u64,
+    /// Times of the next energy row, gauge row and snapshot.
+    next_e: f64,
+    next_g: f64,
+    next_s: f64,
+    max_res: f64,
+    max_res_i: f64,
+    dec: Enstrophy,
+    scale: EnergyScale,
+    /// The last energy row's energies.
+    last: Energies,
+    pvd: Pvd,
+    /// Lengths of energy.csv and gauges.csv (every row flushed).
+    energy_bytes: u64,
+    gauge_bytes: u64,
+    /// Wall seconds of the sessions before this one.
+    wall: f64,
+    packing: Option<packing::PackingReport>,
+}
+
+/// The checkpoint's payload.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Saved3d {
+    /// case.toml as the run wrote it.
+    case_text: String,
+    spec: Run3d,
+    book: Book3d,
+    state: State<3>,
+    /// The packed start (the budget's origin), where the run was packed.
+    start: Option<State<3>>,
+}
+
+impl Saved3d {
+    fn read(path: &Path) -> Result<Self, RunError> {
+        let bytes = checkpoint::read(path)?;
+        postcard::from_bytes(&bytes).map_err(|e| {
+            RunError::Checkpoint(CheckpointError::Malformed {
+                path: path.display().to_string(),
+                what: format!("not a 3D run's checkpoint ({e})"),
+            })
+        })
+    }
+}
+
+/// A 3D run in progress.
+struct Driver3d<'a> {
+    out: PathBuf,
+    opts: &'a Options3d,
+    case_text: String,
+    spec: Run3d,
+    scheme: SchemeNd<3>,
+    gauge_list: Vec<Gauge3d>,
+    kernel: WendlandC2,
+    ctl: TimeStepControl,
+    dx: f64,
+    origin: EnergyOrigin<3>,
+    /// The packed start, kept for the checkpoint.
+    start: Option<State<3>>,
+    state: State<3>,
+    energy: CsvSeries,
+    gauges: CsvSeries,
+    cells: CellList<3>,
+    ws: WorkspaceNd<3>,
+    stages: StagesNd<3>,
+    book: Book3d,
+    started: Instant,
+    last_checkpoint: Instant,
+    next_checkpoint_t: f64,
+    _lock: DirLock,
+}
+
+/// Run `case` as `spec` says into `out` (a fresh run directory, or one replaced with
+/// `opts.force`), its case.toml there as what was run; `progress` told how it goes now and then.
+pub fn run_3d(
+    case: &Case3d,
+    spec: &Run3d,
+    out: &Path,
+    opts: &Options3d,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Summary3d, RunError> {
+    let setup = case.build()?; // before any file is written
+    let lock = dir::prepare_fresh(out, opts.force)?;
+    let mut written = case.clone();
+    let t = &mut written.time;
+    (t.t_end, t.energy_interval, t.gauge_interval) =
+        (spec.t_end, spec.energy_interval, Some(spec.gauge_interval));
+    t.courant_acoustic = spec.courant_acoustic;
+    if spec.snapshot_interval.is_finite() {
+        t.snapshot_interval = spec.snapshot_interval;
+    }
+    let case_text = toml::to_string(&written).expect("a case serialises");
+    let path = out.join("case.toml");
+    atomic_write(&path, case_text.as_bytes()).map_err(io(&path))?;
+    let scheme = setup.scheme;
+    let mut ctl = ind::control_of(&scheme);
+    ctl.courant_acoustic = spec.courant_acoustic;
+    progress(&format!(
+        "3D: {} particles, {} wall particles, dx = {:.4}, h = {:.4}",
+        setup.state.len(),
+        scheme.walls.as_ref().map_or(0, |w| w.len()),
+        setup.dx,
+        scheme.kernel.h
+    ));
+    let (state, report) = if spec.packing {
+        let (st, r) = pack(&scheme, &ctl, &setup.state, setup.dx, progress)?;
+        (st, Some(r))
+    } else {
+        (setup.state, None)
+    };
+    let origin = EnergyOrigin::new(&state, &scheme.physics);
+    let mut scale = EnergyScale::new(origin.e_m0);
+    let last = origin.frame_energies(&state, &scheme.physics, &mut scale);
+    let energy_path = out.join("energy.csv");
+    let energy =
+        CsvSeries::create(&energy_path, &rows::energy_header()).map_err(io(&energy_path))?;
+    let gauge_path = out.join("gauges.csv");
+    let gh = rows::gauge_header(&setup.gauges);
+    let ghr: Vec<&str> = gh.iter().map(|s| s.as_str()).collect();
+    let gauges = CsvSeries::create(&gauge_path, &ghr).map_err(io(&gauge_path))?;
+    let snap_dir = out.join("snapshots");
+    std::fs::create_dir_all(&snap_dir).map_err(io(&snap_dir))?;
+    rows::write_walls(&scheme, &snap_dir)?;
+    let book = Book3d {
+        steps: 0,
+        pairs: 0,
+        next_e: 0.0,
+        next_g: 0.0,
+        next_s: 0.0,
+        max_res: 0.0,
+        max_res_i: 0.0,
+        dec: Enstrophy::default(),
+        scale,
+        last,
+        pvd: Pvd::from_entries(Vec::new()),
+        energy_bytes: 0,
+        gauge_bytes: 0,
+        wall: 0.0,
+        packing: report,
+    };
+    let start = spec.packing.then(|| state.clone());
+    let mut d = Driver3d {
+        out: out.to_path_buf(),
+        opts,
+        case_text,
+        spec: *spec,
+        kernel: scheme.kernel,
+        scheme,
+        gauge_list: setup.gauges,
+        ctl,
+        dx: setup.dx,
+        origin,
+        start,
+        state,
+        energy,
+        gauges,
+        cells: CellList::default(),
+        ws: WorkspaceNd::default(),
+        stages: StagesNd::default(),
+        book,
+        started: Instant::now(),
+        last_checkpoint: Instant::now(),
+        next_checkpoint_t: f64::INFINITY,
+        _lock: lock,
+    };
+    d.next_checkpoint_t = d.next_checkpoint_after(0.0);
+    d.run(progress)?;
+    d.finish()
+}
+
+/// Continue the 3D run in `dir` from its checkpoint.bin to the end time of its case.toml (which
+/// may have been raised, or lowered to a time past the checkpoint's; nothing else in it may
+/// change). The rows and snapshots are bitwise those of an uninterrupted run.
+pub fn resume_3d(
+    dir: &Path,
+    opts: &Options3d,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Summary3d, RunError> {
+    let lock = dir::lock(dir)?;
+    let sum_path = dir.join("summary.json");
+    if sum_path.exists() {
+        return Err(RunError::Resume(format!(
+            "{} holds a completed run ({}): there is nothing to resume",
+            dir.display(),
+            sum_path.display()
+        )));
+    }
+    let ck_path = dir.join(CHECKPOINT);
+    let saved = Saved3d::read(&ck_path)?;
+    let case_path = dir.join("case.toml");
+    let case = Case3d::from_file(&case_path)?;
+    let mut was = Case3d::from_toml(&saved.case_text)?;
+    was.time.t_end = case.time.t_end;
+    if was != case {
+        return Err(RunError::Resume(format!(
+            "{} differs from the case the checkpoint was written for in more than time.t_end",
+            case_path.display()
+        )));
+    }
+    let mut spec = saved.spec;
+    spec.t_end = case.time.t_end;
+    if spec.t_end <= saved.state.t {
+        return Err(RunError::Resume(format!(
+            "{}: time.t_end = {} is not after the checkpoint's time t = {}",
+            case_path.display(),
+            spec.t_end,
+            saved.state.t
+        )));
+    }
+    let setup = case.build()?;
+    let start = saved.start.clone().unwrap_or(setup.state);
+    if start.len() != saved.state.len() || start.mass != saved.state.mass {
+        return Err(RunError::Resume(format!(
+            "{}: the checkpoint's particles do not belong to this case",
+            ck_path.display()
+        )));
+    }
+    let scheme = setup.scheme;
+    let mut ctl = ind::control_of(&scheme);
+    ctl.courant_acoustic = spec.courant_acoustic;
+    let origin = EnergyOrigin::new(&start, &scheme.physics);
+    let book = saved.book;
+    let energy_path = dir.join("energy.csv");
+    let energy = CsvSeries::resume(&energy_path, &rows::energy_header(), book.energy_bytes)
+        .map_err(io(&energy_path))?;
+    let gauge_path = dir.join("gauges.csv");
+    let gh = rows::gauge_header(&setup.gauges);
+    let ghr: Vec<&str> = gh.iter().map(|s| s.as_str()).collect();
+    let gauges = CsvSeries::resume(&gauge_path, &ghr, book.gauge_bytes).map_err(io(&gauge_path))?;
+    let snap_dir = dir.join("snapshots");
+    std::fs::create_dir_all(&snap_dir).map_err(io(&snap_dir))?;
+    rows::write_walls(&scheme, &snap_dir)?;
+    rows::write_pvd(&scheme, &book.pvd, dir)?;
+    progress(&format!(
+        "resumed at step {}, t = {} (to {} s)",
+        book.steps, saved.state.t, spec.t_end
+    ));
+    let mut d = Driver3d {
+        out: dir.to_path_buf(),
+        opts,
+        case_text: saved.case_text,
+        spec,
+        kernel: scheme.kernel,
+        scheme,
+        gauge_list: setup.gauges,
+        ctl,
+        dx: setup.dx,
+        origin,
+        start: saved.start,
+        state: saved.state,
+        energy,
+        gauges,
+        cells: CellList::default(),
+        ws: WorkspaceNd::default(),
+        stages: StagesNd::default(),
+        book,
+        started: Instant::now(),
+        last_checkpoint: Instant::now(),
+        next_checkpoint_t: f64::INFINITY,
+        _lock: lock,
+    };
+    d.next_checkpoint_t = d.next_checkpoint_after(d.state.t);
+    d.run(progress)?;
+    d.finish()
+}
+
+/// Settle the column under gravity before t = 0 (docs/theory.md §4.4).
+fn pack(
+    scheme: &SchemeNd<3>,
+    ctl: &TimeStepControl,
+    start: &State<3>,
+    dx: f64,
+    progress: &mut dyn FnMut(&str),
+) -> Result<(State<3>, packing::PackingReport), RunError> {
+    // the water's depth: its extent along gravity
+    let zs = start.pos.iter().map(|r| r[2]);
+    let depth =
+        zs.clone().fold(f64::NEG_INFINITY, f64::max) - zs.fold(f64::INFINITY, f64::min) + dx;
+    let gn = -scheme.physics.gravity[2];
+    let t_g = (depth / gn).sqrt();
+    let m: f64 = start.mass.iter().sum();
+    // (the column's free side, where the door was, has no wall to settle against: the
+    // settling stops once a particle has moved Δx, and says so in the summary)
+    let s = Settling {
+        damping_time: 0.5 * t_g,
+        max_time: 4.0 * t_g,
+        tolerance: 1e-7,
+        energy_scale: m * gn * depth,
+        max_displacement: 1.0,
+    };
+    packing::settle_nd(scheme, ctl, start, &s, dx, &mut |t, tm, ratio| {
+        progress(&format!(
+            "settling: {t:.3} of {tm:.3} s, E_K/(M g D) = {ratio:.2e}"
+        ))
+    })
+    .map_err(|source| RunError::Neighbours {
+        step: 0,
+        t: 0.0,
+        source,
+    })
+}
+
+impl Driver3d<'_> {
+    fn next_checkpoint_after(&self, t: f64) -> f64 {
+        match self.opts.checkpoint_every {
+            Some(CheckpointEvery::Simulated(dt)) => ((t / dt + 1e-9).floor() + 1.0) * dt,
+            _ => f64::INFINITY,
+        }
+    }
+
+    fn nb(&self) -> impl Fn(crate::neighbours::NeighbourError) -> RunError + use<> {
+        let (step, t) = (self.book.steps, self.state.t);
+        move |source| RunError::Neighbours { step, t, source }
+    }
+
+    /// The rows due at the state's time: energies (with the enstrophy term), gauges, snapshot.
+    fn rows(&mut self) -> Result<(), RunError> {
+        let (t, b) = (self.state.t, &mut self.book);
+        let ph = &self.scheme.physics;
+        if t >= b.next_e - 1e-12 {
+            b.last = self.origin.frame_energies(&self.state, ph, &mut b.scale);
+            b.max_res = b.max_res.max(b.last.residual.abs());
+            b.max_res_i = b.max_res_i.max(b.last.residual_internal.abs());
+            let s = &self.state;
+            let (p_omega, p_b) = enstrophy_powers(
+                &s.pos,
+                &s.vel,
+                &s.rho,
+                &s.mass,
+                ph.mu,
+                &self.kernel,
+                &self.scheme.domain,
+                &mut self.cells,
+            )
+            .map_err(|source| RunError::Neighbours {
+                step: b.steps,
+                t,
+                source,
+            })?;
+            if b.steps > 0 {
+                b.dec.de_omega += 0.5 * (t - b.dec.t) * (p_omega + b.dec.p_omega);
+            }
+            (b.dec.t, b.dec.p_omega) = (t, p_omega);
+            let path = self.out.join("energy.csv");
+            self.energy
+                .row(&rows::energy_row(&b.last, &b.dec, p_b))
+                .map_err(io(&path))?;
+            b.energy_bytes = self.energy.bytes();
+            b.next_e += self.spec.energy_interval;
+        }
+        if t >= b.next_g - 1e-12 {
+            let mut row = vec![t];
+            row.extend(rows::gauge_row(
+                &self.scheme,
+                &self.gauge_list,
+                &self.state,
+                &mut self.cells,
+                &self.kernel,
+            )?);
+            let cells: Vec<String> = row.into_iter().map(format_f64).collect();
+            let path = self.out.join("gauges.csv");
+            self.gauges.row(&cells).map_err(io(&path))?;
+            b.gauge_bytes = self.gauges.bytes();
+            let gi = self.spec.gauge_interval;
+            b.next_g = (t / gi).floor() * gi + gi;
+        }
+        if t >= b.next_s - 1e-12 {
+            let snap_dir = self.out.join("snapshots");
+            rows::write_snapshot(&self.scheme, &self.state, &snap_dir, &mut b.pvd, &self.out)?;
+            b.next_s += self.spec.snapshot_interval;
+        }
+        Ok(())
+    }
+
+    fn wall(&self) -> f64 {
+        self.book.wall + self.started.elapsed().as_secs_f64()
+    }
+
+    /// checkpoint.bin of the state between two steps (every row due before it written).
+    fn checkpoint(&mut self) -> Result<PathBuf, RunError> {
+        let mut book = self.book.clone();
+        book.wall = self.wall();
+        let saved = Saved3d {
+            case_text: self.case_text.clone(),
+            spec: self.spec,
+            book,
+            state: self.state.clone(),
+            start: self.start.clone(),
+        };
+        let bytes = postcard::to_allocvec(&saved).expect("a checkpoint serialises");
+        let path = self.out.join(CHECKPOINT);
+        checkpoint::write(&path, &bytes).map_err(io(&path))?;
+        self.last_checkpoint = Instant::now();
+        Ok(path)
+    }
+
+    fn run(&mut self, progress: &mut dyn FnMut(&str)) -> Result<(), RunError> {
+        let mut last_report = Instant::now();
+        loop {
+            self.rows()?;
+            let t = self.state.t;
+            if t >= self.spec.t_end - 1e-12 {
+                return Ok(());
+            }
+            // a step never passes the next energy row (rows at exact times); gauges at step ends
+            let dt_max = (self.book.next_e.min(self.spec.t_end) - t).max(1e-12);
+            let info = ind::step(
+                &self.scheme,
+                &mut self.ws,
+                &mut self.stages,
+                &mut self.state,
+                &self.ctl,
+                dt_max,
+            )
+            .map_err(self.nb())?;
+            self.book.steps += 1;
+            self.book.pairs += info.pairs;
+            let s = &self.state;
+            if let Some(i) = (0..s.len()).find(|&i| !s.rho[i].is_finite() || s.rho[i] <= 0.0) {
+                return Err(RunError::NonFinite {
+                    step: self.book.steps,
+                    t: s.t,
+                    id: s.id[i],
+                    what: format!("a density of {}", s.rho[i]),
+                    kept: format!(
+                        "the rows up to t = {} are in {}",
+                        self.book.last.t,
+                        self.out.display()
+                    ),
+                });
+            }
+            let due = match self.opts.checkpoint_every {
+                Some(CheckpointEvery::Simulated(_)) => s.t >= self.next_checkpoint_t - 1e-12,
+                Some(CheckpointEvery::Wall(w)) => self.last_checkpoint.elapsed().as_secs_f64() >= w,
+                None => false,
+            };
+            if due {
+                self.checkpoint()?;
+                self.next_checkpoint_t = self.next_checkpoint_after(self.state.t);
+            }
+            if let Some(flag) = &self.opts.interrupt
+                && flag.load(Ordering::Relaxed)
+            {
+                let path = self.checkpoint()?;
+                return Err(RunError::Interrupted {
+                    step: self.book.steps,
+                    t: self.state.t,
+                    checkpoint: path.display().to_string(),
+                    dir: self.out.display().to_string(),
+                });
+            }
+            if last_report.elapsed().as_secs_f64() > 10.0 {
+                progress(&format!(
+                    "t = {:.4} of {} s, step {}, residual {:.2e}, {:.0} s",
+                    self.state.t,
+                    self.spec.t_end,
+                    self.book.steps,
+                    self.book.last.residual,
+                    self.wall()
+                ));
+                last_report = Instant::now();
+            }
+        }
+    }
+
+    fn finish(self) -> Result<Summary3d, RunError> {
+        let b = &self.book;
+        let wall = self.wall();
+        let summary = Summary3d {
+            particles: self.state.len(),
+            wall_particles: self.scheme.walls.as_ref().map_or(0, |w| w.len()),
+            dx: self.dx,
+            h: self.kernel.h,
+            c0: self.scheme.physics.c0,
+            delta: self.scheme.delta,
+            steps: b.steps,
+            wall_seconds: wall,
+            pairs: b.pairs,
+            pairs_per_second: b.pairs as f64 / wall,
+            peak_memory: crate::resources::peak_rss().unwrap_or(0),
+            packing: b.packing,
+            end: b.last,
+            max_residual: b.max_res,
+            max_residual_internal: b.max_res_i,
+        };
+        let path = self.out.join("summary.json");
+        let text = serde_json::to_string_pretty(&summary).expect("the summary serialises");
+        atomic_write(&path, text.as_bytes()).map_err(io(&path))?;
+        Ok(summary)
+    }
+}

@@ -1,0 +1,172 @@
+//! What a 3D run writes besides its books: the rows of energy.csv and gauges.csv, and the VTU
+//! snapshots with the walls beside them.
+
+use super::super::RunError;
+use super::io;
+use crate::case::three_d::Gauge3d;
+use crate::diagnostics::energy::Energies;
+use crate::diagnostics::gauges_nd;
+use crate::kernel::WendlandC2;
+use crate::ledger::Budget;
+use crate::neighbours::CellList;
+use crate::output::{Collection as Pvd, PointField, atomic_write, format_f64, vtu_string};
+use crate::particles::State;
+use crate::scheme::nd::SchemeNd;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The dummy wall particles' file in snapshots/ (they never move: written once).
+pub(super) const WALLS_FILE: &str = "walls.vtu";
+
+/// The columns of energy.csv: the energies, each ledger term's integral, the closures, and the
+/// decomposition's enstrophy and bulk powers with ΔE_ω (trapezoid over the rows) and
+/// ΔE_FS^sub = ΔE_DB − ΔE_ω (eq. IV.37).
+pub(super) fn energy_header() -> Vec<&'static str> {
+    let mut h = vec!["t", "E_K", "dE_P", "dE_C", "E_I"];
+    h.extend(Budget::TERMS.iter().map(|t| t.energy));
+    h.extend([
+        "residual",
+        "residual_internal",
+        "P_omega",
+        "P_B",
+        "dE_omega",
+        "dE_FS_sub",
+    ]);
+    h
+}
+
+/// The decomposition's running state: the last row's time and P_ω, and ΔE_ω.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub(super) struct Enstrophy {
+    pub(super) t: f64,
+    pub(super) p_omega: f64,
+    pub(super) de_omega: f64,
+}
+
+pub(super) fn energy_row(e: &Energies, d: &Enstrophy, p_b: f64) -> Vec<String> {
+    let mut r: Vec<f64> = vec![e.t, e.e_k, e.e_p, e.e_c, e.e_i];
+    r.extend(e.budget.values());
+    r.extend([
+        e.residual,
+        e.residual_internal,
+        d.p_omega,
+        p_b,
+        d.de_omega,
+        crate::diagnostics::dissipation::fs_by_subtraction(e.budget.db, d.de_omega),
+    ]);
+    r.into_iter().map(format_f64).collect()
+}
+
+/// The header of gauges.csv: t, each gauge, the front's x.
+pub(super) fn gauge_header(gauges: &[Gauge3d]) -> Vec<String> {
+    let mut gh: Vec<String> = vec!["t".into()];
+    gh.extend(gauges.iter().map(|g| g.name().to_string()));
+    gh.push("front_x".into());
+    gh
+}
+
+/// The gauges' readings of `state`, then the front's x.
+pub(super) fn gauge_row(
+    scheme: &SchemeNd<3>,
+    gauges: &[Gauge3d],
+    state: &State<3>,
+    cells: &mut CellList<3>,
+    kernel: &WendlandC2,
+) -> Result<Vec<f64>, RunError> {
+    cells
+        .build(&state.pos, &scheme.domain, kernel.support())
+        .map_err(|source| RunError::Neighbours {
+            step: 0,
+            t: state.t,
+            source,
+        })?;
+    let vol: Vec<f64> = state
+        .mass
+        .iter()
+        .zip(&state.rho)
+        .map(|(m, r)| m / r)
+        .collect();
+    let p: Vec<f64> = state
+        .rho
+        .iter()
+        .map(|&r| scheme.physics.pressure(r))
+        .collect();
+    let step = 0.25 * kernel.h;
+    let g = scheme.physics.gravity;
+    let mut row: Vec<f64> = gauges
+        .iter()
+        .map(|gauge| match gauge {
+            Gauge3d::Height {
+                x, y, floor, top, ..
+            } => gauges_nd::water_height([*x, *y, *floor], *top, step, cells, kernel, &vol),
+            Gauge3d::Pressure { at, .. } => {
+                gauges_nd::wall_pressure(*at, g, cells, kernel, &vol, &p, &state.rho)
+            }
+        })
+        .collect();
+    // the front: the smallest x a fluid particle has reached (the flow runs towards x = 0)
+    row.push(state.pos.iter().map(|r| r[0]).fold(f64::INFINITY, f64::min));
+    Ok(row)
+}
+
+/// The static blocks of snapshots.pvd: the walls' file, where there are walls.
+fn statics(scheme: &SchemeNd<3>) -> Vec<String> {
+    match &scheme.walls {
+        Some(w) if !w.is_empty() => vec![format!("snapshots/{WALLS_FILE}")],
+        _ => Vec::new(),
+    }
+}
+
+/// snapshots/walls.vtu: the dummy particles with their wall's index and no-slip flag.
+pub(super) fn write_walls(scheme: &SchemeNd<3>, snap_dir: &Path) -> Result<(), RunError> {
+    let Some(w) = scheme.walls.as_ref().filter(|w| !w.is_empty()) else {
+        return Ok(());
+    };
+    let wall: Vec<f64> = w.wall.iter().map(|&k| f64::from(k)).collect();
+    let no_slip: Vec<f64> = w.no_slip.iter().map(|&b| f64::from(u8::from(b))).collect();
+    let text = vtu_string(
+        &w.pos,
+        &[
+            PointField::Scalar("wall", &wall),
+            PointField::Scalar("no_slip", &no_slip),
+            PointField::Scalar("volume", &w.vol),
+        ],
+    );
+    let path = snap_dir.join(WALLS_FILE);
+    atomic_write(&path, text.as_bytes()).map_err(io(&path))
+}
+
+/// snapshots.pvd as `pvd` lists it, with the walls.
+pub(super) fn write_pvd(scheme: &SchemeNd<3>, pvd: &Pvd, out: &Path) -> Result<(), RunError> {
+    let pp = out.join("snapshots.pvd");
+    pvd.write(&pp, &statics(scheme)).map_err(io(&pp))
+}
+
+/// snapshots/NNNNN.vtu of the fluid (velocity, pressure, density, id) and the PVD beside it.
+pub(super) fn write_snapshot(
+    scheme: &SchemeNd<3>,
+    state: &State<3>,
+    snap_dir: &Path,
+    pvd: &mut Pvd,
+    out: &Path,
+) -> Result<(), RunError> {
+    let p: Vec<f64> = state
+        .rho
+        .iter()
+        .map(|&r| scheme.physics.pressure(r))
+        .collect();
+    let name = format!("{:05}.vtu", pvd.entries().len());
+    let text = vtu_string(
+        &state.pos,
+        &[
+            PointField::Vector3("velocity", &state.vel),
+            PointField::Scalar("pressure", &p),
+            PointField::Scalar("density", &state.rho),
+            PointField::Id("id", &state.id),
+        ],
+    );
+    let path = snap_dir.join(&name);
+    atomic_write(&path, text.as_bytes()).map_err(io(&path))?;
+    pvd.push(state.t, format!("snapshots/{name}"));
+    write_pvd(scheme, pvd, out)
+}

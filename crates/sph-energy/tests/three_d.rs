@@ -6,6 +6,7 @@ use sph_energy::boundary::walls_nd::WallsNd;
 use sph_energy::boundary::{DIM, WallModel};
 use sph_energy::diagnostics::energy::{EnergyOrigin, EnergyScale};
 use sph_energy::diagnostics::enstrophy_nd::enstrophy_powers;
+use sph_energy::diagnostics::free_surface_nd::surface_term;
 use sph_energy::domain::{Domain, Side};
 use sph_energy::integrator::{Rk4, nd as ind};
 use sph_energy::kernel::WendlandC2;
@@ -344,7 +345,10 @@ fn extruded(s: &State<2>, ny: usize, dx: f64) -> State<3> {
 /// H/Δx = `n` and h = 2Δx in the plain 2D scheme, its energies per unit width every `every`
 /// up to `t_end` (E_K/E_M0, ΔE_DB/E_M0); extruded in y over `ny` layers with periodic sides in
 /// the 3D scheme when `ny` > 0.
-fn standing_wave(n: usize, ny: usize, t_end: f64, every: f64) -> Vec<(f64, f64, f64, f64)> {
+/// (t, E_K/E_M0, ΔE_DB/E_M0, ΔE_ω/E_M0, ΔE_FS/E_M0) of a standing wave's row.
+type Row = (f64, f64, f64, f64, f64);
+
+fn standing_wave(n: usize, ny: usize, t_end: f64, every: f64) -> Vec<Row> {
     let mut sw = sph_energy::apps::standing_wave::StandingWave::new(125.0, 0.1, n);
     sw.h_over_dx = 2.0;
     let case = sw.case().unwrap();
@@ -380,21 +384,21 @@ fn standing_wave(n: usize, ny: usize, t_end: f64, every: f64) -> Vec<(f64, f64, 
     }
 }
 
-/// `state` run to `t_end` with rows every `every`: (t, E_K/E_M0, ΔE_DB/E_M0, ΔE_ω/E_M0), ΔE_ω
-/// by the trapezoid rule over the rows.
+/// `state` run to `t_end` with rows every `every`: (t, E_K/E_M0, ΔE_DB/E_M0, ΔE_ω/E_M0,
+/// ΔE_FS/E_M0), ΔE_ω and ΔE_FS (the surface integral) by the trapezoid rule over the rows.
 fn energy_rows<const D: usize>(
     scheme: &SchemeNd<D>,
     mut state: State<D>,
     t_end: f64,
     every: f64,
-) -> Vec<(f64, f64, f64, f64)> {
-    let mut cells = CellList::default();
+) -> Vec<Row> {
+    let (mut cells, mut cloud) = (CellList::default(), CellList::default());
     let (mut ws, mut stg) = (WorkspaceNd::default(), ind::StagesNd::default());
     let ctl = ind::control_of(scheme);
     let origin = EnergyOrigin::new(&state, &scheme.physics);
     let mut scale = EnergyScale::new(origin.e_m0);
-    let mut out: Vec<(f64, f64, f64, f64)> = vec![];
-    let (mut t, mut last) = (0.0, 0.0);
+    let mut out: Vec<Row> = vec![];
+    let (mut t, mut last) = (0.0, (0.0, 0.0));
     while t <= t_end + 1e-9 {
         while state.t < t - 1e-12 {
             let left = t - state.t;
@@ -412,12 +416,28 @@ fn energy_rows<const D: usize>(
             &mut cells,
         )
         .unwrap();
-        let p_omega = p_omega / origin.e_m0;
-        let de = out
-            .last()
-            .map_or(0.0, |r| r.3 + 0.5 * every * (p_omega + last));
-        out.push((t, e.e_k / origin.e_m0, e.budget.db / origin.e_m0, de));
-        last = p_omega;
+        let w = scheme.walls.as_ref().unwrap();
+        let fs = surface_term(
+            &state.pos,
+            &state.vel,
+            &state.rho,
+            &state.mass,
+            Some((&w.pos, &w.vol)),
+            scheme.physics.mu,
+            &scheme.kernel,
+            &scheme.domain,
+            (&mut cloud, &mut cells),
+        )
+        .unwrap();
+        let p = (p_omega / origin.e_m0, fs.p_fs / origin.e_m0);
+        let (de, de_fs) = out.last().map_or((0.0, 0.0), |r| {
+            (
+                r.3 + 0.5 * every * (p.0 + last.0),
+                r.4 + 0.5 * every * (p.1 + last.1),
+            )
+        });
+        out.push((t, e.e_k / origin.e_m0, e.budget.db / origin.e_m0, de, de_fs));
+        last = p;
         t += every;
     }
     out
@@ -426,7 +446,10 @@ fn energy_rows<const D: usize>(
 /// The standing wave extruded in y with periodic sides gives the 2D result per unit width:
 /// over 1.6 √(H/g) (a swing of E_K from its start to its next peak, 0.66 T_lin), E_K/E_M0 and
 /// ΔE_DB/E_M0 of the 3D run at H/Δx 20 differ from the 2D run's at 20 by less than half of what
-/// doubling the 2D resolution changes (the discretisation error: measured 0.17 and 0.10 of it).
+/// doubling the 2D resolution changes (the discretisation error: measured 0.17 and 0.10 of it;
+/// ΔE_ω 0.13), and the free-surface term's surface integral ΔE_FS less than that change
+/// (measured 0.50 of it). ΔE_ω + ΔE_FS is 0.85 of ΔE_DB at H/Δx 20 and 0.97 at 40 (the rest:
+/// the floor's boundary layer and the bulk term).
 #[test]
 fn the_standing_wave_extruded_in_y_gives_the_2d_result_per_unit_width() {
     let t_end = 1.6;
@@ -435,7 +458,6 @@ fn the_standing_wave_extruded_in_y_gives_the_2d_result_per_unit_width() {
         standing_wave(40, 0, t_end, 0.1),
         standing_wave(20, 12, t_end, 0.1),
     );
-    type Row = (f64, f64, f64, f64);
     let gap = |f: fn(&Row) -> f64, x: &[Row], y: &[Row]| {
         x.iter()
             .zip(y)
@@ -446,10 +468,14 @@ fn the_standing_wave_extruded_in_y_gives_the_2d_result_per_unit_width() {
         ("E_K", (|r: &Row| r.1) as fn(&Row) -> f64),
         ("dE_DB", |r: &Row| r.2),
         ("dE_omega", |r: &Row| r.3),
+        ("dE_FS", |r: &Row| r.4),
     ] {
         let (extruded, resolution) = (gap(f, &c, &a), gap(f, &b, &a));
+        // the surface integral's elements are a plane's density in 3D, a line's in 2D: a
+        // quadrature of its own, held to the discretisation error itself
+        let share = if what == "dE_FS" { 1.0 } else { 0.5 };
         assert!(
-            extruded < 0.5 * resolution,
+            extruded < share * resolution,
             "{what}: 3D against 2D {extruded:.4}, 2D at 40 against 20 {resolution:.4}"
         );
     }
@@ -458,9 +484,13 @@ fn the_standing_wave_extruded_in_y_gives_the_2d_result_per_unit_width() {
     assert!(a.iter().any(|r| r.1 < 0.1) && a.iter().skip(8).any(|r| r.1 > 0.25));
     let last = (a.last().unwrap(), c.last().unwrap());
     eprintln!(
-        "dE_omega/dE_DB: 2D {:.3}, 3D {:.3}",
+        "dE_omega/dE_DB: 2D {:.3}, 3D {:.3}; dE_FS/dE_DB: 2D {:.3}, 3D {:.3}; 2D at 40: {:.3} {:.3}",
         last.0.3 / last.0.2,
-        last.1.3 / last.1.2
+        last.1.3 / last.1.2,
+        last.0.4 / last.0.2,
+        last.1.4 / last.1.2,
+        b.last().unwrap().3 / b.last().unwrap().2,
+        b.last().unwrap().4 / b.last().unwrap().2,
     );
     assert!(last.0.3 < 0.0 && last.0.3 > last.0.2);
 }

@@ -38,6 +38,12 @@ fn a_spheric2_run_writes_its_run_directory() {
     let (head, rows) = read_csv(&out.join("energy.csv")).unwrap();
     assert!(rows.iter().all(|r| r.len() == head.len()));
     assert_eq!(rows.last().unwrap()[0], 0.2);
+    // at t = 0 the free surface is the column's top and its open face, 1.228 + 0.55 m²: the
+    // surface integral's elements add up to 0.864 of it at 5 particles over the column (0.944,
+    // 0.965 at 10, 15: first order, the edges' elements)
+    let area = head.iter().position(|c| c == "FS_area").unwrap();
+    let a0 = rows[0][area] / (1.228 + 0.55);
+    assert!(a0 > 0.83 && a0 < 0.9, "{a0}");
     let (gh, g) = read_csv(&out.join("gauges.csv")).unwrap();
     assert!(g.iter().all(|r| r.len() == gh.len()));
     let front = gh.iter().position(|c| c == "front_x").unwrap();

@@ -12,6 +12,7 @@ pub mod dissipation;
 pub mod energy;
 pub mod enstrophy_nd;
 pub mod free_surface;
+pub mod free_surface_nd;
 pub mod gauges_nd;
 pub mod mls;
 pub mod mls_quadratic;

@@ -12,6 +12,7 @@ use super::{CHECKPOINT, CheckpointEvery, RunError};
 use crate::case::three_d::{Case3d, Gauge3d};
 use crate::diagnostics::energy::{Energies, EnergyOrigin, EnergyScale};
 use crate::diagnostics::enstrophy_nd::enstrophy_powers;
+use crate::diagnostics::free_surface_nd::surface_term;
 use crate::integrator::TimeStepControl;
 use crate::integrator::nd::{self as ind, StagesNd};
 use crate::kernel::WendlandC2;
@@ -141,9 +142,14 @@ struct Book3d {
     packing: Option<packing::PackingReport>,
 }
 
+/// The layout of [`Saved3d`]; raise it whenever the payload changes.
+const LAYOUT: u32 = 2;
+
 /// The checkpoint's payload.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct Saved3d {
+    /// [`LAYOUT`] of the build that wrote it.
+    layout: u32,
     /// case.toml as the run wrote it.
     case_text: String,
     spec: Run3d,
@@ -156,12 +162,22 @@ struct Saved3d {
 impl Saved3d {
     fn read(path: &Path) -> Result<Self, RunError> {
         let bytes = checkpoint::read(path)?;
-        postcard::from_bytes(&bytes).map_err(|e| {
+        let bad = |what: String| {
             RunError::Checkpoint(CheckpointError::Malformed {
                 path: path.display().to_string(),
-                what: format!("not a 3D run's checkpoint ({e})"),
+                what,
             })
-        })
+        };
+        // the layout first, so that an older build's file is named as such
+        let (layout, _) = postcard::take_from_bytes::<u32>(&bytes)
+            .map_err(|e| bad(format!("not a 3D run's checkpoint ({e})")))?;
+        if layout != LAYOUT {
+            return Err(bad(format!(
+                "a 3D checkpoint of layout {layout}; this build reads layout {LAYOUT} (resume \
+                 it with the sph-energy version that wrote it)"
+            )));
+        }
+        postcard::from_bytes(&bytes).map_err(|e| bad(format!("not a 3D run's checkpoint ({e})")))
     }
 }
 
@@ -183,6 +199,8 @@ struct Driver3d<'a> {
     energy: CsvSeries,
     gauges: CsvSeries,
     cells: CellList<3>,
+    /// The free-surface detector's cloud (fluid and walls).
+    cloud: CellList<3>,
     ws: WorkspaceNd<3>,
     stages: StagesNd<3>,
     book: Book3d,
@@ -277,6 +295,7 @@ pub fn run_3d(
         energy,
         gauges,
         cells: CellList::default(),
+        cloud: CellList::default(),
         ws: WorkspaceNd::default(),
         stages: StagesNd::default(),
         book,
@@ -373,6 +392,7 @@ pub fn resume_3d(
         energy,
         gauges,
         cells: CellList::default(),
+        cloud: CellList::default(),
         ws: WorkspaceNd::default(),
         stages: StagesNd::default(),
         book,
@@ -459,13 +479,32 @@ impl Driver3d<'_> {
                 t,
                 source,
             })?;
+            let walls = self.scheme.walls.as_ref().map(|w| (&w.pos[..], &w.vol[..]));
+            let fs = surface_term(
+                &s.pos,
+                &s.vel,
+                &s.rho,
+                &s.mass,
+                walls,
+                ph.mu,
+                &self.kernel,
+                &self.scheme.domain,
+                (&mut self.cloud, &mut self.cells),
+            )
+            .map_err(|source| RunError::Neighbours {
+                step: b.steps,
+                t,
+                source,
+            })?;
             if b.steps > 0 {
-                b.dec.de_omega += 0.5 * (t - b.dec.t) * (p_omega + b.dec.p_omega);
+                let half = 0.5 * (t - b.dec.t);
+                b.dec.de_omega += half * (p_omega + b.dec.p_omega);
+                b.dec.de_fs += half * (fs.p_fs + b.dec.p_fs);
             }
-            (b.dec.t, b.dec.p_omega) = (t, p_omega);
+            (b.dec.t, b.dec.p_omega, b.dec.p_fs) = (t, p_omega, fs.p_fs);
             let path = self.out.join("energy.csv");
             self.energy
-                .row(&rows::energy_row(&b.last, &b.dec, p_b))
+                .row(&rows::energy_row(&b.last, &b.dec, p_b, fs.area))
                 .map_err(io(&path))?;
             b.energy_bytes = self.energy.bytes();
             b.next_e += self.spec.energy_interval;
@@ -503,6 +542,7 @@ impl Driver3d<'_> {
         let mut book = self.book.clone();
         book.wall = self.wall();
         let saved = Saved3d {
+            layout: LAYOUT,
             case_text: self.case_text.clone(),
             spec: self.spec,
             book,

@@ -19,8 +19,9 @@ use std::path::Path;
 pub(super) const WALLS_FILE: &str = "walls.vtu";
 
 /// The columns of energy.csv: the energies, each ledger term's integral, the closures, and the
-/// decomposition's enstrophy and bulk powers with ΔE_ω (trapezoid over the rows) and
-/// ΔE_FS^sub = ΔE_DB − ΔE_ω (eq. IV.37).
+/// decomposition: the enstrophy and bulk powers with ΔE_ω (trapezoid over the rows),
+/// ΔE_FS^sub = ΔE_DB − ΔE_ω (eq. IV.37), and the free-surface term as the surface integral
+/// (III.22) with its ΔE_FS and the free surface's area.
 pub(super) fn energy_header() -> Vec<&'static str> {
     let mut h = vec!["t", "E_K", "dE_P", "dE_C", "E_I"];
     h.extend(Budget::TERMS.iter().map(|t| t.energy));
@@ -31,19 +32,24 @@ pub(super) fn energy_header() -> Vec<&'static str> {
         "P_B",
         "dE_omega",
         "dE_FS_sub",
+        "P_FS",
+        "dE_FS",
+        "FS_area",
     ]);
     h
 }
 
-/// The decomposition's running state: the last row's time and P_ω, and ΔE_ω.
+/// The decomposition's running state: the last row's time, P_ω and P_FS, ΔE_ω and ΔE_FS.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub(super) struct Enstrophy {
     pub(super) t: f64,
     pub(super) p_omega: f64,
     pub(super) de_omega: f64,
+    pub(super) p_fs: f64,
+    pub(super) de_fs: f64,
 }
 
-pub(super) fn energy_row(e: &Energies, d: &Enstrophy, p_b: f64) -> Vec<String> {
+pub(super) fn energy_row(e: &Energies, d: &Enstrophy, p_b: f64, area: f64) -> Vec<String> {
     let mut r: Vec<f64> = vec![e.t, e.e_k, e.e_p, e.e_c, e.e_i];
     r.extend(e.budget.values());
     r.extend([
@@ -53,6 +59,9 @@ pub(super) fn energy_row(e: &Energies, d: &Enstrophy, p_b: f64) -> Vec<String> {
         p_b,
         d.de_omega,
         crate::diagnostics::dissipation::fs_by_subtraction(e.budget.db, d.de_omega),
+        d.p_fs,
+        d.de_fs,
+        area,
     ]);
     r.into_iter().map(format_f64).collect()
 }

@@ -7,7 +7,7 @@ use common::{bin, tmp};
 use sph_energy::output::read_csv;
 
 /// `spheric2 --checkpoint-every` writes checkpoint.bin beside a complete run directory, whose
-/// case.toml is what ran; `resume` sees a 3D run and refuses it as completed.
+/// case.toml is what ran; `resume` sees a 3D run and refuses it as completed; `plot` draws it.
 #[test]
 fn spheric2_checkpoints_and_resume_knows_a_3d_run() {
     let d = tmp("spheric2-cli");

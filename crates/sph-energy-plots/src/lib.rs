@@ -7,6 +7,7 @@ pub mod report;
 pub mod run_curves;
 pub mod run_data;
 pub mod run_plots;
+pub mod run_plots_3d;
 pub mod study_report;
 
 pub use report::report;

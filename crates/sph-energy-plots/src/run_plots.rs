@@ -205,6 +205,11 @@ pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
 
 /// [`plot_run`] with options.
 pub fn plot_run_with(dir: &Path, opts: PlotOptions) -> Result<Vec<PathBuf>, ReportError> {
+    if std::fs::read_to_string(dir.join("case.toml"))
+        .is_ok_and(|t| sph_energy::case::three_d::is_3d(&t))
+    {
+        return crate::run_plots_3d::plot_run_3d(dir, opts.gauge_filter);
+    }
     let run = RunData::load(dir)?;
     let out = dir.join("plots");
     sph_energy::output::ensure_real_dir(&out).map_err(|source| ReportError::Io {
@@ -277,7 +282,7 @@ pub fn plot_run_with(dir: &Path, opts: PlotOptions) -> Result<Vec<PathBuf>, Repo
 }
 
 /// The centred moving average of `pts` (sorted in t) over a window of width `w`.
-fn moving_average(pts: &[(f64, f64)], w: f64) -> Vec<(f64, f64)> {
+pub(crate) fn moving_average(pts: &[(f64, f64)], w: f64) -> Vec<(f64, f64)> {
     let (mut lo, mut hi, mut sum) = (0usize, 0usize, 0.0);
     let mut out = Vec::with_capacity(pts.len());
     for &(t, _) in pts {

@@ -222,6 +222,29 @@ fn analytic(a: AnalyticArgs) -> Result<()> {
 
 /// `analyse`: the decomposition of a run from its snapshots.
 fn analyse(dir: &std::path::Path) -> Result<()> {
+    if is_3d_dir(dir) {
+        let rows = sph_energy::analyse::three_d::analyse_3d(dir)
+            .with_context(|| format!("analyse {}", dir.display()))?;
+        note!(
+            "[sph-energy] {} snapshots analysed → {}",
+            rows.len(),
+            dir.join("decomposition.csv").display()
+        );
+        if let Some(r) = rows.last() {
+            note!(
+                "[sph-energy] t = {:.4}: dE_omega = {:.4e}, dE_FS = {:.4e} (surface integral), \
+                 dE_FS_sub = {:.4e}, dE_DB = {:.4e}, free surface {:.4} m² ({} particles)",
+                r.t,
+                r.de_omega,
+                r.de_fs,
+                r.de_fs_sub,
+                r.de_db,
+                r.fs_area,
+                r.n_surface
+            );
+        }
+        return Ok(());
+    }
     let a =
         sph_energy::analyse::analyse(dir).with_context(|| format!("analyse {}", dir.display()))?;
     let rows = &a.rows;

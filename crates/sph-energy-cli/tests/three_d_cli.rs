@@ -36,6 +36,29 @@ fn spheric2_checkpoints_and_resume_knows_a_3d_run() {
         !r.status.success() && err.contains("completed run"),
         "{err}"
     );
+    // `analyse` of the 3D run writes its decomposition.csv, a row a snapshot (the last state too)
+    let a = bin().arg("analyse").arg(&out).output().unwrap();
+    assert!(a.status.success(), "{}", String::from_utf8_lossy(&a.stderr));
+    let (head, dec) = read_csv(&out.join("decomposition.csv")).unwrap();
+    assert_eq!(head[3], "P_FS");
+    assert_eq!(dec.len(), 2, "snapshots at 0 and at the end, 0.03");
+    // `plot` draws the 3D run: the budget, residuals, decomposition, heights and pressures
+    let p = bin()
+        .args(["plot", "--gauge-filter", "0.01"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(p.status.success(), "{}", String::from_utf8_lossy(&p.stderr));
+    for f in [
+        "energy",
+        "residual",
+        "decomposition",
+        "heights",
+        "pressures",
+    ] {
+        let png = std::fs::read(out.join("plots").join(format!("{f}.png"))).unwrap();
+        assert!(png.starts_with(b"\x89PNG") && png.len() > 10_000, "{f}");
+    }
     std::fs::remove_dir_all(&d).unwrap();
 }
 

@@ -64,6 +64,27 @@ fn a_spheric2_run_writes_its_run_directory() {
         s.max_residual < 2e-3 && s.max_residual_internal < 2e-3,
         "{s:?}"
     );
+    // `analyse` recomputes the decomposition from the snapshots: the run's own P_ω, P_FS and
+    // area at the snapshot times, to round-off
+    let an = sph_energy::analyse::three_d::analyse_3d(&out).unwrap();
+    assert_eq!(an.len(), 3);
+    for r in &an {
+        let row = rows.iter().find(|e| e[0] == r.t).unwrap();
+        for (col, v) in [
+            ("P_omega", r.p_omega),
+            ("P_FS", r.p_fs),
+            ("FS_area", r.fs_area),
+        ] {
+            let c = head.iter().position(|h| h == col).unwrap();
+            assert!(
+                (v - row[c]).abs() <= 1e-12 * row[c].abs().max(1e-300),
+                "{col} at {}: {v} against {}",
+                r.t,
+                row[c]
+            );
+        }
+        assert!(r.de_db.is_finite() && r.n_surface > 0);
+    }
     // a second run into the same directory is refused, naming what is there
     let again = run_3d(&case.case(), &spec, &out, &opts, &mut |_| {});
     assert!(again.unwrap_err().to_string().contains("completed run"));

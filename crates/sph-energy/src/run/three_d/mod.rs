@@ -525,7 +525,11 @@ impl Driver3d<'_> {
             let gi = self.spec.gauge_interval;
             b.next_g = (t / gi).floor() * gi + gi;
         }
-        if t >= b.next_s - 1e-12 {
+        // snapshots every interval, and the last state (where snapshots are written)
+        let last = self.spec.snapshot_interval.is_finite()
+            && t >= self.spec.t_end - 1e-12
+            && b.pvd.entries().last().is_none_or(|e| e.0 < t);
+        if t >= b.next_s - 1e-12 || last {
             let snap_dir = self.out.join("snapshots");
             rows::write_snapshot(&self.scheme, &self.state, &snap_dir, &mut b.pvd, &self.out)?;
             b.next_s += self.spec.snapshot_interval;

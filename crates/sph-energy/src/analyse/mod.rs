@@ -7,6 +7,8 @@
 //! rule. dE_DB is the run's own RK4 integral from `energy.csv` when it has a row at the snapshot
 //! time, else the trapezoid of the snapshot P_DB; dE_FS_sub = dE_DB - dE_omega (eq. IV.37).
 
+pub mod three_d;
+
 use crate::case::Case;
 use crate::diagnostics::Diagnostics;
 use crate::diagnostics::dissipation::{Convention, DecompositionIntegrals, Trapezoid};
@@ -19,14 +21,14 @@ use crate::scheme::Workspace;
 use std::fmt::Write as _;
 use std::path::Path;
 
-fn read_err(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
+pub(crate) fn read_err(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
     move |source| RunError::Read {
         path: path.display().to_string(),
         source,
     }
 }
 
-fn field<'a>(
+pub(crate) fn field<'a>(
     data: &'a crate::output::VtuData,
     name: &str,
     comps: usize,

@@ -250,3 +250,121 @@ height = [0.25, 0.25]
         assert!(msg.contains(field), "{field}: {msg}");
     }
 }
+
+/// An ASCII STL of the box [lo, hi] (12 outward faces).
+fn box_stl(lo: [f64; 3], hi: [f64; 3]) -> String {
+    let (v, f) = sph_energy::boundary::mesh::box_mesh(lo, hi);
+    let mut s = String::from("solid box\n");
+    for t in f {
+        s.push_str("facet normal 0 0 0\nouter loop\n");
+        for i in t {
+            s.push_str(&format!("vertex {} {} {}\n", v[i][0], v[i][1], v[i][2]));
+        }
+        s.push_str("endloop\nendfacet\n");
+    }
+    s.push_str("endsolid box\n");
+    s
+}
+
+/// Water at rest around a cylindrical pile and an STL box standing through its surface stays at
+/// rest: the solids' dummy particles hold the hydrostatic pressure (E_K stays below 1e-4 of
+/// M g d over 0.3 s from the lattice, measured 6.7e-5; no particle enters a solid). A mesh that is not
+/// closed and a cylinder without a radius are refused by field.
+#[test]
+fn still_water_around_a_cylinder_and_an_stl_solid_stays_still() {
+    use sph_energy::case::three_d::Case3d;
+    use sph_energy::output::read_csv;
+    use sph_energy::run::three_d::{Options3d, Run3d, run_3d};
+    let dir = std::env::temp_dir().join(format!("sph-energy-solids3d-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("block.stl"),
+        box_stl([0.26, 0.26, 0.0], [0.36, 0.36, 0.3]),
+    )
+    .unwrap();
+    let text = r#"
+name = "solids"
+[domain]
+x = [0.0, 0.4]
+y = [0.0, 0.4]
+z = [0.0, 0.4]
+x_min = "no-slip"
+x_max = "no-slip"
+y_min = "no-slip"
+y_max = "no-slip"
+z_min = "no-slip"
+z_max = "open"
+[fluid]
+rho0 = 1000.0
+c0 = 14.0
+nu = 1e-6
+gravity = [0.0, 0.0, -9.81]
+[particles]
+dx = 0.02
+[[regions]]
+x = [0.0, 0.4]
+y = [0.0, 0.4]
+z = [0.0, 0.2]
+[[solids]]
+name = "pile"
+cylinder = { axis = "z", centre = [0.13, 0.13], radius = 0.05, extent = [0.0, 0.3] }
+[[solids]]
+name = "block"
+stl = "block.stl"
+[time]
+t_end = 0.3
+energy_interval = 0.01
+snapshot_interval = 0.3
+[delta_sph]
+delta = 0.1
+"#;
+    let path = dir.join("case.toml");
+    std::fs::write(&path, text).unwrap();
+    let case = Case3d::from_file(&path).unwrap();
+    let setup = case.build().unwrap();
+    let w = setup.scheme.walls.as_ref().unwrap();
+    assert_eq!(w.solids.len(), 2);
+    assert!(setup.state.pos.iter().all(|&p| w.solid_at(p).is_none()));
+    let out = dir.join("run");
+    let s = run_3d(
+        &case,
+        &Run3d::from_case(&case, true),
+        &out,
+        &Options3d::default(),
+        &mut |_| {},
+    )
+    .unwrap();
+    let mass: f64 = setup.state.mass.iter().sum();
+    let mgd = mass * 9.81 * 0.2;
+    let (head, rows) = read_csv(&out.join("energy.csv")).unwrap();
+    let ek = head.iter().position(|c| c == "E_K").unwrap();
+    let ek_max = rows.iter().map(|r| r[ek]).fold(0.0, f64::max);
+    assert!(s.max_residual < 1e-3, "{}", s.max_residual);
+    assert!(ek_max < 1e-4 * mgd, "{}", ek_max / mgd);
+    let end = sph_energy::output::read_pvd(&out.join("snapshots.pvd")).unwrap();
+    let v = sph_energy::output::read_vtu(&out.join(&end.last().unwrap().1)).unwrap();
+    let (_, pts) = v.get("Points").unwrap();
+    assert!(
+        pts.chunks(3)
+            .all(|p| w.solid_at([p[0], p[1], p[2]]).is_none())
+    );
+    // refused: an open mesh (a face dropped) and a cylinder of no radius, by field
+    let stl = box_stl([0.26, 0.26, 0.0], [0.36, 0.36, 0.3]);
+    let cut = stl.find("facet").unwrap();
+    let second = cut + 1 + stl[cut + 1..].find("facet normal").unwrap();
+    std::fs::write(
+        dir.join("block.stl"),
+        format!("{}{}", &stl[..cut], &stl[second..]),
+    )
+    .unwrap();
+    let e = Case3d::from_file(&path).unwrap_err().to_string();
+    assert!(
+        e.contains("solids[1].stl") && e.contains("not closed"),
+        "{e}"
+    );
+    std::fs::write(&path, text.replace("radius = 0.05", "radius = 0.0")).unwrap();
+    let e = Case3d::from_file(&path).unwrap_err().to_string();
+    assert!(e.contains("solids[0].cylinder.radius"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

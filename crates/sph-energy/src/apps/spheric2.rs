@@ -110,13 +110,13 @@ impl Spheric2 {
                 y: [0.0, TANK[1]],
                 z: [0.0, DEPTH],
             }],
-            solids: vec![Solid3dSpec {
-                name: "box".into(),
+            solids: vec![Solid3dSpec::cuboid(
+                "box",
                 wall,
-                x: [BOX_LO[0], BOX_HI[0]],
-                y: [BOX_LO[1], BOX_HI[1]],
-                z: [BOX_LO[2], BOX_HI[2]],
-            }],
+                [BOX_LO[0], BOX_HI[0]],
+                [BOX_LO[1], BOX_HI[1]],
+                [BOX_LO[2], BOX_HI[2]],
+            )],
             time: Time3dSpec {
                 t_end: 6.0,
                 energy_interval: 0.01,
@@ -175,7 +175,7 @@ mod tests {
         let expect = 1000.0 * v * (1.0 + 9.81 * DEPTH / (2.0 * s.c0 * s.c0));
         assert!((m / expect - 1.0).abs() < 1e-4, "{m} {expect}");
         let w = scheme.walls.as_ref().unwrap();
-        assert_eq!(w.cuboids.len(), 1);
+        assert_eq!(w.solids.len(), 1);
         assert_eq!(w.solid_at([0.75, 0.5, 0.1]), Some(0));
         assert!(st.pos.iter().all(|&p| w.solid_at(p).is_none()));
         assert_eq!(Spheric2::sensors().len(), 8);

@@ -10,7 +10,9 @@ pub mod conserving;
 pub mod contact;
 pub mod dummy;
 pub mod dummy_lanes;
+pub mod mesh;
 pub mod mirror;
+pub mod solids_nd;
 pub mod walls_nd;
 
 use std::sync::Arc;

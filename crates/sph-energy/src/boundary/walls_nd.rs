@@ -10,6 +10,7 @@
 //! ũ_w (free-slip), ũ_w = Σ_f u_f W_wf / Σ_f W_wf, in the viscous term (Adami eq. 22).
 
 use super::contact::CONTACT_KAPPA;
+pub use super::solids_nd::{Shape, Solid};
 use crate::domain::{Domain, Side};
 use crate::kernel::WendlandC2;
 use crate::neighbours::CellList;
@@ -30,29 +31,6 @@ impl<const D: usize> Cuboid<D> {
     pub fn contains(&self, p: Vector<D>) -> bool {
         (0..D).all(|a| p[a] >= self.lo[a] && p[a] <= self.hi[a])
     }
-
-    /// The distance from `p` to face (`axis`, `side`: 0 at lo, 1 at hi) of the cuboid and the
-    /// unit vector from the face's nearest point to `p` (the outward normal where `p` is on it).
-    fn face_normal(&self, axis: usize, side: usize, p: Vector<D>) -> (f64, Vector<D>) {
-        let mut q = p;
-        for a in 0..D {
-            q[a] = p[a].clamp(self.lo[a], self.hi[a]);
-        }
-        q[axis] = if side == 0 {
-            self.lo[axis]
-        } else {
-            self.hi[axis]
-        };
-        let d: Vector<D> = std::array::from_fn(|a| p[a] - q[a]);
-        let r = d.iter().map(|x| x * x).sum::<f64>().sqrt();
-        if r > 0.0 {
-            (r, d.map(|x| x / r))
-        } else {
-            let mut n = [0.0; D];
-            n[axis] = if side == 0 { -1.0 } else { 1.0 };
-            (0.0, n)
-        }
-    }
 }
 
 /// The wall particles (structure of arrays), the solids they fill and the contact repulsion.
@@ -64,7 +42,8 @@ pub struct WallsNd<const D: usize> {
     pub no_slip: Vec<bool>,
     /// Which wall: 2a + s the box's side s (0 min, 1 max) along axis a, 2D + k cuboid k.
     pub wall: Vec<u16>,
-    pub cuboids: Vec<Cuboid<D>>,
+    /// The solids, in the order of their wall indices.
+    pub solids: Vec<Solid<D>>,
     /// The box's walls: (axis, position, +1 at the minimum / −1 at the maximum).
     planes: Vec<(usize, f64, f64)>,
     /// The lattice spacing the walls were laid out with.
@@ -190,7 +169,7 @@ impl<const D: usize> WallsNd<D> {
     /// wall particles are there).
     pub fn add_cuboid(&mut self, solid: Cuboid<D>, domain: &Domain<D>, layers: usize) {
         let dx = self.dx;
-        let k = (2 * D + self.cuboids.len()) as u16;
+        let k = (2 * D + self.solids.len()) as u16;
         let depth = layers as f64 * dx;
         let coords: [Vec<(f64, f64)>; D] = std::array::from_fn(|a| {
             let l = solid.hi[a] - solid.lo[a];
@@ -213,7 +192,37 @@ impl<const D: usize> WallsNd<D> {
                 self.wall.push(k);
             }
         });
-        self.cuboids.push(solid);
+        self.solids.push(Solid {
+            name: solid.name,
+            shape: Shape::Cuboid {
+                lo: solid.lo,
+                hi: solid.hi,
+            },
+            no_slip: solid.no_slip,
+        });
+    }
+
+    /// Fill a solid with wall particles: a cuboid on its own lattice ([`WallsNd::add_cuboid`]),
+    /// a cylinder or a mesh on the domain's lattice to `layers` Δx below its surface.
+    pub fn add_solid(&mut self, solid: Solid<D>, domain: &Domain<D>, layers: usize) {
+        if let Shape::Cuboid { lo, hi } = solid.shape {
+            let c = Cuboid {
+                name: solid.name,
+                lo,
+                hi,
+                no_slip: solid.no_slip,
+            };
+            return self.add_cuboid(c, domain, layers);
+        }
+        let k = (2 * D + self.solids.len()) as u16;
+        let dx = self.dx;
+        for p in solid.shape.lattice_fill(domain, dx, layers as f64 * dx) {
+            self.pos.push(p);
+            self.vol.push(dx.powi(D as i32));
+            self.no_slip.push(solid.no_slip);
+            self.wall.push(k);
+        }
+        self.solids.push(solid);
     }
 
     pub fn len(&self) -> usize {
@@ -224,9 +233,9 @@ impl<const D: usize> WallsNd<D> {
         self.pos.is_empty()
     }
 
-    /// The cuboid `p` lies in, if any.
+    /// The solid `p` lies in, if any.
     pub fn solid_at(&self, p: Vector<D>) -> Option<usize> {
-        self.cuboids.iter().position(|c| c.contains(p))
+        self.solids.iter().position(|s| s.shape.contains(p))
     }
 
     /// The wall particles with fluid in reach, with their extrapolated pressure and velocities
@@ -286,8 +295,8 @@ impl<const D: usize> WallsNd<D> {
     }
 
     /// Call `f(d, n)` for every wall surface within `reach` of `p`: its distance and the unit
-    /// vector from its nearest point to `p` (the box's planes; the faces of the cuboids `p` is
-    /// outside of).
+    /// vector from its nearest point to `p` (the box's planes; the solids' surfaces, for `p`
+    /// outside them).
     fn surfaces(&self, p: Vector<D>, reach: f64, mut f: impl FnMut(f64, Vector<D>)) {
         for &(axis, pos, inward) in &self.planes {
             let d = (p[axis] - pos) * inward;
@@ -297,19 +306,8 @@ impl<const D: usize> WallsNd<D> {
                 f(d, n);
             }
         }
-        for c in &self.cuboids {
-            let near = (0..D).all(|a| p[a] >= c.lo[a] - reach && p[a] <= c.hi[a] + reach);
-            if !near || c.contains(p) {
-                continue;
-            }
-            for axis in 0..D {
-                for side in 0..2 {
-                    let (d, n) = c.face_normal(axis, side, p);
-                    if d < reach {
-                        f(d, n);
-                    }
-                }
-            }
+        for s in &self.solids {
+            s.shape.surfaces(p, reach, &mut f);
         }
     }
 

@@ -10,6 +10,7 @@ mod lattice;
 mod locate;
 mod schema;
 mod size;
+pub mod solids_3d;
 mod tank;
 pub mod three_d;
 mod validate;

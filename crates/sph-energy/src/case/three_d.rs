@@ -1,7 +1,8 @@
 //! The 3D case file: a 2D case's tables with a `y` axis and three-component vectors, read when
 //! `[domain]` has `y` (docs/theory.md §11). Water starts at rest in boxes (`[[regions]]`) with
 //! the compressible hydrostatic pressure below each box's top (docs/theory.md §8.1); solids are
-//! axis-aligned boxes; gauges are pressure points and water-height lines.
+//! axis-aligned boxes, cylinders and closed STL meshes ([`super::solids_3d`]); gauges are
+//! pressure points and water-height lines.
 //!
 //! ```toml
 //! name = "dam-break-3d"
@@ -27,8 +28,9 @@
 //! name = "H2"  height = [0.992, 0.5]             # the water height along a vertical line
 //! ```
 
+pub use super::solids_3d::{CylinderSpec, Solid3dSpec};
 use super::{CaseError, invalid};
-use crate::boundary::walls_nd::{Cuboid, WallsNd};
+use crate::boundary::walls_nd::WallsNd;
 use crate::domain::{Domain, Side};
 use crate::kernel::WendlandC2;
 use crate::ledger::Budget;
@@ -98,21 +100,6 @@ pub struct Particles3dSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Box3dSpec {
-    pub x: [f64; 2],
-    pub y: [f64; 2],
-    pub z: [f64; 2],
-}
-
-fn d_no_slip() -> Side {
-    Side::NoSlip
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Solid3dSpec {
-    pub name: String,
-    #[serde(default = "d_no_slip")]
-    pub wall: Side,
     pub x: [f64; 2],
     pub y: [f64; 2],
     pub z: [f64; 2],
@@ -205,7 +192,15 @@ impl Case3d {
             path: path.display().to_string(),
             source,
         })?;
-        Self::from_toml_named(&text, &path.display().to_string())
+        let mut case: Case3d = toml::from_str(&text)
+            .map_err(|e| super::parse_error(&e, &text, &path.display().to_string()))?;
+        // a solid's STL file is found beside the case file, wherever the run goes on
+        let dir = path.parent().unwrap_or(Path::new("."));
+        for s in &mut case.solids {
+            s.resolve(dir);
+        }
+        case.check()?;
+        Ok(case)
     }
 
     pub fn from_toml(text: &str) -> Result<Self, CaseError> {
@@ -305,27 +300,7 @@ impl Case3d {
                 ));
             }
         }
-        for (k, s) in self.solids.iter().enumerate() {
-            let b = Box3dSpec {
-                x: s.x,
-                y: s.y,
-                z: s.z,
-            };
-            if !inside(&b) {
-                return Err(invalid(
-                    &format!("solids[{k}]"),
-                    &s.name,
-                    "must be a box [min, max] (min < max) inside the domain",
-                ));
-            }
-            if !s.wall.is_wall() {
-                return Err(invalid(
-                    &format!("solids[{k}].wall"),
-                    format!("{:?}", s.wall),
-                    "must be \"no-slip\" or \"free-slip\"",
-                ));
-            }
-        }
+        self.solid_list()?;
         let mut names = std::collections::BTreeSet::new();
         for (k, p) in self.probes.iter().enumerate() {
             if !names.insert(p.name.clone()) || p.name.is_empty() {
@@ -344,6 +319,15 @@ impl Case3d {
             }
         }
         Ok(())
+    }
+
+    /// The solids, checked (their meshes read).
+    fn solid_list(&self) -> Result<Vec<crate::boundary::walls_nd::Solid<3>>, CaseError> {
+        let d = &self.domain;
+        let (lo, hi) = ([d.x[0], d.y[0], d.z[0]], [d.x[1], d.y[1], d.z[1]]);
+        (self.solids.iter().enumerate())
+            .map(|(k, s)| s.solid(k, lo, hi))
+            .collect()
     }
 
     /// The scheme (dummy walls on the wall sides and the solids, δ-SPH as asked) and the water
@@ -374,17 +358,8 @@ impl Case3d {
         }
         let layers = WallsNd::<3>::layers_for(kernel.support(), dx);
         let mut walls = WallsNd::for_box(&domain, dx, layers);
-        for s in &self.solids {
-            walls.add_cuboid(
-                Cuboid {
-                    name: s.name.clone(),
-                    lo: [s.x[0], s.y[0], s.z[0]],
-                    hi: [s.x[1], s.y[1], s.z[1]],
-                    no_slip: s.wall == Side::NoSlip,
-                },
-                &domain,
-                layers,
-            );
+        for s in self.solid_list()? {
+            walls.add_solid(s, &domain, layers);
         }
         let f = &self.fluid;
         let (rho0, c0, g) = (f.rho0, f.c0, -f.gravity[2]);

@@ -1,0 +1,199 @@
+//! The `[[solids]]` of a 3D case file: an axis-aligned box (`x`, `y`, `z`), a circular
+//! cylinder (`cylinder = { axis, centre, radius, extent }`) or a closed triangle mesh
+//! (`stl = "file.stl"`, relative to the case file, with `scale` and `offset` for a file drawn in
+//! other units or at another origin), each with its `name` and `wall` condition.
+//!
+//! ```toml
+//! [[solids]]
+//! name = "pile"  cylinder = { axis = "z", centre = [0.5, 0.5], radius = 0.05, extent = [0.0, 0.4] }
+//! [[solids]]
+//! name = "hull"  stl = "hull.stl"  scale = 0.001  offset = [1.0, 0.5, 0.2]
+//! ```
+
+use super::{CaseError, invalid};
+use crate::boundary::mesh::TriMesh;
+use crate::boundary::walls_nd::{Shape, Solid};
+use crate::domain::Side;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+fn d_no_slip() -> Side {
+    Side::NoSlip
+}
+
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
+}
+
+fn d_one() -> f64 {
+    1.0
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Solid3dSpec {
+    pub name: String,
+    #[serde(default = "d_no_slip")]
+    pub wall: Side,
+    /// A box: its three ranges.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub z: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cylinder: Option<CylinderSpec>,
+    /// A closed triangle mesh (ASCII or binary STL), relative to the case file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stl: Option<PathBuf>,
+    /// The STL's coordinates times `scale` plus `offset` are the case's.
+    #[serde(default = "d_one", skip_serializing_if = "is_one")]
+    pub scale: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub offset: Option<[f64; 3]>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CylinderSpec {
+    /// "x", "y" or "z".
+    pub axis: String,
+    /// The axis' position in the other two coordinates (in the order x, y, z less the axis).
+    pub centre: [f64; 2],
+    pub radius: f64,
+    /// From where to where along the axis.
+    pub extent: [f64; 2],
+}
+
+impl Solid3dSpec {
+    /// A box solid.
+    pub fn cuboid(name: &str, wall: Side, x: [f64; 2], y: [f64; 2], z: [f64; 2]) -> Self {
+        Self {
+            name: name.into(),
+            wall,
+            x: Some(x),
+            y: Some(y),
+            z: Some(z),
+            cylinder: None,
+            stl: None,
+            scale: 1.0,
+            offset: None,
+        }
+    }
+
+    /// A relative `stl` path made absolute against the case file's directory `dir`.
+    pub(super) fn resolve(&mut self, dir: &Path) {
+        if let Some(p) = &self.stl
+            && p.is_relative()
+        {
+            let joined = dir.join(p);
+            self.stl = Some(std::path::absolute(&joined).unwrap_or(joined));
+        }
+    }
+
+    /// The solid, checked: exactly one shape, inside the domain `[lo, hi]`, a wall condition;
+    /// errors name `solids[k]`'s field.
+    pub(super) fn solid(
+        &self,
+        k: usize,
+        lo: [f64; 3],
+        hi: [f64; 3],
+    ) -> Result<Solid<3>, CaseError> {
+        let field = |f: &str| format!("solids[{k}].{f}");
+        if !self.wall.is_wall() {
+            return Err(invalid(
+                &field("wall"),
+                format!("{:?}", self.wall),
+                "must be \"no-slip\" or \"free-slip\"",
+            ));
+        }
+        let boxed = [self.x, self.y, self.z];
+        let shapes = usize::from(boxed.iter().any(Option::is_some))
+            + usize::from(self.cylinder.is_some())
+            + usize::from(self.stl.is_some());
+        if shapes != 1 {
+            return Err(invalid(
+                &format!("solids[{k}]"),
+                &self.name,
+                "needs exactly one shape: a box (x, y, z), a cylinder = {...} or stl = \"file\"",
+            ));
+        }
+        let shape = if let Some(c) = &self.cylinder {
+            let axis = match c.axis.as_str() {
+                "x" => 0,
+                "y" => 1,
+                "z" => 2,
+                other => {
+                    return Err(invalid(
+                        &field("cylinder.axis"),
+                        other,
+                        "must be \"x\", \"y\" or \"z\"",
+                    ));
+                }
+            };
+            if !(c.radius.is_finite() && c.radius > 0.0) {
+                return Err(invalid(
+                    &field("cylinder.radius"),
+                    c.radius,
+                    "must be a positive number",
+                ));
+            }
+            if !(c.extent.iter().all(|v| v.is_finite()) && c.extent[0] < c.extent[1]) {
+                return Err(invalid(
+                    &field("cylinder.extent"),
+                    format!("{:?}", c.extent),
+                    "must be [from, to] with from < to",
+                ));
+            }
+            let mut centre = [0.0; 3];
+            for (slot, v) in (0..3).filter(|&a| a != axis).zip(c.centre) {
+                centre[slot] = v;
+            }
+            Shape::Cylinder {
+                axis,
+                centre,
+                radius: c.radius,
+                from: c.extent[0],
+                to: c.extent[1],
+            }
+        } else if let Some(path) = &self.stl {
+            if !(self.scale.is_finite() && self.scale > 0.0) {
+                return Err(invalid(
+                    &field("scale"),
+                    self.scale,
+                    "must be a positive number",
+                ));
+            }
+            let mesh = TriMesh::from_stl_placed(path, self.scale, self.offset.unwrap_or([0.0; 3]))
+                .map_err(|e| invalid(&field("stl"), path.display(), e.to_string()))?;
+            Shape::Mesh(Arc::new(mesh))
+        } else {
+            let [Some(x), Some(y), Some(z)] = boxed else {
+                return Err(invalid(
+                    &format!("solids[{k}]"),
+                    &self.name,
+                    "a box needs all of x, y and z",
+                ));
+            };
+            Shape::Cuboid {
+                lo: [x[0], y[0], z[0]],
+                hi: [x[1], y[1], z[1]],
+            }
+        };
+        let (slo, shi) = shape.bounds();
+        if !(0..3).all(|a| slo[a] < shi[a] && slo[a] >= lo[a] && shi[a] <= hi[a]) {
+            return Err(invalid(
+                &format!("solids[{k}]"),
+                &self.name,
+                format!("must lie inside the domain (its bounds {slo:?} to {shi:?})"),
+            ));
+        }
+        Ok(Solid {
+            name: self.name.clone(),
+            shape,
+            no_slip: self.wall == Side::NoSlip,
+        })
+    }
+}

@@ -69,7 +69,9 @@ fn in_2d_the_plain_scheme_gives_the_vectorised_scheme_s_rates_and_powers() {
     )
     .unwrap();
     let mut wn = WorkspaceNd::default();
-    let pn = nd.rhs(&mut wn, &s.pos, &s.vel, &s.rho, &s.mass).unwrap();
+    let pn = nd
+        .rhs(&mut wn, s.t, &s.pos, &s.vel, &s.rho, &s.mass)
+        .unwrap();
     let n = s.len();
     let vec = |f: &dyn Fn(usize) -> (f64, f64)| rel_gap((0..n).map(f));
     let drho = vec(&|i| (ws.rate(i).drho, wn.rates[i].drho));

@@ -125,6 +125,7 @@ impl Spheric2 {
                 courant_acoustic: 1.0,
             },
             delta_sph: (self.delta > 0.0).then_some(Delta3dSpec { delta: self.delta }),
+            tank: None,
             probes,
         }
     }

@@ -240,7 +240,8 @@ impl<const D: usize> WallsNd<D> {
 
     /// The wall particles with fluid in reach, with their extrapolated pressure and velocities
     /// (module docs). `cells` is the fluid's cell list, `vel`, `p` and `rho` the fluid's data in
-    /// its cell order, `g` the gravity the walls see.
+    /// its cell order, `g` the gravity each wall particle sees (a moving tank's apparent gravity
+    /// at its place).
     #[allow(clippy::too_many_arguments)]
     pub fn extrapolate(
         &self,
@@ -249,7 +250,7 @@ impl<const D: usize> WallsNd<D> {
         vel: &[Vector<D>],
         p: &[f64],
         rho: &[f64],
-        g: Vector<D>,
+        g: &(dyn Fn(Vector<D>) -> Vector<D> + Sync),
         rho0: f64,
         c0: f64,
         out: &mut GhostsNd<D>,
@@ -260,6 +261,7 @@ impl<const D: usize> WallsNd<D> {
             .par_iter()
             .with_min_len(256)
             .map(|&rw| {
+                let g = g(rw);
                 let (mut sw, mut sp, mut su) = (0.0, 0.0, [0.0; D]);
                 // d = r_w − r_f (minimum image)
                 cells.for_each_sorted_neighbour(rw, |f, d, r2| {

@@ -12,6 +12,7 @@ mod schema;
 mod size;
 pub mod solids_3d;
 mod tank;
+pub mod tank_3d;
 pub mod three_d;
 mod validate;
 mod validate_geometry;

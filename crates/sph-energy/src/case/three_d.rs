@@ -29,6 +29,7 @@
 //! ```
 
 pub use super::solids_3d::{CylinderSpec, Solid3dSpec};
+pub use super::tank_3d::Tank3dSpec;
 use super::{CaseError, invalid};
 use crate::boundary::walls_nd::WallsNd;
 use crate::domain::{Domain, Side};
@@ -56,6 +57,9 @@ pub struct Case3d {
     pub time: Time3dSpec,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub delta_sph: Option<Delta3dSpec>,
+    /// A prescribed six-degree-of-freedom motion of the tank ([`super::tank_3d`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tank: Option<Tank3dSpec>,
     #[serde(default)]
     pub probes: Vec<Probe3dSpec>,
 }
@@ -301,6 +305,9 @@ impl Case3d {
             }
         }
         self.solid_list()?;
+        if let Some(tk) = &self.tank {
+            tk.motion(self.time.t_end)?;
+        }
         let mut names = std::collections::BTreeSet::new();
         for (k, p) in self.probes.iter().enumerate() {
             if !names.insert(p.name.clone()) || p.name.is_empty() {
@@ -363,7 +370,12 @@ impl Case3d {
         }
         let f = &self.fluid;
         let (rho0, c0, g) = (f.rho0, f.c0, -f.gravity[2]);
+        let motion = match &self.tank {
+            Some(tk) => Some(Arc::new(tk.motion(self.time.t_end)?)),
+            None => None,
+        };
         let scheme = SchemeNd {
+            motion,
             delta: self.delta_sph.as_ref().map_or(0.0, |d| d.delta),
             walls: (!walls.is_empty()).then(|| Arc::new(walls)),
             ..SchemeNd::new(kernel, Physics::new(rho0, c0, f.nu, f.gravity), domain)

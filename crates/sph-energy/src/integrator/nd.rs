@@ -60,9 +60,14 @@ impl<const D: usize> Backend<D> for CpuNd<'_, D> {
             v.clear();
             v.resize(n, 0.0);
         }
-        let pw = self
-            .scheme
-            .rhs(self.ws, &state.pos, &state.vel, &state.rho, &state.mass)?;
+        let pw = self.scheme.rhs(
+            self.ws,
+            state.t,
+            &state.pos,
+            &state.vel,
+            &state.rho,
+            &state.mass,
+        )?;
         Ok((pw, None))
     }
 
@@ -71,7 +76,7 @@ impl<const D: usize> Backend<D> for CpuNd<'_, D> {
         state: &State<D>,
         cdt: f64,
         w_prev: f64,
-        _t: f64,
+        t: f64,
         _rig: RigState,
     ) -> Result<(Powers, Option<TankSample>), NeighbourError> {
         self.accumulate(w_prev);
@@ -85,7 +90,7 @@ impl<const D: usize> Backend<D> for CpuNd<'_, D> {
         }
         let pw = self
             .scheme
-            .rhs(self.ws, &s.pos, &s.vel, &s.rho, &state.mass)?;
+            .rhs(self.ws, t, &s.pos, &s.vel, &s.rho, &state.mass)?;
         Ok((pw, None))
     }
 
@@ -114,11 +119,14 @@ pub fn rule_of<const D: usize>(scheme: &SchemeNd<D>) -> StepRule {
 }
 
 /// The default time-step control of `scheme`, with δ-SPH's explicit limit C_δ h/(δ c0)
-/// (docs/theory.md §4.3) as its fixed limit.
+/// (docs/theory.md §4.3) and a moving tank's motion steps as its fixed limit.
 pub fn control_of<const D: usize>(scheme: &SchemeNd<D>) -> TimeStepControl {
     let mut ctl = TimeStepControl::default();
     if scheme.delta > 0.0 {
         ctl.max_dt = super::COURANT_DELTA * scheme.kernel.h / (scheme.delta * scheme.physics.c0);
+    }
+    if let Some(m) = &scheme.motion {
+        ctl.max_dt = ctl.max_dt.min(m.max_dt());
     }
     ctl
 }

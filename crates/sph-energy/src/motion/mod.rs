@@ -11,6 +11,7 @@
 
 pub mod rig;
 mod signal;
+pub mod six_dof;
 
 pub use rig::{Rig, RollRig, SwayRig};
 pub use signal::{Signal, Spline};

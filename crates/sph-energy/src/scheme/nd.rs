@@ -15,6 +15,7 @@ use crate::boundary::walls_nd::{GhostsNd, WallsNd};
 use crate::domain::Domain;
 use crate::kernel::WendlandC2;
 use crate::ledger::Budget;
+use crate::motion::six_dof::{Frame3, SixDof};
 use crate::neighbours::{CellList, NeighbourError};
 use crate::particles::Vector;
 use rayon::prelude::*;
@@ -34,6 +35,13 @@ pub struct SchemeNd<const D: usize> {
     /// The dummy wall particles of the box's walls and solids; `None`: no walls (a periodic
     /// box).
     pub walls: Option<Arc<WallsNd<D>>>,
+    /// A 3D tank's prescribed motion: the body force of the tank frame (eq. 10.1,
+    /// [`crate::motion::six_dof`]) and its power P_ext; `None`: a fixed tank.
+    pub motion: Option<Arc<SixDof>>,
+}
+
+fn to3<const D: usize>(p: Vector<D>) -> Vector<3> {
+    std::array::from_fn(|a| if a < D { p[a] } else { 0.0 })
 }
 
 /// Rates of one fluid particle.
@@ -157,6 +165,7 @@ struct Pass<'a, const D: usize> {
     #[allow(clippy::type_complexity)]
     ghosts: Option<(&'a (Vec<Vector<D>>, Vec<f64>, Vec<f64>), &'a CellList<D>)>,
     walls: Option<&'a WallsNd<D>>,
+    frame: Option<Frame3>,
 }
 
 #[inline(always)]
@@ -178,13 +187,38 @@ impl<const D: usize> SchemeNd<D> {
             domain,
             delta: 0.0,
             walls: None,
+            motion: None,
         }
     }
 
-    /// The rates of every particle (into `ws.rates`) and the summed powers of the budget.
+    /// The tank frame at time t (a moving 3D tank), `None` for a fixed tank.
+    pub fn frame_at(&self, t: f64) -> Option<Frame3> {
+        let m = self.motion.as_ref()?;
+        assert!(D == 3, "a six-degree-of-freedom motion is a 3D tank's");
+        Some(m.frame(t, to3(self.physics.gravity)))
+    }
+
+    /// The apparent gravity g + b(r, 0) at the tank point r (the walls' hydrostatic
+    /// extrapolation and the gauges): the case's g without a frame, bit for bit.
+    #[inline]
+    pub fn apparent_gravity(&self, frame: Option<&Frame3>, r: Vector<D>) -> Vector<D> {
+        let g = self.physics.gravity;
+        match frame {
+            None => g,
+            Some(f) => {
+                let b = f.body(to3(r), [0.0; 3]);
+                std::array::from_fn(|a| g[a] + b[a])
+            }
+        }
+    }
+
+    /// The rates of every particle (into `ws.rates`) and the summed powers of the budget, at
+    /// time `t` (a moving tank's frame).
+    #[allow(clippy::too_many_arguments)]
     pub fn rhs(
         &self,
         ws: &mut WorkspaceNd<D>,
+        t: f64,
         pos: &[Vector<D>],
         vel: &[Vector<D>],
         rho: &[f64],
@@ -196,11 +230,13 @@ impl<const D: usize> SchemeNd<D> {
         ws.cells.build(pos, &self.domain, support)?;
         ws.fluid.gather(ws.cells.order(), vel, rho, mass, ph);
         let fl = &ws.fluid;
+        let frame = self.frame_at(t);
         ws.ghosts = GhostsNd::default();
         if let Some(w) = &self.walls {
             let mut g = std::mem::take(&mut ws.ghosts);
+            let gravity = |r: Vector<D>| self.apparent_gravity(frame.as_ref(), r);
             w.extrapolate(
-                kernel, &ws.cells, &fl.vel, &fl.p, &fl.rho, ph.gravity, ph.rho0, ph.c0, &mut g,
+                kernel, &ws.cells, &fl.vel, &fl.p, &fl.rho, &gravity, ph.rho0, ph.c0, &mut g,
             );
             ws.ghosts = g;
             if !ws.ghosts.is_empty() {
@@ -255,6 +291,7 @@ impl<const D: usize> SchemeNd<D> {
             cells,
             ghosts,
             walls: self.walls.as_deref(),
+            frame,
         };
         ws.sorted_rates.resize(n, RatesNd::default());
         ws.partials.resize(n.div_ceil(CHUNK), Powers::default());
@@ -362,7 +399,16 @@ impl<const D: usize> SchemeNd<D> {
         let delta_coef = pass.delta_coef;
         let d_delta = delta_coef * diff;
         let drho = drho_f + drho_g + d_delta;
-        let acc: Vector<D> = std::array::from_fn(|a| a_f[a] + a_pg[a] + a_vg[a] + ph.gravity[a]);
+        // a moving tank's body force beyond g (eq. 10.1); its work is P_ext
+        let b: Vector<D> = match &pass.frame {
+            None => [0.0; D],
+            Some(f) => {
+                let b3 = f.body(to3(at), to3(ui));
+                std::array::from_fn(|a| b3[a])
+            }
+        };
+        let acc: Vector<D> =
+            std::array::from_fn(|a| a_f[a] + a_pg[a] + a_vg[a] + ph.gravity[a] + b[a]);
         let p_rho2 = equations::p_over_rho2(p_i, inv_rho_i);
         // wall viscous work goes into heat: ė_i += −u_i·a_i^{visc,wall} (docs/theory.md §3.2)
         let u_avg = dot(ui, a_vg);
@@ -376,6 +422,7 @@ impl<const D: usize> SchemeNd<D> {
                 visc_wall: p_visc_wall,
                 wall: m_i * (dot(ui, a_pg) + p_rho2 * drho_g),
                 delta: m_i * p_rho2 * d_delta,
+                ext: m_i * dot(ui, b),
                 ..Budget::default()
             },
             p_gravity: m_i * dot(ph.gravity, ui),

@@ -101,7 +101,7 @@ pub(super) fn gauge_row(
         .map(|&r| scheme.physics.pressure(r))
         .collect();
     let step = 0.25 * kernel.h;
-    let g = scheme.physics.gravity;
+    let frame = scheme.frame_at(state.t);
     let mut row: Vec<f64> = gauges
         .iter()
         .map(|gauge| match gauge {
@@ -109,6 +109,7 @@ pub(super) fn gauge_row(
                 x, y, floor, top, ..
             } => gauges_nd::water_height([*x, *y, *floor], *top, step, cells, kernel, &vol),
             Gauge3d::Pressure { at, .. } => {
+                let g = scheme.apparent_gravity(frame.as_ref(), *at);
                 gauges_nd::wall_pressure(*at, g, cells, kernel, &vol, &p, &state.rho)
             }
         })

@@ -1,0 +1,150 @@
+//! 3D tanks in prescribed motion (the six-degree-of-freedom body force of the tank frame,
+//! docs/theory.md §11): heave against the quasi-static pressure it gives, a pitched tank's
+//! sloshing against its linear period, and the budget's closure with the body force's work.
+
+use sph_energy::case::three_d::Case3d;
+use sph_energy::output::read_csv;
+use sph_energy::run::three_d::{Options3d, Run3d, run_3d};
+
+/// A 3D case: a `length` × 0.2 × 0.4 m tank (open top) with water `depth` deep, Δx = `dx`,
+/// δ-SPH, the `tank` table and the `probes` given.
+fn case(length: f64, depth: f64, dx: f64, t_end: f64, tank: &str, probes: &str) -> Case3d {
+    let c0 = 10.0 * (9.81 * depth).sqrt();
+    let text = format!(
+        r#"
+name = "moving"
+[domain]
+x = [0.0, {length}]
+y = [0.0, 0.2]
+z = [0.0, 0.4]
+x_min = "free-slip"
+x_max = "free-slip"
+y_min = "free-slip"
+y_max = "free-slip"
+z_min = "free-slip"
+z_max = "open"
+[fluid]
+rho0 = 1000.0
+c0 = {c0}
+nu = 1e-6
+gravity = [0.0, 0.0, -9.81]
+[particles]
+dx = {dx}
+[[regions]]
+x = [0.0, {length}]
+y = [0.0, 0.2]
+z = [0.0, {depth}]
+[time]
+t_end = {t_end}
+energy_interval = 0.01
+snapshot_interval = {t_end}
+gauge_interval = 0.005
+[delta_sph]
+delta = 0.1
+[tank]
+{tank}
+{probes}
+"#
+    );
+    Case3d::from_toml(&text).unwrap()
+}
+
+fn column(head: &[String], name: &str) -> usize {
+    head.iter().position(|h| h == name).unwrap()
+}
+
+/// Heave z(t) = A sin(ωt) (ramped over a period): the water rides with the tank, and the floor
+/// pressure follows the apparent gravity, p/p_0 = (g + z̈)/g (the column's acoustic period,
+/// 0.057 s, is a ninth of the motion's: quasi-static), within 4 % of p_0 after the ramp
+/// (measured 2.7 % at 8 particles over the depth, 1.8 % at 10); the budget closes with the body
+/// force's work ΔE_ext (residual 3.5e-4).
+#[test]
+fn heave_presses_the_floor_as_the_apparent_gravity_says() {
+    let (a, period) = (0.01, 0.5);
+    let c = case(
+        0.2,
+        0.2,
+        0.025,
+        1.0,
+        &format!("heave = {{ amplitude = {a}, period = {period}, ramp = {period} }}"),
+        "[[probes]]\nname = \"floor\"\nat = [0.1, 0.1, 0.0]",
+    );
+    let dir = std::env::temp_dir().join(format!("sph-energy-heave-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let s = run_3d(
+        &c,
+        &Run3d::from_case(&c, true),
+        &dir,
+        &Options3d::default(),
+        &mut |_| {},
+    )
+    .unwrap();
+    let (gh, g) = read_csv(&dir.join("gauges.csv")).unwrap();
+    let fc = column(&gh, "floor");
+    let p0 = g[0][fc];
+    let motion = c.tank.as_ref().unwrap().motion(1.0).unwrap();
+    let mut worst = 0.0f64;
+    for r in g.iter().filter(|r| r[0] > 0.5) {
+        let zdd = motion.kinematics(r[0]).a[2];
+        worst = worst.max((r[fc] / p0 - (9.81 + zdd) / 9.81).abs());
+    }
+    assert!(worst < 0.04, "{worst}");
+    let (eh, e) = read_csv(&dir.join("energy.csv")).unwrap();
+    let ext = column(&eh, "dE_ext");
+    assert!(e.iter().any(|r| r[ext].abs() > 0.0), "the body force works");
+    assert!(s.max_residual < 2e-3, "{}", s.max_residual);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A tank pitched by a constant θ from the start: its water, flat in tank axes, is a standing
+/// wave about the tilted equilibrium, which sloshes at the first mode's period
+/// T₁ = 2π/√(g k tanh kd), k = π/L (E_K peaks twice a period: measured 2.7 % short at 5
+/// particles over the depth); the floor pressure is higher at the end the apparent gravity
+/// leans to (+x for θ > 0), by ρ g sin θ ΔX on the mean (measured 2.4 % over); the budget closes
+/// (residual 3.6e-4).
+#[test]
+fn a_pitched_tank_sloshes_at_its_first_mode() {
+    let (length, depth, theta): (f64, f64, f64) = (0.4, 0.1, 0.05);
+    let c = case(
+        length,
+        depth,
+        0.02,
+        0.8,
+        &format!("pitch = {{ series = [[0.0, {theta}], [2.0, {theta}]] }}"),
+        "[[probes]]\nname = \"left\"\nat = [0.05, 0.1, 0.0]\n[[probes]]\nname = \"right\"\nat = [0.35, 0.1, 0.0]",
+    );
+    let dir = std::env::temp_dir().join(format!("sph-energy-pitch-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let s = run_3d(
+        &c,
+        &Run3d::from_case(&c, true),
+        &dir,
+        &Options3d::default(),
+        &mut |_| {},
+    )
+    .unwrap();
+    let (eh, e) = read_csv(&dir.join("energy.csv")).unwrap();
+    let ek = column(&eh, "E_K");
+    // the first two maxima of E_K (half a period apart)
+    let peaks: Vec<f64> = (1..e.len() - 1)
+        .filter(|&i| e[i][ek] > e[i - 1][ek] && e[i][ek] >= e[i + 1][ek])
+        .map(|i| e[i][0])
+        .collect();
+    let k = std::f64::consts::PI / length;
+    let t1 = 2.0 * std::f64::consts::PI / (9.81 * k * (k * depth).tanh()).sqrt();
+    assert!(peaks.len() >= 2, "{peaks:?}");
+    let half = peaks[1] - peaks[0];
+    assert!(
+        (2.0 * half / t1 - 1.0).abs() < 0.05,
+        "{} against {t1}",
+        2.0 * half
+    );
+    let (gh, g) = read_csv(&dir.join("gauges.csv")).unwrap();
+    let (l, r) = (column(&gh, "left"), column(&gh, "right"));
+    let mean = |c: usize| g.iter().map(|row| row[c]).sum::<f64>() / g.len() as f64;
+    let dp = mean(r) - mean(l);
+    let expect = 1000.0 * 9.81 * theta.sin() * 0.3;
+    assert!((dp / expect - 1.0).abs() < 0.1, "{dp} {expect}");
+    assert!(s.max_residual < 2e-3, "{}", s.max_residual);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

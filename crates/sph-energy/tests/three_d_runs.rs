@@ -268,7 +268,8 @@ fn box_stl(lo: [f64; 3], hi: [f64; 3]) -> String {
 
 /// Water at rest around a cylindrical pile and an STL box standing through its surface stays at
 /// rest: the solids' dummy particles hold the hydrostatic pressure (E_K stays below 1e-4 of
-/// M g d over 0.3 s from the lattice, measured 6.7e-5; no particle enters a solid). A mesh that is not
+/// M g d over 0.3 s from the lattice, measured 6.7e-5; no particle enters a solid), and a
+/// wall patch reads its mean hydrostatic pressure ρ g (d − z̄) (1.9 % over on the mean). A mesh that is not
 /// closed and a cylinder without a radius are refused by field.
 #[test]
 fn still_water_around_a_cylinder_and_an_stl_solid_stays_still() {
@@ -318,6 +319,9 @@ energy_interval = 0.01
 snapshot_interval = 0.3
 [delta_sph]
 delta = 0.1
+[[probes]]
+name = "side"
+patch = [[0.0, 0.26, 0.02], [0.0, 0.34, 0.12]]
 "#;
     let path = dir.join("case.toml");
     std::fs::write(&path, text).unwrap();
@@ -342,6 +346,15 @@ delta = 0.1
     let ek_max = rows.iter().map(|r| r[ek]).fold(0.0, f64::max);
     assert!(s.max_residual < 1e-3, "{}", s.max_residual);
     assert!(ek_max < 1e-4 * mgd, "{}", ek_max / mgd);
+    // the patch on the side wall, 0.02–0.12 m above the floor: its mean hydrostatic pressure
+    let (gh, g) = read_csv(&out.join("gauges.csv")).unwrap();
+    let side = gh.iter().position(|c| c == "side").unwrap();
+    let expect = 1000.0 * 9.81 * (0.2 - 0.07);
+    // (the unpacked start rings acoustically, 4d/c0 = 0.057 s: ±5 % about a mean 2 % high)
+    let ratio: Vec<f64> = g.iter().map(|r| r[side] / expect).collect();
+    let mean = ratio.iter().sum::<f64>() / ratio.len() as f64;
+    assert!((mean - 1.0).abs() < 0.03, "{mean}");
+    assert!(ratio.iter().all(|q| (q - 1.0).abs() < 0.06), "{ratio:?}");
     let end = sph_energy::output::read_pvd(&out.join("snapshots.pvd")).unwrap();
     let v = sph_energy::output::read_vtu(&out.join(&end.last().unwrap().1)).unwrap();
     let (_, pts) = v.get("Points").unwrap();

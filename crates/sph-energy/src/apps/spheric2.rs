@@ -70,12 +70,14 @@ impl Spheric2 {
             .map(|&(name, x)| Probe3dSpec {
                 name: name.into(),
                 at: None,
+                patch: None,
                 height: Some([x, 0.5]),
             })
             .collect();
         probes.extend(Self::sensors().into_iter().map(|(name, at)| Probe3dSpec {
             name,
             at: Some(at),
+            patch: None,
             height: None,
         }));
         Case3d {

@@ -133,14 +133,18 @@ pub struct Delta3dSpec {
     pub delta: f64,
 }
 
-/// A gauge: a pressure point `at`, or the water height along the vertical line through
-/// `height` = [x, y].
+/// A gauge: a pressure point `at`, a wall patch `patch` = [corner, opposite corner] (an
+/// axis-aligned rectangle: one coordinate the same at both corners) whose mean pressure it
+/// reads, as a transducer of finite size does, or the water height along the vertical line
+/// through `height` = [x, y].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Probe3dSpec {
     pub name: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub at: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub patch: Option<[[f64; 3]; 2]>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub height: Option<[f64; 2]>,
 }
@@ -150,6 +154,11 @@ pub struct Probe3dSpec {
 pub enum Gauge3d {
     /// The pressure at a point (on a wall: the Shepard mean with the hydrostatic head).
     Pressure { name: String, at: Vector<3> },
+    /// The mean pressure over the points of a wall patch (a dry point reads 0).
+    Patch {
+        name: String,
+        points: Vec<Vector<3>>,
+    },
     /// The water height along the vertical line through (x, y), from `floor` to `top`.
     Height {
         name: String,
@@ -163,7 +172,9 @@ pub enum Gauge3d {
 impl Gauge3d {
     pub fn name(&self) -> &str {
         match self {
-            Gauge3d::Pressure { name, .. } | Gauge3d::Height { name, .. } => name,
+            Gauge3d::Pressure { name, .. }
+            | Gauge3d::Patch { name, .. }
+            | Gauge3d::Height { name, .. } => name,
         }
     }
 }
@@ -175,6 +186,34 @@ pub struct Setup3d {
     pub state: State<3>,
     pub dx: f64,
     pub gauges: Vec<Gauge3d>,
+}
+
+/// The case's smoothing length.
+fn kernel_h(case: &Case3d) -> f64 {
+    case.particles.h_over_dx * case.particles.dx
+}
+
+/// The sampling points of the rectangle with opposite corners a and b: a grid at most `step`
+/// apart along its two sides, at the centres of its cells.
+fn patch_points(a: Vector<3>, b: Vector<3>, step: f64) -> Vec<Vector<3>> {
+    let n: [usize; 3] =
+        std::array::from_fn(|i| ((b[i] - a[i]).abs() / step).ceil().max(1.0) as usize);
+    let mut out = Vec::new();
+    for i in 0..n[0] {
+        for j in 0..n[1] {
+            for k in 0..n[2] {
+                let f = [i, j, k].map(|q| q as f64 + 0.5);
+                out.push(std::array::from_fn(|c| {
+                    if a[c] == b[c] {
+                        a[c]
+                    } else {
+                        a[c] + (b[c] - a[c]) * f[c] / n[c] as f64
+                    }
+                }));
+            }
+        }
+    }
+    out
 }
 
 /// Whether `text` is a 3D case: its `[domain]` table has `y`.
@@ -317,12 +356,25 @@ impl Case3d {
                     "must be a name no other gauge has",
                 ));
             }
-            if p.at.is_some() == p.height.is_some() {
+            let kinds = [p.at.is_some(), p.patch.is_some(), p.height.is_some()];
+            if kinds.iter().filter(|&&b| b).count() != 1 {
                 return Err(invalid(
                     &format!("probes[{k}]"),
                     &p.name,
-                    "needs exactly one of `at` = [x, y, z] (pressure) and `height` = [x, y] (water height)",
+                    "needs exactly one of `at` = [x, y, z] (pressure), `patch` = [[x, y, z], \
+                     [x, y, z]] (a wall patch's mean pressure) and `height` = [x, y] (water height)",
                 ));
+            }
+            if let Some([a, b]) = p.patch {
+                let flat = (0..3).filter(|&i| a[i] == b[i]).count();
+                if flat != 1 || a.iter().chain(&b).any(|v| !v.is_finite()) {
+                    return Err(invalid(
+                        &format!("probes[{k}].patch"),
+                        format!("{:?}", p.patch.unwrap_or_default()),
+                        "must be two opposite corners of an axis-aligned rectangle (one \
+                         coordinate the same at both)",
+                    ));
+                }
             }
         }
         Ok(())
@@ -433,12 +485,16 @@ impl Case3d {
         let gauges = self
             .probes
             .iter()
-            .map(|p| match (p.at, p.height) {
-                (Some(at), _) => Gauge3d::Pressure {
+            .map(|p| match (p.at, p.patch, p.height) {
+                (Some(at), _, _) => Gauge3d::Pressure {
                     name: p.name.clone(),
                     at,
                 },
-                (_, Some([x, y])) => Gauge3d::Height {
+                (_, Some([a, b]), _) => Gauge3d::Patch {
+                    name: p.name.clone(),
+                    points: patch_points(a, b, 0.5 * kernel_h(self)),
+                },
+                (_, _, Some([x, y])) => Gauge3d::Height {
                     name: p.name.clone(),
                     x,
                     y,

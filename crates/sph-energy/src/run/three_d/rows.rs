@@ -112,6 +112,16 @@ pub(super) fn gauge_row(
                 let g = scheme.apparent_gravity(frame.as_ref(), *at);
                 gauges_nd::wall_pressure(*at, g, cells, kernel, &vol, &p, &state.rho)
             }
+            Gauge3d::Patch { points, .. } => {
+                let sum: f64 = points
+                    .iter()
+                    .map(|&at| {
+                        let g = scheme.apparent_gravity(frame.as_ref(), at);
+                        gauges_nd::wall_pressure(at, g, cells, kernel, &vol, &p, &state.rho)
+                    })
+                    .sum();
+                sum / points.len() as f64
+            }
         })
         .collect();
     // the front: the smallest x a fluid particle has reached (the flow runs towards x = 0)

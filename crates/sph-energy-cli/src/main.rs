@@ -309,7 +309,7 @@ fn spheric2(a: Spheric2Args) -> Result<()> {
         gauge_interval: positive(a.gauge_interval, "--gauge-interval")?,
         snapshot_interval: positive(a.snapshot_interval, "--snapshot-interval")?,
         courant_acoustic: positive(a.courant_acoustic, "--courant-acoustic")?,
-        packing: false,
+        packing: None,
     };
     let opts = options_3d(a.force, &a.ckpt)?;
     let s = run_3d(&case.case(), &spec, &a.out, &opts, &mut |line| {

@@ -381,3 +381,74 @@ patch = [[0.0, 0.26, 0.02], [0.0, 0.34, 0.12]]
     assert!(e.contains("solids[0].cylinder.radius"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A 3D case file's `[packing]` settles the water before t = 0: the settling converges, the
+/// run starts from the packed state (its largest E_K over 0.2 s is 0.012 of the lattice
+/// start's, asserted below 0.03), and a bad `[packing]` field is refused by name.
+#[test]
+fn a_packed_3d_start_stays_at_rest() {
+    use sph_energy::case::three_d::Case3d;
+    use sph_energy::output::read_csv;
+    use sph_energy::run::three_d::{Options3d, Run3d, run_3d};
+    let text = |packing: &str| {
+        format!(
+            r#"
+name = "packed"
+[domain]
+x = [0.0, 0.2]
+y = [0.0, 0.2]
+z = [0.0, 0.3]
+x_min = "no-slip"
+x_max = "no-slip"
+y_min = "no-slip"
+y_max = "no-slip"
+z_min = "no-slip"
+z_max = "open"
+[fluid]
+rho0 = 1000.0
+c0 = 10.0
+nu = 1e-6
+gravity = [0.0, 0.0, -9.81]
+[particles]
+dx = 0.025
+[[regions]]
+x = [0.0, 0.2]
+y = [0.0, 0.2]
+z = [0.0, 0.1]
+[time]
+t_end = 0.2
+energy_interval = 0.01
+snapshot_interval = 0.2
+[delta_sph]
+delta = 0.1
+{packing}
+"#
+        )
+    };
+    let dir = std::env::temp_dir().join(format!("sph-energy-packed3d-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut ek_max = Vec::new();
+    for (k, packing) in ["", "[packing]\ntolerance = 1e-6"].iter().enumerate() {
+        let case = Case3d::from_toml(&text(packing)).unwrap();
+        let out = dir.join(format!("run{k}"));
+        let s = run_3d(
+            &case,
+            &Run3d::from_case(&case, true),
+            &out,
+            &Options3d::default(),
+            &mut |_| {},
+        )
+        .unwrap();
+        if k == 1 {
+            let p = s.packing.expect("the run was packed");
+            assert!(p.converged && p.max_displacement < 0.5, "{p:?}");
+        }
+        let (head, rows) = read_csv(&out.join("energy.csv")).unwrap();
+        let c = head.iter().position(|h| h == "E_K").unwrap();
+        ek_max.push(rows.iter().map(|r| r[c]).fold(0.0, f64::max));
+    }
+    assert!(ek_max[1] < 0.03 * ek_max[0], "{ek_max:?}");
+    let e = Case3d::from_toml(&text("[packing]\ntolerance = -1.0")).unwrap_err();
+    assert!(e.to_string().contains("packing.tolerance"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -128,6 +128,7 @@ impl Spheric2 {
             },
             delta_sph: (self.delta > 0.0).then_some(Delta3dSpec { delta: self.delta }),
             tank: None,
+            packing: None,
             probes,
         }
     }

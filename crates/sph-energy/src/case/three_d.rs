@@ -57,6 +57,9 @@ pub struct Case3d {
     pub time: Time3dSpec,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub delta_sph: Option<Delta3dSpec>,
+    /// Settle the water in the scheme's own equilibrium before t = 0 (docs/theory.md §4.4).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub packing: Option<super::PackingSpec>,
     /// A prescribed six-degree-of-freedom motion of the tank ([`super::tank_3d`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tank: Option<Tank3dSpec>,
@@ -346,6 +349,18 @@ impl Case3d {
         self.solid_list()?;
         if let Some(tk) = &self.tank {
             tk.motion(self.time.t_end)?;
+        }
+        if let Some(pk) = &self.packing {
+            for (field, v) in [
+                ("packing.damping_time", pk.damping_time),
+                ("packing.max_time", pk.max_time),
+                ("packing.tolerance", Some(pk.tolerance)),
+                ("packing.max_displacement", Some(pk.max_displacement)),
+            ] {
+                if let Some(v) = v {
+                    positive(field, v)?;
+                }
+            }
         }
         let mut names = std::collections::BTreeSet::new();
         for (k, p) in self.probes.iter().enumerate() {

@@ -38,9 +38,9 @@ pub struct Run3d {
     pub snapshot_interval: f64,
     /// The acoustic Courant number C_a (docs/theory.md §4.3).
     pub courant_acoustic: f64,
-    /// Settle the column under gravity before t = 0 (docs/theory.md §4.4); off by default (the
-    /// column's free side has no door to settle against).
-    pub packing: bool,
+    /// Settle the water under gravity before t = 0 (docs/theory.md §4.4, a case file's
+    /// `[packing]`); off by default (a column's free side has no door to settle against).
+    pub packing: Option<crate::case::PackingSpec>,
 }
 
 impl Default for Run3d {
@@ -51,7 +51,7 @@ impl Default for Run3d {
             gauge_interval: 0.001,
             snapshot_interval: 0.1,
             courant_acoustic: 1.0,
-            packing: false,
+            packing: None,
         }
     }
 }
@@ -96,7 +96,7 @@ impl Run3d {
                 f64::INFINITY
             },
             courant_acoustic: t.courant_acoustic,
-            packing: false,
+            packing: case.packing,
         }
     }
 }
@@ -242,8 +242,8 @@ pub fn run_3d(
         setup.dx,
         scheme.kernel.h
     ));
-    let (state, report) = if spec.packing {
-        let (st, r) = pack(&scheme, &ctl, &setup.state, setup.dx, progress)?;
+    let (state, report) = if let Some(ps) = &spec.packing {
+        let (st, r) = pack(&scheme, &ctl, &setup.state, setup.dx, ps, progress)?;
         (st, Some(r))
     } else {
         (setup.state, None)
@@ -278,7 +278,7 @@ pub fn run_3d(
         wall: 0.0,
         packing: report,
     };
-    let start = spec.packing.then(|| state.clone());
+    let start = spec.packing.is_some().then(|| state.clone());
     let mut d = Driver3d {
         out: out.to_path_buf(),
         opts,
@@ -406,12 +406,14 @@ pub fn resume_3d(
     d.finish()
 }
 
-/// Settle the column under gravity before t = 0 (docs/theory.md §4.4).
+/// Settle the water under gravity before t = 0 as `spec` says (docs/theory.md §4.4; its
+/// defaults those of a 2D case's `[packing]`).
 fn pack(
     scheme: &SchemeNd<3>,
     ctl: &TimeStepControl,
     start: &State<3>,
     dx: f64,
+    spec: &crate::case::PackingSpec,
     progress: &mut dyn FnMut(&str),
 ) -> Result<(State<3>, packing::PackingReport), RunError> {
     // the water's depth: its extent along gravity
@@ -421,14 +423,12 @@ fn pack(
     let gn = -scheme.physics.gravity[2];
     let t_g = (depth / gn).sqrt();
     let m: f64 = start.mass.iter().sum();
-    // (the column's free side, where the door was, has no wall to settle against: the
-    // settling stops once a particle has moved Δx, and says so in the summary)
     let s = Settling {
-        damping_time: 0.5 * t_g,
-        max_time: 4.0 * t_g,
-        tolerance: 1e-7,
+        damping_time: spec.damping_time.unwrap_or(0.5 * t_g),
+        max_time: spec.max_time.unwrap_or(40.0 * t_g),
+        tolerance: spec.tolerance,
         energy_scale: m * gn * depth,
-        max_displacement: 1.0,
+        max_displacement: spec.max_displacement,
     };
     packing::settle_nd(scheme, ctl, start, &s, dx, &mut |t, tm, ratio| {
         progress(&format!(

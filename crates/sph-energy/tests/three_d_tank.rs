@@ -57,7 +57,7 @@ fn column(head: &[String], name: &str) -> usize {
 /// pressure follows the apparent gravity, p/p_0 = (g + z̈)/g (the column's acoustic period,
 /// 0.057 s, is a ninth of the motion's: quasi-static), within 4 % of p_0 after the ramp
 /// (measured 2.7 % at 8 particles over the depth, 1.8 % at 10); the budget closes with the body
-/// force's work ΔE_ext (residual 3.5e-4).
+/// force's work ΔE_ext (residual 3.5e-4), and in the lab with the tank's work W_tank.
 #[test]
 fn heave_presses_the_floor_as_the_apparent_gravity_says() {
     let (a, period) = (0.01, 0.5);
@@ -93,6 +93,15 @@ fn heave_presses_the_floor_as_the_apparent_gravity_says() {
     let ext = column(&eh, "dE_ext");
     assert!(e.iter().any(|r| r[ext].abs() > 0.0), "the body force works");
     assert!(s.max_residual < 2e-3, "{}", s.max_residual);
+    // the lab frame: the tank's work W_tank is what the fluid's lab energy gains beyond the
+    // tank frame's budget (measured 2.2e-7 of the scale, W_tank up to 0.79 J)
+    let w = column(&eh, "W_tank");
+    let w_max = e.iter().map(|r| r[w].abs()).fold(0.0, f64::max);
+    assert!(
+        w_max > 0.1 && s.max_residual_lab < 1e-5,
+        "{}",
+        s.max_residual_lab
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -146,5 +155,6 @@ fn a_pitched_tank_sloshes_at_its_first_mode() {
     let expect = 1000.0 * 9.81 * theta.sin() * 0.3;
     assert!((dp / expect - 1.0).abs() < 0.1, "{dp} {expect}");
     assert!(s.max_residual < 2e-3, "{}", s.max_residual);
+    assert!(s.max_residual_lab < 1e-9, "{}", s.max_residual_lab);
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -54,11 +54,25 @@ pub struct Frame3 {
     pub g_turn: V,
     /// Rᵀa_O.
     pub a_pivot: V,
+    /// Rᵀv_O: the pivot's lab velocity in tank axes.
+    pub v_pivot: V,
     pub omega: V,
     pub alpha: V,
 }
 
 impl Frame3 {
+    /// The lab velocity (tank axes) of the tank's point r: Rᵀv_O + Ω × (r − r_O).
+    #[inline]
+    pub fn carried(&self, r: V) -> V {
+        let rho = [
+            r[0] - self.pivot[0],
+            r[1] - self.pivot[1],
+            r[2] - self.pivot[2],
+        ];
+        let w = cross(self.omega, rho);
+        std::array::from_fn(|k| self.v_pivot[k] + w[k])
+    }
+
     /// The body force per unit mass beyond g at r with velocity u (module docs).
     #[inline]
     pub fn body(&self, r: V, u: V) -> V {
@@ -118,6 +132,18 @@ impl SixDof {
         }
     }
 
+    /// The tank's point r (tank coordinates) in the lab at t: r_O + x_O(t) + R (r − r_O).
+    pub fn lab_position(&self, k: &Kinematics3, r: V) -> V {
+        let rho = [
+            r[0] - self.pivot[0],
+            r[1] - self.pivot[1],
+            r[2] - self.pivot[2],
+        ];
+        std::array::from_fn(|i| {
+            self.pivot[i] + k.x[i] + (0..3).map(|j| k.r[i][j] * rho[j]).sum::<f64>()
+        })
+    }
+
     /// The frame at t for the case's gravity g (lab axes).
     pub fn frame(&self, t: f64, g: V) -> Frame3 {
         let k = self.kinematics(t);
@@ -128,6 +154,7 @@ impl SixDof {
             pivot: self.pivot,
             g_turn: std::array::from_fn(|i| gt[i] - g[i]),
             a_pivot: rt(k.a),
+            v_pivot: rt(k.v),
             omega: k.omega,
             alpha: k.alpha,
         }
@@ -172,6 +199,16 @@ mod tests {
             );
             let fd = (kp.omega[a] - km.omega[a]) / (2.0 * h);
             assert!((fd - k0.alpha[a]).abs() < 1e-7, "{fd} {:?}", k0.alpha);
+        }
+        // the carried velocity is the lab velocity of the tank's point, in tank axes
+        let r = [0.3, -0.2, 0.5];
+        let lab = |k: &Kinematics3| m.lab_position(k, r);
+        let (a, b) = (lab(&km), lab(&kp));
+        let v_lab: V = std::array::from_fn(|i| (b[i] - a[i]) / (2.0 * h));
+        let c = m.frame(t, [0.0, 0.0, -9.81]).carried(r);
+        let c_lab: V = std::array::from_fn(|i| (0..3).map(|j| k0.r[i][j] * c[j]).sum());
+        for a in 0..3 {
+            assert!((c_lab[a] - v_lab[a]).abs() < 1e-7, "{c_lab:?} {v_lab:?}");
         }
         // a rotation: RᵀR = I
         for i in 0..3 {

@@ -399,12 +399,16 @@ impl<const D: usize> SchemeNd<D> {
         let delta_coef = pass.delta_coef;
         let d_delta = delta_coef * diff;
         let drho = drho_f + drho_g + d_delta;
-        // a moving tank's body force beyond g (eq. 10.1); its work is P_ext
-        let b: Vector<D> = match &pass.frame {
-            None => [0.0; D],
+        // a moving tank's body force beyond g (eq. 10.1), its work P_ext; the walls' force on
+        // the particle times the tank's velocity there is its share of P_tank, the power the
+        // tank gives the fluid in the lab (eq. 10.4: F·V_O + M·Ω = Σ_i f_i·(V_O + Ω × ρ_i))
+        let (b, p_tank): (Vector<D>, f64) = match &pass.frame {
+            None => ([0.0; D], 0.0),
             Some(f) => {
                 let b3 = f.body(to3(at), to3(ui));
-                std::array::from_fn(|a| b3[a])
+                let vc = f.carried(to3(at));
+                let aw: f64 = (0..D).map(|a| (a_pg[a] + a_vg[a]) * vc[a]).sum();
+                (std::array::from_fn(|a| b3[a]), m_i * aw)
             }
         };
         let acc: Vector<D> =
@@ -423,6 +427,7 @@ impl<const D: usize> SchemeNd<D> {
                 wall: m_i * (dot(ui, a_pg) + p_rho2 * drho_g),
                 delta: m_i * p_rho2 * d_delta,
                 ext: m_i * dot(ui, b),
+                tank: p_tank,
                 ..Budget::default()
             },
             p_gravity: m_i * dot(ph.gravity, ui),

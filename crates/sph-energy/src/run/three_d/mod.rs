@@ -80,6 +80,8 @@ pub struct Summary3d {
     /// The largest |residual| of the closures (IV.33 mechanical, IV.32 internal) over the run.
     pub max_residual: f64,
     pub max_residual_internal: f64,
+    /// A moving tank's lab-frame closure, its largest |residual| (0 for a fixed tank).
+    pub max_residual_lab: f64,
 }
 
 impl Run3d {
@@ -129,6 +131,8 @@ struct Book3d {
     next_s: f64,
     max_res: f64,
     max_res_i: f64,
+    /// The lab-frame closure's largest |residual| (a moving tank; 0 otherwise).
+    max_res_lab: f64,
     dec: Enstrophy,
     scale: EnergyScale,
     /// The last energy row's energies.
@@ -143,7 +147,7 @@ struct Book3d {
 }
 
 /// The layout of [`Saved3d`]; raise it whenever the payload changes.
-const LAYOUT: u32 = 2;
+const LAYOUT: u32 = 3;
 
 /// The checkpoint's payload.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -193,6 +197,8 @@ struct Driver3d<'a> {
     ctl: TimeStepControl,
     dx: f64,
     origin: EnergyOrigin<3>,
+    /// A moving tank's lab-frame E_M at t = 0 (0 for a fixed tank).
+    e_m0_lab: f64,
     /// The packed start, kept for the checkpoint.
     start: Option<State<3>>,
     state: State<3>,
@@ -249,11 +255,12 @@ pub fn run_3d(
         (setup.state, None)
     };
     let origin = EnergyOrigin::new(&state, &scheme.physics);
+    let e_m0_lab = rows::lab_energies(&scheme, &state).map_or(0.0, |l| l.1);
     let mut scale = EnergyScale::new(origin.e_m0);
     let last = origin.frame_energies(&state, &scheme.physics, &mut scale);
     let energy_path = out.join("energy.csv");
-    let energy =
-        CsvSeries::create(&energy_path, &rows::energy_header()).map_err(io(&energy_path))?;
+    let energy = CsvSeries::create(&energy_path, &rows::energy_header(scheme.motion.is_some()))
+        .map_err(io(&energy_path))?;
     let gauge_path = out.join("gauges.csv");
     let gh = rows::gauge_header(&setup.gauges);
     let ghr: Vec<&str> = gh.iter().map(|s| s.as_str()).collect();
@@ -269,6 +276,7 @@ pub fn run_3d(
         next_s: 0.0,
         max_res: 0.0,
         max_res_i: 0.0,
+        max_res_lab: 0.0,
         dec: Enstrophy::default(),
         scale,
         last,
@@ -290,6 +298,7 @@ pub fn run_3d(
         ctl,
         dx: setup.dx,
         origin,
+        e_m0_lab,
         start,
         state,
         energy,
@@ -360,10 +369,15 @@ pub fn resume_3d(
     let mut ctl = ind::control_of(&scheme);
     ctl.courant_acoustic = spec.courant_acoustic;
     let origin = EnergyOrigin::new(&start, &scheme.physics);
+    let e_m0_lab = rows::lab_energies(&scheme, &start).map_or(0.0, |l| l.1);
     let book = saved.book;
     let energy_path = dir.join("energy.csv");
-    let energy = CsvSeries::resume(&energy_path, &rows::energy_header(), book.energy_bytes)
-        .map_err(io(&energy_path))?;
+    let energy = CsvSeries::resume(
+        &energy_path,
+        &rows::energy_header(scheme.motion.is_some()),
+        book.energy_bytes,
+    )
+    .map_err(io(&energy_path))?;
     let gauge_path = dir.join("gauges.csv");
     let gh = rows::gauge_header(&setup.gauges);
     let ghr: Vec<&str> = gh.iter().map(|s| s.as_str()).collect();
@@ -387,6 +401,7 @@ pub fn resume_3d(
         ctl,
         dx: setup.dx,
         origin,
+        e_m0_lab,
         start: saved.start,
         state: saved.state,
         energy,
@@ -502,9 +517,15 @@ impl Driver3d<'_> {
                 b.dec.de_fs += half * (fs.p_fs + b.dec.p_fs);
             }
             (b.dec.t, b.dec.p_omega, b.dec.p_fs) = (t, p_omega, fs.p_fs);
+            let lab = rows::lab_energies(&self.scheme, s).map(|l| {
+                let c =
+                    rows::lab_cells(l, self.e_m0_lab, &b.last, self.origin.e_m0, b.scale.value());
+                b.max_res_lab = b.max_res_lab.max(c[2].abs());
+                c
+            });
             let path = self.out.join("energy.csv");
             self.energy
-                .row(&rows::energy_row(&b.last, &b.dec, p_b, fs.area))
+                .row(&rows::energy_row(&b.last, &b.dec, p_b, fs.area, lab))
                 .map_err(io(&path))?;
             b.energy_bytes = self.energy.bytes();
             b.next_e += self.spec.energy_interval;
@@ -648,6 +669,7 @@ impl Driver3d<'_> {
             end: b.last,
             max_residual: b.max_res,
             max_residual_internal: b.max_res_i,
+            max_residual_lab: b.max_res_lab,
         };
         let path = self.out.join("summary.json");
         let text = serde_json::to_string_pretty(&summary).expect("the summary serialises");

@@ -22,7 +22,7 @@ pub(super) const WALLS_FILE: &str = "walls.vtu";
 /// decomposition: the enstrophy and bulk powers with ΔE_ω (trapezoid over the rows),
 /// ΔE_FS^sub = ΔE_DB − ΔE_ω (eq. IV.37), and the free-surface term as the surface integral
 /// (III.22) with its ΔE_FS and the free surface's area.
-pub(super) fn energy_header() -> Vec<&'static str> {
+pub(super) fn energy_header(moving: bool) -> Vec<&'static str> {
     let mut h = vec!["t", "E_K", "dE_P", "dE_C", "E_I"];
     h.extend(Budget::TERMS.iter().map(|t| t.energy));
     h.extend([
@@ -36,7 +36,43 @@ pub(super) fn energy_header() -> Vec<&'static str> {
         "dE_FS",
         "FS_area",
     ]);
+    if moving {
+        h.extend(["E_K_lab", "dE_M_lab", "residual_lab"]);
+    }
     h
+}
+
+/// A moving tank's lab-frame energies of `state`: (E_K, E_M = E_K − Σ m g·r), lab velocities
+/// u + V_O + Ω × ρ and positions r_O + x_O + R ρ (docs/theory.md §11).
+pub(super) fn lab_energies(scheme: &SchemeNd<3>, state: &State<3>) -> Option<(f64, f64)> {
+    let m = scheme.motion.as_ref()?;
+    let g = scheme.physics.gravity;
+    let (k, f) = (m.kinematics(state.t), m.frame(state.t, g));
+    let (mut ek, mut ep) = (0.0, 0.0);
+    for i in 0..state.len() {
+        let (r, u) = (state.pos[i], state.vel[i]);
+        let c = f.carried(r);
+        let v: f64 = (0..3).map(|a| (u[a] + c[a]).powi(2)).sum();
+        let rl = m.lab_position(&k, r);
+        ek += 0.5 * state.mass[i] * v;
+        ep -= state.mass[i] * (0..3).map(|a| g[a] * rl[a]).sum::<f64>();
+    }
+    Some((ek, ek + ep))
+}
+
+/// The lab frame's columns of a moving tank: E_K, ΔE_M and the closure's residual
+/// ΔE_M,lab − (ΔE_M − ΔE_ext + W_tank), over `scale` (docs/theory.md §11).
+pub(super) fn lab_cells(
+    lab: (f64, f64),
+    e_m0_lab: f64,
+    e: &Energies,
+    e_m0: f64,
+    scale: f64,
+) -> [f64; 3] {
+    let de_m_lab = lab.1 - e_m0_lab;
+    let de_m = e.e_k - e_m0 + e.e_p;
+    let residual = (de_m_lab - (de_m - e.budget.ext + e.budget.tank)) / scale;
+    [lab.0, de_m_lab, residual]
 }
 
 /// The decomposition's running state: the last row's time, P_ω and P_FS, ΔE_ω and ΔE_FS.
@@ -49,7 +85,13 @@ pub(super) struct Enstrophy {
     pub(super) de_fs: f64,
 }
 
-pub(super) fn energy_row(e: &Energies, d: &Enstrophy, p_b: f64, area: f64) -> Vec<String> {
+pub(super) fn energy_row(
+    e: &Energies,
+    d: &Enstrophy,
+    p_b: f64,
+    area: f64,
+    lab: Option<[f64; 3]>,
+) -> Vec<String> {
     let mut r: Vec<f64> = vec![e.t, e.e_k, e.e_p, e.e_c, e.e_i];
     r.extend(e.budget.values());
     r.extend([
@@ -63,6 +105,7 @@ pub(super) fn energy_row(e: &Energies, d: &Enstrophy, p_b: f64, area: f64) -> Ve
         d.de_fs,
         area,
     ]);
+    r.extend(lab.into_iter().flatten());
     r.into_iter().map(format_f64).collect()
 }
 

@@ -452,3 +452,110 @@ delta = 0.1
     assert!(e.to_string().contains("packing.tolerance"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Water filling a cylinder to a level, and a mesh: the cylinder's particles fill π R² level
+/// within the lattice's error (2 %), start hydrostatic below the level, and collapse keeping
+/// their centre on the axis (the lattice is symmetric about it). A box mesh
+/// aligned with the lattice holds the particles of the same box given by its ranges.
+#[test]
+fn water_fills_a_cylinder_and_a_mesh() {
+    use sph_energy::case::three_d::Case3d;
+    let dir = std::env::temp_dir().join(format!("sph-energy-regions3d-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = |region: &str| {
+        format!(
+            r#"
+name = "column"
+[domain]
+x = [0.0, 0.6]
+y = [0.0, 0.6]
+z = [0.0, 0.4]
+x_min = "no-slip"
+x_max = "no-slip"
+y_min = "no-slip"
+y_max = "no-slip"
+z_min = "no-slip"
+z_max = "open"
+[fluid]
+rho0 = 1000.0
+c0 = 14.0
+nu = 1e-6
+gravity = [0.0, 0.0, -9.81]
+[particles]
+dx = 0.02
+[[regions]]
+{region}
+[time]
+t_end = 0.15
+energy_interval = 0.01
+snapshot_interval = 0.15
+[delta_sph]
+delta = 0.1
+"#
+        )
+    };
+    let cyl = "cylinder = { axis = \"z\", centre = [0.3, 0.3], radius = 0.1, extent = [0.0, 0.3] }\nlevel = 0.2";
+    let path = dir.join("case.toml");
+    std::fs::write(&path, text(cyl)).unwrap();
+    let case = Case3d::from_file(&path).unwrap();
+    let setup = case.build().unwrap();
+    let n = setup.state.len() as f64;
+    let exact = std::f64::consts::PI * 0.01 * 0.2 / 0.02f64.powi(3);
+    assert!((n / exact - 1.0).abs() < 0.02, "{n} {exact}");
+    assert!(setup.state.pos.iter().all(|r| r[2] < 0.2));
+    // the lowest layer's pressure: compressible hydrostatics below the level,
+    // ρ0 c0² (exp(g (level − z)/c0²) − 1)
+    let ph = &setup.scheme.physics;
+    let low = (0..setup.state.len())
+        .find(|&i| setup.state.pos[i][2] < 0.011)
+        .unwrap();
+    let p = ph.pressure(setup.state.rho[low]);
+    let z = setup.state.pos[low][2];
+    let expect = 1000.0 * 196.0 * ((9.81 * (0.2 - z) / 196.0f64).exp() - 1.0);
+    assert!((p / expect - 1.0).abs() < 1e-9, "{p} {expect}");
+    let out = dir.join("run");
+    let spec = sph_energy::run::three_d::Run3d::from_case(&case, true);
+    let opts = sph_energy::run::three_d::Options3d::default();
+    let s = sph_energy::run::three_d::run_3d(&case, &spec, &out, &opts, &mut |_| {}).unwrap();
+    // (7.2e-3 of the energy exchanged by 0.15 s: the collapse's first steps, RK4 at C_a 1)
+    assert!(s.max_residual < 1e-2, "{}", s.max_residual);
+    let snaps = sph_energy::output::read_pvd(&out.join("snapshots.pvd")).unwrap();
+    let v = sph_energy::output::read_vtu(&out.join(&snaps.last().unwrap().1)).unwrap();
+    let (_, pts) = v.get("Points").unwrap();
+    let m = pts.len() as f64 / 3.0;
+    let (cx, cy) = pts
+        .chunks(3)
+        .fold((0.0, 0.0), |a, p| (a.0 + p[0] / m, a.1 + p[1] / m));
+    let spread = pts
+        .chunks(3)
+        .map(|p| (p[0] - 0.3).abs())
+        .fold(0.0, f64::max);
+    assert!(spread > 0.13, "the column has spread: {spread}");
+    assert!(
+        (cx - 0.3).abs() < 1e-6 && (cy - 0.3).abs() < 1e-6,
+        "{cx} {cy}"
+    );
+    // a box mesh on the lattice's lines holds the box's particles
+    let stl = box_stl([0.1, 0.2, 0.0], [0.3, 0.4, 0.1]);
+    std::fs::write(dir.join("water.stl"), stl).unwrap();
+    std::fs::write(&path, text("stl = \"water.stl\"")).unwrap();
+    let mesh = Case3d::from_file(&path).unwrap().build().unwrap().state.pos;
+    std::fs::write(
+        &path,
+        text("x = [0.1, 0.3]\ny = [0.2, 0.4]\nz = [0.0, 0.1]"),
+    )
+    .unwrap();
+    let boxed = Case3d::from_file(&path).unwrap().build().unwrap().state.pos;
+    let key = |v: &Vec<[f64; 3]>| {
+        let mut k: Vec<[i64; 3]> = v
+            .iter()
+            .map(|r| r.map(|x| (x * 1e6).round() as i64))
+            .collect();
+        k.sort();
+        k
+    };
+    assert_eq!(key(&mesh), key(&boxed));
+    assert_eq!(mesh.len(), 10 * 10 * 5);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

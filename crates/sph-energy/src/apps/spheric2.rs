@@ -4,7 +4,7 @@
 //! water runs towards, y across, z up.
 
 use crate::case::three_d::{
-    Box3dSpec, Case3d, Delta3dSpec, Domain3dSpec, Fluid3dSpec, Particles3dSpec, Probe3dSpec,
+    Case3d, Delta3dSpec, Domain3dSpec, Fluid3dSpec, Particles3dSpec, Probe3dSpec, Region3dSpec,
     Setup3d, Solid3dSpec, Time3dSpec,
 };
 use crate::domain::Side;
@@ -107,11 +107,7 @@ impl Spheric2 {
                 dx: self.dx(),
                 h_over_dx: self.h_over_dx,
             },
-            regions: vec![Box3dSpec {
-                x: COLUMN_X,
-                y: [0.0, TANK[1]],
-                z: [0.0, DEPTH],
-            }],
+            regions: vec![Region3dSpec::cuboid(COLUMN_X, [0.0, TANK[1]], [0.0, DEPTH])],
             solids: vec![Solid3dSpec::cuboid(
                 "box",
                 wall,

@@ -178,6 +178,24 @@ impl<const D: usize> Shape<D> {
     /// `dx` from its corner, (i + ½)Δx) inside the solid and less than `depth` deep, with their
     /// volume Δx^D. A cuboid is filled on its own lattice ([`super::walls_nd::WallsNd::add_cuboid`]).
     pub fn lattice_fill(&self, domain: &Domain<D>, dx: f64, depth: f64) -> Vec<Vector<D>> {
+        self.lattice_where(domain, dx, |p| {
+            let d = self.depth_within(p, depth);
+            d >= 0.0 && d < depth
+        })
+    }
+
+    /// The points of the domain's lattice inside the solid (water filling it).
+    pub fn lattice_inside(&self, domain: &Domain<D>, dx: f64) -> Vec<Vector<D>> {
+        self.lattice_where(domain, dx, |p| self.contains(p))
+    }
+
+    /// The points of the domain's lattice in the shape's bounds and the domain that `keep`.
+    fn lattice_where(
+        &self,
+        domain: &Domain<D>,
+        dx: f64,
+        keep: impl Fn(Vector<D>) -> bool,
+    ) -> Vec<Vector<D>> {
         let (lo, hi) = self.bounds();
         let range: [(i64, i64); D] = std::array::from_fn(|a| {
             let i0 = ((lo[a] - domain.lo[a]) / dx - 0.5).floor() as i64;
@@ -190,11 +208,8 @@ impl<const D: usize> Shape<D> {
             let p: Vector<D> = std::array::from_fn(|a| domain.lo[a] + (idx[a] as f64 + 0.5) * dx);
             let inside_box =
                 (0..D).all(|a| domain.periodic(a) || (p[a] > domain.lo[a] && p[a] < domain.hi[a]));
-            if inside_box {
-                let d = self.depth_within(p, depth);
-                if d >= 0.0 && d < depth {
-                    out.push(p);
-                }
+            if inside_box && keep(p) {
+                out.push(p);
             }
             let mut a = D;
             loop {

@@ -1,4 +1,5 @@
-//! The `[[solids]]` of a 3D case file: an axis-aligned box (`x`, `y`, `z`), a circular
+//! The `[[solids]]` and `[[regions]]` of a 3D case file (a region is water filling a box, a
+//! cylinder or a mesh up to `level`). The solids: an axis-aligned box (`x`, `y`, `z`), a circular
 //! cylinder (`cylinder = { axis, centre, radius, extent }`) or a closed triangle mesh
 //! (`stl = "file.stl"`, relative to the case file, with `scale` and `offset` for a file drawn in
 //! other units or at another origin), each with its `name` and `wall` condition.
@@ -109,14 +110,54 @@ impl Solid3dSpec {
                 "must be \"no-slip\" or \"free-slip\"",
             ));
         }
+        let shape = ShapeFields {
+            x: self.x,
+            y: self.y,
+            z: self.z,
+            cylinder: self.cylinder.as_ref(),
+            stl: self.stl.as_deref(),
+            scale: self.scale,
+            offset: self.offset,
+        }
+        .shape(&format!("solids[{k}]"), &self.name, lo, hi)?;
+        Ok(Solid {
+            name: self.name.clone(),
+            shape,
+            no_slip: self.wall == Side::NoSlip,
+        })
+    }
+}
+
+/// The shape fields of a solid or a region, as the case file gives them.
+pub(super) struct ShapeFields<'a> {
+    pub x: Option<[f64; 2]>,
+    pub y: Option<[f64; 2]>,
+    pub z: Option<[f64; 2]>,
+    pub cylinder: Option<&'a CylinderSpec>,
+    pub stl: Option<&'a Path>,
+    pub scale: f64,
+    pub offset: Option<[f64; 3]>,
+}
+
+impl ShapeFields<'_> {
+    /// The shape, checked: exactly one, inside the domain [lo, hi] (errors name `at`'s fields;
+    /// `name` the solid's or region's own).
+    pub fn shape(
+        &self,
+        at: &str,
+        name: &str,
+        lo: [f64; 3],
+        hi: [f64; 3],
+    ) -> Result<Shape<3>, CaseError> {
+        let field = |f: &str| format!("{at}.{f}");
         let boxed = [self.x, self.y, self.z];
         let shapes = usize::from(boxed.iter().any(Option::is_some))
             + usize::from(self.cylinder.is_some())
             + usize::from(self.stl.is_some());
         if shapes != 1 {
             return Err(invalid(
-                &format!("solids[{k}]"),
-                &self.name,
+                at,
+                name,
                 "needs exactly one shape: a box (x, y, z), a cylinder = {...} or stl = \"file\"",
             ));
         }
@@ -171,11 +212,7 @@ impl Solid3dSpec {
             Shape::Mesh(Arc::new(mesh))
         } else {
             let [Some(x), Some(y), Some(z)] = boxed else {
-                return Err(invalid(
-                    &format!("solids[{k}]"),
-                    &self.name,
-                    "a box needs all of x, y and z",
-                ));
+                return Err(invalid(at, name, "a box needs all of x, y and z"));
             };
             Shape::Cuboid {
                 lo: [x[0], y[0], z[0]],
@@ -185,15 +222,101 @@ impl Solid3dSpec {
         let (slo, shi) = shape.bounds();
         if !(0..3).all(|a| slo[a] < shi[a] && slo[a] >= lo[a] && shi[a] <= hi[a]) {
             return Err(invalid(
-                &format!("solids[{k}]"),
-                &self.name,
+                at,
+                name,
                 format!("must lie inside the domain (its bounds {slo:?} to {shi:?})"),
             ));
         }
-        Ok(Solid {
-            name: self.name.clone(),
-            shape,
-            no_slip: self.wall == Side::NoSlip,
-        })
+        Ok(shape)
+    }
+}
+
+/// A `[[regions]]` entry: water at rest filling a box (`x`, `y`, `z`, on its own lattice), or a
+/// cylinder or a closed mesh (on the domain's lattice) up to `level` (default the shape's top),
+/// with the compressible hydrostatic pressure below its top (docs/theory.md §8.1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Region3dSpec {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub z: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cylinder: Option<CylinderSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stl: Option<PathBuf>,
+    #[serde(default = "d_one", skip_serializing_if = "is_one")]
+    pub scale: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub offset: Option<[f64; 3]>,
+    /// The water's top inside a cylinder or a mesh (default the shape's top).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub level: Option<f64>,
+}
+
+impl Region3dSpec {
+    /// A box of water.
+    pub fn cuboid(x: [f64; 2], y: [f64; 2], z: [f64; 2]) -> Self {
+        Self {
+            x: Some(x),
+            y: Some(y),
+            z: Some(z),
+            cylinder: None,
+            stl: None,
+            scale: 1.0,
+            offset: None,
+            level: None,
+        }
+    }
+
+    pub(super) fn resolve(&mut self, dir: &Path) {
+        if let Some(p) = &self.stl
+            && p.is_relative()
+        {
+            let joined = dir.join(p);
+            self.stl = Some(std::path::absolute(&joined).unwrap_or(joined));
+        }
+    }
+
+    /// The region's shape and the water's top, checked (errors name `regions[k]`'s fields).
+    pub(super) fn shape(
+        &self,
+        k: usize,
+        lo: [f64; 3],
+        hi: [f64; 3],
+    ) -> Result<(Shape<3>, f64), CaseError> {
+        let at = format!("regions[{k}]");
+        let shape = ShapeFields {
+            x: self.x,
+            y: self.y,
+            z: self.z,
+            cylinder: self.cylinder.as_ref(),
+            stl: self.stl.as_deref(),
+            scale: self.scale,
+            offset: self.offset,
+        }
+        .shape(&at, "water", lo, hi)?;
+        let (slo, shi) = shape.bounds();
+        let top = match self.level {
+            None => shi[2],
+            Some(l) if matches!(shape, Shape::Cuboid { .. }) => {
+                return Err(invalid(
+                    &format!("{at}.level"),
+                    l,
+                    "a box of water is filled to its z's top (leave `level` out)",
+                ));
+            }
+            Some(l) if l.is_finite() && l > slo[2] => l.min(shi[2]),
+            Some(l) => {
+                return Err(invalid(
+                    &format!("{at}.level"),
+                    l,
+                    "must lie above the shape's bottom",
+                ));
+            }
+        };
+        Ok((shape, top))
     }
 }

@@ -28,10 +28,10 @@
 //! name = "H2"  height = [0.992, 0.5]             # the water height along a vertical line
 //! ```
 
-pub use super::solids_3d::{CylinderSpec, Solid3dSpec};
+pub use super::solids_3d::{CylinderSpec, Region3dSpec, Solid3dSpec};
 pub use super::tank_3d::Tank3dSpec;
 use super::{CaseError, invalid};
-use crate::boundary::walls_nd::WallsNd;
+use crate::boundary::walls_nd::{Shape, WallsNd};
 use crate::domain::{Domain, Side};
 use crate::kernel::WendlandC2;
 use crate::ledger::Budget;
@@ -51,7 +51,7 @@ pub struct Case3d {
     pub domain: Domain3dSpec,
     pub fluid: Fluid3dSpec,
     pub particles: Particles3dSpec,
-    pub regions: Vec<Box3dSpec>,
+    pub regions: Vec<Region3dSpec>,
     #[serde(default)]
     pub solids: Vec<Solid3dSpec>,
     pub time: Time3dSpec,
@@ -245,6 +245,9 @@ impl Case3d {
         for s in &mut case.solids {
             s.resolve(dir);
         }
+        for r in &mut case.regions {
+            r.resolve(dir);
+        }
         case.check()?;
         Ok(case)
     }
@@ -332,20 +335,7 @@ impl Case3d {
                 "a 3D case needs at least one [[regions]] box of water",
             ));
         }
-        let inside = |b: &Box3dSpec| {
-            [(b.x, d.x), (b.y, d.y), (b.z, d.z)]
-                .iter()
-                .all(|(r, dr)| r[0] < r[1] && r[0] >= dr[0] && r[1] <= dr[1])
-        };
-        for (k, b) in self.regions.iter().enumerate() {
-            if !inside(b) {
-                return Err(invalid(
-                    &format!("regions[{k}]"),
-                    format!("{b:?}"),
-                    "must be a box [min, max] (min < max) inside the domain",
-                ));
-            }
-        }
+        self.region_list()?;
         self.solid_list()?;
         if let Some(tk) = &self.tank {
             tk.motion(self.time.t_end)?;
@@ -393,6 +383,15 @@ impl Case3d {
             }
         }
         Ok(())
+    }
+
+    /// The regions' shapes and water tops, checked (their meshes read).
+    fn region_list(&self) -> Result<Vec<(crate::boundary::walls_nd::Shape<3>, f64)>, CaseError> {
+        let d = &self.domain;
+        let (lo, hi) = ([d.x[0], d.y[0], d.z[0]], [d.x[1], d.y[1], d.z[1]]);
+        (self.regions.iter().enumerate())
+            .map(|(k, r)| r.shape(k, lo, hi))
+            .collect()
     }
 
     /// The solids, checked (their meshes read).
@@ -458,30 +457,41 @@ impl Case3d {
             acc: Budget::default(),
             rig: Default::default(),
         };
-        for b in &self.regions {
-            let len = [b.x[1] - b.x[0], b.y[1] - b.y[0], b.z[1] - b.z[0]];
-            let lo = [b.x[0], b.y[0], b.z[0]];
-            let n = len.map(|l| ((l / dx).round() as usize).max(1));
-            let step: [f64; 3] = std::array::from_fn(|a| len[a] / n[a] as f64);
-            let top = b.z[1];
-            for i in 0..n[0] {
-                for j in 0..n[1] {
-                    for k in 0..n[2] {
-                        let r = [i, j, k].map(|q| q as f64 + 0.5);
-                        let r: [f64; 3] = std::array::from_fn(|a| lo[a] + r[a] * step[a]);
-                        let walls = scheme.walls.as_deref();
-                        if walls.is_some_and(|w| w.solid_at(r).is_some()) {
-                            continue;
+        let walls = scheme.walls.as_deref();
+        let mut push = |r: [f64; 3], top: f64, cell: f64| {
+            if walls.is_some_and(|w| w.solid_at(r).is_some()) {
+                return;
+            }
+            // p = ρ0 c0² (exp(g (top − z)/c0²) − 1): compressible hydrostatics (§8.1)
+            let p = rho0 * c0 * c0 * ((g * (top - r[2]) / (c0 * c0)).exp() - 1.0);
+            let rho = crate::physics::density(c0, rho0, p);
+            state.id.push(state.pos.len() as u64);
+            state.pos.push(r);
+            state.vel.push([0.0; 3]);
+            state.rho.push(rho);
+            state.e.push(0.0);
+            state.mass.push(rho * cell);
+        };
+        for (shape, top) in self.region_list()? {
+            if let Shape::Cuboid { lo, hi } = shape {
+                // a box on its own lattice, spacing len/round(len/Δx) per axis
+                let len: [f64; 3] = std::array::from_fn(|a| hi[a] - lo[a]);
+                let n = len.map(|l| ((l / dx).round() as usize).max(1));
+                let step: [f64; 3] = std::array::from_fn(|a| len[a] / n[a] as f64);
+                for i in 0..n[0] {
+                    for j in 0..n[1] {
+                        for k in 0..n[2] {
+                            let r = [i, j, k].map(|q| q as f64 + 0.5);
+                            let r: [f64; 3] = std::array::from_fn(|a| lo[a] + r[a] * step[a]);
+                            push(r, top, step[0] * step[1] * step[2]);
                         }
-                        // p = ρ0 c0² (exp(g (top − z)/c0²) − 1): compressible hydrostatics (§8.1)
-                        let p = rho0 * c0 * c0 * ((g * (top - r[2]) / (c0 * c0)).exp() - 1.0);
-                        let rho = crate::physics::density(c0, rho0, p);
-                        state.id.push(state.pos.len() as u64);
-                        state.pos.push(r);
-                        state.vel.push([0.0; 3]);
-                        state.rho.push(rho);
-                        state.e.push(0.0);
-                        state.mass.push(rho * step[0] * step[1] * step[2]);
+                    }
+                }
+            } else {
+                // a cylinder or a mesh on the domain's lattice, below the water's top
+                for r in shape.lattice_inside(&scheme.domain, dx) {
+                    if r[2] < top {
+                        push(r, top, dx * dx * dx);
                     }
                 }
             }

@@ -82,7 +82,7 @@ fn heave_presses_the_floor_as_the_apparent_gravity_says() {
     let (gh, g) = read_csv(&dir.join("gauges.csv")).unwrap();
     let fc = column(&gh, "floor");
     let p0 = g[0][fc];
-    let motion = c.tank.as_ref().unwrap().motion(1.0).unwrap();
+    let motion = c.tank.as_ref().unwrap().motion(1.0).unwrap().unwrap();
     let mut worst = 0.0f64;
     for r in g.iter().filter(|r| r[0] > 0.5) {
         let zdd = motion.kinematics(r[0]).a[2];
@@ -157,4 +157,89 @@ fn a_pitched_tank_sloshes_at_its_first_mode() {
     assert!(s.max_residual < 2e-3, "{}", s.max_residual);
     assert!(s.max_residual_lab < 1e-9, "{}", s.max_residual_lab);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A 3D tank on a sway spring–mass (the 2D case's rig in the tank's x–z plane), its water's
+/// first sloshing mode (0.53 s) far above the rig's: the structure swings at nearly the period
+/// of the structure with the water carried rigidly, 2π √((m_s + m_w)/k) = 2 s (the first mode
+/// adds about 1 %; measured 0.87 % over); the budget closes (7.6e-4), and the lab identity
+/// ΔE_M,lab = ΔE_M − ΔE_ext + W_tank holds (9.9e-8).
+#[test]
+fn a_tank_on_a_sway_rig_swings_at_its_carried_mass_period() {
+    let (period, m_s) = (2.0f64, 4.0f64);
+    let probe = case(
+        0.2,
+        0.1,
+        0.025,
+        0.1,
+        "surge = { amplitude = 0.0, period = 1.0 }",
+        "",
+    );
+    let m_w: f64 = probe.build().unwrap().state.mass.iter().sum();
+    let k = (m_s + m_w) * (2.0 * std::f64::consts::PI / period).powi(2);
+    let c = case(
+        0.2,
+        0.1,
+        0.025,
+        2.2,
+        &format!("rig = {{ mass = {m_s}, stiffness = {k}, v0 = 0.05 }}"),
+        "",
+    );
+    let dir = std::env::temp_dir().join(format!("sph-energy-sway3d-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let s = run_3d(
+        &c,
+        &Run3d::from_case(&c, true),
+        &dir,
+        &Options3d::default(),
+        &mut |_| {},
+    )
+    .unwrap();
+    let (eh, e) = read_csv(&dir.join("energy.csv")).unwrap();
+    let x = column(&eh, "rig_x");
+    // the upward zero crossing near one period (X = (v0/ω) sin ωt)
+    let i = (1..e.len())
+        .find(|&i| e[i][0] > 1.5 && e[i - 1][x] < 0.0 && e[i][x] >= 0.0)
+        .expect("a full swing");
+    let (t0, t1, x0, x1) = (e[i - 1][0], e[i][0], e[i - 1][x], e[i][x]);
+    let t_cross = t0 - x0 * (t1 - t0) / (x1 - x0);
+    assert!((t_cross / period - 1.0).abs() < 0.02, "{t_cross}");
+    assert!(s.max_residual < 2e-3 && s.max_residual_lab < 1e-6, "{s:?}");
+    let w_rig = column(&eh, "W_rig");
+    assert!(
+        e.iter().all(|r| r[w_rig] == 0.0),
+        "no external force, no damper"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A 3D tank on a roll rig about its y axis (a 2D case's `[tank.roll_rig]`, its moments per
+/// unit span taken over the tank's whole span): released from 0.02 rad it swings back through
+/// upright; both closures hold (tank frame, and lab with the tank's work); a span other than the
+/// domain's y extent is refused by field.
+#[test]
+fn a_tank_on_a_roll_rig_swings_and_its_budget_closes() {
+    let rig = "pivot = [0.1, 0.1, 0.0]\nroll_rig = { inertia = 0.2, static_moment = -0.5, span = 0.2, theta0 = 0.02 }";
+    let c = case(0.2, 0.1, 0.025, 0.8, rig, "");
+    let dir = std::env::temp_dir().join(format!("sph-energy-roll3d-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let s = run_3d(
+        &c,
+        &Run3d::from_case(&c, true),
+        &dir,
+        &Options3d::default(),
+        &mut |_| {},
+    )
+    .unwrap();
+    let (eh, e) = read_csv(&dir.join("energy.csv")).unwrap();
+    let x = column(&eh, "rig_x");
+    assert!(e.iter().any(|r| r[x] < 0.0), "it swings through upright");
+    // (measured 7.8e-4 and 2.2e-6)
+    assert!(s.max_residual < 2e-3 && s.max_residual_lab < 1e-5, "{s:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+    let text = toml::to_string(&c)
+        .unwrap()
+        .replace("span = 0.2", "span = 0.3");
+    let e = sph_energy::case::three_d::Case3d::from_toml(&text).unwrap_err();
+    assert!(e.to_string().contains("tank.roll_rig.span"), "{e}");
 }

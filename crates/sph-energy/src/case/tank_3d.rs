@@ -10,9 +10,11 @@
 //! pitch = { amplitude = 0.07, period = 1.6, ramp = 1.6 }
 //! ```
 
-use super::tank::SignalSpec;
+use super::tank::{RigSpec, RollRigSpec, SignalSpec, TankSpec};
 use super::{CaseError, invalid};
+use crate::motion::Tank;
 use crate::motion::six_dof::{DOF, SixDof};
+use crate::particles::RigState;
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -33,6 +35,14 @@ pub struct Tank3dSpec {
     pub pitch: Option<SignalSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub yaw: Option<SignalSpec>,
+    /// The tank on a sway spring–mass along x (a 2D case's `[tank.rig]`), instead of a
+    /// prescribed motion.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rig: Option<RigSpec>,
+    /// The tank on a rolling body about the pivot's y axis, roll positive from x towards z (a 2D
+    /// case's `[tank.roll_rig]`, SPHERIC benchmark 9), instead of a prescribed motion.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub roll_rig: Option<RollRigSpec>,
 }
 
 impl Tank3dSpec {
@@ -47,8 +57,53 @@ impl Tank3dSpec {
         ]
     }
 
-    /// The motion, every signal checked over [0, t_end] (errors name `tank.<dof>`).
-    pub fn motion(&self, t_end: f64) -> Result<SixDof, CaseError> {
+    /// The tank on a rig in its x–z plane and the structure's state at t = 0 (`None` for a
+    /// prescribed motion): the 2D tank of the same tables, checked as a 2D case checks them
+    /// (`gravity` = |g|, `periodic`: whether a side of the domain is).
+    pub fn planar(
+        &self,
+        t_end: f64,
+        gravity: f64,
+        periodic: bool,
+    ) -> Result<Option<(Tank, RigState)>, CaseError> {
+        if self.rig.is_none() && self.roll_rig.is_none() {
+            return Ok(None);
+        }
+        if self.signals().iter().any(|s| s.is_some()) {
+            return Err(invalid(
+                if self.rig.is_some() {
+                    "tank.rig"
+                } else {
+                    "tank.roll_rig"
+                },
+                "(given)",
+                "a tank on a rig moves with it: give either a rig or the prescribed signals",
+            ));
+        }
+        let spec = TankSpec {
+            pivot: [self.pivot[0], self.pivot[2]],
+            surge: None,
+            heave: None,
+            roll: None,
+            rig: self.rig.clone(),
+            roll_rig: self.roll_rig.clone(),
+        };
+        spec.validate(t_end, periodic)?;
+        let tank = spec.build(gravity)?;
+        let (x, v) = match (&self.rig, &self.roll_rig) {
+            (Some(r), _) => (r.x0, r.v0),
+            (None, Some(r)) => (r.theta0, r.omega0),
+            (None, None) => unreachable!("checked above"),
+        };
+        Ok(Some((tank, RigState { x, v, a: 0.0 })))
+    }
+
+    /// The prescribed motion, every signal checked over [0, t_end] (errors name
+    /// `tank.<dof>`); `None` for a tank on a rig ([`Tank3dSpec::planar`]).
+    pub fn motion(&self, t_end: f64) -> Result<Option<SixDof>, CaseError> {
+        if self.rig.is_some() || self.roll_rig.is_some() {
+            return Ok(None);
+        }
         if self.pivot.iter().any(|v| !v.is_finite()) {
             return Err(invalid(
                 "tank.pivot",
@@ -61,7 +116,7 @@ impl Tank3dSpec {
             return Err(invalid(
                 "tank",
                 "{}",
-                "a [tank] needs at least one of surge, sway, heave, roll, pitch, yaw",
+                "a [tank] needs at least one of surge, sway, heave, roll, pitch, yaw, or a rig",
             ));
         }
         let mut dof: [Option<crate::motion::Signal>; 6] = Default::default();
@@ -72,9 +127,9 @@ impl Tank3dSpec {
                 dof[k] = Some(s.build(&field)?);
             }
         }
-        Ok(SixDof {
+        Ok(Some(SixDof {
             pivot: self.pivot,
             dof,
-        })
+        }))
     }
 }

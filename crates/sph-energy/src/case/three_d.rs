@@ -262,6 +262,10 @@ impl Case3d {
         Ok(case)
     }
 
+    fn any_periodic(&self) -> bool {
+        self.sides().iter().flatten().any(|s| *s == Side::Periodic)
+    }
+
     fn sides(&self) -> [[Side; 2]; 3] {
         let d = &self.domain;
         [[d.x_min, d.x_max], [d.y_min, d.y_max], [d.z_min, d.z_max]]
@@ -339,6 +343,24 @@ impl Case3d {
         self.solid_list()?;
         if let Some(tk) = &self.tank {
             tk.motion(self.time.t_end)?;
+            tk.planar(
+                self.time.t_end,
+                self.fluid.gravity[2].abs(),
+                self.any_periodic(),
+            )?;
+            if let Some(r) = &tk.roll_rig {
+                let width = self.domain.y[1] - self.domain.y[0];
+                if (r.span - width).abs() > 1e-9 * width {
+                    return Err(invalid(
+                        "tank.roll_rig.span",
+                        r.span,
+                        format!(
+                            "a 3D tank on a roll rig is its whole span: set it to the domain's \
+                             y extent, {width}"
+                        ),
+                    ));
+                }
+            }
         }
         if let Some(pk) = &self.packing {
             for (field, v) in [
@@ -437,11 +459,17 @@ impl Case3d {
         let f = &self.fluid;
         let (rho0, c0, g) = (f.rho0, f.c0, -f.gravity[2]);
         let motion = match &self.tank {
-            Some(tk) => Some(Arc::new(tk.motion(self.time.t_end)?)),
+            Some(tk) => tk.motion(self.time.t_end)?.map(Arc::new),
             None => None,
         };
+        let planar = match &self.tank {
+            Some(tk) => tk.planar(self.time.t_end, g.abs(), self.any_periodic())?,
+            None => None,
+        };
+        let rig0 = planar.as_ref().map_or(Default::default(), |p| p.1);
         let scheme = SchemeNd {
             motion,
+            planar: planar.map(|p| Arc::new(p.0)),
             delta: self.delta_sph.as_ref().map_or(0.0, |d| d.delta),
             walls: (!walls.is_empty()).then(|| Arc::new(walls)),
             ..SchemeNd::new(kernel, Physics::new(rho0, c0, f.nu, f.gravity), domain)
@@ -455,7 +483,7 @@ impl Case3d {
             id: vec![],
             t: 0.0,
             acc: Budget::default(),
-            rig: Default::default(),
+            rig: rig0,
         };
         let walls = scheme.walls.as_deref();
         let mut push = |r: [f64; 3], top: f64, cell: f64| {

@@ -60,15 +60,9 @@ impl<const D: usize> Backend<D> for CpuNd<'_, D> {
             v.clear();
             v.resize(n, 0.0);
         }
-        let pw = self.scheme.rhs(
-            self.ws,
-            state.t,
-            &state.pos,
-            &state.vel,
-            &state.rho,
-            &state.mass,
-        )?;
-        Ok((pw, None))
+        let st = state;
+        self.scheme
+            .rhs_rig(self.ws, st.t, st.rig, &st.pos, &st.vel, &st.rho, &st.mass)
     }
 
     fn next_stage(
@@ -77,7 +71,7 @@ impl<const D: usize> Backend<D> for CpuNd<'_, D> {
         cdt: f64,
         w_prev: f64,
         t: f64,
-        _rig: RigState,
+        rig: RigState,
     ) -> Result<(Powers, Option<TankSample>), NeighbourError> {
         self.accumulate(w_prev);
         let s = &mut *self.stages;
@@ -88,10 +82,8 @@ impl<const D: usize> Backend<D> for CpuNd<'_, D> {
             }
             s.rho[i] = state.rho[i] + cdt * r.drho;
         }
-        let pw = self
-            .scheme
-            .rhs(self.ws, t, &s.pos, &s.vel, &s.rho, &state.mass)?;
-        Ok((pw, None))
+        self.scheme
+            .rhs_rig(self.ws, t, rig, &s.pos, &s.vel, &s.rho, &state.mass)
     }
 
     fn combine(&mut self, state: &mut State<D>, h6: f64, w_last: f64) {
@@ -108,13 +100,13 @@ impl<const D: usize> Backend<D> for CpuNd<'_, D> {
     }
 }
 
-/// The time-step rule's scales of `scheme` (no structure rides along).
+/// The time-step rule's scales of `scheme` (a structure rides along with a tank on a rig).
 pub fn rule_of<const D: usize>(scheme: &SchemeNd<D>) -> StepRule {
     StepRule {
         h: scheme.kernel.h,
         c0: scheme.physics.c0,
         nu: scheme.physics.nu(),
-        rig: false,
+        rig: scheme.planar.as_ref().is_some_and(|t| t.rig().is_some()),
     }
 }
 
@@ -127,6 +119,9 @@ pub fn control_of<const D: usize>(scheme: &SchemeNd<D>) -> TimeStepControl {
     }
     if let Some(m) = &scheme.motion {
         ctl.max_dt = ctl.max_dt.min(m.max_dt());
+    }
+    if let Some(t) = &scheme.planar {
+        ctl.max_dt = ctl.max_dt.min(t.max_dt());
     }
     ctl
 }

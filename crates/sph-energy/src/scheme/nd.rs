@@ -16,7 +16,9 @@ use crate::domain::Domain;
 use crate::kernel::WendlandC2;
 use crate::ledger::Budget;
 use crate::motion::six_dof::{Frame3, SixDof};
+use crate::motion::{Tank, TankSample};
 use crate::neighbours::{CellList, NeighbourError};
+use crate::particles::RigState;
 use crate::particles::Vector;
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -38,6 +40,31 @@ pub struct SchemeNd<const D: usize> {
     /// A 3D tank's prescribed motion: the body force of the tank frame (eq. 10.1,
     /// [`crate::motion::six_dof`]) and its power P_ext; `None`: a fixed tank.
     pub motion: Option<Arc<SixDof>>,
+    /// A 3D tank moving in its x–z plane as a 2D tank does (its surge, heave and roll about y,
+    /// positive from x towards z), here on a structure, the sway or roll rig, which the fluid's
+    /// load drives (docs/theory.md §10.4, §11); `None` without one.
+    pub planar: Option<Arc<Tank>>,
+}
+
+/// A roll rig's span (1 for a sway rig, whose quantities are the whole tank's).
+fn span_of(r: &crate::motion::Rig) -> f64 {
+    match r {
+        crate::motion::Rig::Roll(rr) => rr.span,
+        crate::motion::Rig::Sway(_) => 1.0,
+    }
+}
+
+/// A 2D tank's frame (x–z plane) as a 3D one: the roll Ω from x towards z is −Ω about y.
+pub fn frame_of_planar(f: &crate::motion::Frame, k: &crate::motion::Kinematics) -> Frame3 {
+    let v = crate::motion::rotate(-k.theta, k.v);
+    Frame3 {
+        pivot: [f.pivot[0], 0.0, f.pivot[1]],
+        g_turn: [f.g_turn[0], 0.0, f.g_turn[1]],
+        a_pivot: [f.a_pivot[0], 0.0, f.a_pivot[1]],
+        v_pivot: [v[0], 0.0, v[1]],
+        omega: [0.0, -f.omega, 0.0],
+        alpha: [0.0, -f.alpha, 0.0],
+    }
 }
 
 fn to3<const D: usize>(p: Vector<D>) -> Vector<3> {
@@ -166,6 +193,11 @@ struct Pass<'a, const D: usize> {
     ghosts: Option<(&'a (Vec<Vector<D>>, Vec<f64>, Vec<f64>), &'a CellList<D>)>,
     walls: Option<&'a WallsNd<D>>,
     frame: Option<Frame3>,
+    /// The frame whose carried velocity the walls' power P_tank is taken with (the tank's
+    /// position and velocity are known before the pass, also on a rig).
+    carry: Option<Frame3>,
+    /// Sum the walls' load for a planar tank on a rig.
+    planar: bool,
 }
 
 #[inline(always)]
@@ -188,14 +220,22 @@ impl<const D: usize> SchemeNd<D> {
             delta: 0.0,
             walls: None,
             motion: None,
+            planar: None,
         }
     }
 
-    /// The tank frame at time t (a moving 3D tank), `None` for a fixed tank.
-    pub fn frame_at(&self, t: f64) -> Option<Frame3> {
+    /// The tank frame at time t (a moving 3D tank), `None` for a fixed tank; a tank on a rig
+    /// in the structure's state `rig`, with its last evaluated acceleration (what the walls and
+    /// the gauges see, docs/theory.md §10.4).
+    pub fn frame_at(&self, t: f64, rig: RigState) -> Option<Frame3> {
+        let g3 = to3(self.physics.gravity);
+        if let Some(tank) = &self.planar {
+            let k = tank.wall_kinematics(t, rig);
+            return Some(frame_of_planar(&tank.frame(&k, [g3[0], g3[2]]), &k));
+        }
         let m = self.motion.as_ref()?;
         assert!(D == 3, "a six-degree-of-freedom motion is a 3D tank's");
-        Some(m.frame(t, to3(self.physics.gravity)))
+        Some(m.frame(t, g3))
     }
 
     /// The apparent gravity g + b(r, 0) at the tank point r (the walls' hydrostatic
@@ -213,7 +253,7 @@ impl<const D: usize> SchemeNd<D> {
     }
 
     /// The rates of every particle (into `ws.rates`) and the summed powers of the budget, at
-    /// time `t` (a moving tank's frame).
+    /// time `t` (a moving tank's frame; a tank on a rig at rest, see [`SchemeNd::rhs_rig`]).
     #[allow(clippy::too_many_arguments)]
     pub fn rhs(
         &self,
@@ -224,13 +264,32 @@ impl<const D: usize> SchemeNd<D> {
         rho: &[f64],
         mass: &[f64],
     ) -> Result<Powers, NeighbourError> {
+        Ok(self
+            .rhs_rig(ws, t, RigState::default(), pos, vel, rho, mass)?
+            .0)
+    }
+
+    /// [`SchemeNd::rhs`] with the structure of a tank on a rig at `rig`, and what the tank feels:
+    /// the walls' load of this evaluation drives the structure (eq. 10.3), whose acceleration
+    /// sets the body force added after the pass (the body force does not change the load).
+    #[allow(clippy::too_many_arguments)]
+    pub fn rhs_rig(
+        &self,
+        ws: &mut WorkspaceNd<D>,
+        t: f64,
+        rig: RigState,
+        pos: &[Vector<D>],
+        vel: &[Vector<D>],
+        rho: &[f64],
+        mass: &[f64],
+    ) -> Result<(Powers, Option<TankSample>), NeighbourError> {
         let n = pos.len();
         let (kernel, ph) = (&self.kernel, &self.physics);
         let support = kernel.support();
         ws.cells.build(pos, &self.domain, support)?;
         ws.fluid.gather(ws.cells.order(), vel, rho, mass, ph);
         let fl = &ws.fluid;
-        let frame = self.frame_at(t);
+        let frame = self.frame_at(t, rig);
         ws.ghosts = GhostsNd::default();
         if let Some(w) = &self.walls {
             let mut g = std::mem::take(&mut ws.ghosts);
@@ -291,7 +350,10 @@ impl<const D: usize> SchemeNd<D> {
             cells,
             ghosts,
             walls: self.walls.as_deref(),
-            frame,
+            // a rig's body force waits for this pass's load (added below)
+            frame: if self.planar.is_some() { None } else { frame },
+            carry: frame,
+            planar: self.planar.is_some(),
         };
         ws.sorted_rates.resize(n, RatesNd::default());
         ws.partials.resize(n.div_ceil(CHUNK), Powers::default());
@@ -313,9 +375,72 @@ impl<const D: usize> SchemeNd<D> {
             ws.rates[i] = ws.sorted_rates[k];
         }
         let mut pw = ws.partials.iter().fold(Powers::default(), |a, b| a.add(b));
+        let sample = (self.planar.as_ref())
+            .map(|tank| self.drive_rig(tank, ws, t, rig, pos, vel, mass, &mut pw));
         pw.max_speed = pw.max_speed.sqrt();
         pw.max_acc = pw.max_acc.sqrt();
-        Ok(pw)
+        Ok((pw, sample))
+    }
+
+    /// A tank on a rig: the structure's acceleration from the walls' load on the fluid (in tank
+    /// axes Σ m a_wall over x, z and its moment about the origin, as the 2D scheme sums them),
+    /// then the frame's body force added to every particle's rates with its power P_ext, in
+    /// particle order (docs/theory.md §10.3–10.4).
+    #[allow(clippy::too_many_arguments)]
+    fn drive_rig(
+        &self,
+        tank: &Tank,
+        ws: &mut WorkspaceNd<D>,
+        t: f64,
+        rig: RigState,
+        pos: &[Vector<D>],
+        vel: &[Vector<D>],
+        mass: &[f64],
+        pw: &mut Powers,
+    ) -> TankSample {
+        let g3 = to3(self.physics.gravity);
+        let k0 = tank.kinematics(t, rig, [0.0; 2], 0.0);
+        let kin = match tank.rig() {
+            Some(r) => {
+                let f = crate::motion::rotate(k0.theta, pw.wall_force);
+                let m_o = pw.wall_moment - crate::motion::cross(tank.pivot, pw.wall_force);
+                // a roll rig's equation takes the moment per unit span (the 3D tank is its
+                // whole span, checked by the case)
+                let per_span = if r.rolls() { 1.0 / span_of(r) } else { 1.0 };
+                tank.kinematics(t, rig, [-f[0], -f[1]], -m_o * per_span)
+            }
+            None => k0,
+        };
+        let frame = frame_of_planar(&tank.frame(&kin, [g3[0], g3[2]]), &kin);
+        let (mut p_ext, mut dek, mut max_acc) = (0.0, 0.0, 0.0f64);
+        for i in 0..pos.len() {
+            let b = frame.body(to3(pos[i]), to3(vel[i]));
+            let r = &mut ws.rates[i];
+            for a in 0..D {
+                r.acc[a] += b[a];
+            }
+            let ub: f64 = (0..D).map(|a| vel[i][a] * b[a]).sum();
+            p_ext += mass[i] * ub;
+            dek += mass[i] * ub;
+            max_acc = max_acc.max(dot(r.acc, r.acc));
+        }
+        pw.budget.ext += p_ext;
+        pw.dek_dt += dek;
+        pw.max_acc = max_acc;
+        // (a roll rig's power is per unit span: the whole span's)
+        let p_rig = tank.rig().map_or(0.0, |r| {
+            r.power(t, rig) * if r.rolls() { span_of(r) } else { 1.0 }
+        });
+        let s = TankSample::new(
+            tank,
+            kin,
+            pw.wall_force,
+            pw.wall_moment,
+            pw.budget.ext,
+            p_rig,
+        );
+        pw.budget.rig = p_rig;
+        s
     }
 
     /// The rates of the particle at `i` of the cell order and its terms of the summed powers
@@ -402,13 +527,18 @@ impl<const D: usize> SchemeNd<D> {
         // a moving tank's body force beyond g (eq. 10.1), its work P_ext; the walls' force on
         // the particle times the tank's velocity there is its share of P_tank, the power the
         // tank gives the fluid in the lab (eq. 10.4: F·V_O + M·Ω = Σ_i f_i·(V_O + Ω × ρ_i))
-        let (b, p_tank): (Vector<D>, f64) = match &pass.frame {
-            None => ([0.0; D], 0.0),
+        let b: Vector<D> = match &pass.frame {
+            None => [0.0; D],
             Some(f) => {
                 let b3 = f.body(to3(at), to3(ui));
+                std::array::from_fn(|a| b3[a])
+            }
+        };
+        let p_tank = match &pass.carry {
+            None => 0.0,
+            Some(f) => {
                 let vc = f.carried(to3(at));
-                let aw: f64 = (0..D).map(|a| (a_pg[a] + a_vg[a]) * vc[a]).sum();
-                (std::array::from_fn(|a| b3[a]), m_i * aw)
+                m_i * (0..D).map(|a| (a_pg[a] + a_vg[a]) * vc[a]).sum::<f64>()
             }
         };
         let acc: Vector<D> =
@@ -437,7 +567,19 @@ impl<const D: usize> SchemeNd<D> {
             max_acc: dot(acc, acc),
             max_approach: approach,
             pairs,
-            ..Powers::default()
+            // the walls' load in the x–z plane (a planar tank's, eq. 10.3): Σ m a_wall and
+            // its moment Σ m (x a_z − z a_x) about the origin
+            wall_force: if pass.planar {
+                [m_i * (a_pg[0] + a_vg[0]), m_i * (a_pg[D - 1] + a_vg[D - 1])]
+            } else {
+                [0.0; 2]
+            },
+            wall_moment: if pass.planar {
+                let (fx, fz) = (a_pg[0] + a_vg[0], a_pg[D - 1] + a_vg[D - 1]);
+                m_i * (at[0] * fz - at[D - 1] * fx)
+            } else {
+                0.0
+            },
         };
         (RatesNd { drho, acc, de }, pw)
     }

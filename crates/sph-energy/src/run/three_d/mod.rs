@@ -6,6 +6,7 @@
 //! `snapshots/*.vtu` with `snapshots.pvd` (ParaView) and `summary.json`.
 
 mod rows;
+mod saved;
 
 use super::dir::{self, DirLock};
 use super::{CHECKPOINT, CheckpointEvery, RunError};
@@ -17,12 +18,13 @@ use crate::integrator::TimeStepControl;
 use crate::integrator::nd::{self as ind, StagesNd};
 use crate::kernel::WendlandC2;
 use crate::neighbours::CellList;
-use crate::output::checkpoint::{self, CheckpointError};
+use crate::output::checkpoint;
 use crate::output::{Collection as Pvd, CsvSeries, atomic_write, format_f64};
-use crate::packing::{self, Settling};
+use crate::packing;
 use crate::particles::State;
 use crate::scheme::nd::{SchemeNd, WorkspaceNd};
 use rows::Enstrophy;
+use saved::{Book3d, LAYOUT, Saved3d, pack};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -120,71 +122,6 @@ pub(super) fn io(path: &Path) -> impl Fn(std::io::Error) -> RunError + '_ {
     }
 }
 
-/// Everything of a run besides the particles that a checkpoint holds to go on bit for bit.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-struct Book3d {
-    steps: u64,
-    pairs: u64,
-    /// Times of the next energy row, gauge row and snapshot.
-    next_e: f64,
-    next_g: f64,
-    next_s: f64,
-    max_res: f64,
-    max_res_i: f64,
-    /// The lab-frame closure's largest |residual| (a moving tank; 0 otherwise).
-    max_res_lab: f64,
-    dec: Enstrophy,
-    scale: EnergyScale,
-    /// The last energy row's energies.
-    last: Energies,
-    pvd: Pvd,
-    /// Lengths of energy.csv and gauges.csv (every row flushed).
-    energy_bytes: u64,
-    gauge_bytes: u64,
-    /// Wall seconds of the sessions before this one.
-    wall: f64,
-    packing: Option<packing::PackingReport>,
-}
-
-/// The layout of [`Saved3d`]; raise it whenever the payload changes.
-const LAYOUT: u32 = 3;
-
-/// The checkpoint's payload.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-struct Saved3d {
-    /// [`LAYOUT`] of the build that wrote it.
-    layout: u32,
-    /// case.toml as the run wrote it.
-    case_text: String,
-    spec: Run3d,
-    book: Book3d,
-    state: State<3>,
-    /// The packed start (the budget's origin), where the run was packed.
-    start: Option<State<3>>,
-}
-
-impl Saved3d {
-    fn read(path: &Path) -> Result<Self, RunError> {
-        let bytes = checkpoint::read(path)?;
-        let bad = |what: String| {
-            RunError::Checkpoint(CheckpointError::Malformed {
-                path: path.display().to_string(),
-                what,
-            })
-        };
-        // the layout first, so that an older build's file is named as such
-        let (layout, _) = postcard::take_from_bytes::<u32>(&bytes)
-            .map_err(|e| bad(format!("not a 3D run's checkpoint ({e})")))?;
-        if layout != LAYOUT {
-            return Err(bad(format!(
-                "a 3D checkpoint of layout {layout}; this build reads layout {LAYOUT} (resume \
-                 it with the sph-energy version that wrote it)"
-            )));
-        }
-        postcard::from_bytes(&bytes).map_err(|e| bad(format!("not a 3D run's checkpoint ({e})")))
-    }
-}
-
 /// A 3D run in progress.
 struct Driver3d<'a> {
     out: PathBuf,
@@ -259,8 +196,11 @@ pub fn run_3d(
     let mut scale = EnergyScale::new(origin.e_m0);
     let last = origin.frame_energies(&state, &scheme.physics, &mut scale);
     let energy_path = out.join("energy.csv");
-    let energy = CsvSeries::create(&energy_path, &rows::energy_header(scheme.motion.is_some()))
-        .map_err(io(&energy_path))?;
+    let energy = CsvSeries::create(&energy_path, &{
+        let (moving, rig) = rows::groups(&scheme);
+        rows::energy_header(moving, rig)
+    })
+    .map_err(io(&energy_path))?;
     let gauge_path = out.join("gauges.csv");
     let gh = rows::gauge_header(&setup.gauges);
     let ghr: Vec<&str> = gh.iter().map(|s| s.as_str()).collect();
@@ -374,7 +314,10 @@ pub fn resume_3d(
     let energy_path = dir.join("energy.csv");
     let energy = CsvSeries::resume(
         &energy_path,
-        &rows::energy_header(scheme.motion.is_some()),
+        &{
+            let (moving, rig) = rows::groups(&scheme);
+            rows::energy_header(moving, rig)
+        },
         book.energy_bytes,
     )
     .map_err(io(&energy_path))?;
@@ -419,42 +362,6 @@ pub fn resume_3d(
     d.next_checkpoint_t = d.next_checkpoint_after(d.state.t);
     d.run(progress)?;
     d.finish()
-}
-
-/// Settle the water under gravity before t = 0 as `spec` says (docs/theory.md §4.4; its
-/// defaults those of a 2D case's `[packing]`).
-fn pack(
-    scheme: &SchemeNd<3>,
-    ctl: &TimeStepControl,
-    start: &State<3>,
-    dx: f64,
-    spec: &crate::case::PackingSpec,
-    progress: &mut dyn FnMut(&str),
-) -> Result<(State<3>, packing::PackingReport), RunError> {
-    // the water's depth: its extent along gravity
-    let zs = start.pos.iter().map(|r| r[2]);
-    let depth =
-        zs.clone().fold(f64::NEG_INFINITY, f64::max) - zs.fold(f64::INFINITY, f64::min) + dx;
-    let gn = -scheme.physics.gravity[2];
-    let t_g = (depth / gn).sqrt();
-    let m: f64 = start.mass.iter().sum();
-    let s = Settling {
-        damping_time: spec.damping_time.unwrap_or(0.5 * t_g),
-        max_time: spec.max_time.unwrap_or(40.0 * t_g),
-        tolerance: spec.tolerance,
-        energy_scale: m * gn * depth,
-        max_displacement: spec.max_displacement,
-    };
-    packing::settle_nd(scheme, ctl, start, &s, dx, &mut |t, tm, ratio| {
-        progress(&format!(
-            "settling: {t:.3} of {tm:.3} s, E_K/(M g D) = {ratio:.2e}"
-        ))
-    })
-    .map_err(|source| RunError::Neighbours {
-        step: 0,
-        t: 0.0,
-        source,
-    })
 }
 
 impl Driver3d<'_> {
@@ -523,9 +430,10 @@ impl Driver3d<'_> {
                 b.max_res_lab = b.max_res_lab.max(c[2].abs());
                 c
             });
+            let rig = rows::groups(&self.scheme).1.then_some([s.rig.x, s.rig.v]);
             let path = self.out.join("energy.csv");
             self.energy
-                .row(&rows::energy_row(&b.last, &b.dec, p_b, fs.area, lab))
+                .row(&rows::energy_row(&b.last, &b.dec, p_b, fs.area, lab, rig))
                 .map_err(io(&path))?;
             b.energy_bytes = self.energy.bytes();
             b.next_e += self.spec.energy_interval;

@@ -22,7 +22,7 @@ pub(super) const WALLS_FILE: &str = "walls.vtu";
 /// decomposition: the enstrophy and bulk powers with ΔE_ω (trapezoid over the rows),
 /// ΔE_FS^sub = ΔE_DB − ΔE_ω (eq. IV.37), and the free-surface term as the surface integral
 /// (III.22) with its ΔE_FS and the free surface's area.
-pub(super) fn energy_header(moving: bool) -> Vec<&'static str> {
+pub(super) fn energy_header(moving: bool, rig: bool) -> Vec<&'static str> {
     let mut h = vec!["t", "E_K", "dE_P", "dE_C", "E_I"];
     h.extend(Budget::TERMS.iter().map(|t| t.energy));
     h.extend([
@@ -39,14 +39,37 @@ pub(super) fn energy_header(moving: bool) -> Vec<&'static str> {
     if moving {
         h.extend(["E_K_lab", "dE_M_lab", "residual_lab"]);
     }
+    if rig {
+        h.extend(["rig_x", "rig_v"]);
+    }
     h
+}
+
+/// Whether `scheme`'s tank moves, and whether it rides a rig: energy.csv's column groups.
+pub(super) fn groups(scheme: &SchemeNd<3>) -> (bool, bool) {
+    let rig = scheme.planar.as_ref().is_some_and(|t| t.rig().is_some());
+    (scheme.motion.is_some() || scheme.planar.is_some(), rig)
 }
 
 /// A moving tank's lab-frame energies of `state`: (E_K, E_M = E_K − Σ m g·r), lab velocities
 /// u + V_O + Ω × ρ and positions r_O + x_O + R ρ (docs/theory.md §11).
 pub(super) fn lab_energies(scheme: &SchemeNd<3>, state: &State<3>) -> Option<(f64, f64)> {
-    let m = scheme.motion.as_ref()?;
     let g = scheme.physics.gravity;
+    if let Some(tank) = &scheme.planar {
+        // a tank in its x–z plane: the 2D tank's carried velocity and lab position
+        let k = tank.wall_kinematics(state.t, state.rig);
+        let (mut ek, mut ep) = (0.0, 0.0);
+        for i in 0..state.len() {
+            let (r, u) = (state.pos[i], state.vel[i]);
+            let c = tank.carried_velocity(&k, [r[0], r[2]]);
+            let v = (u[0] + c[0]).powi(2) + u[1] * u[1] + (u[2] + c[1]).powi(2);
+            let q = tank.lab_position(&k, [r[0], r[2]]);
+            ek += 0.5 * state.mass[i] * v;
+            ep -= state.mass[i] * (g[0] * q[0] + g[1] * r[1] + g[2] * q[1]);
+        }
+        return Some((ek, ek + ep));
+    }
+    let m = scheme.motion.as_ref()?;
     let (k, f) = (m.kinematics(state.t), m.frame(state.t, g));
     let (mut ek, mut ep) = (0.0, 0.0);
     for i in 0..state.len() {
@@ -91,6 +114,7 @@ pub(super) fn energy_row(
     p_b: f64,
     area: f64,
     lab: Option<[f64; 3]>,
+    rig: Option<[f64; 2]>,
 ) -> Vec<String> {
     let mut r: Vec<f64> = vec![e.t, e.e_k, e.e_p, e.e_c, e.e_i];
     r.extend(e.budget.values());
@@ -106,6 +130,7 @@ pub(super) fn energy_row(
         area,
     ]);
     r.extend(lab.into_iter().flatten());
+    r.extend(rig.into_iter().flatten());
     r.into_iter().map(format_f64).collect()
 }
 
@@ -144,7 +169,7 @@ pub(super) fn gauge_row(
         .map(|&r| scheme.physics.pressure(r))
         .collect();
     let step = 0.25 * kernel.h;
-    let frame = scheme.frame_at(state.t);
+    let frame = scheme.frame_at(state.t, state.rig);
     let mut row: Vec<f64> = gauges
         .iter()
         .map(|gauge| match gauge {

@@ -6,6 +6,13 @@ use anyhow::Result;
 use sph_energy::bench::{BenchConfig, run_bench};
 
 pub fn bench(a: BenchArgs) -> Result<()> {
+    if let Some(path) = &a.case {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| anyhow::anyhow!("reading {}: {e}", path.display()))?;
+        if sph_energy::case::three_d::is_3d(&text) {
+            return bench_3d(&a, path);
+        }
+    }
     let case = match &a.case {
         Some(path) => Some(sph_energy::case::Case::from_file(path)?),
         None => None,
@@ -132,4 +139,42 @@ fn say_scaling(d: &sph_energy::bench::ScalingReport, steps: usize) {
         100.0 * d.efficiency_relative_to_workload_min,
         100.0 * d.efficiency_relative_to_workload_max,
     );
+}
+
+/// `bench --case` of a 3D case file: the 3D scheme's steps, on the pool and on one thread.
+fn bench_3d(a: &BenchArgs, path: &std::path::Path) -> Result<()> {
+    if a.determinism || a.diagnostics || a.scaling.is_some() || a.walls {
+        anyhow::bail!(
+            "--determinism, --diagnostics, --scaling and --walls are the 2D bench's; a 3D case \
+             reports its throughput and compares one thread's bits with the pool's"
+        );
+    }
+    let case = sph_energy::case::three_d::Case3d::from_file(path)?;
+    let r = sph_energy::bench::three_d::bench_3d(&case, a.steps)?;
+    if a.json {
+        say!("{}", serde_json::to_string(&r)?);
+        return Ok(());
+    }
+    say!(
+        "3D case {}: {} particles (+{} wall particles), {} steps on {} threads in {:.3} s: {:.3e} pair interactions/s, {:.3e} particle-steps/s; on one thread {:.3} s ({:.2}x), bitwise the same: {}",
+        r.case,
+        r.particles,
+        r.wall_particles,
+        r.steps,
+        r.threads,
+        r.wall_seconds,
+        r.pair_interactions_per_second,
+        r.particle_steps_per_second,
+        r.one_thread_wall_seconds,
+        r.one_thread_wall_seconds / r.wall_seconds,
+        r.one_thread_bitwise_equal
+    );
+    if let Some(b) = r.peak_rss_bytes {
+        say!(
+            "peak resident memory {:.1} MB ({:.0} bytes per fluid particle, walls included)",
+            b as f64 / 1e6,
+            b as f64 / r.particles as f64
+        );
+    }
+    Ok(())
 }

@@ -1,8 +1,9 @@
 //! The plots of a 3D run (`sph-energy plot RUN_DIR` on a directory whose case.toml is 3D; into
 //! `RUN_DIR/plots/`): where the released potential energy goes (every ledger term that is not
 //! zero), the closures' residuals, the decomposition of the viscous loss (the enstrophy term, the
-//! free-surface term as the surface integral and by subtraction), and the gauges: water
-//! heights and pressures, with a moving average beside the raw traces when asked.
+//! free-surface term as the surface integral and by subtraction), a tank's structure's motion,
+//! and the gauges: water heights and pressures, with a moving average beside the raw traces
+//! when asked.
 
 use crate::plots::LinePlot;
 use crate::run_data::{ReportError, input, line, plot};
@@ -93,6 +94,7 @@ pub fn plot_run_3d(dir: &Path, filter: Option<f64>) -> Result<Vec<PathBuf>, Repo
     let residuals = [
         ("residual", "mechanical (IV.33)"),
         ("residual_internal", "internal (IV.32)"),
+        ("residual_lab", "lab frame (moving tank)"),
     ]
     .into_iter()
     .enumerate()
@@ -129,6 +131,19 @@ pub fn plot_run_3d(dir: &Path, filter: Option<f64>) -> Result<Vec<PathBuf>, Repo
             ..LinePlot::default()
         },
     )?);
+    if let Some(x) = energy.series("rig_x") {
+        // a tank on a structure: its displacement (m, or rad for a roll rig)
+        files.push(plot(
+            &out.join("rig"),
+            &LinePlot {
+                title: format!("The structure's motion, {name}"),
+                x_label: "t (s)".into(),
+                y_label: "X (m) or θ (rad)".into(),
+                lines: vec![line("rig", x, 0, false)],
+                ..LinePlot::default()
+            },
+        )?);
+    }
     let gauges_path = dir.join("gauges.csv");
     if gauges_path.exists() {
         let g = Table::read(&gauges_path)?;

@@ -4,6 +4,7 @@
 //! of a run, and the parallel efficiency measured in one process ([`scaling`]).
 
 mod scaling;
+pub mod three_d;
 
 pub use scaling::ScalingReport;
 

@@ -42,7 +42,8 @@ fn spheric2_checkpoints_and_resume_knows_a_3d_run() {
     let (head, dec) = read_csv(&out.join("decomposition.csv")).unwrap();
     assert_eq!(head[3], "P_FS");
     assert_eq!(dec.len(), 2, "snapshots at 0 and at the end, 0.03");
-    // `plot` draws the 3D run: the budget, residuals, decomposition, heights and pressures
+    // `plot` draws the 3D run: the budget, residuals, decomposition, heights and pressures, and
+    // side and plan pictures of the particles
     let p = bin()
         .args(["plot", "--gauge-filter", "0.01"])
         .arg(&out)
@@ -55,6 +56,9 @@ fn spheric2_checkpoints_and_resume_knows_a_3d_run() {
         "decomposition",
         "heights",
         "pressures",
+        "side_000",
+        "plan_000",
+        "side_001",
     ] {
         let png = std::fs::read(out.join("plots").join(format!("{f}.png"))).unwrap();
         assert!(png.starts_with(b"\x89PNG") && png.len() > 10_000, "{f}");

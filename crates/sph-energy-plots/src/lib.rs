@@ -6,6 +6,7 @@ pub mod plots;
 pub mod report;
 pub mod run_curves;
 pub mod run_data;
+pub mod run_pictures_3d;
 pub mod run_plots;
 pub mod run_plots_3d;
 pub mod study_report;

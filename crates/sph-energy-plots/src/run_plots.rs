@@ -17,7 +17,7 @@ const MAX_PICTURES: usize = 6;
 /// The snapshots to draw: with `at`, the one nearest each of those times; else the first, the
 /// last, and evenly spaced between (at most [`MAX_PICTURES`]), for a standing wave the one at
 /// T_lin/4 too (the paper's Figs 2, 4).
-fn pick(entries: &[(f64, String)], quarter: Option<f64>, at: &[f64]) -> Vec<usize> {
+pub(crate) fn pick(entries: &[(f64, String)], quarter: Option<f64>, at: &[f64]) -> Vec<usize> {
     let n = entries.len();
     if n == 0 {
         return Vec::new();
@@ -208,7 +208,7 @@ pub fn plot_run_with(dir: &Path, opts: PlotOptions) -> Result<Vec<PathBuf>, Repo
     if std::fs::read_to_string(dir.join("case.toml"))
         .is_ok_and(|t| sph_energy::case::three_d::is_3d(&t))
     {
-        return crate::run_plots_3d::plot_run_3d(dir, opts.gauge_filter);
+        return crate::run_plots_3d::plot_run_3d(dir, opts.gauge_filter, &opts.at);
     }
     let run = RunData::load(dir)?;
     let out = dir.join("plots");

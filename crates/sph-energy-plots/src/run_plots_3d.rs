@@ -41,8 +41,13 @@ fn scaled(pts: &[(f64, f64)], by: f64) -> Vec<(f64, f64)> {
     pts.iter().map(|&(t, v)| (t, v / by)).collect()
 }
 
-/// Plot the 3D run in `dir`; `filter` the width (s) of the gauges' moving average.
-pub fn plot_run_3d(dir: &Path, filter: Option<f64>) -> Result<Vec<PathBuf>, ReportError> {
+/// Plot the 3D run in `dir`; `filter` the width (s) of the gauges' moving average, `at` the
+/// times of the particle pictures (evenly spaced snapshots without).
+pub fn plot_run_3d(
+    dir: &Path,
+    filter: Option<f64>,
+    at: &[f64],
+) -> Result<Vec<PathBuf>, ReportError> {
     let energy = Table::read(&dir.join("energy.csv"))?;
     let out = dir.join("plots");
     sph_energy::output::ensure_real_dir(&out).map_err(|source| ReportError::Io {
@@ -149,6 +154,7 @@ pub fn plot_run_3d(dir: &Path, filter: Option<f64>) -> Result<Vec<PathBuf>, Repo
         let g = Table::read(&gauges_path)?;
         files.extend(gauge_plots(&g, &out, &name, filter)?);
     }
+    files.extend(crate::run_pictures_3d::particle_pictures_3d(dir, &out, at)?);
     Ok(files)
 }
 

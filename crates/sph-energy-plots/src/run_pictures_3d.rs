@@ -89,13 +89,24 @@ pub fn particle_pictures_3d(
             })
             .collect()
     };
+    // the box's wall sides seen in each view (an open or periodic side is not drawn)
     let walls = |side: bool| -> Vec<[(f64, f64); 2]> {
         let (xr, yr) = if side { (d.x, d.z) } else { (d.x, d.y) };
-        vec![
-            [(xr[0], yr[0]), (xr[0], yr[1])],
-            [(xr[1], yr[0]), (xr[1], yr[1])],
-            [(xr[0], yr[0]), (xr[1], yr[0])],
+        let (lo, hi) = if side {
+            (d.z_min, d.z_max)
+        } else {
+            (d.y_min, d.y_max)
+        };
+        [
+            (d.x_min, [(xr[0], yr[0]), (xr[0], yr[1])]),
+            (d.x_max, [(xr[1], yr[0]), (xr[1], yr[1])]),
+            (lo, [(xr[0], yr[0]), (xr[1], yr[0])]),
+            (hi, [(xr[0], yr[1]), (xr[1], yr[1])]),
         ]
+        .into_iter()
+        .filter(|(s, _)| s.is_wall())
+        .map(|(_, seg)| seg)
+        .collect()
     };
     let (side_solids, plan_solids) = (outlines(true), outlines(false));
     let mut files = Vec::new();

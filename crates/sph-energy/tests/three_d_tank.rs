@@ -243,3 +243,42 @@ fn a_tank_on_a_roll_rig_swings_and_its_budget_closes() {
     let e = sph_energy::case::three_d::Case3d::from_toml(&text).unwrap_err();
     assert!(e.to_string().contains("tank.roll_rig.span"), "{e}");
 }
+
+/// A tank on a rig stopped after its first step and resumed writes the rows of the run that went
+/// through, byte for byte (the structure's state rides in the checkpoint).
+#[test]
+fn a_resumed_rig_run_gives_the_same_bits() {
+    use sph_energy::run::three_d::resume_3d;
+    use std::sync::Arc;
+    use std::sync::atomic::AtomicBool;
+    let c = case(
+        0.2,
+        0.1,
+        0.025,
+        0.2,
+        "rig = { mass = 4.0, stiffness = 80.0, v0 = 0.05 }",
+        "",
+    );
+    let dir = std::env::temp_dir().join(format!("sph-energy-rigresume-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let spec = Run3d::from_case(&c, true);
+    run_3d(
+        &c,
+        &spec,
+        &dir.join("whole"),
+        &Options3d::default(),
+        &mut |_| {},
+    )
+    .unwrap();
+    let stop = Options3d {
+        interrupt: Some(Arc::new(AtomicBool::new(true))),
+        ..Options3d::default()
+    };
+    assert!(run_3d(&c, &spec, &dir.join("parts"), &stop, &mut |_| {}).is_err());
+    resume_3d(&dir.join("parts"), &Options3d::default(), &mut |_| {}).unwrap();
+    for f in ["energy.csv", "snapshots.pvd"] {
+        let a = std::fs::read(dir.join("whole").join(f)).unwrap();
+        assert_eq!(a, std::fs::read(dir.join("parts").join(f)).unwrap(), "{f}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

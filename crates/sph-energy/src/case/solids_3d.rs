@@ -86,12 +86,7 @@ impl Solid3dSpec {
 
     /// A relative `stl` path made absolute against the case file's directory `dir`.
     pub(super) fn resolve(&mut self, dir: &Path) {
-        if let Some(p) = &self.stl
-            && p.is_relative()
-        {
-            let joined = dir.join(p);
-            self.stl = Some(std::path::absolute(&joined).unwrap_or(joined));
-        }
+        resolve_stl(&mut self.stl, dir);
     }
 
     /// The solid, checked: exactly one shape, inside the domain `[lo, hi]`, a wall condition;
@@ -125,6 +120,17 @@ impl Solid3dSpec {
             shape,
             no_slip: self.wall == Side::NoSlip,
         })
+    }
+}
+
+/// A relative `stl` path made absolute against the case file's directory `dir` (so that a
+/// resumed run, whose case.toml is in its run directory, finds the file).
+fn resolve_stl(stl: &mut Option<PathBuf>, dir: &Path) {
+    if let Some(p) = stl.as_ref()
+        && p.is_relative()
+    {
+        let joined = dir.join(p);
+        *stl = Some(std::path::absolute(&joined).unwrap_or(joined));
     }
 }
 
@@ -272,12 +278,7 @@ impl Region3dSpec {
     }
 
     pub(super) fn resolve(&mut self, dir: &Path) {
-        if let Some(p) = &self.stl
-            && p.is_relative()
-        {
-            let joined = dir.join(p);
-            self.stl = Some(std::path::absolute(&joined).unwrap_or(joined));
-        }
+        resolve_stl(&mut self.stl, dir);
     }
 
     /// The region's shape and the water's top, checked (errors name `regions[k]`'s fields).

@@ -192,19 +192,9 @@ pub fn run_3d(
         (setup.state, None)
     };
     let origin = EnergyOrigin::new(&state, &scheme.physics);
-    let e_m0_lab = rows::lab_energies(&scheme, &state).map_or(0.0, |l| l.1);
     let mut scale = EnergyScale::new(origin.e_m0);
     let last = origin.frame_energies(&state, &scheme.physics, &mut scale);
-    let energy_path = out.join("energy.csv");
-    let energy = CsvSeries::create(&energy_path, &{
-        let (moving, rig) = rows::groups(&scheme);
-        rows::energy_header(moving, rig)
-    })
-    .map_err(io(&energy_path))?;
-    let gauge_path = out.join("gauges.csv");
-    let gh = rows::gauge_header(&setup.gauges);
-    let ghr: Vec<&str> = gh.iter().map(|s| s.as_str()).collect();
-    let gauges = CsvSeries::create(&gauge_path, &ghr).map_err(io(&gauge_path))?;
+    let csv = open_series(out, &scheme, &setup.gauges, None)?;
     let snap_dir = out.join("snapshots");
     std::fs::create_dir_all(&snap_dir).map_err(io(&snap_dir))?;
     rows::write_walls(&scheme, &snap_dir)?;
@@ -227,33 +217,16 @@ pub fn run_3d(
         packing: report,
     };
     let start = spec.packing.is_some().then(|| state.clone());
-    let mut d = Driver3d {
-        out: out.to_path_buf(),
-        opts,
+    let parts = Parts {
         case_text,
         spec: *spec,
-        kernel: scheme.kernel,
         scheme,
         gauge_list: setup.gauges,
-        ctl,
         dx: setup.dx,
-        origin,
-        e_m0_lab,
         start,
-        state,
-        energy,
-        gauges,
-        cells: CellList::default(),
-        cloud: CellList::default(),
-        ws: WorkspaceNd::default(),
-        stages: StagesNd::default(),
-        book,
-        started: Instant::now(),
-        last_checkpoint: Instant::now(),
-        next_checkpoint_t: f64::INFINITY,
-        _lock: lock,
     };
-    d.next_checkpoint_t = d.next_checkpoint_after(0.0);
+    let t0 = state.clone();
+    let mut d = Driver3d::assemble(out, opts, parts, &t0, state, csv, book, lock);
     d.run(progress)?;
     d.finish()
 }
@@ -306,25 +279,8 @@ pub fn resume_3d(
         )));
     }
     let scheme = setup.scheme;
-    let mut ctl = ind::control_of(&scheme);
-    ctl.courant_acoustic = spec.courant_acoustic;
-    let origin = EnergyOrigin::new(&start, &scheme.physics);
-    let e_m0_lab = rows::lab_energies(&scheme, &start).map_or(0.0, |l| l.1);
     let book = saved.book;
-    let energy_path = dir.join("energy.csv");
-    let energy = CsvSeries::resume(
-        &energy_path,
-        &{
-            let (moving, rig) = rows::groups(&scheme);
-            rows::energy_header(moving, rig)
-        },
-        book.energy_bytes,
-    )
-    .map_err(io(&energy_path))?;
-    let gauge_path = dir.join("gauges.csv");
-    let gh = rows::gauge_header(&setup.gauges);
-    let ghr: Vec<&str> = gh.iter().map(|s| s.as_str()).collect();
-    let gauges = CsvSeries::resume(&gauge_path, &ghr, book.gauge_bytes).map_err(io(&gauge_path))?;
+    let csv = open_series(dir, &scheme, &setup.gauges, Some(&book))?;
     let snap_dir = dir.join("snapshots");
     std::fs::create_dir_all(&snap_dir).map_err(io(&snap_dir))?;
     rows::write_walls(&scheme, &snap_dir)?;
@@ -333,35 +289,110 @@ pub fn resume_3d(
         "resumed at step {}, t = {} (to {} s)",
         book.steps, saved.state.t, spec.t_end
     ));
-    let mut d = Driver3d {
-        out: dir.to_path_buf(),
-        opts,
+    let parts = Parts {
         case_text: saved.case_text,
         spec,
-        kernel: scheme.kernel,
         scheme,
         gauge_list: setup.gauges,
-        ctl,
         dx: setup.dx,
-        origin,
-        e_m0_lab,
         start: saved.start,
-        state: saved.state,
-        energy,
-        gauges,
-        cells: CellList::default(),
-        cloud: CellList::default(),
-        ws: WorkspaceNd::default(),
-        stages: StagesNd::default(),
-        book,
-        started: Instant::now(),
-        last_checkpoint: Instant::now(),
-        next_checkpoint_t: f64::INFINITY,
-        _lock: lock,
     };
-    d.next_checkpoint_t = d.next_checkpoint_after(d.state.t);
+    let mut d = Driver3d::assemble(dir, opts, parts, &start, saved.state, csv, book, lock);
     d.run(progress)?;
     d.finish()
+}
+
+/// What a run is made of besides its state, books, files and lock.
+struct Parts {
+    case_text: String,
+    spec: Run3d,
+    scheme: SchemeNd<3>,
+    gauge_list: Vec<Gauge3d>,
+    dx: f64,
+    /// The packed start (the budget's origin), where the run was packed.
+    start: Option<State<3>>,
+}
+
+/// energy.csv and gauges.csv in `dir`: created, or reopened at the lengths `book` recorded.
+fn open_series(
+    dir: &Path,
+    scheme: &SchemeNd<3>,
+    gauges: &[Gauge3d],
+    book: Option<&Book3d>,
+) -> Result<(CsvSeries, CsvSeries), RunError> {
+    let (moving, rig) = rows::groups(scheme);
+    let eh = rows::energy_header(moving, rig);
+    let gh = rows::gauge_header(gauges);
+    let ghr: Vec<&str> = gh.iter().map(|s| s.as_str()).collect();
+    let open = |name: &str, head: &[&str], bytes: Option<u64>| {
+        let path = dir.join(name);
+        match bytes {
+            None => CsvSeries::create(&path, head),
+            Some(b) => CsvSeries::resume(&path, head, b),
+        }
+        .map_err(io(&path))
+    };
+    Ok((
+        open("energy.csv", &eh, book.map(|b| b.energy_bytes))?,
+        open("gauges.csv", &ghr, book.map(|b| b.gauge_bytes))?,
+    ))
+}
+
+impl<'a> Driver3d<'a> {
+    /// The driver of `parts` at `state`: the time-step control, the budget's origin (of
+    /// `origin`, the t = 0 state: the packed start or the case's lattice, rebuilt exactly on
+    /// resume) and the next checkpoint's time.
+    #[allow(clippy::too_many_arguments)]
+    fn assemble(
+        out: &Path,
+        opts: &'a Options3d,
+        parts: Parts,
+        origin: &State<3>,
+        state: State<3>,
+        (energy, gauges): (CsvSeries, CsvSeries),
+        book: Book3d,
+        lock: DirLock,
+    ) -> Self {
+        let Parts {
+            case_text,
+            spec,
+            scheme,
+            gauge_list,
+            dx,
+            start,
+        } = parts;
+        let mut ctl = ind::control_of(&scheme);
+        ctl.courant_acoustic = spec.courant_acoustic;
+        let e_m0_lab = rows::lab_energies(&scheme, origin).map_or(0.0, |l| l.1);
+        let mut d = Driver3d {
+            out: out.to_path_buf(),
+            opts,
+            case_text,
+            spec,
+            kernel: scheme.kernel,
+            origin: EnergyOrigin::new(origin, &scheme.physics),
+            scheme,
+            gauge_list,
+            ctl,
+            dx,
+            e_m0_lab,
+            start,
+            state,
+            energy,
+            gauges,
+            cells: CellList::default(),
+            cloud: CellList::default(),
+            ws: WorkspaceNd::default(),
+            stages: StagesNd::default(),
+            book,
+            started: Instant::now(),
+            last_checkpoint: Instant::now(),
+            next_checkpoint_t: f64::INFINITY,
+            _lock: lock,
+        };
+        d.next_checkpoint_t = d.next_checkpoint_after(d.state.t);
+        d
+    }
 }
 
 impl Driver3d<'_> {

@@ -5,6 +5,7 @@
 //! gauges at the first step end past each multiple of `gauge_interval`, and the front's x),
 //! `snapshots/*.vtu` with `snapshots.pvd` (ParaView) and `summary.json`.
 
+mod assemble;
 mod rows;
 mod saved;
 
@@ -23,6 +24,7 @@ use crate::output::{Collection as Pvd, CsvSeries, atomic_write, format_f64};
 use crate::packing;
 use crate::particles::State;
 use crate::scheme::nd::{SchemeNd, WorkspaceNd};
+use assemble::{Parts, open_series};
 use rows::Enstrophy;
 use saved::{Book3d, LAYOUT, Saved3d, pack};
 use serde::{Deserialize, Serialize};
@@ -300,99 +302,6 @@ pub fn resume_3d(
     let mut d = Driver3d::assemble(dir, opts, parts, &start, saved.state, csv, book, lock);
     d.run(progress)?;
     d.finish()
-}
-
-/// What a run is made of besides its state, books, files and lock.
-struct Parts {
-    case_text: String,
-    spec: Run3d,
-    scheme: SchemeNd<3>,
-    gauge_list: Vec<Gauge3d>,
-    dx: f64,
-    /// The packed start (the budget's origin), where the run was packed.
-    start: Option<State<3>>,
-}
-
-/// energy.csv and gauges.csv in `dir`: created, or reopened at the lengths `book` recorded.
-fn open_series(
-    dir: &Path,
-    scheme: &SchemeNd<3>,
-    gauges: &[Gauge3d],
-    book: Option<&Book3d>,
-) -> Result<(CsvSeries, CsvSeries), RunError> {
-    let (moving, rig) = rows::groups(scheme);
-    let eh = rows::energy_header(moving, rig);
-    let gh = rows::gauge_header(gauges);
-    let ghr: Vec<&str> = gh.iter().map(|s| s.as_str()).collect();
-    let open = |name: &str, head: &[&str], bytes: Option<u64>| {
-        let path = dir.join(name);
-        match bytes {
-            None => CsvSeries::create(&path, head),
-            Some(b) => CsvSeries::resume(&path, head, b),
-        }
-        .map_err(io(&path))
-    };
-    Ok((
-        open("energy.csv", &eh, book.map(|b| b.energy_bytes))?,
-        open("gauges.csv", &ghr, book.map(|b| b.gauge_bytes))?,
-    ))
-}
-
-impl<'a> Driver3d<'a> {
-    /// The driver of `parts` at `state`: the time-step control, the budget's origin (of
-    /// `origin`, the t = 0 state: the packed start or the case's lattice, rebuilt exactly on
-    /// resume) and the next checkpoint's time.
-    #[allow(clippy::too_many_arguments)]
-    fn assemble(
-        out: &Path,
-        opts: &'a Options3d,
-        parts: Parts,
-        origin: &State<3>,
-        state: State<3>,
-        (energy, gauges): (CsvSeries, CsvSeries),
-        book: Book3d,
-        lock: DirLock,
-    ) -> Self {
-        let Parts {
-            case_text,
-            spec,
-            scheme,
-            gauge_list,
-            dx,
-            start,
-        } = parts;
-        let mut ctl = ind::control_of(&scheme);
-        ctl.courant_acoustic = spec.courant_acoustic;
-        let e_m0_lab = rows::lab_energies(&scheme, origin).map_or(0.0, |l| l.1);
-        let mut d = Driver3d {
-            out: out.to_path_buf(),
-            opts,
-            case_text,
-            spec,
-            kernel: scheme.kernel,
-            origin: EnergyOrigin::new(origin, &scheme.physics),
-            scheme,
-            gauge_list,
-            ctl,
-            dx,
-            e_m0_lab,
-            start,
-            state,
-            energy,
-            gauges,
-            cells: CellList::default(),
-            cloud: CellList::default(),
-            ws: WorkspaceNd::default(),
-            stages: StagesNd::default(),
-            book,
-            started: Instant::now(),
-            last_checkpoint: Instant::now(),
-            next_checkpoint_t: f64::INFINITY,
-            _lock: lock,
-        };
-        d.next_checkpoint_t = d.next_checkpoint_after(d.state.t);
-        d
-    }
 }
 
 impl Driver3d<'_> {

@@ -16,6 +16,7 @@ pub mod boundary;
 pub mod case;
 pub mod diagnostics;
 pub mod domain;
+pub mod exact;
 pub mod integrator;
 pub mod kernel;
 pub mod lanes;

@@ -14,6 +14,7 @@ pub mod apps;
 pub mod bench;
 pub mod boundary;
 pub mod case;
+pub mod comm;
 pub mod diagnostics;
 pub mod domain;
 pub mod exact;

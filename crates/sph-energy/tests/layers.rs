@@ -8,7 +8,15 @@ use std::path::Path;
 
 /// The layers, bottom first: a module may use the modules of the layers below its own.
 const LAYERS: &[&[&str]] = &[
-    &["text", "lanes", "parallel", "resources", "ledger", "exact"],
+    &[
+        "text",
+        "lanes",
+        "parallel",
+        "resources",
+        "ledger",
+        "exact",
+        "comm",
+    ],
     &["physics", "kernel", "particles", "analytic"],
     &["domain"],
     &["neighbours"],

@@ -192,10 +192,25 @@ impl<const D: usize> CellList<D> {
         domain: &Domain<D>,
         support: f64,
     ) -> Result<(), NeighbourError> {
+        self.build_anchored(pos, domain, support, [None; D])
+    }
+
+    /// [`CellList::build`] with the grid's origin given along the open axes where `anchor` has
+    /// one (at or below every point, with a spare cell above the points): part of the points
+    /// binned into the rows a list of all of them would give (the same cell coordinates, bit for
+    /// bit), so that each point's neighbours come in the same order (a domain decomposition's
+    /// ranks, docs/architecture.md).
+    pub fn build_anchored(
+        &mut self,
+        pos: &[[f64; D]],
+        domain: &Domain<D>,
+        support: f64,
+        anchor: [Option<f64>; D],
+    ) -> Result<(), NeighbourError> {
         self.support2 = support * support;
         self.support = support;
         let (lo, hi) = self.bounds(pos)?;
-        self.size_grid(pos.len(), domain, support, lo, hi)?;
+        self.size_grid(pos.len(), domain, support, lo, hi, anchor)?;
         self.bin(pos, domain);
         let nrows = self.rows();
         let parts = parallel::threads();
@@ -276,6 +291,7 @@ impl<const D: usize> CellList<D> {
         support: f64,
         lo: [f64; D],
         hi: [f64; D],
+        anchor: [Option<f64>; D],
     ) -> Result<(), NeighbourError> {
         let empty = n_points == 0;
         for a in 0..D {
@@ -295,9 +311,18 @@ impl<const D: usize> CellList<D> {
                 self.ncell[a] = n;
                 self.cell_size[a] = l / n as f64;
             } else {
-                let span = if empty { 0.0 } else { hi[a] - lo[a] };
                 let cell = support / CELLS_PER_SUPPORT as f64;
-                let n = (span / cell).floor() as usize + 1;
+                let (from, spare) = match anchor[a] {
+                    // (the spare cell: no point of this list clamped into the last cell where
+                    // a list of all the points has more)
+                    Some(o) if !empty => {
+                        debug_assert!(o <= lo[a], "the anchor lies above a point");
+                        (o, 1)
+                    }
+                    _ => (lo[a], 0),
+                };
+                let span = if empty { 0.0 } else { hi[a] - from };
+                let n = (span / cell).floor() as usize + 1 + spare;
                 if n > MAX_CELLS_PER_AXIS {
                     return Err(NeighbourError::TooManyCells {
                         axis: a,
@@ -305,7 +330,7 @@ impl<const D: usize> CellList<D> {
                         cells: n,
                     });
                 }
-                self.origin[a] = if empty { 0.0 } else { lo[a] };
+                self.origin[a] = if empty { 0.0 } else { from };
                 self.period[a] = 0.0;
                 self.ncell[a] = n;
                 self.cell_size[a] = cell;

@@ -6,8 +6,13 @@
 //! plain reference the vectorised passes are tested against (`tests/three_d.rs`).
 //!
 //! Each particle gathers its own neighbours (no writes to another particle's sums), in the cell
-//! list's order, and the powers are summed over fixed chunks in order: the result is bitwise
-//! the same for any thread count.
+//! list's order, and the powers are summed exactly and rounded once ([`sum`]): the result is
+//! bitwise the same for any thread count, and a rank of a domain decomposition that holds a
+//! particle's neighbours gives its rates and its share of the sums bit for bit ([`Part`]).
+
+mod sum;
+
+pub use sum::PowersSum;
 
 use super::equations::{self, PairSide};
 use super::{Physics, Powers};
@@ -23,8 +28,35 @@ use crate::particles::Vector;
 use rayon::prelude::*;
 use std::sync::Arc;
 
-/// Particles per chunk of the rates pass (the fixed grouping of the ordered power sums).
+/// Particles per chunk of the rates pass.
 const CHUNK: usize = 512;
+
+/// What one rank of a domain decomposition evaluates: its own particles among those it holds
+/// (its own and its halo, in the order of their indices in the whole), and the lower corners of
+/// the whole, which anchor the cell grids so that every neighbour comes in the order the whole
+/// would give it (docs/architecture.md, "the decomposition").
+pub struct Part<'a, const D: usize> {
+    /// Whether each particle given is this rank's: its rates and its powers are computed (the
+    /// others, its halo, are only neighbours).
+    pub owned: &'a [bool],
+    /// The lower corner of the whole fluid (the positions evaluated).
+    pub fluid_lo: Vector<D>,
+    /// The lower corner of the whole set of wall particles with fluid in reach, from this
+    /// rank's (every rank's reduced).
+    pub ghost_lo: &'a mut dyn FnMut(Vector<D>) -> Vector<D>,
+}
+
+/// The lower corner of `pos` (+∞ for none).
+pub fn lower_corner<const D: usize>(pos: &[Vector<D>]) -> Vector<D> {
+    pos.iter().fold([f64::INFINITY; D], |lo, p| {
+        std::array::from_fn(|a| if p[a] < lo[a] { p[a] } else { lo[a] })
+    })
+}
+
+/// The anchors of a cell grid with lower corner `lo`: the rows' axes (all but x) where open.
+fn anchors<const D: usize>(lo: Vector<D>, domain: &Domain<D>) -> [Option<f64>; D] {
+    std::array::from_fn(|a| (a > 0 && !domain.periodic(a)).then_some(lo[a]))
+}
 
 /// The scheme in `D` dimensions: kernel, physics, the box, δ-SPH's δ and the dummy walls.
 #[derive(Debug, Clone)]
@@ -143,7 +175,6 @@ pub struct WorkspaceNd<const D: usize> {
     sorted_rates: Vec<RatesNd<D>>,
     /// The rates of the last evaluation, in particle order.
     pub rates: Vec<RatesNd<D>>,
-    partials: Vec<Powers>,
 }
 
 /// ⟨∇φ⟩ = M⁻¹ s for D = 2 or 3 (Cramer's rule), M = Σ_j V_j r_ji ⊗ ∇_iW_ij; an isolated
@@ -283,10 +314,38 @@ impl<const D: usize> SchemeNd<D> {
         rho: &[f64],
         mass: &[f64],
     ) -> Result<(Powers, Option<TankSample>), NeighbourError> {
+        let sum = self.rhs_part(ws, t, rig, pos, vel, rho, mass, None)?;
+        let mut pw = sum.value();
+        let sample = (self.planar.as_ref())
+            .map(|tank| self.drive_rig(tank, ws, t, rig, pos, vel, mass, &mut pw));
+        pw.max_speed = pw.max_speed.sqrt();
+        pw.max_acc = pw.max_acc.sqrt();
+        Ok((pw, sample))
+    }
+
+    /// The rates (into `ws.rates`) of the particles `part` owns (all without one) and their
+    /// powers' exact sums, before a rig's body force: the pass of [`SchemeNd::rhs_rig`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn rhs_part(
+        &self,
+        ws: &mut WorkspaceNd<D>,
+        t: f64,
+        rig: RigState,
+        pos: &[Vector<D>],
+        vel: &[Vector<D>],
+        rho: &[f64],
+        mass: &[f64],
+        mut part: Option<Part<D>>,
+    ) -> Result<PowersSum, NeighbourError> {
         let n = pos.len();
         let (kernel, ph) = (&self.kernel, &self.physics);
         let support = kernel.support();
-        ws.cells.build(pos, &self.domain, support)?;
+        let fluid_lo = part
+            .as_ref()
+            .map_or_else(|| lower_corner(pos), |p| p.fluid_lo);
+        let anchor = anchors(fluid_lo, &self.domain);
+        ws.cells
+            .build_anchored(pos, &self.domain, support, anchor)?;
         ws.fluid.gather(ws.cells.order(), vel, rho, mass, ph);
         let fl = &ws.fluid;
         let frame = self.frame_at(t, rig);
@@ -298,9 +357,15 @@ impl<const D: usize> SchemeNd<D> {
                 kernel, &ws.cells, &fl.vel, &fl.p, &fl.rho, &gravity, ph.rho0, ph.c0, &mut g,
             );
             ws.ghosts = g;
+            let mut ghost_lo = lower_corner(&ws.ghosts.pos);
+            if let Some(p) = part.as_mut() {
+                // (every rank takes part, with walls in reach or not)
+                ghost_lo = (p.ghost_lo)(ghost_lo);
+            }
             if !ws.ghosts.is_empty() {
+                let anchor = anchors(ghost_lo, &self.domain);
                 ws.ghost_cells
-                    .build(&ws.ghosts.pos, &self.domain, support)?;
+                    .build_anchored(&ws.ghosts.pos, &self.domain, support, anchor)?;
                 let (o, gs) = (ws.ghost_cells.order(), &ws.ghosts);
                 ws.ghost_sorted = (
                     o.iter().map(|&j| gs.vel_viscous[j]).collect(),
@@ -356,30 +421,34 @@ impl<const D: usize> SchemeNd<D> {
             planar: self.planar.is_some(),
         };
         ws.sorted_rates.resize(n, RatesNd::default());
-        ws.partials.resize(n.div_ceil(CHUNK), Powers::default());
-        ws.sorted_rates
+        let order = cells.order();
+        let owned = part.as_ref().map(|p| p.owned);
+        let sum = ws
+            .sorted_rates
             .par_chunks_mut(CHUNK)
-            .zip(ws.partials.par_iter_mut())
             .enumerate()
-            .for_each(|(c, (out, partial))| {
-                let mut sum = Powers::default();
+            .fold(PowersSum::default, |mut acc, (c, out)| {
                 for (t, o) in out.iter_mut().enumerate() {
-                    let (r, pw) = self.particle(c * CHUNK + t, &pass);
+                    let k = c * CHUNK + t;
+                    if owned.is_some_and(|w| !w[order[k]]) {
+                        *o = RatesNd::default();
+                        continue;
+                    }
+                    let (r, pw) = self.particle(k, &pass);
                     *o = r;
-                    sum = sum.add(&pw);
+                    acc.push(&pw);
                 }
-                *partial = sum;
+                acc
+            })
+            .reduce(PowersSum::default, |mut a, b| {
+                a.merge(&b);
+                a
             });
         ws.rates.resize(n, RatesNd::default());
-        for (k, &i) in cells.order().iter().enumerate() {
+        for (k, &i) in order.iter().enumerate() {
             ws.rates[i] = ws.sorted_rates[k];
         }
-        let mut pw = ws.partials.iter().fold(Powers::default(), |a, b| a.add(b));
-        let sample = (self.planar.as_ref())
-            .map(|tank| self.drive_rig(tank, ws, t, rig, pos, vel, mass, &mut pw));
-        pw.max_speed = pw.max_speed.sqrt();
-        pw.max_acc = pw.max_acc.sqrt();
-        Ok((pw, sample))
+        Ok(sum)
     }
 
     /// A tank on a rig: the structure's acceleration from the walls' load on the fluid (in tank

@@ -8,6 +8,7 @@ use crate::particles::{DIM, RigState, State, Vec2};
 use crate::scheme::{Powers, Scheme, Workspace};
 
 mod cpu;
+pub mod dist;
 pub mod nd;
 
 pub use cpu::Cpu;

@@ -1,0 +1,698 @@
+//! The domain decomposition of the n-dimensional scheme: a [`Backend`] whose particles are split
+//! between ranks in slabs along x, each rank advancing its own with a halo of the others'
+//! (docs/architecture.md, "the decomposition"). It gives the bits of one process on any number
+//! of ranks:
+//!
+//! * a rank holds, besides its own particles, every particle within two supports of them (the
+//!   walls' extrapolation and δ-SPH's gradient of a neighbour reach one support beyond it),
+//!   exchanged at every stage of RK4, all in the order of their indices in the whole;
+//! * its cell grids are anchored at the whole's lower corner ([`crate::scheme::nd::Part`]), so
+//!   every particle's neighbours come in the order one process gives them;
+//! * the powers are summed exactly and rounded once ([`crate::exact`]), the maxima are exact;
+//! * the element-wise stage updates are those of [`super::nd::CpuNd`], in the same order.
+//!
+//! Between steps, particles that crossed into another slab move there; when the ranks' counts
+//! drift apart past a threshold, the slabs are cut again from the particles' histogram along x.
+
+use super::nd::rule_of;
+use super::{Backend, StepInfo, TimeStepControl, step_on};
+use crate::comm::{Comm, Reader, Timed, put_f64s};
+use crate::motion::TankSample;
+use crate::neighbours::{CELLS_PER_SUPPORT, NeighbourError};
+use crate::particles::{RigState, State, Vector};
+use crate::scheme::Powers;
+use crate::scheme::nd::{Part, PowersSum, SchemeNd, WorkspaceNd, lower_corner};
+use serde::Serialize;
+
+/// Layers of the slabs' grid along x (a third of the support each) a halo reaches beyond a
+/// slab: two supports, one layer for the floor of a layer's index and one for a step's motion
+/// (a particle moves less than 0.2 h in a step of the acoustic limit).
+pub const HALO_LAYERS: usize = 2 * CELLS_PER_SUPPORT + 2;
+
+/// Re-partition when the largest rank's particles exceed the mean by this fraction.
+pub const DEFAULT_IMBALANCE: f64 = 0.1;
+
+/// The slabs: layers of width `width` along x from `x0`, rank r owning layers
+/// `first[r] .. first[r + 1]` (the first from 0, the last to infinity).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Slabs {
+    pub x0: f64,
+    pub width: f64,
+    pub first: Vec<usize>,
+}
+
+impl Slabs {
+    /// The layer of x (layer 0 below x0).
+    #[inline]
+    pub fn layer(&self, x: f64) -> usize {
+        let f = (x - self.x0) / self.width;
+        if f > 0.0 { f as usize } else { 0 }
+    }
+
+    /// The rank owning a particle at x.
+    #[inline]
+    pub fn owner(&self, x: f64) -> usize {
+        let l = self.layer(x);
+        self.first.partition_point(|&b| b <= l) - 1
+    }
+
+    /// Slabs over `ranks` with the counts per layer `counts` split as evenly as whole layers
+    /// allow (rank r starts at the first layer before which r/ranks of the particles lie).
+    pub fn balanced(x0: f64, width: f64, counts: &[u64], ranks: usize) -> Slabs {
+        let total: u64 = counts.iter().sum();
+        let mut first = vec![0usize; ranks + 1];
+        let (mut cum, mut l) = (0u64, 0usize);
+        for (r, f) in first.iter_mut().enumerate().take(ranks).skip(1) {
+            while l < counts.len() && (cum as u128) * (ranks as u128) < (r as u128) * total as u128
+            {
+                cum += counts[l];
+                l += 1;
+            }
+            *f = l;
+        }
+        first[ranks] = usize::MAX;
+        Slabs { x0, width, first }
+    }
+
+    /// The layers' counts of `xs` from `x0` up to the layer of `hi`.
+    fn histogram(x0: f64, width: f64, hi: f64, xs: &[f64]) -> Vec<u64> {
+        let probe = Slabs {
+            x0,
+            width,
+            first: vec![0, usize::MAX],
+        };
+        let n = if hi.is_finite() {
+            probe.layer(hi) + 1
+        } else {
+            1
+        };
+        let mut counts = vec![0u64; n];
+        for &x in xs {
+            counts[probe.layer(x).min(n - 1)] += 1;
+        }
+        counts
+    }
+
+    /// The slabs for `ranks` ranks of the whole whose x positions are `xs`.
+    pub fn of_whole(xs: &[f64], width: f64, ranks: usize) -> Slabs {
+        let lo = xs.iter().fold(f64::INFINITY, |m, &x| m.min(x));
+        let hi = xs.iter().fold(f64::NEG_INFINITY, |m, &x| m.max(x));
+        let x0 = if lo.is_finite() { lo } else { 0.0 };
+        Slabs::balanced(x0, width, &Slabs::histogram(x0, width, hi, xs), ranks)
+    }
+
+    /// [`Slabs::of_whole`] of the ranks' positions together, each rank with its `xs` (the
+    /// same slabs, from the histograms' exact sum).
+    pub fn cut(comm: &mut Timed, xs: &[f64], width: f64) -> Slabs {
+        let lo = min_all(comm, &[xs.iter().fold(f64::INFINITY, |m, &x| m.min(x))])[0];
+        let hi = -min_all(
+            comm,
+            &[-xs.iter().fold(f64::NEG_INFINITY, |m, &x| m.max(x))],
+        )[0];
+        let x0 = if lo.is_finite() { lo } else { 0.0 };
+        let counts = Slabs::histogram(x0, width, hi, xs);
+        let n = counts.len();
+        let mut bytes = Vec::new();
+        for c in &counts {
+            bytes.extend_from_slice(&c.to_le_bytes());
+        }
+        let mut total = vec![0u64; n];
+        for b in comm.all_gather(bytes) {
+            let mut r = Reader::new(&b);
+            for t in total.iter_mut() {
+                *t += r.u64();
+            }
+        }
+        Slabs::balanced(x0, width, &total, comm.comm.size())
+    }
+}
+
+/// The componentwise minimum over the ranks of `v` (exact).
+fn min_all(comm: &mut Timed, v: &[f64]) -> Vec<f64> {
+    let mut b = Vec::new();
+    put_f64s(&mut b, v.iter().copied());
+    let mut m = vec![f64::INFINITY; v.len()];
+    for g in comm.all_gather(b) {
+        let mut r = Reader::new(&g);
+        for x in m.iter_mut() {
+            let y = r.f64();
+            *x = if y < *x { y } else { *x };
+        }
+    }
+    m
+}
+
+/// A rank's particles: its part of the whole state, in increasing index of the whole.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Local<const D: usize> {
+    pub state: State<D>,
+    /// Each particle's index in the whole state.
+    pub index: Vec<usize>,
+}
+
+impl<const D: usize> Local<D> {
+    /// The particles of `whole` at `index` (increasing), with its time, integrals and rig.
+    pub fn select(whole: &State<D>, index: Vec<usize>) -> Local<D> {
+        let state = State {
+            pos: index.iter().map(|&i| whole.pos[i]).collect(),
+            vel: index.iter().map(|&i| whole.vel[i]).collect(),
+            rho: index.iter().map(|&i| whole.rho[i]).collect(),
+            e: index.iter().map(|&i| whole.e[i]).collect(),
+            mass: index.iter().map(|&i| whole.mass[i]).collect(),
+            id: index.iter().map(|&i| whole.id[i]).collect(),
+            t: whole.t,
+            acc: whole.acc,
+            rig: whole.rig,
+        };
+        Local { state, index }
+    }
+}
+
+/// How the decomposition went (summary.json).
+#[derive(Debug, Clone, Default, Serialize, PartialEq)]
+pub struct DecompositionReport {
+    pub ranks: usize,
+    /// Cuts of the slabs after the first.
+    pub repartitions: u64,
+    /// max/mean − 1 of the ranks' particles: the largest seen at a step and the mean over steps.
+    pub max_imbalance: f64,
+    pub mean_imbalance: f64,
+    /// Halo particles held by this rank at the last step (rank 0's), and its own.
+    pub halo_particles: usize,
+    pub own_particles: usize,
+    /// Seconds rank 0 spent in collective calls (halo exchange, reductions, migration, gathers),
+    /// and their share of its stepping time.
+    pub comm_seconds: f64,
+    pub comm_share: f64,
+    #[serde(skip)]
+    pub steps: u64,
+    #[serde(skip)]
+    pub step_seconds: f64,
+}
+
+/// A halo particle's index in the whole, position, velocity, density and mass.
+type HaloParticle<const D: usize> = (usize, Vector<D>, Vector<D>, f64, f64);
+
+/// Where a local particle's data comes from: this rank's particle `i`, or a halo message.
+#[derive(Debug, Clone, Copy)]
+enum Source {
+    Own(usize),
+    Halo(usize, usize),
+}
+
+/// The decomposition's backend state on one rank (see the module's doc).
+pub struct Dist<'c, const D: usize> {
+    pub scheme: SchemeNd<D>,
+    comm: Timed<'c>,
+    pub slabs: Slabs,
+    /// Re-partition past this imbalance (max/mean − 1).
+    pub threshold: f64,
+    ws: WorkspaceNd<D>,
+    /// This step's halo: the own particles sent to each rank.
+    send: Vec<Vec<usize>>,
+    /// The local particles (own and halo) in order of their index in the whole.
+    merged: Vec<Source>,
+    /// The local slot of each own particle.
+    own_slot: Vec<usize>,
+    mask: Vec<bool>,
+    /// Received halo values per rank: index, position, velocity, density, mass.
+    halo: Vec<Vec<HaloParticle<D>>>,
+    lpos: Vec<Vector<D>>,
+    lvel: Vec<Vector<D>>,
+    lrho: Vec<f64>,
+    lmass: Vec<f64>,
+    // RK4's stage particles and sums of the own particles (as `super::nd::StagesNd`)
+    s_pos: Vec<Vector<D>>,
+    s_vel: Vec<Vector<D>>,
+    s_rho: Vec<f64>,
+    sum_u: Vec<Vector<D>>,
+    sum_a: Vec<Vector<D>>,
+    sum_drho: Vec<f64>,
+    sum_de: Vec<f64>,
+    pub report: DecompositionReport,
+}
+
+/// The first point that is not finite among the own `pos`, by index in the whole.
+fn first_bad<const D: usize>(pos: &[Vector<D>], index: &[usize]) -> Option<(usize, Vector<D>)> {
+    (0..pos.len())
+        .find(|&i| !pos[i].iter().all(|x| x.is_finite()))
+        .map(|i| (index[i], pos[i]))
+}
+
+impl<'c, const D: usize> Dist<'c, D> {
+    /// The backend of `scheme` on this rank of `comm`, and this rank's particles of `whole`
+    /// (every rank given the same whole state).
+    pub fn new(scheme: SchemeNd<D>, comm: &'c dyn Comm, whole: &State<D>) -> (Self, Local<D>) {
+        assert!(
+            scheme.planar.is_none(),
+            "a tank on a rig runs on one process (the decomposition does not carry its structure)"
+        );
+        assert!(
+            !scheme.domain.periodic(0),
+            "the slabs are cut along x, which must not be periodic"
+        );
+        let width = scheme.kernel.support() / CELLS_PER_SUPPORT as f64;
+        // every rank holds the whole: the cut needs no message
+        let xs: Vec<f64> = whole.pos.iter().map(|p| p[0]).collect();
+        let slabs = Slabs::of_whole(&xs, width, comm.size());
+        let me = comm.rank();
+        let index: Vec<usize> = (0..whole.len())
+            .filter(|&i| slabs.owner(whole.pos[i][0]) == me)
+            .collect();
+        let local = Local::select(whole, index);
+        let d = Dist {
+            scheme,
+            comm: Timed { comm, seconds: 0.0 },
+            slabs,
+            threshold: DEFAULT_IMBALANCE,
+            ws: WorkspaceNd::default(),
+            send: Vec::new(),
+            merged: Vec::new(),
+            own_slot: Vec::new(),
+            mask: Vec::new(),
+            halo: Vec::new(),
+            lpos: Vec::new(),
+            lvel: Vec::new(),
+            lrho: Vec::new(),
+            lmass: Vec::new(),
+            s_pos: Vec::new(),
+            s_vel: Vec::new(),
+            s_rho: Vec::new(),
+            sum_u: Vec::new(),
+            sum_a: Vec::new(),
+            sum_drho: Vec::new(),
+            sum_de: Vec::new(),
+            report: DecompositionReport {
+                ranks: comm.size(),
+                ..Default::default()
+            },
+        };
+        (d, local)
+    }
+
+    /// The communication time so far (seconds).
+    pub fn comm_seconds(&self) -> f64 {
+        self.comm.seconds
+    }
+
+    /// One RK4 step of the whole (this rank's `local` part): particles moved to their slabs
+    /// first (and the slabs cut again past the threshold), then [`step_on`] over the ranks.
+    /// Also the first density that is not finite and positive, by index in the whole, the same
+    /// on every rank.
+    pub fn step(
+        &mut self,
+        local: &mut Local<D>,
+        ctl: &TimeStepControl,
+        dt_max: f64,
+    ) -> Result<(StepInfo, Option<(usize, f64)>), NeighbourError> {
+        let started = std::time::Instant::now();
+        self.migrate(local);
+        let imbalance = self.imbalance(local.state.len());
+        if imbalance > self.threshold {
+            let xs: Vec<f64> = local.state.pos.iter().map(|p| p[0]).collect();
+            self.slabs = Slabs::cut(&mut self.comm, &xs, self.slabs.width);
+            self.report.repartitions += 1;
+            self.migrate(local);
+        }
+        let rule = rule_of(&self.scheme);
+        let info = {
+            let mut b = Stepping {
+                dist: self,
+                index: &local.index,
+            };
+            step_on(&mut b, &rule, &mut local.state, ctl, dt_max)?
+        };
+        let s = &local.state;
+        let bad = (0..s.len())
+            .find(|&i| !s.rho[i].is_finite() || s.rho[i] <= 0.0)
+            .map_or([f64::INFINITY, 0.0], |i| [local.index[i] as f64, s.rho[i]]);
+        let mut b = Vec::new();
+        put_f64s(&mut b, bad);
+        let bad = self
+            .comm
+            .all_gather(b)
+            .iter()
+            .map(|g| {
+                let mut r = Reader::new(g);
+                (r.f64(), r.f64())
+            })
+            .fold((f64::INFINITY, 0.0), |m, x| if x.0 < m.0 { x } else { m });
+        let r = &mut self.report;
+        r.steps += 1;
+        r.max_imbalance = r.max_imbalance.max(imbalance);
+        r.mean_imbalance += (imbalance - r.mean_imbalance) / r.steps as f64;
+        r.own_particles = local.state.len();
+        r.halo_particles = self.merged.len() - local.state.len();
+        r.step_seconds += started.elapsed().as_secs_f64();
+        r.comm_seconds = self.comm.seconds;
+        r.comm_share = r.comm_seconds / r.step_seconds.max(1e-300);
+        Ok((info, bad.0.is_finite().then_some((bad.0 as usize, bad.1))))
+    }
+
+    /// max/mean − 1 of the ranks' particle counts (`mine` this rank's).
+    fn imbalance(&mut self, mine: usize) -> f64 {
+        let counts: Vec<f64> = self
+            .comm
+            .all_gather((mine as u64).to_le_bytes().to_vec())
+            .iter()
+            .map(|b| Reader::new(b).u64() as f64)
+            .collect();
+        let mean = counts.iter().sum::<f64>() / counts.len() as f64;
+        let max = counts.iter().fold(0.0f64, |m, &c| m.max(c));
+        if mean > 0.0 { max / mean - 1.0 } else { 0.0 }
+    }
+
+    /// Move the particles that left this rank's slab to their owners.
+    fn migrate(&mut self, local: &mut Local<D>) {
+        let (me, size) = (self.comm.comm.rank(), self.comm.comm.size());
+        let s = &local.state;
+        let mut send = vec![Vec::new(); size];
+        let mut keep = Vec::with_capacity(s.len());
+        for i in 0..s.len() {
+            let o = self.slabs.owner(s.pos[i][0]);
+            if o == me {
+                keep.push(i);
+                continue;
+            }
+            let b = &mut send[o];
+            b.extend_from_slice(&(local.index[i] as u64).to_le_bytes());
+            b.extend_from_slice(&s.id[i].to_le_bytes());
+            put_f64s(b, s.pos[i].iter().chain(&s.vel[i]).copied());
+            put_f64s(b, [s.rho[i], s.e[i], s.mass[i]]);
+        }
+        if size == 1 {
+            return;
+        }
+        let got = self.comm.all_to_all(send);
+        if keep.len() == s.len() && got.iter().all(|g| g.is_empty()) {
+            return;
+        }
+        // (index in the whole, id, pos, vel, rho, e, mass) of the kept and the arrived
+        let mut all: Vec<(usize, u64, Vector<D>, Vector<D>, [f64; 3])> = keep
+            .iter()
+            .map(|&i| {
+                (
+                    local.index[i],
+                    s.id[i],
+                    s.pos[i],
+                    s.vel[i],
+                    [s.rho[i], s.e[i], s.mass[i]],
+                )
+            })
+            .collect();
+        for g in &got {
+            let mut r = Reader::new(g);
+            while !r.is_empty() {
+                let gi = r.u64() as usize;
+                let id = r.u64();
+                let p = std::array::from_fn(|_| r.f64());
+                let v = std::array::from_fn(|_| r.f64());
+                let q = [r.f64(), r.f64(), r.f64()];
+                all.push((gi, id, p, v, q));
+            }
+        }
+        all.sort_unstable_by_key(|x| x.0);
+        let st = &mut local.state;
+        local.index = all.iter().map(|x| x.0).collect();
+        st.id = all.iter().map(|x| x.1).collect();
+        st.pos = all.iter().map(|x| x.2).collect();
+        st.vel = all.iter().map(|x| x.3).collect();
+        st.rho = all.iter().map(|x| x.4[0]).collect();
+        st.e = all.iter().map(|x| x.4[1]).collect();
+        st.mass = all.iter().map(|x| x.4[2]).collect();
+    }
+
+    /// The whole state on rank 0 (`whole` there; its masses and ids are the run's): every
+    /// rank's particles, with the time, integrals and rig of this step.
+    pub fn gather(&mut self, local: &Local<D>, whole: Option<&mut State<D>>) {
+        let size = self.comm.comm.size();
+        let s = &local.state;
+        let mut b = Vec::with_capacity(s.len() * (2 + 2 * D) * 8);
+        for i in 0..s.len() {
+            b.extend_from_slice(&(local.index[i] as u64).to_le_bytes());
+            put_f64s(&mut b, s.pos[i].iter().chain(&s.vel[i]).copied());
+            put_f64s(&mut b, [s.rho[i], s.e[i]]);
+        }
+        let mut send = vec![Vec::new(); size];
+        send[0] = b;
+        let got = self.comm.all_to_all(send);
+        if let Some(w) = whole {
+            for g in &got {
+                let mut r = Reader::new(g);
+                while !r.is_empty() {
+                    let i = r.u64() as usize;
+                    w.pos[i] = std::array::from_fn(|_| r.f64());
+                    w.vel[i] = std::array::from_fn(|_| r.f64());
+                    w.rho[i] = r.f64();
+                    w.e[i] = r.f64();
+                }
+            }
+            (w.t, w.acc, w.rig) = (s.t, s.acc, s.rig);
+        }
+    }
+
+    /// Send this stage's own values to the ranks whose halo they are, receive this rank's
+    /// halo, and lay out the local particles (the halo chosen at the step's first stage).
+    fn exchange(
+        &mut self,
+        index: &[usize],
+        pos: &[Vector<D>],
+        vel: &[Vector<D>],
+        rho: &[f64],
+        mass: &[f64],
+        first: bool,
+    ) {
+        let (me, size) = (self.comm.comm.rank(), self.comm.comm.size());
+        if first {
+            self.send = vec![Vec::new(); size];
+            let w = HALO_LAYERS;
+            for (i, p) in pos.iter().enumerate() {
+                let l = self.slabs.layer(p[0]);
+                for q in (0..size).filter(|&q| q != me) {
+                    let (a, b) = (self.slabs.first[q], self.slabs.first[q + 1]);
+                    if l + w >= a && l < b.saturating_add(w) {
+                        self.send[q].push(i);
+                    }
+                }
+            }
+        }
+        let msgs: Vec<Vec<u8>> = self
+            .send
+            .iter()
+            .map(|list| {
+                let mut b = Vec::with_capacity(list.len() * (3 + 2 * D) * 8);
+                for &i in list {
+                    b.extend_from_slice(&(index[i] as u64).to_le_bytes());
+                    put_f64s(&mut b, pos[i].iter().chain(&vel[i]).copied());
+                    put_f64s(&mut b, [rho[i], mass[i]]);
+                }
+                b
+            })
+            .collect();
+        let got = if size > 1 {
+            self.comm.all_to_all(msgs)
+        } else {
+            vec![Vec::new()]
+        };
+        self.halo = got
+            .iter()
+            .map(|g| {
+                let mut r = Reader::new(g);
+                let mut v = Vec::new();
+                while !r.is_empty() {
+                    let gi = r.u64() as usize;
+                    let p = std::array::from_fn(|_| r.f64());
+                    let u = std::array::from_fn(|_| r.f64());
+                    v.push((gi, p, u, r.f64(), r.f64()));
+                }
+                v
+            })
+            .collect();
+        if first {
+            let mut all: Vec<(usize, Source)> =
+                (0..pos.len()).map(|i| (index[i], Source::Own(i))).collect();
+            for (q, h) in self.halo.iter().enumerate() {
+                all.extend(h.iter().enumerate().map(|(k, x)| (x.0, Source::Halo(q, k))));
+            }
+            all.sort_unstable_by_key(|x| x.0);
+            self.merged = all.into_iter().map(|x| x.1).collect();
+            self.own_slot = vec![0; pos.len()];
+            self.mask = vec![false; self.merged.len()];
+            for (k, s) in self.merged.iter().enumerate() {
+                if let Source::Own(i) = *s {
+                    self.own_slot[i] = k;
+                    self.mask[k] = true;
+                }
+            }
+        }
+        let n = self.merged.len();
+        self.lpos.clear();
+        self.lvel.clear();
+        self.lrho.clear();
+        self.lmass.clear();
+        for k in 0..n {
+            let (p, u, r, m) = match self.merged[k] {
+                Source::Own(i) => (pos[i], vel[i], rho[i], mass[i]),
+                Source::Halo(q, j) => {
+                    let h = &self.halo[q][j];
+                    (h.1, h.2, h.3, h.4)
+                }
+            };
+            self.lpos.push(p);
+            self.lvel.push(u);
+            self.lrho.push(r);
+            self.lmass.push(m);
+        }
+    }
+
+    /// The rates of the own particles at the local layout, and the whole's powers.
+    fn evaluate(
+        &mut self,
+        index: &[usize],
+        t: f64,
+        rig: RigState,
+    ) -> Result<Powers, NeighbourError> {
+        // a position that is not finite, on any rank, stops every rank with the same error
+        let own: Vec<Vector<D>> = self.own_slot.iter().map(|&k| self.lpos[k]).collect();
+        let bad = first_bad(&own, index).map_or([f64::INFINITY; 1], |b| [b.0 as f64]);
+        let mut v = bad.to_vec();
+        v.extend(lower_corner(&self.lpos));
+        let m = min_all(&mut self.comm, &v);
+        if m[0].is_finite() {
+            let i = m[0] as usize;
+            let position = index
+                .iter()
+                .position(|&g| g == i)
+                .map_or_else(Vec::new, |k| own[k].to_vec());
+            return Err(NeighbourError::NonFinite { index: i, position });
+        }
+        let fluid_lo: Vector<D> = std::array::from_fn(|a| m[1 + a]);
+        let comm = &mut self.comm;
+        let mut ghost_lo = |lo: Vector<D>| -> Vector<D> {
+            let m = min_all(comm, &lo);
+            std::array::from_fn(|a| m[a])
+        };
+        let part = Part {
+            owned: &self.mask,
+            fluid_lo,
+            ghost_lo: &mut ghost_lo,
+        };
+        let sum = self.scheme.rhs_part(
+            &mut self.ws,
+            t,
+            rig,
+            &self.lpos,
+            &self.lvel,
+            &self.lrho,
+            &self.lmass,
+            Some(part),
+        )?;
+        let mut b = Vec::new();
+        for w in sum.to_words() {
+            b.extend_from_slice(&w.to_le_bytes());
+        }
+        let mut total = PowersSum::default();
+        for g in self.comm.all_gather(b) {
+            let mut r = Reader::new(&g);
+            let mut w = Vec::new();
+            while !r.is_empty() {
+                w.push(r.u64() as i64);
+            }
+            total.merge(&PowersSum::from_words(&w).expect("every rank sums the same layout"));
+        }
+        let mut pw = total.value();
+        pw.max_speed = pw.max_speed.sqrt();
+        pw.max_acc = pw.max_acc.sqrt();
+        Ok(pw)
+    }
+
+    /// Σ += w k of the last evaluation for the own particles (as `CpuNd`).
+    fn accumulate(&mut self, w: f64) {
+        for i in 0..self.own_slot.len() {
+            let r = &self.ws.rates[self.own_slot[i]];
+            for a in 0..D {
+                self.sum_u[i][a] += w * self.s_vel[i][a];
+                self.sum_a[i][a] += w * r.acc[a];
+            }
+            self.sum_drho[i] += w * r.drho;
+            self.sum_de[i] += w * r.de;
+        }
+    }
+}
+
+/// The backend of one step: the rank's state with the indices of its particles in the whole.
+struct Stepping<'a, 'c, const D: usize> {
+    dist: &'a mut Dist<'c, D>,
+    index: &'a [usize],
+}
+
+impl<const D: usize> Backend<D> for Stepping<'_, '_, D> {
+    fn first_stage(
+        &mut self,
+        state: &State<D>,
+    ) -> Result<(Powers, Option<TankSample>), NeighbourError> {
+        let d = &mut *self.dist;
+        let n = state.len();
+        d.s_vel.clone_from(&state.vel);
+        d.s_pos.resize(n, [0.0; D]);
+        d.s_rho.resize(n, 0.0);
+        for v in [&mut d.sum_u, &mut d.sum_a] {
+            v.clear();
+            v.resize(n, [0.0; D]);
+        }
+        for v in [&mut d.sum_drho, &mut d.sum_de] {
+            v.clear();
+            v.resize(n, 0.0);
+        }
+        d.exchange(
+            self.index,
+            &state.pos,
+            &state.vel,
+            &state.rho,
+            &state.mass,
+            true,
+        );
+        Ok((d.evaluate(self.index, state.t, state.rig)?, None))
+    }
+
+    fn next_stage(
+        &mut self,
+        state: &State<D>,
+        cdt: f64,
+        w_prev: f64,
+        t: f64,
+        rig: RigState,
+    ) -> Result<(Powers, Option<TankSample>), NeighbourError> {
+        let d = &mut *self.dist;
+        d.accumulate(w_prev);
+        for i in 0..state.len() {
+            let r = &d.ws.rates[d.own_slot[i]];
+            for a in 0..D {
+                d.s_pos[i][a] = state.pos[i][a] + cdt * d.s_vel[i][a];
+                d.s_vel[i][a] = state.vel[i][a] + cdt * r.acc[a];
+            }
+            d.s_rho[i] = state.rho[i] + cdt * r.drho;
+        }
+        let (p, v, r) = (
+            std::mem::take(&mut d.s_pos),
+            std::mem::take(&mut d.s_vel),
+            std::mem::take(&mut d.s_rho),
+        );
+        d.exchange(self.index, &p, &v, &r, &state.mass, false);
+        (d.s_pos, d.s_vel, d.s_rho) = (p, v, r);
+        Ok((d.evaluate(self.index, t, rig)?, None))
+    }
+
+    fn combine(&mut self, state: &mut State<D>, h6: f64, w_last: f64) {
+        let d = &mut *self.dist;
+        d.accumulate(w_last);
+        for i in 0..state.len() {
+            for a in 0..D {
+                state.pos[i][a] += h6 * d.sum_u[i][a];
+                state.vel[i][a] += h6 * d.sum_a[i][a];
+            }
+            state.rho[i] += h6 * d.sum_drho[i];
+            state.e[i] += h6 * d.sum_de[i];
+        }
+    }
+}

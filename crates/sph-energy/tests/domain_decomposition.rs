@@ -1,0 +1,127 @@
+//! The domain decomposition ([`sph_energy::integrator::dist`]) gives the bits of one process:
+//! SPHERIC test 2's dam break (walls, the box, δ-SPH) stepped on 1, 2 and 3 ranks (threads of
+//! this process as ranks) against the single-process backend, state, integrals and step lengths
+//! compared bit for bit, with particles crossing between slabs and the slabs cut again.
+
+use sph_energy::apps::spheric2::Spheric2;
+use sph_energy::comm::{Comm, Threads};
+use sph_energy::integrator::dist::Dist;
+use sph_energy::integrator::nd::{self as ind, StagesNd};
+use sph_energy::particles::State;
+use sph_energy::scheme::nd::{SchemeNd, WorkspaceNd};
+
+fn bits(s: &State<3>) -> (String, Vec<u64>, u64) {
+    (
+        s.digest(),
+        s.acc.values().iter().map(|x| x.to_bits()).collect(),
+        s.t.to_bits(),
+    )
+}
+
+/// `steps` steps of one process: the states after each step's end (every `every` steps) and the
+/// step lengths.
+fn one_process(
+    scheme: &SchemeNd<3>,
+    start: &State<3>,
+    steps: usize,
+    every: usize,
+) -> (Vec<State<3>>, Vec<u64>) {
+    let ctl = ind::control_of(scheme);
+    let (mut ws, mut stages) = (WorkspaceNd::default(), StagesNd::default());
+    let mut s = start.clone();
+    let (mut out, mut dts) = (Vec::new(), Vec::new());
+    for k in 1..=steps {
+        let info = ind::step(scheme, &mut ws, &mut stages, &mut s, &ctl, f64::INFINITY).unwrap();
+        dts.push(info.dt.to_bits());
+        if k % every == 0 {
+            out.push(s.clone());
+        }
+    }
+    (out, dts)
+}
+
+/// The same on `n` thread ranks: the whole gathered on rank 0 every `every` steps, the step
+/// lengths, the repartitions and the largest halo seen.
+fn ranks(
+    scheme: &SchemeNd<3>,
+    start: &State<3>,
+    n: usize,
+    steps: usize,
+    every: usize,
+    threshold: f64,
+) -> (Vec<State<3>>, Vec<u64>, u64, usize) {
+    let comms = Threads::ranks(n);
+    let mut got: Vec<_> = std::thread::scope(|sc| {
+        let hs: Vec<_> = comms
+            .into_iter()
+            .map(|c| {
+                sc.spawn(move || {
+                    let ctl = ind::control_of(scheme);
+                    let (mut d, mut local) = Dist::new(scheme.clone(), &c, start);
+                    d.threshold = threshold;
+                    let (mut out, mut dts, mut halo) = (Vec::new(), Vec::new(), 0);
+                    let mut whole = start.clone();
+                    for k in 1..=steps {
+                        let (info, bad) = d.step(&mut local, &ctl, f64::INFINITY).unwrap();
+                        assert!(bad.is_none());
+                        dts.push(info.dt.to_bits());
+                        halo = halo.max(d.report.halo_particles);
+                        if k % every == 0 {
+                            d.gather(&local, (c.rank() == 0).then_some(&mut whole));
+                            out.push(whole.clone());
+                        }
+                    }
+                    (c.rank(), out, dts, d.report.repartitions, halo)
+                })
+            })
+            .collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    got.sort_by_key(|g| g.0);
+    let halo = got.iter().map(|g| g.4).max().unwrap();
+    let (_, out, dts, rep, _) = got.swap_remove(0);
+    (out, dts, rep, halo)
+}
+
+#[test]
+fn on_1_2_and_3_ranks_a_3d_dam_break_keeps_the_bits_of_one_process() {
+    let case = Spheric2 {
+        per_column: 5,
+        ..Spheric2::default()
+    }
+    .case();
+    let setup = case.build().unwrap();
+    let (scheme, start) = (setup.scheme, setup.state);
+    assert!(scheme.walls.is_some() && scheme.delta > 0.0);
+    let (steps, every) = (60, 20);
+    let (want, dts) = one_process(&scheme, &start, steps, every);
+    // the column has collapsed some way: particles have crossed the slabs' boundaries
+    let moved = want
+        .last()
+        .unwrap()
+        .pos
+        .iter()
+        .zip(&start.pos)
+        .map(|(a, b)| (a[0] - b[0]).abs())
+        .fold(0.0, f64::max);
+    assert!(moved > 0.05, "{moved}");
+    for (n, threshold) in [(1, 0.1), (2, 0.1), (3, 0.0)] {
+        let (got, gdts, rep, halo) = ranks(&scheme, &start, n, steps, every, threshold);
+        assert_eq!(gdts, dts, "step lengths on {n} ranks");
+        for (k, (a, b)) in got.iter().zip(&want).enumerate() {
+            assert_eq!(
+                bits(a),
+                bits(b),
+                "{n} ranks, after step {}",
+                (k + 1) * every
+            );
+        }
+        if n > 1 {
+            assert!(halo > 0, "{n} ranks hold a halo");
+        }
+        if threshold == 0.0 {
+            // cut again at every step where the counts differ at all
+            assert!(rep > 0, "{n} ranks: {rep} repartitions");
+        }
+    }
+}

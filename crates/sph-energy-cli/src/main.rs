@@ -328,6 +328,7 @@ fn options_3d(
         force,
         checkpoint_every: ckpt.checkpoint_every,
         interrupt: Some(runs::interrupt_flag()?),
+        imbalance: None,
     })
 }
 

@@ -125,3 +125,116 @@ fn on_1_2_and_3_ranks_a_3d_dam_break_keeps_the_bits_of_one_process() {
         }
     }
 }
+
+/// `f` as rank 0 of `n` thread ranks, the others following it: rank 0's result, and whether
+/// every other rank ended well.
+fn over_ranks<T: Send>(n: usize, f: impl FnOnce(&dyn Comm) -> T + Send) -> (T, bool) {
+    use sph_energy::run::three_d::follow;
+    let mut comms = Threads::ranks(n).into_iter();
+    let root = comms.next().unwrap();
+    std::thread::scope(|sc| {
+        let others: Vec<_> = comms.map(|c| sc.spawn(move || follow(&c))).collect();
+        let r = f(&root);
+        let ok = others.into_iter().all(|h| h.join().unwrap().is_ok());
+        (r, ok)
+    })
+}
+
+/// A 3D run (case file, rows, gauges, snapshots, checkpoints) on 2 and 3 thread ranks writes
+/// the files of one process byte for byte; a run stopped on 3 ranks resumes on 2 to the same
+/// bytes; summary.json tells the decomposition.
+#[test]
+fn a_3d_run_over_ranks_writes_one_process_s_files_and_resumes_on_another_count() {
+    use sph_energy::run::CheckpointEvery;
+    use sph_energy::run::three_d::{Options3d, Run3d, resume_3d_on, run_3d, run_3d_on};
+    use std::sync::Arc;
+    use std::sync::atomic::AtomicBool;
+    let dir = std::env::temp_dir().join(format!("sph-energy-ranks3d-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let case = Spheric2 {
+        per_column: 4,
+        ..Spheric2::default()
+    }
+    .case();
+    let spec = |t_end| Run3d {
+        t_end,
+        energy_interval: 0.01,
+        gauge_interval: 0.004,
+        snapshot_interval: 0.02,
+        ..Run3d::default()
+    };
+    let quiet = Options3d::default();
+    let whole = dir.join("one");
+    let one = run_3d(&case, &spec(0.06), &whole, &quiet, &mut |_| {}).unwrap();
+    let mut files = vec![
+        "case.toml".to_string(),
+        "energy.csv".into(),
+        "gauges.csv".into(),
+        "snapshots.pvd".into(),
+        "snapshots/walls.vtu".into(),
+    ];
+    for k in 0..4 {
+        files.push(format!("snapshots/{k:05}.vtu"));
+    }
+    let same = |other: &std::path::Path| {
+        for f in &files {
+            let (a, b) = (whole.join(f), other.join(f));
+            assert_eq!(std::fs::read(a).unwrap(), std::fs::read(b).unwrap(), "{f}");
+        }
+    };
+    for n in [2, 3] {
+        let out = dir.join(format!("ranks{n}"));
+        let (s, ok) = over_ranks(n, |c| {
+            run_3d_on(&case, &spec(0.06), &out, &quiet, Some(c), &mut |_| {})
+        });
+        let s = s.unwrap();
+        assert!(ok);
+        same(&out);
+        assert_eq!((s.steps, s.pairs), (one.steps, one.pairs));
+        assert_eq!(s.end, one.end);
+        let d = s.decomposition.unwrap();
+        assert_eq!(d.ranks, n);
+        assert!(d.halo_particles > 0 && d.own_particles < s.particles);
+        let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
+        assert!(text.contains("\"decomposition\"") && text.contains("comm_seconds"));
+    }
+    // stopped after its first step on 3 ranks, resumed on 2 with its end time raised
+    let parts = dir.join("parts");
+    let stop = Options3d {
+        interrupt: Some(Arc::new(AtomicBool::new(true))),
+        ..Options3d::default()
+    };
+    let (e, ok) = over_ranks(3, |c| {
+        run_3d_on(&case, &spec(0.04), &parts, &stop, Some(c), &mut |_| {})
+    });
+    assert!(e.unwrap_err().to_string().contains("sph-energy resume") && ok);
+    let path = parts.join("case.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::write(&path, text.replace("t_end = 0.04", "t_end = 0.06")).unwrap();
+    let every = Options3d {
+        checkpoint_every: Some(CheckpointEvery::Simulated(0.02)),
+        ..Options3d::default()
+    };
+    let (r, ok) = over_ranks(2, |c| resume_3d_on(&parts, &every, Some(c), &mut |_| {}));
+    r.unwrap();
+    assert!(ok);
+    same(&parts);
+    // a run whose case a rank refuses stops every rank, rank 0 saying which and why
+    let (e, ok) = over_ranks(2, |c| {
+        run_3d_on(
+            &case,
+            &spec(-1.0),
+            &dir.join("bad"),
+            &quiet,
+            Some(c),
+            &mut |_| {},
+        )
+    });
+    let e = e.unwrap_err().to_string();
+    assert!(
+        e.contains("rank 1 could not set the run up") && e.contains("t_end"),
+        "{e}"
+    );
+    assert!(!ok);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

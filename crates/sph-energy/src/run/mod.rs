@@ -96,6 +96,8 @@ pub enum RunError {
     Packing(String),
     #[error(transparent)]
     App(#[from] crate::apps::AppError),
+    #[error("a run over ranks: {0}")]
+    Ranks(String),
     #[error("reading {path}: {source}")]
     Read {
         path: String,

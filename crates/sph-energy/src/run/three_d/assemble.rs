@@ -6,12 +6,11 @@ use super::saved::Book3d;
 use super::{Driver3d, Options3d, Run3d, io, rows};
 use crate::case::three_d::Gauge3d;
 use crate::diagnostics::energy::EnergyOrigin;
-use crate::integrator::nd::{self as ind, StagesNd};
 use crate::neighbours::CellList;
 use crate::output::CsvSeries;
 use crate::particles::State;
 use crate::run::dir::DirLock;
-use crate::scheme::nd::{SchemeNd, WorkspaceNd};
+use crate::scheme::nd::SchemeNd;
 use std::path::Path;
 use std::time::Instant;
 
@@ -65,6 +64,7 @@ impl<'a> Driver3d<'a> {
         (energy, gauges): (CsvSeries, CsvSeries),
         book: Book3d,
         lock: DirLock,
+        engine: super::engine::Engine<'a>,
     ) -> Self {
         let Parts {
             case_text,
@@ -74,8 +74,7 @@ impl<'a> Driver3d<'a> {
             dx,
             start,
         } = parts;
-        let mut ctl = ind::control_of(&scheme);
-        ctl.courant_acoustic = spec.courant_acoustic;
+        let ctl = super::engine::control(&scheme, &spec);
         let e_m0_lab = rows::lab_energies(&scheme, origin).map_or(0.0, |l| l.1);
         let mut d = Driver3d {
             out: out.to_path_buf(),
@@ -95,8 +94,7 @@ impl<'a> Driver3d<'a> {
             gauges,
             cells: CellList::default(),
             cloud: CellList::default(),
-            ws: WorkspaceNd::default(),
-            stages: StagesNd::default(),
+            engine,
             book,
             started: Instant::now(),
             last_checkpoint: Instant::now(),

@@ -6,25 +6,30 @@
 //! `snapshots/*.vtu` with `snapshots.pvd` (ParaView) and `summary.json`.
 
 mod assemble;
+mod engine;
 mod rows;
 mod saved;
+
+pub use engine::{abort_followers, follow};
 
 use super::dir::{self, DirLock};
 use super::{CHECKPOINT, CheckpointEvery, RunError};
 use crate::case::three_d::{Case3d, Gauge3d};
+use crate::comm::Comm;
 use crate::diagnostics::energy::{Energies, EnergyOrigin, EnergyScale};
 use crate::diagnostics::enstrophy_nd::enstrophy_powers;
 use crate::diagnostics::free_surface_nd::surface_term;
 use crate::integrator::TimeStepControl;
-use crate::integrator::nd::{self as ind, StagesNd};
+use crate::integrator::dist::DecompositionReport;
 use crate::kernel::WendlandC2;
 use crate::neighbours::CellList;
 use crate::output::checkpoint;
 use crate::output::{Collection as Pvd, CsvSeries, atomic_write, format_f64};
 use crate::packing;
 use crate::particles::State;
-use crate::scheme::nd::{SchemeNd, WorkspaceNd};
+use crate::scheme::nd::SchemeNd;
 use assemble::{Parts, open_series};
+use engine::Engine;
 use rows::Enstrophy;
 use saved::{Book3d, LAYOUT, Saved3d, pack};
 use serde::{Deserialize, Serialize};
@@ -86,6 +91,10 @@ pub struct Summary3d {
     pub max_residual_internal: f64,
     /// A moving tank's lab-frame closure, its largest |residual| (0 for a fixed tank).
     pub max_residual_lab: f64,
+    /// A run over the ranks of a domain decomposition: their count, the imbalance, the halo and
+    /// the communication time (absent for one process).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub decomposition: Option<DecompositionReport>,
 }
 
 impl Run3d {
@@ -115,6 +124,9 @@ pub struct Options3d {
     pub force: bool,
     pub checkpoint_every: Option<CheckpointEvery>,
     pub interrupt: Option<Arc<AtomicBool>>,
+    /// Over ranks: cut the slabs again when the largest rank's particles exceed the mean by
+    /// this fraction (default [`crate::integrator::dist::DEFAULT_IMBALANCE`]).
+    pub imbalance: Option<f64>,
 }
 
 pub(super) fn io(path: &Path) -> impl Fn(std::io::Error) -> RunError + '_ {
@@ -146,8 +158,7 @@ struct Driver3d<'a> {
     cells: CellList<3>,
     /// The free-surface detector's cloud (fluid and walls).
     cloud: CellList<3>,
-    ws: WorkspaceNd<3>,
-    stages: StagesNd<3>,
+    engine: Engine<'a>,
     book: Book3d,
     started: Instant,
     last_checkpoint: Instant,
@@ -164,6 +175,35 @@ pub fn run_3d(
     opts: &Options3d,
     progress: &mut dyn FnMut(&str),
 ) -> Result<Summary3d, RunError> {
+    run_3d_on(case, spec, out, opts, None, progress)
+}
+
+/// [`run_3d`] as rank 0 of `comm` (the others [`follow`] it), or as one process without.
+pub fn run_3d_on(
+    case: &Case3d,
+    spec: &Run3d,
+    out: &Path,
+    opts: &Options3d,
+    comm: Option<&dyn Comm>,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Summary3d, RunError> {
+    let mut started = false;
+    let r = run_fresh(case, spec, out, opts, comm, &mut started, progress);
+    if let (Some(c), false) = (comm, started) {
+        abort_followers(c);
+    }
+    r
+}
+
+fn run_fresh(
+    case: &Case3d,
+    spec: &Run3d,
+    out: &Path,
+    opts: &Options3d,
+    comm: Option<&dyn Comm>,
+    started: &mut bool,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Summary3d, RunError> {
     let setup = case.build()?; // before any file is written
     let lock = dir::prepare_fresh(out, opts.force)?;
     let mut written = case.clone();
@@ -178,8 +218,7 @@ pub fn run_3d(
     let path = out.join("case.toml");
     atomic_write(&path, case_text.as_bytes()).map_err(io(&path))?;
     let scheme = setup.scheme;
-    let mut ctl = ind::control_of(&scheme);
-    ctl.courant_acoustic = spec.courant_acoustic;
+    let ctl = engine::control(&scheme, spec);
     progress(&format!(
         "3D: {} particles, {} wall particles, dx = {:.4}, h = {:.4}",
         setup.state.len(),
@@ -228,9 +267,36 @@ pub fn run_3d(
         start,
     };
     let t0 = state.clone();
-    let mut d = Driver3d::assemble(out, opts, parts, &t0, state, csv, book, lock);
-    d.run(progress)?;
-    d.finish()
+    *started = true;
+    let engine = engine_for(comm, &parts, &state, opts, 0)?;
+    let d = Driver3d::assemble(out, opts, parts, &t0, state, csv, book, lock, engine);
+    d.go(progress)
+}
+
+/// The stepping of a run: this process's, or over the ranks of `comm` (started here).
+fn engine_for<'c>(
+    comm: Option<&'c dyn Comm>,
+    parts: &Parts,
+    state: &State<3>,
+    opts: &Options3d,
+    steps: u64,
+) -> Result<Engine<'c>, RunError> {
+    match comm {
+        None => Ok(Engine::local()),
+        Some(c) => {
+            let threshold = opts
+                .imbalance
+                .unwrap_or(crate::integrator::dist::DEFAULT_IMBALANCE);
+            Engine::ranks(
+                c,
+                &parts.scheme,
+                &parts.case_text,
+                &parts.spec,
+                state,
+                (threshold, steps),
+            )
+        }
+    }
 }
 
 /// Continue the 3D run in `dir` from its checkpoint.bin to the end time of its case.toml (which
@@ -239,6 +305,32 @@ pub fn run_3d(
 pub fn resume_3d(
     dir: &Path,
     opts: &Options3d,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Summary3d, RunError> {
+    resume_3d_on(dir, opts, None, progress)
+}
+
+/// [`resume_3d`] as rank 0 of `comm` (the others [`follow`] it; any number of ranks, whatever
+/// the run was started on), or as one process without.
+pub fn resume_3d_on(
+    dir: &Path,
+    opts: &Options3d,
+    comm: Option<&dyn Comm>,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Summary3d, RunError> {
+    let mut started = false;
+    let r = resume(dir, opts, comm, &mut started, progress);
+    if let (Some(c), false) = (comm, started) {
+        abort_followers(c);
+    }
+    r
+}
+
+fn resume(
+    dir: &Path,
+    opts: &Options3d,
+    comm: Option<&dyn Comm>,
+    started: &mut bool,
     progress: &mut dyn FnMut(&str),
 ) -> Result<Summary3d, RunError> {
     let lock = dir::lock(dir)?;
@@ -299,12 +391,41 @@ pub fn resume_3d(
         dx: setup.dx,
         start: saved.start,
     };
-    let mut d = Driver3d::assemble(dir, opts, parts, &start, saved.state, csv, book, lock);
-    d.run(progress)?;
-    d.finish()
+    let steps = book.steps;
+    *started = true;
+    let engine = engine_for(comm, &parts, &saved.state, opts, steps)?;
+    let d = Driver3d::assemble(
+        dir,
+        opts,
+        parts,
+        &start,
+        saved.state,
+        csv,
+        book,
+        lock,
+        engine,
+    );
+    d.go(progress)
 }
 
 impl Driver3d<'_> {
+    /// Run to the end and write the summary; the ranks told to stop whatever the outcome.
+    fn go(mut self, progress: &mut dyn FnMut(&str)) -> Result<Summary3d, RunError> {
+        let r = self.run(progress);
+        self.engine.stop();
+        r?;
+        self.finish()
+    }
+
+    /// Whether a row is due at the state's time (the whole state is then needed).
+    fn rows_due(&self) -> bool {
+        let (t, b, s) = (self.state.t, &self.book, &self.spec);
+        let last = s.snapshot_interval.is_finite()
+            && t >= s.t_end - 1e-12
+            && b.pvd.entries().last().is_none_or(|e| e.0 < t);
+        t >= b.next_e - 1e-12 || t >= b.next_g - 1e-12 || t >= b.next_s - 1e-12 || last
+    }
+
     fn next_checkpoint_after(&self, t: f64) -> f64 {
         match self.opts.checkpoint_every {
             Some(CheckpointEvery::Simulated(dt)) => ((t / dt + 1e-9).floor() + 1.0) * dt,
@@ -319,6 +440,9 @@ impl Driver3d<'_> {
 
     /// The rows due at the state's time: energies (with the enstrophy term), gauges, snapshot.
     fn rows(&mut self) -> Result<(), RunError> {
+        if self.rows_due() {
+            self.engine.sync(&mut self.state);
+        }
         let (t, b) = (self.state.t, &mut self.book);
         let ph = &self.scheme.physics;
         if t >= b.next_e - 1e-12 {
@@ -412,6 +536,7 @@ impl Driver3d<'_> {
 
     /// checkpoint.bin of the state between two steps (every row due before it written).
     fn checkpoint(&mut self) -> Result<PathBuf, RunError> {
+        self.engine.sync(&mut self.state);
         let mut book = self.book.clone();
         book.wall = self.wall();
         let saved = Saved3d {
@@ -439,19 +564,14 @@ impl Driver3d<'_> {
             }
             // a step never passes the next energy row (rows at exact times); gauges at step ends
             let dt_max = (self.book.next_e.min(self.spec.t_end) - t).max(1e-12);
-            let info = ind::step(
-                &self.scheme,
-                &mut self.ws,
-                &mut self.stages,
-                &mut self.state,
-                &self.ctl,
-                dt_max,
-            )
-            .map_err(self.nb())?;
+            let (info, bad) = self
+                .engine
+                .step(&self.scheme, &mut self.state, &self.ctl, dt_max)
+                .map_err(self.nb())?;
             self.book.steps += 1;
             self.book.pairs += info.pairs;
             let s = &self.state;
-            if let Some(i) = (0..s.len()).find(|&i| !s.rho[i].is_finite() || s.rho[i] <= 0.0) {
+            if let Some(i) = bad {
                 return Err(RunError::NonFinite {
                     step: self.book.steps,
                     t: s.t,
@@ -518,6 +638,7 @@ impl Driver3d<'_> {
             max_residual: b.max_res,
             max_residual_internal: b.max_res_i,
             max_residual_lab: b.max_res_lab,
+            decomposition: self.engine.report(),
         };
         let path = self.out.join("summary.json");
         let text = serde_json::to_string_pretty(&summary).expect("the summary serialises");

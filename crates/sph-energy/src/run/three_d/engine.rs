@@ -77,7 +77,7 @@ pub(super) enum Engine<'c> {
     },
     Ranks {
         dist: Box<Dist<'c, 3>>,
-        local: Local<3>,
+        local: Box<Local<3>>,
         comm: &'c dyn Comm,
         /// The others wait for rank 0's word (false once a step failed on every rank).
         listening: bool,
@@ -122,7 +122,7 @@ impl<'c> Engine<'c> {
         dist.threshold = threshold;
         Ok(Engine::Ranks {
             dist: Box::new(dist),
-            local,
+            local: Box::new(local),
             comm,
             listening: true,
         })

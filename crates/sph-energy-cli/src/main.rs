@@ -32,6 +32,9 @@ use sph_energy::integrator::TimeStepControl;
 use sph_energy::run::RunError;
 use std::time::Instant;
 
+#[cfg(feature = "mpi")]
+mod ranks;
+
 fn main() -> std::process::ExitCode {
     // A file-size limit (`ulimit -f`) must make a write fail with "File too large", which the
     // run reports and survives, not kill the process by SIGXFSZ: a handler replaces the default
@@ -90,6 +93,13 @@ fn real_main(cli: Cli) -> Result<()> {
     }
     // threads waiting for work between passes only where each has a core of its own
     runs::set_keep_awake(!cli.no_spin && threads <= cores);
+    #[cfg(feature = "mpi")]
+    if let Some(universe) = ranks::universe()? {
+        // MPI is called from this thread only: the passes' loops go to the global pool
+        pool.build_global().context("setting up the thread pool")?;
+        let comm = sph_energy::comm::Mpi::new(&universe);
+        return ranks::dispatch(cli, &comm);
+    }
     // The command runs on a worker of the pool: the parallel loops of a step are then forked from
     // inside the pool, not injected from outside and waited for (a sleep and a wake-up of the
     // calling thread per loop otherwise).
@@ -103,7 +113,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             let text = std::fs::read_to_string(&case)
                 .with_context(|| format!("reading {}", case.display()))?;
             if sph_energy::case::three_d::is_3d(&text) {
-                return run_3d_case(&case, &out);
+                return run_3d_case(&case, &out, None);
             }
             let c = Case::from_file(&case)?;
             runs::fits(&c)?;
@@ -152,7 +162,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Analytic(a) => analytic(a)?,
         Command::Resume { dir, ckpt } => {
             if is_3d_dir(&dir) {
-                return resume_3d(&dir, &ckpt);
+                return resume_3d(&dir, &ckpt, None);
             }
             runs::resume_run(&dir, &ckpt)?;
         }
@@ -339,26 +349,52 @@ fn is_3d_dir(dir: &std::path::Path) -> bool {
 }
 
 /// `resume` of a 3D run directory.
-fn resume_3d(dir: &std::path::Path, ckpt: &args::CheckpointArgs) -> Result<()> {
-    let opts = options_3d(false, ckpt)?;
-    let s = sph_energy::run::three_d::resume_3d(dir, &opts, &mut |line| eprintln!("{line}"))
-        .with_context(|| format!("resume {}", dir.display()))?;
+fn resume_3d(
+    dir: &std::path::Path,
+    ckpt: &args::CheckpointArgs,
+    comm: Option<&dyn sph_energy::comm::Comm>,
+) -> Result<()> {
+    let opts = match options_3d(false, ckpt) {
+        Ok(o) => o,
+        Err(e) => {
+            comm.inspect(|c| sph_energy::run::three_d::abort_followers(*c));
+            return Err(e);
+        }
+    };
+    let s =
+        sph_energy::run::three_d::resume_3d_on(dir, &opts, comm, &mut |line| eprintln!("{line}"))
+            .with_context(|| format!("resume {}", dir.display()))?;
     print_3d(dir, &s);
     Ok(())
 }
 
 /// `run` of a 3D case file (its `[domain]` has `y`).
-fn run_3d_case(path: &std::path::Path, out: &args::OutArgs) -> Result<()> {
+/// `run` of a 3D case file, over the ranks of `comm` where given (rank 0's part).
+fn run_3d_case(
+    path: &std::path::Path,
+    out: &args::OutArgs,
+    comm: Option<&dyn sph_energy::comm::Comm>,
+) -> Result<()> {
     use sph_energy::case::three_d::Case3d;
-    use sph_energy::run::three_d::{Run3d, run_3d};
-    let case = Case3d::from_file(path)?;
+    use sph_energy::run::three_d::{Run3d, abort_followers, run_3d_on};
+    let read = Case3d::from_file(path)
+        .map_err(anyhow::Error::from)
+        .and_then(|case| Ok((options_3d(out.force, &out.ckpt)?, case)));
+    let (opts, case) = match read {
+        Ok(r) => r,
+        Err(e) => {
+            comm.inspect(|c| abort_followers(*c));
+            return Err(e);
+        }
+    };
     let spec = Run3d::from_case(&case, !out.no_snapshots);
     let dir = out
         .out
         .clone()
         .unwrap_or_else(|| std::path::Path::new("runs").join(&case.name));
-    let opts = options_3d(out.force, &out.ckpt)?;
-    let s = run_3d(&case, &spec, &dir, &opts, &mut |line| eprintln!("{line}"))?;
+    let s = run_3d_on(&case, &spec, &dir, &opts, comm, &mut |line| {
+        eprintln!("{line}")
+    })?;
     print_3d(&dir, &s);
     Ok(())
 }
@@ -376,6 +412,20 @@ fn print_3d(out: &std::path::Path, s: &sph_energy::run::three_d::Summary3d) {
         s.max_residual,
         s.max_residual_internal
     );
+    if let Some(d) = &s.decomposition {
+        println!(
+            "  on {} ranks: imbalance max {:.1} % (mean {:.1} %), {} repartitions, rank 0 held {} \
+             particles and {} of halo, communication {:.1} s ({:.1} % of its stepping)",
+            d.ranks,
+            100.0 * d.max_imbalance,
+            100.0 * d.mean_imbalance,
+            d.repartitions,
+            d.own_particles,
+            d.halo_particles,
+            d.comm_seconds,
+            100.0 * d.comm_share
+        );
+    }
 }
 
 fn standing_wave(a: StandingWaveArgs) -> Result<()> {

@@ -204,6 +204,19 @@ mod mpi_comm {
         }
     }
 
+    /// A buffer of `n` bytes whose address is never 1 (an empty Vec's dangling address, which
+    /// Open MPI reads as MPI_IN_PLACE).
+    fn buffer(n: usize) -> Vec<u8> {
+        let mut b = Vec::with_capacity(n.max(1));
+        b.resize(n, 0);
+        b
+    }
+
+    /// `m` in a buffer of its own (see [`buffer`]).
+    fn held(m: Vec<u8>) -> Vec<u8> {
+        if m.capacity() == 0 { buffer(0) } else { m }
+    }
+
     fn displacements(counts: &[i32]) -> Vec<i32> {
         counts
             .iter()
@@ -226,9 +239,9 @@ mod mpi_comm {
             let counts: Vec<i32> = send.iter().map(|m| m.len() as i32).collect();
             let mut rcounts = vec![0i32; self.size()];
             self.world.all_to_all_into(&counts[..], &mut rcounts[..]);
-            let flat: Vec<u8> = send.concat();
+            let flat = held(send.concat());
             let (sd, rd) = (displacements(&counts), displacements(&rcounts));
-            let mut buf = vec![0u8; rcounts.iter().map(|&c| c as usize).sum()];
+            let mut buf = buffer(rcounts.iter().map(|&c| c as usize).sum());
             {
                 let s = Partition::new(&flat[..], &counts[..], &sd[..]);
                 let mut r = PartitionMut::new(&mut buf[..], &rcounts[..], &rd[..]);
@@ -240,11 +253,12 @@ mod mpi_comm {
                 .collect()
         }
         fn all_gather(&self, mine: Vec<u8>) -> Vec<Vec<u8>> {
+            let mine = held(mine);
             let n = mine.len() as i32;
             let mut counts = vec![0i32; self.size()];
             self.world.all_gather_into(&n, &mut counts[..]);
             let d = displacements(&counts);
-            let mut buf = vec![0u8; counts.iter().map(|&c| c as usize).sum()];
+            let mut buf = buffer(counts.iter().map(|&c| c as usize).sum());
             {
                 let mut r = PartitionMut::new(&mut buf[..], &counts[..], &d[..]);
                 self.world.all_gather_varcount_into(&mine[..], &mut r);
@@ -258,7 +272,7 @@ mod mpi_comm {
             let r = self.world.process_at_rank(0);
             let mut n = root.as_ref().map_or(0u64, |b| b.len() as u64);
             r.broadcast_into(&mut n);
-            let mut buf = root.unwrap_or_else(|| vec![0u8; n as usize]);
+            let mut buf = held(root.unwrap_or_else(|| buffer(n as usize)));
             r.broadcast_into(&mut buf[..]);
             buf
         }

@@ -207,6 +207,9 @@ pub struct Dist<'c, const D: usize> {
     pub slabs: Slabs,
     /// Re-partition past this imbalance (max/mean − 1).
     pub threshold: f64,
+    /// The imbalance just after the last cut (whole layers may allow no better): a cut again
+    /// waits until the imbalance has grown half a threshold past it.
+    floor: f64,
     ws: WorkspaceNd<D>,
     /// This step's halo: the own particles sent to each rank.
     send: Vec<Vec<usize>>,
@@ -265,6 +268,7 @@ impl<'c, const D: usize> Dist<'c, D> {
             comm: Timed { comm, seconds: 0.0 },
             slabs,
             threshold: DEFAULT_IMBALANCE,
+            floor: 0.0,
             ws: WorkspaceNd::default(),
             send: Vec::new(),
             merged: Vec::new(),
@@ -307,12 +311,14 @@ impl<'c, const D: usize> Dist<'c, D> {
     ) -> Result<(StepInfo, Option<(usize, f64)>), NeighbourError> {
         let started = std::time::Instant::now();
         self.migrate(local);
-        let imbalance = self.imbalance(local.state.len());
-        if imbalance > self.threshold {
+        let mut imbalance = self.imbalance(local.state.len());
+        if imbalance > self.threshold && imbalance > self.floor + 0.5 * self.threshold {
             let xs: Vec<f64> = local.state.pos.iter().map(|p| p[0]).collect();
             self.slabs = Slabs::cut(&mut self.comm, &xs, self.slabs.width);
             self.report.repartitions += 1;
             self.migrate(local);
+            imbalance = self.imbalance(local.state.len());
+            self.floor = imbalance;
         }
         let rule = rule_of(&self.scheme);
         let info = {

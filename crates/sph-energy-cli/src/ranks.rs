@@ -1,0 +1,52 @@
+//! `mpirun -np N sph-energy …` (the `mpi` feature): rank 0 runs the command over the ranks, the
+//! others follow it (`run` of a 3D case file, `resume` of a 3D run directory); any other command
+//! is refused on more than one rank, naming what runs there.
+
+use crate::args::{Cli, Command};
+use anyhow::{Result, bail};
+use sph_energy::comm::Comm;
+use sph_energy::run::three_d::{abort_followers, follow};
+
+/// The MPI universe where this process is one of several ranks; `None` alone (one rank, or no
+/// MPI launcher: the command runs as one process).
+pub fn universe() -> Result<Option<mpi::environment::Universe>> {
+    let Some((u, _)) = mpi::initialize_with_threading(mpi::Threading::Funneled) else {
+        bail!("MPI was initialised twice");
+    };
+    use mpi::traits::Communicator;
+    Ok((u.world().size() > 1).then_some(u))
+}
+
+/// The command on this rank of `comm`.
+pub fn dispatch(cli: Cli, comm: &dyn Comm) -> Result<()> {
+    if comm.rank() != 0 {
+        // a signal to the job (mpirun passes SIGINT/SIGTERM to every rank) is rank 0's to act
+        // on: it checkpoints with the others' particles, then tells them to stop
+        for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+            let _ = signal_hook::flag::register(
+                sig,
+                std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false)),
+            );
+        }
+        return Ok(follow(comm)?);
+    }
+    match cli.command {
+        Command::Run { case, out }
+            if std::fs::read_to_string(&case)
+                .is_ok_and(|t| sph_energy::case::three_d::is_3d(&t)) =>
+        {
+            crate::run_3d_case(&case, &out, Some(comm))
+        }
+        Command::Resume { dir, ckpt } if crate::is_3d_dir(&dir) => {
+            crate::resume_3d(&dir, &ckpt, Some(comm))
+        }
+        _ => {
+            abort_followers(comm);
+            bail!(
+                "on {} MPI ranks only `run` of a 3D case file and `resume` of a 3D run go over \
+                 the ranks (a 2D case and the other commands run on one process: without mpirun)",
+                comm.size()
+            )
+        }
+    }
+}

@@ -1,0 +1,102 @@
+//! `mpirun -np 2 sph-energy run CASE.toml` (the `mpi` feature, with the system's MPI launcher):
+//! a 3D case on 2 MPI ranks writes the files one process writes, byte for byte; a command that
+//! does not go over the ranks is refused on every rank, naming what does.
+#![cfg(feature = "mpi")]
+
+mod common;
+
+use common::{bin, tmp};
+
+/// `mpirun -np 2` of the binary, as root where the tests run as root (Open MPI asks for both
+/// variables; MPICH ignores them).
+fn mpirun() -> std::process::Command {
+    let mut c = std::process::Command::new("mpirun");
+    c.env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .args(["-np", "2"])
+        .arg(env!("CARGO_BIN_EXE_sph-energy"))
+        .args(["--threads", "1"]);
+    c
+}
+
+#[test]
+fn a_3d_case_on_two_mpi_ranks_writes_one_process_s_files() {
+    let d = tmp("mpi-3d");
+    let one = d.join("one");
+    let st = bin()
+        .args(["spheric2", "--per-column", "4", "--t-end", "0.04"])
+        .args(["--snapshot-interval", "0.02", "--out"])
+        .arg(&one)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    // the case spheric2 ran, run from its case file on one process and on two ranks
+    let case = one.join("case.toml");
+    let (a, b) = (d.join("a"), d.join("b"));
+    let st = bin()
+        .arg("run")
+        .arg(&case)
+        .arg("--out")
+        .arg(&a)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let st = mpirun()
+        .arg("run")
+        .arg(&case)
+        .arg("--out")
+        .arg(&b)
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&st.stdout);
+    assert!(
+        st.status.success(),
+        "{}{out}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    assert!(out.contains("on 2 ranks"), "{out}");
+    for f in [
+        "case.toml",
+        "energy.csv",
+        "gauges.csv",
+        "snapshots.pvd",
+        "snapshots/walls.vtu",
+        "snapshots/00000.vtu",
+        "snapshots/00001.vtu",
+        "snapshots/00002.vtu",
+    ] {
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(b.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["decomposition"]["ranks"], 2);
+    // a 2D case under mpirun: refused on every rank, nothing written
+    let c = d.join("still.toml");
+    std::fs::write(&c, common::still_tank()).unwrap();
+    let st = mpirun()
+        .arg("run")
+        .arg(&c)
+        .arg("--out")
+        .arg(d.join("2d"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&st.stderr);
+    assert!(
+        !st.status.success() && err.contains("go over the ranks"),
+        "{err}"
+    );
+    assert!(!d.join("2d").exists());
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -162,6 +162,12 @@ pub struct BenchArgs {
     /// step.
     #[arg(long)]
     pub walls: bool,
+    /// Time the domain decomposition of a 3D case (--case) over the ranks of the job
+    /// (`mpirun -np N sph-energy bench --mpi --case C.toml`; alone, one rank): the steps over
+    /// the ranks, the halo's share of a step, and on rank 0 the same steps on one process (the
+    /// strong scaling, and the check that the ranks gave its bits).
+    #[arg(long, requires = "case")]
+    pub mpi: bool,
 }
 
 #[derive(Args)]

@@ -6,6 +6,9 @@ use anyhow::Result;
 use sph_energy::bench::{BenchConfig, run_bench};
 
 pub fn bench(a: BenchArgs) -> Result<()> {
+    if a.mpi {
+        return bench_ranks(&a, &sph_energy::comm::Solo);
+    }
     if let Some(path) = &a.case {
         let text = std::fs::read_to_string(path)
             .map_err(|e| anyhow::anyhow!("reading {}: {e}", path.display()))?;
@@ -176,5 +179,38 @@ fn bench_3d(a: &BenchArgs, path: &std::path::Path) -> Result<()> {
             b as f64 / r.particles as f64
         );
     }
+    Ok(())
+}
+
+/// `bench --mpi`: the decomposition's steps of a 3D case over the ranks of `comm` (every rank
+/// calls it; rank 0 prints).
+pub fn bench_ranks(a: &BenchArgs, comm: &dyn sph_energy::comm::Comm) -> Result<()> {
+    let path = a.case.as_ref().expect("clap requires --case with --mpi");
+    let case = sph_energy::case::three_d::Case3d::from_file(path)?;
+    let Some(r) = sph_energy::bench::ranks::bench_ranks(&case, a.steps, comm)? else {
+        return Ok(());
+    };
+    if a.json {
+        say!("{}", serde_json::to_string(&r)?);
+        return Ok(());
+    }
+    say!(
+        "3D case {} on {} ranks x {} threads: {} particles, {} steps in {:.3} s ({:.3e} \
+         particle-steps/s per rank); halo {:.1} % of a step (rank 0: {} own, {} halo particles); \
+         one process {:.3} s: strong-scaling efficiency {:.1} %; bitwise the same: {}",
+        r.case,
+        r.ranks,
+        r.threads_per_rank,
+        r.particles,
+        r.steps,
+        r.wall_seconds,
+        r.particle_steps_per_second_per_rank,
+        100.0 * r.halo_share,
+        r.own_particles,
+        r.halo_particles,
+        r.one_process_wall_seconds,
+        100.0 * r.strong_efficiency,
+        r.bitwise_equal
+    );
     Ok(())
 }

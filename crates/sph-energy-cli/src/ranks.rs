@@ -19,6 +19,12 @@ pub fn universe() -> Result<Option<mpi::environment::Universe>> {
 
 /// The command on this rank of `comm`.
 pub fn dispatch(cli: Cli, comm: &dyn Comm) -> Result<()> {
+    if let Command::Bench(a) = &cli.command
+        && a.mpi
+    {
+        // every rank takes the bench's steps (no rank 0 driving)
+        return crate::bench::bench_ranks(a, comm);
+    }
     if comm.rank() != 0 {
         // a signal to the job (mpirun passes SIGINT/SIGTERM to every rank) is rank 0's to act
         // on: it checkpoints with the others' particles, then tells them to stop

@@ -3,6 +3,7 @@
 //! report. Optional parts: the cost of the bitwise-reproducible reduction, the diagnostics' share
 //! of a run, and the parallel efficiency measured in one process ([`scaling`]).
 
+pub mod ranks;
 mod scaling;
 pub mod three_d;
 

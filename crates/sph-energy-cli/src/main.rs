@@ -412,7 +412,7 @@ fn print_3d(out: &std::path::Path, s: &sph_energy::run::three_d::Summary3d) {
         s.max_residual,
         s.max_residual_internal
     );
-    if let Some(d) = &s.decomposition {
+    if let Some(d) = &s.ranks {
         println!(
             "  on {} ranks: imbalance max {:.1} % (mean {:.1} %), {} repartitions, rank 0 held {} \
              particles and {} of halo, communication {:.1} s ({:.1} % of its stepping)",

@@ -81,7 +81,7 @@ fn a_3d_case_on_two_mpi_ranks_writes_one_process_s_files() {
     }
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(b.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(s["decomposition"]["ranks"], 2);
+    assert_eq!(s["ranks"]["ranks"], 2);
     // a 2D case under mpirun: refused on every rank, nothing written
     let c = d.join("still.toml");
     std::fs::write(&c, common::still_tank()).unwrap();

@@ -192,11 +192,11 @@ fn a_3d_run_over_ranks_writes_one_process_s_files_and_resumes_on_another_count()
         same(&out);
         assert_eq!((s.steps, s.pairs), (one.steps, one.pairs));
         assert_eq!(s.end, one.end);
-        let d = s.decomposition.unwrap();
+        let d = s.ranks.unwrap();
         assert_eq!(d.ranks, n);
         assert!(d.halo_particles > 0 && d.own_particles < s.particles);
         let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
-        assert!(text.contains("\"decomposition\"") && text.contains("comm_seconds"));
+        assert!(text.contains("\"ranks\"") && text.contains("comm_seconds"));
     }
     // stopped after its first step on 3 ranks, resumed on 2 with its end time raised
     let parts = dir.join("parts");
@@ -236,5 +236,86 @@ fn a_3d_run_over_ranks_writes_one_process_s_files_and_resumes_on_another_count()
         "{e}"
     );
     assert!(!ok);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Every file under `dir` (relative paths), sorted.
+fn files_under(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                todo.push(p);
+            } else {
+                out.push(p.strip_prefix(dir).unwrap().to_path_buf());
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// The dam break of cases/dam_break.toml (dummy walls, δ-SPH; at H/Δx 20, to t = 1.2) on 2
+/// and 3 thread ranks writes every file the plain form writes on one process, byte for byte
+/// (summary.json but for its wall-clock figures and the ranks' report).
+#[test]
+fn on_2_and_3_ranks_the_2d_dam_break_writes_one_process_s_files() {
+    use sph_energy::run::{Quiet, RunConfig, run_on};
+    let dir = std::env::temp_dir().join(format!("sph-energy-ranks2d-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut case = sph_energy::case::Case::from_file(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/dam_break.toml"),
+    )
+    .unwrap();
+    case.particles.dx *= 2.0;
+    case.time.t_end = 1.2;
+    case.time.snapshot_interval = 0.4;
+    let cfg = |name: &str| RunConfig {
+        plain: true,
+        ..RunConfig::new(dir.join(name))
+    };
+    let one_cfg = cfg("one");
+    let one = run_on(&case, &one_cfg, &mut Quiet, None).unwrap();
+    // the flow has moved: the front crossed slabs
+    assert!(one.steps > 100, "{}", one.steps);
+    let files = files_under(&dir.join("one"));
+    assert!(files.iter().any(|f| f.ends_with("energy.csv")));
+    assert!(
+        files
+            .iter()
+            .filter(|f| f.extension().is_some_and(|e| e == "vtu"))
+            .count()
+            >= 3
+    );
+    let timeless = |s: &sph_energy::records::Summary| {
+        let mut s = s.clone();
+        (
+            s.wall_seconds,
+            s.particle_steps_per_second,
+            s.pair_interactions_per_second,
+        ) = (0.0, 0.0, 0.0);
+        s.ranks = None;
+        s
+    };
+    for n in [2, 3] {
+        let c = cfg(&format!("ranks{n}"));
+        let (s, ok) = over_ranks(n, |comm| run_on(&case, &c, &mut Quiet, Some(comm)));
+        let s = s.unwrap();
+        assert!(ok);
+        assert_eq!(files_under(&c.out_dir), files);
+        for f in files.iter().filter(|f| !f.ends_with("summary.json")) {
+            let (a, b) = (dir.join("one").join(f), c.out_dir.join(f));
+            assert_eq!(
+                std::fs::read(a).unwrap(),
+                std::fs::read(b).unwrap(),
+                "{f:?}"
+            );
+        }
+        assert_eq!(timeless(&s), timeless(&one));
+        let r = s.ranks.unwrap();
+        assert!(r.ranks == n && r.halo_particles > 0 && r.max_imbalance >= 0.0);
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -22,7 +22,7 @@ use crate::neighbours::{CELLS_PER_SUPPORT, NeighbourError};
 use crate::particles::{RigState, State, Vector};
 use crate::scheme::Powers;
 use crate::scheme::nd::{Part, PowersSum, SchemeNd, WorkspaceNd, lower_corner};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Layers of the slabs' grid along x (a third of the support each) a halo reaches beyond a
 /// slab: two supports, one layer for the floor of a layer's index and one for a step's motion
@@ -169,7 +169,7 @@ impl<const D: usize> Local<D> {
 }
 
 /// How the decomposition went (summary.json).
-#[derive(Debug, Clone, Default, Serialize, PartialEq)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
 pub struct DecompositionReport {
     pub ranks: usize,
     /// Cuts of the slabs after the first.

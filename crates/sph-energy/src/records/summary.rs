@@ -47,6 +47,10 @@ pub struct Summary {
     /// What the packing did before t = 0 (absent without `[packing]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub packing: Option<crate::packing::PackingReport>,
+    /// A run over the ranks of a domain decomposition: their count, the imbalance, the halo and
+    /// the communication time (absent for one process).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ranks: Option<crate::integrator::dist::DecompositionReport>,
 }
 
 /// What a moving tank did over a run (docs/theory.md §10), from the rows of energy.csv.

@@ -13,6 +13,7 @@ pub mod dir;
 mod driver;
 mod gauges;
 pub mod health;
+pub mod ranks;
 mod rows;
 pub mod three_d;
 
@@ -98,6 +99,8 @@ pub enum RunError {
     App(#[from] crate::apps::AppError),
     #[error("a run over ranks: {0}")]
     Ranks(String),
+    #[error("{0}")]
+    Backend(String),
     #[error("reading {path}: {source}")]
     Read {
         path: String,
@@ -211,6 +214,9 @@ pub struct RunConfig {
     pub keep_awake: bool,
     /// Replace an earlier run's files in `out_dir` (otherwise a new run refuses them).
     pub force: bool,
+    /// Take the steps in the plain n-dimensional form (the reference of a run over ranks, which
+    /// takes it too) instead of the vectorised passes.
+    pub plain: bool,
 }
 
 impl RunConfig {
@@ -225,6 +231,7 @@ impl RunConfig {
             simd: SimdForm::Auto,
             keep_awake: true,
             force: false,
+            plain: false,
         }
     }
 }
@@ -236,9 +243,33 @@ pub const LAST_GOOD: &str = "last_good.vtu";
 
 /// Run `case` to its end time, writing into `cfg.out_dir`.
 pub fn run(case: &Case, cfg: &RunConfig, obs: &mut dyn Observer) -> Result<Summary, RunError> {
-    crate::resources::check_here(&case.size_phrase(), case.run_bytes())?;
-    let mut d = Driver::fresh(case, cfg, obs)?;
-    d.run(obs)?;
+    run_on(case, cfg, obs, None)
+}
+
+/// [`run`] as rank 0 of `comm` (the others [`ranks::follow`] it) in the plain form, or as one
+/// process without (the plain form with `cfg.plain`).
+pub fn run_on(
+    case: &Case,
+    cfg: &RunConfig,
+    obs: &mut dyn Observer,
+    comm: Option<&dyn crate::comm::Comm>,
+) -> Result<Summary, RunError> {
+    let d = crate::resources::check_here(&case.size_phrase(), case.run_bytes())
+        .map_err(RunError::from)
+        .and_then(|_| Driver::fresh(case, cfg, obs));
+    let mut d = match d {
+        Ok(d) => d,
+        Err(e) => {
+            if let Some(c) = comm {
+                ranks::abort_followers(c);
+            }
+            return Err(e);
+        }
+    };
+    d.use_stepper(cfg.plain, comm)?;
+    let r = d.run(obs);
+    d.stop_ranks();
+    r?;
     d.finish()
 }
 
@@ -247,8 +278,29 @@ pub fn run(case: &Case, cfg: &RunConfig, obs: &mut dyn Observer) -> Result<Summa
 /// [`checkpoint_options`]). The particles, the rows of energy.csv and summary.json (but for its
 /// wall-clock figures) are bitwise those of an uninterrupted run.
 pub fn resume(dir: &Path, cfg: &RunConfig, obs: &mut dyn Observer) -> Result<Summary, RunError> {
-    let mut d = Driver::resume(dir, cfg)?;
-    d.run(obs)?;
+    resume_on(dir, cfg, obs, None)
+}
+
+/// [`resume`] as rank 0 of `comm` (any number of ranks), or as one process without.
+pub fn resume_on(
+    dir: &Path,
+    cfg: &RunConfig,
+    obs: &mut dyn Observer,
+    comm: Option<&dyn crate::comm::Comm>,
+) -> Result<Summary, RunError> {
+    let mut d = match Driver::resume(dir, cfg) {
+        Ok(d) => d,
+        Err(e) => {
+            if let Some(c) = comm {
+                ranks::abort_followers(c);
+            }
+            return Err(e);
+        }
+    };
+    d.use_stepper(cfg.plain, comm)?;
+    let r = d.run(obs);
+    d.stop_ranks();
+    r?;
     d.finish()
 }
 

@@ -8,14 +8,18 @@ use super::health::{monitors, settling_time};
 use super::rows::{decomposition_summary, energy_row};
 use super::{CHECKPOINT, CheckpointEvery, Observer, RunConfig, RunError, io_err};
 use crate::case::{Case, Setup};
+use crate::comm::Comm;
 use crate::diagnostics::Diagnostics;
 use crate::diagnostics::energy::{Energies, EnergyOrigin, EnergyScale};
 use crate::integrator::Rk4;
+use crate::integrator::nd::StagesNd;
 use crate::neighbours::CellList;
 use crate::output::{CsvSeries, atomic_write};
 use crate::particles::State;
 use crate::records::{EnergyRow, FinalEnergies, Losses, Summary};
+use crate::run::ranks::{Ranks, StartCase, abort_followers};
 use crate::scheme::Workspace;
+use crate::scheme::nd::{SchemeNd, WorkspaceNd};
 use std::path::Path;
 use std::time::Instant;
 
@@ -131,6 +135,8 @@ pub(super) struct Driver<'c> {
     /// stepping one, so that a snapshot leaves the steps untouched).
     snap_ws: Workspace,
     rk: Rk4,
+    /// Where the steps are taken: the vectorised passes, the plain form, or the ranks.
+    stepper: Stepper<'c>,
     diag: Diagnostics,
     /// Time of the state the diagnostics hold.
     diag_t: f64,
@@ -146,6 +152,22 @@ pub(super) struct Driver<'c> {
     next_checkpoint_t: f64,
     /// The run directory's lock, held for the whole run.
     _lock: DirLock,
+}
+
+/// Where a 2D run's steps are taken.
+pub(super) enum Stepper<'c> {
+    /// The vectorised passes (`integrator::Cpu`), the default.
+    Fast,
+    /// The plain n-dimensional form on this process (`--plain`): the reference of a run over
+    /// ranks.
+    Plain {
+        scheme: Box<SchemeNd<2>>,
+        ws: Box<WorkspaceNd<2>>,
+        stages: Box<StagesNd<2>>,
+    },
+    /// The plain form over the ranks of a domain decomposition (the whole state gathered on
+    /// rank 0 at every step, for the health checks).
+    Ranks(Box<Ranks<'c, 2>>),
 }
 
 /// The header of the case's energy.csv (the column groups its tables call for).
@@ -225,6 +247,7 @@ impl<'c> Driver<'c> {
             ws: Workspace::default(),
             snap_ws: Workspace::default(),
             rk: Rk4::new(cfg.keep_awake),
+            stepper: Stepper::Fast,
             diag: Diagnostics::default(),
             diag_t: f64::NAN,
             csv,
@@ -383,6 +406,55 @@ impl<'c> Driver<'c> {
         Ok(d)
     }
 
+    /// Take the steps in the plain form (`plain`), or over the ranks of `comm` (rank 0 starting
+    /// the others at the driver's state).
+    pub(super) fn use_stepper(
+        &mut self,
+        plain: bool,
+        comm: Option<&'c dyn Comm>,
+    ) -> Result<(), RunError> {
+        if !plain && comm.is_none() {
+            return Ok(());
+        }
+        let nd = SchemeNd::plain_of(&self.setup.scheme).map_err(RunError::Backend);
+        let nd = match (nd, comm) {
+            (Ok(nd), _) => nd,
+            (Err(e), Some(c)) => {
+                abort_followers(c);
+                return Err(e);
+            }
+            (Err(e), None) => return Err(e),
+        };
+        self.stepper = match comm {
+            None => Stepper::Plain {
+                scheme: Box::new(nd),
+                ws: Box::default(),
+                stages: Box::default(),
+            },
+            Some(c) => {
+                let books = (crate::integrator::dist::DEFAULT_IMBALANCE, self.book.steps);
+                let start = StartCase::TwoD(&self.case);
+                Stepper::Ranks(Box::new(Ranks::start(c, &nd, start, &self.state, books)?))
+            }
+        };
+        Ok(())
+    }
+
+    /// The other ranks told the run is over (a run over ranks).
+    pub(super) fn stop_ranks(&mut self) {
+        if let Stepper::Ranks(r) = &mut self.stepper {
+            r.stop();
+        }
+    }
+
+    /// How the decomposition went (a run over ranks).
+    pub(super) fn ranks_report(&self) -> Option<crate::integrator::dist::DecompositionReport> {
+        match &self.stepper {
+            Stepper::Ranks(r) => Some(r.report()),
+            _ => None,
+        }
+    }
+
     pub(super) fn run(&mut self, obs: &mut dyn Observer) -> Result<(), RunError> {
         while self.state.t < self.t_end() - self.eps_t() {
             self.step(obs)?;
@@ -447,6 +519,7 @@ impl<'c> Driver<'c> {
             tank,
             losses: Some(losses),
             packing: self.packing_report()?,
+            ranks: self.ranks_report(),
         };
         let sum_path = self.dir().join("summary.json");
         atomic_write(

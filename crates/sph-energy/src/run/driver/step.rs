@@ -1,7 +1,7 @@
 //! One step of the run: the RK4 step and its failures, the health policy, the step's books,
 //! the energy rows; and what happens between steps (checkpoints, interruption).
 
-use super::Driver;
+use super::{Driver, Stepper};
 use crate::case::{Action, HealthSpec, MAX_STEPS};
 use crate::diagnostics::dissipation::Convention;
 use crate::integrator::StepInfo;
@@ -61,13 +61,20 @@ impl Driver<'_> {
     /// state kept (a tank motion that is not finite is named as the cause).
     fn advance(&mut self, dt_max: f64, step_no: u64) -> Result<StepInfo, RunError> {
         self.prev.clone_from(&self.state);
-        let result = self.rk.step(
-            &self.setup.scheme,
-            &mut self.ws,
-            &mut self.state,
-            &self.setup.control,
-            dt_max,
-        );
+        let ctl = &self.setup.control;
+        let result = match &mut self.stepper {
+            Stepper::Fast => self.rk.step(
+                &self.setup.scheme,
+                &mut self.ws,
+                &mut self.state,
+                ctl,
+                dt_max,
+            ),
+            Stepper::Plain { scheme, ws, stages } => {
+                crate::integrator::nd::step(scheme, ws, stages, &mut self.state, ctl, dt_max)
+            }
+            Stepper::Ranks(r) => r.step(&mut self.state, ctl, dt_max, true).map(|s| s.0),
+        };
         // a tank motion that is not finite is named as the cause, rather than the particles it
         // carries (at the step's start, its stages and its end)
         let tank_fault = |d: &Self| {

@@ -10,7 +10,8 @@ mod engine;
 mod rows;
 mod saved;
 
-pub use engine::{abort_followers, follow};
+pub use super::ranks::{abort_followers, follow};
+pub(crate) use engine::control;
 
 use super::dir::{self, DirLock};
 use super::{CHECKPOINT, CheckpointEvery, RunError};
@@ -94,7 +95,7 @@ pub struct Summary3d {
     /// A run over the ranks of a domain decomposition: their count, the imbalance, the halo and
     /// the communication time (absent for one process).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub decomposition: Option<DecompositionReport>,
+    pub ranks: Option<DecompositionReport>,
 }
 
 impl Run3d {
@@ -638,7 +639,7 @@ impl Driver3d<'_> {
             max_residual: b.max_res,
             max_residual_internal: b.max_res_i,
             max_residual_lab: b.max_res_lab,
-            decomposition: self.engine.report(),
+            ranks: self.engine.report(),
         };
         let path = self.out.join("summary.json");
         let text = serde_json::to_string_pretty(&summary).expect("the summary serialises");

@@ -10,6 +10,7 @@
 //! bitwise the same for any thread count, and a rank of a domain decomposition that holds a
 //! particle's neighbours gives its rates and its share of the sums bit for bit ([`Part`]).
 
+mod plain;
 mod sum;
 
 pub use sum::PowersSum;

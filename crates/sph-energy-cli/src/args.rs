@@ -119,6 +119,12 @@ pub struct CheckpointArgs {
     /// health check stops the run.
     #[arg(long, value_name = "INTERVAL")]
     pub checkpoint_every: Option<CheckpointEvery>,
+    /// A 2D case: take the steps in the plain n-dimensional form (the dummy walls of the box and
+    /// δ-SPH only) instead of the vectorised passes: the one-process reference of a run over MPI
+    /// ranks, which takes it too (its files are this run's, byte for byte). Resume such a run
+    /// with --plain.
+    #[arg(long)]
+    pub plain: bool,
 }
 
 #[derive(Args)]

@@ -121,7 +121,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                 note!("[sph-energy] {line}");
             }
             c.build()?; // validate before creating any output
-            runs::execute(&c, &out)?;
+            runs::execute(&c, &out, None)?;
         }
         Command::Sweep(a) => sweep::sweep(a)?,
         Command::Converge(c) => sweep::converge(c)?,
@@ -164,7 +164,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             if is_3d_dir(&dir) {
                 return resume_3d(&dir, &ckpt, None);
             }
-            runs::resume_run(&dir, &ckpt)?;
+            runs::resume_run(&dir, &ckpt, None)?;
         }
         Command::Analyse { dir } => analyse(&dir)?,
         Command::StandingWave(a) => standing_wave(a)?,
@@ -469,6 +469,6 @@ fn standing_wave(a: StandingWaveArgs) -> Result<()> {
             return Ok(());
         }
     }
-    runs::execute(&case, &a.out)?;
+    runs::execute(&case, &a.out, None)?;
     Ok(())
 }

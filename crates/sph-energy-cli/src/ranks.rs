@@ -1,6 +1,7 @@
 //! `mpirun -np N sph-energy …` (the `mpi` feature): rank 0 runs the command over the ranks, the
-//! others follow it (`run` of a 3D case file, `resume` of a 3D run directory); any other command
-//! is refused on more than one rank, naming what runs there.
+//! others follow it (`run` of a case file, `resume` of a run directory: a 2D case in the plain
+//! form; `bench --mpi` on every rank); any other command is refused on more than one rank,
+//! naming what runs there.
 
 use crate::args::{Cli, Command};
 use anyhow::{Result, bail};
@@ -46,11 +47,25 @@ pub fn dispatch(cli: Cli, comm: &dyn Comm) -> Result<()> {
         Command::Resume { dir, ckpt } if crate::is_3d_dir(&dir) => {
             crate::resume_3d(&dir, &ckpt, Some(comm))
         }
+        // a 2D case in the plain form (its box's dummy walls and δ-SPH; refused otherwise)
+        Command::Run { case, out } => {
+            let c = match sph_energy::case::Case::from_file(&case) {
+                Ok(c) => c,
+                Err(e) => {
+                    abort_followers(comm);
+                    return Err(e.into());
+                }
+            };
+            crate::runs::execute(&c, &out, Some(comm)).map(|_| ())
+        }
+        Command::Resume { dir, ckpt } => {
+            crate::runs::resume_run(&dir, &ckpt, Some(comm)).map(|_| ())
+        }
         _ => {
             abort_followers(comm);
             bail!(
-                "on {} MPI ranks only `run` of a 3D case file and `resume` of a 3D run go over \
-                 the ranks (a 2D case and the other commands run on one process: without mpirun)",
+                "on {} MPI ranks only `run` of a case file, `resume` of a run and `bench --mpi` \
+                 go over the ranks (the other commands run on one process: without mpirun)",
                 comm.size()
             )
         }

@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use sph_energy::case::Case;
 use sph_energy::lanes::SimdForm;
 use sph_energy::records::Summary;
-use sph_energy::run::{RunConfig, resume, run};
+use sph_energy::run::RunConfig;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
@@ -105,7 +105,11 @@ fn threads_phrase() -> String {
     }
 }
 
-pub fn execute(case: &Case, out: &OutArgs) -> Result<Summary> {
+pub fn execute(
+    case: &Case,
+    out: &OutArgs,
+    comm: Option<&dyn sph_energy::comm::Comm>,
+) -> Result<Summary> {
     let dir = out
         .out
         .clone()
@@ -125,9 +129,10 @@ pub fn execute(case: &Case, out: &OutArgs) -> Result<Summary> {
         simd: simd_form(),
         keep_awake: keep_awake(),
         force: out.force,
+        plain: out.ckpt.plain || comm.is_some(),
         ..RunConfig::new(dir.clone())
     };
-    let result = run(case, &cfg, &mut obs);
+    let result = sph_energy::run::run_on(case, &cfg, &mut obs, comm);
     if let Some(b) = &obs.bar {
         b.finish_and_clear();
     }
@@ -145,7 +150,11 @@ pub fn execute(case: &Case, out: &OutArgs) -> Result<Summary> {
     Ok(summary)
 }
 
-pub fn resume_run(dir: &std::path::Path, ckpt: &CheckpointArgs) -> Result<Summary> {
+pub fn resume_run(
+    dir: &std::path::Path,
+    ckpt: &CheckpointArgs,
+    comm: Option<&dyn sph_energy::comm::Comm>,
+) -> Result<Summary> {
     let (t, step, snapshots, decomposition) = sph_energy::run::checkpoint_options(dir)
         .with_context(|| format!("resume {}", dir.display()))?;
     let case = Case::from_file(&dir.join("case.toml"))
@@ -164,10 +173,11 @@ pub fn resume_run(dir: &std::path::Path, ckpt: &CheckpointArgs) -> Result<Summar
         interrupt: Some(interrupt_flag()?),
         simd: simd_form(),
         keep_awake: keep_awake(),
+        plain: ckpt.plain || comm.is_some(),
         ..RunConfig::new(dir)
     };
     let mut obs = CliProgress::new();
-    let result = resume(dir, &cfg, &mut obs);
+    let result = sph_energy::run::resume_on(dir, &cfg, &mut obs, comm);
     if let Some(b) = &obs.bar {
         b.finish_and_clear();
     }

@@ -23,8 +23,8 @@ pub(crate) fn control(scheme: &SchemeNd<3>, spec: &Run3d) -> TimeStepControl {
 /// A 3D run's stepping.
 pub(super) enum Engine<'c> {
     Local {
-        ws: WorkspaceNd<3>,
-        stages: StagesNd<3>,
+        ws: Box<WorkspaceNd<3>>,
+        stages: Box<StagesNd<3>>,
     },
     Ranks(Box<Ranks<'c, 3>>),
 }
@@ -32,8 +32,8 @@ pub(super) enum Engine<'c> {
 impl<'c> Engine<'c> {
     pub(super) fn local() -> Self {
         Engine::Local {
-            ws: WorkspaceNd::default(),
-            stages: StagesNd::default(),
+            ws: Box::default(),
+            stages: Box::default(),
         }
     }
 

@@ -94,7 +94,11 @@ fn real_main(cli: Cli) -> Result<()> {
     // threads waiting for work between passes only where each has a core of its own
     runs::set_keep_awake(!cli.no_spin && threads <= cores);
     #[cfg(feature = "mpi")]
-    if let Some(universe) = ranks::universe()? {
+    if let Some((universe, on_node)) = ranks::universe()? {
+        // each rank's share of the node's cores unless --threads says
+        if cli.threads.is_none() {
+            pool = pool.num_threads((cores / on_node).max(1));
+        }
         // MPI is called from this thread only: the passes' loops go to the global pool
         pool.build_global().context("setting up the thread pool")?;
         let comm = sph_energy::comm::Mpi::new(&universe);

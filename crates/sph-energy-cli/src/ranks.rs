@@ -8,14 +8,19 @@ use anyhow::{Result, bail};
 use sph_energy::comm::Comm;
 use sph_energy::run::three_d::{abort_followers, follow};
 
-/// The MPI universe where this process is one of several ranks; `None` alone (one rank, or no
-/// MPI launcher: the command runs as one process).
-pub fn universe() -> Result<Option<mpi::environment::Universe>> {
+/// The MPI universe where this process is one of several ranks, with the number of ranks on
+/// this node; `None` alone (one rank, or no MPI launcher: the command runs as one process).
+pub fn universe() -> Result<Option<(mpi::environment::Universe, usize)>> {
     let Some((u, _)) = mpi::initialize_with_threading(mpi::Threading::Funneled) else {
         bail!("MPI was initialised twice");
     };
     use mpi::traits::Communicator;
-    Ok((u.world().size() > 1).then_some(u))
+    let world = u.world();
+    if world.size() == 1 {
+        return Ok(None);
+    }
+    let node = world.split_shared(world.rank()).size() as usize;
+    Ok(Some((u, node)))
 }
 
 /// The command on this rank of `comm`.

@@ -299,8 +299,11 @@ fn on_2_and_3_ranks_the_2d_dam_break_writes_one_process_s_files() {
         s.ranks = None;
         s
     };
-    for n in [2, 3] {
-        let c = cfg(&format!("ranks{n}"));
+    for (n, imbalance) in [(2, None), (3, Some(0.02))] {
+        let c = RunConfig {
+            imbalance,
+            ..cfg(&format!("ranks{n}"))
+        };
         let (s, ok) = over_ranks(n, |comm| run_on(&case, &c, &mut Quiet, Some(comm)));
         let s = s.unwrap();
         assert!(ok);
@@ -316,6 +319,39 @@ fn on_2_and_3_ranks_the_2d_dam_break_writes_one_process_s_files() {
         assert_eq!(timeless(&s), timeless(&one));
         let r = s.ranks.unwrap();
         assert!(r.ranks == n && r.halo_particles > 0 && r.max_imbalance >= 0.0);
+        // the collapsing column moves the particles along x: the balance holds, the slabs cut
+        // again past the threshold
+        assert!(r.max_imbalance < 0.2, "{n} ranks: {r:?}");
+        if imbalance.is_some() {
+            assert!(r.repartitions > 0, "{n} ranks: {r:?}");
+        }
+    }
+    // stopped after its first step on 3 ranks, resumed on 2: the same files
+    let parts = RunConfig {
+        interrupt: Some(std::sync::Arc::new(std::sync::atomic::AtomicBool::new(
+            true,
+        ))),
+        checkpoint_every: Some(sph_energy::run::CheckpointEvery::Simulated(0.3)),
+        ..cfg("parts")
+    };
+    let (e, ok) = over_ranks(3, |comm| run_on(&case, &parts, &mut Quiet, Some(comm)));
+    assert!(e.is_err() && ok, "{e:?}");
+    let again = RunConfig {
+        checkpoint_every: Some(sph_energy::run::CheckpointEvery::Simulated(0.3)),
+        ..cfg("parts")
+    };
+    let (s, ok) = over_ranks(2, |comm| {
+        sph_energy::run::resume_on(&again.out_dir, &again, &mut Quiet, Some(comm))
+    });
+    assert!(ok);
+    assert_eq!(timeless(&s.unwrap()), timeless(&one));
+    for f in files.iter().filter(|f| !f.ends_with("summary.json")) {
+        let (a, b) = (dir.join("one").join(f), again.out_dir.join(f));
+        assert_eq!(
+            std::fs::read(a).unwrap(),
+            std::fs::read(b).unwrap(),
+            "{f:?}"
+        );
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

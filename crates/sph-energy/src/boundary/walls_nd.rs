@@ -104,6 +104,23 @@ fn for_each_product<const D: usize, T: Copy>(coords: &[Vec<T>; D], mut f: impl F
 }
 
 impl<const D: usize> WallsNd<D> {
+    /// The wall particles with `lo ≤ x ≤ hi`, in their order, every surface kept (a rank's share
+    /// of the walls in a domain decomposition; the contact repulsion sees every surface).
+    pub fn within_x(&self, lo: f64, hi: f64) -> WallsNd<D> {
+        let keep: Vec<usize> = (0..self.pos.len())
+            .filter(|&i| self.pos[i][0] >= lo && self.pos[i][0] <= hi)
+            .collect();
+        WallsNd {
+            pos: keep.iter().map(|&i| self.pos[i]).collect(),
+            vol: keep.iter().map(|&i| self.vol[i]).collect(),
+            no_slip: keep.iter().map(|&i| self.no_slip[i]).collect(),
+            wall: keep.iter().map(|&i| self.wall[i]).collect(),
+            solids: self.solids.clone(),
+            planes: self.planes.clone(),
+            dx: self.dx,
+        }
+    }
+
     /// Layers of wall particles that fill the kernel support (depth ≥ support − Δx/2).
     pub fn layers_for(support: f64, dx: f64) -> usize {
         (support / dx).ceil() as usize

@@ -202,7 +202,10 @@ enum Source {
 
 /// The decomposition's backend state on one rank (see the module's doc).
 pub struct Dist<'c, const D: usize> {
+    /// The scheme with this rank's share of the wall particles ([`Dist::share_walls`]).
     pub scheme: SchemeNd<D>,
+    /// Every wall particle.
+    all_walls: Option<std::sync::Arc<crate::boundary::walls_nd::WallsNd<D>>>,
     comm: Timed<'c>,
     pub slabs: Slabs,
     /// Re-partition past this imbalance (max/mean − 1).
@@ -263,7 +266,9 @@ impl<'c, const D: usize> Dist<'c, D> {
             .filter(|&i| slabs.owner(whole.pos[i][0]) == me)
             .collect();
         let local = Local::select(whole, index);
-        let d = Dist {
+        let all_walls = scheme.walls.clone();
+        let mut d = Dist {
+            all_walls,
             scheme,
             comm: Timed { comm, seconds: 0.0 },
             slabs,
@@ -291,7 +296,26 @@ impl<'c, const D: usize> Dist<'c, D> {
                 ..Default::default()
             },
         };
+        d.share_walls();
         (d, local)
+    }
+
+    /// This rank's wall particles: those within a support and three layers of its slab along x
+    /// (a wall particle in reach of an own particle, wherever a step takes it, is among them;
+    /// their order is the whole's, so the ghosts' order is too).
+    fn share_walls(&mut self) {
+        let Some(all) = &self.all_walls else { return };
+        let (me, s) = (self.comm.comm.rank(), &self.slabs);
+        let margin = self.scheme.kernel.support() + 3.0 * s.width;
+        let lo = match s.first[me] {
+            0 => f64::NEG_INFINITY,
+            f => s.x0 + f as f64 * s.width - margin,
+        };
+        let hi = match s.first[me + 1] {
+            usize::MAX => f64::INFINITY,
+            f => s.x0 + f as f64 * s.width + margin,
+        };
+        self.scheme.walls = Some(std::sync::Arc::new(all.within_x(lo, hi)));
     }
 
     /// The communication time so far (seconds).
@@ -316,6 +340,7 @@ impl<'c, const D: usize> Dist<'c, D> {
             let xs: Vec<f64> = local.state.pos.iter().map(|p| p[0]).collect();
             self.slabs = Slabs::cut(&mut self.comm, &xs, self.slabs.width);
             self.report.repartitions += 1;
+            self.share_walls();
             self.migrate(local);
             imbalance = self.imbalance(local.state.len());
             self.floor = imbalance;

@@ -217,6 +217,9 @@ pub struct RunConfig {
     /// Take the steps in the plain n-dimensional form (the reference of a run over ranks, which
     /// takes it too) instead of the vectorised passes.
     pub plain: bool,
+    /// Over ranks: cut the slabs again when the largest rank's particles exceed the mean by
+    /// this fraction (default [`crate::integrator::dist::DEFAULT_IMBALANCE`]).
+    pub imbalance: Option<f64>,
 }
 
 impl RunConfig {
@@ -232,6 +235,7 @@ impl RunConfig {
             keep_awake: true,
             force: false,
             plain: false,
+            imbalance: None,
         }
     }
 }

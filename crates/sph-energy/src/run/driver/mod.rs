@@ -432,7 +432,9 @@ impl<'c> Driver<'c> {
                 stages: Box::default(),
             },
             Some(c) => {
-                let books = (crate::integrator::dist::DEFAULT_IMBALANCE, self.book.steps);
+                let threshold =
+                    (self.cfg.imbalance).unwrap_or(crate::integrator::dist::DEFAULT_IMBALANCE);
+                let books = (threshold, self.book.steps);
                 let start = StartCase::TwoD(&self.case);
                 Stepper::Ranks(Box::new(Ranks::start(c, &nd, start, &self.state, books)?))
             }

@@ -1,5 +1,5 @@
 //! The domain decomposition ([`sph_energy::integrator::dist`]) gives the bits of one process:
-//! SPHERIC test 2's dam break (walls, the box, δ-SPH) stepped on 1, 2 and 3 ranks (threads of
+//! SPHERIC test 2's dam break (walls, the box, δ-SPH) stepped on 1, 2, 3 and 4 ranks (threads of
 //! this process as ranks) against the single-process backend, state, integrals and step lengths
 //! compared bit for bit, with particles crossing between slabs and the slabs cut again.
 
@@ -84,7 +84,7 @@ fn ranks(
 }
 
 #[test]
-fn on_1_2_and_3_ranks_a_3d_dam_break_keeps_the_bits_of_one_process() {
+fn on_1_to_4_ranks_a_3d_dam_break_keeps_the_bits_of_one_process() {
     let case = Spheric2 {
         per_column: 5,
         ..Spheric2::default()
@@ -105,7 +105,7 @@ fn on_1_2_and_3_ranks_a_3d_dam_break_keeps_the_bits_of_one_process() {
         .map(|(a, b)| (a[0] - b[0]).abs())
         .fold(0.0, f64::max);
     assert!(moved > 0.05, "{moved}");
-    for (n, threshold) in [(1, 0.1), (2, 0.1), (3, 0.0)] {
+    for (n, threshold) in [(1, 0.1), (2, 0.1), (3, 0.0), (4, 0.1)] {
         let (got, gdts, rep, halo) = ranks(&scheme, &start, n, steps, every, threshold);
         assert_eq!(gdts, dts, "step lengths on {n} ranks");
         for (k, (a, b)) in got.iter().zip(&want).enumerate() {

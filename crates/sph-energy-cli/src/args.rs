@@ -125,6 +125,10 @@ pub struct CheckpointArgs {
     /// with --plain.
     #[arg(long)]
     pub plain: bool,
+    /// Over MPI ranks: cut the slabs again when the largest rank's particles exceed the mean by
+    /// this fraction (default 0.1).
+    #[arg(long, value_name = "FRACTION")]
+    pub imbalance: Option<f64>,
 }
 
 #[derive(Args)]

@@ -342,7 +342,7 @@ fn options_3d(
         force,
         checkpoint_every: ckpt.checkpoint_every,
         interrupt: Some(runs::interrupt_flag()?),
-        imbalance: None,
+        imbalance: runs::imbalance(ckpt.imbalance)?,
     })
 }
 

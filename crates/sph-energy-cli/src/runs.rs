@@ -105,6 +105,16 @@ fn threads_phrase() -> String {
     }
 }
 
+/// `--imbalance`, checked: a fraction above zero.
+pub fn imbalance(f: Option<f64>) -> Result<Option<f64>> {
+    match f {
+        Some(x) if !(x.is_finite() && x > 0.0) => {
+            anyhow::bail!("--imbalance {x}: must be a fraction above 0 (0.1: 10 % over the mean)")
+        }
+        f => Ok(f),
+    }
+}
+
 pub fn execute(
     case: &Case,
     out: &OutArgs,
@@ -130,6 +140,7 @@ pub fn execute(
         keep_awake: keep_awake(),
         force: out.force,
         plain: out.ckpt.plain || comm.is_some(),
+        imbalance: imbalance(out.ckpt.imbalance)?,
         ..RunConfig::new(dir.clone())
     };
     let result = sph_energy::run::run_on(case, &cfg, &mut obs, comm);
@@ -174,6 +185,7 @@ pub fn resume_run(
         simd: simd_form(),
         keep_awake: keep_awake(),
         plain: ckpt.plain || comm.is_some(),
+        imbalance: imbalance(ckpt.imbalance)?,
         ..RunConfig::new(dir)
     };
     let mut obs = CliProgress::new();

@@ -355,3 +355,51 @@ fn on_2_and_3_ranks_the_2d_dam_break_writes_one_process_s_files() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A position that is not finite on one rank stops every rank at the same step with the same
+/// error, naming the particle by its index in the whole (as one process names it).
+#[test]
+fn a_bad_particle_on_one_rank_stops_every_rank_with_one_process_s_error() {
+    let case = Spheric2 {
+        per_column: 4,
+        ..Spheric2::default()
+    }
+    .case();
+    let setup = case.build().unwrap();
+    let (scheme, mut start) = (setup.scheme, setup.state);
+    // the particle farthest along x (the last rank's) carried off to no position at all
+    let far = (0..start.len())
+        .max_by(|&a, &b| start.pos[a][0].total_cmp(&start.pos[b][0]))
+        .unwrap();
+    start.vel[far] = [f64::NAN, 0.0, 0.0];
+    let ctl = ind::control_of(&scheme);
+    let (mut ws, mut st) = (WorkspaceNd::default(), StagesNd::default());
+    let mut one = start.clone();
+    let want = (0..3)
+        .find_map(|_| ind::step(&scheme, &mut ws, &mut st, &mut one, &ctl, f64::INFINITY).err())
+        .expect("one process stops");
+    let got: Vec<_> = std::thread::scope(|sc| {
+        let hs: Vec<_> = Threads::ranks(2)
+            .into_iter()
+            .map(|c| {
+                let (scheme, start) = (&scheme, &start);
+                sc.spawn(move || {
+                    let (mut d, mut local) = Dist::new(scheme.clone(), &c, start);
+                    (0..3)
+                        .find_map(|_| d.step(&mut local, &ctl, f64::INFINITY).err())
+                        .expect("every rank stops")
+                })
+            })
+            .collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for e in &got {
+        match (e, &want) {
+            (
+                sph_energy::neighbours::NeighbourError::NonFinite { index: a, .. },
+                sph_energy::neighbours::NeighbourError::NonFinite { index: b, .. },
+            ) => assert_eq!(a, b),
+            _ => panic!("{e:?} against {want:?}"),
+        }
+    }
+}

@@ -257,11 +257,11 @@ fn files_under(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
     out
 }
 
-/// The dam break of cases/dam_break.toml (dummy walls, δ-SPH; at H/Δx 20, to t = 1.2) on 2
+/// The dam break of cases/dam_break.toml (dummy walls, δ-SPH; at H/Δx 20, to t = 1.2) on 1, 2
 /// and 3 thread ranks writes every file the plain form writes on one process, byte for byte
 /// (summary.json but for its wall-clock figures and the ranks' report).
 #[test]
-fn on_2_and_3_ranks_the_2d_dam_break_writes_one_process_s_files() {
+fn on_1_2_and_3_ranks_the_2d_dam_break_writes_one_process_s_files() {
     use sph_energy::run::{Quiet, RunConfig, run_on};
     let dir = std::env::temp_dir().join(format!("sph-energy-ranks2d-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -299,7 +299,7 @@ fn on_2_and_3_ranks_the_2d_dam_break_writes_one_process_s_files() {
         s.ranks = None;
         s
     };
-    for (n, imbalance) in [(2, None), (3, Some(0.02))] {
+    for (n, imbalance) in [(1, None), (2, None), (3, Some(0.02))] {
         let c = RunConfig {
             imbalance,
             ..cfg(&format!("ranks{n}"))
@@ -318,7 +318,7 @@ fn on_2_and_3_ranks_the_2d_dam_break_writes_one_process_s_files() {
         }
         assert_eq!(timeless(&s), timeless(&one));
         let r = s.ranks.unwrap();
-        assert!(r.ranks == n && r.halo_particles > 0 && r.max_imbalance >= 0.0);
+        assert!(r.ranks == n && (n == 1 || r.halo_particles > 0) && r.max_imbalance >= 0.0);
         // the collapsing column moves the particles along x: the balance holds, the slabs cut
         // again past the threshold
         assert!(r.max_imbalance < 0.2, "{n} ranks: {r:?}");

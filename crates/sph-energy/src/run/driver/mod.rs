@@ -8,21 +8,20 @@ use super::health::{monitors, settling_time};
 use super::rows::{decomposition_summary, energy_row};
 use super::{CHECKPOINT, CheckpointEvery, Observer, RunConfig, RunError, io_err};
 use crate::case::{Case, Setup};
-use crate::comm::Comm;
 use crate::diagnostics::Diagnostics;
 use crate::diagnostics::energy::{Energies, EnergyOrigin, EnergyScale};
 use crate::integrator::Rk4;
-use crate::integrator::nd::StagesNd;
 use crate::neighbours::CellList;
 use crate::output::{CsvSeries, atomic_write};
 use crate::particles::State;
 use crate::records::{EnergyRow, FinalEnergies, Losses, Summary};
-use crate::run::ranks::{Ranks, StartCase, abort_followers};
 use crate::scheme::Workspace;
-use crate::scheme::nd::{SchemeNd, WorkspaceNd};
 use std::path::Path;
 use std::time::Instant;
 
+mod stepper;
+
+use stepper::Stepper;
 mod output;
 mod step;
 
@@ -152,22 +151,6 @@ pub(super) struct Driver<'c> {
     next_checkpoint_t: f64,
     /// The run directory's lock, held for the whole run.
     _lock: DirLock,
-}
-
-/// Where a 2D run's steps are taken.
-pub(super) enum Stepper<'c> {
-    /// The vectorised passes (`integrator::Cpu`), the default.
-    Fast,
-    /// The plain n-dimensional form on this process (`--plain`): the reference of a run over
-    /// ranks.
-    Plain {
-        scheme: Box<SchemeNd<2>>,
-        ws: Box<WorkspaceNd<2>>,
-        stages: Box<StagesNd<2>>,
-    },
-    /// The plain form over the ranks of a domain decomposition (the whole state gathered on
-    /// rank 0 at every step, for the health checks).
-    Ranks(Box<Ranks<'c, 2>>),
 }
 
 /// The header of the case's energy.csv (the column groups its tables call for).
@@ -404,57 +387,6 @@ impl<'c> Driver<'c> {
         }
         let d = Driver::assemble(case, cfg, setup, state, (csv, gauges), book, lock);
         Ok(d)
-    }
-
-    /// Take the steps in the plain form (`plain`), or over the ranks of `comm` (rank 0 starting
-    /// the others at the driver's state).
-    pub(super) fn use_stepper(
-        &mut self,
-        plain: bool,
-        comm: Option<&'c dyn Comm>,
-    ) -> Result<(), RunError> {
-        if !plain && comm.is_none() {
-            return Ok(());
-        }
-        let nd = SchemeNd::plain_of(&self.setup.scheme).map_err(RunError::Backend);
-        let nd = match (nd, comm) {
-            (Ok(nd), _) => nd,
-            (Err(e), Some(c)) => {
-                abort_followers(c);
-                return Err(e);
-            }
-            (Err(e), None) => return Err(e),
-        };
-        self.stepper = match comm {
-            None => Stepper::Plain {
-                scheme: Box::new(nd),
-                ws: Box::default(),
-                stages: Box::default(),
-            },
-            Some(c) => {
-                let threshold =
-                    (self.cfg.imbalance).unwrap_or(crate::integrator::dist::DEFAULT_IMBALANCE);
-                let books = (threshold, self.book.steps);
-                let start = StartCase::TwoD(&self.case);
-                Stepper::Ranks(Box::new(Ranks::start(c, &nd, start, &self.state, books)?))
-            }
-        };
-        Ok(())
-    }
-
-    /// The other ranks told the run is over (a run over ranks).
-    pub(super) fn stop_ranks(&mut self) {
-        if let Stepper::Ranks(r) = &mut self.stepper {
-            r.stop();
-        }
-    }
-
-    /// How the decomposition went (a run over ranks).
-    pub(super) fn ranks_report(&self) -> Option<crate::integrator::dist::DecompositionReport> {
-        match &self.stepper {
-            Stepper::Ranks(r) => Some(r.report()),
-            _ => None,
-        }
     }
 
     pub(super) fn run(&mut self, obs: &mut dyn Observer) -> Result<(), RunError> {

@@ -11,7 +11,11 @@
 //! particle's neighbours gives its rates and its share of the sums bit for bit ([`Part`]).
 
 mod plain;
+mod renorm;
+mod rig;
 mod sum;
+
+pub use renorm::renormalised;
 
 pub use sum::PowersSum;
 
@@ -176,40 +180,6 @@ pub struct WorkspaceNd<const D: usize> {
     sorted_rates: Vec<RatesNd<D>>,
     /// The rates of the last evaluation, in particle order.
     pub rates: Vec<RatesNd<D>>,
-}
-
-/// ⟨∇φ⟩ = M⁻¹ s for D = 2 or 3 (Cramer's rule), M = Σ_j V_j r_ji ⊗ ∇_iW_ij; an isolated
-/// particle (|det M| ≤ 1e-12 (Σ_a M_aa²)^{D/2}, no neighbours to renormalise with) keeps s.
-pub fn renormalised<const D: usize>(m: [[f64; D]; D], s: Vector<D>) -> Vector<D> {
-    let tr2: f64 = (0..D).map(|a| m[a][a] * m[a][a]).sum();
-    match D {
-        2 => {
-            let g = super::delta::renormalised(&[m[0][0], m[0][1], m[1][0], m[1][1]], [s[0], s[1]]);
-            std::array::from_fn(|a| g[a])
-        }
-        3 => {
-            let det3 = |c: [[f64; 3]; 3]| {
-                c[0][0] * (c[1][1] * c[2][2] - c[1][2] * c[2][1])
-                    - c[0][1] * (c[1][0] * c[2][2] - c[1][2] * c[2][0])
-                    + c[0][2] * (c[1][0] * c[2][1] - c[1][1] * c[2][0])
-            };
-            let mm: [[f64; 3]; 3] = std::array::from_fn(|a| std::array::from_fn(|b| m[a][b]));
-            let det = det3(mm);
-            // (a NaN determinant is singular too)
-            if det.abs() <= 1e-12 * tr2.powf(1.5) || det.is_nan() {
-                return s;
-            }
-            // Cramer: column k replaced by s
-            std::array::from_fn(|k| {
-                let mut c = mm;
-                for a in 0..3 {
-                    c[a][k] = s[a];
-                }
-                det3(c) / det
-            })
-        }
-        _ => unreachable!("the scheme runs in 2 or 3 dimensions"),
-    }
 }
 
 /// What the rates pass reads.
@@ -450,67 +420,6 @@ impl<const D: usize> SchemeNd<D> {
             ws.rates[i] = ws.sorted_rates[k];
         }
         Ok(sum)
-    }
-
-    /// A tank on a rig: the structure's acceleration from the walls' load on the fluid (in tank
-    /// axes Σ m a_wall over x, z and its moment about the origin, as the 2D scheme sums them),
-    /// then the frame's body force added to every particle's rates with its power P_ext, in
-    /// particle order (docs/theory.md §10.3–10.4).
-    #[allow(clippy::too_many_arguments)]
-    fn drive_rig(
-        &self,
-        tank: &Tank,
-        ws: &mut WorkspaceNd<D>,
-        t: f64,
-        rig: RigState,
-        pos: &[Vector<D>],
-        vel: &[Vector<D>],
-        mass: &[f64],
-        pw: &mut Powers,
-    ) -> TankSample {
-        let g3 = to3(self.physics.gravity);
-        let k0 = tank.kinematics(t, rig, [0.0; 2], 0.0);
-        let kin = match tank.rig() {
-            Some(r) => {
-                let f = crate::motion::rotate(k0.theta, pw.wall_force);
-                let m_o = pw.wall_moment - crate::motion::cross(tank.pivot, pw.wall_force);
-                // a roll rig's equation takes the moment per unit span (the 3D tank is its
-                // whole span, checked by the case)
-                let per_span = if r.rolls() { 1.0 / span_of(r) } else { 1.0 };
-                tank.kinematics(t, rig, [-f[0], -f[1]], -m_o * per_span)
-            }
-            None => k0,
-        };
-        let frame = frame_of_planar(&tank.frame(&kin, [g3[0], g3[2]]), &kin);
-        let (mut p_ext, mut dek, mut max_acc) = (0.0, 0.0, 0.0f64);
-        for i in 0..pos.len() {
-            let b = frame.body(to3(pos[i]), to3(vel[i]));
-            let r = &mut ws.rates[i];
-            for a in 0..D {
-                r.acc[a] += b[a];
-            }
-            let ub: f64 = (0..D).map(|a| vel[i][a] * b[a]).sum();
-            p_ext += mass[i] * ub;
-            dek += mass[i] * ub;
-            max_acc = max_acc.max(dot(r.acc, r.acc));
-        }
-        pw.budget.ext += p_ext;
-        pw.dek_dt += dek;
-        pw.max_acc = max_acc;
-        // (a roll rig's power is per unit span: the whole span's)
-        let p_rig = tank.rig().map_or(0.0, |r| {
-            r.power(t, rig) * if r.rolls() { span_of(r) } else { 1.0 }
-        });
-        let s = TankSample::new(
-            tank,
-            kin,
-            pw.wall_force,
-            pw.wall_moment,
-            pw.budget.ext,
-            p_rig,
-        );
-        pw.budget.rig = p_rig;
-        s
     }
 
     /// The rates of the particle at `i` of the cell order and its terms of the summed powers

@@ -15,14 +15,20 @@
 //! drift apart past a threshold, the slabs are cut again from the particles' histogram along x.
 
 use super::nd::rule_of;
-use super::{Backend, StepInfo, TimeStepControl, step_on};
+use super::{StepInfo, TimeStepControl, step_on};
 use crate::comm::{Comm, Reader, Timed, put_f64s};
-use crate::motion::TankSample;
 use crate::neighbours::{CELLS_PER_SUPPORT, NeighbourError};
 use crate::particles::{RigState, State, Vector};
 use crate::scheme::Powers;
 use crate::scheme::nd::{Part, PowersSum, SchemeNd, WorkspaceNd, lower_corner};
 use serde::{Deserialize, Serialize};
+
+mod slabs;
+mod stepping;
+
+pub use slabs::Slabs;
+use slabs::min_all;
+use stepping::Stepping;
 
 /// Layers of the slabs' grid along x (a third of the support each) a halo reaches beyond a
 /// slab: two supports, one layer for the floor of a layer's index and one for a step's motion
@@ -31,116 +37,6 @@ pub const HALO_LAYERS: usize = 2 * CELLS_PER_SUPPORT + 2;
 
 /// Re-partition when the largest rank's particles exceed the mean by this fraction.
 pub const DEFAULT_IMBALANCE: f64 = 0.1;
-
-/// The slabs: layers of width `width` along x from `x0`, rank r owning layers
-/// `first[r] .. first[r + 1]` (the first from 0, the last to infinity).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Slabs {
-    pub x0: f64,
-    pub width: f64,
-    pub first: Vec<usize>,
-}
-
-impl Slabs {
-    /// The layer of x (layer 0 below x0).
-    #[inline]
-    pub fn layer(&self, x: f64) -> usize {
-        let f = (x - self.x0) / self.width;
-        if f > 0.0 { f as usize } else { 0 }
-    }
-
-    /// The rank owning a particle at x.
-    #[inline]
-    pub fn owner(&self, x: f64) -> usize {
-        let l = self.layer(x);
-        self.first.partition_point(|&b| b <= l) - 1
-    }
-
-    /// Slabs over `ranks` with the counts per layer `counts` split as evenly as whole layers
-    /// allow (rank r starts at the first layer before which r/ranks of the particles lie).
-    pub fn balanced(x0: f64, width: f64, counts: &[u64], ranks: usize) -> Slabs {
-        let total: u64 = counts.iter().sum();
-        let mut first = vec![0usize; ranks + 1];
-        let (mut cum, mut l) = (0u64, 0usize);
-        for (r, f) in first.iter_mut().enumerate().take(ranks).skip(1) {
-            while l < counts.len() && (cum as u128) * (ranks as u128) < (r as u128) * total as u128
-            {
-                cum += counts[l];
-                l += 1;
-            }
-            *f = l;
-        }
-        first[ranks] = usize::MAX;
-        Slabs { x0, width, first }
-    }
-
-    /// The layers' counts of `xs` from `x0` up to the layer of `hi`.
-    fn histogram(x0: f64, width: f64, hi: f64, xs: &[f64]) -> Vec<u64> {
-        let probe = Slabs {
-            x0,
-            width,
-            first: vec![0, usize::MAX],
-        };
-        let n = if hi.is_finite() {
-            probe.layer(hi) + 1
-        } else {
-            1
-        };
-        let mut counts = vec![0u64; n];
-        for &x in xs {
-            counts[probe.layer(x).min(n - 1)] += 1;
-        }
-        counts
-    }
-
-    /// The slabs for `ranks` ranks of the whole whose x positions are `xs`.
-    pub fn of_whole(xs: &[f64], width: f64, ranks: usize) -> Slabs {
-        let lo = xs.iter().fold(f64::INFINITY, |m, &x| m.min(x));
-        let hi = xs.iter().fold(f64::NEG_INFINITY, |m, &x| m.max(x));
-        let x0 = if lo.is_finite() { lo } else { 0.0 };
-        Slabs::balanced(x0, width, &Slabs::histogram(x0, width, hi, xs), ranks)
-    }
-
-    /// [`Slabs::of_whole`] of the ranks' positions together, each rank with its `xs` (the
-    /// same slabs, from the histograms' exact sum).
-    pub fn cut(comm: &mut Timed, xs: &[f64], width: f64) -> Slabs {
-        let lo = min_all(comm, &[xs.iter().fold(f64::INFINITY, |m, &x| m.min(x))])[0];
-        let hi = -min_all(
-            comm,
-            &[-xs.iter().fold(f64::NEG_INFINITY, |m, &x| m.max(x))],
-        )[0];
-        let x0 = if lo.is_finite() { lo } else { 0.0 };
-        let counts = Slabs::histogram(x0, width, hi, xs);
-        let n = counts.len();
-        let mut bytes = Vec::new();
-        for c in &counts {
-            bytes.extend_from_slice(&c.to_le_bytes());
-        }
-        let mut total = vec![0u64; n];
-        for b in comm.all_gather(bytes) {
-            let mut r = Reader::new(&b);
-            for t in total.iter_mut() {
-                *t += r.u64();
-            }
-        }
-        Slabs::balanced(x0, width, &total, comm.comm.size())
-    }
-}
-
-/// The componentwise minimum over the ranks of `v` (exact).
-fn min_all(comm: &mut Timed, v: &[f64]) -> Vec<f64> {
-    let mut b = Vec::new();
-    put_f64s(&mut b, v.iter().copied());
-    let mut m = vec![f64::INFINITY; v.len()];
-    for g in comm.all_gather(b) {
-        let mut r = Reader::new(&g);
-        for x in m.iter_mut() {
-            let y = r.f64();
-            *x = if y < *x { y } else { *x };
-        }
-    }
-    m
-}
 
 /// A rank's particles: its part of the whole state, in increasing index of the whole.
 #[derive(Debug, Clone, PartialEq)]
@@ -647,83 +543,6 @@ impl<'c, const D: usize> Dist<'c, D> {
             }
             self.sum_drho[i] += w * r.drho;
             self.sum_de[i] += w * r.de;
-        }
-    }
-}
-
-/// The backend of one step: the rank's state with the indices of its particles in the whole.
-struct Stepping<'a, 'c, const D: usize> {
-    dist: &'a mut Dist<'c, D>,
-    index: &'a [usize],
-}
-
-impl<const D: usize> Backend<D> for Stepping<'_, '_, D> {
-    fn first_stage(
-        &mut self,
-        state: &State<D>,
-    ) -> Result<(Powers, Option<TankSample>), NeighbourError> {
-        let d = &mut *self.dist;
-        let n = state.len();
-        d.s_vel.clone_from(&state.vel);
-        d.s_pos.resize(n, [0.0; D]);
-        d.s_rho.resize(n, 0.0);
-        for v in [&mut d.sum_u, &mut d.sum_a] {
-            v.clear();
-            v.resize(n, [0.0; D]);
-        }
-        for v in [&mut d.sum_drho, &mut d.sum_de] {
-            v.clear();
-            v.resize(n, 0.0);
-        }
-        d.exchange(
-            self.index,
-            &state.pos,
-            &state.vel,
-            &state.rho,
-            &state.mass,
-            true,
-        );
-        Ok((d.evaluate(self.index, state.t, state.rig)?, None))
-    }
-
-    fn next_stage(
-        &mut self,
-        state: &State<D>,
-        cdt: f64,
-        w_prev: f64,
-        t: f64,
-        rig: RigState,
-    ) -> Result<(Powers, Option<TankSample>), NeighbourError> {
-        let d = &mut *self.dist;
-        d.accumulate(w_prev);
-        for i in 0..state.len() {
-            let r = &d.ws.rates[d.own_slot[i]];
-            for a in 0..D {
-                d.s_pos[i][a] = state.pos[i][a] + cdt * d.s_vel[i][a];
-                d.s_vel[i][a] = state.vel[i][a] + cdt * r.acc[a];
-            }
-            d.s_rho[i] = state.rho[i] + cdt * r.drho;
-        }
-        let (p, v, r) = (
-            std::mem::take(&mut d.s_pos),
-            std::mem::take(&mut d.s_vel),
-            std::mem::take(&mut d.s_rho),
-        );
-        d.exchange(self.index, &p, &v, &r, &state.mass, false);
-        (d.s_pos, d.s_vel, d.s_rho) = (p, v, r);
-        Ok((d.evaluate(self.index, t, rig)?, None))
-    }
-
-    fn combine(&mut self, state: &mut State<D>, h6: f64, w_last: f64) {
-        let d = &mut *self.dist;
-        d.accumulate(w_last);
-        for i in 0..state.len() {
-            for a in 0..D {
-                state.pos[i][a] += h6 * d.sum_u[i][a];
-                state.vel[i][a] += h6 * d.sum_a[i][a];
-            }
-            state.rho[i] += h6 * d.sum_drho[i];
-            state.e[i] += h6 * d.sum_de[i];
         }
     }
 }

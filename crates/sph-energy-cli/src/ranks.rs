@@ -40,7 +40,11 @@ pub fn dispatch(cli: Cli, comm: &dyn Comm) -> Result<()> {
                 std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false)),
             );
         }
-        return Ok(follow(comm)?);
+        // whatever ends the run, rank 0 says it (its error names a rank's failure to set up, or
+        // the step that failed on every rank); a follower exiting with a failure first would
+        // have mpirun abort rank 0 before it writes its last files and its message
+        let _ = follow(comm);
+        return Ok(());
     }
     match cli.command {
         Command::Run { case, out }

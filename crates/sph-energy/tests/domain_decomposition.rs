@@ -403,3 +403,43 @@ fn a_bad_particle_on_one_rank_stops_every_rank_with_one_process_s_error() {
         }
     }
 }
+
+/// A particle thrown far above the tank makes the cell list of its rank alone too large: that
+/// rank's error stops every rank at the same evaluation (the others name it), no rank is left
+/// waiting for another.
+#[test]
+fn a_list_one_rank_cannot_build_stops_every_rank() {
+    let case = Spheric2 {
+        per_column: 4,
+        ..Spheric2::default()
+    }
+    .case();
+    let setup = case.build().unwrap();
+    let (scheme, mut start) = (setup.scheme, setup.state);
+    let far = (0..start.len())
+        .max_by(|&a, &b| start.pos[a][0].total_cmp(&start.pos[b][0]))
+        .unwrap();
+    start.pos[far][2] += 1000.0;
+    let ctl = ind::control_of(&scheme);
+    let (mut ws, mut st) = (WorkspaceNd::default(), StagesNd::default());
+    let mut one = start.clone();
+    let e = ind::step(&scheme, &mut ws, &mut st, &mut one, &ctl, f64::INFINITY).unwrap_err();
+    assert!(e.to_string().contains("escaped"), "{e}");
+    let got: Vec<_> = std::thread::scope(|sc| {
+        let hs: Vec<_> = Threads::ranks(2)
+            .into_iter()
+            .map(|c| {
+                let (scheme, start) = (&scheme, &start);
+                sc.spawn(move || {
+                    let (mut d, mut local) = Dist::new(scheme.clone(), &c, start);
+                    d.step(&mut local, &ctl, f64::INFINITY).unwrap_err()
+                })
+            })
+            .collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    assert!(
+        got.iter().all(|e| e.to_string().contains("escaped")),
+        "{got:?}"
+    );
+}

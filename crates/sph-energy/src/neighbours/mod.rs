@@ -44,6 +44,10 @@ pub enum NeighbourError {
         span: f64,
         cells: usize,
     },
+    /// Another rank of a domain decomposition could not build its list (every rank stops at
+    /// the same evaluation).
+    #[error("rank {rank}: {message}")]
+    OnRank { rank: usize, message: String },
 }
 
 /// A cell-linked list over a set of points in `D` dimensions (the solver's [`DIM`] by default).

@@ -513,14 +513,35 @@ impl<'c, const D: usize> Dist<'c, D> {
             &self.lrho,
             &self.lmass,
             Some(part),
-        )?;
+        );
+        // every rank's sums, or its error (a 0 word, then its text): all stop alike
         let mut b = Vec::new();
-        for w in sum.to_words() {
-            b.extend_from_slice(&w.to_le_bytes());
+        match &sum {
+            Ok(sum) => {
+                b.extend_from_slice(&1u64.to_le_bytes());
+                for w in sum.to_words() {
+                    b.extend_from_slice(&w.to_le_bytes());
+                }
+            }
+            Err(e) => {
+                b.extend_from_slice(&0u64.to_le_bytes());
+                b.extend_from_slice(e.to_string().as_bytes());
+            }
+        }
+        let said = self.comm.all_gather(b);
+        if let Some((rank, g)) = said
+            .iter()
+            .enumerate()
+            .find(|(_, g)| Reader::new(g).u64() == 0)
+        {
+            return Err(sum.err().unwrap_or_else(|| NeighbourError::OnRank {
+                rank,
+                message: String::from_utf8_lossy(&g[8..]).into_owned(),
+            }));
         }
         let mut total = PowersSum::default();
-        for g in self.comm.all_gather(b) {
-            let mut r = Reader::new(&g);
+        for g in said {
+            let mut r = Reader::new(&g[8..]);
             let mut w = Vec::new();
             while !r.is_empty() {
                 w.push(r.u64() as i64);

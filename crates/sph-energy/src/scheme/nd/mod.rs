@@ -315,8 +315,13 @@ impl<const D: usize> SchemeNd<D> {
             .as_ref()
             .map_or_else(|| lower_corner(pos), |p| p.fluid_lo);
         let anchor = anchors(fluid_lo, &self.domain);
-        ws.cells
-            .build_anchored(pos, &self.domain, support, anchor)?;
+        if let Err(e) = ws.cells.build_anchored(pos, &self.domain, support, anchor) {
+            // the other ranks wait for this one's walls' corner: it takes part, then stops
+            if let (Some(p), Some(_)) = (part.as_mut(), &self.walls) {
+                (p.ghost_lo)([f64::INFINITY; D]);
+            }
+            return Err(e);
+        }
         ws.fluid.gather(ws.cells.order(), vel, rho, mass, ph);
         let fl = &ws.fluid;
         let frame = self.frame_at(t, rig);

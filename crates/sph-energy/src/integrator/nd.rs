@@ -6,7 +6,7 @@ use crate::motion::TankSample;
 use crate::neighbours::NeighbourError;
 use crate::particles::{RigState, State, Vector};
 use crate::scheme::Powers;
-use crate::scheme::nd::{SchemeNd, WorkspaceNd};
+use crate::scheme::nd::{RatesNd, SchemeNd, WorkspaceNd};
 
 /// RK4's stage particles and the sums Σ w_s k_s (reused; no allocation once warmed up).
 #[derive(Debug, Default)]
@@ -20,6 +20,67 @@ pub struct StagesNd<const D: usize> {
     sum_de: Vec<f64>,
 }
 
+impl<const D: usize> StagesNd<D> {
+    /// The step's start: the stage velocities at `state`, the sums zeroed.
+    pub(crate) fn start(&mut self, state: &State<D>) {
+        let n = state.len();
+        self.vel.clone_from(&state.vel);
+        self.pos.resize(n, [0.0; D]);
+        self.rho.resize(n, 0.0);
+        for v in [&mut self.sum_u, &mut self.sum_a] {
+            v.clear();
+            v.resize(n, [0.0; D]);
+        }
+        for v in [&mut self.sum_drho, &mut self.sum_de] {
+            v.clear();
+            v.resize(n, 0.0);
+        }
+    }
+
+    /// Σ += w k of the last evaluation (particle i's rates `rate(i)`), whose stage velocities
+    /// are `vel`.
+    pub(crate) fn accumulate(&mut self, w: f64, rate: impl Fn(usize) -> RatesNd<D>) {
+        for i in 0..self.sum_drho.len() {
+            let r = rate(i);
+            for a in 0..D {
+                self.sum_u[i][a] += w * self.vel[i][a];
+                self.sum_a[i][a] += w * r.acc[a];
+            }
+            self.sum_drho[i] += w * r.drho;
+            self.sum_de[i] += w * r.de;
+        }
+    }
+
+    /// The stage y_s = y_n + `cdt` k_{s−1}.
+    pub(crate) fn form(&mut self, state: &State<D>, cdt: f64, rate: impl Fn(usize) -> RatesNd<D>) {
+        for i in 0..state.len() {
+            let r = rate(i);
+            for a in 0..D {
+                self.pos[i][a] = state.pos[i][a] + cdt * self.vel[i][a];
+                self.vel[i][a] = state.vel[i][a] + cdt * r.acc[a];
+            }
+            self.rho[i] = state.rho[i] + cdt * r.drho;
+        }
+    }
+
+    /// y_{n+1} = y_n + `h6` Σ_s w_s k_s.
+    pub(crate) fn combine(&self, state: &mut State<D>, h6: f64) {
+        for i in 0..state.len() {
+            for a in 0..D {
+                state.pos[i][a] += h6 * self.sum_u[i][a];
+                state.vel[i][a] += h6 * self.sum_a[i][a];
+            }
+            state.rho[i] += h6 * self.sum_drho[i];
+            state.e[i] += h6 * self.sum_de[i];
+        }
+    }
+
+    /// The stage particles: positions, velocities, densities.
+    pub(crate) fn particles(&self) -> (&[Vector<D>], &[Vector<D>], &[f64]) {
+        (&self.pos, &self.vel, &self.rho)
+    }
+}
+
 /// The CPU backend of [`SchemeNd`].
 pub struct CpuNd<'a, const D: usize> {
     pub scheme: &'a SchemeNd<D>,
@@ -27,39 +88,12 @@ pub struct CpuNd<'a, const D: usize> {
     pub stages: &'a mut StagesNd<D>,
 }
 
-impl<const D: usize> CpuNd<'_, D> {
-    /// Σ += w k of the last evaluation, whose stage velocities are `stages.vel`.
-    fn accumulate(&mut self, w: f64) {
-        let s = &mut *self.stages;
-        for (i, r) in self.ws.rates.iter().enumerate() {
-            for a in 0..D {
-                s.sum_u[i][a] += w * s.vel[i][a];
-                s.sum_a[i][a] += w * r.acc[a];
-            }
-            s.sum_drho[i] += w * r.drho;
-            s.sum_de[i] += w * r.de;
-        }
-    }
-}
-
 impl<const D: usize> Backend<D> for CpuNd<'_, D> {
     fn first_stage(
         &mut self,
         state: &State<D>,
     ) -> Result<(Powers, Option<TankSample>), NeighbourError> {
-        let n = state.len();
-        let s = &mut *self.stages;
-        s.vel.clone_from(&state.vel);
-        s.pos.resize(n, [0.0; D]);
-        s.rho.resize(n, 0.0);
-        for v in [&mut s.sum_u, &mut s.sum_a] {
-            v.clear();
-            v.resize(n, [0.0; D]);
-        }
-        for v in [&mut s.sum_drho, &mut s.sum_de] {
-            v.clear();
-            v.resize(n, 0.0);
-        }
+        self.stages.start(state);
         let st = state;
         self.scheme
             .rhs_rig(self.ws, st.t, st.rig, &st.pos, &st.vel, &st.rho, &st.mass)
@@ -73,30 +107,18 @@ impl<const D: usize> Backend<D> for CpuNd<'_, D> {
         t: f64,
         rig: RigState,
     ) -> Result<(Powers, Option<TankSample>), NeighbourError> {
-        self.accumulate(w_prev);
-        let s = &mut *self.stages;
-        for (i, r) in self.ws.rates.iter().enumerate() {
-            for a in 0..D {
-                s.pos[i][a] = state.pos[i][a] + cdt * s.vel[i][a];
-                s.vel[i][a] = state.vel[i][a] + cdt * r.acc[a];
-            }
-            s.rho[i] = state.rho[i] + cdt * r.drho;
-        }
+        let rates = &self.ws.rates;
+        self.stages.accumulate(w_prev, |i| rates[i]);
+        self.stages.form(state, cdt, |i| rates[i]);
+        let s = &*self.stages;
         self.scheme
             .rhs_rig(self.ws, t, rig, &s.pos, &s.vel, &s.rho, &state.mass)
     }
 
     fn combine(&mut self, state: &mut State<D>, h6: f64, w_last: f64) {
-        self.accumulate(w_last);
-        let s = &*self.stages;
-        for i in 0..state.len() {
-            for a in 0..D {
-                state.pos[i][a] += h6 * s.sum_u[i][a];
-                state.vel[i][a] += h6 * s.sum_a[i][a];
-            }
-            state.rho[i] += h6 * s.sum_drho[i];
-            state.e[i] += h6 * s.sum_de[i];
-        }
+        let rates = &self.ws.rates;
+        self.stages.accumulate(w_last, |i| rates[i]);
+        self.stages.combine(state, h6);
     }
 }
 

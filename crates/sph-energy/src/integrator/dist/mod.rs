@@ -124,13 +124,7 @@ pub struct Dist<'c, const D: usize> {
     lrho: Vec<f64>,
     lmass: Vec<f64>,
     // RK4's stage particles and sums of the own particles (as `super::nd::StagesNd`)
-    s_pos: Vec<Vector<D>>,
-    s_vel: Vec<Vector<D>>,
-    s_rho: Vec<f64>,
-    sum_u: Vec<Vector<D>>,
-    sum_a: Vec<Vector<D>>,
-    sum_drho: Vec<f64>,
-    sum_de: Vec<f64>,
+    stages: super::nd::StagesNd<D>,
     pub report: DecompositionReport,
 }
 
@@ -180,13 +174,7 @@ impl<'c, const D: usize> Dist<'c, D> {
             lvel: Vec::new(),
             lrho: Vec::new(),
             lmass: Vec::new(),
-            s_pos: Vec::new(),
-            s_vel: Vec::new(),
-            s_rho: Vec::new(),
-            sum_u: Vec::new(),
-            sum_a: Vec::new(),
-            sum_drho: Vec::new(),
-            sum_de: Vec::new(),
+            stages: Default::default(),
             report: DecompositionReport {
                 ranks: comm.size(),
                 ..Default::default()
@@ -552,18 +540,5 @@ impl<'c, const D: usize> Dist<'c, D> {
         pw.max_speed = pw.max_speed.sqrt();
         pw.max_acc = pw.max_acc.sqrt();
         Ok(pw)
-    }
-
-    /// Σ += w k of the last evaluation for the own particles (as `CpuNd`).
-    fn accumulate(&mut self, w: f64) {
-        for i in 0..self.own_slot.len() {
-            let r = &self.ws.rates[self.own_slot[i]];
-            for a in 0..D {
-                self.sum_u[i][a] += w * self.s_vel[i][a];
-                self.sum_a[i][a] += w * r.acc[a];
-            }
-            self.sum_drho[i] += w * r.drho;
-            self.sum_de[i] += w * r.de;
-        }
     }
 }

@@ -3,8 +3,11 @@
 //! this process as ranks) against the single-process backend, state, integrals and step lengths
 //! compared bit for bit, with particles crossing between slabs and the slabs cut again.
 
+use common::over_ranks;
 use sph_energy::apps::spheric2::Spheric2;
 use sph_energy::comm::{Comm, Threads};
+
+mod common;
 use sph_energy::integrator::dist::Dist;
 use sph_energy::integrator::nd::{self as ind, StagesNd};
 use sph_energy::particles::State;
@@ -126,20 +129,6 @@ fn on_1_to_4_ranks_a_3d_dam_break_keeps_the_bits_of_one_process() {
     }
 }
 
-/// `f` as rank 0 of `n` thread ranks, the others following it: rank 0's result, and whether
-/// every other rank ended well.
-fn over_ranks<T: Send>(n: usize, f: impl FnOnce(&dyn Comm) -> T + Send) -> (T, bool) {
-    use sph_energy::run::three_d::follow;
-    let mut comms = Threads::ranks(n).into_iter();
-    let root = comms.next().unwrap();
-    std::thread::scope(|sc| {
-        let others: Vec<_> = comms.map(|c| sc.spawn(move || follow(&c))).collect();
-        let r = f(&root);
-        let ok = others.into_iter().all(|h| h.join().unwrap().is_ok());
-        (r, ok)
-    })
-}
-
 /// A 3D run (case file, rows, gauges, snapshots, checkpoints) on 2 and 3 thread ranks writes
 /// the files of one process byte for byte; a run stopped on 3 ranks resumes on 2 to the same
 /// bytes; summary.json tells the decomposition.
@@ -257,12 +246,107 @@ fn files_under(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
     out
 }
 
+/// A 2D run's summary without its wall-clock figures and the ranks' report.
+fn timeless(s: &sph_energy::records::Summary) -> sph_energy::records::Summary {
+    let mut s = s.clone();
+    (
+        s.wall_seconds,
+        s.particle_steps_per_second,
+        s.pair_interactions_per_second,
+    ) = (0.0, 0.0, 0.0);
+    s.ranks = None;
+    s
+}
+
+/// The files under `a` (but summary.json) the same bytes as under `b`.
+fn same_files(files: &[std::path::PathBuf], a: &std::path::Path, b: &std::path::Path) {
+    for f in files.iter().filter(|f| !f.ends_with("summary.json")) {
+        let (x, y) = (
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+        );
+        assert!(x == y, "{f:?} differs between {a:?} and {b:?}");
+    }
+}
+
+/// `case` run in the plain form on one process under `dir`/one, then on each of `counts`
+/// thread ranks (with its imbalance threshold): every file the same bytes, the same summary.
+/// The one process's summary, its files, and each count's ranks report.
+fn ranks_write_one_process_s_files(
+    case: &sph_energy::case::Case,
+    dir: &std::path::Path,
+    counts: &[(usize, Option<f64>)],
+) -> (
+    sph_energy::records::Summary,
+    Vec<std::path::PathBuf>,
+    Vec<sph_energy::integrator::dist::DecompositionReport>,
+) {
+    use sph_energy::run::{Quiet, RunConfig, run_on};
+    let one_cfg = RunConfig {
+        plain: true,
+        ..RunConfig::new(dir.join("one"))
+    };
+    let one = run_on(case, &one_cfg, &mut Quiet, None).unwrap();
+    let files = files_under(&dir.join("one"));
+    assert!(files.iter().any(|f| f.ends_with("energy.csv")));
+    let mut reports = Vec::new();
+    for &(n, imbalance) in counts {
+        let c = RunConfig {
+            imbalance,
+            plain: true,
+            ..RunConfig::new(dir.join(format!("ranks{n}")))
+        };
+        let (s, ok) = over_ranks(n, |comm| run_on(case, &c, &mut Quiet, Some(comm)));
+        let s = s.unwrap();
+        assert!(ok);
+        assert_eq!(files_under(&c.out_dir), files);
+        same_files(&files, &dir.join("one"), &c.out_dir);
+        assert_eq!(timeless(&s), timeless(&one));
+        let r = s.ranks.unwrap();
+        assert!(r.ranks == n && (n == 1 || r.halo_particles > 0) && r.max_imbalance >= 0.0);
+        reports.push(r);
+    }
+    (one, files, reports)
+}
+
+/// `case` stopped after its first step on `first` thread ranks, resumed on `then`: the files
+/// of one process under `dir`/one and its summary `one`.
+fn resumed_on_another_count(
+    case: &sph_energy::case::Case,
+    dir: &std::path::Path,
+    (first, then): (usize, usize),
+    every: f64,
+    one: &sph_energy::records::Summary,
+    files: &[std::path::PathBuf],
+) {
+    use sph_energy::run::{CheckpointEvery, Quiet, RunConfig, run_on};
+    let again = RunConfig {
+        checkpoint_every: Some(CheckpointEvery::Simulated(every)),
+        plain: true,
+        ..RunConfig::new(dir.join("parts"))
+    };
+    let parts = RunConfig {
+        interrupt: Some(std::sync::Arc::new(std::sync::atomic::AtomicBool::new(
+            true,
+        ))),
+        ..again.clone()
+    };
+    let (e, ok) = over_ranks(first, |comm| run_on(case, &parts, &mut Quiet, Some(comm)));
+    assert!(e.is_err() && ok, "{e:?}");
+    let (s, ok) = over_ranks(then, |comm| {
+        sph_energy::run::resume_on(&again.out_dir, &again, &mut Quiet, Some(comm))
+    });
+    assert!(ok);
+    assert_eq!(timeless(&s.unwrap()), timeless(one));
+    same_files(files, &dir.join("one"), &again.out_dir);
+}
+
 /// The dam break of cases/dam_break.toml (dummy walls, δ-SPH; at H/Δx 20, to t = 1.2) on 1, 2
 /// and 3 thread ranks writes every file the plain form writes on one process, byte for byte
-/// (summary.json but for its wall-clock figures and the ranks' report).
+/// (summary.json but for its wall-clock figures and the ranks' report), and resumed on another
+/// count.
 #[test]
 fn on_1_2_and_3_ranks_the_2d_dam_break_writes_one_process_s_files() {
-    use sph_energy::run::{Quiet, RunConfig, run_on};
     let dir = std::env::temp_dir().join(format!("sph-energy-ranks2d-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let mut case = sph_energy::case::Case::from_file(
@@ -272,53 +356,15 @@ fn on_1_2_and_3_ranks_the_2d_dam_break_writes_one_process_s_files() {
     case.particles.dx *= 2.0;
     case.time.t_end = 1.2;
     case.time.snapshot_interval = 0.4;
-    let cfg = |name: &str| RunConfig {
-        plain: true,
-        ..RunConfig::new(dir.join(name))
-    };
-    let one_cfg = cfg("one");
-    let one = run_on(&case, &one_cfg, &mut Quiet, None).unwrap();
+    let counts = [(1, None), (2, None), (3, Some(0.02))];
+    let (one, files, reports) = ranks_write_one_process_s_files(&case, &dir, &counts);
     // the flow has moved: the front crossed slabs
     assert!(one.steps > 100, "{}", one.steps);
-    let files = files_under(&dir.join("one"));
-    assert!(files.iter().any(|f| f.ends_with("energy.csv")));
-    assert!(
-        files
-            .iter()
-            .filter(|f| f.extension().is_some_and(|e| e == "vtu"))
-            .count()
-            >= 3
-    );
-    let timeless = |s: &sph_energy::records::Summary| {
-        let mut s = s.clone();
-        (
-            s.wall_seconds,
-            s.particle_steps_per_second,
-            s.pair_interactions_per_second,
-        ) = (0.0, 0.0, 0.0);
-        s.ranks = None;
-        s
-    };
-    for (n, imbalance) in [(1, None), (2, None), (3, Some(0.02))] {
-        let c = RunConfig {
-            imbalance,
-            ..cfg(&format!("ranks{n}"))
-        };
-        let (s, ok) = over_ranks(n, |comm| run_on(&case, &c, &mut Quiet, Some(comm)));
-        let s = s.unwrap();
-        assert!(ok);
-        assert_eq!(files_under(&c.out_dir), files);
-        for f in files.iter().filter(|f| !f.ends_with("summary.json")) {
-            let (a, b) = (dir.join("one").join(f), c.out_dir.join(f));
-            assert_eq!(
-                std::fs::read(a).unwrap(),
-                std::fs::read(b).unwrap(),
-                "{f:?}"
-            );
-        }
-        assert_eq!(timeless(&s), timeless(&one));
-        let r = s.ranks.unwrap();
-        assert!(r.ranks == n && (n == 1 || r.halo_particles > 0) && r.max_imbalance >= 0.0);
+    let vtu = files
+        .iter()
+        .filter(|f| f.extension().is_some_and(|e| e == "vtu"));
+    assert!(vtu.count() >= 3);
+    for (&(n, imbalance), r) in counts.iter().zip(&reports) {
         // the collapsing column moves the particles along x: the balance holds, the slabs cut
         // again past the threshold
         assert!(r.max_imbalance < 0.2, "{n} ranks: {r:?}");
@@ -326,32 +372,49 @@ fn on_1_2_and_3_ranks_the_2d_dam_break_writes_one_process_s_files() {
             assert!(r.repartitions > 0, "{n} ranks: {r:?}");
         }
     }
-    // stopped after its first step on 3 ranks, resumed on 2: the same files
-    let parts = RunConfig {
-        interrupt: Some(std::sync::Arc::new(std::sync::atomic::AtomicBool::new(
-            true,
-        ))),
-        checkpoint_every: Some(sph_energy::run::CheckpointEvery::Simulated(0.3)),
-        ..cfg("parts")
-    };
-    let (e, ok) = over_ranks(3, |comm| run_on(&case, &parts, &mut Quiet, Some(comm)));
-    assert!(e.is_err() && ok, "{e:?}");
-    let again = RunConfig {
-        checkpoint_every: Some(sph_energy::run::CheckpointEvery::Simulated(0.3)),
-        ..cfg("parts")
-    };
-    let (s, ok) = over_ranks(2, |comm| {
-        sph_energy::run::resume_on(&again.out_dir, &again, &mut Quiet, Some(comm))
-    });
-    assert!(ok);
-    assert_eq!(timeless(&s.unwrap()), timeless(&one));
-    for f in files.iter().filter(|f| !f.ends_with("summary.json")) {
-        let (a, b) = (dir.join("one").join(f), again.out_dir.join(f));
-        assert_eq!(
-            std::fs::read(a).unwrap(),
-            std::fs::read(b).unwrap(),
-            "{f:?}"
+    resumed_on_another_count(&case, &dir, (3, 2), 0.3, &one, &files);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The sloshing dampers over ranks: the tank of cases/tld_sway.toml on its sway rig (the
+/// structure driven by the whole fluid's load, summed over the ranks) and the forced roll of
+/// cases/sloshing_forced_roll.toml, at depth/Δx 20, write on 1, 2 and 3 thread ranks every
+/// file the plain form writes on one process; the rig resumed on another count.
+#[test]
+fn moving_tanks_over_ranks_write_one_process_s_files() {
+    let dir = std::env::temp_dir().join(format!("sph-energy-ranks-tank-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    for (name, t_end) in [("tld_sway.toml", 1.0), ("sloshing_forced_roll.toml", 1.0)] {
+        let mut case = sph_energy::case::Case::from_file(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../cases")
+                .join(name),
+        )
+        .unwrap();
+        case.particles.dx *= 2.5;
+        case.time.t_end = t_end;
+        case.time.snapshot_interval = t_end / 2.0;
+        let here = dir.join(name);
+        let counts = [(1, None), (2, None), (3, None)];
+        let (one, files, _) = ranks_write_one_process_s_files(&case, &here, &counts);
+        assert!(one.steps > 50, "{name}: {}", one.steps);
+        // the tank's motion is in the energy rows the ranks wrote alike: it moved
+        let energy = std::fs::read_to_string(here.join("one/energy.csv")).unwrap();
+        let mut lines = energy.lines().filter(|l| !l.starts_with('#'));
+        let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let col = |c: &str| head.iter().position(|h| *h == c).unwrap();
+        let (x, theta) = (col("tank_x"), col("tank_theta"));
+        let moved = lines.map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            v[x].abs().max(v[theta].abs())
+        });
+        assert!(
+            moved.fold(0.0, f64::max) > 0.0,
+            "{name}: the tank stands still"
         );
+        if name == "tld_sway.toml" {
+            resumed_on_another_count(&case, &here, (3, 2), 0.25, &one, &files);
+        }
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

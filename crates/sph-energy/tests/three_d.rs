@@ -102,6 +102,74 @@ fn in_2d_the_plain_scheme_gives_the_vectorised_scheme_s_rates_and_powers() {
     }
 }
 
+/// The moving tanks of the sloshing cases, prescribed (roll, surge) and on a structure (the
+/// sway rig, the roll rig of SPHERIC 9): the plain form of the scheme (`SchemeNd::plain_of`,
+/// what they run with over ranks) gives the vectorised passes' rates, budget and the tank's
+/// load, P_ext, P_tank and the rig's acceleration, to round-off.
+#[test]
+fn moving_tanks_in_the_plain_form_give_the_vectorised_rates_and_tank_load() {
+    for (name, coarsen) in [
+        ("sloshing_forced_roll.toml", 5.0),
+        ("sloshing_forced_sway.toml", 5.0),
+        ("tld_sway.toml", 5.0),
+        ("spheric9_water.toml", 1.0),
+    ] {
+        let mut case = common::load_case(name);
+        case.particles.dx *= coarsen;
+        let setup = case.build().expect("the case builds");
+        let (scheme, mut state) = (setup.scheme, setup.state);
+        let (mut rk, mut ws) = (Rk4::new(false), Workspace::default());
+        for _ in 0..30 {
+            rk.step(&scheme, &mut ws, &mut state, &setup.control, f64::INFINITY)
+                .unwrap();
+        }
+        let nd = SchemeNd::plain_of(&scheme).expect("a plain form");
+        assert!(nd.planar.is_some(), "{name}: the tank moves");
+        let s = &state;
+        let (pw, sv) = sph_energy::integrator::evaluate(
+            &scheme, &mut ws, &s.pos, &s.vel, &s.rho, &s.mass, s.t, s.rig,
+        )
+        .unwrap();
+        let mut wn = WorkspaceNd::default();
+        let (pn, sn) = nd
+            .rhs_rig(&mut wn, s.t, s.rig, &s.pos, &s.vel, &s.rho, &s.mass)
+            .unwrap();
+        let n = s.len();
+        let vec = |f: &dyn Fn(usize) -> (f64, f64)| rel_gap((0..n).map(f));
+        let drho = vec(&|i| (ws.rate(i).drho, wn.rates[i].drho));
+        let ax = vec(&|i| (ws.rate(i).acc[0], wn.rates[i].acc[0]));
+        let az = vec(&|i| (ws.rate(i).acc[1], wn.rates[i].acc[1]));
+        let de = vec(&|i| (ws.rate(i).de, wn.rates[i].de));
+        for (what, g) in [("Dρ/Dt", drho), ("a_x", ax), ("a_z", az), ("De/Dt", de)] {
+            assert!(g < 1e-10, "{name}: {what}: {g:e} of its largest value");
+        }
+        let scale = pw.dek_dt.abs().max(pw.p_gravity.abs());
+        for (t, (a, b)) in Budget::TERMS
+            .iter()
+            .zip(pw.budget.values().into_iter().zip(pn.budget.values()))
+        {
+            assert!((a - b).abs() <= 1e-10 * scale, "{name}: {}: {a} {b}", t.key);
+        }
+        assert!(pw.budget.ext != 0.0, "{name}: the frame's body force works");
+        let (sv, sn) = (sv.unwrap(), sn.unwrap());
+        let f = sv.force[0].abs().max(sv.force[1].abs());
+        for (what, a, b, top) in [
+            ("F_x", sv.force[0], sn.force[0], f),
+            ("F_z", sv.force[1], sn.force[1], f),
+            ("M", sv.moment, sn.moment, sv.moment.abs()),
+            ("P_ext", sv.p_ext, sn.p_ext, scale),
+            ("P_tank", sv.p_tank, sn.p_tank, scale),
+            ("P_rig", sv.p_rig, sn.p_rig, scale),
+            ("rig a", sv.rig_a, sn.rig_a, sv.rig_a.abs()),
+            ("max|a|", pw.max_acc, pn.max_acc, pw.max_acc),
+        ] {
+            assert!((a - b).abs() <= 1e-10 * top, "{name}: {what}: {a} {b}");
+        }
+        let rig = name == "tld_sway.toml" || name == "spheric9_water.toml";
+        assert_eq!(sv.rig_a != 0.0, rig, "{name}: the structure moves");
+    }
+}
+
 /// A tank [0, l] with dummy no-slip walls, open at the top, water at rest to `depth` on a
 /// lattice of spacing `dx` over a fraction `block` of the tank along x, h = `hdx` Δx, the
 /// compressible hydrostatic density (docs/theory.md §4.4), masses ρ Δx^D.

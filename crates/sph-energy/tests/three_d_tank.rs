@@ -6,6 +6,8 @@ use sph_energy::case::three_d::Case3d;
 use sph_energy::output::read_csv;
 use sph_energy::run::three_d::{Options3d, Run3d, run_3d};
 
+mod common;
+
 /// A 3D case: a `length` × 0.2 × 0.4 m tank (open top) with water `depth` deep, Δx = `dx`,
 /// δ-SPH, the `tank` table and the `probes` given.
 fn case(length: f64, depth: f64, dx: f64, t_end: f64, tank: &str, probes: &str) -> Case3d {
@@ -242,6 +244,33 @@ fn a_tank_on_a_roll_rig_swings_and_its_budget_closes() {
         .replace("span = 0.2", "span = 0.3");
     let e = sph_energy::case::three_d::Case3d::from_toml(&text).unwrap_err();
     assert!(e.to_string().contains("tank.roll_rig.span"), "{e}");
+}
+
+/// A tank on a roll rig over 2 and 3 thread ranks (the structure driven by the load summed
+/// over the ranks, the body force's power too) writes the rows and snapshots of one process,
+/// byte for byte.
+#[test]
+fn a_rig_run_over_ranks_writes_one_process_s_files() {
+    use sph_energy::run::three_d::run_3d_on;
+    let rig = "pivot = [0.1, 0.1, 0.0]\nroll_rig = { inertia = 0.2, static_moment = -0.5, span = 0.2, theta0 = 0.02 }";
+    let c = case(0.2, 0.1, 0.025, 0.1, rig, "");
+    let dir = std::env::temp_dir().join(format!("sph-energy-rigranks-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (spec, quiet) = (Run3d::from_case(&c, true), Options3d::default());
+    let one = run_3d(&c, &spec, &dir.join("one"), &quiet, &mut |_| {}).unwrap();
+    for n in [2, 3] {
+        let out = dir.join(format!("ranks{n}"));
+        let (s, ok) = common::over_ranks(n, |comm| {
+            run_3d_on(&c, &spec, &out, &quiet, Some(comm), &mut |_| {})
+        });
+        assert!(ok);
+        assert_eq!(s.unwrap().steps, one.steps);
+        for f in ["energy.csv", "snapshots.pvd", "snapshots/00001.vtu"] {
+            let a = std::fs::read(dir.join("one").join(f)).unwrap();
+            assert!(a == std::fs::read(out.join(f)).unwrap(), "{n} ranks: {f}");
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// A tank on a rig stopped after its first step and resumed writes the rows of the run that went

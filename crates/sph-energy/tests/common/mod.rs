@@ -128,3 +128,20 @@ pub fn disc(rings: usize, dx: f64) -> (Vec<sph_energy::particles::Vec2>, Vec<usi
     }
     (pos, ring_of)
 }
+
+/// `f` as rank 0 of `n` thread ranks, the others following it: rank 0's result, and whether
+/// every other rank ended well.
+pub fn over_ranks<T: Send>(
+    n: usize,
+    f: impl FnOnce(&dyn sph_energy::comm::Comm) -> T + Send,
+) -> (T, bool) {
+    use sph_energy::run::three_d::follow;
+    let mut comms = sph_energy::comm::Threads::ranks(n).into_iter();
+    let root = comms.next().unwrap();
+    std::thread::scope(|sc| {
+        let others: Vec<_> = comms.map(|c| sc.spawn(move || follow(&c))).collect();
+        let r = f(&root);
+        let ok = others.into_iter().all(|h| h.join().unwrap().is_ok());
+        (r, ok)
+    })
+}

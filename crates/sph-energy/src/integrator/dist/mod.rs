@@ -17,6 +17,7 @@
 use super::nd::rule_of;
 use super::{StepInfo, TimeStepControl, step_on};
 use crate::comm::{Comm, Reader, Timed, put_f64s};
+use crate::motion::TankSample;
 use crate::neighbours::{CELLS_PER_SUPPORT, NeighbourError};
 use crate::particles::{RigState, State, Vector};
 use crate::scheme::Powers;
@@ -128,6 +129,16 @@ pub struct Dist<'c, const D: usize> {
     pub report: DecompositionReport,
 }
 
+/// A rank's [`PowersSum`] from its words' little-endian bytes.
+fn sum_of_bytes(b: &[u8]) -> PowersSum {
+    let mut r = Reader::new(b);
+    let mut w = Vec::new();
+    while !r.is_empty() {
+        w.push(r.u64() as i64);
+    }
+    PowersSum::from_words(&w).expect("every rank sums the same layout")
+}
+
 /// The first point that is not finite among the own `pos`, by index in the whole.
 fn first_bad<const D: usize>(pos: &[Vector<D>], index: &[usize]) -> Option<(usize, Vector<D>)> {
     (0..pos.len())
@@ -139,10 +150,6 @@ impl<'c, const D: usize> Dist<'c, D> {
     /// The backend of `scheme` on this rank of `comm`, and this rank's particles of `whole`
     /// (every rank given the same whole state).
     pub fn new(scheme: SchemeNd<D>, comm: &'c dyn Comm, whole: &State<D>) -> (Self, Local<D>) {
-        assert!(
-            scheme.planar.is_none(),
-            "a tank on a rig runs on one process (the decomposition does not carry its structure)"
-        );
         assert!(
             !scheme.domain.periodic(0),
             "the slabs are cut along x, which must not be periodic"
@@ -466,7 +473,7 @@ impl<'c, const D: usize> Dist<'c, D> {
         index: &[usize],
         t: f64,
         rig: RigState,
-    ) -> Result<Powers, NeighbourError> {
+    ) -> Result<(Powers, Option<TankSample>), NeighbourError> {
         // a position that is not finite, on any rank, stops every rank with the same error
         let own: Vec<Vector<D>> = self.own_slot.iter().map(|&k| self.lpos[k]).collect();
         let bad = first_bad(&own, index).map_or([f64::INFINITY; 1], |b| [b.0 as f64]);
@@ -529,16 +536,41 @@ impl<'c, const D: usize> Dist<'c, D> {
         }
         let mut total = PowersSum::default();
         for g in said {
-            let mut r = Reader::new(&g[8..]);
-            let mut w = Vec::new();
-            while !r.is_empty() {
-                w.push(r.u64() as i64);
-            }
-            total.merge(&PowersSum::from_words(&w).expect("every rank sums the same layout"));
+            total.merge(&sum_of_bytes(&g[8..]));
         }
         let mut pw = total.value();
+        // a moving tank: its structure driven by the whole's load, then the frame's body force
+        // on the own particles, its power summed over the ranks in rank order as above
+        let sample = match self.scheme.planar.clone() {
+            Some(tank) => {
+                let kin = self.scheme.planar_kinematics(&tank, t, rig, &pw);
+                let body = self.scheme.add_planar_body(
+                    &tank,
+                    &kin,
+                    &mut self.ws,
+                    &self.lpos,
+                    &self.lvel,
+                    &self.lmass,
+                    Some(&self.mask),
+                );
+                let b: Vec<u8> = body
+                    .to_words()
+                    .iter()
+                    .flat_map(|w| w.to_le_bytes())
+                    .collect();
+                let mut whole = PowersSum::default();
+                for g in self.comm.all_gather(b) {
+                    whole.merge(&sum_of_bytes(&g));
+                }
+                Some(
+                    self.scheme
+                        .planar_sample(&tank, kin, t, rig, &whole, &mut pw),
+                )
+            }
+            None => None,
+        };
         pw.max_speed = pw.max_speed.sqrt();
         pw.max_acc = pw.max_acc.sqrt();
-        Ok(pw)
+        Ok((pw, sample))
     }
 }

@@ -29,7 +29,7 @@ impl<const D: usize> Backend<D> for Stepping<'_, '_, D> {
             &state.mass,
             true,
         );
-        Ok((d.evaluate(self.index, state.t, state.rig)?, None))
+        d.evaluate(self.index, state.t, state.rig)
     }
 
     fn next_stage(
@@ -48,7 +48,7 @@ impl<const D: usize> Backend<D> for Stepping<'_, '_, D> {
         let (p, v, r) = stages.particles();
         d.exchange(self.index, p, v, r, &state.mass, false);
         d.stages = stages;
-        Ok((d.evaluate(self.index, t, rig)?, None))
+        d.evaluate(self.index, t, rig)
     }
 
     fn combine(&mut self, state: &mut State<D>, h6: f64, w_last: f64) {

@@ -77,30 +77,54 @@ pub struct SchemeNd<const D: usize> {
     /// A 3D tank's prescribed motion: the body force of the tank frame (eq. 10.1,
     /// [`crate::motion::six_dof`]) and its power P_ext; `None`: a fixed tank.
     pub motion: Option<Arc<SixDof>>,
-    /// A 3D tank moving in its x–z plane as a 2D tank does (its surge, heave and roll about y,
-    /// positive from x towards z), here on a structure, the sway or roll rig, which the fluid's
-    /// load drives (docs/theory.md §10.4, §11); `None` without one.
+    /// A tank moving in its x–z plane as a 2D tank does (surge, heave and roll, positive from x
+    /// towards z; about y in 3D), prescribed or on a structure, the sway or roll rig, which the
+    /// fluid's load drives (docs/theory.md §10, §11): a 2D case's moving tank, a 3D tank on a
+    /// rig; `None` without one.
     pub planar: Option<Arc<Tank>>,
 }
 
-/// A roll rig's span (1 for a sway rig, whose quantities are the whole tank's).
-fn span_of(r: &crate::motion::Rig) -> f64 {
+/// A roll rig's span in `D` dimensions: the factor between the whole tank's moment and power
+/// and the rig's per-unit-span ones (1 for a sway rig, and in 2D, whose quantities are per
+/// unit span already).
+fn span_of<const D: usize>(r: &crate::motion::Rig) -> f64 {
     match r {
-        crate::motion::Rig::Roll(rr) => rr.span,
-        crate::motion::Rig::Sway(_) => 1.0,
+        crate::motion::Rig::Roll(rr) if D == 3 => rr.span,
+        _ => 1.0,
     }
 }
 
-/// A 2D tank's frame (x–z plane) as a 3D one: the roll Ω from x towards z is −Ω about y.
-pub fn frame_of_planar(f: &crate::motion::Frame, k: &crate::motion::Kinematics) -> Frame3 {
+/// A vector of a planar tank's x–z plane in `D` dimensions: in 3D its x and z; a 2D case's
+/// plane is the x–y plane of the 3D frame (its z the second axis).
+fn of_plane<const D: usize>(a: [f64; 2]) -> Vector<3> {
+    if D == 2 {
+        [a[0], a[1], 0.0]
+    } else {
+        [a[0], 0.0, a[1]]
+    }
+}
+
+/// A planar tank's frame (x–z plane) as a 3D one: the roll Ω from x towards z is −Ω about y in
+/// 3D, +Ω about z in a 2D case's plane.
+pub fn frame_of_planar<const D: usize>(
+    f: &crate::motion::Frame,
+    k: &crate::motion::Kinematics,
+) -> Frame3 {
     let v = crate::motion::rotate(-k.theta, k.v);
+    let turn = |w: f64| {
+        if D == 2 {
+            [0.0, 0.0, w]
+        } else {
+            [0.0, -w, 0.0]
+        }
+    };
     Frame3 {
-        pivot: [f.pivot[0], 0.0, f.pivot[1]],
-        g_turn: [f.g_turn[0], 0.0, f.g_turn[1]],
-        a_pivot: [f.a_pivot[0], 0.0, f.a_pivot[1]],
-        v_pivot: [v[0], 0.0, v[1]],
-        omega: [0.0, -f.omega, 0.0],
-        alpha: [0.0, -f.alpha, 0.0],
+        pivot: of_plane::<D>(f.pivot),
+        g_turn: of_plane::<D>(f.g_turn),
+        a_pivot: of_plane::<D>(f.a_pivot),
+        v_pivot: of_plane::<D>(v),
+        omega: turn(f.omega),
+        alpha: turn(f.alpha),
     }
 }
 
@@ -230,14 +254,22 @@ impl<const D: usize> SchemeNd<D> {
     /// in the structure's state `rig`, with its last evaluated acceleration (what the walls and
     /// the gauges see, docs/theory.md §10.4).
     pub fn frame_at(&self, t: f64, rig: RigState) -> Option<Frame3> {
-        let g3 = to3(self.physics.gravity);
         if let Some(tank) = &self.planar {
             let k = tank.wall_kinematics(t, rig);
-            return Some(frame_of_planar(&tank.frame(&k, [g3[0], g3[2]]), &k));
+            return Some(frame_of_planar::<D>(
+                &tank.frame(&k, self.plane_gravity()),
+                &k,
+            ));
         }
         let m = self.motion.as_ref()?;
         assert!(D == 3, "a six-degree-of-freedom motion is a 3D tank's");
-        Some(m.frame(t, g3))
+        Some(m.frame(t, to3(self.physics.gravity)))
+    }
+
+    /// The case's gravity in a planar tank's x–z plane.
+    fn plane_gravity(&self) -> [f64; 2] {
+        let g = self.physics.gravity;
+        [g[0], g[D - 1]]
     }
 
     /// The apparent gravity g + b(r, 0) at the tank point r (the walls' hydrostatic
@@ -287,8 +319,11 @@ impl<const D: usize> SchemeNd<D> {
     ) -> Result<(Powers, Option<TankSample>), NeighbourError> {
         let sum = self.rhs_part(ws, t, rig, pos, vel, rho, mass, None)?;
         let mut pw = sum.value();
-        let sample = (self.planar.as_ref())
-            .map(|tank| self.drive_rig(tank, ws, t, rig, pos, vel, mass, &mut pw));
+        let sample = self.planar.as_ref().map(|tank| {
+            let kin = self.planar_kinematics(tank, t, rig, &pw);
+            let body = self.add_planar_body(tank, &kin, ws, pos, vel, mass, None);
+            self.planar_sample(tank, kin, t, rig, &body, &mut pw)
+        });
         pw.max_speed = pw.max_speed.sqrt();
         pw.max_acc = pw.max_acc.sqrt();
         Ok((pw, sample))

@@ -1,6 +1,7 @@
 //! A 2D scheme in the plain n-dimensional form: the scheme a 2D case runs with over the ranks of
 //! a domain decomposition (and on one process with `--plain`, its reference), where the case has
-//! only what that form holds: dummy walls of the box, δ-SPH or none.
+//! only what that form holds: dummy walls of the box, δ-SPH or none, the tank fixed or moving
+//! (prescribed, or on the sway or roll rig).
 
 use super::SchemeNd;
 use crate::boundary::WallModel;
@@ -12,8 +13,7 @@ use std::sync::Arc;
 fn refuse(what: &str) -> Result<SchemeNd<2>, String> {
     Err(format!(
         "{what}: a 2D case runs in the plain form (over ranks, or --plain) with the dummy walls \
-         of its box only, without solids, plates, conserving walls, faces, δ-LES-SPH or a moving \
-         tank"
+         of its box only, without solids, plates, conserving walls, faces or δ-LES-SPH"
     ))
 }
 
@@ -26,9 +26,6 @@ impl SchemeNd<2> {
         }
         if s.faces.is_some() {
             return refuse("the faces");
-        }
-        if s.tank.is_some() {
-            return refuse("a moving tank");
         }
         let walls = match s.walls() {
             WallModel::Mirror(w) if w.is_empty() => None,
@@ -58,6 +55,7 @@ impl SchemeNd<2> {
         Ok(SchemeNd {
             delta: s.delta,
             walls,
+            planar: s.tank.clone().map(Arc::new),
             ..SchemeNd::new(s.kernel, s.physics, s.domain.clone())
         })
     }

@@ -1,70 +1,94 @@
-//! A 3D tank riding a structure in its x–z plane (the sway and roll rigs, docs/theory.md §10.4,
-//! §11): the structure driven by the walls' load of the evaluation, then the frame's body force.
+//! A tank moving in its x–z plane (a 2D case's moving tank, a 3D tank on the sway or roll rig,
+//! docs/theory.md §10, §11): the structure driven by the walls' load of the evaluation, then the
+//! frame's body force. The two halves are apart so that a domain decomposition sums the load
+//! over its ranks before any rank adds the body force.
 
-use super::{SchemeNd, WorkspaceNd, dot, frame_of_planar, span_of, to3};
-use crate::motion::{Tank, TankSample};
+use super::{PowersSum, SchemeNd, WorkspaceNd, dot, frame_of_planar, span_of, to3};
+use crate::motion::{Kinematics, Tank, TankSample};
 use crate::particles::{RigState, Vector};
 use crate::scheme::Powers;
 
 impl<const D: usize> SchemeNd<D> {
-    /// A tank on a rig: the structure's acceleration from the walls' load on the fluid (in tank
-    /// axes Σ m a_wall over x, z and its moment about the origin, as the 2D scheme sums them),
-    /// then the frame's body force added to every particle's rates with its power P_ext, in
-    /// particle order (docs/theory.md §10.3–10.4).
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn drive_rig(
-        &self,
-        tank: &Tank,
-        ws: &mut WorkspaceNd<D>,
-        t: f64,
-        rig: RigState,
-        pos: &[Vector<D>],
-        vel: &[Vector<D>],
-        mass: &[f64],
-        pw: &mut Powers,
-    ) -> TankSample {
-        let g3 = to3(self.physics.gravity);
+    /// The tank's kinematics at `t` with the structure at `rig`: on a rig its acceleration from
+    /// the walls' load on the fluid `pw` (in tank axes Σ m a_wall over x, z and its moment about
+    /// the origin, every particle's, eq. 10.3), as the 2D scheme takes it.
+    pub fn planar_kinematics(&self, tank: &Tank, t: f64, rig: RigState, pw: &Powers) -> Kinematics {
         let k0 = tank.kinematics(t, rig, [0.0; 2], 0.0);
-        let kin = match tank.rig() {
+        match tank.rig() {
             Some(r) => {
                 let f = crate::motion::rotate(k0.theta, pw.wall_force);
                 let m_o = pw.wall_moment - crate::motion::cross(tank.pivot, pw.wall_force);
-                // a roll rig's equation takes the moment per unit span (the 3D tank is its
+                // a roll rig's equation takes the moment per unit span (a 3D tank is its
                 // whole span, checked by the case)
-                let per_span = if r.rolls() { 1.0 / span_of(r) } else { 1.0 };
+                let per_span = 1.0 / span_of::<D>(r);
                 tank.kinematics(t, rig, [-f[0], -f[1]], -m_o * per_span)
             }
             None => k0,
-        };
-        let frame = frame_of_planar(&tank.frame(&kin, [g3[0], g3[2]]), &kin);
-        let (mut p_ext, mut dek, mut max_acc) = (0.0, 0.0, 0.0f64);
+        }
+    }
+
+    /// The frame's body force of `kin` (eq. 10.1) added to the rates of the particles `owned`
+    /// (all without it), and the sums of its power P_ext (also dE_K/dt's share) with the
+    /// accelerations' largest square after it.
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_planar_body(
+        &self,
+        tank: &Tank,
+        kin: &Kinematics,
+        ws: &mut WorkspaceNd<D>,
+        pos: &[Vector<D>],
+        vel: &[Vector<D>],
+        mass: &[f64],
+        owned: Option<&[bool]>,
+    ) -> PowersSum {
+        let frame = frame_of_planar::<D>(&tank.frame(kin, self.plane_gravity()), kin);
+        let mut sum = PowersSum::default();
         for i in 0..pos.len() {
+            if owned.is_some_and(|w| !w[i]) {
+                continue;
+            }
             let b = frame.body(to3(pos[i]), to3(vel[i]));
             let r = &mut ws.rates[i];
             for a in 0..D {
                 r.acc[a] += b[a];
             }
-            let ub: f64 = (0..D).map(|a| vel[i][a] * b[a]).sum();
-            p_ext += mass[i] * ub;
-            dek += mass[i] * ub;
-            max_acc = max_acc.max(dot(r.acc, r.acc));
+            let p = mass[i] * (0..D).map(|a| vel[i][a] * b[a]).sum::<f64>();
+            let mut one = Powers::default();
+            one.budget.ext = p;
+            one.dek_dt = p;
+            one.max_acc = dot(r.acc, r.acc);
+            sum.push(&one);
         }
-        pw.budget.ext += p_ext;
-        pw.dek_dt += dek;
-        pw.max_acc = max_acc;
+        sum
+    }
+
+    /// What the tank feels, with the body force's sums `body` (every particle's) added to the
+    /// pass's powers `pw` (the accelerations' maximum taken anew, still squared).
+    pub fn planar_sample(
+        &self,
+        tank: &Tank,
+        kin: Kinematics,
+        t: f64,
+        rig: RigState,
+        body: &PowersSum,
+        pw: &mut Powers,
+    ) -> TankSample {
+        let b = body.value();
+        pw.budget.ext += b.budget.ext;
+        pw.dek_dt += b.dek_dt;
+        pw.max_acc = b.max_acc;
         // (a roll rig's power is per unit span: the whole span's)
-        let p_rig = tank.rig().map_or(0.0, |r| {
-            r.power(t, rig) * if r.rolls() { span_of(r) } else { 1.0 }
-        });
-        let s = TankSample::new(
+        let p_rig = tank
+            .rig()
+            .map_or(0.0, |r| r.power(t, rig) * span_of::<D>(r));
+        pw.budget.rig = p_rig;
+        TankSample::new(
             tank,
             kin,
             pw.wall_force,
             pw.wall_moment,
             pw.budget.ext,
             p_rig,
-        );
-        pw.budget.rig = p_rig;
-        s
+        )
     }
 }

@@ -419,6 +419,39 @@ fn moving_tanks_over_ranks_write_one_process_s_files() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A channel periodic along x (cases/poiseuille.toml with dummy walls: no-slip below and
+/// above, a body force along x) is cut along z, the first axis that is not periodic: on 1, 2 and 3 thread
+/// ranks it writes every file of the plain one-process run. A box periodic along every axis
+/// (cases/taylor_green.toml) is refused on every rank, saying why.
+#[test]
+fn a_periodic_channel_is_cut_along_z_and_a_periodic_box_is_refused() {
+    use sph_energy::run::{Quiet, RunConfig, run_on};
+    let dir = std::env::temp_dir().join(format!("sph-energy-ranks-pois-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let cases = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases");
+    // (with dummy walls, the plain form's)
+    let text = std::fs::read_to_string(cases.join("poiseuille.toml")).unwrap();
+    let text = text.replace("[fluid]", "[walls]\nmodel = \"dummy\"\n\n[fluid]");
+    let mut case = sph_energy::case::Case::from_toml(&text).unwrap();
+    case.time.t_end = 2.0;
+    case.time.snapshot_interval = 1.0;
+    let counts = [(1, None), (2, None), (3, None)];
+    let (one, _, reports) = ranks_write_one_process_s_files(&case, &dir, &counts);
+    assert!(one.steps > 100, "{}", one.steps);
+    // the walls bound z: every rank beyond the first holds a halo from its neighbour in z
+    assert!(reports.iter().all(|r| r.ranks == 1 || r.halo_particles > 0));
+    let mut tg = sph_energy::case::Case::from_file(&cases.join("taylor_green.toml")).unwrap();
+    tg.time.t_end = 0.01;
+    let c = RunConfig {
+        plain: true,
+        ..RunConfig::new(dir.join("tg"))
+    };
+    let (e, _) = over_ranks(2, |comm| run_on(&tg, &c, &mut Quiet, Some(comm)));
+    let e = e.unwrap_err().to_string();
+    assert!(e.contains("every axis of the box is periodic"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// A position that is not finite on one rank stops every rank at the same step with the same
 /// error, naming the particle by its index in the whole (as one process names it).
 #[test]

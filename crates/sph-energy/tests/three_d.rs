@@ -103,19 +103,29 @@ fn in_2d_the_plain_scheme_gives_the_vectorised_scheme_s_rates_and_powers() {
 }
 
 /// The moving tanks of the sloshing cases, prescribed (roll, surge) and on a structure (the
-/// sway rig, the roll rig of SPHERIC 9): the plain form of the scheme (`SchemeNd::plain_of`,
-/// what they run with over ranks) gives the vectorised passes' rates, budget and the tank's
-/// load, P_ext, P_tank and the rig's acceleration, to round-off.
+/// sway rig, the roll rig of SPHERIC 9), and a channel periodic along x: the plain form of the
+/// scheme (`SchemeNd::plain_of`, what they run with over ranks) gives the vectorised passes'
+/// rates, budget and the tank's load, P_ext, P_tank and the rig's acceleration, to round-off.
 #[test]
-fn moving_tanks_in_the_plain_form_give_the_vectorised_rates_and_tank_load() {
+fn moving_tanks_and_a_periodic_channel_in_the_plain_form_give_the_vectorised_rates() {
+    let poiseuille = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/poiseuille.toml"),
+    )
+    .unwrap()
+    .replace("[fluid]", "[walls]\nmodel = \"dummy\"\n\n[fluid]");
     for (name, coarsen) in [
         ("sloshing_forced_roll.toml", 5.0),
         ("sloshing_forced_sway.toml", 5.0),
         ("tld_sway.toml", 5.0),
         ("spheric9_water.toml", 1.0),
+        ("poiseuille.toml", 1.0),
     ] {
-        let mut case = common::load_case(name);
+        let mut case = match name {
+            "poiseuille.toml" => sph_energy::case::Case::from_toml(&poiseuille).unwrap(),
+            _ => common::load_case(name),
+        };
         case.particles.dx *= coarsen;
+        let moving = case.tank.is_some();
         let setup = case.build().expect("the case builds");
         let (scheme, mut state) = (setup.scheme, setup.state);
         let (mut rk, mut ws) = (Rk4::new(false), Workspace::default());
@@ -124,7 +134,7 @@ fn moving_tanks_in_the_plain_form_give_the_vectorised_rates_and_tank_load() {
                 .unwrap();
         }
         let nd = SchemeNd::plain_of(&scheme).expect("a plain form");
-        assert!(nd.planar.is_some(), "{name}: the tank moves");
+        assert_eq!(nd.planar.is_some(), moving, "{name}: the tank moves");
         let s = &state;
         let (pw, sv) = sph_energy::integrator::evaluate(
             &scheme, &mut ws, &s.pos, &s.vel, &s.rho, &s.mass, s.t, s.rig,
@@ -149,6 +159,10 @@ fn moving_tanks_in_the_plain_form_give_the_vectorised_rates_and_tank_load() {
             .zip(pw.budget.values().into_iter().zip(pn.budget.values()))
         {
             assert!((a - b).abs() <= 1e-10 * scale, "{name}: {}: {a} {b}", t.key);
+        }
+        if !moving {
+            assert!(sv.is_none() && sn.is_none() && pw.budget.wall != 0.0);
+            continue;
         }
         assert!(pw.budget.ext != 0.0, "{name}: the frame's body force works");
         let (sv, sn) = (sv.unwrap(), sn.unwrap());

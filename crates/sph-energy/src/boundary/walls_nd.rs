@@ -104,11 +104,12 @@ fn for_each_product<const D: usize, T: Copy>(coords: &[Vec<T>; D], mut f: impl F
 }
 
 impl<const D: usize> WallsNd<D> {
-    /// The wall particles with `lo ≤ x ≤ hi`, in their order, every surface kept (a rank's share
-    /// of the walls in a domain decomposition; the contact repulsion sees every surface).
-    pub fn within_x(&self, lo: f64, hi: f64) -> WallsNd<D> {
+    /// The wall particles with `lo ≤ r[axis] ≤ hi`, in their order, every surface kept (a
+    /// rank's share of the walls in a domain decomposition; the contact repulsion sees every
+    /// surface).
+    pub fn within(&self, axis: usize, lo: f64, hi: f64) -> WallsNd<D> {
         let keep: Vec<usize> = (0..self.pos.len())
-            .filter(|&i| self.pos[i][0] >= lo && self.pos[i][0] <= hi)
+            .filter(|&i| self.pos[i][axis] >= lo && self.pos[i][axis] <= hi)
             .collect();
         WallsNd {
             pos: keep.iter().map(|&i| self.pos[i]).collect(),

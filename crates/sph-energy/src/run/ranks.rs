@@ -94,6 +94,14 @@ impl<'c, const D: usize> Ranks<'c, D> {
     where
         State<D>: Serialize,
     {
+        if crate::integrator::dist::slab_axis(&scheme.domain).is_none() {
+            abort_followers(comm);
+            return Err(RunError::Ranks(
+                "every axis of the box is periodic: the slabs are cut along one that is not \
+                 (run this case on one process, without mpirun)"
+                    .into(),
+            ));
+        }
         let (case_text, spec) = match case {
             StartCase::TwoD(c) => (toml::to_string(c).expect("a case serialises"), None),
             StartCase::ThreeD(t, s) => (t.to_string(), Some(*s)),

@@ -1,5 +1,5 @@
 //! The domain decomposition of the n-dimensional scheme: a [`Backend`] whose particles are split
-//! between ranks in slabs along x, each rank advancing its own with a halo of the others'
+//! between ranks in slabs along x (along the first axis that is not periodic), each rank advancing its own with a halo of the others'
 //! (docs/architecture.md, "the decomposition"). It gives the bits of one process on any number
 //! of ranks:
 //!
@@ -12,7 +12,7 @@
 //! * the element-wise stage updates are those of [`super::nd::CpuNd`], in the same order.
 //!
 //! Between steps, particles that crossed into another slab move there; when the ranks' counts
-//! drift apart past a threshold, the slabs are cut again from the particles' histogram along x.
+//! drift apart past a threshold, the slabs are cut again from the particles' histogram along their axis.
 
 use super::nd::rule_of;
 use super::{StepInfo, TimeStepControl, step_on};
@@ -104,6 +104,8 @@ pub struct Dist<'c, const D: usize> {
     /// Every wall particle.
     all_walls: Option<std::sync::Arc<crate::boundary::walls_nd::WallsNd<D>>>,
     comm: Timed<'c>,
+    /// The axis the slabs are cut along ([`slab_axis`]).
+    pub axis: usize,
     pub slabs: Slabs,
     /// Re-partition past this imbalance (max/mean − 1).
     pub threshold: f64,
@@ -129,6 +131,13 @@ pub struct Dist<'c, const D: usize> {
     pub report: DecompositionReport,
 }
 
+/// The axis the slabs are cut along: the first that is not periodic (x where it is open or
+/// walled), so that each rank's cell rows along the periodic axes are the box's own; `None`
+/// where every axis is periodic.
+pub fn slab_axis<const D: usize>(domain: &crate::domain::Domain<D>) -> Option<usize> {
+    (0..D).find(|&a| !domain.periodic(a))
+}
+
 /// A rank's [`PowersSum`] from its words' little-endian bytes.
 fn sum_of_bytes(b: &[u8]) -> PowersSum {
     let mut r = Reader::new(b);
@@ -150,17 +159,16 @@ impl<'c, const D: usize> Dist<'c, D> {
     /// The backend of `scheme` on this rank of `comm`, and this rank's particles of `whole`
     /// (every rank given the same whole state).
     pub fn new(scheme: SchemeNd<D>, comm: &'c dyn Comm, whole: &State<D>) -> (Self, Local<D>) {
-        assert!(
-            !scheme.domain.periodic(0),
-            "the slabs are cut along x, which must not be periodic"
+        let axis = slab_axis(&scheme.domain).expect(
+            "a box periodic along every axis has no axis to cut (run::ranks refuses it first)",
         );
         let width = scheme.kernel.support() / CELLS_PER_SUPPORT as f64;
         // every rank holds the whole: the cut needs no message
-        let xs: Vec<f64> = whole.pos.iter().map(|p| p[0]).collect();
+        let xs: Vec<f64> = whole.pos.iter().map(|p| p[axis]).collect();
         let slabs = Slabs::of_whole(&xs, width, comm.size());
         let me = comm.rank();
         let index: Vec<usize> = (0..whole.len())
-            .filter(|&i| slabs.owner(whole.pos[i][0]) == me)
+            .filter(|&i| slabs.owner(whole.pos[i][axis]) == me)
             .collect();
         let local = Local::select(whole, index);
         let all_walls = scheme.walls.clone();
@@ -168,6 +176,7 @@ impl<'c, const D: usize> Dist<'c, D> {
             all_walls,
             scheme,
             comm: Timed { comm, seconds: 0.0 },
+            axis,
             slabs,
             threshold: DEFAULT_IMBALANCE,
             floor: 0.0,
@@ -191,7 +200,7 @@ impl<'c, const D: usize> Dist<'c, D> {
         (d, local)
     }
 
-    /// This rank's wall particles: those within a support and three layers of its slab along x
+    /// This rank's wall particles: those within a support and three layers of its slab
     /// (a wall particle in reach of an own particle, wherever a step takes it, is among them;
     /// their order is the whole's, so the ghosts' order is too).
     fn share_walls(&mut self) {
@@ -206,7 +215,7 @@ impl<'c, const D: usize> Dist<'c, D> {
             usize::MAX => f64::INFINITY,
             f => s.x0 + f as f64 * s.width + margin,
         };
-        self.scheme.walls = Some(std::sync::Arc::new(all.within_x(lo, hi)));
+        self.scheme.walls = Some(std::sync::Arc::new(all.within(self.axis, lo, hi)));
     }
 
     /// The communication time so far (seconds).
@@ -228,7 +237,7 @@ impl<'c, const D: usize> Dist<'c, D> {
         self.migrate(local);
         let mut imbalance = self.imbalance(local.state.len());
         if imbalance > self.threshold && imbalance > self.floor + 0.5 * self.threshold {
-            let xs: Vec<f64> = local.state.pos.iter().map(|p| p[0]).collect();
+            let xs: Vec<f64> = local.state.pos.iter().map(|p| p[self.axis]).collect();
             self.slabs = Slabs::cut(&mut self.comm, &xs, self.slabs.width);
             self.report.repartitions += 1;
             self.share_walls();
@@ -291,7 +300,7 @@ impl<'c, const D: usize> Dist<'c, D> {
         let mut send = vec![Vec::new(); size];
         let mut keep = Vec::with_capacity(s.len());
         for i in 0..s.len() {
-            let o = self.slabs.owner(s.pos[i][0]);
+            let o = self.slabs.owner(s.pos[i][self.axis]);
             if o == me {
                 keep.push(i);
                 continue;
@@ -389,7 +398,7 @@ impl<'c, const D: usize> Dist<'c, D> {
             self.send = vec![Vec::new(); size];
             let w = HALO_LAYERS;
             for (i, p) in pos.iter().enumerate() {
-                let l = self.slabs.layer(p[0]);
+                let l = self.slabs.layer(p[self.axis]);
                 for q in (0..size).filter(|&q| q != me) {
                     let (a, b) = (self.slabs.first[q], self.slabs.first[q + 1]);
                     if l + w >= a && l < b.saturating_add(w) {

@@ -1,4 +1,5 @@
-//! The slabs of a domain decomposition: layers along x, cut from the particles' histogram.
+//! The slabs of a domain decomposition: layers along one axis (written x here), cut from the
+//! particles' histogram.
 
 use crate::comm::{Reader, Timed, put_f64s};
 

@@ -119,8 +119,8 @@ pub struct CheckpointArgs {
     /// health check stops the run.
     #[arg(long, value_name = "INTERVAL")]
     pub checkpoint_every: Option<CheckpointEvery>,
-    /// A 2D case: take the steps in the plain n-dimensional form (the dummy walls of the box and
-    /// δ-SPH only) instead of the vectorised passes: the one-process reference of a run over MPI
+    /// A 2D case: take the steps in the plain n-dimensional form (dummy walls of the box and of
+    /// rectangular solids, δ-SPH, a fixed or moving tank) instead of the vectorised passes: the one-process reference of a run over MPI
     /// ranks, which takes it too (its files are this run's, byte for byte). Resume such a run
     /// with --plain.
     #[arg(long)]

@@ -419,6 +419,34 @@ fn moving_tanks_over_ranks_write_one_process_s_files() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The dam break against the obstacle of cases/dam_break_obstacle.toml (a rectangular solid on
+/// the floor, its dummy particles split by slab like the box's), at H/Δx 20 to t = 1.6, past
+/// the front's impact: on 2 and 3 thread ranks every file of the plain one-process run.
+#[test]
+fn the_dam_break_on_an_obstacle_over_ranks_writes_one_process_s_files() {
+    let dir = std::env::temp_dir().join(format!("sph-energy-ranks-obst-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut case = sph_energy::case::Case::from_file(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../cases/dam_break_obstacle.toml"),
+    )
+    .unwrap();
+    case.particles.dx *= 2.0;
+    case.time.t_end = 1.6;
+    case.time.snapshot_interval = 0.8;
+    let (one, _, _) = ranks_write_one_process_s_files(&case, &dir, &[(2, None), (3, None)]);
+    assert!(one.steps > 200, "{}", one.steps);
+    // the front has met the obstacle: the probe on its upstream face reads the impact
+    let (head, rows) = sph_energy::output::read_csv(&dir.join("one/probes.csv")).unwrap();
+    let face = head.iter().position(|h| h.starts_with("face")).unwrap();
+    let peak = rows.iter().map(|r| r[face]).fold(0.0, f64::max);
+    assert!(
+        peak > 0.1,
+        "the face probe's largest pressure {peak} (ρ g H units)"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// A channel periodic along x (cases/poiseuille.toml with dummy walls: no-slip below and
 /// above, a body force along x) is cut along z, the first axis that is not periodic: on 1, 2 and 3 thread
 /// ranks it writes every file of the plain one-process run. A box periodic along every axis

@@ -113,12 +113,13 @@ fn moving_tanks_and_a_periodic_channel_in_the_plain_form_give_the_vectorised_rat
     )
     .unwrap()
     .replace("[fluid]", "[walls]\nmodel = \"dummy\"\n\n[fluid]");
-    for (name, coarsen) in [
-        ("sloshing_forced_roll.toml", 5.0),
-        ("sloshing_forced_sway.toml", 5.0),
-        ("tld_sway.toml", 5.0),
-        ("spheric9_water.toml", 1.0),
-        ("poiseuille.toml", 1.0),
+    for (name, coarsen, steps) in [
+        ("sloshing_forced_roll.toml", 5.0, 30),
+        ("sloshing_forced_sway.toml", 5.0, 30),
+        ("tld_sway.toml", 5.0, 30),
+        ("spheric9_water.toml", 1.0, 30),
+        ("poiseuille.toml", 1.0, 30),
+        ("dam_break_obstacle.toml", 2.0, 700),
     ] {
         let mut case = match name {
             "poiseuille.toml" => sph_energy::case::Case::from_toml(&poiseuille).unwrap(),
@@ -129,11 +130,21 @@ fn moving_tanks_and_a_periodic_channel_in_the_plain_form_give_the_vectorised_rat
         let setup = case.build().expect("the case builds");
         let (scheme, mut state) = (setup.scheme, setup.state);
         let (mut rk, mut ws) = (Rk4::new(false), Workspace::default());
-        for _ in 0..30 {
+        for _ in 0..steps {
             rk.step(&scheme, &mut ws, &mut state, &setup.control, f64::INFINITY)
                 .unwrap();
         }
         let nd = SchemeNd::plain_of(&scheme).expect("a plain form");
+        if let Some(obstacle) = nd.walls.as_ref().and_then(|w| w.solids.first()) {
+            // the front has reached the obstacle: its wall particles are in the sums
+            let reach = scheme.kernel.support();
+            let (lo, hi) = obstacle.shape.bounds();
+            let near = state
+                .pos
+                .iter()
+                .filter(|&&p| (0..2).all(|a| p[a] > lo[a] - reach && p[a] < hi[a] + reach));
+            assert!(near.count() > 10, "{name}: the flow meets the obstacle");
+        }
         assert_eq!(nd.planar.is_some(), moving, "{name}: the tank moves");
         let s = &state;
         let (pw, sv) = sph_energy::integrator::evaluate(

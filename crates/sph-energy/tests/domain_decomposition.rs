@@ -246,6 +246,22 @@ fn files_under(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
     out
 }
 
+/// An empty folder of the temporary directory for the test `tag`.
+fn fresh_dir(tag: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("sph-energy-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// The case file `name` at `coarsen` times its Δx, run to `t_end` with two snapshots.
+fn coarse(name: &str, coarsen: f64, t_end: f64) -> sph_energy::case::Case {
+    let mut case = common::load_case(name);
+    case.particles.dx *= coarsen;
+    case.time.t_end = t_end;
+    case.time.snapshot_interval = t_end / 2.0;
+    case
+}
+
 /// A 2D run's summary without its wall-clock figures and the ranks' report.
 fn timeless(s: &sph_energy::records::Summary) -> sph_energy::records::Summary {
     let mut s = s.clone();
@@ -347,14 +363,8 @@ fn resumed_on_another_count(
 /// count.
 #[test]
 fn on_1_2_and_3_ranks_the_2d_dam_break_writes_one_process_s_files() {
-    let dir = std::env::temp_dir().join(format!("sph-energy-ranks2d-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let mut case = sph_energy::case::Case::from_file(
-        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/dam_break.toml"),
-    )
-    .unwrap();
-    case.particles.dx *= 2.0;
-    case.time.t_end = 1.2;
+    let dir = fresh_dir("ranks2d");
+    let mut case = coarse("dam_break.toml", 2.0, 1.2);
     case.time.snapshot_interval = 0.4;
     let counts = [(1, None), (2, None), (3, Some(0.02))];
     let (one, files, reports) = ranks_write_one_process_s_files(&case, &dir, &counts);
@@ -382,32 +392,18 @@ fn on_1_2_and_3_ranks_the_2d_dam_break_writes_one_process_s_files() {
 /// file the plain form writes on one process; the rig resumed on another count.
 #[test]
 fn moving_tanks_over_ranks_write_one_process_s_files() {
-    let dir = std::env::temp_dir().join(format!("sph-energy-ranks-tank-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    for (name, t_end) in [("tld_sway.toml", 1.0), ("sloshing_forced_roll.toml", 1.0)] {
-        let mut case = sph_energy::case::Case::from_file(
-            &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("../../cases")
-                .join(name),
-        )
-        .unwrap();
-        case.particles.dx *= 2.5;
-        case.time.t_end = t_end;
-        case.time.snapshot_interval = t_end / 2.0;
+    let dir = fresh_dir("ranks-tank");
+    for name in ["tld_sway.toml", "sloshing_forced_roll.toml"] {
+        let case = coarse(name, 2.5, 1.0);
         let here = dir.join(name);
         let counts = [(1, None), (2, None), (3, None)];
         let (one, files, _) = ranks_write_one_process_s_files(&case, &here, &counts);
         assert!(one.steps > 50, "{name}: {}", one.steps);
         // the tank's motion is in the energy rows the ranks wrote alike: it moved
-        let energy = std::fs::read_to_string(here.join("one/energy.csv")).unwrap();
-        let mut lines = energy.lines().filter(|l| !l.starts_with('#'));
-        let head: Vec<&str> = lines.next().unwrap().split(',').collect();
-        let col = |c: &str| head.iter().position(|h| *h == c).unwrap();
+        let (head, rows) = sph_energy::output::read_csv(&here.join("one/energy.csv")).unwrap();
+        let col = |c: &str| head.iter().position(|h| h == c).unwrap();
         let (x, theta) = (col("tank_x"), col("tank_theta"));
-        let moved = lines.map(|l| {
-            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
-            v[x].abs().max(v[theta].abs())
-        });
+        let moved = rows.iter().map(|v| v[x].abs().max(v[theta].abs()));
         assert!(
             moved.fold(0.0, f64::max) > 0.0,
             "{name}: the tank stands still"
@@ -424,16 +420,8 @@ fn moving_tanks_over_ranks_write_one_process_s_files() {
 /// the front's impact: on 2 and 3 thread ranks every file of the plain one-process run.
 #[test]
 fn the_dam_break_on_an_obstacle_over_ranks_writes_one_process_s_files() {
-    let dir = std::env::temp_dir().join(format!("sph-energy-ranks-obst-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let mut case = sph_energy::case::Case::from_file(
-        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../cases/dam_break_obstacle.toml"),
-    )
-    .unwrap();
-    case.particles.dx *= 2.0;
-    case.time.t_end = 1.6;
-    case.time.snapshot_interval = 0.8;
+    let dir = fresh_dir("ranks-obst");
+    let case = coarse("dam_break_obstacle.toml", 2.0, 1.6);
     let (one, _, _) = ranks_write_one_process_s_files(&case, &dir, &[(2, None), (3, None)]);
     assert!(one.steps > 200, "{}", one.steps);
     // the front has met the obstacle: the probe on its upstream face reads the impact
@@ -454,8 +442,7 @@ fn the_dam_break_on_an_obstacle_over_ranks_writes_one_process_s_files() {
 #[test]
 fn a_periodic_channel_is_cut_along_z_and_a_periodic_box_is_refused() {
     use sph_energy::run::{Quiet, RunConfig, run_on};
-    let dir = std::env::temp_dir().join(format!("sph-energy-ranks-pois-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = fresh_dir("ranks-pois");
     let cases = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases");
     // (with dummy walls, the plain form's)
     let text = std::fs::read_to_string(cases.join("poiseuille.toml")).unwrap();
@@ -468,7 +455,7 @@ fn a_periodic_channel_is_cut_along_z_and_a_periodic_box_is_refused() {
     assert!(one.steps > 100, "{}", one.steps);
     // the walls bound z: every rank beyond the first holds a halo from its neighbour in z
     assert!(reports.iter().all(|r| r.ranks == 1 || r.halo_particles > 0));
-    let mut tg = sph_energy::case::Case::from_file(&cases.join("taylor_green.toml")).unwrap();
+    let mut tg = common::load_case("taylor_green.toml");
     tg.time.t_end = 0.01;
     let c = RunConfig {
         plain: true,

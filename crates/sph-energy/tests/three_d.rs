@@ -30,6 +30,33 @@ fn rel_gap(a: impl Iterator<Item = (f64, f64)>) -> f64 {
     gap / top
 }
 
+/// The vectorised passes' rates `ws` and powers `pw` against the plain form's `wn` and `pn`
+/// over `n` particles: each rate within 1e-10 of its largest value, each budget term within
+/// 1e-10 of the larger of dE_K/dt and P_gravity (that scale returned).
+fn assert_rates_agree(
+    name: &str,
+    n: usize,
+    (ws, pw): (&Workspace, &sph_energy::scheme::Powers),
+    (wn, pn): (&WorkspaceNd<2>, &sph_energy::scheme::Powers),
+) -> f64 {
+    let vec = |f: &dyn Fn(usize) -> (f64, f64)| rel_gap((0..n).map(f));
+    let drho = vec(&|i| (ws.rate(i).drho, wn.rates[i].drho));
+    let ax = vec(&|i| (ws.rate(i).acc[0], wn.rates[i].acc[0]));
+    let az = vec(&|i| (ws.rate(i).acc[1], wn.rates[i].acc[1]));
+    let de = vec(&|i| (ws.rate(i).de, wn.rates[i].de));
+    for (what, g) in [("Dρ/Dt", drho), ("a_x", ax), ("a_z", az), ("De/Dt", de)] {
+        assert!(g < 1e-10, "{name}: {what}: {g:e} of its largest value");
+    }
+    let scale = pw.dek_dt.abs().max(pw.p_gravity.abs());
+    for (t, (a, b)) in Budget::TERMS
+        .iter()
+        .zip(pw.budget.values().into_iter().zip(pn.budget.values()))
+    {
+        assert!((a - b).abs() <= 1e-10 * scale, "{name}: {}: {a} {b}", t.key);
+    }
+    scale
+}
+
 #[test]
 fn in_2d_the_plain_scheme_gives_the_vectorised_scheme_s_rates_and_powers() {
     // the dam break with dummy walls and δ-SPH, 30 steps in so that the flow is under way
@@ -72,23 +99,8 @@ fn in_2d_the_plain_scheme_gives_the_vectorised_scheme_s_rates_and_powers() {
     let pn = nd
         .rhs(&mut wn, s.t, &s.pos, &s.vel, &s.rho, &s.mass)
         .unwrap();
-    let n = s.len();
-    let vec = |f: &dyn Fn(usize) -> (f64, f64)| rel_gap((0..n).map(f));
-    let drho = vec(&|i| (ws.rate(i).drho, wn.rates[i].drho));
-    let ax = vec(&|i| (ws.rate(i).acc[0], wn.rates[i].acc[0]));
-    let az = vec(&|i| (ws.rate(i).acc[1], wn.rates[i].acc[1]));
-    let de = vec(&|i| (ws.rate(i).de, wn.rates[i].de));
-    for (what, g) in [("Dρ/Dt", drho), ("a_x", ax), ("a_z", az), ("De/Dt", de)] {
-        assert!(g < 1e-10, "{what}: {g:e} of its largest value");
-    }
+    assert_rates_agree("dam break", s.len(), (&ws, &pw), (&wn, &pn));
     assert_eq!(pw.pairs, pn.pairs);
-    for (t, (a, b)) in Budget::TERMS
-        .iter()
-        .zip(pw.budget.values().into_iter().zip(pn.budget.values()))
-    {
-        let scale = pw.dek_dt.abs().max(pw.p_gravity.abs());
-        assert!((a - b).abs() <= 1e-10 * scale, "{}: {a} {b}", t.key);
-    }
     assert!(pw.budget.delta != 0.0 && pw.budget.wall != 0.0);
     for (a, b) in [
         (pw.dek_dt, pn.dek_dt),
@@ -155,22 +167,7 @@ fn moving_tanks_and_a_periodic_channel_in_the_plain_form_give_the_vectorised_rat
         let (pn, sn) = nd
             .rhs_rig(&mut wn, s.t, s.rig, &s.pos, &s.vel, &s.rho, &s.mass)
             .unwrap();
-        let n = s.len();
-        let vec = |f: &dyn Fn(usize) -> (f64, f64)| rel_gap((0..n).map(f));
-        let drho = vec(&|i| (ws.rate(i).drho, wn.rates[i].drho));
-        let ax = vec(&|i| (ws.rate(i).acc[0], wn.rates[i].acc[0]));
-        let az = vec(&|i| (ws.rate(i).acc[1], wn.rates[i].acc[1]));
-        let de = vec(&|i| (ws.rate(i).de, wn.rates[i].de));
-        for (what, g) in [("Dρ/Dt", drho), ("a_x", ax), ("a_z", az), ("De/Dt", de)] {
-            assert!(g < 1e-10, "{name}: {what}: {g:e} of its largest value");
-        }
-        let scale = pw.dek_dt.abs().max(pw.p_gravity.abs());
-        for (t, (a, b)) in Budget::TERMS
-            .iter()
-            .zip(pw.budget.values().into_iter().zip(pn.budget.values()))
-        {
-            assert!((a - b).abs() <= 1e-10 * scale, "{name}: {}: {a} {b}", t.key);
-        }
+        let scale = assert_rates_agree(name, s.len(), (&ws, &pw), (&wn, &pn));
         if !moving {
             assert!(sv.is_none() && sn.is_none() && pw.budget.wall != 0.0);
             continue;

@@ -215,14 +215,16 @@ fn a_tank_on_a_sway_rig_swings_at_its_carried_mass_period() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The roll rig of the tests below: about the tank's centre line, released from 0.02 rad.
+const ROLL_RIG: &str = "pivot = [0.1, 0.1, 0.0]\nroll_rig = { inertia = 0.2, static_moment = -0.5, span = 0.2, theta0 = 0.02 }";
+
 /// A 3D tank on a roll rig about its y axis (a 2D case's `[tank.roll_rig]`, its moments per
 /// unit span taken over the tank's whole span): released from 0.02 rad it swings back through
 /// upright; both closures hold (tank frame, and lab with the tank's work); a span other than the
 /// domain's y extent is refused by field.
 #[test]
 fn a_tank_on_a_roll_rig_swings_and_its_budget_closes() {
-    let rig = "pivot = [0.1, 0.1, 0.0]\nroll_rig = { inertia = 0.2, static_moment = -0.5, span = 0.2, theta0 = 0.02 }";
-    let c = case(0.2, 0.1, 0.025, 0.8, rig, "");
+    let c = case(0.2, 0.1, 0.025, 0.8, ROLL_RIG, "");
     let dir = std::env::temp_dir().join(format!("sph-energy-roll3d-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let s = run_3d(
@@ -252,8 +254,7 @@ fn a_tank_on_a_roll_rig_swings_and_its_budget_closes() {
 #[test]
 fn a_rig_run_over_ranks_writes_one_process_s_files() {
     use sph_energy::run::three_d::run_3d_on;
-    let rig = "pivot = [0.1, 0.1, 0.0]\nroll_rig = { inertia = 0.2, static_moment = -0.5, span = 0.2, theta0 = 0.02 }";
-    let c = case(0.2, 0.1, 0.025, 0.1, rig, "");
+    let c = case(0.2, 0.1, 0.025, 0.1, ROLL_RIG, "");
     let dir = std::env::temp_dir().join(format!("sph-energy-rigranks-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let (spec, quiet) = (Run3d::from_case(&c, true), Options3d::default());

@@ -220,12 +220,12 @@ pub fn follow(comm: &dyn Comm) -> Result<(), RunError> {
         Ok(2) => {
             let start = start?;
             let set = set_up_2d(&start);
-            follow_set_up(comm, &start, set)
+            follow_set_up(comm, start, set)
         }
         Ok(_) => {
             let start = start?;
             let set = set_up_3d(&start);
-            follow_set_up(comm, &start, set)
+            follow_set_up(comm, start, set)
         }
         Err(_) => {
             let e = start.err().expect("an error");
@@ -238,7 +238,7 @@ pub fn follow(comm: &dyn Comm) -> Result<(), RunError> {
 /// A follower's run once it has tried to set it up (`set`), which every rank is told.
 fn follow_set_up<const D: usize>(
     comm: &dyn Comm,
-    start: &Start,
+    start: Start,
     set: Result<(SchemeNd<D>, TimeStepControl), RunError>,
 ) -> Result<(), RunError>
 where
@@ -256,9 +256,12 @@ where
         .map_or_else(Vec::new, |e| e.to_string().into_bytes());
     comm.all_gather(word);
     let ((scheme, ctl), whole) = state?;
+    let (threshold, mut steps) = (start.threshold, start.steps);
+    // a follower keeps its own particles and halo only: the whole start goes
+    drop(start);
     let (mut dist, mut local) = Dist::new(scheme, comm, &whole);
-    dist.threshold = start.threshold;
-    let mut steps = start.steps;
+    drop(whole);
+    dist.threshold = threshold;
     loop {
         let word = Word::read(&comm.broadcast(None));
         let (dt_max, gather) = match word {

@@ -1,6 +1,6 @@
 //! `mpirun -np 2 sph-energy run CASE.toml` (the `mpi` feature, with the system's MPI launcher):
-//! a 3D case and a 2D dam break on 2 MPI ranks write the files one process writes, byte for
-//! byte; a command that does not go over the ranks is refused on every rank, naming what does.
+//! a 3D case, a 2D dam break and a 2D tank on a sway rig on 2 MPI ranks write the files one
+//! process writes, byte for byte; a command that does not go over the ranks is refused on every rank, naming what does.
 #![cfg(feature = "mpi")]
 
 mod common;
@@ -82,56 +82,67 @@ fn a_3d_case_on_two_mpi_ranks_writes_one_process_s_files() {
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(b.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["ranks"]["ranks"], 2);
-    // a 2D dam break on 2 ranks: the files of `run --plain` on one process
-    let mut text = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/dam_break.toml"),
-    )
-    .unwrap();
-    text = text
-        .replace("dx = 0.025", "dx = 0.05")
-        .replace("t_end = 7.0", "t_end = 0.6");
-    assert!(text.contains("dx = 0.05") && text.contains("t_end = 0.6"));
-    let c = d.join("dam.toml");
-    std::fs::write(&c, text).unwrap();
-    let (p, q) = (d.join("plain"), d.join("ranks"));
-    let st = bin()
-        .arg("run")
-        .arg(&c)
-        .arg("--plain")
-        .arg("--out")
-        .arg(&p)
-        .output()
-        .unwrap();
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
-    let st = mpirun()
-        .arg("run")
-        .arg(&c)
-        .arg("--out")
-        .arg(&q)
-        .output()
-        .unwrap();
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
-    for f in [
-        "case.toml",
-        "energy.csv",
-        "probes.csv",
-        "columns.csv",
-        "snapshots.pvd",
-        "snapshots/snap_000002.vtu",
+    // a 2D dam break and the sway-rig damper (its structure driven by the load summed over
+    // the ranks) on 2 ranks: the files of `run --plain` on one process
+    let cases = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases");
+    for (name, edits, files) in [
+        (
+            "dam_break",
+            [("dx = 0.025", "dx = 0.05"), ("t_end = 7.0", "t_end = 0.6")],
+            &["probes.csv", "snapshots.pvd", "snapshots/snap_000002.vtu"][..],
+        ),
+        (
+            "tld_sway",
+            [("dx = 0.01", "dx = 0.025"), ("t_end = 37.0", "t_end = 1.0")],
+            &[][..],
+        ),
     ] {
-        assert_eq!(
-            std::fs::read(p.join(f)).unwrap(),
-            std::fs::read(q.join(f)).unwrap(),
-            "{f}"
+        let mut text = std::fs::read_to_string(cases.join(format!("{name}.toml"))).unwrap();
+        for (from, to) in edits {
+            assert!(text.contains(from), "{name}: {from}");
+            text = text.replace(from, to);
+        }
+        let c = d.join(format!("{name}.toml"));
+        std::fs::write(&c, text).unwrap();
+        let (p, q) = (
+            d.join(format!("{name}-plain")),
+            d.join(format!("{name}-ranks")),
         );
+        let st = bin()
+            .arg("run")
+            .arg(&c)
+            .arg("--plain")
+            .arg("--out")
+            .arg(&p)
+            .output()
+            .unwrap();
+        assert!(
+            st.status.success(),
+            "{}",
+            String::from_utf8_lossy(&st.stderr)
+        );
+        let st = mpirun()
+            .arg("run")
+            .arg(&c)
+            .arg("--out")
+            .arg(&q)
+            .output()
+            .unwrap();
+        assert!(
+            st.status.success(),
+            "{}",
+            String::from_utf8_lossy(&st.stderr)
+        );
+        for f in ["case.toml", "energy.csv", "columns.csv"]
+            .iter()
+            .chain(files)
+        {
+            assert_eq!(
+                std::fs::read(p.join(f)).unwrap(),
+                std::fs::read(q.join(f)).unwrap(),
+                "{name}: {f}"
+            );
+        }
     }
     // a command that does not go over the ranks: refused on every rank
     let st = mpirun().args(["plot"]).arg(&a).output().unwrap();

@@ -425,11 +425,10 @@ impl Case3d {
             .collect()
     }
 
-    /// The scheme (dummy walls on the wall sides and the solids, δ-SPH as asked) and the water
-    /// at rest: each region's lattice (spacing len/round(len/Δx) per axis) less the points in a
-    /// solid, the compressible hydrostatic density below the region's top (docs/theory.md §8.1),
-    /// masses ρ × the lattice cell.
-    pub fn build(&self) -> Result<Setup3d, CaseError> {
+    /// The scheme of the case (kernel, physics, box, walls and solids, δ-SPH, the tank's
+    /// motion) with the structure's state at the start, without the fluid's particles: what a
+    /// rank of a run over MPI builds, the particles coming from rank 0.
+    pub fn scheme(&self) -> Result<(SchemeNd<3>, crate::particles::RigState), CaseError> {
         let d = &self.domain;
         let domain = Domain {
             lo: [d.x[0], d.y[0], d.z[0]],
@@ -474,6 +473,19 @@ impl Case3d {
             walls: (!walls.is_empty()).then(|| Arc::new(walls)),
             ..SchemeNd::new(kernel, Physics::new(rho0, c0, f.nu, f.gravity), domain)
         };
+        Ok((scheme, rig0))
+    }
+
+    /// The scheme (dummy walls on the wall sides and the solids, δ-SPH as asked) and the water
+    /// at rest: each region's lattice (spacing len/round(len/Δx) per axis) less the points in a
+    /// solid, the compressible hydrostatic density below the region's top (docs/theory.md §8.1),
+    /// masses ρ × the lattice cell.
+    pub fn build(&self) -> Result<Setup3d, CaseError> {
+        let (scheme, rig0) = self.scheme()?;
+        let d = &self.domain;
+        let dx = self.particles.dx;
+        let f = &self.fluid;
+        let (rho0, c0, g) = (f.rho0, f.c0, -f.gravity[2]);
         let mut state = State::<3> {
             pos: vec![],
             vel: vec![],

@@ -15,8 +15,9 @@ use crate::particles::State;
 use crate::scheme::nd::SchemeNd;
 use serde::{Deserialize, Serialize};
 
-/// What rank 0 gives the others to start: the case (its dimension, its TOML, a 3D run's spec)
-/// and the state at the start (packed, or read from a checkpoint).
+/// What rank 0 gives the others to start: the case (its dimension, its TOML, a 3D run's spec);
+/// once every rank has set it up, each its part of the state at the start (packed, or read from
+/// a checkpoint: [`Dist::scatter`]).
 #[derive(Serialize, Deserialize)]
 struct Start {
     dim: u8,
@@ -25,8 +26,6 @@ struct Start {
     /// The imbalance that cuts the slabs again, and the steps taken before (a resumed run's).
     threshold: f64,
     steps: u64,
-    /// The whole state (postcard).
-    state: Vec<u8>,
 }
 
 /// Rank 0's word to the others between steps.
@@ -92,7 +91,7 @@ impl<'c, const D: usize> Ranks<'c, D> {
         (threshold, steps): (f64, u64),
     ) -> Result<Self, RunError>
     where
-        State<D>: Serialize,
+        State<D>: Serialize + serde::de::DeserializeOwned,
     {
         if crate::integrator::dist::slab_axis(&scheme.domain).is_none() {
             abort_followers(comm);
@@ -112,7 +111,6 @@ impl<'c, const D: usize> Ranks<'c, D> {
             spec,
             threshold,
             steps,
-            state: postcard::to_allocvec(state).expect("a state serialises"),
         };
         comm.broadcast(Some(
             postcard::to_allocvec(&start).expect("a start serialises"),
@@ -125,7 +123,7 @@ impl<'c, const D: usize> Ranks<'c, D> {
                 String::from_utf8_lossy(why)
             )));
         }
-        let (mut dist, local) = Dist::new(scheme.clone(), comm, state);
+        let (mut dist, local) = Dist::scatter(scheme.clone(), comm, Some(state));
         dist.threshold = threshold;
         Ok(Ranks {
             dist: Box::new(dist),
@@ -197,7 +195,8 @@ fn set_up_2d(start: &Start) -> Result<(SchemeNd<2>, TimeStepControl), RunError> 
 }
 
 fn set_up_3d(start: &Start) -> Result<(SchemeNd<3>, TimeStepControl), RunError> {
-    let scheme = Case3d::from_toml(&start.case_text)?.build()?.scheme;
+    // the scheme alone: the particles come from rank 0
+    let (scheme, _) = Case3d::from_toml(&start.case_text)?.scheme()?;
     let spec = start
         .spec
         .ok_or_else(|| RunError::Ranks("a 3D start without its run".into()))?;
@@ -242,25 +241,18 @@ fn follow_set_up<const D: usize>(
     set: Result<(SchemeNd<D>, TimeStepControl), RunError>,
 ) -> Result<(), RunError>
 where
-    State<D>: serde::de::DeserializeOwned,
+    State<D>: Serialize + serde::de::DeserializeOwned,
 {
-    let state = set.and_then(|s| {
-        let st: State<D> = postcard::from_bytes(&start.state)
-            .map_err(|e| RunError::Ranks(format!("rank 0's state does not read: {e}")))?;
-        Ok((s, st))
-    });
     // rank 0 waits for every rank's word on its set-up
-    let word = state
+    let word = set
         .as_ref()
         .err()
         .map_or_else(Vec::new, |e| e.to_string().into_bytes());
     comm.all_gather(word);
-    let ((scheme, ctl), whole) = state?;
+    let (scheme, ctl) = set?;
     let (threshold, mut steps) = (start.threshold, start.steps);
-    // a follower keeps its own particles and halo only: the whole start goes
-    drop(start);
-    let (mut dist, mut local) = Dist::new(scheme, comm, &whole);
-    drop(whole);
+    // a follower holds its own particles and halo only, sent by rank 0
+    let (mut dist, mut local) = Dist::scatter(scheme, comm, None);
     dist.threshold = threshold;
     loop {
         let word = Word::read(&comm.broadcast(None));

@@ -138,6 +138,29 @@ pub fn slab_axis<const D: usize>(domain: &crate::domain::Domain<D>) -> Option<us
     (0..D).find(|&a| !domain.periodic(a))
 }
 
+/// The slabs' axis and layer width for `scheme`.
+fn cut_of<const D: usize>(scheme: &SchemeNd<D>) -> (usize, f64) {
+    let axis = slab_axis(&scheme.domain)
+        .expect("a box periodic along every axis has no axis to cut (run::ranks refuses it first)");
+    (axis, scheme.kernel.support() / CELLS_PER_SUPPORT as f64)
+}
+
+/// The slabs of `whole` over `ranks` and each rank's particles (indices, increasing).
+fn cut_whole<const D: usize>(
+    axis: usize,
+    width: f64,
+    ranks: usize,
+    whole: &State<D>,
+) -> (Slabs, Vec<Vec<usize>>) {
+    let xs: Vec<f64> = whole.pos.iter().map(|p| p[axis]).collect();
+    let slabs = Slabs::of_whole(&xs, width, ranks);
+    let mut owned = vec![Vec::new(); ranks];
+    for (i, &x) in xs.iter().enumerate() {
+        owned[slabs.owner(x)].push(i);
+    }
+    (slabs, owned)
+}
+
 /// A rank's [`PowersSum`] from its words' little-endian bytes.
 fn sum_of_bytes(b: &[u8]) -> PowersSum {
     let mut r = Reader::new(b);
@@ -159,18 +182,55 @@ impl<'c, const D: usize> Dist<'c, D> {
     /// The backend of `scheme` on this rank of `comm`, and this rank's particles of `whole`
     /// (every rank given the same whole state).
     pub fn new(scheme: SchemeNd<D>, comm: &'c dyn Comm, whole: &State<D>) -> (Self, Local<D>) {
-        let axis = slab_axis(&scheme.domain).expect(
-            "a box periodic along every axis has no axis to cut (run::ranks refuses it first)",
-        );
-        let width = scheme.kernel.support() / CELLS_PER_SUPPORT as f64;
+        let (axis, width) = cut_of(&scheme);
         // every rank holds the whole: the cut needs no message
-        let xs: Vec<f64> = whole.pos.iter().map(|p| p[axis]).collect();
-        let slabs = Slabs::of_whole(&xs, width, comm.size());
-        let me = comm.rank();
-        let index: Vec<usize> = (0..whole.len())
-            .filter(|&i| slabs.owner(whole.pos[i][axis]) == me)
-            .collect();
-        let local = Local::select(whole, index);
+        let (slabs, mut owned) = cut_whole(axis, width, comm.size(), whole);
+        let local = Local::select(whole, std::mem::take(&mut owned[comm.rank()]));
+        Self::assemble(scheme, comm, axis, slabs, local)
+    }
+
+    /// [`Dist::new`] with the whole state on rank 0 alone (`None` on the others): rank 0 cuts
+    /// the slabs and sends each rank its particles, so that no other rank holds the whole.
+    pub fn scatter(
+        scheme: SchemeNd<D>,
+        comm: &'c dyn Comm,
+        whole: Option<&State<D>>,
+    ) -> (Self, Local<D>)
+    where
+        State<D>: Serialize + serde::de::DeserializeOwned,
+    {
+        let (axis, width) = cut_of(&scheme);
+        let mut send = vec![Vec::new(); comm.size()];
+        let mut mine = None;
+        if let Some(w) = whole {
+            let (slabs, owned) = cut_whole(axis, width, comm.size(), w);
+            for (r, index) in owned.into_iter().enumerate() {
+                let part = Local::select(w, index);
+                if r == comm.rank() {
+                    mine = Some((slabs.clone(), part));
+                } else {
+                    send[r] = postcard::to_allocvec(&(&slabs, &part.index, &part.state))
+                        .expect("a part serialises");
+                }
+            }
+        }
+        let got = comm.all_to_all(send);
+        let (slabs, local) = mine.unwrap_or_else(|| {
+            let (slabs, index, state): (Slabs, Vec<usize>, State<D>) =
+                postcard::from_bytes(&got[0]).expect("rank 0's part reads");
+            (slabs, Local { state, index })
+        });
+        Self::assemble(scheme, comm, axis, slabs, local)
+    }
+
+    /// The backend on this rank with its slabs and particles.
+    fn assemble(
+        scheme: SchemeNd<D>,
+        comm: &'c dyn Comm,
+        axis: usize,
+        slabs: Slabs,
+        local: Local<D>,
+    ) -> (Self, Local<D>) {
         let all_walls = scheme.walls.clone();
         let mut d = Dist {
             all_walls,

@@ -5,7 +5,7 @@ use crate::comm::{Reader, Timed, put_f64s};
 
 /// The slabs: layers of width `width` along x from `x0`, rank r owning layers
 /// `first[r] .. first[r + 1]` (the first from 0, the last to infinity).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Slabs {
     pub x0: f64,
     pub width: f64,

@@ -18,7 +18,7 @@ use super::nd::rule_of;
 use super::{StepInfo, TimeStepControl, step_on};
 use crate::comm::{Comm, Reader, Timed, put_f64s};
 use crate::motion::TankSample;
-use crate::neighbours::{CELLS_PER_SUPPORT, NeighbourError};
+use crate::neighbours::NeighbourError;
 use crate::particles::{RigState, State, Vector};
 use crate::scheme::Powers;
 use crate::scheme::nd::{Part, PowersSum, SchemeNd, WorkspaceNd, lower_corner};
@@ -31,10 +31,14 @@ pub use slabs::Slabs;
 use slabs::min_all;
 use stepping::Stepping;
 
-/// Layers of the slabs' grid along x (a third of the support each) a halo reaches beyond a
-/// slab: two supports, one layer for the floor of a layer's index and one for a step's motion
-/// (a particle moves less than 0.2 h in a step of the acoustic limit).
-pub const HALO_LAYERS: usize = 2 * CELLS_PER_SUPPORT + 2;
+/// Layers of the slabs' grid per kernel support: the slabs are cut between whole layers, so
+/// finer layers balance many ranks better (16 slabs over a short column).
+pub const LAYERS_PER_SUPPORT: usize = 12;
+
+/// Layers a halo reaches beyond a slab: two supports, and two thirds of one for the floor of a
+/// layer's index and a step's motion (a particle moves less than 0.2 h in a step of the
+/// acoustic limit).
+pub const HALO_LAYERS: usize = 2 * LAYERS_PER_SUPPORT + 2 * LAYERS_PER_SUPPORT / 3;
 
 /// Re-partition when the largest rank's particles exceed the mean by this fraction.
 pub const DEFAULT_IMBALANCE: f64 = 0.1;
@@ -142,7 +146,7 @@ pub fn slab_axis<const D: usize>(domain: &crate::domain::Domain<D>) -> Option<us
 fn cut_of<const D: usize>(scheme: &SchemeNd<D>) -> (usize, f64) {
     let axis = slab_axis(&scheme.domain)
         .expect("a box periodic along every axis has no axis to cut (run::ranks refuses it first)");
-    (axis, scheme.kernel.support() / CELLS_PER_SUPPORT as f64)
+    (axis, scheme.kernel.support() / LAYERS_PER_SUPPORT as f64)
 }
 
 /// The slabs of `whole` over `ranks` and each rank's particles (indices, increasing).
@@ -260,13 +264,13 @@ impl<'c, const D: usize> Dist<'c, D> {
         (d, local)
     }
 
-    /// This rank's wall particles: those within a support and three layers of its slab
-    /// (a wall particle in reach of an own particle, wherever a step takes it, is among them;
-    /// their order is the whole's, so the ghosts' order is too).
+    /// This rank's wall particles: those within two supports of its slab (a wall particle in
+    /// reach of an own particle, wherever a step takes it, is among them; their order is the
+    /// whole's, so the ghosts' order is too).
     fn share_walls(&mut self) {
         let Some(all) = &self.all_walls else { return };
         let (me, s) = (self.comm.comm.rank(), &self.slabs);
-        let margin = self.scheme.kernel.support() + 3.0 * s.width;
+        let margin = 2.0 * self.scheme.kernel.support();
         let lo = match s.first[me] {
             0 => f64::NEG_INFINITY,
             f => s.x0 + f as f64 * s.width - margin,

@@ -49,6 +49,29 @@ impl Case {
             acc: Budget::default(),
             rig: self.initial_rig(),
         };
+        let (scheme, control) = self.scheme_of_valid()?;
+        if let Some(rig) = scheme.tank.as_ref().and_then(|t| t.rig()) {
+            // the walls' first apparent gravity: the structure's Ẍ(0) with the liquid at rest,
+            // whose hydrostatic force on the tank has no sway part
+            state.rig.a = rig.acceleration(0.0, state.rig, [0.0; 2], 0.0);
+        }
+        Ok(Setup {
+            scheme,
+            state,
+            control,
+        })
+    }
+
+    /// The scheme and time-step control of the case without its particles: what a rank of a
+    /// run over MPI builds, the particles coming from rank 0.
+    pub fn scheme(&self) -> Result<(Scheme, TimeStepControl), CaseError> {
+        self.validate()?;
+        self.scheme_of_valid()
+    }
+
+    /// [`Case::scheme`] of a validated case.
+    fn scheme_of_valid(&self) -> Result<(Scheme, TimeStepControl), CaseError> {
+        let f = &self.fluid;
         let physics = Physics::new(f.rho0, f.c0, f.nu, f.gravity);
         let kernel = WendlandC2::new(self.h(), 2);
         let walls = self.wall_model(kernel.support())?;
@@ -65,17 +88,8 @@ impl Case {
             .map(|fc| crate::scheme::faces::drag(f.nu, fc.gap, fc.omega));
         let g = f.gravity[0].hypot(f.gravity[1]);
         scheme.tank = self.tank.as_ref().map(|t| t.build(g)).transpose()?;
-        if let Some(rig) = scheme.tank.as_ref().and_then(|t| t.rig()) {
-            // the walls' first apparent gravity: the structure's Ẍ(0) with the liquid at rest,
-            // whose hydrostatic force on the tank has no sway part
-            state.rig.a = rig.acceleration(0.0, state.rig, [0.0; 2], 0.0);
-        }
         let control = self.time_step_control(scheme.tank.as_ref());
-        Ok(Setup {
-            scheme,
-            state,
-            control,
-        })
+        Ok((scheme, control))
     }
 
     /// The structure's state at t = 0: a sway rig's X(0), Ẋ(0) or a roll rig's θ(0), θ'(0).

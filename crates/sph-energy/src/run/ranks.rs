@@ -189,9 +189,10 @@ impl<'c, const D: usize> Ranks<'c, D> {
 
 /// The scheme and time-step control a follower rebuilds from the start's case.
 fn set_up_2d(start: &Start) -> Result<(SchemeNd<2>, TimeStepControl), RunError> {
-    let setup = Case::from_toml(&start.case_text)?.build()?;
-    let nd = SchemeNd::plain_of(&setup.scheme).map_err(RunError::Ranks)?;
-    Ok((nd, setup.control))
+    // the scheme alone: the particles come from rank 0
+    let (scheme, control) = Case::from_toml(&start.case_text)?.scheme()?;
+    let nd = SchemeNd::plain_of(&scheme).map_err(RunError::Ranks)?;
+    Ok((nd, control))
 }
 
 fn set_up_3d(start: &Start) -> Result<(SchemeNd<3>, TimeStepControl), RunError> {

@@ -31,9 +31,9 @@ fn rectangle(p: &Polygon) -> Option<([f64; 2], [f64; 2])> {
         .then_some((lo, hi))
 }
 
-/// Whether the plain form's wall particles `w` are the case's `dw`: the box's in the same
-/// order, the solids' as a set (a rectangle's particles are the same lattice points, laid edge
-/// by edge there and as a tensor product here), positions and volumes to round-off.
+/// Whether the plain form's wall particles `w` are the case's `dw`, compared as sets by wall
+/// and position (a rectangle's particles are the same lattice points, laid edge by edge there
+/// and as a tensor product here), positions and volumes to round-off.
 fn same_particles(w: &WallsNd<2>, dw: &DummyWalls) -> bool {
     if w.len() != dw.pos.len() {
         return false;
@@ -112,5 +112,35 @@ impl SchemeNd<2> {
             planar: s.tank.clone().map(Arc::new),
             ..SchemeNd::new(s.kernel, s.physics, s.domain.clone())
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::rectangle;
+    use crate::domain::geometry::Polygon;
+
+    /// An axis-aligned rectangle is one in either orientation; a tilted square, a triangle and
+    /// an L of six vertices are not.
+    #[test]
+    fn only_axis_aligned_rectangles_are_rectangles() {
+        let poly = |v: &[[f64; 2]]| Polygon::new(v).unwrap();
+        let r = poly(&[[3.0, 0.0], [3.3, 0.0], [3.3, 0.3], [3.0, 0.3]]);
+        assert_eq!(rectangle(&r), Some(([3.0, 0.0], [3.3, 0.3])));
+        let cw = poly(&[[0.0, 0.0], [0.0, 1.0], [2.0, 1.0], [2.0, 0.0]]);
+        assert_eq!(rectangle(&cw), Some(([0.0, 0.0], [2.0, 1.0])));
+        let tilted = poly(&[[1.0, 0.0], [2.0, 1.0], [1.0, 2.0], [0.0, 1.0]]);
+        let triangle = poly(&[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]);
+        let l = poly(&[
+            [0.0, 0.0],
+            [2.0, 0.0],
+            [2.0, 1.0],
+            [1.0, 1.0],
+            [1.0, 2.0],
+            [0.0, 2.0],
+        ]);
+        for p in [tilted, triangle, l] {
+            assert_eq!(rectangle(&p), None, "{p:?}");
+        }
     }
 }

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{bin, tmp};
+use common::{bin, succeeds, tmp};
 
 /// `mpirun -np 2` of the binary, as root where the tests run as root (Open MPI asks for both
 /// variables; MPICH ignores them).
@@ -23,45 +23,18 @@ fn mpirun() -> std::process::Command {
 fn a_3d_case_on_two_mpi_ranks_writes_one_process_s_files() {
     let d = tmp("mpi-3d");
     let one = d.join("one");
-    let st = bin()
-        .args(["spheric2", "--per-column", "4", "--t-end", "0.04"])
-        .args(["--snapshot-interval", "0.02", "--out"])
-        .arg(&one)
-        .output()
-        .unwrap();
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
+    succeeds(
+        bin()
+            .args(["spheric2", "--per-column", "4", "--t-end", "0.04"])
+            .args(["--snapshot-interval", "0.02", "--out"])
+            .arg(&one),
     );
     // the case spheric2 ran, run from its case file on one process and on two ranks
     let case = one.join("case.toml");
     let (a, b) = (d.join("a"), d.join("b"));
-    let st = bin()
-        .arg("run")
-        .arg(&case)
-        .arg("--out")
-        .arg(&a)
-        .output()
-        .unwrap();
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
-    let st = mpirun()
-        .arg("run")
-        .arg(&case)
-        .arg("--out")
-        .arg(&b)
-        .output()
-        .unwrap();
+    succeeds(bin().arg("run").arg(&case).arg("--out").arg(&a));
+    let st = succeeds(mpirun().arg("run").arg(&case).arg("--out").arg(&b));
     let out = String::from_utf8_lossy(&st.stdout);
-    assert!(
-        st.status.success(),
-        "{}{out}",
-        String::from_utf8_lossy(&st.stderr)
-    );
     assert!(out.contains("on 2 ranks"), "{out}");
     for f in [
         "case.toml",
@@ -108,31 +81,8 @@ fn a_3d_case_on_two_mpi_ranks_writes_one_process_s_files() {
             d.join(format!("{name}-plain")),
             d.join(format!("{name}-ranks")),
         );
-        let st = bin()
-            .arg("run")
-            .arg(&c)
-            .arg("--plain")
-            .arg("--out")
-            .arg(&p)
-            .output()
-            .unwrap();
-        assert!(
-            st.status.success(),
-            "{}",
-            String::from_utf8_lossy(&st.stderr)
-        );
-        let st = mpirun()
-            .arg("run")
-            .arg(&c)
-            .arg("--out")
-            .arg(&q)
-            .output()
-            .unwrap();
-        assert!(
-            st.status.success(),
-            "{}",
-            String::from_utf8_lossy(&st.stderr)
-        );
+        succeeds(bin().arg("run").arg(&c).arg("--plain").arg("--out").arg(&p));
+        succeeds(mpirun().arg("run").arg(&c).arg("--out").arg(&q));
         for f in ["case.toml", "energy.csv", "columns.csv"]
             .iter()
             .chain(files)

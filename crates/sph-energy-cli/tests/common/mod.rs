@@ -15,6 +15,18 @@ pub fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_sph-energy"))
 }
 
+/// Run `cmd`, failing the test with its stderr unless it succeeds; its output.
+pub fn succeeds(cmd: &mut Command) -> std::process::Output {
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&out.stderr),
+        String::from_utf8_lossy(&out.stdout)
+    );
+    out
+}
+
 pub fn still_tank() -> String {
     std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/still_tank.toml"),

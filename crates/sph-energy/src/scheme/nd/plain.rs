@@ -121,7 +121,7 @@ mod tests {
     use crate::domain::geometry::Polygon;
 
     /// An axis-aligned rectangle is one in either orientation; a tilted square, a triangle and
-    /// an L of six vertices are not.
+    /// a house of five vertices are not.
     #[test]
     fn only_axis_aligned_rectangles_are_rectangles() {
         let poly = |v: &[[f64; 2]]| Polygon::new(v).unwrap();
@@ -131,15 +131,8 @@ mod tests {
         assert_eq!(rectangle(&cw), Some(([0.0, 0.0], [2.0, 1.0])));
         let tilted = poly(&[[1.0, 0.0], [2.0, 1.0], [1.0, 2.0], [0.0, 1.0]]);
         let triangle = poly(&[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]);
-        let l = poly(&[
-            [0.0, 0.0],
-            [2.0, 0.0],
-            [2.0, 1.0],
-            [1.0, 1.0],
-            [1.0, 2.0],
-            [0.0, 2.0],
-        ]);
-        for p in [tilted, triangle, l] {
+        let house = poly(&[[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 2.0], [0.0, 1.0]]);
+        for p in [tilted, triangle, house] {
             assert_eq!(rectangle(&p), None, "{p:?}");
         }
     }

@@ -13,7 +13,8 @@ use std::path::PathBuf;
     about = "WCSPH for viscous free-surface flows with a verified energy decomposition"
 )]
 pub struct Cli {
-    /// Worker threads for every command (default: all cores).
+    /// Worker threads for every command (default: all cores; under mpirun, per rank: the node's
+    /// cores shared among its ranks).
     #[arg(long, global = true)]
     pub threads: Option<usize>,
     /// Let the pool's threads sleep between the passes of a step instead of waiting for work
@@ -26,7 +27,8 @@ pub struct Cli {
 
 #[derive(Subcommand)]
 pub enum Command {
-    /// Run a case file (TOML).
+    /// Run a case file (TOML); under `mpirun -np N` (a build with the `mpi` feature) over N ranks,
+    /// writing the files one process writes.
     Run {
         /// The case file.
         case: PathBuf,

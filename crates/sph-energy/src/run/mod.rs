@@ -261,6 +261,17 @@ pub fn run_on(
     let d = crate::resources::check_here(&case.size_phrase(), case.run_bytes())
         .map_err(RunError::from)
         .and_then(|_| Driver::fresh(case, cfg, obs));
+    drive(d, cfg, obs, comm)
+}
+
+/// Run the driver `d` to its end (over the ranks of `comm` where given; the others told to
+/// stop if it could not be set up).
+fn drive(
+    d: Result<Driver<'_>, RunError>,
+    cfg: &RunConfig,
+    obs: &mut dyn Observer,
+    comm: Option<&dyn crate::comm::Comm>,
+) -> Result<Summary, RunError> {
     let mut d = match d {
         Ok(d) => d,
         Err(e) => {
@@ -292,20 +303,7 @@ pub fn resume_on(
     obs: &mut dyn Observer,
     comm: Option<&dyn crate::comm::Comm>,
 ) -> Result<Summary, RunError> {
-    let mut d = match Driver::resume(dir, cfg) {
-        Ok(d) => d,
-        Err(e) => {
-            if let Some(c) = comm {
-                ranks::abort_followers(c);
-            }
-            return Err(e);
-        }
-    };
-    d.use_stepper(cfg.plain, comm)?;
-    let r = d.run(obs);
-    d.stop_ranks();
-    r?;
-    d.finish()
+    drive(Driver::resume(dir, cfg), cfg, obs, comm)
 }
 
 /// What a checkpoint records: (time, step, snapshots, decomposition).

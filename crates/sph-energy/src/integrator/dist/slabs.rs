@@ -1,7 +1,10 @@
 //! The slabs of a domain decomposition: layers along one axis (written x here), cut from the
 //! particles' histogram.
 
+use super::LAYERS_PER_SUPPORT;
 use crate::comm::{Reader, Timed, put_f64s};
+use crate::particles::State;
+use crate::scheme::nd::SchemeNd;
 
 /// The slabs: layers of width `width` along x from `x0`, rank r owning layers
 /// `first[r] .. first[r + 1]` (the first from 0, the last to infinity).
@@ -111,4 +114,34 @@ pub(super) fn min_all(comm: &mut Timed, v: &[f64]) -> Vec<f64> {
         }
     }
     m
+}
+
+/// The axis the slabs are cut along: the first that is not periodic (x where it is open or
+/// walled), so that each rank's cell rows along the periodic axes are the box's own; `None`
+/// where every axis is periodic.
+pub fn slab_axis<const D: usize>(domain: &crate::domain::Domain<D>) -> Option<usize> {
+    (0..D).find(|&a| !domain.periodic(a))
+}
+
+/// The slabs' axis and layer width for `scheme`.
+pub(super) fn cut_of<const D: usize>(scheme: &SchemeNd<D>) -> (usize, f64) {
+    let axis = slab_axis(&scheme.domain)
+        .expect("a box periodic along every axis has no axis to cut (run::ranks refuses it first)");
+    (axis, scheme.kernel.support() / LAYERS_PER_SUPPORT as f64)
+}
+
+/// The slabs of `whole` over `ranks` and each rank's particles (indices, increasing).
+pub(super) fn cut_whole<const D: usize>(
+    axis: usize,
+    width: f64,
+    ranks: usize,
+    whole: &State<D>,
+) -> (Slabs, Vec<Vec<usize>>) {
+    let xs: Vec<f64> = whole.pos.iter().map(|p| p[axis]).collect();
+    let slabs = Slabs::of_whole(&xs, width, ranks);
+    let mut owned = vec![Vec::new(); ranks];
+    for (i, &x) in xs.iter().enumerate() {
+        owned[slabs.owner(x)].push(i);
+    }
+    (slabs, owned)
 }

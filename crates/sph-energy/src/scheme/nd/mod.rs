@@ -13,6 +13,7 @@
 mod plain;
 mod renorm;
 mod rig;
+pub use rig::frame_of_planar;
 mod sum;
 
 pub use renorm::renormalised;
@@ -82,50 +83,6 @@ pub struct SchemeNd<const D: usize> {
     /// fluid's load drives (docs/theory.md §10, §11): a 2D case's moving tank, a 3D tank on a
     /// rig; `None` without one.
     pub planar: Option<Arc<Tank>>,
-}
-
-/// A roll rig's span in `D` dimensions: the factor between the whole tank's moment and power
-/// and the rig's per-unit-span ones (1 for a sway rig, and in 2D, whose quantities are per
-/// unit span already).
-fn span_of<const D: usize>(r: &crate::motion::Rig) -> f64 {
-    match r {
-        crate::motion::Rig::Roll(rr) if D == 3 => rr.span,
-        _ => 1.0,
-    }
-}
-
-/// A vector of a planar tank's x–z plane in `D` dimensions: in 3D its x and z; a 2D case's
-/// plane is the x–y plane of the 3D frame (its z the second axis).
-fn of_plane<const D: usize>(a: [f64; 2]) -> Vector<3> {
-    if D == 2 {
-        [a[0], a[1], 0.0]
-    } else {
-        [a[0], 0.0, a[1]]
-    }
-}
-
-/// A planar tank's frame (x–z plane) as a 3D one: the roll Ω from x towards z is −Ω about y in
-/// 3D, +Ω about z in a 2D case's plane.
-pub fn frame_of_planar<const D: usize>(
-    f: &crate::motion::Frame,
-    k: &crate::motion::Kinematics,
-) -> Frame3 {
-    let v = crate::motion::rotate(-k.theta, k.v);
-    let turn = |w: f64| {
-        if D == 2 {
-            [0.0, 0.0, w]
-        } else {
-            [0.0, -w, 0.0]
-        }
-    };
-    Frame3 {
-        pivot: of_plane::<D>(f.pivot),
-        g_turn: of_plane::<D>(f.g_turn),
-        a_pivot: of_plane::<D>(f.a_pivot),
-        v_pivot: of_plane::<D>(v),
-        omega: turn(f.omega),
-        alpha: turn(f.alpha),
-    }
 }
 
 fn to3<const D: usize>(p: Vector<D>) -> Vector<3> {

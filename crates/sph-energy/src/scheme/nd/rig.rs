@@ -3,10 +3,54 @@
 //! frame's body force. The two halves are apart so that a domain decomposition sums the load
 //! over its ranks before any rank adds the body force.
 
-use super::{PowersSum, SchemeNd, WorkspaceNd, dot, frame_of_planar, span_of, to3};
+use super::{Frame3, PowersSum, SchemeNd, WorkspaceNd, dot, to3};
 use crate::motion::{Kinematics, Tank, TankSample};
 use crate::particles::{RigState, Vector};
 use crate::scheme::Powers;
+
+/// A roll rig's span in `D` dimensions: the factor between the whole tank's moment and power
+/// and the rig's per-unit-span ones (1 for a sway rig, and in 2D, whose quantities are per
+/// unit span already).
+pub(super) fn span_of<const D: usize>(r: &crate::motion::Rig) -> f64 {
+    match r {
+        crate::motion::Rig::Roll(rr) if D == 3 => rr.span,
+        _ => 1.0,
+    }
+}
+
+/// A vector of a planar tank's x–z plane in `D` dimensions: in 3D its x and z; a 2D case's
+/// plane is the x–y plane of the 3D frame (its z the second axis).
+fn of_plane<const D: usize>(a: [f64; 2]) -> Vector<3> {
+    if D == 2 {
+        [a[0], a[1], 0.0]
+    } else {
+        [a[0], 0.0, a[1]]
+    }
+}
+
+/// A planar tank's frame (x–z plane) as a 3D one: the roll Ω from x towards z is −Ω about y in
+/// 3D, +Ω about z in a 2D case's plane.
+pub fn frame_of_planar<const D: usize>(
+    f: &crate::motion::Frame,
+    k: &crate::motion::Kinematics,
+) -> Frame3 {
+    let v = crate::motion::rotate(-k.theta, k.v);
+    let turn = |w: f64| {
+        if D == 2 {
+            [0.0, 0.0, w]
+        } else {
+            [0.0, -w, 0.0]
+        }
+    };
+    Frame3 {
+        pivot: of_plane::<D>(f.pivot),
+        g_turn: of_plane::<D>(f.g_turn),
+        a_pivot: of_plane::<D>(f.a_pivot),
+        v_pivot: of_plane::<D>(v),
+        omega: turn(f.omega),
+        alpha: turn(f.alpha),
+    }
+}
 
 impl<const D: usize> SchemeNd<D> {
     /// The tank's kinematics at `t` with the structure at `rig`: on a rig its acceleration from

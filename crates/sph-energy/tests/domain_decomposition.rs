@@ -467,21 +467,29 @@ fn a_periodic_channel_is_cut_along_z_and_a_periodic_box_is_refused() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// SPHERIC 2 at 4 per column: its scheme, start and the particle farthest along x (the last
+/// rank's).
+fn spheric2_and_its_farthest() -> (SchemeNd<3>, State<3>, usize) {
+    let setup = Spheric2 {
+        per_column: 4,
+        ..Spheric2::default()
+    }
+    .case()
+    .build()
+    .unwrap();
+    let start = setup.state;
+    let far = (0..start.len())
+        .max_by(|&a, &b| start.pos[a][0].total_cmp(&start.pos[b][0]))
+        .unwrap();
+    (setup.scheme, start, far)
+}
+
 /// A position that is not finite on one rank stops every rank at the same step with the same
 /// error, naming the particle by its index in the whole (as one process names it).
 #[test]
 fn a_bad_particle_on_one_rank_stops_every_rank_with_one_process_s_error() {
-    let case = Spheric2 {
-        per_column: 4,
-        ..Spheric2::default()
-    }
-    .case();
-    let setup = case.build().unwrap();
-    let (scheme, mut start) = (setup.scheme, setup.state);
+    let (scheme, mut start, far) = spheric2_and_its_farthest();
     // the particle farthest along x (the last rank's) carried off to no position at all
-    let far = (0..start.len())
-        .max_by(|&a, &b| start.pos[a][0].total_cmp(&start.pos[b][0]))
-        .unwrap();
     start.vel[far] = [f64::NAN, 0.0, 0.0];
     let ctl = ind::control_of(&scheme);
     let (mut ws, mut st) = (WorkspaceNd::default(), StagesNd::default());
@@ -520,16 +528,7 @@ fn a_bad_particle_on_one_rank_stops_every_rank_with_one_process_s_error() {
 /// waiting for another.
 #[test]
 fn a_list_one_rank_cannot_build_stops_every_rank() {
-    let case = Spheric2 {
-        per_column: 4,
-        ..Spheric2::default()
-    }
-    .case();
-    let setup = case.build().unwrap();
-    let (scheme, mut start) = (setup.scheme, setup.state);
-    let far = (0..start.len())
-        .max_by(|&a, &b| start.pos[a][0].total_cmp(&start.pos[b][0]))
-        .unwrap();
+    let (scheme, mut start, far) = spheric2_and_its_farthest();
     start.pos[far][2] += 1000.0;
     let ctl = ind::control_of(&scheme);
     let (mut ws, mut st) = (WorkspaceNd::default(), StagesNd::default());

@@ -1,7 +1,7 @@
 //! Classical fourth-order Runge–Kutta on (r, u, ρ, e) and on the power accumulators (docs/theory.md §4.2), with the time-step rule of docs/theory.md §4.3.
 
 use crate::ledger::Budget;
-use crate::motion::{TankSample, rotate};
+use crate::motion::TankSample;
 use crate::neighbours::NeighbourError;
 use crate::parallel;
 use crate::particles::{DIM, RigState, State, Vec2};
@@ -36,17 +36,8 @@ pub fn evaluate(
     let Some(tank) = scheme.tank.as_ref() else {
         return Ok((pw, None));
     };
-    let k0 = tank.kinematics(t, rig, [0.0; 2], 0.0);
-    let kin = match tank.rig() {
-        Some(_) => {
-            // the liquid's load on the tank (eq. 10.3): −R(θ) Σ m (a − g − b) and its moment
-            // about the pivot, −Σ m (r − r_O) × (a − g − b), with the walls of this evaluation
-            let f = rotate(k0.theta, pw.wall_force);
-            let m_o = pw.wall_moment - crate::motion::cross(tank.pivot, pw.wall_force);
-            tank.kinematics(t, rig, [-f[0], -f[1]], -m_o)
-        }
-        None => k0,
-    };
+    // a rig driven by the liquid's load with the walls of this evaluation
+    let kin = tank.driven_kinematics(t, rig, pw.wall_force, pw.wall_moment, 1.0);
     let frame = tank.frame(&kin, scheme.physics.gravity);
     if !frame.is_rest() {
         scheme.apply_frame(ws, &frame, &mut pw);

@@ -283,6 +283,30 @@ impl Tank {
         }
     }
 
+    /// The kinematics of an evaluation at t with the structure at `s`, from the walls' force on
+    /// the fluid in tank axes `wall_force` = Σ m a_wall and its moment about the origin
+    /// `wall_moment`: on a rig, the liquid's load on the tank (eq. 10.3), −R(θ) Σ m (a − g − b)
+    /// and its moment about the pivot, −Σ m (r − r_O) × (a − g − b), the moment taken
+    /// `per_span` (a roll rig's equation is per unit span; a 3D tank is its whole span).
+    pub fn driven_kinematics(
+        &self,
+        t: f64,
+        s: RigState,
+        wall_force: Vec2,
+        wall_moment: f64,
+        per_span: f64,
+    ) -> Kinematics {
+        let k0 = self.kinematics(t, s, [0.0; 2], 0.0);
+        match self.rig() {
+            Some(_) => {
+                let f = rotate(k0.theta, wall_force);
+                let m_o = wall_moment - cross(self.pivot, wall_force);
+                self.kinematics(t, s, [-f[0], -f[1]], -m_o * per_span)
+            }
+            None => k0,
+        }
+    }
+
     /// The kinematics the wall model and the gauges see at t: a prescribed motion's own; for a
     /// rig, the structure's state with its last evaluated acceleration `s.a` (the fluid force
     /// of the present evaluation depends on the walls, so it cannot enter them).

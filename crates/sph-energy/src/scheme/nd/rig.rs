@@ -57,18 +57,9 @@ impl<const D: usize> SchemeNd<D> {
     /// the walls' load on the fluid `pw` (in tank axes Σ m a_wall over x, z and its moment about
     /// the origin, every particle's, eq. 10.3), as the 2D scheme takes it.
     pub fn planar_kinematics(&self, tank: &Tank, t: f64, rig: RigState, pw: &Powers) -> Kinematics {
-        let k0 = tank.kinematics(t, rig, [0.0; 2], 0.0);
-        match tank.rig() {
-            Some(r) => {
-                let f = crate::motion::rotate(k0.theta, pw.wall_force);
-                let m_o = pw.wall_moment - crate::motion::cross(tank.pivot, pw.wall_force);
-                // a roll rig's equation takes the moment per unit span (a 3D tank is its
-                // whole span, checked by the case)
-                let per_span = 1.0 / span_of::<D>(r);
-                tank.kinematics(t, rig, [-f[0], -f[1]], -m_o * per_span)
-            }
-            None => k0,
-        }
+        // (a 3D tank is a roll rig's whole span, checked by the case)
+        let per_span = tank.rig().map_or(1.0, |r| 1.0 / span_of::<D>(r));
+        tank.driven_kinematics(t, rig, pw.wall_force, pw.wall_moment, per_span)
     }
 
     /// The frame's body force of `kin` (eq. 10.1) added to the rates of the particles `owned`
